@@ -1,0 +1,103 @@
+"""Cutting geometry and force model: immersion angles and directional matrices.
+
+Milling frame (Altintas): ``x`` = feed, ``y`` = normal; tooth angle ``φ`` measured
+clockwise from ``+y``, seen from the spindle looking at the tool tip (DESIGN.md §1, §5).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "Cutting",
+    "average_directional_matrix",
+    "immersion_angles",
+    "time_varying_directional_matrix",
+]
+
+Milling = Literal["down", "up"]
+
+
+@dataclass(frozen=True)
+class Cutting:
+    """Cutting conditions in SI.
+
+    teeth : int                 number of teeth N
+    kt : float                  tangential cutting coefficient Kt [N/m²]
+    kr : float                  radial-to-tangential coefficient ratio Kr = Kn/Kt [-]
+    radial_immersion : float    a_e / D in (0, 1] [-]
+    milling : "down" | "up"
+    """
+
+    teeth: int
+    kt: float
+    kr: float
+    radial_immersion: float
+    milling: Milling = "down"
+
+    @property
+    def angles(self) -> tuple[float, float]:
+        """Entry and exit angles ``(φst, φex)`` [rad]."""
+        return immersion_angles(self.radial_immersion, self.milling)
+
+    @property
+    def alpha(self) -> NDArray[np.float64]:
+        """Average directional matrix ``[α]``, shape (2, 2) [-]."""
+        return average_directional_matrix(*self.angles, self.kr)
+
+
+def immersion_angles(radial_immersion: float, milling: Milling) -> tuple[float, float]:
+    """Entry and exit angles ``(φst, φex)`` [rad] for ``a_e/D`` in (0, 1]."""
+    if not 0.0 < radial_immersion <= 1.0:
+        raise ValueError(f"radial_immersion must lie in (0, 1], got {radial_immersion}")
+    if milling == "down":
+        return float(np.arccos(2.0 * radial_immersion - 1.0)), float(np.pi)
+    if milling == "up":
+        return 0.0, float(np.arccos(1.0 - 2.0 * radial_immersion))
+    raise ValueError(f"milling must be 'down' or 'up', got {milling!r}")
+
+
+def average_directional_matrix(
+    phi_start: float, phi_exit: float, kr: float
+) -> NDArray[np.float64]:
+    """Altintas–Budak directional coefficients ``[α]``, shape (2, 2) [-].
+
+    Each entry is the bracket of DESIGN.md §5 evaluated from ``phi_start`` to ``phi_exit``
+    [rad]; the time average of the time-varying matrix is ``N/(2π)·[α]``.
+    """
+
+    def bracket(phi: float) -> NDArray[np.float64]:
+        c, s = np.cos(2 * phi), np.sin(2 * phi)
+        return 0.5 * np.array(
+            [
+                [c - 2 * kr * phi + kr * s, -s - 2 * phi + kr * c],
+                [-s + 2 * phi + kr * c, -c - 2 * kr * phi - kr * s],
+            ]
+        )
+
+    return bracket(phi_exit) - bracket(phi_start)
+
+
+def time_varying_directional_matrix(
+    phi: ArrayLike, phi_start: float, phi_exit: float, kr: float
+) -> NDArray[np.float64]:
+    """Directional matrix of teeth at angles ``phi`` [rad], shape ``phi.shape + (2, 2)``.
+
+    ``phi`` holds the angle of every tooth (last axis may be the tooth index: sum it to get
+    the cutter's matrix). A tooth outside ``[phi_start, phi_exit]`` (mod 2π) contributes 0.
+    The cutting force is ``F = ½·a·Kt·A·(u(t) − u(t − T))`` with ``a`` the axial depth.
+    """
+    p = np.asarray(phi, dtype=float)
+    wrapped = np.mod(p, 2 * np.pi)
+    in_cut = (wrapped >= phi_start) & (wrapped <= phi_exit)
+    s, c = np.sin(2 * p), np.cos(2 * p)
+    a = np.empty(p.shape + (2, 2))
+    a[..., 0, 0] = -(s + kr * (1 - c))
+    a[..., 0, 1] = -((1 + c) + kr * s)
+    a[..., 1, 0] = (1 - c) - kr * s
+    a[..., 1, 1] = s - kr * (1 + c)
+    return a * in_cut[..., None, None]
