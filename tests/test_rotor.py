@@ -81,7 +81,7 @@ def test_symmetric_bearings_decouple_translation_and_tilt():
     np.testing.assert_allclose(np.diag(kb), [2e6, 2e6, 2e6 * 0.15**2, 2e6 * 0.15**2])
     # and asymmetric bearings do couple them
     t = station_map(-0.1, 0.2)
-    assert np.abs((t.T @ t)[:2, 2:]).max() > 0.1
+    assert np.abs((t.T @ t)[:2, 2:]).max() == pytest.approx(0.1)
 
 
 def test_reflection_is_an_involution_with_det_minus_one():
