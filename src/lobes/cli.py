@@ -1,0 +1,98 @@
+"""The ``lobes`` command line: load → validate → call the library → write → exit code."""
+
+from __future__ import annotations
+
+import functools
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, Any, TypeVar
+
+import typer
+
+from lobes.config import load_config
+from lobes.errors import InputError
+from lobes.io import check_writable
+from lobes.model import build_model
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    help="Milling stability lobes for AMB spindles, modal models and measured FRFs.",
+)
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+ConfigArg = Annotated[Path, typer.Argument(help="YAML config file", show_default=False)]
+OutOpt = Annotated[
+    Path | None, typer.Option("--out", help="output folder (default: the config's output.dir)")
+]
+QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="no progress messages")]
+
+
+def _input_errors(func: F) -> F:
+    """Turn bad input into one line on stderr and exit code 2; nothing else is caught."""
+
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return func(*args, **kwargs)
+        except InputError as exc:
+            typer.echo(f"error: {exc}", err=True)
+            raise typer.Exit(2) from None
+
+    return wrapper  # type: ignore[return-value]
+
+
+def _progress(quiet: bool) -> Callable[[str], None] | None:
+    if quiet or not sys.stderr.isatty():
+        return None
+    return lambda stage: typer.echo(f"… {stage}", err=True)
+
+
+def _out_dir(out: Path | None, cfg_dir: str) -> tuple[Path, str]:
+    return (out, "--out") if out is not None else (Path(cfg_dir), "output.dir")
+
+
+@app.command()
+@_input_errors
+def sweep(config: ConfigArg, out: OutOpt = None, quiet: QuietOpt = False) -> None:
+    """Stability lobes and boundary: boundary.csv, lobes.csv, lobes.png, run.json."""
+    from lobes.io import write_sweep
+    from lobes.sweep import run_sweep
+
+    t0 = time.perf_counter()
+    cfg, base = load_config(config)
+    out_dir, where = _out_dir(out, cfg.output.dir)
+    check_writable(out_dir, where)
+    model = build_model(cfg, base)
+    for w in model.warnings:
+        typer.echo(f"warning: {w}", err=True)
+    result = run_sweep(model, progress=_progress(quiet))
+    t1 = time.perf_counter()
+    write_sweep(result, out_dir, {"load_and_solve": t1 - t0, "write": time.perf_counter() - t1})
+    for line in result.summary():
+        typer.echo(line)
+    typer.echo(f"wrote {out_dir}/boundary.csv, lobes.png, run.json")
+
+
+@app.command()
+@_input_errors
+def check(config: ConfigArg) -> None:
+    """Validate the config and report what the sweep would use."""
+    cfg, base = load_config(config)
+    model = build_model(cfg, base)
+    for w in model.warnings:
+        typer.echo(f"warning: {w}", err=True)
+    hz = model.chatter_freq / (2 * 3.141592653589793)
+    typer.echo(f"{cfg.name}: config is valid")
+    typer.echo(
+        f"chatter frequencies {hz[0]:.6g}–{hz[-1]:.6g} Hz ({hz.size} points); "
+        f"spindle speeds {cfg.sweep.spindle_speed_rpm.min:g}–{cfg.sweep.spindle_speed_rpm.max:g}"
+        f" rpm ({cfg.sweep.spindle_speed_rpm.points} points)"
+    )
+
+
+def main() -> None:  # pragma: no cover - console entry point alias
+    app()

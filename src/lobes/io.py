@@ -1,0 +1,286 @@
+"""All file input and output: measured-FRF CSV in, result CSV/JSON/PNG out, atomically."""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import math
+import os
+import tempfile
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lobes.errors import InputError
+from lobes.structures import MeasuredFRF
+
+__all__ = [
+    "atomic_write",
+    "check_writable",
+    "read_frf_csv",
+    "write_csv",
+    "write_json",
+    "write_sweep",
+    "write_table",
+]
+
+_FRF_REQUIRED = ("frequency_hz", "xx_re", "xx_im", "yy_re", "yy_im")
+_FRF_CROSS = ("xy_re", "xy_im", "yx_re", "yx_im")
+
+
+def read_frf_csv(path: Path, label: str | None = None) -> MeasuredFRF:
+    """Read a tap-test FRF [m/N] with the CONTRACT.md columns; errors name ``file:line``."""
+    name = label or str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(name, "FRF file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(name, f"cannot read the FRF file: {exc}") from None
+    reader = csv.reader(io.StringIO(text))
+    header = next(reader, None)
+    if header is None:
+        raise InputError(f"{name}:1", "empty FRF file")
+    header = [h.strip() for h in header]
+    missing = [c for c in _FRF_REQUIRED if c not in header]
+    if missing:
+        raise InputError(f"{name}:1", f"missing column(s) {', '.join(missing)}")
+    cross = [c in header for c in _FRF_CROSS]
+    if any(cross) and not all(cross):
+        raise InputError(f"{name}:1", "give all of xy_re, xy_im, yx_re, yx_im or none")
+    cols = [header.index(c) for c in _FRF_REQUIRED + (_FRF_CROSS if all(cross) else ())]
+    rows: list[list[float]] = []
+    for line_no, row in enumerate(reader, start=2):
+        if not row or all(not cell.strip() for cell in row):
+            continue
+        if len(row) != len(header):
+            raise InputError(f"{name}:{line_no}", f"expected {len(header)} values, got {len(row)}")
+        values = []
+        for c in cols:
+            try:
+                v = float(row[c])
+            except ValueError:
+                raise InputError(
+                    f"{name}:{line_no}", f"{header[c]} is not a number ({row[c].strip()!r})"
+                ) from None
+            if not math.isfinite(v):
+                raise InputError(f"{name}:{line_no}", f"{header[c]} is not finite ({v})")
+            values.append(v)
+        if values[0] <= 0:
+            raise InputError(f"{name}:{line_no}", "frequency_hz must be positive")
+        if rows and values[0] <= rows[-1][0]:
+            raise InputError(f"{name}:{line_no}", "frequency_hz must be strictly increasing")
+        rows.append(values)
+    if len(rows) < 2:
+        raise InputError(name, "an FRF file needs at least two rows of data")
+    a = np.array(rows)
+    h = np.zeros((a.shape[0], 2, 2), dtype=complex)
+    h[:, 0, 0] = a[:, 1] + 1j * a[:, 2]
+    h[:, 1, 1] = a[:, 3] + 1j * a[:, 4]
+    if all(cross):
+        h[:, 0, 1] = a[:, 5] + 1j * a[:, 6]
+        h[:, 1, 0] = a[:, 7] + 1j * a[:, 8]
+    return MeasuredFRF(2 * np.pi * a[:, 0], h)
+
+
+@contextlib.contextmanager
+def atomic_write(path: Path, mode: str = "w"):  # type: ignore[no-untyped-def]
+    """Write to a temporary file beside ``path``, then rename it into place."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    # mkstemp makes 0600 files; give the output the permissions a plain open() would.
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)
+    try:
+        with os.fdopen(fd, mode, newline="" if "b" not in mode else None) as fh:
+            yield fh
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def _cell(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, float | np.floating):
+        return "" if not math.isfinite(float(v)) else repr(float(v))
+    return str(v)
+
+
+def write_csv(path: Path, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
+    """Comma-separated, header row, ``.`` decimals; non-finite numbers become empty cells."""
+    with atomic_write(path) as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(header)
+        for row in rows:
+            w.writerow([_cell(v) for v in row])
+
+
+def _column_text(col: Any, n: int) -> np.ndarray:
+    a = np.asarray(col)
+    if a.ndim == 0:
+        a = np.full(n, a.item(), dtype=object)
+    if a.dtype.kind in "fc":
+        text = np.char.mod("%.10g", a.real.astype(float))
+        return np.where(np.isfinite(a.real), text, "")
+    if a.dtype.kind in "iub":
+        return np.char.mod("%d", a)
+    text = np.array([_quote(str(v)) for v in a.tolist()], dtype=str) if a.size else a.astype(str)
+    return text
+
+
+def _quote(text: str) -> str:
+    if any(ch in text for ch in ',"\n\r'):
+        return '"' + text.replace('"', '""') + '"'
+    return text
+
+
+def write_table(path: Path, header: Sequence[str], columns: Sequence[Any]) -> None:
+    """Write equal-length columns (arrays or scalars) as CSV; non-finite numbers are empty.
+
+    Vectorised formatting keeps large lobe tables fast to write.
+    """
+    n = max((np.size(c) for c in columns if np.ndim(c) > 0), default=0)
+    texts = [_column_text(c, n) for c in columns]
+    with atomic_write(path) as fh:
+        fh.write(",".join(_quote(h) for h in header) + "\n")
+        if n:
+            line = texts[0].astype(object)
+            for t in texts[1:]:
+                line = line + "," + t.astype(object)
+            fh.write("\n".join(line.tolist()))
+            fh.write("\n")
+
+
+def write_json(path: Path, data: Any) -> None:
+    with atomic_write(path) as fh:
+        json.dump(data, fh, indent=2, default=str)
+        fh.write("\n")
+
+
+_RAD_S_TO_RPM = 60 / (2 * np.pi)
+_RAD_S_TO_HZ = 1 / (2 * np.pi)
+
+BOUNDARY_COLUMNS = (
+    "controller", "rotor_speed_rpm", "spindle_speed_rpm", "b_lim_mm", "chatter_freq_hz", "lobe",
+)
+LOBES_COLUMNS = (
+    "controller", "rotor_speed_rpm", "lobe", "branch", "chatter_freq_hz", "spindle_speed_rpm",
+    "b_lim_mm",
+)
+
+
+def check_writable(out_dir: Path, where: str) -> None:
+    """Fail early, before any file is written, if ``out_dir`` cannot take files."""
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(dir=out_dir, prefix=".lobes-probe-")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise InputError(where, f"cannot write to {out_dir}: {exc.strerror or exc}") from None
+
+
+def _write_boundary(path: Path, result: Any) -> None:
+    cols: list[list[Any]] = [[] for _ in BOUNDARY_COLUMNS]
+    for case in result.cases:
+        b = case.boundary
+        n = b.spindle_speed.size
+        lobe = (
+            case.kind
+            if case.kind is not None
+            else np.where(b.lobe >= 0, b.lobe.astype(str), "")
+        )
+        parts = (
+            np.full(n, case.controller, dtype=object),
+            np.full(n, case.rotor_speed_label, dtype=object),
+            b.spindle_speed * _RAD_S_TO_RPM,
+            b.depth_limit * 1e3,
+            b.chatter_freq * _RAD_S_TO_HZ,
+            np.asarray(lobe, dtype=object),
+        )
+        for c, p in zip(cols, parts, strict=True):
+            c.append(p)
+    write_table(path, BOUNDARY_COLUMNS, [np.concatenate(c) for c in cols])
+
+
+def _write_lobes(path: Path, result: Any) -> None:
+    cols: list[list[Any]] = [[] for _ in LOBES_COLUMNS]
+    for case in result.cases:
+        lobes = case.lobes
+        if lobes is None:
+            continue
+        grid = case.boundary.spindle_speed
+        speed = lobes.spindle_speed()  # (n_lobe, n_freq, 2)
+        depth = np.broadcast_to(lobes.depth_limit, speed.shape)
+        # Only points inside the swept speed range: the rest are off the chart.
+        keep = np.isfinite(depth) & (speed >= grid[0]) & (speed <= grid[-1])
+        k, i, br = np.nonzero(keep)
+        n = k.size
+        parts = (
+            np.full(n, case.controller, dtype=object),
+            np.full(n, case.rotor_speed_label, dtype=object),
+            k,
+            br,
+            lobes.chatter_freq[i] * _RAD_S_TO_HZ,
+            speed[keep] * _RAD_S_TO_RPM,
+            depth[keep] * 1e3,
+        )
+        for c, p in zip(cols, parts, strict=True):
+            c.append(p)
+    if cols[0]:
+        write_table(path, LOBES_COLUMNS, [np.concatenate(c) for c in cols])
+    else:
+        write_table(path, LOBES_COLUMNS, [np.array([]) for _ in LOBES_COLUMNS])
+
+
+def _save_figure(fig: Any, path: Path) -> None:
+    with atomic_write(path, "wb") as fh:
+        fig.savefig(fh, format="png", dpi=130)
+
+
+def write_sweep(result: Any, out_dir: Path, wall_time: dict[str, float] | None = None) -> list[Path]:
+    """Write boundary.csv, lobes.csv, lobes.png and run.json; returns the paths written.
+
+    All files are staged in a hidden folder and renamed into place at the end, so a failure
+    leaves the previous outputs untouched.
+    """
+    from lobes import __version__
+    from lobes.plot import lobes_figure
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(dir=out_dir, prefix=".lobes-"))
+    names = ["boundary.csv", "lobes.csv", "lobes.png", "run.json"]
+    try:
+        _write_boundary(stage / "boundary.csv", result)
+        if result.method == "zoa":
+            _write_lobes(stage / "lobes.csv", result)
+        else:
+            names.remove("lobes.csv")
+        _save_figure(lobes_figure(result), stage / "lobes.png")
+        write_json(
+            stage / "run.json",
+            {
+                "version": __version__,
+                "name": result.name,
+                "method": result.method,
+                "config": result.config,
+                "warnings": list(result.warnings),
+                "wall_time_s": {**result.timings, **(wall_time or {})},
+                "summary": result.summary(),
+            },
+        )
+        for name in names:
+            os.replace(stage / name, out_dir / name)
+    finally:
+        for leftover in stage.iterdir():
+            leftover.unlink()
+        stage.rmdir()
+    return [out_dir / n for n in names]
