@@ -1,0 +1,531 @@
+"""Spindle on two radial AMBs: tool-point FRF, closed-loop state space, modes, sensitivity.
+
+Rotor equations (rotor frame, DESIGN.md §1–4), bearing forces ``f_b = ks T_b q + ki i``:
+
+    M q̈ + G(Ω) q̇ = T_bᵀ (ks T_b q + ki i) + T(z_t)ᵀ f_tool
+    i = −H(s) K_c(s) T_s q,    H(s) = H_amp(s) H_sens(s) e^{−sτ}
+
+with first-order low passes ``H_amp = ωa/(s + ωa)``, ``H_sens = ωs/(s + ωs)`` (``None``:
+ideal) and loop delay ``τ``. Dynamic stiffness
+``Z(iω; Ω) = −ω² M + iω G(Ω) − T_bᵀ ks T_b + T_bᵀ ki H K_c T_s``; tool receptance
+``T(z_t) Z⁻¹ T(z_t)ᵀ``, mapped to the milling frame by :data:`lobes.rotor.ROTOR_TO_MILLING`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.linalg import matrix_balance
+
+from lobes.bearings import Bearings
+from lobes.controllers import ControlLaw, Controller
+from lobes.errors import InputError
+from lobes.rotor import ROTOR_TO_MILLING, Rotor, point_map, station_map, to_milling_frame
+from lobes.structures import StateSpace
+
+__all__ = [
+    "ISO_14839_LIMITS",
+    "AmbSpindle",
+    "Campbell",
+    "ClosedLoopModes",
+    "iso_zone",
+    "kw_correction_frf",
+]
+
+CHUNK = 100_000
+"""Number of 4×4 complex solves per batch; bounds the memory of the FRF kernels (~50 MB)."""
+
+ISO_14839_LIMITS = (3.0, 4.0, 5.0)
+"""Peak output sensitivity bounds of zones A/B, B/C, C/D (ISO 14839-3; 9.5, 12, 14 dB)."""
+
+# A root counts as oscillatory when its damped frequency exceeds this fraction of |λ|.
+_OSCILLATORY = 1e-8
+# Closed-loop roots with damping ratio below this are reported unstable (marginal included:
+# an undamped mode makes the tool FRF infinite, so lobes are meaningless).
+_STABILITY_MARGIN = 1e-9
+
+
+def _rpm(w: float) -> float:
+    return w * 60.0 / (2.0 * np.pi)
+
+
+@dataclass(frozen=True)
+class ClosedLoopModes:
+    """Oscillatory closed-loop modes at one rotor speed, sorted by natural frequency.
+
+    rotor_speed : float                 [rad/s]
+    eigenvalue : ndarray (n_mode,)      complex roots with Im λ > 0 [rad/s]
+    natural_frequency : ndarray         |λ| [rad/s]
+    damped_frequency : ndarray          Im λ [rad/s] (the whirl frequency)
+    damping_ratio : ndarray             −Re λ/|λ| [-]
+    whirl : tuple of str                'forward' | 'backward' per mode
+    whirl_sense : ndarray               orbit angular momentum of the mode, normalized to
+                                        [−1, 1], positive with the spin (sign of Ω; +z at 0)
+    """
+
+    rotor_speed: float
+    eigenvalue: NDArray[np.complex128]
+    natural_frequency: NDArray[np.float64]
+    damped_frequency: NDArray[np.float64]
+    damping_ratio: NDArray[np.float64]
+    whirl: tuple[str, ...]
+    whirl_sense: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Campbell:
+    """Closed-loop whirl modes against rotor speed; NaN / '' pad speeds with fewer modes.
+
+    rotor_speed : ndarray (n_speed,)             [rad/s]
+    frequency : ndarray (n_speed, n_mode)        damped (whirl) frequency Im λ [rad/s]
+    natural_frequency : ndarray (n_speed, n_mode) |λ| [rad/s]
+    damping_ratio : ndarray (n_speed, n_mode)    [-]
+    whirl : ndarray of str (n_speed, n_mode)     'forward' | 'backward' | ''
+    Modes are sorted by natural frequency at each speed, not tracked across speeds.
+    """
+
+    rotor_speed: NDArray[np.float64]
+    frequency: NDArray[np.float64]
+    natural_frequency: NDArray[np.float64]
+    damping_ratio: NDArray[np.float64]
+    whirl: NDArray[np.str_]
+
+
+def iso_zone(peak: float, limits: tuple[float, float, float] = ISO_14839_LIMITS) -> str:
+    """ISO 14839-3 zone of a peak sensitivity ``|S|max`` [-]: 'A' < 3 ≤ 'B' < 4 ≤ 'C' < 5 ≤ 'D'."""
+    if not np.isfinite(peak) or peak < 0:
+        raise ValueError(f"sensitivity peak must be a non-negative number, got {peak}")
+    for zone, bound in zip("ABC", limits, strict=True):
+        if peak < bound:
+            return zone
+    return "D"
+
+
+def _low_pass(omega: NDArray[np.float64], corner: float | None) -> NDArray[np.complex128]:
+    if corner is None:
+        return np.ones(omega.shape, dtype=complex)
+    return np.asarray(corner / (1j * omega + corner), dtype=np.complex128)
+
+
+def _pade_realization(
+    delay: float, order: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """SISO ``(A, B, C, D)`` of the Padé approximant of ``e^{−sτ}`` (``control.pade``).
+
+    Realized for ``τ = 1`` and balanced, then time-scaled (``A/τ``, ``B/τ``): the companion
+    form at ``τ = 50 µs`` has entries up to 1e31 and breaks linear solves.
+    """
+    if order < 1:
+        raise ValueError(f"Padé order must be at least 1, got {order}")
+    num, den = control.pade(1.0, order)
+    sys = control.tf2ss(num, den)
+    a, b, c, d = (np.asarray(x, dtype=float) for x in (sys.A, sys.B, sys.C, sys.D))
+    _, (scale, _) = matrix_balance(a, permute=False, separate=True)
+    a = a * scale[None, :] / scale[:, None]
+    b = b / scale[:, None]
+    c = c * scale[None, :]
+    return a / delay, b / delay, c, d
+
+
+@dataclass(frozen=True)
+class AmbSpindle:
+    """A rigid rotor on two radial AMBs with a tool on the axis.
+
+    rotor : Rotor
+    bearings : Bearings
+    sensor_a_position, sensor_b_position : float   axial sensor positions [m]
+    tool_position : float                          axial tool-point position [m]
+    amplifier_bandwidth : float | None             current-amplifier corner ωa [rad/s]
+    sensor_bandwidth : float | None                sensor corner ωs [rad/s]
+    loop_delay : float                             loop delay τ [s]
+    """
+
+    rotor: Rotor
+    bearings: Bearings
+    sensor_a_position: float
+    sensor_b_position: float
+    tool_position: float
+    amplifier_bandwidth: float | None = None
+    sensor_bandwidth: float | None = None
+    loop_delay: float = 0.0
+
+    def __post_init__(self) -> None:
+        sa, sb = self.sensor_a_position, self.sensor_b_position
+        if not (np.isfinite(sa) and np.isfinite(sb)):
+            raise ValueError("sensor positions must be finite")
+        if sa == sb:
+            raise ValueError(f"sensors A and B are at the same axial position {sa} m")
+        if not np.isfinite(self.tool_position):
+            raise ValueError("tool position must be finite")
+        for name, w in (("amplifier", self.amplifier_bandwidth), ("sensor", self.sensor_bandwidth)):
+            if w is not None and not (np.isfinite(w) and w > 0):
+                raise ValueError(f"{name} bandwidth must be positive [rad/s], got {w}")
+        if not (np.isfinite(self.loop_delay) and self.loop_delay >= 0):
+            raise ValueError(f"loop delay must be non-negative [s], got {self.loop_delay}")
+
+    @classmethod
+    def collocated(
+        cls,
+        rotor: Rotor,
+        bearings: Bearings,
+        tool_position: float,
+        amplifier_bandwidth: float | None = None,
+        sensor_bandwidth: float | None = None,
+        loop_delay: float = 0.0,
+    ) -> AmbSpindle:
+        """Sensors at the bearings."""
+        return cls(
+            rotor,
+            bearings,
+            bearings.a_position,
+            bearings.b_position,
+            tool_position,
+            amplifier_bandwidth,
+            sensor_bandwidth,
+            loop_delay,
+        )
+
+    # ------------------------------------------------------------------ geometry, loop
+
+    def sensor_map(self) -> NDArray[np.float64]:
+        """``T_s``: ``q`` → sensed ``[xA, xB, yA, yB]`` [m], shape (4, 4)."""
+        return station_map(self.sensor_a_position, self.sensor_b_position)
+
+    def law(self, controller: Controller) -> ControlLaw:
+        """The controller's 4×4 law ``K_c(s)`` for this geometry."""
+        return controller.law(self.bearings, self.sensor_map())
+
+    def loop_filter(self, omega: ArrayLike) -> NDArray[np.complex128]:
+        """``H(iω) = H_amp H_sens e^{−iωτ}`` [-], shape of ``omega`` [rad/s]."""
+        w = np.asarray(omega, dtype=float)
+        return (
+            _low_pass(w, self.amplifier_bandwidth)
+            * _low_pass(w, self.sensor_bandwidth)
+            * np.exp(-1j * w * self.loop_delay)
+        )
+
+    def _stiffness_parts(
+        self, controller: Controller, omega: NDArray[np.float64]
+    ) -> tuple[NDArray[np.complex128], NDArray[np.float64], NDArray[np.complex128]]:
+        """``Z0(ω)`` (n_w, 4, 4) without gyroscopics, ``G(1)`` (4, 4), ``K_c(iω)`` (n_w, 4, 4)."""
+        tb, ts = self.bearings.station_map(), self.sensor_map()
+        kc = self.law(controller).transfer(omega)
+        h = self.loop_filter(omega)[:, None, None]
+        z0 = (
+            -(omega**2)[:, None, None] * self.rotor.mass_matrix()
+            - self.bearings.ks * tb.T @ tb
+            + self.bearings.ki * tb.T @ (h * kc) @ ts
+        )
+        return z0, self.rotor.gyroscopic(1.0), kc
+
+    @staticmethod
+    def _solve(
+        z0: NDArray[np.complex128],
+        g1: NDArray[np.float64],
+        omega: NDArray[np.float64],
+        speed: NDArray[np.float64],
+        left: NDArray[np.complex128],
+        right: NDArray[np.complex128],
+    ) -> NDArray[np.complex128]:
+        """``left Z⁻¹ right`` for ``Z = Z0(ω) + iωΩ G(1)``, shape (n_Ω, n_w, p, k).
+
+        left broadcasts to (n_w, p, 4), right to (n_w, 4, k). Batched in blocks of at
+        most :data:`CHUNK` solves.
+        """
+        n_w = omega.size
+        left = np.broadcast_to(left, (n_w, *left.shape[-2:]))
+        right = np.broadcast_to(right, (n_w, *right.shape[-2:]))
+        out = np.empty((speed.size, n_w, left.shape[-2], right.shape[-1]), dtype=complex)
+        w_step = min(n_w, CHUNK) or 1
+        s_step = max(1, CHUNK // max(n_w, 1))
+        for w0 in range(0, n_w, w_step):
+            ws = slice(w0, w0 + w_step)
+            for s0 in range(0, speed.size, s_step):
+                ss = slice(s0, s0 + s_step)
+                z = z0[None, ws] + (1j * speed[ss, None] * omega[None, ws])[..., None, None] * g1
+                rhs = np.broadcast_to(right[ws], (*z.shape[:2], *right.shape[-2:]))
+                x = np.linalg.solve(z, rhs)
+                out[ss, ws] = left[ws] @ x
+        return out
+
+    # ------------------------------------------------------------------ frequency domain
+
+    def point_frf(
+        self,
+        controller: Controller,
+        omega: ArrayLike,
+        rotor_speed: ArrayLike,
+        output_position: float,
+        input_position: float,
+        frame: str = "milling",
+    ) -> NDArray[np.complex128]:
+        """Receptance from a force at ``input_position`` to the displacement at
+        ``output_position`` [m], shape (n_Ω, n_w, 2, 2) complex [m/N].
+
+        omega : (n_w,) [rad/s]; rotor_speed : (n_Ω,) or scalar [rad/s];
+        frame : 'milling' (x_m = x_r, y_m = −y_r) or 'rotor'.
+        """
+        w = np.atleast_1d(np.asarray(omega, dtype=float))
+        speed = np.atleast_1d(np.asarray(rotor_speed, dtype=float))
+        z0, g1, _ = self._stiffness_parts(controller, w)
+        left = point_map(output_position).astype(complex)
+        right = point_map(input_position).T.astype(complex)
+        g = self._solve(z0, g1, w, speed, left, right)
+        if frame == "rotor":
+            return g
+        if frame != "milling":
+            raise ValueError(f"frame must be 'milling' or 'rotor', got {frame!r}")
+        return to_milling_frame(g)
+
+    def tool_frf(
+        self, controller: Controller, omega: ArrayLike, rotor_speed: ArrayLike
+    ) -> NDArray[np.complex128]:
+        """Tool-point FRF in the milling frame, shape (n_Ω, n_w, 2, 2) complex [m/N].
+
+        omega : (n_w,) [rad/s]; rotor_speed : (n_Ω,) or scalar [rad/s].
+        """
+        z = self.tool_position
+        return self.point_frf(controller, omega, rotor_speed, z, z)
+
+    def output_sensitivity(
+        self, controller: Controller, omega: ArrayLike, rotor_speed: ArrayLike
+    ) -> NDArray[np.complex128]:
+        """Output sensitivity ``S_o = (I + P K_c)⁻¹`` at the sensors, (n_Ω, n_w, 4, 4) [-].
+
+        ``P = H T_s Z_ol⁻¹ T_bᵀ ki`` is the plant from current command to sensed output
+        (amplifier, sensor and delay included), ``Z_ol = −ω²M + iωG − T_bᵀ ks T_b``.
+        ``S_o[j, j]`` is what ISO 14839-3 measures: a disturbance injected at the sensor
+        output of axis ``j``, all loops closed. Evaluated as
+        ``I − H T_s Z⁻¹ T_bᵀ ki K_c`` (push-through identity) so that the open-loop
+        poles, on the imaginary axis for a gyroscopically stabilized rotor, do no harm.
+        """
+        w = np.atleast_1d(np.asarray(omega, dtype=float))
+        speed = np.atleast_1d(np.asarray(rotor_speed, dtype=float))
+        z0, g1, kc = self._stiffness_parts(controller, w)
+        h = self.loop_filter(w)[:, None, None]
+        left = h * self.sensor_map()
+        right = self.bearings.ki * self.bearings.station_map().T @ kc
+        return np.eye(4) - self._solve(z0, g1, w, speed, left, right)
+
+    def sensitivity_peaks(
+        self, controller: Controller, rotor_speed: ArrayLike, omega: ArrayLike
+    ) -> NDArray[np.float64]:
+        """Peak ``|S_o[j, j]|`` over ``omega`` [rad/s] per sensed axis ``[xA, xB, yA, yB]``.
+
+        Shape ``(4,)`` for a scalar ``rotor_speed`` [rad/s], else (n_Ω, 4). The diagonal of
+        the output sensitivity matrix (see :meth:`output_sensitivity`); grade with
+        :func:`iso_zone`. The peak is only as good as the ``omega`` grid.
+        """
+        s = self.output_sensitivity(controller, omega, rotor_speed)
+        peaks = np.abs(np.diagonal(s, axis1=-2, axis2=-1)).max(axis=1)
+        return peaks[0] if np.ndim(rotor_speed) == 0 else peaks
+
+    # ------------------------------------------------------------------ state space
+
+    def _closed_loop(
+        self, controller: Controller, pade_order: int
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """``A(Ω) = A0 + Ω A1``, ``B``, ``C`` of the closed loop (milling-frame tool port).
+
+        States, in order: q (4), q̇ (4), sensor filter (4, if any), Padé delay (4·order, if
+        τ > 0), controller (integrators, derivative filters), amplifier (4, if any).
+        """
+        m_inv = np.linalg.inv(self.rotor.mass_matrix())
+        tb, ts = self.bearings.station_map(), self.sensor_map()
+        ks, ki = self.bearings.ks, self.bearings.ki
+        real = self.law(controller).realization()
+        eye = np.eye(4)
+
+        pade = _pade_realization(self.loop_delay, pade_order) if self.loop_delay > 0 else None
+        n_pade = 0 if pade is None else 4 * pade[0].shape[0]
+        sizes = {
+            "q": 4,
+            "v": 4,
+            "sens": 0 if self.sensor_bandwidth is None else 4,
+            "pade": n_pade,
+            "ctrl": real.a.shape[0],
+            "amp": 0 if self.amplifier_bandwidth is None else 4,
+        }
+        idx: dict[str, slice] = {}
+        start = 0
+        for key, size in sizes.items():
+            idx[key] = slice(start, start + size)
+            start += size
+        n = start
+
+        def sel(key: str) -> NDArray[np.float64]:
+            s = np.zeros((sizes[key], n))
+            s[:, idx[key]] = np.eye(sizes[key])
+            return s
+
+        a0 = np.zeros((n, n))
+        a0[idx["q"]] = sel("v")
+        # sensed signal y_s (sensor output) and controller input y (after the delay),
+        # both as maps from the state
+        if self.sensor_bandwidth is None:
+            y_s = ts @ sel("q")
+        else:
+            ws = self.sensor_bandwidth
+            a0[idx["sens"]] = ws * (ts @ sel("q") - sel("sens"))
+            y_s = sel("sens")
+        if pade is None:
+            y = y_s
+        else:
+            pa, pb, pc, pd = pade
+            a0[idx["pade"]] = np.kron(eye, pa) @ sel("pade") + np.kron(eye, pb) @ y_s
+            y = np.kron(eye, pc) @ sel("pade") + np.kron(eye, pd) @ y_s
+        # ẏ = y·Ẋ uses only the rows of q, sensor and Padé states, filled above, which do
+        # not depend on the current: a pure derivative is a state feedback here.
+        y_dot = y @ a0
+        if real.a.shape[0]:
+            a0[idx["ctrl"]] = real.a @ sel("ctrl") + real.b @ y
+        i_cmd = -(real.c @ sel("ctrl") + real.d @ y + real.e @ y_dot)
+        if self.amplifier_bandwidth is None:
+            current = i_cmd
+        else:
+            wa = self.amplifier_bandwidth
+            a0[idx["amp"]] = wa * (i_cmd - sel("amp"))
+            current = sel("amp")
+        a0[idx["v"]] = m_inv @ (ks * tb.T @ tb @ sel("q") + ki * tb.T @ current)
+        a1 = np.zeros((n, n))
+        a1[idx["v"]] = -m_inv @ self.rotor.gyroscopic(1.0) @ sel("v")
+        t_tool = point_map(self.tool_position)
+        b = np.zeros((n, 2))
+        b[idx["v"]] = m_inv @ t_tool.T @ ROTOR_TO_MILLING.T
+        c = ROTOR_TO_MILLING @ t_tool @ sel("q")
+        return a0, a1, b, c
+
+    def state_space(
+        self, controller: Controller, rotor_speed: float, pade_order: int = 6
+    ) -> StateSpace:
+        """Closed loop as ``ẋ = A x + B f``, ``u = C x``: tool force ``f`` [N] in, tool
+        displacement ``u`` [m] out, both in the milling frame; ``rotor_speed`` [rad/s].
+
+        The loop delay becomes a Padé approximant of ``pade_order`` per axis
+        (``control.pade``); the other elements are exact.
+        """
+        a0, a1, b, c = self._closed_loop(controller, pade_order)
+        return StateSpace(a0 + float(rotor_speed) * a1, b, c)
+
+    # ------------------------------------------------------------------ modes
+
+    def _eig(
+        self, controller: Controller, rotor_speed: ArrayLike, pade_order: int
+    ) -> tuple[NDArray[np.float64], NDArray[np.complex128], NDArray[np.complex128]]:
+        speed = np.atleast_1d(np.asarray(rotor_speed, dtype=float))
+        a0, a1, _, _ = self._closed_loop(controller, pade_order)
+        lam, vec = np.linalg.eig(a0 + speed[:, None, None] * a1)
+        return speed, lam, vec
+
+    def _whirl_sense(
+        self, vec: NDArray[np.complex128], speed: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """Orbital angular momentum ``m Im(x ȳ) + J Im(θx θ̄y)`` of each eigenvector's rotor
+        part, normalized by its kinetic weight; times the spin sign (+ at Ω = 0).
+
+        ``x = Re(v e^{iωt})``: ``x ẏ − y ẋ`` averages to ``ω Im(vx v̄y)``, positive for a turn
+        from +x_r to +y_r, the sense of a positive spin about +z_r. The tilt vector
+        ``(θx, θy)`` turns the same way as the orbit ``(z θy, −z θx)`` of any axis point.
+        """
+        m, j = self.rotor.mass, self.rotor.transverse_inertia
+        q = vec[..., :4, :]
+        lm = m * np.imag(q[..., 0, :] * np.conj(q[..., 1, :]))
+        lj = j * np.imag(q[..., 2, :] * np.conj(q[..., 3, :]))
+        weight = 0.5 * (m * (np.abs(q[..., 0, :]) ** 2 + np.abs(q[..., 1, :]) ** 2))
+        weight = weight + 0.5 * (j * (np.abs(q[..., 2, :]) ** 2 + np.abs(q[..., 3, :]) ** 2))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            sense = np.where(weight > 0, (lm + lj) / np.where(weight > 0, weight, 1.0), 0.0)
+        spin_sign = np.where(speed < 0, -1.0, 1.0)[:, None]
+        return sense * spin_sign
+
+    def closed_loop_modes(
+        self, controller: Controller, rotor_speed: float, pade_order: int = 6
+    ) -> ClosedLoopModes:
+        """Oscillatory closed-loop modes at ``rotor_speed`` [rad/s].
+
+        Non-oscillatory roots (filter, amplifier, integrator, Padé or over-damped) are
+        left out; :meth:`check_stable` checks every root. At ``Ω = 0`` forward and backward
+        pairs coincide and their whirl labels are arbitrary.
+        """
+        speed, lam, vec = self._eig(controller, rotor_speed, pade_order)
+        lam, vec = lam[0], vec[0]
+        keep = lam.imag > _OSCILLATORY * np.abs(lam)
+        lam, vec = lam[keep], vec[:, keep]
+        order = np.argsort(np.abs(lam))
+        lam, vec = lam[order], vec[:, order]
+        sense = self._whirl_sense(vec[None], speed)[0]
+        return ClosedLoopModes(
+            rotor_speed=float(speed[0]),
+            eigenvalue=lam,
+            natural_frequency=np.abs(lam),
+            damped_frequency=lam.imag,
+            damping_ratio=-lam.real / np.abs(lam),
+            whirl=tuple("forward" if s >= 0 else "backward" for s in sense),
+            whirl_sense=sense,
+        )
+
+    def campbell(
+        self, controller: Controller, rotor_speeds: ArrayLike, pade_order: int = 6
+    ) -> Campbell:
+        """Oscillatory closed-loop modes at each of ``rotor_speeds`` (n_speed,) [rad/s]."""
+        speed, lam, vec = self._eig(controller, rotor_speeds, pade_order)
+        sense = self._whirl_sense(vec, speed)
+        keep = lam.imag > _OSCILLATORY * np.abs(lam)
+        n_mode = int(keep.sum(axis=1).max()) if speed.size else 0
+        # sort kept roots first, by |λ|; the rest go to the end as padding
+        key = np.where(keep, np.abs(lam), np.inf)
+        order = np.argsort(key, axis=1)[:, :n_mode]
+        lam_s = np.take_along_axis(lam, order, axis=1)
+        keep_s = np.take_along_axis(keep, order, axis=1)
+        sense_s = np.take_along_axis(sense, order, axis=1)
+        nan = np.nan
+        whirl = np.where(sense_s >= 0, "forward", "backward").astype("<U8")
+        return Campbell(
+            rotor_speed=speed,
+            frequency=np.where(keep_s, lam_s.imag, nan),
+            natural_frequency=np.where(keep_s, np.abs(lam_s), nan),
+            damping_ratio=np.where(keep_s, -lam_s.real / np.abs(lam_s), nan),
+            whirl=np.where(keep_s, whirl, ""),
+        )
+
+    def check_stable(
+        self, controller: Controller, rotor_speed: ArrayLike, name: str, pade_order: int = 6
+    ) -> None:
+        """Raise :class:`InputError` at ``controllers.<name>`` if the closed loop has a root
+        with damping ratio ≤ 1e-9 at any of ``rotor_speed`` [rad/s] (delay as Padé)."""
+        speed, lam, _ = self._eig(controller, rotor_speed, pade_order)
+        mag = np.abs(lam)
+        zeta = np.where(mag > 0, -lam.real / np.where(mag > 0, mag, 1.0), 0.0)
+        bad = zeta <= _STABILITY_MARGIN
+        if not bad.any():
+            return
+        zeta_bad = np.where(bad, zeta, np.inf)
+        k_speed, k_mode = np.unravel_index(np.argmin(zeta_bad), zeta.shape)
+        f_hz = mag[k_speed, k_mode] / (2 * np.pi)
+        raise InputError(
+            f"controllers.{name}",
+            f"closed loop unstable at {_rpm(float(speed[k_speed])):g} rpm: mode at "
+            f"{f_hz:.1f} Hz has damping ratio {zeta[k_speed, k_mode]:.3g}",
+        )
+
+
+def kw_correction_frf(
+    spindle: AmbSpindle,
+    controller: Controller,
+    omega: ArrayLike,
+    rotor_speed: ArrayLike,
+    kw: float,
+) -> NDArray[np.complex128]:
+    """Seed 000's tool FRF (Eqs. 31–33), to reproduce the paper; prefer ``tool_frf``.
+
+    The paper applies the cutting force at bearing B and takes the tool displacement as
+    ``x_cw = kw x_mB`` (its dynamic chip is ``Δe = [kw Δx_B, Δy_B]``, y unscaled):
+    ``G = diag(kw, 1) G_B`` with ``G_B`` the bearing-B point receptance, milling frame,
+    shape (n_Ω, n_w, 2, 2) [m/N]. The paper gives ``kw`` [-] no derivation or value.
+    """
+    zb = spindle.bearings.b_position
+    g = spindle.point_frf(controller, omega, rotor_speed, zb, zb)
+    return np.diag([kw, 1.0]) @ g
