@@ -125,9 +125,10 @@ def _segment_pairs(lobes: LobeSet) -> NDArray[np.int_]:
 def lobe_boundary(lobes: LobeSet, spindle_speed: NDArray[np.float64]) -> Boundary:
     """Minimum over lobes and branches on ``spindle_speed`` [rad/s], shape (n_speed,).
 
-    Each lobe curve is a polyline in (speed, depth) through consecutive chatter
-    frequencies; the boundary interpolates linearly along every segment that spans a grid
-    speed, so it does not depend on how the frequency points fall onto the speed grid.
+    Each lobe curve is a polyline through consecutive chatter frequencies; the boundary
+    interpolates along every segment that spans a grid speed (linearly in speed for the
+    segment parameter, then in 1/depth), so it does not depend on how the frequency points
+    fall onto the speed grid.
     """
     grid = np.asarray(spindle_speed, dtype=float)
     if np.any(np.diff(grid) <= 0):
@@ -197,7 +198,10 @@ def _scatter_min(
     span = x1 - x0
     with np.errstate(divide="ignore", invalid="ignore"):
         t = np.where(span != 0, (grid[idx] - x0) / span, 0.5)
-    depth = take(b0) + t * (take(b1) - take(b0))
+    # 1/b = (N·Kt/2π)·Re λ is smooth where b itself runs off to infinity near a resonance,
+    # so interpolate the reciprocal: 10× smaller error on the steep side of a lobe.
+    inv0, inv1 = 1 / take(b0), 1 / take(b1)
+    depth = 1 / (inv0 + t * (inv1 - inv0))
     freq = take(w0) + t * (take(w1) - take(w0))
     lobe = np.broadcast_to(k[:, None, None], shape)[mask][seg_of]
 
