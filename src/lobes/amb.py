@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.linalg import matrix_balance
+from scipy.linalg import eigh, matrix_balance
 
 from lobes.bearings import Bearings
 from lobes.controllers import ControlLaw, Controller
@@ -64,6 +64,9 @@ class ClosedLoopModes:
     whirl : tuple of str                'forward' | 'backward' per mode
     whirl_sense : ndarray               orbit angular momentum of the mode, normalized to
                                         [−1, 1], positive with the spin (sign of Ω; +z at 0)
+    shape : ndarray (n_mode, 4)         rotor part ``q = [x, y, θx, θy]`` of each
+                                        eigenvector (rotor frame), unit 2-norm; the motion
+                                        is ``Re(shape e^{λt})``
     """
 
     rotor_speed: float
@@ -73,6 +76,7 @@ class ClosedLoopModes:
     damping_ratio: NDArray[np.float64]
     whirl: tuple[str, ...]
     whirl_sense: NDArray[np.float64]
+    shape: NDArray[np.complex128]
 
 
 @dataclass(frozen=True)
@@ -421,25 +425,63 @@ class AmbSpindle:
         return speed, lam, vec
 
     def _whirl_sense(
-        self, vec: NDArray[np.complex128], speed: NDArray[np.float64]
-    ) -> NDArray[np.float64]:
-        """Orbital angular momentum ``m Im(x ȳ) + J Im(θx θ̄y)`` of each eigenvector's rotor
-        part, normalized by its kinetic weight; times the spin sign (+ at Ω = 0).
+        self, lam: NDArray[np.complex128], vec: NDArray[np.complex128], speed: float
+    ) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
+        """Whirl sense of each root at one speed, in [−1, 1], positive with the spin, and
+        the rotor part ``q`` (4, n) of the eigenvectors, circularized for repeated roots.
 
-        ``x = Re(v e^{iωt})``: ``x ẏ − y ẋ`` averages to ``ω Im(vx v̄y)``, positive for a turn
-        from +x_r to +y_r, the sense of a positive spin about +z_r. The tilt vector
-        ``(θx, θy)`` turns the same way as the orbit ``(z θy, −z θx)`` of any axis point.
+        The sense is the orbital angular momentum ``L = m Im(vx v̄y) + J Im(vθx v̄θy)`` of the
+        eigenvector's rotor part over its kinetic weight ``½ vᴴ M v``: ``x = Re(v e^{iωt})``
+        gives ``x ẏ − y ẋ`` averaging to ``ω Im(vx v̄y)``, positive for a turn from +x_r to
+        +y_r, which is the sense of a positive spin about +z_r; the tilt vector
+        ``(θx, θy)`` turns as the orbit ``(z θy, −z θx)`` of any axis point does. Multiplied
+        by the spin sign (+ at Ω = 0). Repeated roots (isotropic translation under modal
+        decoupling, any pair at Ω = 0) have no preferred basis: their eigenspace is
+        rotated to the extreme-sense (circular) whirls, one forward and one backward.
         """
         m, j = self.rotor.mass, self.rotor.transverse_inertia
-        q = vec[..., :4, :]
-        lm = m * np.imag(q[..., 0, :] * np.conj(q[..., 1, :]))
-        lj = j * np.imag(q[..., 2, :] * np.conj(q[..., 3, :]))
-        weight = 0.5 * (m * (np.abs(q[..., 0, :]) ** 2 + np.abs(q[..., 1, :]) ** 2))
-        weight = weight + 0.5 * (j * (np.abs(q[..., 2, :]) ** 2 + np.abs(q[..., 3, :]) ** 2))
-        with np.errstate(invalid="ignore", divide="ignore"):
-            sense = np.where(weight > 0, (lm + lj) / np.where(weight > 0, weight, 1.0), 0.0)
-        spin_sign = np.where(speed < 0, -1.0, 1.0)[:, None]
-        return sense * spin_sign
+        ang = np.zeros((4, 4), dtype=complex)
+        ang[0, 1], ang[1, 0] = 0.5j * m, -0.5j * m
+        ang[2, 3], ang[3, 2] = 0.5j * j, -0.5j * j
+        kin = 0.5 * self.rotor.mass_matrix()
+        q = vec[:4].copy()
+        num = np.einsum("in,ij,jn->n", q.conj(), ang, q).real
+        den = np.einsum("in,ij,jn->n", q.conj(), kin, q).real
+        sense = np.divide(num, den, out=np.zeros_like(num), where=den > 0)
+        done = np.zeros(lam.size, dtype=bool)
+        for k in range(lam.size):
+            if done[k]:
+                continue
+            group = np.flatnonzero(np.abs(lam - lam[k]) <= 1e-6 * np.abs(lam[k]))
+            done[group] = True
+            if group.size < 2:
+                continue
+            qg = q[:, group]
+            wg = qg.conj().T @ kin @ qg
+            if np.linalg.cond(wg) > 1e8:
+                continue
+            sense[group], rot = eigh(qg.conj().T @ ang @ qg, wg)
+            q[:, group] = qg @ rot
+        return sense * (-1.0 if speed < 0 else 1.0), q
+
+    def _modes(
+        self, lam: NDArray[np.complex128], vec: NDArray[np.complex128], speed: float
+    ) -> ClosedLoopModes:
+        keep = lam.imag > _OSCILLATORY * np.abs(lam)
+        lam, vec = lam[keep], vec[:, keep]
+        order = np.argsort(np.abs(lam), kind="stable")
+        lam, vec = lam[order], vec[:, order]
+        sense, q = self._whirl_sense(lam, vec, speed)
+        return ClosedLoopModes(
+            rotor_speed=speed,
+            eigenvalue=lam,
+            natural_frequency=np.abs(lam),
+            damped_frequency=lam.imag,
+            damping_ratio=-lam.real / np.abs(lam),
+            whirl=tuple("forward" if s >= 0 else "backward" for s in sense),
+            whirl_sense=sense,
+            shape=(q / np.linalg.norm(q, axis=0)).T,
+        )
 
     def closed_loop_modes(
         self, controller: Controller, rotor_speed: float, pade_order: int = 6
@@ -447,49 +489,33 @@ class AmbSpindle:
         """Oscillatory closed-loop modes at ``rotor_speed`` [rad/s].
 
         Non-oscillatory roots (filter, amplifier, integrator, Padé or over-damped) are
-        left out; :meth:`check_stable` checks every root. At ``Ω = 0`` forward and backward
-        pairs coincide and their whirl labels are arbitrary.
+        left out; :meth:`check_stable` checks every root. Repeated roots (at ``Ω = 0``, or
+        isotropic translation under modal decoupling) are split into one forward and one
+        backward circular whirl.
         """
         speed, lam, vec = self._eig(controller, rotor_speed, pade_order)
-        lam, vec = lam[0], vec[0]
-        keep = lam.imag > _OSCILLATORY * np.abs(lam)
-        lam, vec = lam[keep], vec[:, keep]
-        order = np.argsort(np.abs(lam))
-        lam, vec = lam[order], vec[:, order]
-        sense = self._whirl_sense(vec[None], speed)[0]
-        return ClosedLoopModes(
-            rotor_speed=float(speed[0]),
-            eigenvalue=lam,
-            natural_frequency=np.abs(lam),
-            damped_frequency=lam.imag,
-            damping_ratio=-lam.real / np.abs(lam),
-            whirl=tuple("forward" if s >= 0 else "backward" for s in sense),
-            whirl_sense=sense,
-        )
+        return self._modes(lam[0], vec[0], float(speed[0]))
 
     def campbell(
         self, controller: Controller, rotor_speeds: ArrayLike, pade_order: int = 6
     ) -> Campbell:
         """Oscillatory closed-loop modes at each of ``rotor_speeds`` (n_speed,) [rad/s]."""
         speed, lam, vec = self._eig(controller, rotor_speeds, pade_order)
-        sense = self._whirl_sense(vec, speed)
-        keep = lam.imag > _OSCILLATORY * np.abs(lam)
-        n_mode = int(keep.sum(axis=1).max()) if speed.size else 0
-        # sort kept roots first, by |λ|; the rest go to the end as padding
-        key = np.where(keep, np.abs(lam), np.inf)
-        order = np.argsort(key, axis=1)[:, :n_mode]
-        lam_s = np.take_along_axis(lam, order, axis=1)
-        keep_s = np.take_along_axis(keep, order, axis=1)
-        sense_s = np.take_along_axis(sense, order, axis=1)
-        nan = np.nan
-        whirl = np.where(sense_s >= 0, "forward", "backward").astype("<U8")
-        return Campbell(
-            rotor_speed=speed,
-            frequency=np.where(keep_s, lam_s.imag, nan),
-            natural_frequency=np.where(keep_s, np.abs(lam_s), nan),
-            damping_ratio=np.where(keep_s, -lam_s.real / np.abs(lam_s), nan),
-            whirl=np.where(keep_s, whirl, ""),
-        )
+        # one small eigenproblem per speed (already batched above), not per frequency
+        modes = [self._modes(lam[k], vec[k], float(speed[k])) for k in range(speed.size)]
+        n_mode = max((md.eigenvalue.size for md in modes), default=0)
+        shape = (speed.size, n_mode)
+        freq, nat, zeta = np.full(shape, np.nan), np.full(shape, np.nan), np.full(shape, np.nan)
+        whirl = np.full(shape, "", dtype="<U8")
+        for k, md in enumerate(modes):
+            n = md.eigenvalue.size
+            freq[k, :n], nat[k, :n], zeta[k, :n] = (
+                md.damped_frequency,
+                md.natural_frequency,
+                md.damping_ratio,
+            )
+            whirl[k, :n] = md.whirl
+        return Campbell(speed, freq, nat, zeta, whirl)
 
     def check_stable(
         self, controller: Controller, rotor_speed: ArrayLike, name: str, pade_order: int = 6
