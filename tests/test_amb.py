@@ -12,7 +12,7 @@ from lobes.amb import AmbSpindle, iso_zone, kw_correction_frf
 from lobes.bearings import Bearings
 from lobes.controllers import DecentralizedPID, ModalDecoupling
 from lobes.errors import InputError
-from lobes.rotor import Rotor, point_map, station_map
+from lobes.rotor import Rotor, station_map
 
 TWO_PI = 2 * np.pi
 # Seed 000, Table 1
@@ -134,24 +134,27 @@ def test_symmetric_spindle_decouples_translation_and_tilt_at_rest():
 
 def test_forward_whirl_of_tool_point_turns_with_cutter():
     # DESIGN.md §1: in the milling frame the cutter's φ runs clockwise from +y towards +x,
-    # and the rotor turns with the cutter, so a forward whirl orbit of the tool point,
-    # mapped to the milling frame, must advance φ = atan2(x, y); a backward one recedes.
+    # and the rotor turns with the cutter, so a forward whirl orbit of the tool point, in
+    # the library's milling-frame output, must advance φ = atan2(x, y); a backward recedes.
     sp = AmbSpindle.collocated(ROTOR, SYMMETRIC, 0.30)
     spin = TWO_PI * 15000 / 60
-    modes = sp.closed_loop_modes(MODAL, spin)
-    tilt = modes.natural_frequency > TWO_PI * 200  # translation sits at 150 Hz
-    # the fast tilt mode is forward because its frequency rises with Ω (test above)
-    k_fwd = np.flatnonzero(tilt)[np.argmax(modes.damped_frequency[tilt])]
-    k_bwd = np.flatnonzero(tilt)[np.argmin(modes.damped_frequency[tilt])]
-    assert modes.whirl[k_fwd] == "forward"
-    assert modes.whirl[k_bwd] == "backward"
+    ss = sp.state_space(MODAL, spin)  # its C maps to the milling frame (= tool_frf's)
+    lam, vec = np.linalg.eig(ss.a)
+    tilt = (lam.imag > TWO_PI * 200) & (lam.imag < TWO_PI * 2000)  # translation at 150 Hz
+    # forward = the tilt root whose frequency rises with Ω (see the quadratic test above)
+    k_fwd = np.flatnonzero(tilt)[np.argmax(lam.imag[tilt])]
+    k_bwd = np.flatnonzero(tilt)[np.argmin(lam.imag[tilt])]
     t = np.linspace(0, 1, 200)
     for k, sign in ((k_fwd, 1), (k_bwd, -1)):
-        u_rotor = point_map(0.30) @ modes.shape[k]
-        u_mill = np.array([u_rotor[0], -u_rotor[1]])  # x_m = x_r, y_m = −y_r
+        u_mill = ss.c @ vec[:, k]
         orbit = np.real(u_mill[:, None] * np.exp(1j * TWO_PI * t))
         phi = np.unwrap(np.arctan2(orbit[0], orbit[1]))
         assert np.all(sign * np.diff(phi) > 0)
+    # and closed_loop_modes labels them so
+    modes = sp.closed_loop_modes(MODAL, spin)
+    for k, expected in ((k_fwd, "forward"), (k_bwd, "backward")):
+        nearest = np.argmin(np.abs(modes.eigenvalue - lam[k]))
+        assert modes.whirl[nearest] == expected
 
 
 def test_campbell_agrees_with_modes_per_speed():
