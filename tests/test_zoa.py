@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import KR, KT, STIFFNESS, ZETA
 from scipy.optimize import brentq
 
-from conftest import KR, KT, STIFFNESS, ZETA
 from lobes import zoa
 from lobes.cutting import Cutting
 from lobes.io import read_frf_csv
@@ -109,8 +109,12 @@ def test_boundary_matches_independent_root_finding(one_dof, slotting) -> None:
             f = np.array([solve_at(x, k)[0] - n0 for x in w[::10]])
             valid = np.isfinite(f)
             for i in np.flatnonzero(valid[:-1] & valid[1:] & (np.sign(f[:-1]) != np.sign(f[1:]))):
-                root = brentq(lambda x, k=k: solve_at(x, k)[0] - n0, w[::10][i], w[::10][i + 1],
-                              xtol=1e-9)
+                root = brentq(
+                    lambda x, k=k, n0=n0: solve_at(x, k)[0] - n0,
+                    w[::10][i],
+                    w[::10][i + 1],
+                    xtol=1e-9,
+                )
                 best = min(best, solve_at(root, k)[1])
         # 0.05 Hz grid; the steep side of a lobe near 9300 rpm is the worst case (2e-5).
         assert got == pytest.approx(best, rel=1e-4)

@@ -2,20 +2,41 @@
 
 from __future__ import annotations
 
+from lobes.config import Config, load_config, parse_config
 from lobes.cutting import Cutting, average_directional_matrix, immersion_angles
 from lobes.errors import InputError
+from lobes.io import read_frf_csv, write_sweep
+from lobes.model import Model, build_model
+from lobes.results import CaseResult, SweepResult
 from lobes.structures import MeasuredFRF, ModalStructure, Mode, StateSpace
+from lobes.sweep import ZeroOrder, run_sweep
+from lobes.zoa import Boundary, LobeSet, lobe_boundary, zoa_lobes
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "Boundary",
+    "CaseResult",
+    "Config",
     "Cutting",
     "InputError",
+    "LobeSet",
     "MeasuredFRF",
     "ModalStructure",
     "Mode",
+    "Model",
     "StateSpace",
+    "SweepResult",
+    "ZeroOrder",
     "__version__",
     "average_directional_matrix",
+    "build_model",
     "immersion_angles",
+    "load_config",
+    "lobe_boundary",
+    "parse_config",
+    "read_frf_csv",
+    "run_sweep",
+    "write_sweep",
+    "zoa_lobes",
 ]

@@ -64,9 +64,9 @@ def sweep(config: ConfigArg, out: OutOpt = None, quiet: QuietOpt = False) -> Non
 
     t0 = time.perf_counter()
     cfg, base = load_config(config)
+    model = build_model(cfg, base)
     out_dir, where = _out_dir(out, cfg.output.dir)
     check_writable(out_dir, where)
-    model = build_model(cfg, base)
     for w in model.warnings:
         typer.echo(f"warning: {w}", err=True)
     result = run_sweep(model, progress=_progress(quiet))

@@ -54,7 +54,8 @@ class ModesConfig(_Model):
 class RotorConfig(_Model):
     mass_kg: float = Field(gt=0, description="rotor mass m [kg]")
     transverse_inertia_kgm2: float = Field(
-        gt=0, description="moment of inertia about a transverse axis through the centre of mass J [kg m²]"
+        gt=0,
+        description="transverse moment of inertia about the centre of mass J [kg m²]",
     )
     polar_inertia_kgm2: float = Field(
         ge=0, description="polar moment of inertia about the spin axis Jz [kg m²]"
@@ -62,8 +63,12 @@ class RotorConfig(_Model):
 
 
 class BearingsConfig(_Model):
-    a_position_m: float = Field(description="axial position of bearing A from the centre of mass [m]")
-    b_position_m: float = Field(description="axial position of bearing B from the centre of mass [m]")
+    a_position_m: float = Field(
+        description="axial position of bearing A from the centre of mass [m]"
+    )
+    b_position_m: float = Field(
+        description="axial position of bearing B from the centre of mass [m]"
+    )
     displacement_stiffness_n_per_m: float | None = Field(
         default=None, gt=0, description="ks, magnitude of the negative stiffness per axis [N/m]"
     )
@@ -80,7 +85,10 @@ class BearingsConfig(_Model):
 
     @model_validator(mode="after")
     def _one_form(self) -> BearingsConfig:
-        given = self.displacement_stiffness_n_per_m is not None, self.current_stiffness_n_per_a is not None
+        given = (
+            self.displacement_stiffness_n_per_m is not None,
+            self.current_stiffness_n_per_a is not None,
+        )
         physical = (self.air_gap_m, self.bias_current_a, self.turns, self.pole_area_m2)
         if any(given) and any(p is not None for p in physical):
             raise ValueError("give either ks and ki or the physical parameters, not both")
@@ -99,8 +107,12 @@ class BearingsConfig(_Model):
 
 
 class SensorsConfig(_Model):
-    a_position_m: float = Field(description="axial position of sensor A from the centre of mass [m]")
-    b_position_m: float = Field(description="axial position of sensor B from the centre of mass [m]")
+    a_position_m: float = Field(
+        description="axial position of sensor A from the centre of mass [m]"
+    )
+    b_position_m: float = Field(
+        description="axial position of sensor B from the centre of mass [m]"
+    )
 
     @model_validator(mode="after")
     def _distinct(self) -> SensorsConfig:
@@ -117,10 +129,14 @@ class AmbSpindleConfig(_Model):
     )
     tool_position_m: float = Field(description="axial position of the tool point [m]")
     amplifier_bandwidth_hz: float | None = Field(
-        default=None, gt=0, description="current-amplifier bandwidth (first order) [Hz]; none: ideal"
+        default=None,
+        gt=0,
+        description="current-amplifier bandwidth (first order) [Hz]; none: ideal",
     )
     sensor_bandwidth_hz: float | None = Field(
-        default=None, gt=0, description="displacement-sensor bandwidth (first order) [Hz]; none: ideal"
+        default=None,
+        gt=0,
+        description="displacement-sensor bandwidth (first order) [Hz]; none: ideal",
     )
     loop_delay_s: float = Field(default=0.0, ge=0, description="control-loop delay τ [s]")
 
@@ -136,9 +152,7 @@ class StructureConfig(_Model):
     def _exactly_one(self) -> StructureConfig:
         n = sum(v is not None for v in (self.modes, self.frf_file, self.amb_spindle))
         if n != 1:
-            raise ValueError(
-                f"give exactly one of modes, frf_file, amb_spindle (got {n})"
-            )
+            raise ValueError(f"give exactly one of modes, frf_file, amb_spindle (got {n})")
         return self
 
 
@@ -169,13 +183,15 @@ class DecentralizedConfig(_Model):
 
 
 class ModalGainsConfig(_Model):
-    stiffness: float = Field(gt=0, description="modal stiffness [N/m] (translation) or [N m/rad] (tilt)")
+    stiffness: float = Field(
+        gt=0, description="modal stiffness [N/m] (translation) or [N m/rad] (tilt)"
+    )
     damping: float = Field(ge=0, description="modal damping [N s/m] or [N m s/rad]")
 
 
 class ModalConfig(_Model):
     translation: TargetConfig | ModalGainsConfig = Field(
-        description="translational mode: target {frequency_hz, damping_ratio} or {stiffness, damping}"
+        description="translational mode: {frequency_hz, damping_ratio} or {stiffness, damping}"
     )
     tilt: TargetConfig | ModalGainsConfig = Field(
         description="tilt mode: target {frequency_hz, damping_ratio} or {stiffness, damping}"
@@ -230,9 +246,11 @@ class SweepConfig(_Model):
     rotor_speeds_rpm: list[RotorSpeed] = Field(
         default=["spindle"],
         min_length=1,
-        description="amb only: fixed rotor speeds [rpm], or 'spindle' (rotor speed = spindle speed)",
+        description="amb only: fixed rotor speeds [rpm], or 'spindle' (rotor = spindle speed)",
     )
-    depth_max_mm: float = Field(default=10.0, gt=0, description="sdm: critical-depth search range [mm]")
+    depth_max_mm: float = Field(
+        default=10.0, gt=0, description="sdm: critical-depth search range [mm]"
+    )
     sdm_steps: int = Field(default=40, ge=4, description="sdm: steps per tooth period [-]")
 
 
@@ -262,7 +280,9 @@ class Config(_Model):
         if dup:
             raise ValueError(f"controllers: duplicate name {dup[0]!r}")
         if not amb and self.sweep.rotor_speeds_rpm != ["spindle"]:
-            raise ValueError("sweep.rotor_speeds_rpm: only an amb_spindle structure has a rotor speed")
+            raise ValueError(
+                "sweep.rotor_speeds_rpm: only an amb_spindle structure has a rotor speed"
+            )
         return self
 
 
@@ -316,10 +336,9 @@ def _field_loc(loc: tuple[Any, ...], data: Any) -> tuple[Any, ...]:
     out: list[Any] = []
     node = data
     for part in loc:
-        if isinstance(node, dict) and part in node:
-            out.append(part)
-            node = node[part]
-        elif isinstance(node, list) and isinstance(part, int) and part < len(node):
+        if (isinstance(node, dict) and part in node) or (
+            isinstance(node, list) and isinstance(part, int) and part < len(node)
+        ):
             out.append(part)
             node = node[part]
         elif isinstance(node, dict | list) and not isinstance(part, int) and part[:1].isupper():

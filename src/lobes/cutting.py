@@ -61,9 +61,7 @@ def immersion_angles(radial_immersion: float, milling: Milling) -> tuple[float, 
     raise ValueError(f"milling must be 'down' or 'up', got {milling!r}")
 
 
-def average_directional_matrix(
-    phi_start: float, phi_exit: float, kr: float
-) -> NDArray[np.float64]:
+def average_directional_matrix(phi_start: float, phi_exit: float, kr: float) -> NDArray[np.float64]:
     """Altintas–Budak directional coefficients ``[α]``, shape (2, 2) [-].
 
     Each entry is the bracket of DESIGN.md §5 evaluated from ``phi_start`` to ``phi_exit``
@@ -95,7 +93,7 @@ def time_varying_directional_matrix(
     wrapped = np.mod(p, 2 * np.pi)
     in_cut = (wrapped >= phi_start) & (wrapped <= phi_exit)
     s, c = np.sin(2 * p), np.cos(2 * p)
-    a = np.empty(p.shape + (2, 2))
+    a = np.empty((*p.shape, 2, 2))
     a[..., 0, 0] = -(s + kr * (1 - c))
     a[..., 0, 1] = -((1 + c) + kr * s)
     a[..., 1, 0] = (1 - c) - kr * s

@@ -9,7 +9,7 @@ import json
 import math
 import os
 import tempfile
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -88,7 +88,7 @@ def read_frf_csv(path: Path, label: str | None = None) -> MeasuredFRF:
 
 
 @contextlib.contextmanager
-def atomic_write(path: Path, mode: str = "w"):  # type: ignore[no-untyped-def]
+def atomic_write(path: Path, mode: str = "w") -> Iterator[Any]:
     """Write to a temporary file beside ``path``, then rename it into place."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
@@ -169,23 +169,36 @@ _RAD_S_TO_RPM = 60 / (2 * np.pi)
 _RAD_S_TO_HZ = 1 / (2 * np.pi)
 
 BOUNDARY_COLUMNS = (
-    "controller", "rotor_speed_rpm", "spindle_speed_rpm", "b_lim_mm", "chatter_freq_hz", "lobe",
+    "controller",
+    "rotor_speed_rpm",
+    "spindle_speed_rpm",
+    "b_lim_mm",
+    "chatter_freq_hz",
+    "lobe",
 )
 LOBES_COLUMNS = (
-    "controller", "rotor_speed_rpm", "lobe", "branch", "chatter_freq_hz", "spindle_speed_rpm",
+    "controller",
+    "rotor_speed_rpm",
+    "lobe",
+    "branch",
+    "chatter_freq_hz",
+    "spindle_speed_rpm",
     "b_lim_mm",
 )
 
 
 def check_writable(out_dir: Path, where: str) -> None:
-    """Fail early, before any file is written, if ``out_dir`` cannot take files."""
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(dir=out_dir, prefix=".lobes-probe-")
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as exc:
-        raise InputError(where, f"cannot write to {out_dir}: {exc.strerror or exc}") from None
+    """Fail early, before anything is computed or created, if ``out_dir`` cannot be written.
+
+    Creates nothing: the nearest existing ancestor must be a writable folder.
+    """
+    probe = out_dir.absolute()
+    while not probe.exists():
+        probe = probe.parent
+    if not probe.is_dir():
+        raise InputError(where, f"cannot write to {out_dir}: {probe} is not a folder")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise InputError(where, f"cannot write to {out_dir}: {probe} is not writable")
 
 
 def _write_boundary(path: Path, result: Any) -> None:
@@ -193,11 +206,7 @@ def _write_boundary(path: Path, result: Any) -> None:
     for case in result.cases:
         b = case.boundary
         n = b.spindle_speed.size
-        lobe = (
-            case.kind
-            if case.kind is not None
-            else np.where(b.lobe >= 0, b.lobe.astype(str), "")
-        )
+        lobe = case.kind if case.kind is not None else np.where(b.lobe >= 0, b.lobe.astype(str), "")
         parts = (
             np.full(n, case.controller, dtype=object),
             np.full(n, case.rotor_speed_label, dtype=object),
@@ -246,7 +255,9 @@ def _save_figure(fig: Any, path: Path) -> None:
         fig.savefig(fh, format="png", dpi=130)
 
 
-def write_sweep(result: Any, out_dir: Path, wall_time: dict[str, float] | None = None) -> list[Path]:
+def write_sweep(
+    result: Any, out_dir: Path, wall_time: dict[str, float] | None = None
+) -> list[Path]:
     """Write boundary.csv, lobes.csv, lobes.png and run.json; returns the paths written.
 
     All files are staged in a hidden folder and renamed into place at the end, so a failure

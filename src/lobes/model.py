@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from lobes.config import Config, RangeConfig
+from lobes.config import Config, ModeConfig, RangeConfig
 from lobes.cutting import Cutting
 from lobes.errors import InputError
 from lobes.io import read_frf_csv
@@ -50,7 +50,7 @@ def _modal(cfg: Config) -> ModalStructure:
     modes = cfg.structure.modes
     assert modes is not None
 
-    def conv(ms: list) -> tuple[Mode, ...]:  # type: ignore[type-arg]
+    def conv(ms: list[ModeConfig]) -> tuple[Mode, ...]:
         return tuple(Mode(m.frequency_hz * HZ, m.damping_ratio, m.stiffness_n_per_m) for m in ms)
 
     return ModalStructure(conv(modes.x), conv(modes.y))

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -16,7 +16,7 @@ __all__ = ["lobes_figure"]
 _RAD_S_TO_RPM = 60 / (2 * np.pi)
 
 
-def _figure(n_panels: int, height: float = 4.5) -> tuple[Figure, list]:  # type: ignore[type-arg]
+def _figure(n_panels: int, height: float = 4.5) -> tuple[Figure, list[Any]]:
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -53,8 +53,13 @@ def lobes_figure(result: SweepResult, overlay: SweepResult | None = None) -> Fig
                         ax.plot(s, depth_mm[:, branch], color=color, lw=0.6, alpha=0.55)
             depth = b.depth_limit * 1e3
             label = case.title or result.method.upper()
-            ax.plot(rpm, np.where(np.isfinite(depth), depth, np.nan), color=color, lw=2.2,
-                    label=f"{label} boundary" if case.title else f"{label} boundary")
+            ax.plot(
+                rpm,
+                np.where(np.isfinite(depth), depth, np.nan),
+                color=color,
+                lw=2.2,
+                label=f"{label} boundary",
+            )
             finite = depth[np.isfinite(depth)]
             if finite.size:
                 top = max(top, float(np.percentile(finite, 99)))
@@ -62,10 +67,15 @@ def lobes_figure(result: SweepResult, overlay: SweepResult | None = None) -> Fig
             for j, case in enumerate(c for c in overlay.cases if c.controller == controller):
                 rpm = case.boundary.spindle_speed * _RAD_S_TO_RPM
                 depth = case.boundary.depth_limit * 1e3
-                ax.plot(rpm, np.where(np.isfinite(depth), depth, np.nan), color=f"C{j}",
-                        lw=1.6, ls="--",
-                        label=f"{case.title + ', ' if case.title else ''}"
-                        f"{overlay.method.upper()} boundary")
+                ax.plot(
+                    rpm,
+                    np.where(np.isfinite(depth), depth, np.nan),
+                    color=f"C{j}",
+                    lw=1.6,
+                    ls="--",
+                    label=f"{case.title + ', ' if case.title else ''}"
+                    f"{overlay.method.upper()} boundary",
+                )
         ax.set_xlim(lo, hi)
         ax.set_ylim(0, 1.6 * top if top > 0 else 1.0)
         ax.set_xlabel("spindle speed [rpm]")

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["MeasuredFRF", "Mode", "ModalStructure", "StateSpace"]
+__all__ = ["MeasuredFRF", "ModalStructure", "Mode", "StateSpace"]
 
 
 @dataclass(frozen=True)
@@ -31,7 +31,9 @@ class Mode:
     def receptance(self, omega: NDArray[np.float64]) -> NDArray[np.complex128]:
         """``1/(k(1 − r² + 2iζr))`` at ``omega`` [rad/s], r = ω/ωn [m/N]."""
         r = omega / self.natural_freq
-        return 1.0 / (self.stiffness * (1.0 - r**2 + 2j * self.damping_ratio * r))
+        return np.asarray(
+            1.0 / (self.stiffness * (1.0 - r**2 + 2j * self.damping_ratio * r)), dtype=complex
+        )
 
 
 @dataclass(frozen=True)

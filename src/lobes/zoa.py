@@ -64,7 +64,9 @@ class LobeSet:
         ``Ω = 2π/(N·T)`` with ``T = (ε + 2kπ)/ωc``.
         """
         k = np.arange(self.n_lobes) if lobes is None else np.asarray(lobes)
-        period = (self.phase[None] + 2 * np.pi * k[:, None, None]) / self.chatter_freq[None, :, None]
+        period = (self.phase[None] + 2 * np.pi * k[:, None, None]) / self.chatter_freq[
+            None, :, None
+        ]
         return 2 * np.pi / (self.teeth * period)
 
 

@@ -1,0 +1,280 @@
+"""The command line through typer's CliRunner: outputs, round trips and every bad input of
+issue 2, each ending in exit code 2, one line on stderr, and no output file."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import BASE_CONFIG, KR, KT, STIFFNESS, ZETA
+from typer.testing import CliRunner
+
+from lobes.cli import app
+
+runner = CliRunner()
+MODES_BLOCK = BASE_CONFIG.split("structure:\n")[1].split("\ncutting:")[0]
+
+
+def _write(tmp_path: Path, text: str, name: str = "c.yaml") -> Path:
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def _run(*args: str):  # type: ignore[no-untyped-def]
+    return runner.invoke(app, list(args))
+
+
+def test_sweep_writes_contract_files(tmp_path: Path) -> None:
+    cfg = _write(tmp_path, BASE_CONFIG)
+    out = tmp_path / "res"
+    r = _run("sweep", str(cfg), "--out", str(out))
+    assert r.exit_code == 0, r.output
+    assert {p.name for p in out.iterdir()} == {"boundary.csv", "lobes.csv", "lobes.png", "run.json"}
+    with (out / "boundary.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert list(rows[0]) == [
+        "controller",
+        "rotor_speed_rpm",
+        "spindle_speed_rpm",
+        "b_lim_mm",
+        "chatter_freq_hz",
+        "lobe",
+    ]
+    assert len(rows) == 400
+    depth = np.array([float(r["b_lim_mm"]) for r in rows])
+    # The 1-DOF closed form, 8kζ(1+ζ)/(N Kt Kr) (DESIGN.md §5), on this coarse grid to 1%.
+    expected_mm = 8 * STIFFNESS * ZETA * (1 + ZETA) / (2 * KT * KR) * 1e3
+    assert depth.min() == pytest.approx(expected_mm, rel=1e-2)
+    assert f"absolute limit {depth.min():.4g} mm" in r.stdout
+    with (out / "lobes.csv").open() as fh:
+        header = next(csv.reader(fh))
+    assert header == [
+        "controller",
+        "rotor_speed_rpm",
+        "lobe",
+        "branch",
+        "chatter_freq_hz",
+        "spindle_speed_rpm",
+        "b_lim_mm",
+    ]
+    run = json.loads((out / "run.json").read_text())
+    assert run["version"]
+    assert run["config"]["cutting"]["teeth"] == 2
+    assert "wall_time_s" in run
+    assert (out / "lobes.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]
+
+
+def test_csv_round_trip_matches_api(tmp_path: Path) -> None:
+    from lobes import load_config, run_sweep
+    from lobes.model import build_model
+
+    cfg_path = _write(tmp_path, BASE_CONFIG)
+    out = tmp_path / "res"
+    assert _run("sweep", str(cfg_path), "--out", str(out), "--quiet").exit_code == 0
+    cfg, base = load_config(cfg_path)
+    result = run_sweep(build_model(cfg, base))
+    b = result.cases[0].boundary
+    data = np.genfromtxt(out / "boundary.csv", delimiter=",", skip_header=1)
+    assert np.allclose(data[:, 2], b.spindle_speed * 60 / (2 * np.pi), rtol=1e-9)
+    assert np.allclose(data[:, 3], b.depth_limit * 1e3, rtol=1e-9)
+    assert np.allclose(data[:, 4], b.chatter_freq / (2 * np.pi), rtol=1e-9)
+    assert np.array_equal(data[:, 5].astype(int), b.lobe)
+
+
+def test_output_dir_from_config_is_relative_to_cwd(tmp_path: Path, monkeypatch) -> None:
+    cfg = _write(tmp_path, BASE_CONFIG.replace("dir: out", "dir: here/there"))
+    monkeypatch.chdir(tmp_path)
+    assert _run("sweep", str(cfg), "-q").exit_code == 0
+    assert (tmp_path / "here/there/boundary.csv").exists()
+
+
+def test_check_reports_valid(tmp_path: Path) -> None:
+    r = _run("check", str(_write(tmp_path, BASE_CONFIG)))
+    assert r.exit_code == 0
+    assert "config is valid" in r.stdout
+
+
+FRF_HEADER = "frequency_hz,xx_re,xx_im,yy_re,yy_im\n"
+FRF_OK = (
+    FRF_HEADER
+    + "500,1e-7,-1e-8,1e-7,-1e-8\n900,1e-7,-2e-7,1e-7,-2e-7\n1500,-1e-8,-1e-8,-1e-8,-1e-8\n"
+)
+
+
+def _frf_config(name: str = "tap.csv") -> str:
+    return BASE_CONFIG.replace(
+        MODES_BLOCK,
+        f"  frf_file: {name}",
+    ).replace("  chatter_freq_hz: {min: 600, max: 1600, points: 4000}\n", "")
+
+
+BAD_CONFIGS = {
+    "yaml syntax": (BASE_CONFIG.replace("teeth: 2", "teeth: [2"), "c.yaml:"),
+    "unknown key": (BASE_CONFIG.replace("teeth: 2", "teeth: 2\n  flutes: 3"), "cutting.flutes"),
+    "wrong type": (BASE_CONFIG.replace("teeth: 2", "teeth: two"), "cutting.teeth"),
+    "no structure": (
+        BASE_CONFIG.replace(
+            MODES_BLOCK,
+            "  {}",
+        ),
+        "structure",
+    ),
+    "two structures": (
+        BASE_CONFIG.replace("structure:\n", "structure:\n  frf_file: a.csv\n"),
+        "structure",
+    ),
+    "teeth < 1": (BASE_CONFIG.replace("teeth: 2", "teeth: 0"), "cutting.teeth"),
+    "immersion 0": (
+        BASE_CONFIG.replace("radial_immersion: 1.0", "radial_immersion: 0"),
+        "cutting.radial_immersion",
+    ),
+    "immersion > 1": (
+        BASE_CONFIG.replace("radial_immersion: 1.0", "radial_immersion: 1.2"),
+        "cutting.radial_immersion",
+    ),
+    "frequency <= 0": (
+        BASE_CONFIG.replace("frequency_hz: 922", "frequency_hz: -922"),
+        "structure.modes.x[0].frequency_hz",
+    ),
+    "stiffness <= 0": (
+        BASE_CONFIG.replace("stiffness_n_per_m: 1.34005e6", "stiffness_n_per_m: 0"),
+        "structure.modes.x[0].stiffness_n_per_m",
+    ),
+    "damping >= 1": (
+        BASE_CONFIG.replace("damping_ratio: 0.011", "damping_ratio: 1.0"),
+        "structure.modes.x[0].damping_ratio",
+    ),
+    "damping <= 0": (
+        BASE_CONFIG.replace("damping_ratio: 0.011", "damping_ratio: 0"),
+        "structure.modes.x[0].damping_ratio",
+    ),
+    "min >= max": (BASE_CONFIG.replace("min: 5000", "min: 25000"), "sweep.spindle_speed_rpm"),
+    "points < 2": (
+        BASE_CONFIG.replace("points: 400", "points: 1"),
+        "sweep.spindle_speed_rpm.points",
+    ),
+    "lobes < 1": (BASE_CONFIG.replace("lobes: 12", "lobes: 0"), "sweep.lobes"),
+    "not a mapping": ("- 1\n- 2\n", "c.yaml"),
+    "controllers on modes": (
+        BASE_CONFIG + "controllers: [{name: a, decentralized: {kp_a_per_m: 1, kd_as_per_m: 1}}]\n",
+        "controllers",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_CONFIGS))
+def test_bad_config_is_one_line_exit_2(tmp_path: Path, case: str) -> None:
+    text, where = BAD_CONFIGS[case]
+    cfg = _write(tmp_path, text)
+    out = tmp_path / "res"
+    r = _run("sweep", str(cfg), "--out", str(out))
+    assert r.exit_code == 2, r.output
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1
+    assert lines[0].startswith("error: ")
+    assert where in lines[0]
+    assert "Traceback" not in r.output
+    assert not out.exists()
+
+
+def test_missing_config(tmp_path: Path) -> None:
+    r = _run("sweep", str(tmp_path / "nope.yaml"))
+    assert r.exit_code == 2
+    assert r.stderr.strip() == f"error: {tmp_path / 'nope.yaml'}: config file not found"
+
+
+def test_error_names_the_yaml_line(tmp_path: Path) -> None:
+    r = _run(
+        "check",
+        str(
+            _write(tmp_path, BASE_CONFIG.replace("radial_immersion: 1.0", "radial_immersion: 1.5"))
+        ),
+    )
+    line = BASE_CONFIG.splitlines().index("  radial_immersion: 1.0") + 1
+    assert f"c.yaml:{line}: cutting.radial_immersion" in r.stderr
+
+
+def test_numbers_in_every_yaml_spelling(tmp_path: Path) -> None:
+    text = BASE_CONFIG.replace("kt_n_per_mm2: 600", "kt_n_per_mm2: 6e2").replace(
+        "stiffness_n_per_m: 1.34005e6", "stiffness_n_per_m: 1340050"
+    )
+    assert _run("check", str(_write(tmp_path, text))).exit_code == 0
+
+
+BAD_FRFS = {
+    "missing file": (None, "tap.csv", "not found"),
+    "missing column": ("frequency_hz,xx_re,xx_im,yy_re\n500,1,1,1\n", "tap.csv:1", "yy_im"),
+    "non-numeric": (FRF_HEADER + "500,1e-7,abc,1e-7,1e-8\n900,1,1,1,1\n", "tap.csv:2", "xx_im"),
+    "nan": (FRF_HEADER + "500,1e-7,1e-8,1e-7,1e-8\n900,nan,1,1,1\n", "tap.csv:3", "xx_re"),
+    "non-increasing": (FRF_HEADER + "500,1,1,1,1\n500,1,1,1,1\n", "tap.csv:3", "increasing"),
+    "partial cross": ("frequency_hz,xx_re,xx_im,yy_re,yy_im,xy_re\n", "tap.csv:1", "xy_im"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_FRFS))
+def test_bad_frf_file(tmp_path: Path, case: str) -> None:
+    content, where, what = BAD_FRFS[case]
+    if content is not None:
+        (tmp_path / "tap.csv").write_text(content)
+    out = tmp_path / "res"
+    r = _run("sweep", str(_write(tmp_path, _frf_config())), "--out", str(out))
+    assert r.exit_code == 2, r.output
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert f"error: {where}" in r.stderr
+    assert what in r.stderr
+    assert not out.exists()
+
+
+def test_frf_file_relative_to_config_and_range_checked(tmp_path: Path, monkeypatch) -> None:
+    sub = tmp_path / "cfgs"
+    sub.mkdir()
+    (sub / "tap.csv").write_text(FRF_OK)
+    cfg = _write(sub, _frf_config())
+    monkeypatch.chdir(tmp_path)
+    assert _run("sweep", str(cfg), "--out", "o", "-q").exit_code == 0
+    outside = _write(
+        sub,
+        _frf_config().replace(
+            "  lobes: 12", "  chatter_freq_hz: {min: 100, max: 1000, points: 100}\n  lobes: 12"
+        ),
+        "outside.yaml",
+    )
+    r = _run("sweep", str(outside), "--out", "o2")
+    assert r.exit_code == 2
+    assert "sweep.chatter_freq_hz" in r.stderr
+    assert "measured range" in r.stderr
+    assert not (tmp_path / "o2").exists()
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root can write anywhere")
+def test_unwritable_output_dir(tmp_path: Path) -> None:
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o500)
+    r = _run("sweep", str(_write(tmp_path, BASE_CONFIG)), "--out", str(locked / "x"))
+    assert r.exit_code == 2
+    assert "--out" in r.stderr
+
+
+def test_output_path_that_is_a_file(tmp_path: Path) -> None:
+    # Works as root too: a regular file where the folder should be.
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    r = _run("sweep", str(_write(tmp_path, BASE_CONFIG)), "--out", str(blocker / "x"))
+    assert r.exit_code == 2
+    assert r.stderr.startswith("error: --out: cannot write")
+
+
+def test_import_stays_light() -> None:
+    import subprocess
+    import sys
+
+    code = "import sys, lobes; print('typer' in sys.modules, 'matplotlib' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["False", "False"]
