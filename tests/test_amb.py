@@ -8,7 +8,7 @@ import pytest
 from scipy.optimize import linear_sum_assignment
 
 import lobes.amb
-from lobes.amb import AmbSpindle, iso_zone, kw_correction_frf
+from lobes.amb import AmbSpindle, AmbStructure, iso_zone, kw_correction_frf
 from lobes.bearings import Bearings
 from lobes.controllers import DecentralizedPID, ModalDecoupling
 from lobes.errors import InputError
@@ -281,6 +281,16 @@ def test_frf_chunking_does_not_change_result(monkeypatch):
     monkeypatch.setattr(lobes.amb, "CHUNK", 10)  # splits frequencies and speeds
     np.testing.assert_array_equal(sp.tool_frf(MODAL, w, speeds), full)
     assert full.shape == (5, 37, 2, 2)
+
+
+def test_structure_adapter_has_one_case_per_rotor_speed():
+    sp = AmbSpindle.collocated(ROTOR, SYMMETRIC, 0.30, TWO_PI * 3000)
+    speeds = (0.0, TWO_PI * 6000 / 60)
+    st = AmbStructure(sp, PID, speeds)
+    w = TWO_PI * np.linspace(50, 1000, 20)
+    assert st.cases == ("0 rpm", "6000 rpm")
+    np.testing.assert_array_equal(st.frf(w), sp.tool_frf(PID, w, np.array(speeds)))
+    assert rel_err(st.state_space(1).frf(w), st.frf(w)[1]) < 1e-9
 
 
 def test_kw_form_is_bearing_b_receptance_scaled_in_x():

@@ -29,6 +29,7 @@ from lobes.structures import StateSpace
 __all__ = [
     "ISO_14839_LIMITS",
     "AmbSpindle",
+    "AmbStructure",
     "Campbell",
     "ClosedLoopModes",
     "iso_zone",
@@ -536,6 +537,34 @@ class AmbSpindle:
             f"closed loop unstable at {_rpm(float(speed[k_speed])):g} rpm: mode at "
             f"{f_hz:.1f} Hz has damping ratio {zeta[k_speed, k_mode]:.3g}",
         )
+
+
+@dataclass(frozen=True)
+class AmbStructure:
+    """An AMB spindle under one controller at fixed rotor speeds, seen as a structure
+    (``lobes.structures`` interface: ``frf(omega)`` → (n_case, n_freq, 2, 2) [m/N]).
+
+    spindle : AmbSpindle
+    controller : Controller
+    rotor_speeds : tuple of float   one case per rotor speed [rad/s]
+    """
+
+    spindle: AmbSpindle
+    controller: Controller
+    rotor_speeds: tuple[float, ...]
+
+    @property
+    def cases(self) -> tuple[str, ...]:
+        """Case labels, ``"<rpm> rpm"``."""
+        return tuple(f"{_rpm(w):g} rpm" for w in self.rotor_speeds)
+
+    def frf(self, omega: ArrayLike) -> NDArray[np.complex128]:
+        """Tool FRF (milling frame), shape (n_case, n_freq, 2, 2) [m/N]; omega [rad/s]."""
+        return self.spindle.tool_frf(self.controller, omega, np.asarray(self.rotor_speeds))
+
+    def state_space(self, case: int = 0, pade_order: int = 6) -> StateSpace:
+        """Closed-loop state space of case ``case`` (see :meth:`AmbSpindle.state_space`)."""
+        return self.spindle.state_space(self.controller, self.rotor_speeds[case], pade_order)
 
 
 def kw_correction_frf(
