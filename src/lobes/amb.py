@@ -42,8 +42,10 @@ CHUNK = 100_000
 ISO_14839_LIMITS = (3.0, 4.0, 5.0)
 """Peak output sensitivity bounds of zones A/B, B/C, C/D (ISO 14839-3; 9.5, 12, 14 dB)."""
 
-# A root counts as oscillatory when its damped frequency exceeds this fraction of |λ|.
-_OSCILLATORY = 1e-8
+# A root counts as a mode when its damping ratio is below 0.99 (Im λ > 0.141 |λ|): the
+# amplifier and sensor poles, which gyroscopic coupling turns slightly complex
+# (ζ ≈ 0.99999 at a few Hz of damped frequency), are not whirl modes.
+_OSCILLATORY = float(np.sqrt(1.0 - 0.99**2))
 # Closed-loop roots with damping ratio below this are reported unstable (marginal included:
 # an undamped mode makes the tool FRF infinite, so lobes are meaningless).
 _STABILITY_MARGIN = 1e-9
@@ -55,7 +57,8 @@ def _rpm(w: float) -> float:
 
 @dataclass(frozen=True)
 class ClosedLoopModes:
-    """Oscillatory closed-loop modes at one rotor speed, sorted by natural frequency.
+    """Closed-loop modes (roots with Im λ > 0, ζ < 0.99) at one rotor speed, sorted by
+    natural frequency.
 
     rotor_speed : float                 [rad/s]
     eigenvalue : ndarray (n_mode,)      complex roots with Im λ > 0 [rad/s]
@@ -489,10 +492,10 @@ class AmbSpindle:
     ) -> ClosedLoopModes:
         """Oscillatory closed-loop modes at ``rotor_speed`` [rad/s].
 
-        Non-oscillatory roots (filter, amplifier, integrator, Padé or over-damped) are
-        left out; :meth:`check_stable` checks every root. Repeated roots (at ``Ω = 0``, or
-        isotropic translation under modal decoupling) are split into one forward and one
-        backward circular whirl.
+        Roots with damping ratio ≥ 0.99 (filter, amplifier, sensor, integrator, Padé or
+        over-damped) are left out; :meth:`check_stable` checks every root. Repeated roots
+        (at ``Ω = 0``, or isotropic translation under modal decoupling) are split into one
+        forward and one backward circular whirl.
         """
         speed, lam, vec = self._eig(controller, rotor_speed, pade_order)
         return self._modes(lam[0], vec[0], float(speed[0]))
