@@ -15,7 +15,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import eigh, matrix_balance
@@ -128,6 +127,8 @@ def _pade_realization(
     """
     if order < 1:
         raise ValueError(f"Padé order must be at least 1, got {order}")
+    import control  # python-control imports matplotlib: keep `import lobes` light
+
     num, den = control.pade(1.0, order)
     sys = control.tf2ss(num, den)
     a, b, c, d = (np.asarray(x, dtype=float) for x in (sys.A, sys.B, sys.C, sys.D))

@@ -70,8 +70,13 @@ def sweep(config: ConfigArg, out: OutOpt = None, quiet: QuietOpt = False) -> Non
     for w in model.warnings:
         typer.echo(f"warning: {w}", err=True)
     result = run_sweep(model, progress=_progress(quiet))
-    t1 = time.perf_counter()
-    write_sweep(result, out_dir, {"load_and_solve": t1 - t0, "write": time.perf_counter() - t1})
+    cap = cfg.output.lobes_depth_max_mm
+    write_sweep(
+        result,
+        out_dir,
+        {"load_and_solve": time.perf_counter() - t0},
+        None if cap is None else cap * 1e-3,
+    )
     for line in result.summary():
         typer.echo(line)
     typer.echo(f"wrote {out_dir}/boundary.csv, lobes.png, run.json")

@@ -58,7 +58,7 @@ class RotorConfig(_Model):
         description="transverse moment of inertia about the centre of mass J [kg m²]",
     )
     polar_inertia_kgm2: float = Field(
-        ge=0, description="polar moment of inertia about the spin axis Jz [kg m²]"
+        gt=0, description="polar moment of inertia about the spin axis Jz [kg m²]"
     )
 
 
@@ -248,6 +248,12 @@ class SweepConfig(_Model):
         min_length=1,
         description="amb only: fixed rotor speeds [rpm], or 'spindle' (rotor = spindle speed)",
     )
+    speed_consistent_nodes: int = Field(
+        default=41,
+        ge=2,
+        description="amb with 'spindle': rotor speeds across the spindle range at which the "
+        "FRF is computed; the boundary is interpolated between them [-]",
+    )
     depth_max_mm: float = Field(
         default=10.0, gt=0, description="sdm: critical-depth search range [mm]"
     )
@@ -256,6 +262,12 @@ class SweepConfig(_Model):
 
 class OutputConfig(_Model):
     dir: str = Field(default="out", description="output folder, relative to the working directory")
+    lobes_depth_max_mm: float | None = Field(
+        default=None,
+        gt=0,
+        description="deepest lobe point written to lobes.csv [mm]; default 3× the highest "
+        "boundary value",
+    )
 
 
 class Config(_Model):

@@ -220,7 +220,20 @@ def _write_boundary(path: Path, result: Any) -> None:
     write_table(path, BOUNDARY_COLUMNS, [np.concatenate(c) for c in cols])
 
 
-def _write_lobes(path: Path, result: Any) -> None:
+def lobes_ceiling(result: Any, depth_max: float | None = None) -> float:
+    """Deepest lobe point worth writing [m]: ``depth_max``, or 3× the highest finite
+    boundary value of the sweep (lobe ends run off to infinity near resonances)."""
+    if depth_max is not None:
+        return depth_max
+    tops = [
+        float(np.max(c.boundary.depth_limit[np.isfinite(c.boundary.depth_limit)]))
+        for c in result.cases
+        if np.isfinite(c.boundary.depth_limit).any()
+    ]
+    return 3 * max(tops) if tops else np.inf
+
+
+def _write_lobes(path: Path, result: Any, ceiling: float) -> None:
     cols: list[list[Any]] = [[] for _ in LOBES_COLUMNS]
     for case in result.cases:
         lobes = case.lobes
@@ -229,8 +242,8 @@ def _write_lobes(path: Path, result: Any) -> None:
         grid = case.boundary.spindle_speed
         speed = lobes.spindle_speed()  # (n_lobe, n_freq, 2)
         depth = np.broadcast_to(lobes.depth_limit, speed.shape)
-        # Only points inside the swept speed range: the rest are off the chart.
-        keep = np.isfinite(depth) & (speed >= grid[0]) & (speed <= grid[-1])
+        # Only points on the chart: inside the swept speeds and below the ceiling.
+        keep = np.isfinite(depth) & (depth <= ceiling) & (speed >= grid[0]) & (speed <= grid[-1])
         k, i, br = np.nonzero(keep)
         n = k.size
         parts = (
@@ -256,12 +269,16 @@ def _save_figure(fig: Any, path: Path) -> None:
 
 
 def write_sweep(
-    result: Any, out_dir: Path, wall_time: dict[str, float] | None = None
+    result: Any,
+    out_dir: Path,
+    wall_time: dict[str, float] | None = None,
+    lobes_depth_max: float | None = None,
 ) -> list[Path]:
     """Write boundary.csv, lobes.csv, lobes.png and run.json; returns the paths written.
 
-    All files are staged in a hidden folder and renamed into place at the end, so a failure
-    leaves the previous outputs untouched.
+    ``lobes_depth_max`` [m] caps the depth of the points in lobes.csv (default: 3× the
+    highest boundary value). All files are staged in a hidden folder and renamed into
+    place at the end, so a failure leaves the previous outputs untouched.
     """
     from lobes import __version__
     from lobes.plot import lobes_figure
@@ -272,10 +289,11 @@ def write_sweep(
     try:
         _write_boundary(stage / "boundary.csv", result)
         if result.method == "zoa":
-            _write_lobes(stage / "lobes.csv", result)
+            _write_lobes(stage / "lobes.csv", result, lobes_ceiling(result, lobes_depth_max))
         else:
             names.remove("lobes.csv")
-        _save_figure(lobes_figure(result), stage / "lobes.png")
+        ceiling = lobes_ceiling(result, lobes_depth_max)
+        _save_figure(lobes_figure(result, ceiling=ceiling), stage / "lobes.png")
         write_json(
             stage / "run.json",
             {

@@ -8,6 +8,7 @@ Branches are the two roots of the closed-form quadratic, never sorted or tracked
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,7 +16,14 @@ from numpy.typing import NDArray
 
 from lobes.cutting import Cutting
 
-__all__ = ["Boundary", "LobeSet", "eig2x2", "lobe_boundary", "zoa_lobes"]
+__all__ = [
+    "Boundary",
+    "LobeSet",
+    "eig2x2",
+    "lobe_boundary",
+    "speed_consistent_boundary",
+    "zoa_lobes",
+]
 
 # Bound each chunk of the (lobe × frequency × branch) work to about this many points.
 _CHUNK_POINTS = 2_000_000
@@ -96,8 +104,17 @@ def zoa_lobes(
 
     frf : shape (n_freq, 2, 2) [m/N], the tool FRF in the milling frame at ``chatter_freq``
     chatter_freq : shape (n_freq,) [rad/s], positive and increasing
+
+    The two roots are labelled by continuity between neighbouring frequencies (each step
+    keeps the pairing with the smaller jump), so a branch is one smooth curve even where the
+    closed form's larger and smaller roots trade places; nothing is sorted.
     """
     lam = eig2x2(cutting.alpha @ frf)
+    if lam.shape[0] > 1:
+        same = np.abs(lam[1:] - lam[:-1]).sum(axis=1)
+        cross = np.abs(lam[1:] - lam[:-1, ::-1]).sum(axis=1)
+        flipped = np.concatenate([[0], np.cumsum(cross < same)]) % 2 == 1
+        lam[flipped] = lam[flipped, ::-1]
     with np.errstate(divide="ignore", invalid="ignore"):
         big_lambda = -1.0 / lam
         re, im = big_lambda.real, big_lambda.imag
@@ -107,21 +124,6 @@ def zoa_lobes(
     depth = np.where(valid, depth, np.nan)
     phase = np.pi - 2 * np.arctan(np.where(valid, kappa, 0.0))
     return LobeSet(chatter_freq, depth, phase, lam, cutting.teeth, n_lobes)
-
-
-def _segment_pairs(lobes: LobeSet) -> NDArray[np.int_]:
-    """Branch at point i + 1 that continues each branch at point i, shape (n_freq − 1, 2).
-
-    A local nearest match of the two roots between neighbours: it joins the same eigenvalue
-    across a change of root labels without tracking branches over the whole grid.
-    """
-    lam = lobes.eigenvalues
-    same = np.abs(lam[1:] - lam[:-1]).sum(axis=1)
-    cross = np.abs(lam[1:] - lam[:-1, ::-1]).sum(axis=1)
-    swap = cross < same
-    nxt = np.tile(np.arange(2), (lam.shape[0] - 1, 1))
-    nxt[swap] = [1, 0]
-    return nxt
 
 
 def lobe_boundary(lobes: LobeSet, spindle_speed: NDArray[np.float64]) -> Boundary:
@@ -135,77 +137,80 @@ def lobe_boundary(lobes: LobeSet, spindle_speed: NDArray[np.float64]) -> Boundar
     grid = np.asarray(spindle_speed, dtype=float)
     if np.any(np.diff(grid) <= 0):
         raise ValueError("spindle_speed must be strictly increasing")
-    n_speed, n_freq = grid.size, lobes.chatter_freq.size
-    best = np.full(n_speed, np.inf)
-    best_freq = np.full(n_speed, np.nan)
-    best_lobe = np.full(n_speed, -1, dtype=int)
-    if n_freq < 2:
+    best = np.full(grid.size, np.inf)
+    best_freq = np.full(grid.size, np.nan)
+    best_lobe = np.full(grid.size, -1, dtype=int)
+    b, w, ph = lobes.depth_limit, lobes.chatter_freq, lobes.phase
+    if w.size < 2 or grid.size == 0:
         return Boundary(grid, best, best_freq, best_lobe)
 
-    nxt = _segment_pairs(lobes)
-    rows = np.arange(n_freq - 1)[:, None]
-    b0 = lobes.depth_limit[:-1]
-    b1 = lobes.depth_limit[1:][rows, nxt]
-    w0 = np.broadcast_to(lobes.chatter_freq[:-1, None], b0.shape)
-    w1 = np.broadcast_to(lobes.chatter_freq[1:, None], b0.shape)
-    ok = np.isfinite(b0) & np.isfinite(b1)
+    # Segments between neighbouring points of the same branch, both ends with a limit.
+    ok = np.isfinite(b[:-1]) & np.isfinite(b[1:])
+    i, br = np.nonzero(ok)
+    seg = _Segments(w[i], w[i + 1], ph[i, br], ph[i + 1, br], 1 / b[i, br], 1 / b[i + 1, br])
+    if i.size == 0:
+        return Boundary(grid, best, best_freq, best_lobe)
 
-    per_lobe = 2 * (n_freq - 1)
-    chunk = max(1, _CHUNK_POINTS // per_lobe)
-    for start in range(0, lobes.n_lobes, chunk):
-        k = np.arange(start, min(start + chunk, lobes.n_lobes))
-        speeds = lobes.spindle_speed(k)  # (n_k, n_freq, 2)
-        s0 = speeds[:, :-1]
-        s1 = speeds[:, 1:][:, rows, nxt]
-        _scatter_min(grid, s0, s1, b0, b1, w0, w1, ok, k, best, best_freq, best_lobe)
+    # Lobe k lies within [ωmin/(N(k+1)), ωmax/(N k)] since 0 < ε < 2π: skip the others.
+    k_all = np.arange(lobes.n_lobes)
+    n = lobes.teeth
+    lo_bound = w[0] / (n * (k_all + 1))
+    with np.errstate(divide="ignore"):
+        hi_bound = np.where(k_all > 0, w[-1] / (n * np.maximum(k_all, 1)), np.inf)
+    k_use = k_all[(hi_bound >= grid[0]) & (lo_bound <= grid[-1])]
+    chunk = max(1, _CHUNK_POINTS // i.size)
+    for start in range(0, k_use.size, chunk):
+        _scatter_min(grid, seg, k_use[start : start + chunk], n, best, best_freq, best_lobe)
     return Boundary(grid, best, best_freq, best_lobe)
+
+
+@dataclass(frozen=True)
+class _Segments:
+    """Lobe-independent ends of every valid segment, shape (n_seg,) each."""
+
+    w0: NDArray[np.float64]
+    w1: NDArray[np.float64]
+    ph0: NDArray[np.float64]
+    ph1: NDArray[np.float64]
+    inv0: NDArray[np.float64]
+    inv1: NDArray[np.float64]
 
 
 def _scatter_min(
     grid: NDArray[np.float64],
-    s0: NDArray[np.float64],
-    s1: NDArray[np.float64],
-    b0: NDArray[np.float64],
-    b1: NDArray[np.float64],
-    w0: NDArray[np.float64],
-    w1: NDArray[np.float64],
-    ok: NDArray[np.bool_],
+    seg: _Segments,
     k: NDArray[np.int_],
+    teeth: int,
     best: NDArray[np.float64],
     best_freq: NDArray[np.float64],
     best_lobe: NDArray[np.int_],
 ) -> None:
-    """Interpolate every segment at the grid speeds it spans; keep the running minimum."""
-    shape = s0.shape
-    mask = np.broadcast_to(ok, shape)
-    lo_speed = np.minimum(s0, s1)[mask]
-    hi_speed = np.maximum(s0, s1)[mask]
-    first = np.searchsorted(grid, lo_speed, side="left")
-    stop = np.searchsorted(grid, hi_speed, side="right")
-    count = stop - first
-    has = count > 0
-    if not np.any(has):
+    """Interpolate every segment of lobes ``k`` at the grid speeds it spans; keep the
+    running minimum in ``best``, ``best_freq``, ``best_lobe`` (updated in place)."""
+    two_pi_k = 2 * np.pi * k[:, None]
+    s0 = 2 * np.pi * seg.w0 / (teeth * (seg.ph0 + two_pi_k))  # (n_k, n_seg)
+    s1 = 2 * np.pi * seg.w1 / (teeth * (seg.ph1 + two_pi_k))
+    first = np.searchsorted(grid, np.minimum(s0, s1), side="left")
+    count = np.searchsorted(grid, np.maximum(s0, s1), side="right") - first
+    kk, ss = np.nonzero(count > 0)
+    if kk.size == 0:
         return
-    seg = np.flatnonzero(has)
-    count = count[has]
+    count = count[kk, ss]
     # Expand each segment into the grid indices it spans (ragged → flat).
-    seg_of = np.repeat(seg, count)
-    offset = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
-    idx = first[seg_of] + offset
-
-    def take(a: NDArray[np.float64]) -> NDArray[np.float64]:
-        return np.broadcast_to(a, shape)[mask][seg_of]
-
-    x0, x1 = take(s0), take(s1)
+    rep = np.repeat(np.arange(kk.size), count)
+    offset = np.arange(rep.size) - np.repeat(np.cumsum(count) - count, count)
+    kk, ss = kk[rep], ss[rep]
+    idx = first[kk, ss] + offset
+    x0, x1 = s0[kk, ss], s1[kk, ss]
     span = x1 - x0
     with np.errstate(divide="ignore", invalid="ignore"):
         t = np.where(span != 0, (grid[idx] - x0) / span, 0.5)
     # 1/b = (N·Kt/2π)·Re λ is smooth where b itself runs off to infinity near a resonance,
-    # so interpolate the reciprocal: 10× smaller error on the steep side of a lobe.
-    inv0, inv1 = 1 / take(b0), 1 / take(b1)
-    depth = 1 / (inv0 + t * (inv1 - inv0))
-    freq = take(w0) + t * (take(w1) - take(w0))
-    lobe = np.broadcast_to(k[:, None, None], shape)[mask][seg_of]
+    # so interpolate the reciprocal: far smaller error on the steep side of a lobe.
+    inv = seg.inv0[ss] + t * (seg.inv1[ss] - seg.inv0[ss])
+    depth = 1 / inv
+    freq = seg.w0[ss] + t * (seg.w1[ss] - seg.w0[ss])
+    lobe = k[kk]
 
     # Per grid index, the smallest depth: sort by (index, depth), keep the first of each.
     order = np.lexsort((depth, idx))
@@ -218,3 +223,47 @@ def _scatter_min(
     best[idx] = depth[better]
     best_freq[idx] = freq[better]
     best_lobe[idx] = lobe[better]
+
+
+def speed_consistent_boundary(
+    frf_at: Callable[[float], NDArray[np.complex128]],
+    nodes: NDArray[np.float64],
+    chatter_freq: NDArray[np.float64],
+    cutting: Cutting,
+    n_lobes: int,
+    spindle_speed: NDArray[np.float64],
+) -> Boundary:
+    """Boundary where the structure's rotor speed equals the spindle speed (DESIGN.md §5).
+
+    frf_at(Ω) gives the tool FRF, shape (n_freq, 2, 2) [m/N], at rotor speed Ω [rad/s];
+    nodes : shape (n_node,), increasing rotor speeds [rad/s] spanning ``spindle_speed``.
+    At each node the fixed-speed boundary is found on the grid speeds next to it; between
+    two nodes the limit is interpolated linearly in ``1/b`` against rotor speed, and the
+    chatter frequency and lobe are those of the nearer node.
+    """
+    grid = np.asarray(spindle_speed, dtype=float)
+    nodes = np.asarray(nodes, dtype=float)
+    if nodes[0] > grid[0] or nodes[-1] < grid[-1] or np.any(np.diff(nodes) <= 0):
+        raise ValueError("nodes must increase and span the spindle-speed grid")
+    # Node j serves the grid speeds between its neighbours.
+    slot = np.clip(np.searchsorted(nodes, grid, side="right") - 1, 0, nodes.size - 2)
+    inv = np.zeros((2, grid.size))
+    freq = np.full((2, grid.size), np.nan)
+    lobe = np.full((2, grid.size), -1, dtype=int)
+    for j, omega in enumerate(nodes):
+        use = (slot == j) | (slot == j - 1)
+        if not use.any():
+            continue
+        lobes = zoa_lobes(frf_at(float(omega)), chatter_freq, cutting, n_lobes)
+        b = lobe_boundary(lobes, grid[use])
+        for side, own in ((0, slot[use] == j), (1, slot[use] == j - 1)):
+            at = np.flatnonzero(use)[own]
+            inv[side, at] = 1 / b.depth_limit[own]
+            freq[side, at], lobe[side, at] = b.chatter_freq[own], b.lobe[own]
+    t = (grid - nodes[slot]) / (nodes[slot + 1] - nodes[slot])
+    inv_b = (1 - t) * inv[0] + t * inv[1]
+    with np.errstate(divide="ignore"):
+        depth = np.where(inv_b > 0, 1 / inv_b, np.inf)
+    near = (t > 0.5).astype(int)
+    cols = np.arange(grid.size)
+    return Boundary(grid, depth, freq[near, cols], lobe[near, cols])
