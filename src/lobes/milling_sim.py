@@ -188,7 +188,7 @@ def simulate_milling(
     verdict: Verdict = "chatter" if ratio > growth_threshold and not settled else "stable"
     freq = _chatter_freq(disp[n_steps // 2 :], m, dt) if verdict == "chatter" else np.nan
     return MillingSimulation(
-        time=dt * np.arange(n_steps + 1),
+        time=np.arange(n_steps + 1, dtype=float) * dt,
         displacement=disp,
         force=force,
         tooth_pass_index=passes,
