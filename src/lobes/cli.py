@@ -9,6 +9,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
+import numpy as np
 import typer
 
 from lobes.config import load_config
@@ -85,18 +86,87 @@ def sweep(config: ConfigArg, out: OutOpt = None, quiet: QuietOpt = False) -> Non
 @app.command()
 @_input_errors
 def check(config: ConfigArg) -> None:
-    """Validate the config and report what the sweep would use."""
+    """Validate the config; for an AMB spindle report the closed-loop modes and the
+    sensitivity peaks (ISO 14839-3 zones) per controller and rotor speed."""
+    from lobes.amb import AmbSpindle
+    from lobes.reports import check_report
+
     cfg, base = load_config(config)
     model = build_model(cfg, base)
     for w in model.warnings:
         typer.echo(f"warning: {w}", err=True)
-    hz = model.chatter_freq / (2 * 3.141592653589793)
+    hz = model.chatter_freq / (2 * np.pi)
     typer.echo(f"{cfg.name}: config is valid")
     typer.echo(
         f"chatter frequencies {hz[0]:.6g}–{hz[-1]:.6g} Hz ({hz.size} points); "
         f"spindle speeds {cfg.sweep.spindle_speed_rpm.min:g}–{cfg.sweep.spindle_speed_rpm.max:g}"
         f" rpm ({cfg.sweep.spindle_speed_rpm.points} points)"
     )
+    if not isinstance(model.structure, AmbSpindle):
+        return
+    used = model.amb_speeds() * 60 / (2 * np.pi)
+    typer.echo(
+        f"AMB loop stable for every controller at all {used.size} rotor speeds the sweep uses "
+        f"({used[0]:g}–{used[-1]:g} rpm)"
+    )
+    limits = cfg.check.sensitivity_zone_limits
+    for rep in check_report(model, limits):
+        rpm = rep.rotor_speed * 60 / (2 * np.pi)
+        typer.echo(f"\n{rep.controller} at {rpm:g} rpm")
+        typer.echo("  mode  frequency_hz  damping_ratio  whirl")
+        for k in range(rep.damped_frequency.size):
+            typer.echo(
+                f"  {k:4d}  {rep.damped_frequency[k] / (2 * np.pi):12.2f}  "
+                f"{rep.damping_ratio[k]:13.4f}  {rep.whirl[k]}"
+            )
+        peaks = ", ".join(
+            f"{axis} {p:.2f} ({z})"
+            for axis, p, z in zip(
+                ("xA", "xB", "yA", "yB"), rep.sensitivity_peak, rep.zone, strict=True
+            )
+        )
+        typer.echo(f"  sensitivity peak |S| (ISO 14839-3 zone, limits {limits}): {peaks}")
+
+
+@app.command()
+@_input_errors
+def frf(
+    config: ConfigArg,
+    rotor_speed_rpm: Annotated[
+        float | None,
+        typer.Option("--rotor-speed-rpm", help="one rotor speed instead of the config's [rpm]"),
+    ] = None,
+    out: OutOpt = None,
+) -> None:
+    """Tool-point FRF in the milling frame: frf.csv, frf.png."""
+    from lobes.io import write_frf
+    from lobes.reports import frf_data
+
+    if rotor_speed_rpm is not None and rotor_speed_rpm < 0:
+        raise InputError("--rotor-speed-rpm", f"must be non-negative, got {rotor_speed_rpm:g}")
+    cfg, base = load_config(config)
+    model = build_model(cfg, base)
+    out_dir, where = _out_dir(out, cfg.output.dir)
+    check_writable(out_dir, where)
+    data = frf_data(model, rotor_speed_rpm)
+    write_frf(data, out_dir)
+    typer.echo(f"wrote {out_dir}/frf.csv, frf.png ({len(data.cases)} case(s))")
+
+
+@app.command()
+@_input_errors
+def campbell(config: ConfigArg, out: OutOpt = None) -> None:
+    """Closed-loop whirl frequencies and damping against rotor speed: campbell.csv, .png."""
+    from lobes.io import write_campbell
+    from lobes.reports import campbell_data
+
+    cfg, base = load_config(config)
+    model = build_model(cfg, base)
+    out_dir, where = _out_dir(out, cfg.output.dir)
+    check_writable(out_dir, where)
+    data = campbell_data(model)
+    write_campbell(data, out_dir)
+    typer.echo(f"wrote {out_dir}/campbell.csv, campbell.png")
 
 
 def main() -> None:  # pragma: no cover - console entry point alias

@@ -270,6 +270,20 @@ class OutputConfig(_Model):
     )
 
 
+class CheckConfig(_Model):
+    sensitivity_zone_limits: tuple[float, float, float] = Field(
+        default=(3.0, 4.0, 5.0),
+        description="peak sensitivity |S| bounds of ISO 14839-3 zones A/B, B/C, C/D [-]",
+    )
+
+    @model_validator(mode="after")
+    def _increasing(self) -> CheckConfig:
+        a, b, c = self.sensitivity_zone_limits
+        if not 1 <= a < b < c:
+            raise ValueError("limits must increase and be at least 1")
+        return self
+
+
 class Config(_Model):
     name: str = Field(default="lobes", description="free text, used in titles")
     structure: StructureConfig
@@ -279,6 +293,7 @@ class Config(_Model):
     cutting: CuttingConfig
     sweep: SweepConfig
     output: OutputConfig = Field(default_factory=OutputConfig)
+    check: CheckConfig = Field(default_factory=CheckConfig, description="`lobes check` options")
 
     @model_validator(mode="after")
     def _controllers_match_structure(self) -> Config:

@@ -22,7 +22,9 @@ __all__ = [
     "atomic_write",
     "check_writable",
     "read_frf_csv",
+    "write_campbell",
     "write_csv",
+    "write_frf",
     "write_json",
     "write_sweep",
     "write_table",
@@ -283,33 +285,102 @@ def write_sweep(
     from lobes import __version__
     from lobes.plot import lobes_figure
 
+    ceiling = lobes_ceiling(result, lobes_depth_max)
+    run = {
+        "version": __version__,
+        "name": result.name,
+        "method": result.method,
+        "config": result.config,
+        "warnings": list(result.warnings),
+        "wall_time_s": {**result.timings, **(wall_time or {})},
+        "summary": result.summary(),
+    }
+    writers: dict[str, Any] = {"boundary.csv": lambda p: _write_boundary(p, result)}
+    if result.method == "zoa":
+        writers["lobes.csv"] = lambda p: _write_lobes(p, result, ceiling)
+    writers["lobes.png"] = lambda p: _save_figure(lobes_figure(result, ceiling=ceiling), p)
+    writers["run.json"] = lambda p: write_json(p, run)
+    return _stage_and_move(out_dir, writers)
+
+
+FRF_COLUMNS = (
+    "controller", "rotor_speed_rpm", "frequency_hz",
+    "xx_re", "xx_im", "xy_re", "xy_im", "yx_re", "yx_im", "yy_re", "yy_im",
+)  # fmt: skip
+CAMPBELL_COLUMNS = (
+    "controller", "rotor_speed_rpm", "mode", "frequency_hz", "damping_ratio", "whirl",
+)  # fmt: skip
+
+
+def _stage_and_move(out_dir: Path, writers: dict[str, Any]) -> list[Path]:
+    """Run ``writers[name](staged_path)`` for each file, then rename all into ``out_dir``."""
     out_dir.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(dir=out_dir, prefix=".lobes-"))
-    names = ["boundary.csv", "lobes.csv", "lobes.png", "run.json"]
     try:
-        _write_boundary(stage / "boundary.csv", result)
-        if result.method == "zoa":
-            _write_lobes(stage / "lobes.csv", result, lobes_ceiling(result, lobes_depth_max))
-        else:
-            names.remove("lobes.csv")
-        ceiling = lobes_ceiling(result, lobes_depth_max)
-        _save_figure(lobes_figure(result, ceiling=ceiling), stage / "lobes.png")
-        write_json(
-            stage / "run.json",
-            {
-                "version": __version__,
-                "name": result.name,
-                "method": result.method,
-                "config": result.config,
-                "warnings": list(result.warnings),
-                "wall_time_s": {**result.timings, **(wall_time or {})},
-                "summary": result.summary(),
-            },
-        )
-        for name in names:
+        for name, write in writers.items():
+            write(stage / name)
+        for name in writers:
             os.replace(stage / name, out_dir / name)
     finally:
         for leftover in stage.iterdir():
             leftover.unlink()
         stage.rmdir()
-    return [out_dir / n for n in names]
+    return [out_dir / n for n in writers]
+
+
+def write_frf(frf: Any, out_dir: Path) -> list[Path]:
+    """frf.csv and frf.png of an :class:`lobes.frf_data.FrfResult`."""
+    from lobes.plot import frf_figure
+
+    def csv_(path: Path) -> None:
+        cols: list[list[Any]] = [[] for _ in FRF_COLUMNS]
+        n = frf.frequency.size
+        for c, (controller, label) in enumerate(frf.cases):
+            g = frf.frf[c]
+            parts = [
+                np.full(n, controller, dtype=object),
+                np.full(n, label, dtype=object),
+                frf.frequency * _RAD_S_TO_HZ,
+            ]
+            for i, j in ((0, 0), (0, 1), (1, 0), (1, 1)):
+                parts += [g[:, i, j].real, g[:, i, j].imag]
+            for col, p in zip(cols, parts, strict=True):
+                col.append(p)
+        write_table(path, FRF_COLUMNS, [np.concatenate(c) for c in cols])
+
+    return _stage_and_move(
+        out_dir,
+        {"frf.csv": csv_, "frf.png": lambda p: _save_figure(frf_figure(frf), p)},
+    )
+
+
+def write_campbell(campbells: Any, out_dir: Path) -> list[Path]:
+    """campbell.csv and campbell.png of ``[(controller, lobes.amb.Campbell), ...]``."""
+    from lobes.plot import campbell_figure
+
+    def csv_(path: Path) -> None:
+        cols: list[list[Any]] = [[] for _ in CAMPBELL_COLUMNS]
+        for controller, cb in campbells:
+            n_speed, n_mode = cb.frequency.shape
+            speed = np.repeat(cb.rotor_speed * _RAD_S_TO_RPM, n_mode)
+            mode = np.tile(np.arange(n_mode), n_speed)
+            keep = np.isfinite(cb.frequency.ravel())
+            parts = [
+                np.full(int(keep.sum()), controller, dtype=object),
+                np.char.mod("%g", speed[keep]),
+                mode[keep],
+                cb.frequency.ravel()[keep] * _RAD_S_TO_HZ,
+                cb.damping_ratio.ravel()[keep],
+                cb.whirl.ravel()[keep].astype(object),
+            ]
+            for col, p in zip(cols, parts, strict=True):
+                col.append(p)
+        write_table(path, CAMPBELL_COLUMNS, [np.concatenate(c) for c in cols])
+
+    return _stage_and_move(
+        out_dir,
+        {
+            "campbell.csv": csv_,
+            "campbell.png": lambda p: _save_figure(campbell_figure(campbells), p),
+        },
+    )

@@ -6,12 +6,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from lobes.results import SweepResult
+from lobes.results import FrfResult, SweepResult
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-__all__ = ["lobes_figure"]
+    from lobes.amb import Campbell
+
+__all__ = ["campbell_figure", "frf_figure", "lobes_figure"]
 
 _RAD_S_TO_RPM = 60 / (2 * np.pi)
 
@@ -22,7 +24,7 @@ def _figure(n_panels: int, height: float = 4.5) -> tuple[Figure, list[Any]]:
     matplotlib.use("Agg", force=False)
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(9, height * n_panels), layout="constrained")
+    fig = Figure(figsize=(9, height * max(n_panels, 1)), layout="constrained")
     axes = [fig.add_subplot(n_panels, 1, i + 1) for i in range(n_panels)]
     return fig, axes
 
@@ -97,4 +99,68 @@ def lobes_figure(
         ax.set_title(result.name + (f" — {controller}" if controller else ""))
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
+    return fig
+
+
+def frf_figure(frf: FrfResult) -> Figure:
+    """Magnitude [m/N] and phase [deg] of xx, xy, yx, yy against frequency [Hz]: one colour
+    per rotor speed, one line style per controller."""
+    fig, _ = _figure(0)
+    fig.set_size_inches(13, 6.5)
+    axes = fig.subplots(2, 4, sharex=True)
+    hz = frf.frequency / (2 * np.pi)
+    controllers = list(dict.fromkeys(c for c, _ in frf.cases))
+    speeds = list(dict.fromkeys(s for _, s in frf.cases))
+    styles = ["-", "--", ":", "-."]
+    for c, (controller, speed) in enumerate(frf.cases):
+        color = f"C{speeds.index(speed)}"
+        ls = styles[controllers.index(controller) % len(styles)]
+        parts = [controller] if controller else []
+        if speed:
+            parts.append(f"{speed} rpm")
+        label = ", ".join(parts) or frf.name
+        for col, (i, j) in enumerate(((0, 0), (0, 1), (1, 0), (1, 1))):
+            g = frf.frf[c, :, i, j]
+            mag = np.abs(g)
+            # Zero cross terms (a symmetric rotor at rest) have no place on a log axis.
+            mag = np.where(mag > 0, mag, np.nan)
+            axes[0, col].plot(hz, mag, color=color, ls=ls, lw=1.2, label=label)
+            axes[1, col].plot(hz, np.degrees(np.angle(g)), color=color, ls=ls, lw=1.2)
+    for col, name in enumerate(("xx", "xy", "yx", "yy")):
+        axes[0, col].set_title(f"G{name}")
+        if np.any(np.abs(frf.frf[..., col // 2, col % 2]) > 0):
+            axes[0, col].set_yscale("log")
+        axes[1, col].set_xlabel("frequency [Hz]")
+        axes[1, col].set_ylim(-180, 180)
+        for row in range(2):
+            axes[row, col].grid(True, alpha=0.3)
+    axes[0, 0].set_ylabel("magnitude [m/N]")
+    axes[1, 0].set_ylabel("phase [deg]")
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle(f"{frf.name}: tool-point FRF (milling frame)")
+    return fig
+
+
+def campbell_figure(campbells: list[tuple[str, Campbell]]) -> Figure:
+    """Whirl frequency [Hz] and damping ratio against rotor speed [rpm], one column per
+    controller; forward whirl ▲, backward ▼; the synchronous line 1× dotted."""
+    fig, _ = _figure(0)
+    fig.set_size_inches(6 * len(campbells), 7)
+    axes = np.atleast_2d(fig.subplots(2, len(campbells), squeeze=False))
+    for col, (name, cb) in enumerate(campbells):
+        rpm = np.broadcast_to(cb.rotor_speed[:, None] * _RAD_S_TO_RPM, cb.frequency.shape)
+        hz = cb.frequency / (2 * np.pi)
+        for whirl, marker, color in (("forward", "^", "C3"), ("backward", "v", "C0")):
+            sel = cb.whirl == whirl
+            axes[0, col].scatter(rpm[sel], hz[sel], marker=marker, s=12, color=color, label=whirl)
+            axes[1, col].scatter(rpm[sel], cb.damping_ratio[sel], marker=marker, s=12, color=color)
+        top = cb.rotor_speed[-1] * _RAD_S_TO_RPM
+        axes[0, col].plot([0, top], [0, top / 60], ls=":", color="gray", label="1× rotor speed")
+        axes[0, col].set_title(name)
+        axes[0, col].set_ylabel("whirl frequency [Hz]")
+        axes[1, col].set_ylabel("damping ratio [-]")
+        axes[1, col].set_xlabel("rotor speed [rpm]")
+        for row in range(2):
+            axes[row, col].grid(True, alpha=0.3)
+        axes[0, col].legend(fontsize=8)
     return fig

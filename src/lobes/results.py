@@ -81,3 +81,40 @@ class SweepResult:
                 f"{rpm[i_max]:.0f} rpm"
             )
         return lines
+
+
+@dataclass(frozen=True)
+class FrfResult:
+    """Tool-point FRFs in the milling frame.
+
+    frequency : ndarray, shape (n_freq,)                   [rad/s]
+    frf : ndarray, shape (n_case, n_freq, 2, 2) complex    [m/N], ``[[xx, xy], [yx, yy]]``
+    cases : tuple of (controller, rotor_speed_label) per case ('' for non-AMB)
+    """
+
+    name: str
+    frequency: NDArray[np.float64]
+    frf: NDArray[np.complex128]
+    cases: tuple[tuple[str, str], ...]
+
+
+@dataclass(frozen=True)
+class ModeReport:
+    """Closed-loop modes and bearing-axis sensitivity of one controller at one rotor speed.
+
+    rotor_speed : float [rad/s]
+    natural_frequency, damped_frequency : ndarray (n_mode,) [rad/s]
+    damping_ratio : ndarray (n_mode,) [-]
+    whirl : tuple of 'forward' | 'backward'
+    sensitivity_peak : ndarray (4,) [-], peak |S| per bearing axis [xA, xB, yA, yB]
+    zone : tuple of str, ISO 14839-3 zone per axis
+    """
+
+    controller: str
+    rotor_speed: float
+    natural_frequency: NDArray[np.float64]
+    damped_frequency: NDArray[np.float64]
+    damping_ratio: NDArray[np.float64]
+    whirl: tuple[str, ...]
+    sensitivity_peak: NDArray[np.float64]
+    zone: tuple[str, ...]
