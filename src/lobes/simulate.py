@@ -1,0 +1,683 @@
+"""Sampled-data time simulation of the 5-DOF AMB rotor (DESIGN.md §7), scenarios, metrics.
+
+The controller runs at a sample rate ``f_s`` with a zero-order hold; between samples the
+linear plant is advanced exactly with one precomputed ``expm`` (``Φ = e^{A T}``,
+``Γ = ∫₀ᵀ e^{A τ} dτ B``). Nonlinear parts (the exact bearing force of seed 001 Eq. (3),
+a current limit) enter per step as held inputs: the plant's linear part carries the
+linearized force ``ks u + ki i``, the residual ``f(u, i) − ks u − ki i`` at the sample is
+held over the step. States (rotor frame, SI):
+
+    [q (4), q̇ (4), z, ż, amplifier currents (4, if any), sensor outputs (4, if any)]
+
+Held inputs: radial current commands (4), axial current (1), radial and axial force
+residuals (4 + 1), the external disturbance force at bearing A in x (1). The loop delay
+of the spindle is a whole number of samples on the measurement (rounded). Gyroscopics
+at the scenario's rotor speed are in ``A``; the rotor speed is constant.
+
+Digital controllers: a linear :class:`~lobes.controllers.ControlLaw` (decentralized PID,
+modal decoupling) acts on ``y − w`` with rectangular integration and a backward-difference
+derivative (or its derivative filter discretized exactly); its axial loop is an
+:class:`~lobes.axial.AxialPD`. An :class:`~lobes.decoupling.OutputFeedbackController` runs
+its nonlinear channel law on all five channels and the decoupler ``i = P r − F y``.
+With ``hold_compensation`` the decoupler is made to suit the hold: the velocity is
+estimated as ``(y_k − y_{k−1})/T + r_{k−1} T/2`` (exact for the decoupled double integrator
+under ZOH) and ``F`` acts on the mean position over the coming step,
+``y_k + ẏ_k T/2 + r_k T²/6``. Without it, ``F y_k`` held over a step leaves the cancelled
+negative stiffness ``λ`` acting on ``y(t) − y_k ≈ ẏ (t − t_k)``: a negative damping
+``≈ λ T/2`` per channel (25 1/s for seed 001's tilt at 10 kHz, more than the PD's
+``kd = 20``), see docs/simulation.md.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.linalg import expm
+
+from lobes.amb import AmbSpindle
+from lobes.axial import AxialBearing, AxialPD
+from lobes.controllers import ControlLaw, Controller
+from lobes.decoupling import OutputFeedbackController
+from lobes.errors import InputError
+from lobes.rotor import ROTOR_TO_MILLING, point_map
+from lobes.simulation_config import SimulationConfig
+
+__all__ = [
+    "SCENARIOS",
+    "TABLE_HEADER",
+    "SimulationResult",
+    "SimulationSettings",
+    "run_simulation",
+    "settings_from_config",
+]
+
+SCENARIOS = ("step", "disturbance", "tracking", "startup")
+
+TABLE_HEADER = [
+    "controller",
+    "time_s",
+    "x_a_mm",
+    "x_b_mm",
+    "y_a_mm",
+    "y_b_mm",
+    "z_mm",
+    "i_xa_a",
+    "i_xb_a",
+    "i_ya_a",
+    "i_yb_a",
+    "i_z_a",
+    "ref_x_a_mm",
+    "ref_x_b_mm",
+    "ref_y_a_mm",
+    "ref_y_b_mm",
+    "ref_z_mm",
+    "tool_x_mm",
+    "tool_y_mm",
+    "disturbance_force_n",
+]
+"""CSV columns of :meth:`SimulationResult.table` (CONTRACT.md ``simulation.csv``, then
+references, the tool point in the milling frame and the disturbance force)."""
+
+# Sample rate rule: the fastest linearized closed-loop pole and the fastest open-loop pole
+# (the negative stiffness the decoupler cancels between samples) must sit below a tenth
+# of the sample rate, |λ| T ≤ 2π/10. Below that a ZOH loop is no longer a faithful model
+# of the continuous design (documented in docs/simulation.md).
+_SAMPLES_PER_PERIOD = 10.0
+
+
+@dataclass(frozen=True)
+class SimulationSettings:
+    """One simulation run, in SI (``SimulationConfig`` is its unit-carrying edge).
+
+    scenario : str                  'step' | 'disturbance' | 'tracking' | 'startup'
+    duration : float                simulated time [s] > 0
+    sample_rate : float             controller sample rate [Hz]
+    rotor_speed : float             constant rotor speed Ω [rad/s]
+    nonlinear_bearing : bool        exact magnet force (needs the bearings' Electromagnet)
+    current_limit : float | None    |i| ≤ limit on every coil command [A]; None: unlimited
+    axial_bearing : AxialBearing | None   thrust bearing; None: z not simulated (z = 0)
+    axial_target : (float, float)   (frequency [rad/s], damping ratio [-]) of the axial PD
+                                    used with linear (radial-only) controllers
+    step_size : float               step scenario: desired x_A [m] (others 0)
+    level : float                   disturbance/tracking: desired position of the
+                                    non-tracking radial axes [m]
+    disturbance_time : float        start of the disturbance pulse [s]
+    disturbance_displacement : float   pulse size, as the displacement the pulse alone
+                                    would give bearing A of the free rotor [m]
+    disturbance_duration : float    pulse length [s]
+    tracking_mean : float           square-wave centre on x_B [m]
+    tracking_amplitude : float      square-wave amplitude [m] (±)
+    tracking_frequency : float      square-wave angular frequency [rad/s]
+    startup_offset : tuple (4,)     startup: initial [xA, xB, yA, yB] at the sensors [m]
+    switch_on_time : float          startup: controller output enabled from here [s]
+    output_every : int              keep every n-th sample in the result [-]
+    """
+
+    scenario: str = "step"
+    duration: float = 1.0
+    sample_rate: float = 10_000.0
+    rotor_speed: float = 0.0
+    nonlinear_bearing: bool = False
+    current_limit: float | None = None
+    axial_bearing: AxialBearing | None = None
+    axial_target: tuple[float, float] = (2 * np.pi * 100.0, 0.7)
+    step_size: float = 1.25e-4
+    level: float = 1.25e-4
+    disturbance_time: float = 1.0
+    disturbance_displacement: float = 2e-4
+    disturbance_duration: float = 0.1
+    tracking_mean: float = 1.4e-4
+    tracking_amplitude: float = 3e-5
+    tracking_frequency: float = 10.0
+    startup_offset: tuple[float, float, float, float] = (4e-5, 6e-5, 0.0, 0.0)
+    switch_on_time: float = 0.02
+    output_every: int = 1
+
+    def __post_init__(self) -> None:
+        if self.scenario not in SCENARIOS:
+            raise InputError(
+                "simulation.scenario",
+                f"unknown scenario {self.scenario!r}; choose one of {', '.join(SCENARIOS)}",
+            )
+        if not (np.isfinite(self.duration) and self.duration > 0):
+            raise InputError("simulation.duration_s", f"must be positive, got {self.duration}")
+        if not (np.isfinite(self.sample_rate) and self.sample_rate > 0):
+            raise InputError(
+                "simulation.sample_rate_hz", f"must be positive, got {self.sample_rate}"
+            )
+        if self.duration * self.sample_rate < 2:
+            raise InputError("simulation.duration_s", "shorter than two samples")
+        if self.current_limit is not None and not self.current_limit > 0:
+            raise InputError(
+                "simulation.current_limit_a", f"must be positive, got {self.current_limit}"
+            )
+        if self.output_every < 1:
+            raise InputError("simulation.output_every", "must be at least 1")
+        if self.disturbance_duration <= 0:
+            raise InputError("simulation.disturbance.duration_s", "must be positive")
+
+
+def settings_from_config(cfg: SimulationConfig) -> SimulationSettings:
+    """The SI settings of a :class:`~lobes.simulation_config.SimulationConfig`."""
+    ax = cfg.axial_bearing
+    axial: AxialBearing | None = None
+    if ax is not None:
+        if ax.air_gap_m is not None:
+            assert ax.bias_current_a is not None
+            assert ax.turns is not None
+            assert ax.pole_area_m2 is not None
+            axial = AxialBearing.from_physical(
+                ax.air_gap_m, ax.bias_current_a, ax.turns, ax.pole_area_m2
+            )
+        else:
+            assert ax.displacement_stiffness_n_per_m is not None
+            assert ax.current_stiffness_n_per_a is not None
+            axial = AxialBearing(ax.displacement_stiffness_n_per_m, ax.current_stiffness_n_per_a)
+    mm = 1e-3
+    return SimulationSettings(
+        scenario=cfg.scenario,
+        duration=cfg.duration_s,
+        sample_rate=cfg.sample_rate_hz,
+        rotor_speed=cfg.rotor_speed_rpm * 2 * np.pi / 60,
+        nonlinear_bearing=cfg.nonlinear_bearing,
+        current_limit=cfg.current_limit_a,
+        axial_bearing=axial,
+        axial_target=(2 * np.pi * cfg.axial_pd.frequency_hz, cfg.axial_pd.damping_ratio),
+        step_size=cfg.step.x_a_mm * mm,
+        level=cfg.disturbance.level_mm * mm
+        if cfg.scenario == "disturbance"
+        else cfg.tracking.others_mm * mm,
+        disturbance_time=cfg.disturbance.time_s,
+        disturbance_displacement=cfg.disturbance.displacement_mm * mm,
+        disturbance_duration=cfg.disturbance.duration_s,
+        tracking_mean=cfg.tracking.mean_mm * mm,
+        tracking_amplitude=cfg.tracking.amplitude_mm * mm,
+        tracking_frequency=cfg.tracking.frequency_rad_per_s,
+        startup_offset=tuple(v * mm for v in cfg.startup.offset_mm),  # type: ignore[arg-type]
+        switch_on_time=cfg.startup.switch_on_s,
+        output_every=cfg.output_every,
+    )
+
+
+# ------------------------------------------------------------------ result
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Time series of every controller on one scenario, SI, rotor frame unless noted.
+
+    scenario : str
+    controllers : tuple of str (n_c,)      names, in input order
+    time : ndarray (n,)                    sample times [s]
+    displacement : ndarray (n_c, n, 4)     sensed [xA, xB, yA, yB] [m]
+    axial : ndarray (n_c, n)               axial displacement z [m]
+    current : ndarray (n_c, n, 4)          coil control currents [iA_x, iB_x, iA_y, iB_y] [A]
+    axial_current : ndarray (n_c, n)       [A]
+    reference : ndarray (n, 5)             desired [xA, xB, yA, yB, z] [m]
+    tool : ndarray (n_c, n, 2)             tool point (x, y) in the milling frame [m]
+    disturbance_force : ndarray (n,)       external force at bearing A along +x_r [N]
+    rotor_speed : float                    [rad/s]
+    sample_rate : float                    [Hz]
+    metrics : dict name → dict metric → float, keys carry units (see docs/simulation.md)
+    """
+
+    scenario: str
+    controllers: tuple[str, ...]
+    time: NDArray[np.float64]
+    displacement: NDArray[np.float64]
+    axial: NDArray[np.float64]
+    current: NDArray[np.float64]
+    axial_current: NDArray[np.float64]
+    reference: NDArray[np.float64]
+    tool: NDArray[np.float64]
+    disturbance_force: NDArray[np.float64]
+    rotor_speed: float
+    sample_rate: float
+    metrics: dict[str, dict[str, float]] = field(default_factory=dict)
+
+    def table(self) -> tuple[list[str], list[NDArray[np.generic]]]:
+        """``(header, columns)`` for ``simulation.csv``: one row per controller and sample,
+        user units (mm, A, N); ``columns[0]`` holds the controller names (str)."""
+        n_c, n = len(self.controllers), self.time.size
+        mm = 1e3
+        cols: list[NDArray[np.generic]] = [
+            np.repeat(np.array(self.controllers, dtype=str), n),
+            np.tile(self.time, n_c),
+        ]
+        cols += [(self.displacement[..., j] * mm).ravel() for j in range(4)]
+        cols.append((self.axial * mm).ravel())
+        cols += [self.current[..., j].ravel() for j in range(4)]
+        cols.append(self.axial_current.ravel())
+        cols += [np.tile(self.reference[:, j] * mm, n_c) for j in range(5)]
+        cols += [(self.tool[..., j] * mm).ravel() for j in range(2)]
+        cols.append(np.tile(self.disturbance_force, n_c))
+        return list(TABLE_HEADER), cols
+
+
+# ------------------------------------------------------------------ plant
+
+
+@dataclass(frozen=True)
+class _Plant:
+    """Exact ZOH discretization of the linear plant and the maps the loop needs."""
+
+    phi: NDArray[np.float64]
+    gamma: NDArray[np.float64]
+    n: int
+    amp: slice | None
+    sens: slice | None
+
+    @property
+    def q(self) -> slice:
+        return slice(0, 4)
+
+
+def _plant(spindle: AmbSpindle, sim: SimulationSettings) -> _Plant:
+    rotor, brg = spindle.rotor, spindle.bearings
+    m_inv = np.linalg.inv(rotor.mass_matrix())
+    tb, ts = brg.station_map(), spindle.sensor_map()
+    n_amp = 0 if spindle.amplifier_bandwidth is None else 4
+    n_sens = 0 if spindle.sensor_bandwidth is None else 4
+    n = 10 + n_amp + n_sens
+    amp = slice(10, 10 + n_amp) if n_amp else None
+    sens = slice(10 + n_amp, n) if n_sens else None
+    n_in = 11
+    a = np.zeros((n, n))
+    b = np.zeros((n, n_in))
+    a[0:4, 4:8] = np.eye(4)
+    a[4:8, 0:4] = brg.ks * m_inv @ tb.T @ tb
+    a[4:8, 4:8] = -m_inv @ rotor.gyroscopic(sim.rotor_speed)
+    drive = brg.ki * m_inv @ tb.T  # current → q̈
+    if amp is None:
+        b[4:8, 0:4] = drive
+    else:
+        wa = float(spindle.amplifier_bandwidth)  # type: ignore[arg-type]
+        a[amp, amp] = -wa * np.eye(4)
+        b[amp, 0:4] = wa * np.eye(4)
+        a[4:8, amp] = drive
+    b[4:8, 5:9] = m_inv @ tb.T  # radial force residuals [N]
+    b[4:8, 10] = m_inv @ point_map(brg.a_position).T @ np.array([1.0, 0.0])
+    a[8, 9] = 1.0
+    if sim.axial_bearing is not None:
+        ax = sim.axial_bearing
+        a[9, 8] = ax.ks / rotor.mass
+        b[9, 4] = ax.ki / rotor.mass
+        b[9, 9] = 1.0 / rotor.mass
+    if sens is not None:
+        ws = float(spindle.sensor_bandwidth)  # type: ignore[arg-type]
+        a[sens, 0:4] = ws * ts
+        a[sens, sens] = -ws * np.eye(4)
+    t = 1.0 / sim.sample_rate
+    big = np.zeros((n + n_in, n + n_in))
+    big[:n, :n] = a * t
+    big[:n, n:] = b * t
+    e = expm(big)
+    return _Plant(e[:n, :n], e[:n, n:], n, amp, sens)
+
+
+# ------------------------------------------------------------------ digital controllers
+
+
+class _Digital(Protocol):
+    def step(
+        self, y: NDArray[np.float64], w: NDArray[np.float64], active: bool
+    ) -> NDArray[np.float64]:
+        """Currents (5,) [A] from the measurement y (5,) and reference w (5,) [m]."""
+        ...
+
+
+class _DigitalLinear:
+    """``i = −K_c(z) (y − w)`` with rectangular integration, derivative on ``y``."""
+
+    def __init__(
+        self, law: ControlLaw, axial: AxialPD | None, t: float, y0: NDArray[np.float64]
+    ) -> None:
+        self.kp, self.ki, self.kd = law.proportional, law.integral, law.derivative
+        self.t = t
+        self.axial = axial
+        self.y_prev = y0.copy()
+        self.integral = np.zeros(4)
+        wd = law.derivative_filter
+        self.alpha = None if wd is None else float(np.exp(-wd * t))
+        self.wd = 0.0 if wd is None else wd
+        self.filt = y0[:4].copy()  # derivative-filter state x_d, starts at rest
+
+    def step(
+        self, y: NDArray[np.float64], w: NDArray[np.float64], active: bool
+    ) -> NDArray[np.float64]:
+        e = y[:4] - w[:4]
+        if self.alpha is None:
+            rate = (y[:4] - self.y_prev[:4]) / self.t
+        else:
+            rate = self.wd * (y[:4] - self.filt)  # s/(1 + s/ωd) y = ωd (y − x_d)
+            # exact step of ẋ_d = ωd (y − x_d) with y held
+            self.filt = self.alpha * self.filt + (1.0 - self.alpha) * y[:4]
+        out = np.zeros(5)
+        if active:
+            out[:4] = -(self.kp @ e + self.ki @ self.integral + self.kd @ rate)
+            self.integral += e * self.t
+            if self.axial is not None:
+                z_rate = (y[4] - self.y_prev[4]) / self.t
+                out[4] = -(self.axial.kp * (y[4] - w[4]) + self.axial.kd * z_rate)
+        self.y_prev = y.copy()
+        return out
+
+
+class _DigitalDecoupled:
+    """Output-feedback decoupling with its nonlinear channel law on five channels."""
+
+    def __init__(
+        self,
+        ctrl: OutputFeedbackController,
+        spindle: AmbSpindle,
+        axial: AxialBearing | None,
+        t: float,
+        y0: NDArray[np.float64],
+    ) -> None:
+        dec = ctrl.decoupling(spindle.bearings, spindle.sensor_map())
+        self.f, self.p = dec.feedback, dec.compensation
+        m = spindle.rotor.mass
+        # axial channel: z̈ = (ksz z + kiz iz)/m → F_z = ksz/kiz, P_z = m/kiz
+        self.fz = 0.0 if axial is None else axial.ks / axial.ki
+        self.pz = 0.0 if axial is None else m / axial.ki
+        self.channel = ctrl.channel
+        self.hold = ctrl.hold_compensation
+        self.t = t
+        self.y_prev = y0.copy()
+        self.r_prev = np.zeros(5)
+
+    def step(
+        self, y: NDArray[np.float64], w: NDArray[np.float64], active: bool
+    ) -> NDArray[np.float64]:
+        t = self.t
+        rate = (y - self.y_prev) / t
+        if self.hold:
+            rate = rate + self.r_prev * (t / 2.0)
+        r = self.channel.acceleration(w - y, -rate)  # reference taken piecewise constant
+        y_eff = y + rate * (t / 2.0) + r * (t * t / 6.0) if self.hold else y
+        out = np.empty(5)
+        out[:4] = self.p @ r[:4] - self.f @ y_eff[:4]
+        out[4] = self.pz * r[4] - self.fz * y_eff[4]
+        self.y_prev = y.copy()
+        self.r_prev = r if active else np.zeros(5)
+        return out if active else np.zeros(5)
+
+
+def _digital(
+    name: str,
+    ctrl: Controller,
+    spindle: AmbSpindle,
+    sim: SimulationSettings,
+    y0: NDArray[np.float64],
+) -> _Digital:
+    t = 1.0 / sim.sample_rate
+    if isinstance(ctrl, OutputFeedbackController):
+        return _DigitalDecoupled(ctrl, spindle, sim.axial_bearing, t, y0)
+    axial = None
+    if sim.axial_bearing is not None:
+        axial = AxialPD.from_target(spindle.rotor.mass, sim.axial_bearing, *sim.axial_target)
+    return _DigitalLinear(spindle.law(ctrl), axial, t, y0)
+
+
+# ------------------------------------------------------------------ checks
+
+
+def _fastest_pole(spindle: AmbSpindle, ctrl: Controller, sim: SimulationSettings) -> float:
+    """Largest |λ| [rad/s] of the linearized closed loop and of the open-loop plant."""
+    a_cl = spindle.state_space(ctrl, sim.rotor_speed).a
+    lam = np.abs(np.linalg.eigvals(a_cl))
+    rotor, brg = spindle.rotor, spindle.bearings
+    tb = brg.station_map()
+    k_open = brg.ks * tb.T @ tb
+    w_open = np.sqrt(np.abs(np.linalg.eigvals(np.linalg.solve(rotor.mass_matrix(), k_open))))
+    fast = max(float(lam.max()), float(w_open.max()))
+    if sim.axial_bearing is not None:
+        ax = sim.axial_bearing
+        fast = max(fast, float(np.sqrt(ax.ks / rotor.mass)))
+        if isinstance(ctrl, OutputFeedbackController):
+            kp, kd = ctrl.channel.linear_gains()
+            fast = max(fast, float(np.abs(np.roots([1.0, kd, kp])).max()))
+        else:
+            fast = max(fast, sim.axial_target[0])
+    return fast
+
+
+def _check_sample_rate(name: str, fast: float, sim: SimulationSettings) -> None:
+    need = _SAMPLES_PER_PERIOD * fast / (2 * np.pi)
+    if sim.sample_rate < need:
+        raise InputError(
+            "simulation.sample_rate_hz",
+            f"{sim.sample_rate:g} Hz is too low for controller {name!r}: its fastest loop "
+            f"pole is {fast / (2 * np.pi):.1f} Hz, sample at {need:.0f} Hz or more",
+        )
+
+
+# ------------------------------------------------------------------ scenarios
+
+
+def _references(
+    spindle: AmbSpindle, sim: SimulationSettings, time: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """References (n, 5) [m], disturbance force (n,) [N], initial sensed y0 (5,) [m]."""
+    n = time.size
+    ref = np.zeros((n, 5))
+    force = np.zeros(n)
+    y0 = np.zeros(5)
+    if sim.scenario == "step":
+        ref[:, 0] = sim.step_size
+    elif sim.scenario == "disturbance":
+        ref[:, :4] = sim.level
+        y0[:4] = sim.level
+        # pulse that alone would move bearing A of the free rotor by d: d = a F τ²/2
+        tb = spindle.bearings.station_map()
+        accel = float((tb @ np.linalg.inv(spindle.rotor.mass_matrix()) @ tb.T)[0, 0])
+        amplitude = 2.0 * sim.disturbance_displacement / (accel * sim.disturbance_duration**2)
+        on = (time >= sim.disturbance_time - 1e-12) & (
+            time < sim.disturbance_time + sim.disturbance_duration - 1e-12
+        )
+        force[on] = amplitude
+    elif sim.scenario == "tracking":
+        ref[:, :4] = sim.level
+        wave = np.where(np.sin(sim.tracking_frequency * time) >= 0.0, 1.0, -1.0)
+        ref[:, 1] = sim.tracking_mean + sim.tracking_amplitude * wave
+        y0[:4] = ref[0, :4]
+    else:  # startup
+        y0[:4] = sim.startup_offset
+    return ref, force, y0
+
+
+# ------------------------------------------------------------------ the loop
+
+
+def _simulate_one(
+    name: str,
+    ctrl: Controller,
+    spindle: AmbSpindle,
+    sim: SimulationSettings,
+    plant: _Plant,
+    time: NDArray[np.float64],
+    ref: NDArray[np.float64],
+    force: NDArray[np.float64],
+    y0: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """States (n, n_x), currents (n, 5) [A] for one controller."""
+    brg, ts = spindle.bearings, spindle.sensor_map()
+    tb = brg.station_map()
+    n = time.size
+    x = np.zeros(plant.n)
+    x[0:4] = np.linalg.solve(ts, y0[:4])
+    x[8] = y0[4]
+    if plant.sens is not None:
+        x[plant.sens] = y0[:4]
+    delay = round(spindle.loop_delay * sim.sample_rate)
+    digital = _digital(name, ctrl, spindle, sim, y0)
+    states = np.empty((n, plant.n))
+    currents = np.empty((n, 5))
+    u = np.zeros(11)
+    meas_hist = np.tile(y0, (delay + 1, 1))  # ring buffer of measurements (loop delay)
+    phi, gamma = plant.phi, plant.gamma
+    limit = sim.current_limit
+    nonlinear = sim.nonlinear_bearing
+    ax = sim.axial_bearing
+    on_from = sim.switch_on_time if sim.scenario == "startup" else -np.inf
+    for k in range(n):
+        states[k] = x
+        y_now = np.empty(5)
+        y_now[:4] = x[plant.sens] if plant.sens is not None else ts @ x[0:4]
+        y_now[4] = x[8]
+        meas_hist[k % (delay + 1)] = y_now
+        y_meas = meas_hist[(k + 1) % (delay + 1)] if delay else y_now
+        i_cmd = digital.step(y_meas, ref[k], time[k] >= on_from - 1e-12)
+        if limit is not None:
+            i_cmd = np.clip(i_cmd, -limit, limit)
+        if not np.all(np.isfinite(i_cmd)):
+            raise InputError(f"controllers.{name}", f"the loop diverged at t = {time[k]:.4g} s")
+        i_act = i_cmd[:4] if plant.amp is None else x[plant.amp]
+        currents[k, :4] = i_act
+        currents[k, 4] = i_cmd[4]
+        u[0:5] = i_cmd
+        if nonlinear:
+            ub = tb @ x[0:4]
+            try:
+                u[5:9] = brg.force(ub, i_act) - brg.linear_force(ub, i_act)
+                if ax is not None:
+                    u[9] = float(ax.force(x[8], i_cmd[4]) - ax.linear_force(x[8], i_cmd[4]))
+            except ValueError:
+                raise InputError(
+                    f"controllers.{name}", f"the rotor touches down at t = {time[k]:.4g} s"
+                ) from None
+        u[10] = force[k]
+        x = phi @ x + gamma @ u
+    return states, currents, ts
+
+
+def run_simulation(
+    spindle: AmbSpindle,
+    controllers: dict[str, Controller],
+    sim: SimulationSettings | SimulationConfig,
+) -> SimulationResult:
+    """Simulate every controller on ``sim``'s scenario; see the module docstring.
+
+    spindle : AmbSpindle (rotor, radial bearings, sensors, tool point, loop dynamics)
+    controllers : name → Controller (DecentralizedPID, ModalDecoupling,
+                  OutputFeedbackController, or any object with ``law``)
+    sim : SimulationSettings (SI) or SimulationConfig (unit-carrying)
+    Raises :class:`~lobes.errors.InputError` for a bad setting, a sample rate below ten
+    samples per period of the fastest loop pole, a nonlinear run without magnet data, a
+    touchdown or a diverging loop.
+    """
+    if isinstance(sim, SimulationConfig):
+        sim = settings_from_config(sim)
+    if not controllers:
+        raise InputError("controllers", "give at least one controller to simulate")
+    if sim.nonlinear_bearing and spindle.bearings.magnet is None:
+        raise InputError(
+            "simulation.nonlinear_bearing",
+            "the exact bearing force needs the magnet design (air gap, bias current, ...)",
+        )
+    for name, ctrl in controllers.items():
+        _check_sample_rate(name, _fastest_pole(spindle, ctrl, sim), sim)
+    n = round(sim.duration * sim.sample_rate) + 1
+    time = np.arange(n) / sim.sample_rate
+    ref, force, y0 = _references(spindle, sim, time)
+    plant = _plant(spindle, sim)
+    keep = slice(None, None, sim.output_every)
+    t_tool = ROTOR_TO_MILLING @ point_map(spindle.tool_position)
+    disp, axial, cur, axc, tool = [], [], [], [], []
+    for name, ctrl in controllers.items():
+        states, currents, ts = _simulate_one(name, ctrl, spindle, sim, plant, time, ref, force, y0)
+        disp.append(states[:, 0:4] @ ts.T)
+        axial.append(states[:, 8])
+        cur.append(currents[:, :4])
+        axc.append(currents[:, 4])
+        tool.append(states[:, 0:4] @ t_tool.T)
+    names = tuple(controllers)
+    result = SimulationResult(
+        scenario=sim.scenario,
+        controllers=names,
+        time=time[keep],
+        displacement=np.stack(disp)[:, keep],
+        axial=np.stack(axial)[:, keep],
+        current=np.stack(cur)[:, keep],
+        axial_current=np.stack(axc)[:, keep],
+        reference=ref[keep],
+        tool=np.stack(tool)[:, keep],
+        disturbance_force=force[keep],
+        rotor_speed=sim.rotor_speed,
+        sample_rate=sim.sample_rate,
+        metrics={
+            nm: _metrics(sim, time, d, a, ref, tl)
+            for nm, d, a, tl in zip(names, disp, axial, tool, strict=True)
+        },
+    )
+    return result
+
+
+# ------------------------------------------------------------------ metrics
+
+
+def settling_time(
+    time: NDArray[np.float64], signal: NDArray[np.float64], target: float, band: float
+) -> float:
+    """Time [s] after which ``|signal − target| ≤ band`` for good; ``inf`` if it never
+    settles, ``time[0]`` if it always was. time (n,) [s], signal (n,), target, band [same]."""
+    out = np.abs(signal - target) > band
+    if not out.any():
+        return float(time[0])
+    last = int(np.flatnonzero(out)[-1])
+    if last == time.size - 1:
+        return float("inf")
+    return float(time[last + 1])
+
+
+def _metrics(
+    sim: SimulationSettings,
+    time: NDArray[np.float64],
+    disp: NDArray[np.float64],
+    axial: NDArray[np.float64],
+    ref: NDArray[np.float64],
+    tool: NDArray[np.float64],
+) -> dict[str, float]:
+    """Scenario metrics [SI, units in the keys]; docs/simulation.md defines each."""
+    y = np.column_stack([disp, axial])  # (n, 5)
+    err = y - ref
+    tail = time >= time[-1] - 0.05 * (time[-1] - time[0])
+    out: dict[str, float] = {}
+    if sim.scenario == "step":
+        step = sim.step_size
+        out["settling_time_s"] = settling_time(time, y[:, 0], step, 0.02 * abs(step))
+        # seed 001's 0.497 s for PD is the 1% settling time of s² + 20 s + 150: give both
+        out["settling_time_1pct_s"] = settling_time(time, y[:, 0], step, 0.01 * abs(step))
+        out["overshoot_pct"] = float(max(0.0, (y[:, 0].max() - step) / step * 100.0))
+        out["steady_state_error_m"] = float(abs(err[tail, 0].mean()))
+        cross = float(np.abs(err[:, 1:4]).max())
+        out["cross_axis_peak_m"] = cross
+        out["cross_axis_peak_ratio"] = cross / abs(step)
+        out["axial_peak_m"] = float(np.abs(err[:, 4]).max())
+    elif sim.scenario == "disturbance":
+        after = time >= sim.disturbance_time
+        out["peak_deviation_m"] = float(np.abs(err[after, 0]).max())
+        band = 0.02 * sim.disturbance_displacement
+        out["recovery_time_s"] = (
+            settling_time(time[after], y[after, 0], ref[-1, 0], band) - sim.disturbance_time
+        )
+        out["cross_axis_peak_m"] = float(np.abs(err[after, 1:4]).max())
+        out["steady_state_error_m"] = float(abs(err[tail, 0].mean()))
+    elif sim.scenario == "tracking":
+        out["tracking_rms_error_m"] = float(np.sqrt(np.mean(err[:, 1] ** 2)))
+        out["cross_axis_peak_m"] = float(np.abs(err[:, [0, 2, 3]]).max())
+    else:
+        on = time >= sim.switch_on_time
+        mag = np.hypot(tool[:, 0], tool[:, 1])
+        peak = float(mag[on].max())
+        out["tool_peak_m"] = peak
+        out["tool_at_switch_on_m"] = float(mag[on][0])
+        out["tool_settling_time_s"] = (
+            settling_time(time[on], mag[on], 0.0, 0.02 * peak) - sim.switch_on_time
+        )
+        out["tool_residual_m"] = float(mag[tail].max())
+        out["bearing_peak_m"] = float(np.abs(disp).max())
+    return out
