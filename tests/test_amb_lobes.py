@@ -1,0 +1,227 @@
+"""AMB spindle lobes: frames cross-checked in the rotor frame, the speed-consistent boundary
+against exact per-speed solutions, the gyroscopic shift of the lobes (seed 000's Fig. 6
+claims, checked), and the CLI on AMB configs including their bad inputs."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+from scipy.signal import find_peaks
+from typer.testing import CliRunner
+
+import lobes
+from lobes.amb import AmbSpindle
+from lobes.bearings import Bearings
+from lobes.cli import app
+from lobes.controllers import DecentralizedPID, ModalDecoupling
+from lobes.cutting import Cutting
+from lobes.rotor import Rotor
+from lobes.zoa import lobe_boundary, speed_consistent_boundary, zoa_lobes
+
+TWO_PI = 2 * np.pi
+RPM = TWO_PI / 60
+ROOT = Path(__file__).resolve().parents[1]
+QIAO = ROOT / "configs" / "qiao2020_amb_spindle.yaml"
+# Seed 000 Table 1
+ROTOR = Rotor(25.8, 0.2251, 0.3388)
+BEARINGS = Bearings(-0.15, 0.15, 15.08e4, 37.7)
+SPINDLE = AmbSpindle.collocated(ROTOR, BEARINGS, tool_position=0.30)
+PID = DecentralizedPID.from_translation_target(ROTOR, BEARINGS, TWO_PI * 150, 0.1)
+MODAL = ModalDecoupling.from_targets(ROTOR, (TWO_PI * 150, 0.1), (TWO_PI * 400, 0.1))
+CUT = Cutting(teeth=4, kt=2173e6, kr=0.3, radial_immersion=0.6, milling="down")
+W = np.linspace(TWO_PI * 20, TWO_PI * 1500, 6000)
+GRID = np.linspace(1500, 16000, 400) * RPM
+
+
+def _rotor_frame_alpha(cutting: Cutting) -> np.ndarray:
+    """[α] built in the rotor frame, needing no frame mapping: teeth at θ from +x_r towards
+    +y_r turn with the spin; chip h = Δ·r̂ with r̂ = (cos θ, sin θ); force on the tool
+    F = −a Kt h (t̂ + Kr r̂), t̂ = (−sin θ, cos θ), so tangential (sin θ, −cos θ)·Ft
+    (DESIGN.md §5); engaged where the milling angle φ = θ + π/2 is in [φst, φex]."""
+    st, ex = cutting.angles
+
+    def a(theta: float, i: int, j: int) -> float:
+        r = np.array([np.cos(theta), np.sin(theta)])
+        t = np.array([-np.sin(theta), np.cos(theta)])
+        # F = ½ a Kt A Δ  ⇒  A = −2 (t̂ + Kr r̂) r̂ᵀ
+        return float(-2 * (t + cutting.kr * r)[i] * r[j])
+
+    return np.array(
+        [
+            [quad(a, st - np.pi / 2, ex - np.pi / 2, args=(i, j), epsabs=1e-14)[0] for j in (0, 1)]
+            for i in (0, 1)
+        ]
+    )
+
+
+@dataclass(frozen=True)
+class _RotorFrameCutting(Cutting):
+    @cached_property
+    def alpha(self) -> np.ndarray:  # type: ignore[override]
+        return _rotor_frame_alpha(self)
+
+
+@pytest.mark.parametrize("ctrl", [PID, MODAL], ids=["pid", "modal"])
+def test_rotor_frame_route_gives_the_milling_frame_boundary(ctrl) -> None:
+    # No reflection anywhere on this route: rotor-frame FRF, rotor-frame directional matrix.
+    speed = 15000 * RPM
+    g_m = SPINDLE.tool_frf(ctrl, W, speed)[0]
+    g_r = SPINDLE.point_frf(ctrl, W, speed, 0.30, 0.30, frame="rotor")[0]
+    rotor_cut = _RotorFrameCutting(4, 2173e6, 0.3, 0.6, "down")
+    assert not np.allclose(rotor_cut.alpha, CUT.alpha)  # the frames do differ
+    b_m = lobe_boundary(zoa_lobes(g_m, W, CUT, 30), GRID)
+    b_r = lobe_boundary(zoa_lobes(g_r, W, rotor_cut, 30), GRID)
+    assert np.allclose(b_r.depth_limit, b_m.depth_limit, rtol=1e-9)
+    # And without the reflection the milling-frame route would be wrong at speed:
+    b_wrong = lobe_boundary(zoa_lobes(g_r, W, CUT, 30), GRID)
+    assert np.abs(b_wrong.depth_limit / b_m.depth_limit - 1).max() > 1e-2
+
+
+def test_speed_consistent_boundary_matches_exact_per_speed_solution() -> None:
+    nodes = np.linspace(GRID[0], GRID[-1], 41)
+    consistent = speed_consistent_boundary(
+        lambda s: SPINDLE.tool_frf(PID, W, s)[0], nodes, W, CUT, 30, GRID
+    )
+    for n in GRID[[3, 77, 150, 211, 333, 398]]:
+        exact = lobe_boundary(zoa_lobes(SPINDLE.tool_frf(PID, W, n)[0], W, CUT, 30), np.array([n]))
+        i = int(np.argmin(np.abs(GRID - n)))
+        # 41 nodes over 1500–16000 rpm: interpolation between them costs well under 1%.
+        assert consistent.depth_limit[i] == pytest.approx(exact.depth_limit[0], rel=5e-3)
+
+
+def _fixed_speed_sweep() -> lobes.SweepResult:
+    text = QIAO.read_text().replace(
+        "rotor_speeds_rpm: [0, 6000, 15000, spindle]", "rotor_speeds_rpm: [0, 6000, 15000]"
+    )
+    text = text.replace("points: 20000", "points: 8000")
+    return lobes.run_sweep(lobes.build_model(lobes.parse_config(text), QIAO.parent))
+
+
+def _features(case: lobes.CaseResult) -> tuple[float, float]:
+    """(absolute limit [m], speed of the highest interior pocket [rad/s])."""
+    b = case.boundary
+    peaks, _ = find_peaks(b.depth_limit)
+    return float(b.depth_limit.min()), float(
+        b.spindle_speed[peaks[np.argmax(b.depth_limit[peaks])]]
+    )
+
+
+def test_gyroscopics_move_lobes_down_and_left_less_under_modal_decoupling() -> None:
+    # DESIGN.md §5 "which whirl chatters": the cut excites the backward tilt whirl, whose
+    # frequency falls with speed, so lobes move to lower speed and lower depth; seed 000's
+    # Fig. 6 reports the opposite. Modal decoupling with a stiffer, independent tilt mode
+    # (400 Hz vs 238 Hz under PID) should shrink the move: that part of the paper we check.
+    result = _fixed_speed_sweep()
+    shifts = {}
+    for controller in ("decentralized PID", "modal decoupling"):
+        cases = {c.rotor_speed_label: c for c in result.cases if c.controller == controller}
+        limit0, pocket0 = _features(cases["0"])
+        limit6, pocket6 = _features(cases["6000"])
+        limit15, pocket15 = _features(cases["15000"])
+        assert limit15 < limit6 < limit0
+        assert pocket15 < pocket6 < pocket0
+        shifts[controller] = (limit15 / limit0 - 1, pocket15 / pocket0 - 1)
+    pid, modal = shifts["decentralized PID"], shifts["modal decoupling"]
+    assert abs(modal[0]) < abs(pid[0])
+    assert abs(modal[1]) < abs(pid[1])
+
+
+runner = CliRunner()
+
+
+def _amb_config(tmp_path: Path, old: str = "", new: str = "") -> Path:
+    text = QIAO.read_text()
+    if old:
+        assert old in text
+        text = text.replace(old, new)
+    text = text.replace("points: 20000", "points: 3000").replace("points: 2000}", "points: 300}")
+    p = tmp_path / "amb.yaml"
+    p.write_text(text)
+    return p
+
+
+def test_amb_sweep_cli_writes_every_case(tmp_path: Path) -> None:
+    out = tmp_path / "o"
+    r = runner.invoke(app, ["sweep", str(_amb_config(tmp_path)), "--out", str(out), "-q"])
+    assert r.exit_code == 0, r.output
+    rows = (out / "boundary.csv").read_text().splitlines()
+    assert rows[0] == "controller,rotor_speed_rpm,spindle_speed_rpm,b_lim_mm,chatter_freq_hz,lobe"
+    labels = {tuple(line.split(",")[:2]) for line in rows[1:]}
+    assert labels == {
+        (c, s)
+        for c in ("decentralized PID", "modal decoupling")
+        for s in ("0", "6000", "15000", "spindle")
+    }
+    lobes_rows = (out / "lobes.csv").read_text().splitlines()[1:]
+    assert {line.split(",")[1] for line in lobes_rows} == {"0", "6000", "15000"}
+
+
+def test_check_frf_campbell_commands(tmp_path: Path) -> None:
+    cfg = _amb_config(tmp_path)
+    r = runner.invoke(app, ["check", str(cfg)])
+    assert r.exit_code == 0, r.output
+    assert "modal decoupling at 15000 rpm" in r.stdout
+    assert "ISO 14839-3" in r.stdout
+    r = runner.invoke(app, ["frf", str(cfg), "--rotor-speed-rpm", "9000", "--out", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    header, *rows = (tmp_path / "frf.csv").read_text().splitlines()
+    assert header.split(",")[:3] == ["controller", "rotor_speed_rpm", "frequency_hz"]
+    assert {row.split(",")[1] for row in rows} == {"9000"}
+    r = runner.invoke(app, ["campbell", str(cfg), "--out", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    header, *rows = (tmp_path / "campbell.csv").read_text().splitlines()
+    assert header == "controller,rotor_speed_rpm,mode,frequency_hz,damping_ratio,whirl"
+    assert {row.split(",")[-1] for row in rows} == {"forward", "backward"}
+
+
+AMB_BAD = {
+    "bearings at one position": ("b_position_m: 0.15", "b_position_m: -0.15", "bearings"),
+    "sensors coincide": (
+        "    tool_position_m: 0.30",
+        "    sensors: {a_position_m: 0.1, b_position_m: 0.1}\n    tool_position_m: 0.30",
+        "structure.amb_spindle.sensors",
+    ),
+    "mass <= 0": ("mass_kg: 25.8", "mass_kg: 0", "structure.amb_spindle.rotor.mass_kg"),
+    "inertia <= 0": (
+        "polar_inertia_kgm2: 0.3388",
+        "polar_inertia_kgm2: -1",
+        "structure.amb_spindle.rotor.polar_inertia_kgm2",
+    ),
+    "ks <= 0": (
+        "displacement_stiffness_n_per_m: 15.08e4",
+        "displacement_stiffness_n_per_m: 0",
+        "displacement_stiffness_n_per_m",
+    ),
+    "no controllers": ("controllers:\n", "old_controllers:\n", "old_controllers"),
+    "duplicate names": ("name: modal decoupling", "name: decentralized PID", "controllers"),
+    "unstable loop": (  # ki·kp = 37.7 × 3000 < ks: the magnets win
+        "translation: {frequency_hz: 150, damping_ratio: 0.1}\n  - name",
+        "{kp_a_per_m: 3000, kd_as_per_m: 60}\n  - name",
+        "controllers.decentralized PID",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(AMB_BAD))
+def test_bad_amb_config(tmp_path: Path, case: str) -> None:
+    old, new, where = AMB_BAD[case]
+    out = tmp_path / "o"
+    r = runner.invoke(app, ["sweep", str(_amb_config(tmp_path, old, new)), "--out", str(out)])
+    assert r.exit_code == 2, r.output
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1
+    assert where in lines[0]
+    assert not out.exists()
+
+
+def test_unstable_loop_names_speed_and_mode(tmp_path: Path) -> None:
+    old, new, _ = AMB_BAD["unstable loop"]
+    r = runner.invoke(app, ["check", str(_amb_config(tmp_path, old, new))])
+    assert r.exit_code == 2
+    assert "rpm: mode at" in r.stderr
+    assert "Hz has damping ratio" in r.stderr
