@@ -58,10 +58,23 @@ def _out_dir(out: Path | None, cfg_dir: str) -> tuple[Path, str]:
 
 @app.command()
 @_input_errors
-def sweep(config: ConfigArg, out: OutOpt = None, quiet: QuietOpt = False) -> None:
+def sweep(
+    config: ConfigArg,
+    out: OutOpt = None,
+    quiet: QuietOpt = False,
+    overlay: Annotated[
+        str | None,
+        typer.Option(
+            "--overlay", help="also draw the other method's boundary in lobes.png: zoa | sdm"
+        ),
+    ] = None,
+) -> None:
     """Stability lobes and boundary: boundary.csv, lobes.csv, lobes.png, run.json."""
     from lobes.io import write_sweep
-    from lobes.sweep import run_sweep
+    from lobes.sweep import SemiDiscretized, ZeroOrder, run_sweep
+
+    if overlay not in (None, "zoa", "sdm"):
+        raise InputError("--overlay", f"must be zoa or sdm, got {overlay!r}")
 
     t0 = time.perf_counter()
     cfg, base = load_config(config)
@@ -71,16 +84,30 @@ def sweep(config: ConfigArg, out: OutOpt = None, quiet: QuietOpt = False) -> Non
     for w in model.warnings:
         typer.echo(f"warning: {w}", err=True)
     result = run_sweep(model, progress=_progress(quiet))
+    other = None
+    if overlay is not None and overlay != result.method:
+        sw = cfg.sweep
+        method = (
+            ZeroOrder(sw.lobes)
+            if overlay == "zoa"
+            else SemiDiscretized(sw.sdm_steps, sw.depth_max_mm * 1e-3)
+        )
+        other = run_sweep(model, progress=_progress(quiet), method=method)
     cap = cfg.output.lobes_depth_max_mm
     write_sweep(
         result,
         out_dir,
         {"load_and_solve": time.perf_counter() - t0},
         None if cap is None else cap * 1e-3,
+        other,
     )
     for line in result.summary():
         typer.echo(line)
     typer.echo(f"wrote {out_dir}/boundary.csv, lobes.png, run.json")
+    if other is not None:
+        typer.echo(f"{other.method.upper()} overlay in lobes.png:")
+        for line in other.summary():
+            typer.echo(f"  {line}")
 
 
 @app.command()
@@ -167,6 +194,66 @@ def campbell(config: ConfigArg, out: OutOpt = None) -> None:
     data = campbell_data(model)
     write_campbell(data, out_dir)
     typer.echo(f"wrote {out_dir}/campbell.csv, campbell.png")
+
+
+@app.command()
+@_input_errors
+def verify(
+    config: ConfigArg,
+    spindle_speed_rpm: Annotated[
+        float, typer.Option("--spindle-speed-rpm", help="spindle speed [rpm]", show_default=False)
+    ],
+    depth_mm: Annotated[
+        float, typer.Option("--depth-mm", help="axial depth of cut [mm]", show_default=False)
+    ],
+    controller: Annotated[
+        str | None,
+        typer.Option("--controller", help="AMB: the controller to use (default: the first)"),
+    ] = None,
+    revolutions: Annotated[
+        int, typer.Option("--revolutions", help="spindle revolutions to simulate")
+    ] = 60,
+    out: OutOpt = None,
+) -> None:
+    """Time-domain milling simulation at one point: prints `verdict: stable` or
+    `verdict: chatter` (and the chatter frequency); writes verify.csv, verify.png."""
+    from lobes.io import write_verify
+    from lobes.milling_sim import simulate_milling
+    from lobes.model import state_space_of
+
+    if spindle_speed_rpm <= 0:
+        raise InputError("--spindle-speed-rpm", f"must be positive, got {spindle_speed_rpm:g}")
+    if depth_mm <= 0:
+        raise InputError("--depth-mm", f"must be positive, got {depth_mm:g}")
+    if revolutions < 4:
+        raise InputError("--revolutions", f"must be at least 4, got {revolutions}")
+    cfg, base = load_config(config)
+    model = build_model(cfg, base)
+    speed = spindle_speed_rpm * 2 * np.pi / 60
+    title = cfg.name
+    ctrl = None
+    if model.controllers:
+        names = [n for n, _ in model.controllers]
+        name = controller if controller is not None else names[0]
+        if name not in names:
+            raise InputError("--controller", f"no controller named {name!r} (have {names})")
+        ctrl = dict(model.controllers)[name]
+        # The rotor turns with the cutter: its gyroscopics are those of this speed.
+        model.structure.check_stable(ctrl, np.array([speed]), name)  # type: ignore[union-attr]
+        title = f"{cfg.name} — {name}"
+    elif controller is not None:
+        raise InputError("--controller", "only an amb_spindle structure has controllers")
+    ss = state_space_of(model, ctrl, speed)
+    out_dir, where = _out_dir(out, cfg.output.dir)
+    check_writable(out_dir, where)
+    sim = simulate_milling(ss, model.cutting, speed, depth_mm * 1e-3, revolutions=revolutions)
+    title += f", {spindle_speed_rpm:g} rpm, {depth_mm:g} mm"
+    write_verify(sim, model.cutting.teeth, speed, title, out_dir)
+    if sim.verdict == "chatter":
+        typer.echo(f"verdict: chatter at {sim.chatter_freq / (2 * np.pi):.1f} Hz")
+    else:
+        typer.echo("verdict: stable")
+    typer.echo(f"wrote {out_dir}/verify.csv, verify.png")
 
 
 def main() -> None:  # pragma: no cover - console entry point alias

@@ -28,6 +28,7 @@ __all__ = [
     "write_json",
     "write_sweep",
     "write_table",
+    "write_verify",
 ]
 
 _FRF_REQUIRED = ("frequency_hz", "xx_re", "xx_im", "yy_re", "yy_im")
@@ -275,12 +276,14 @@ def write_sweep(
     out_dir: Path,
     wall_time: dict[str, float] | None = None,
     lobes_depth_max: float | None = None,
+    overlay: Any = None,
 ) -> list[Path]:
     """Write boundary.csv, lobes.csv, lobes.png and run.json; returns the paths written.
 
     ``lobes_depth_max`` [m] caps the depth of the points in lobes.csv (default: 3× the
     highest boundary value). All files are staged in a hidden folder and renamed into
-    place at the end, so a failure leaves the previous outputs untouched.
+    place at the end, so a failure leaves the previous outputs untouched. ``overlay``, a
+    second method's result, adds its boundaries to lobes.png (dashed).
     """
     from lobes import __version__
     from lobes.plot import lobes_figure
@@ -298,7 +301,7 @@ def write_sweep(
     writers: dict[str, Any] = {"boundary.csv": lambda p: _write_boundary(p, result)}
     if result.method == "zoa":
         writers["lobes.csv"] = lambda p: _write_lobes(p, result, ceiling)
-    writers["lobes.png"] = lambda p: _save_figure(lobes_figure(result, ceiling=ceiling), p)
+    writers["lobes.png"] = lambda p: _save_figure(lobes_figure(result, overlay, ceiling), p)
     writers["run.json"] = lambda p: write_json(p, run)
     return _stage_and_move(out_dir, writers)
 
@@ -382,5 +385,36 @@ def write_campbell(campbells: Any, out_dir: Path) -> list[Path]:
         {
             "campbell.csv": csv_,
             "campbell.png": lambda p: _save_figure(campbell_figure(campbells), p),
+        },
+    )
+
+
+VERIFY_COLUMNS = ("time_s", "x_mm", "y_mm", "fx_n", "fy_n", "tooth_pass")
+
+
+def write_verify(
+    sim: Any, teeth: int, spindle_speed: float, title: str, out_dir: Path
+) -> list[Path]:
+    """verify.csv (columns VERIFY_COLUMNS; ``tooth_pass`` is 1 on the once-per-tooth
+    samples) and verify.png of a :class:`lobes.milling_sim.MillingSimulation`."""
+    from lobes.plot import verify_figure
+
+    mark = np.zeros(sim.time.size, dtype=int)
+    mark[sim.tooth_pass_index] = 1
+    cols = [
+        sim.time,
+        sim.displacement[:, 0] * 1e3,
+        sim.displacement[:, 1] * 1e3,
+        sim.force[:, 0],
+        sim.force[:, 1],
+        mark,
+    ]
+    return _stage_and_move(
+        out_dir,
+        {
+            "verify.csv": lambda p: write_table(p, VERIFY_COLUMNS, cols),
+            "verify.png": lambda p: _save_figure(
+                verify_figure(sim, teeth, spindle_speed, title), p
+            ),
         },
     )

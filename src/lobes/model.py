@@ -24,9 +24,15 @@ from lobes.cutting import Cutting
 from lobes.errors import InputError
 from lobes.io import read_frf_csv
 from lobes.rotor import Rotor
-from lobes.structures import MeasuredFRF, ModalStructure, Mode
+from lobes.structures import MeasuredFRF, ModalStructure, Mode, StateSpace
 
-__all__ = ["Model", "build_model", "rpm_to_rad_s"]
+__all__ = [
+    "Model",
+    "build_model",
+    "dominant_frequency",
+    "rpm_to_rad_s",
+    "state_space_of",
+]
 
 RPM = 2 * np.pi / 60  # rad/s per rpm
 HZ = 2 * np.pi  # rad/s per Hz
@@ -257,3 +263,27 @@ def build_model(cfg: Config, base_dir: Path) -> Model:
     return Model(
         cfg, structure, cutting, speed, chatter, tuple(warnings), controllers, rotor_speeds, nodes
     )
+
+
+def state_space_of(
+    model: Model, controller: Controller | None = None, rotor_speed: float = 0.0
+) -> StateSpace:
+    """The structure as ``ẋ = Ax + Bf, u = Cx`` (milling frame) for SDM and simulation;
+    ``rotor_speed`` [rad/s] and ``controller`` for an AMB spindle."""
+    s = model.structure
+    if isinstance(s, MeasuredFRF):
+        raise InputError(
+            "structure.frf_file",
+            "a measured FRF has no state-space model, so it cannot be semi-discretized or "
+            "simulated: use sweep.method zoa, or fit modes and give structure.modes",
+        )
+    if isinstance(s, ModalStructure):
+        return s.state_space()
+    assert controller is not None
+    return s.state_space(controller, rotor_speed)
+
+
+def dominant_frequency(model: Model, frf: NDArray[np.complex128]) -> float:
+    """Chatter-grid frequency [rad/s] of the largest direct compliance |Gxx| + |Gyy|."""
+    mag = np.abs(frf[..., 0, 0]) + np.abs(frf[..., 1, 1])
+    return float(model.chatter_freq[int(np.argmax(mag))])

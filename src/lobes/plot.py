@@ -12,8 +12,9 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from lobes.amb import Campbell
+    from lobes.milling_sim import MillingSimulation
 
-__all__ = ["campbell_figure", "frf_figure", "lobes_figure"]
+__all__ = ["campbell_figure", "frf_figure", "lobes_figure", "verify_figure"]
 
 _RAD_S_TO_RPM = 60 / (2 * np.pi)
 
@@ -80,6 +81,7 @@ def lobes_figure(
                 top = max(top, float(np.percentile(finite, 99)))
         if overlay is not None:
             for j, case in enumerate(c for c in overlay.cases if c.controller == controller):
+                j = 3 if len(cases) == 1 else j  # a distinct colour over a single case
                 rpm = case.boundary.spindle_speed * _RAD_S_TO_RPM
                 depth = case.boundary.depth_limit * 1e3
                 ax.plot(
@@ -163,4 +165,50 @@ def campbell_figure(campbells: list[tuple[str, Campbell]]) -> Figure:
         for row in range(2):
             axes[row, col].grid(True, alpha=0.3)
         axes[0, col].legend(fontsize=8)
+    return fig
+
+
+def verify_figure(sim: MillingSimulation, teeth: int, spindle_speed: float, title: str) -> Figure:
+    """Tool displacement [µm] against time [s] with the once-per-tooth samples marked, and
+    its spectrum [Hz] with the tooth-passing harmonics marked; ``spindle_speed`` [rad/s]."""
+    fig, (ax_t, ax_f) = _figure(2, height=3.4)
+    t = sim.time
+    for axis, name in enumerate("xy"):
+        u = sim.displacement[:, axis] * 1e6
+        ax_t.plot(t, u, lw=0.7, color=f"C{axis}", label=f"{name}")
+        ax_t.plot(
+            t[sim.tooth_pass_index],
+            u[sim.tooth_pass_index],
+            ".",
+            ms=3,
+            color=f"C{axis}",
+            label=f"{name}, once per tooth",
+        )
+    ax_t.set_xlabel("time [s]")
+    ax_t.set_ylabel("tool displacement [µm]")
+    verdict = sim.verdict
+    if verdict == "chatter":
+        verdict += f" at {sim.chatter_freq / (2 * np.pi):.1f} Hz"
+    ax_t.set_title(f"{title}: {verdict}")
+    ax_t.legend(fontsize=8, ncol=2)
+    ax_t.grid(True, alpha=0.3)
+
+    half = t.size // 2  # the second half: transients have decayed or grown
+    dt = t[1] - t[0]
+    u = sim.displacement[half:] - sim.displacement[half:].mean(axis=0)
+    spec = np.abs(np.fft.rfft(u, axis=0)).sum(axis=1)
+    f = np.fft.rfftfreq(u.shape[0], dt)
+    ax_f.semilogy(f, np.where(spec > 0, spec, np.nan), lw=0.8, color="C0")
+    f_tooth = teeth * spindle_speed / (2 * np.pi)
+    for h in range(1, int(f[-1] // f_tooth) + 1):
+        ax_f.axvline(h * f_tooth, color="gray", ls=":", lw=0.8)
+    if np.isfinite(sim.chatter_freq):
+        ax_f.axvline(sim.chatter_freq / (2 * np.pi), color="C3", lw=1.2, label="chatter")
+        ax_f.legend(fontsize=8)
+    ax_f.set_xlim(0, min(f[-1], 8 * f_tooth))
+    if np.nanmax(spec) > 0:
+        ax_f.set_ylim(1e-5 * np.nanmax(spec), 3 * np.nanmax(spec))
+    ax_f.set_xlabel("frequency [Hz] (dotted: tooth-passing harmonics)")
+    ax_f.set_ylabel("spectrum [a.u.]")
+    ax_f.grid(True, alpha=0.3)
     return fig

@@ -1,0 +1,101 @@
+"""`sweep.method: sdm`, the ZOA/SDM overlay and `lobes verify` through the CLI."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import BASE_CONFIG
+from typer.testing import CliRunner
+
+from lobes.cli import app
+
+runner = CliRunner()
+AE005 = (
+    BASE_CONFIG.replace("radial_immersion: 1.0", "radial_immersion: 0.05")
+    .replace("  spindle_speed_rpm: {min: 5000, max: 25000, points: 400}",
+             "  spindle_speed_rpm: {min: 14000, max: 20000, points: 13}")
+)  # fmt: skip
+
+
+def _rows(path: Path) -> list[dict[str, str]]:
+    with path.open() as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_sdm_sweep_marks_flip_and_hopf_and_overlays_zoa(tmp_path: Path) -> None:
+    # DESIGN.md §6: at a_e/D = 0.05 the 1-DOF benchmark has flip lobes (near 15–18 krpm,
+    # Insperger & Stépán 2004) that ZOA cannot see.
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(AE005.replace("  lobes: 12", "  lobes: 12\n  method: sdm"))
+    r = runner.invoke(app, ["sweep", str(cfg), "--out", str(tmp_path / "o"), "--overlay", "zoa"])
+    assert r.exit_code == 0, r.output
+    assert "ZOA overlay" in r.stdout
+    rows = _rows(tmp_path / "o" / "boundary.csv")
+    kinds = {row["lobe"] for row in rows}
+    assert {"flip", "hopf"} <= kinds
+    assert not (tmp_path / "o" / "lobes.csv").exists()
+    flip = [row for row in rows if row["lobe"] == "flip"]
+    rpm = np.array([float(row["spindle_speed_rpm"]) for row in flip])
+    freq = np.array([float(row["chatter_freq_hz"]) for row in flip])
+    # A flip chatters at an odd multiple of half the tooth-passing frequency.
+    half_tooth = 2 * rpm / 60 / 2
+    assert np.allclose((freq / half_tooth) % 2, 1, atol=1e-6)
+
+
+def test_sdm_on_measured_frf_is_an_input_error(tmp_path: Path) -> None:
+    (tmp_path / "tap.csv").write_text(
+        "frequency_hz,xx_re,xx_im,yy_re,yy_im\n500,1e-7,-1e-8,1e-7,-1e-8\n1500,1e-8,-1e-8,1e-8,-1e-8\n"
+    )
+    modes = BASE_CONFIG.split("structure:\n")[1].split("\ncutting:")[0]
+    text = BASE_CONFIG.replace(modes, "  frf_file: tap.csv").replace(
+        "  chatter_freq_hz: {min: 600, max: 1600, points: 4000}\n", "  method: sdm\n"
+    )
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(text)
+    r = runner.invoke(app, ["sweep", str(cfg), "--out", str(tmp_path / "o")])
+    assert r.exit_code == 2
+    assert r.stderr.startswith("error: structure.frf_file: a measured FRF")
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize(("depth_mm", "verdict"), [(1.0, "stable"), (8.0, "chatter")])
+def test_verify_gives_verdict_and_files(tmp_path: Path, depth_mm: float, verdict: str) -> None:
+    # At 16 krpm, a_e/D = 0.05, the SDM limit is a flip near 5.5 mm (test_sdm.py).
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(AE005)
+    out = tmp_path / "v"
+    r = runner.invoke(
+        app,
+        ["verify", str(cfg), "--spindle-speed-rpm", "16000", "--depth-mm", str(depth_mm),
+         "--out", str(out)],
+    )  # fmt: skip
+    assert r.exit_code == 0, r.output
+    line = r.stdout.splitlines()[0]
+    assert line.startswith(f"verdict: {verdict}")
+    if verdict == "chatter":
+        f = float(line.split(" at ")[1].split()[0])
+        # flip: odd multiple of half the 533 Hz tooth-passing frequency, near fn = 922 Hz
+        assert f == pytest.approx(800.0, rel=0.02)
+    header = (out / "verify.csv").read_text().splitlines()[0]
+    assert header == "time_s,x_mm,y_mm,fx_n,fy_n,tooth_pass"
+    assert (out / "verify.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize(
+    ("args", "where"),
+    [
+        (["--spindle-speed-rpm", "0", "--depth-mm", "1"], "--spindle-speed-rpm"),
+        (["--spindle-speed-rpm", "9000", "--depth-mm", "-1"], "--depth-mm"),
+        (["--spindle-speed-rpm", "9000", "--depth-mm", "1", "--controller", "x"], "--controller"),
+    ],
+)
+def test_verify_bad_options(tmp_path: Path, args: list[str], where: str) -> None:
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(BASE_CONFIG)
+    r = runner.invoke(app, ["verify", str(cfg), *args, "--out", str(tmp_path / "v")])
+    assert r.exit_code == 2
+    assert r.stderr.startswith(f"error: {where}")
+    assert not (tmp_path / "v").exists()
