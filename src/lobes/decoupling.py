@@ -175,7 +175,7 @@ def decouple(
     if np.linalg.norm(k_state[:, 4:]) > 1e-9 * np.linalg.norm(k_state[:, :4]):
         raise ValueError("the decoupling state feedback needs velocities: no output feedback")
     feedback = k_state[:, :4]
-    compensation: NDArray[np.float64] = np.linalg.inv(b_star)  # Γ0 = I
+    compensation = np.asarray(np.linalg.inv(b_star), dtype=np.float64)  # Γ0 = I
     return OutputFeedbackDecoupling(d, b_star, feedback, compensation, a21, b21, a22_unit)
 
 

@@ -1,0 +1,61 @@
+# Seed 001 (B. Li and L. Zeng 2023, "Position Decoupling Control of Rigid Rotor of AMB"),
+# §5.2, Figs. 9-10: all four radial axes held at 0.125 mm; at 1 s a disturbance at x_A. After
+# linear output-feedback decoupling, PD (kp = 150, kd = 20), fuzzy PD (same initial gains, Table 2) and
+# sliding mode (v = 100, eps = 0.001).
+# Rotor and bearings: seed 001 Table 1 (stiffnesses as magnitudes, DESIGN.md §2). Sensors
+# collocated with the bearings (the paper integrates them in the bearing planes).
+# The paper's disturbance "makes x_A deviate by 0.2 mm"; here it is a force pulse at bearing A
+# along x, 0.1 s long, sized so that alone it would move bearing A of the free rotor by 0.2 mm
+# (a state jump would give every controller the same 0.2 mm peak; docs/simulation.md).
+# A physical force at A also moves x_B through the rotor's inertia: the decoupler separates
+# the control inputs, not external forces.
+# Assumptions (not in the paper): tool point 0.2 m from the centre of mass (the paper has no
+# tool); SMC reaching gain k = 200 1/s and boundary layer 1e-3 m/s (docs/simulation.md);
+# 10 kHz sampling with zero-order hold and hold compensation; rotor at rest, as in the paper
+# (it neglects gyroscopics below 60000 rpm: rotor_speed_rpm shows how much comes back).
+# The cutting and sweep sections only make the file a valid main config (a small sweep).
+name: seed 001 anti-disturbance (Figs. 9-10)
+structure:
+  amb_spindle:
+    rotor: {mass_kg: 2.8, transverse_inertia_kgm2: 0.0214, polar_inertia_kgm2: 7.646e-4}
+    bearings:
+      a_position_m: -0.1217
+      b_position_m: 0.13383
+      displacement_stiffness_n_per_m: 3.2368e+5
+      current_stiffness_n_per_a: 43.7931
+    tool_position_m: 0.2
+controllers:
+  - name: PD
+    output_feedback_decoupling: {law: pd, kp_per_s2: 150, kd_per_s: 20}
+  - name: fuzzy PD
+    output_feedback_decoupling:
+      law: fuzzy_pd
+      kp_per_s2: 150
+      kd_per_s: 20
+      error_range_m: 2.5e-5
+      error_rate_range_m_per_s: 5.0e-5
+      delta_kp_range_per_s2: 30
+      delta_kd_range_per_s: 20
+  - name: SMC
+    output_feedback_decoupling:
+      law: sliding_mode
+      surface_slope_per_s: 100
+      switching_gain_m_per_s2: 0.001
+      reaching_gain_per_s: 200
+      boundary_layer_m_per_s: 0.001
+cutting: {teeth: 2, kt_n_per_mm2: 600, kr: 0.3, radial_immersion: 0.5, milling: down}
+sweep:
+  method: zoa
+  spindle_speed_rpm: {min: 5000, max: 20000, points: 100}
+  chatter_freq_hz: {min: 5, max: 2000, points: 4000}
+  lobes: 10
+  rotor_speeds_rpm: [0]
+simulation:
+  scenario: disturbance
+  duration_s: 2.0
+  sample_rate_hz: 10000
+  rotor_speed_rpm: 0
+  axial_bearing: {displacement_stiffness_n_per_m: 6.2359e+6, current_stiffness_n_per_a: 748.3099}
+  disturbance: {level_mm: 0.125, time_s: 1.0, displacement_mm: 0.2, duration_s: 0.1}
+output:
+  dir: out/li2023_disturbance

@@ -1,0 +1,56 @@
+# Seed 001 (B. Li and L. Zeng 2023, "Position Decoupling Control of Rigid Rotor of AMB"),
+# §5.1, Figs. 7-8: step to x_A = 0.125 mm, the other axes at 0, after linear output-feedback
+# decoupling, with PD (kp = 150, kd = 20), fuzzy PD (same initial gains, Table 2) and
+# sliding mode (v = 100, eps = 0.001).
+# Rotor and bearings: seed 001 Table 1 (stiffnesses as magnitudes, DESIGN.md §2). Sensors
+# collocated with the bearings (the paper integrates them in the bearing planes).
+# Assumptions (not in the paper): tool point 0.2 m from the centre of mass (the paper has no
+# tool); SMC reaching gain k = 200 1/s and boundary layer 1e-3 m/s (docs/simulation.md);
+# 10 kHz sampling with zero-order hold and hold compensation; rotor at rest, as in the paper
+# (it neglects gyroscopics below 60000 rpm: rotor_speed_rpm shows how much comes back).
+# The cutting and sweep sections only make the file a valid main config (a small sweep).
+name: seed 001 step response (Figs. 7-8)
+structure:
+  amb_spindle:
+    rotor: {mass_kg: 2.8, transverse_inertia_kgm2: 0.0214, polar_inertia_kgm2: 7.646e-4}
+    bearings:
+      a_position_m: -0.1217
+      b_position_m: 0.13383
+      displacement_stiffness_n_per_m: 3.2368e+5
+      current_stiffness_n_per_a: 43.7931
+    tool_position_m: 0.2
+controllers:
+  - name: PD
+    output_feedback_decoupling: {law: pd, kp_per_s2: 150, kd_per_s: 20}
+  - name: fuzzy PD
+    output_feedback_decoupling:
+      law: fuzzy_pd
+      kp_per_s2: 150
+      kd_per_s: 20
+      error_range_m: 2.5e-5
+      error_rate_range_m_per_s: 5.0e-5
+      delta_kp_range_per_s2: 30
+      delta_kd_range_per_s: 20
+  - name: SMC
+    output_feedback_decoupling:
+      law: sliding_mode
+      surface_slope_per_s: 100
+      switching_gain_m_per_s2: 0.001
+      reaching_gain_per_s: 200
+      boundary_layer_m_per_s: 0.001
+cutting: {teeth: 2, kt_n_per_mm2: 600, kr: 0.3, radial_immersion: 0.5, milling: down}
+sweep:
+  method: zoa
+  spindle_speed_rpm: {min: 5000, max: 20000, points: 100}
+  chatter_freq_hz: {min: 5, max: 2000, points: 4000}
+  lobes: 10
+  rotor_speeds_rpm: [0]
+simulation:
+  scenario: step
+  duration_s: 1.0
+  sample_rate_hz: 10000
+  rotor_speed_rpm: 0
+  axial_bearing: {displacement_stiffness_n_per_m: 6.2359e+6, current_stiffness_n_per_a: 748.3099}
+  step: {x_a_mm: 0.125}
+output:
+  dir: out/li2023_step

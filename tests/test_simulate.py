@@ -1,0 +1,320 @@
+"""Sampled-data AMB simulation: seed 001 §5 scenarios, seed 000 start-up, exactness, inputs."""
+
+from __future__ import annotations
+
+import time as wall
+
+import control
+import numpy as np
+import pytest
+from pydantic import ValidationError
+
+from lobes.amb import AmbSpindle
+from lobes.axial import AxialBearing
+from lobes.bearings import Bearings
+from lobes.controllers import DecentralizedPID, ModalDecoupling
+from lobes.decoupling import (
+    FuzzyPDChannel,
+    OutputFeedbackController,
+    PDChannel,
+    SlidingModeChannel,
+)
+from lobes.errors import InputError
+from lobes.simulate import (
+    TABLE_HEADER,
+    SimulationSettings,
+    run_simulation,
+    settings_from_config,
+    settling_time,
+)
+from lobes.simulation_config import SimulationConfig
+
+ROTOR_001 = __import__("lobes.rotor", fromlist=["Rotor"]).Rotor(2.8, 0.0214, 7.646e-4)
+BEARINGS_001 = Bearings(-0.1217, 0.13383, 3.2368e5, 43.7931)
+AXIAL_001 = AxialBearing(6.2359e6, 748.3099)
+SPINDLE_001 = AmbSpindle.collocated(ROTOR_001, BEARINGS_001, 0.2)
+RPM = np.pi / 30
+
+
+def _ofd(channel) -> OutputFeedbackController:
+    return OutputFeedbackController(ROTOR_001, channel)
+
+
+@pytest.fixture(scope="module")
+def step() -> object:
+    ctrls = {
+        "PD": _ofd(PDChannel()),
+        "fuzzy PD": _ofd(FuzzyPDChannel()),
+        "SMC": _ofd(SlidingModeChannel()),
+    }
+    return run_simulation(
+        SPINDLE_001, ctrls, SimulationSettings("step", 1.0, axial_bearing=AXIAL_001)
+    )
+
+
+def test_pd_step_matches_the_continuous_design_and_seed001(step) -> None:
+    m = step.metrics["PD"]
+    # closed form: ẍ = 150 (w − x) − 20 ẋ, derivative on the measurement
+    t = np.linspace(0, 1, 100_001)
+    _, y = control.step_response(control.tf([150.0], [1.0, 20.0, 150.0]), t)
+    y = np.squeeze(y)
+    assert m["settling_time_s"] == pytest.approx(settling_time(t, y, 1.0, 0.02), abs=2e-3)
+    assert m["overshoot_pct"] < 2.0
+    # seed 001's 0.497 s (Fig. 7) is this loop's 1% settling time; its 2% time is 0.318 s
+    assert 0.4 < m["settling_time_1pct_s"] < 0.6
+    assert m["steady_state_error_m"] < 1e-3 * 1.25e-4
+
+
+def test_sliding_mode_settles_within_a_tenth_of_a_second(step) -> None:
+    assert step.metrics["SMC"]["settling_time_s"] < 0.1  # seed 001: 0.05 s
+    assert step.metrics["SMC"]["overshoot_pct"] < 1.0
+
+
+def test_fuzzy_pd_settles(step) -> None:
+    # numbers are reported in docs/simulation.md beside seed 001's 0.277 s, not tuned to it
+    m = step.metrics["fuzzy PD"]
+    assert m["settling_time_s"] < 1.0
+    assert m["steady_state_error_m"] < 0.02 * 1.25e-4
+
+
+def test_step_on_xa_leaves_other_axes_at_rest(step) -> None:
+    for m in step.metrics.values():
+        assert m["cross_axis_peak_ratio"] < 0.01
+        assert m["axial_peak_m"] < 1e-9
+
+
+def test_gyroscopic_coupling_returns_at_speed() -> None:
+    ctrls = {"PD": _ofd(PDChannel())}
+    slow = run_simulation(SPINDLE_001, ctrls, SimulationSettings("step", 0.5))
+    fast = run_simulation(
+        SPINDLE_001, ctrls, SimulationSettings("step", 0.5, rotor_speed=6e4 * RPM)
+    )
+    ratio0 = slow.metrics["PD"]["cross_axis_peak_ratio"]
+    ratio = fast.metrics["PD"]["cross_axis_peak_ratio"]
+    assert ratio > 0.1  # docs/simulation.md: ~50% of the step at 60000 rpm
+    assert ratio > 1e3 * ratio0
+
+
+def test_sliding_mode_rejects_the_disturbance_better_than_pd() -> None:
+    ctrls = {"PD": _ofd(PDChannel()), "SMC": _ofd(SlidingModeChannel())}
+    res = run_simulation(SPINDLE_001, ctrls, SimulationSettings("disturbance", 1.6))
+    pd, smc = res.metrics["PD"], res.metrics["SMC"]
+    assert smc["peak_deviation_m"] < 0.1 * pd["peak_deviation_m"]
+    assert pd["peak_deviation_m"] > 0
+    # the rotor starts at rest on its references: nothing moves before the pulse
+    before = res.time < 1.0
+    assert np.abs(res.displacement[:, before] - 1.25e-4).max() < 1e-12
+    assert res.disturbance_force.max() > 0
+
+
+def test_tracking_follows_the_square_wave() -> None:
+    ctrls = {"PD": _ofd(PDChannel()), "SMC": _ofd(SlidingModeChannel())}
+    res = run_simulation(SPINDLE_001, ctrls, SimulationSettings("tracking", 1.3))
+    assert res.metrics["SMC"]["tracking_rms_error_m"] < res.metrics["PD"]["tracking_rms_error_m"]
+    assert res.metrics["SMC"]["cross_axis_peak_m"] < 1e-7
+    levels = np.unique(np.round(res.reference[:, 1] * 1e6, 6))
+    np.testing.assert_allclose(levels, [110.0, 170.0])
+
+
+def _exact_pd_step(spin: float, t: np.ndarray) -> np.ndarray:
+    """Continuous loop via python-control: q-space rotor, i = −F y + P(kp (w − y) − kd ẏ)."""
+    kp, kd = 150.0, 20.0
+    ctrl = _ofd(PDChannel(kp, kd))
+    ts, tb = SPINDLE_001.sensor_map(), BEARINGS_001.station_map()
+    dec = ctrl.decoupling(BEARINGS_001, ts)
+    m_inv = np.linalg.inv(ROTOR_001.mass_matrix())
+    drive = BEARINGS_001.ki * m_inv @ tb.T
+    a = np.zeros((8, 8))
+    a[:4, 4:] = np.eye(4)
+    a[4:, :4] = (
+        BEARINGS_001.ks * m_inv @ tb.T @ tb - drive @ (dec.feedback + kp * dec.compensation) @ ts
+    )
+    a[4:, 4:] = -m_inv @ ROTOR_001.gyroscopic(spin) - drive @ (kd * dec.compensation) @ ts
+    b = np.zeros((8, 1))
+    b[4:, 0] = drive @ dec.compensation @ np.array([kp, 0, 0, 0])
+    c = np.hstack([ts, np.zeros((4, 4))])
+    sys = control.ss(a, b, c, np.zeros((4, 1)))
+    resp = control.forced_response(sys, t, 1.25e-4 * np.ones_like(t))
+    return np.asarray(resp.outputs).T  # (n, 4)
+
+
+def test_sampled_loop_converges_to_the_exact_continuous_loop() -> None:
+    spin = 2e4 * RPM  # gyroscopics on: all four axes move
+    errors = []
+    for fs in (20_000.0, 80_000.0):
+        sim = SimulationSettings("step", 0.3, sample_rate=fs, rotor_speed=spin)
+        res = run_simulation(SPINDLE_001, {"PD": _ofd(PDChannel())}, sim)
+        exact = _exact_pd_step(spin, res.time)
+        errors.append(np.abs(res.displacement[0] - exact).max())
+    assert errors[1] < 2e-3 * 1.25e-4
+    assert errors[0] / errors[1] > 3.0  # first order in T (the hold and the difference)
+
+
+def test_linear_controller_startup_matches_python_control() -> None:
+    # seed 000 spindle; PID with a pure derivative has no states: closed loop is [q, q̇]
+    from lobes.rotor import Rotor
+
+    rotor = Rotor(25.8, 0.2251, 0.3388)
+    bearings = Bearings(-0.15, 0.15, 1.508e5, 37.7)
+    spindle = AmbSpindle.collocated(rotor, bearings, 0.30)
+    pid = DecentralizedPID.from_translation_target(rotor, bearings, 2 * np.pi * 150, 0.1)
+    spin = 15_000 * RPM
+    sim = SimulationSettings(
+        "startup", 0.05, sample_rate=200_000.0, rotor_speed=spin, switch_on_time=0.0
+    )
+    res = run_simulation(spindle, {"PID": pid}, sim)
+    ss = spindle.state_space(pid, spin)
+    x0 = np.concatenate([np.linalg.solve(spindle.sensor_map(), sim.startup_offset), np.zeros(4)])
+    resp = control.initial_response(control.ss(ss.a, ss.b, ss.c, 0), res.time, x0)
+    exact = np.asarray(resp.outputs).T
+    assert np.abs(res.tool[0] - exact).max() < 0.02 * np.abs(exact).max()
+
+
+def test_startup_both_controllers_catch_the_rotor() -> None:
+    from lobes.rotor import Rotor
+
+    rotor = Rotor(25.8, 0.2251, 0.3388)
+    bearings = Bearings(-0.15, 0.15, 1.508e5, 37.7)
+    spindle = AmbSpindle.collocated(rotor, bearings, 0.30)
+    w = 2 * np.pi
+    ctrls = {
+        "PID": DecentralizedPID.from_translation_target(rotor, bearings, w * 150, 0.1),
+        "modal": ModalDecoupling.from_targets(rotor, (w * 150, 0.1), (w * 400, 0.1)),
+    }
+    res = run_simulation(spindle, ctrls, SimulationSettings("startup", 0.3, rotor_speed=15e3 * RPM))
+    before = res.time < 0.02
+    for c, m in enumerate(res.metrics.values()):
+        assert np.all(res.current[c, before] == 0.0)  # switched off until 0.02 s
+        assert m["tool_residual_m"] < 0.01 * m["tool_peak_m"]
+    # the free rotor drifts during the first 20 ms (negative stiffness)
+    assert res.metrics["PID"]["tool_at_switch_on_m"] > np.hypot(*res.tool[0, 0])
+
+
+def test_nonlinear_bearing_and_current_limit() -> None:
+    from lobes.rotor import Rotor
+
+    rotor = Rotor(25.8, 0.2251, 0.3388)
+    bearings = Bearings.from_physical(-0.15, 0.15, 4e-4, 1.6, 57, 1.0e-3)
+    spindle = AmbSpindle.collocated(rotor, bearings, 0.30)
+    w = 2 * np.pi
+    ctrls = {"modal": ModalDecoupling.from_targets(rotor, (w * 150, 0.7), (w * 150, 0.7))}
+
+    def run(offset: float, **kw) -> np.ndarray:
+        sim = SimulationSettings(
+            "startup",
+            0.1,
+            startup_offset=(2 * offset, 3 * offset, offset, 0.0),
+            switch_on_time=0.005,
+            **kw,
+        )
+        return run_simulation(spindle, ctrls, sim)
+
+    # small motion: the exact force is the linearized one to O((u/g0)², (i/i0)²)
+    small_lin, small_nl = run(1e-7), run(1e-7, nonlinear_bearing=True)
+    peak = np.abs(small_lin.displacement).max()
+    assert np.abs(small_nl.displacement - small_lin.displacement).max() < 1e-3 * peak
+    # 20 µm offsets drive currents past the bias: the exact force differs visibly
+    lin, nl = run(1e-5), run(1e-5, nonlinear_bearing=True)
+    assert np.abs(nl.displacement - lin.displacement).max() > 0.02 * np.abs(lin.displacement).max()
+    lim = run(1e-5, nonlinear_bearing=True, current_limit=1.6)
+    assert np.abs(lim.current).max() <= 1.6 + 1e-12
+    assert np.abs(lin.current).max() > 1.6
+    assert lim.metrics["modal"]["tool_residual_m"] < 0.05 * lim.metrics["modal"]["tool_peak_m"]
+    with pytest.raises(InputError, match="nonlinear_bearing"):
+        run_simulation(
+            SPINDLE_001, {"PD": _ofd(PDChannel())}, SimulationSettings(nonlinear_bearing=True)
+        )
+
+
+def test_one_second_sliding_mode_run_is_fast() -> None:
+    start = wall.perf_counter()
+    run_simulation(
+        SPINDLE_001,
+        {"SMC": _ofd(SlidingModeChannel())},
+        SimulationSettings("step", 1.0, axial_bearing=AXIAL_001),
+    )
+    assert wall.perf_counter() - start < 5.0
+
+
+def test_table_has_the_contract_columns(step) -> None:
+    header, cols = step.table()
+    assert header[:11] == [
+        "controller",
+        "time_s",
+        "x_a_mm",
+        "x_b_mm",
+        "y_a_mm",
+        "y_b_mm",
+        "z_mm",
+        "i_xa_a",
+        "i_xb_a",
+        "i_ya_a",
+        "i_yb_a",
+    ]
+    assert header == TABLE_HEADER
+    n = 3 * step.time.size
+    assert all(c.shape == (n,) for c in cols)
+    assert cols[0][0] == "PD"
+    assert cols[0][-1] == "SMC"
+    assert cols[2][-1] == pytest.approx(0.125, rel=1e-3)  # x_a in mm after the SMC step
+
+
+def test_plot_draws_every_axis(step) -> None:
+    from lobes.plot_time import plot_simulation
+
+    fig = plot_simulation(step)
+    assert len(fig.axes) == 6
+    assert len(fig.axes[0].lines) == 4  # three controllers and the reference
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+
+
+def test_config_converts_to_si() -> None:
+    cfg = SimulationConfig(
+        scenario="tracking",
+        duration_s=2.0,
+        rotor_speed_rpm=6000,
+        axial_bearing={
+            "displacement_stiffness_n_per_m": 6.2359e6,
+            "current_stiffness_n_per_a": 748.3,
+        },
+    )
+    sim = settings_from_config(cfg)
+    assert sim.rotor_speed == pytest.approx(200 * np.pi)
+    assert sim.tracking_amplitude == pytest.approx(3e-5)
+    assert sim.level == pytest.approx(1.25e-4)
+    assert sim.axial_bearing is not None
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "where"),
+    [
+        ({"scenario": "spin-up"}, "simulation.scenario"),
+        ({"duration": 0.0}, "simulation.duration_s"),
+        ({"duration": -1.0}, "simulation.duration_s"),
+        ({"sample_rate": 0.0}, "simulation.sample_rate_hz"),
+    ],
+)
+def test_bad_settings_name_the_field(kwargs, where) -> None:
+    with pytest.raises(InputError) as info:
+        SimulationSettings(**kwargs)
+    assert info.value.where == where
+
+
+def test_bad_config_is_rejected() -> None:
+    with pytest.raises(ValidationError):
+        SimulationConfig(scenario="spin-up", duration_s=1.0)  # type: ignore[arg-type]
+    with pytest.raises(ValidationError):
+        SimulationConfig(scenario="step", duration_s=0.0)
+    with pytest.raises(ValidationError):
+        SimulationConfig(scenario="step", duration_s=1.0, sample_rate=1e4)  # type: ignore[call-arg]
+
+
+def test_sample_rate_too_low_for_the_loop_is_an_error() -> None:
+    # seed 001 tilt: open-loop pole at 112 Hz must be cancelled between samples
+    with pytest.raises(InputError, match="too low") as info:
+        run_simulation(
+            SPINDLE_001, {"SMC": _ofd(SlidingModeChannel())}, SimulationSettings(sample_rate=500.0)
+        )
+    assert info.value.where == "simulation.sample_rate_hz"
