@@ -8,9 +8,11 @@
 # Assumptions (not in the paper): tool point at 0.30 m; rotor speed 15000 rpm (the paper's
 # second speed); initial offset 20 / 30 µm at bearings A / B in x; PID gains for a 150 Hz,
 # zeta = 0.1 translation target (kp = 3.08e5 A/m, kd = 64.5 A s/m, DESIGN.md §3); modal
-# decoupling 150 Hz / 0.1 translation, 400 Hz / 0.1 tilt (the paper gives no gains); coil
-# currents limited to the bias current (a coil current cannot reverse; without the limit
-# the exact force model lets the rotor touch down). No axial bearing data: z is not simulated.
+# decoupling 150 Hz / 0.1 translation, 400 Hz / 0.1 tilt (the paper gives no gains). Linear
+# bearing force, unlimited current, as the paper. For the exact magnet force set
+# nonlinear_bearing: true, and then limit the coil currents to the bias (current_limit_a: 1.6):
+# a coil current cannot reverse, and without the limit the exact force lets the rotor touch
+# down (docs/simulation.md). No axial bearing data: z is not simulated.
 name: seed 000 start-up at the tool point (Figs. 4-5)
 structure:
   amb_spindle:
@@ -42,8 +44,7 @@ simulation:
   duration_s: 0.3
   sample_rate_hz: 10000
   rotor_speed_rpm: 15000
-  nonlinear_bearing: true
-  current_limit_a: 1.6
+  nonlinear_bearing: false
   startup: {offset_mm: [0.02, 0.03, 0.0, 0.0], switch_on_s: 0.02}
 output:
   dir: out/qiao2020_startup

@@ -83,6 +83,20 @@ def test_step_on_xa_leaves_other_axes_at_rest(step) -> None:
         assert m["axial_peak_m"] < 1e-9
 
 
+def test_axial_channel_is_decoupled_like_the_radial_ones() -> None:
+    # ksz/m = 2.2e6 1/s²: the thrust bearing's cancelled pole is the loop's fastest
+    sim = SimulationSettings("step", 0.6, axial_bearing=AXIAL_001, axial_step=5e-5)
+    res = run_simulation(SPINDLE_001, {"PD": _ofd(PDChannel())}, sim)
+    m = res.metrics["PD"]
+    assert m["axial_settling_time_s"] == pytest.approx(m["settling_time_s"], abs=2e-3)
+    assert m["cross_axis_peak_ratio"] < 0.01
+    # without the hold compensation the sampled loop loses it (−λT/2 ≈ −111 1/s vs kd = 20)
+    naive = OutputFeedbackController(ROTOR_001, PDChannel(), hold_compensation=False)
+    bad = run_simulation(SPINDLE_001, {"naive": naive}, sim)
+    assert bad.metrics["naive"]["axial_settling_time_s"] == np.inf
+    assert np.abs(bad.axial).max() > 10 * 5e-5
+
+
 def test_gyroscopic_coupling_returns_at_speed() -> None:
     ctrls = {"PD": _ofd(PDChannel())}
     slow = run_simulation(SPINDLE_001, ctrls, SimulationSettings("step", 0.5))

@@ -102,6 +102,7 @@ class SimulationSettings:
     axial_target : (float, float)   (frequency [rad/s], damping ratio [-]) of the axial PD
                                     used with linear (radial-only) controllers
     step_size : float               step scenario: desired x_A [m] (others 0)
+    axial_step : float              step scenario: desired z [m] (default 0)
     level : float                   disturbance/tracking: desired position of the
                                     non-tracking radial axes [m]
     disturbance_time : float        start of the disturbance pulse [s]
@@ -125,6 +126,7 @@ class SimulationSettings:
     axial_bearing: AxialBearing | None = None
     axial_target: tuple[float, float] = (2 * np.pi * 100.0, 0.7)
     step_size: float = 1.25e-4
+    axial_step: float = 0.0
     level: float = 1.25e-4
     disturbance_time: float = 1.0
     disturbance_displacement: float = 2e-4
@@ -187,6 +189,7 @@ def settings_from_config(cfg: SimulationConfig) -> SimulationSettings:
         axial_bearing=axial,
         axial_target=(2 * np.pi * cfg.axial_pd.frequency_hz, cfg.axial_pd.damping_ratio),
         step_size=cfg.step.x_a_mm * mm,
+        axial_step=cfg.step.z_mm * mm,
         level=cfg.disturbance.level_mm * mm
         if cfg.scenario == "disturbance"
         else cfg.tracking.others_mm * mm,
@@ -468,6 +471,7 @@ def _references(
     y0 = np.zeros(5)
     if sim.scenario == "step":
         ref[:, 0] = sim.step_size
+        ref[:, 4] = sim.axial_step
     elif sim.scenario == "disturbance":
         ref[:, :4] = sim.level
         y0[:4] = sim.level
@@ -656,7 +660,12 @@ def _metrics(
         cross = float(np.abs(err[:, 1:4]).max())
         out["cross_axis_peak_m"] = cross
         out["cross_axis_peak_ratio"] = cross / abs(step)
-        out["axial_peak_m"] = float(np.abs(err[:, 4]).max())
+        if sim.axial_step:
+            out["axial_settling_time_s"] = settling_time(
+                time, y[:, 4], sim.axial_step, 0.02 * abs(sim.axial_step)
+            )
+        else:
+            out["axial_peak_m"] = float(np.abs(err[:, 4]).max())
     elif sim.scenario == "disturbance":
         after = time >= sim.disturbance_time
         out["peak_deviation_m"] = float(np.abs(err[after, 0]).max())

@@ -76,6 +76,7 @@ class AxialPDConfig(_Model):
 
 class StepConfig(_Model):
     x_a_mm: float = Field(default=0.125, description="desired x_A; the others stay 0 [mm]")
+    z_mm: float = Field(default=0.0, description="desired axial position z [mm]")
 
 
 class DisturbanceConfig(_Model):
