@@ -225,3 +225,22 @@ def test_unstable_loop_names_speed_and_mode(tmp_path: Path) -> None:
     assert r.exit_code == 2
     assert "rpm: mode at" in r.stderr
     assert "Hz has damping ratio" in r.stderr
+
+
+def test_sdm_on_the_amb_closed_loop_agrees_with_zoa_for_constant_directional_matrix() -> None:
+    # Four teeth in slotting make A(t) constant (two teeth always in cut, DESIGN.md §5), so
+    # the delay equation is time-invariant and ZOA is exact: SDM on the AMB closed loop
+    # (controller states included) must agree with it up to its own discretization error
+    # (fourth order with Richardson at 40 steps: well under 0.5%).
+    from lobes.sdm import SemiDiscretization, sdm_boundary
+
+    slot = Cutting(teeth=4, kt=2173e6, kr=0.3, radial_immersion=1.0, milling="down")
+    speeds = np.array([2500.0, 6000.0, 11000.0]) * RPM
+    for ctrl in (PID, MODAL):
+        ss = SPINDLE.state_space(ctrl, 6000 * RPM)
+        sdm = sdm_boundary(ss, slot, speeds, 10e-3, SemiDiscretization(40))
+        zoa = lobe_boundary(
+            zoa_lobes(SPINDLE.tool_frf(ctrl, W, 6000 * RPM)[0], W, slot, 30), speeds
+        )
+        assert set(sdm.kind) == {"hopf"}
+        assert np.allclose(sdm.depth_limit, zoa.depth_limit, rtol=5e-3)
