@@ -231,7 +231,7 @@ def test_sdm_on_the_amb_closed_loop_agrees_with_zoa_for_constant_directional_mat
     # Four teeth in slotting make A(t) constant (two teeth always in cut, DESIGN.md §5), so
     # the delay equation is time-invariant and ZOA is exact: SDM on the AMB closed loop
     # (controller states included) must agree with it up to its own discretization error
-    # (fourth order with Richardson at 40 steps: well under 0.5%).
+    # (fourth order with Richardson at 40 steps).
     from lobes.sdm import SemiDiscretization, sdm_boundary
 
     slot = Cutting(teeth=4, kt=2173e6, kr=0.3, radial_immersion=1.0, milling="down")
@@ -243,4 +243,4 @@ def test_sdm_on_the_amb_closed_loop_agrees_with_zoa_for_constant_directional_mat
             zoa_lobes(SPINDLE.tool_frf(ctrl, W, 6000 * RPM)[0], W, slot, 30), speeds
         )
         assert set(sdm.kind) == {"hopf"}
-        assert np.allclose(sdm.depth_limit, zoa.depth_limit, rtol=5e-3)
+        assert np.allclose(sdm.depth_limit, zoa.depth_limit, rtol=1e-3)  # measured ≤ 1.2e-4
