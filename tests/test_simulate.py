@@ -20,6 +20,7 @@ from lobes.decoupling import (
     SlidingModeChannel,
 )
 from lobes.errors import InputError
+from lobes.rotor import Rotor
 from lobes.simulate import (
     TABLE_HEADER,
     SimulationSettings,
@@ -29,7 +30,7 @@ from lobes.simulate import (
 )
 from lobes.simulation_config import SimulationConfig
 
-ROTOR_001 = __import__("lobes.rotor", fromlist=["Rotor"]).Rotor(2.8, 0.0214, 7.646e-4)
+ROTOR_001 = Rotor(2.8, 0.0214, 7.646e-4)
 BEARINGS_001 = Bearings(-0.1217, 0.13383, 3.2368e5, 43.7931)
 AXIAL_001 = AxialBearing(6.2359e6, 748.3099)
 SPINDLE_001 = AmbSpindle.collocated(ROTOR_001, BEARINGS_001, 0.2)
@@ -166,8 +167,6 @@ def test_sampled_loop_converges_to_the_exact_continuous_loop() -> None:
 
 def test_linear_controller_startup_matches_python_control() -> None:
     # seed 000 spindle; PID with a pure derivative has no states: closed loop is [q, q̇]
-    from lobes.rotor import Rotor
-
     rotor = Rotor(25.8, 0.2251, 0.3388)
     bearings = Bearings(-0.15, 0.15, 1.508e5, 37.7)
     spindle = AmbSpindle.collocated(rotor, bearings, 0.30)
@@ -185,8 +184,6 @@ def test_linear_controller_startup_matches_python_control() -> None:
 
 
 def test_startup_both_controllers_catch_the_rotor() -> None:
-    from lobes.rotor import Rotor
-
     rotor = Rotor(25.8, 0.2251, 0.3388)
     bearings = Bearings(-0.15, 0.15, 1.508e5, 37.7)
     spindle = AmbSpindle.collocated(rotor, bearings, 0.30)
@@ -205,8 +202,6 @@ def test_startup_both_controllers_catch_the_rotor() -> None:
 
 
 def test_nonlinear_bearing_and_current_limit() -> None:
-    from lobes.rotor import Rotor
-
     rotor = Rotor(25.8, 0.2251, 0.3388)
     bearings = Bearings.from_physical(-0.15, 0.15, 4e-4, 1.6, 57, 1.0e-3)
     spindle = AmbSpindle.collocated(rotor, bearings, 0.30)
