@@ -7,7 +7,7 @@ parametric also answer ``state_space()`` for semi-discretization and time simula
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -65,7 +65,6 @@ class ModalStructure:
 
     modes_x: tuple[Mode, ...] = ()
     modes_y: tuple[Mode, ...] = ()
-    cases: tuple[str, ...] = field(default=("",), init=False)
 
     def frf(self, omega: NDArray[np.float64]) -> NDArray[np.complex128]:
         """Tool FRF at ``omega`` [rad/s], shape (1, n_freq, 2, 2) [m/N]."""
@@ -107,7 +106,6 @@ class MeasuredFRF:
 
     freq: NDArray[np.float64]
     h: NDArray[np.complex128]
-    cases: tuple[str, ...] = field(default=("",), init=False)
 
     def frf(self, omega: NDArray[np.float64]) -> NDArray[np.complex128]:
         """Tool FRF at ``omega`` [rad/s] inside the measured range, shape (1, n_freq, 2, 2)."""
