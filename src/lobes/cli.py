@@ -133,7 +133,7 @@ def check(config: ConfigArg) -> None:
         return
     used = model.amb_speeds() * 60 / (2 * np.pi)
     typer.echo(
-        f"AMB loop stable for every controller at all {used.size} rotor speeds the sweep uses "
+        f"AMB loop stable for every controller at the {used.size} rotor speed(s) the sweep uses "
         f"({used[0]:g}–{used[-1]:g} rpm)"
     )
     limits = cfg.check.sensitivity_zone_limits
@@ -254,6 +254,47 @@ def verify(
     else:
         typer.echo("verdict: stable")
     typer.echo(f"wrote {out_dir}/verify.csv, verify.png")
+
+
+@app.command()
+@_input_errors
+def simulate(config: ConfigArg, out: OutOpt = None) -> None:
+    """Time-domain AMB simulation of the config's `simulation` scenario for every controller:
+    simulation.csv, simulation.png, run.json; metrics on stdout."""
+    from lobes import __version__
+    from lobes.amb import AmbSpindle
+    from lobes.io import write_simulation
+    from lobes.simulate import run_simulation
+
+    t0 = time.perf_counter()
+    cfg, base = load_config(config)
+    if cfg.simulation is None:
+        raise InputError("simulation", "`lobes simulate` needs a simulation section")
+    model = build_model(cfg, base)
+    if not isinstance(model.structure, AmbSpindle):
+        raise InputError("structure", "`lobes simulate` needs an amb_spindle structure")
+    out_dir, where = _out_dir(out, cfg.output.dir)
+    check_writable(out_dir, where)
+    result = run_simulation(model.structure, dict(model.controllers), cfg.simulation)
+    run = {
+        "version": __version__,
+        "name": cfg.name,
+        "config": cfg.model_dump(mode="json"),
+        "warnings": list(model.warnings),
+        "metrics": result.metrics,
+        "wall_time_s": {"simulate": time.perf_counter() - t0},
+    }
+    write_simulation(result, f"{cfg.name}: {cfg.simulation.scenario}", run, out_dir)
+    names = sorted({k for m in result.metrics.values() for k in m})
+    width = max(len(n) for n in result.metrics) if result.metrics else 10
+    typer.echo(f"{'metric':<34} " + " ".join(f"{n:>{max(width, 12)}}" for n in result.metrics))
+    for key in names:
+        vals = " ".join(
+            f"{result.metrics[n].get(key, float('nan')):>{max(width, 12)}.4g}"
+            for n in result.metrics
+        )
+        typer.echo(f"{key:<34} {vals}")
+    typer.echo(f"wrote {out_dir}/simulation.csv, simulation.png, run.json")
 
 
 def main() -> None:  # pragma: no cover - console entry point alias

@@ -13,6 +13,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from lobes.errors import InputError
+from lobes.simulation_config import OutputFeedbackConfig, SimulationConfig
 
 __all__ = [
     "AmbSpindleConfig",
@@ -205,11 +206,17 @@ class ControllerConfig(_Model):
     name: str = Field(min_length=1, description="unique name, used in CSV and plots")
     decentralized: DecentralizedConfig | None = Field(default=None, description="decentralized PID")
     modal: ModalConfig | None = Field(default=None, description="modal decoupling")
+    output_feedback_decoupling: OutputFeedbackConfig | None = Field(
+        default=None,
+        description="linear output-feedback decoupling (seed 001) with a PD, fuzzy-PD or "
+        "sliding-mode law per channel",
+    )
 
     @model_validator(mode="after")
     def _one_kind(self) -> ControllerConfig:
-        if (self.decentralized is None) == (self.modal is None):
-            raise ValueError("give exactly one of decentralized, modal")
+        kinds = (self.decentralized, self.modal, self.output_feedback_decoupling)
+        if sum(k is not None for k in kinds) != 1:
+            raise ValueError("give exactly one of decentralized, modal, output_feedback_decoupling")
         return self
 
 
@@ -294,6 +301,9 @@ class Config(_Model):
     sweep: SweepConfig
     output: OutputConfig = Field(default_factory=OutputConfig)
     check: CheckConfig = Field(default_factory=CheckConfig, description="`lobes check` options")
+    simulation: SimulationConfig | None = Field(
+        default=None, description="`lobes simulate`: the time-domain AMB scenario"
+    )
 
     @model_validator(mode="after")
     def _controllers_match_structure(self) -> Config:

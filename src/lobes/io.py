@@ -26,6 +26,7 @@ __all__ = [
     "write_csv",
     "write_frf",
     "write_json",
+    "write_simulation",
     "write_sweep",
     "write_table",
     "write_verify",
@@ -416,5 +417,21 @@ def write_verify(
             "verify.png": lambda p: _save_figure(
                 verify_figure(sim, teeth, spindle_speed, title), p
             ),
+        },
+    )
+
+
+def write_simulation(result: Any, title: str, run: dict[str, Any], out_dir: Path) -> list[Path]:
+    """simulation.csv (CONTRACT.md columns, then the extra ones of ``result.table()``),
+    simulation.png and run.json of a :class:`lobes.simulate.SimulationResult`."""
+    from lobes.plot_time import plot_simulation
+
+    header, columns = result.table()
+    return _stage_and_move(
+        out_dir,
+        {
+            "simulation.csv": lambda p: write_table(p, header, columns),
+            "simulation.png": lambda p: _save_figure(plot_simulation(result, title), p),
+            "run.json": lambda p: write_json(p, run),
         },
     )

@@ -24,6 +24,7 @@ from lobes.cutting import Cutting
 from lobes.errors import InputError
 from lobes.io import read_frf_csv
 from lobes.rotor import Rotor
+from lobes.simulation_config import build_output_feedback_controller
 from lobes.structures import MeasuredFRF, ModalStructure, Mode, StateSpace
 
 __all__ = [
@@ -166,6 +167,8 @@ def build_controller(c: ControllerConfig, spindle: AmbSpindle, index: int) -> Co
             assert d.kp_a_per_m is not None
             assert d.kd_as_per_m is not None
             return DecentralizedPID(d.kp_a_per_m, d.kd_as_per_m, d.ki_a_per_ms, filt)
+        if c.output_feedback_decoupling is not None:
+            return build_output_feedback_controller(c.output_feedback_decoupling, spindle.rotor)
         assert c.modal is not None
         m = c.modal
         filt = None if m.derivative_filter_hz is None else m.derivative_filter_hz * HZ
