@@ -186,7 +186,7 @@ def verify_figure(sim: MillingSimulation, teeth: int, spindle_speed: float, titl
         )
     ax_t.set_xlabel("time [s]")
     ax_t.set_ylabel("tool displacement [µm]")
-    verdict = sim.verdict
+    verdict: str = sim.verdict
     if verdict == "chatter":
         verdict += f" at {sim.chatter_freq / (2 * np.pi):.1f} Hz"
     ax_t.set_title(f"{title}: {verdict}")
