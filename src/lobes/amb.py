@@ -38,6 +38,9 @@ __all__ = [
 CHUNK = 100_000
 """Number of 4×4 complex solves per batch; bounds the memory of the FRF kernels (~50 MB)."""
 
+POLE_BLOCK = 8192
+"""Frequencies per block of the pole–residue sum (``POLE_BLOCK × n_state`` complex)."""
+
 ISO_14839_LIMITS = (3.0, 4.0, 5.0)
 """Peak output sensitivity bounds of zones A/B, B/C, C/D (ISO 14839-3; 9.5, 12, 14 dB)."""
 
@@ -137,6 +140,46 @@ def _pade_realization(
     b = b / scale[:, None]
     c = c * scale[None, :]
     return a / delay, b / delay, c, d
+
+
+# Above this eigenvector condition number the pole–residue sum loses more than ~1e-8 of
+# relative accuracy to cancellation, and the tool FRF is taken by the 4×4 solves instead.
+_MAX_EIGVEC_COND = 1e8
+
+
+def _pole_residue(
+    a: NDArray[np.float64], b: NDArray[np.float64], c: NDArray[np.float64]
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128]] | None:
+    """Poles ``λ`` (n,) [rad/s] and residues ``R`` (n, p, m) of ``C (sI − A)⁻¹ B``.
+
+    ``A = V Λ V⁻¹`` gives ``C (sI − A)⁻¹ B = Σ_k R_k / (s − λ_k)`` with
+    ``R_k = (C V)[:, k] (V⁻¹ B)[k, :]``: one eigen-decomposition per rotor speed replaces
+    a 4×4 solve per frequency. ``None`` when ``V`` is too ill-conditioned to trust.
+    """
+    lam, vec = np.linalg.eig(a)
+    if np.linalg.cond(vec) > _MAX_EIGVEC_COND:
+        return None
+    left = c @ vec  # (p, n)
+    right = np.linalg.solve(vec, b)  # (n, m)
+    return lam, np.einsum("pk,km->kpm", left, right)
+
+
+def _sum_of_poles(
+    lam: NDArray[np.complex128], res: NDArray[np.complex128], omega: NDArray[np.float64]
+) -> NDArray[np.complex128]:
+    """``Σ_k R_k / (iω − λ_k)``, shape (n_w, p, m); lam (n,), res (n, p, m), omega (n_w,).
+
+    One (rows × n) @ (n × p·m) product per block of :data:`POLE_BLOCK` frequencies, which
+    bounds the memory of ``1/(iω − λ)`` to ``POLE_BLOCK · n`` complex numbers.
+    """
+    flat = res.reshape(lam.size, -1)
+    out = np.empty((omega.size, flat.shape[1]), dtype=complex)
+    for start in range(0, omega.size, POLE_BLOCK):
+        rows = slice(start, start + POLE_BLOCK)
+        inv = np.subtract.outer(1j * omega[rows], lam)
+        np.reciprocal(inv, out=inv)
+        out[rows] = inv @ flat
+    return out.reshape(omega.size, *res.shape[1:])
 
 
 @dataclass(frozen=True)
@@ -297,7 +340,25 @@ class AmbSpindle:
         omega : (n_w,) [rad/s]; rotor_speed : (n_Ω,) or scalar [rad/s].
         """
         z = self.tool_position
-        return self.point_frf(controller, omega, rotor_speed, z, z)
+        if self.loop_delay > 0:
+            # e^{−iωτ} has no finite pole–residue form: solve Z(iω) per frequency.
+            return self.point_frf(controller, omega, rotor_speed, z, z)
+        w = np.atleast_1d(np.asarray(omega, dtype=float))
+        speed = np.atleast_1d(np.asarray(rotor_speed, dtype=float))
+        out = np.empty((speed.size, w.size, 2, 2), dtype=complex)
+        # The static point ω = 0 stays with the solves: they keep its structural zeros
+        # exact (the pole sum leaves ~1e-15 of round-off) and an integrator's K_c(0) = ∞.
+        static = w == 0
+        a0, a1, b, c = self._closed_loop(controller, pade_order=1)
+        for k, spin in enumerate(speed):
+            modal = _pole_residue(a0 + spin * a1, b, c)
+            if modal is None:  # nearly defective: fall back to the exact solves
+                out[k] = self.point_frf(controller, w, spin, z, z)[0]
+                continue
+            out[k, ~static] = _sum_of_poles(*modal, w[~static])
+            if static.any():
+                out[k, static] = self.point_frf(controller, w[static], spin, z, z)[0]
+        return out
 
     def output_sensitivity(
         self, controller: Controller, omega: ArrayLike, rotor_speed: ArrayLike

@@ -35,8 +35,12 @@ def to_milling_frame(g: ArrayLike) -> NDArray[np.complex128]:
 
     ``R`` is :data:`ROTOR_TO_MILLING`, its own inverse, so the same call maps back.
     """
-    g = np.asarray(g)
-    return ROTOR_TO_MILLING @ g @ ROTOR_TO_MILLING.T
+    # R = diag(1, −1), so (R G Rᵀ)_ij = r_i r_j G_ij: flip the signs of the cross terms
+    # instead of two stacked 2×2 products (~10× faster on (n_Ω, n_w, 2, 2) stacks).
+    out = np.array(g, dtype=complex)
+    out[..., 0, 1] *= -1
+    out[..., 1, 0] *= -1
+    return out
 
 
 def point_map(z: float) -> NDArray[np.float64]:

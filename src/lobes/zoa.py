@@ -35,7 +35,16 @@ def eig2x2(m: NDArray[np.complex128]) -> NDArray[np.complex128]:
     The larger root comes from ``(tr ± √disc)/2`` with the sign that adds magnitudes,
     the smaller from ``det / larger`` (Vieta), so neither root suffers cancellation.
     """
-    a, b, c, d = m[..., 0, 0], m[..., 0, 1], m[..., 1, 0], m[..., 1, 1]
+    return _eig2x2(m[..., 0, 0], m[..., 0, 1], m[..., 1, 0], m[..., 1, 1])
+
+
+def _eig2x2(
+    a: NDArray[np.complex128],
+    b: NDArray[np.complex128],
+    c: NDArray[np.complex128],
+    d: NDArray[np.complex128],
+) -> NDArray[np.complex128]:
+    """:func:`eig2x2` of ``[[a, b], [c, d]]`` given elementwise, shape ``a.shape + (2,)``."""
     tr = a + d
     det = a * d - b * c
     # (a − d)² + 4bc equals tr² − 4det but does not cancel when a ≈ d.
@@ -109,17 +118,26 @@ def zoa_lobes(
     keeps the pairing with the smaller jump), so a branch is one smooth curve even where the
     closed form's larger and smaller roots trade places; nothing is sorted.
     """
-    lam = eig2x2(cutting.alpha @ frf)
+    # [α]·G written out per entry: a stacked 2×2 matmul costs ~10× more than these
+    # eight elementwise products on (n_freq,) arrays.
+    al = cutting.alpha
+    g00, g01, g10, g11 = frf[:, 0, 0], frf[:, 0, 1], frf[:, 1, 0], frf[:, 1, 1]
+    lam = _eig2x2(
+        al[0, 0] * g00 + al[0, 1] * g10,
+        al[0, 0] * g01 + al[0, 1] * g11,
+        al[1, 0] * g00 + al[1, 1] * g10,
+        al[1, 0] * g01 + al[1, 1] * g11,
+    )
     if lam.shape[0] > 1:
         same = np.abs(lam[1:] - lam[:-1]).sum(axis=1)
         cross = np.abs(lam[1:] - lam[:-1, ::-1]).sum(axis=1)
         flipped = np.concatenate([[0], np.cumsum(cross < same)]) % 2 == 1
         lam[flipped] = lam[flipped, ::-1]
+    # With Λ = −1/λ: κ = Λ_I/Λ_R = −Im λ/Re λ and −Λ_R(1 + κ²) = |Λ|²/(−Λ_R) = 1/Re λ,
+    # so b_lim = 2π/(N·Kt·Re λ) exactly, without forming Λ.
     with np.errstate(divide="ignore", invalid="ignore"):
-        big_lambda = -1.0 / lam
-        re, im = big_lambda.real, big_lambda.imag
-        kappa = im / re
-        depth = -(2 * np.pi / (cutting.teeth * cutting.kt)) * re * (1 + kappa**2)
+        kappa = -lam.imag / lam.real
+        depth = (2 * np.pi / (cutting.teeth * cutting.kt)) / lam.real
     valid = np.isfinite(depth) & (depth > 0)
     depth = np.where(valid, depth, np.nan)
     phase = np.pi - 2 * np.arctan(np.where(valid, kappa, 0.0))
