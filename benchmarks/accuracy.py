@@ -1,0 +1,462 @@
+"""Accuracy benchmark: SDM convergence, ZOA against SDM, time-domain verdicts, 200-speed cost.
+
+    python benchmarks/accuracy.py [--quick] [--update-reference] [--out PATH]
+
+Writes ``benchmarks/results/accuracy.md`` and exits 1 when a converged SDM critical depth has
+moved by more than 0.5 % from ``benchmarks/results/accuracy_reference.json``, when a
+time-domain verdict disagrees with SDM, or when no step count brings the 200-speed boundary
+within 0.5 % of the fine reference. ``--update-reference`` writes the values of this run into
+the JSON instead of checking them (keys this run did not compute are kept). ``--quick`` is
+the subset CI runs. See ``benchmarks/ACCURACY.md``.
+"""
+
+from __future__ import annotations
+
+import os
+
+# The one-period maps are a few hundred states wide: OpenBLAS threads cost more in start-up
+# and contention than they gain at that size (measured: see ACCURACY.md). Set before numpy.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import argparse
+import json
+import platform
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import scipy
+from numpy.typing import NDArray
+
+import lobes
+from lobes.amb import AmbSpindle
+from lobes.milling_sim import simulate_milling
+from lobes.model import Model, state_space_of
+from lobes.sdm import SemiDiscretization, sdm_boundary
+from lobes.structures import StateSpace
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "benchmarks" / "results"
+REFERENCE = RESULTS / "accuracy_reference.json"
+RPM = 2 * np.pi / 60  # rad/s per rpm
+REL_TOL = 0.005  # allowed drift of a converged value, and the 200-speed accuracy target
+# The converged value: Richardson on 160/80 steps (error O(h⁴)); a finer run moves it by
+# ~1e-4 relative at the worst (flip) point, far below REL_TOL.
+CONVERGED = SemiDiscretization(160, richardson=True)
+ROOT_RTOL = 1e-7  # brentq tolerance, so the root finder adds nothing to the step error
+TIME_TARGET_S = 20.0
+
+
+@dataclass(frozen=True)
+class Case:
+    """One structure under one cutting condition, with the speeds studied [rpm]."""
+
+    key: str
+    label: str
+    model: Model
+    ss: StateSpace
+    depth_max_m: float
+    frf: NDArray[np.complex128]  # tool FRF on model.chatter_freq, for ZOA
+    lobes: int
+
+
+@dataclass
+class Report:
+    """Everything the run produced: markdown sections, converged values, failures."""
+
+    sections: list[str] = field(default_factory=list)
+    values: dict[str, float] = field(default_factory=dict)
+    failures: list[str] = field(default_factory=list)
+    timings_s: dict[str, float] = field(default_factory=dict)
+
+
+def one_dof_cases() -> list[Case]:
+    cases = []
+    for key, path in (
+        ("1dof_slot", "configs/benchmark_1dof_slot.yaml"),
+        ("1dof_ae005", "configs/benchmark_1dof_ae005.yaml"),
+    ):
+        cfg, folder = lobes.load_config(ROOT / path)
+        model = lobes.build_model(cfg, folder)
+        frf = model.structure.frf(model.chatter_freq)[0]
+        cases.append(Case(key, cfg.name, model, state_space_of(model), 10e-3, frf, cfg.sweep.lobes))
+    return cases
+
+
+def amb_cases() -> list[Case]:
+    """Qiao (2020) spindle at rest (rotor speed 0), one case per controller."""
+    cfg, folder = lobes.load_config(ROOT / "configs/qiao2020_amb_spindle.yaml")
+    model = lobes.build_model(cfg, folder)
+    spindle = model.structure
+    assert isinstance(spindle, AmbSpindle)
+    cases = []
+    for name, ctrl in model.controllers:
+        frf = spindle.tool_frf(ctrl, model.chatter_freq, 0.0)[0]
+        ss = state_space_of(model, ctrl, 0.0)
+        key = "amb_" + name.replace(" ", "_")
+        cases.append(Case(key, f"AMB, {name}, rotor 0 rpm", model, ss, 20e-3, frf, cfg.sweep.lobes))
+    return cases
+
+
+# ---------------------------------------------------------------- SDM helpers
+
+
+class Converged:
+    """Converged SDM boundary per (case, speed), computed once and shared by the sections."""
+
+    def __init__(self, report: Report) -> None:
+        self.report = report
+        self._cache: dict[tuple[str, float], tuple[float, str]] = {}
+
+    def get(self, case: Case, rpm: list[float]) -> tuple[NDArray[np.float64], list[str]]:
+        todo = [r for r in rpm if (case.key, r) not in self._cache]
+        if todo:
+            b = solve(case, todo, CONVERGED)
+            for r, depth, kind in zip(todo, b.depth_limit, b.kind, strict=True):
+                self._cache[(case.key, r)] = (float(depth), str(kind))
+                self.report.values[f"{case.key}@{r:g}rpm"] = float(depth)
+        depth = np.array([self._cache[(case.key, r)][0] for r in rpm])
+        return depth, [self._cache[(case.key, r)][1] for r in rpm]
+
+
+def solve(case: Case, rpm: list[float] | NDArray[np.float64], method: SemiDiscretization):
+    speeds = np.asarray(rpm, dtype=float) * RPM
+    return sdm_boundary(case.ss, case.model.cutting, speeds, case.depth_max_m, method, ROOT_RTOL)
+
+
+def plain(steps: int) -> SemiDiscretization:
+    return SemiDiscretization(steps, richardson=False)
+
+
+def rel(a: float | NDArray[np.float64], ref: float | NDArray[np.float64]):
+    return np.abs(np.asarray(a) - ref) / np.abs(ref)
+
+
+def mm(depth_m: float) -> str:
+    return f"{depth_m * 1e3:.4f}" if np.isfinite(depth_m) else "∞"
+
+
+def table(header: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------- 1. convergence
+
+
+def observed_orders(depth: NDArray[np.float64], steps: list[int], ref: float):
+    """Three-point order of the finest triple, and the log-log slope of |error| vs steps."""
+    d = np.diff(depth)
+    three_point = float(np.log2(abs(d[-2] / d[-1]))) if d[-1] != 0 else np.nan
+    err = np.abs(depth - ref)
+    use = err > 0
+    slope = -np.polyfit(np.log(np.asarray(steps)[use]), np.log(err[use]), 1)[0]
+    return three_point, float(slope)
+
+
+def convergence(cases: list[Case], conv: Converged, quick: bool, report: Report) -> None:
+    steps = [10, 20, 40, 80, 160] if quick else [10, 20, 40, 80, 160, 320]
+    speeds = {"1dof_slot": [6000.0, 12000.0, 15000.0, 21000.0]}
+    speeds["1dof_ae005"] = [9000.0, 15000.0, 18000.0, 21000.0]
+    if quick:
+        speeds = {k: v[1:3] for k, v in speeds.items()}
+    header = ["case", "rpm", "type", *[f"n={n}" for n in steps]]
+    header += ["order (3-pt)", "slope", "Richardson", "converged", "Rich. err %"]
+    rows = []
+    for case in cases:
+        ref, kinds = conv.get(case, speeds[case.key])
+        plains = np.array([solve(case, speeds[case.key], plain(n)).depth_limit for n in steps])
+        for j, rpm in enumerate(speeds[case.key]):
+            depth = plains[:, j]
+            p3, slope = observed_orders(depth, steps, ref[j])
+            # Richardson with the scheme's nominal order 2 on the two finest plain values.
+            rich = depth[-1] + (depth[-1] - depth[-2]) / 3.0
+            rows.append(
+                [
+                    case.key,
+                    f"{rpm:g}",
+                    kinds[j],
+                    *[mm(a) for a in depth],
+                    f"{p3:.2f}",
+                    f"{slope:.2f}",
+                    mm(rich),
+                    mm(ref[j]),
+                    f"{100 * rel(rich, ref[j]):.3f}",
+                ]
+            )
+    report.sections.append(
+        "## 1. SDM convergence (1-DOF benchmark)\n\n"
+        "Critical depth [mm] of the plain scheme (`richardson=False`) against the steps n per "
+        "tooth period. *order (3-pt)*: log2 of the ratio of the last two differences; *slope*: "
+        "least-squares slope of log|a_n − a_conv| against log n (all n); *Richardson*: "
+        "a_n + (a_n − a_n/2)/3 from the two finest; *converged*: "
+        f"`SemiDiscretization({CONVERGED.steps}, richardson=True)`, the value checked "
+        "against the reference.\n\n" + table(header, rows)
+    )
+
+
+# ---------------------------------------------------------------- 2. ZOA vs SDM
+
+
+def zoa_depth(case: Case, rpm: list[float]) -> tuple[NDArray[np.float64], NDArray[np.int_]]:
+    w, cut = case.model.chatter_freq, case.model.cutting
+    b = lobes.lobe_boundary(lobes.zoa_lobes(case.frf, w, cut, case.lobes), np.array(rpm) * RPM)
+    return b.depth_limit, b.lobe
+
+
+def zoa_vs_sdm(cases: list[Case], conv: Converged, quick: bool, report: Report) -> None:
+    rpm_1dof = [6000.0, 9000.0, 12000.0, 15000.0, 18000.0, 21000.0, 24000.0]
+    rpm_amb = [2000.0, 4000.0, 6000.0, 9000.0, 12000.0, 15000.0]
+    if quick:
+        rpm_1dof, rpm_amb = rpm_1dof[::2], rpm_amb[::2]
+    rows = []
+    for case in cases:
+        rpm = rpm_amb if case.key.startswith("amb") else rpm_1dof
+        zoa, lobe = zoa_depth(case, rpm)
+        sdm, kinds = conv.get(case, rpm)
+        for j, r in enumerate(rpm):
+            diff = 100 * (zoa[j] - sdm[j]) / sdm[j]
+            rows.append(
+                [case.key, f"{r:g}", mm(zoa[j]), mm(sdm[j]), f"{diff:+.2f}", kinds[j], str(lobe[j])]
+            )
+    report.sections.append(
+        "## 2. ZOA against SDM\n\n"
+        "Critical depth [mm]; *diff* = (ZOA − SDM)/SDM; *type* is the SDM critical multiplier "
+        "(flip: real negative, a period-doubling lobe ZOA cannot represent); *k* the ZOA lobe. "
+        "ZOA on each config's chatter-frequency grid and lobe count; AMB spindle at rotor "
+        "speed 0.\n\n" + table(["case", "rpm", "ZOA", "SDM", "diff %", "type", "k"], rows)
+    )
+
+
+# ---------------------------------------------------------------- 3. time domain
+
+
+def left_cut_fraction(sim, case: Case) -> float:
+    """Share of the engaged steps in the last half of the run with zero force: a tooth that
+    left the cut (the nonlinearity the linear boundary ignores)."""
+    cut = case.model.cutting
+    m = sim.tooth_pass_index[1]
+    per_rev = cut.teeth * m
+    theta = 2 * np.pi * (np.arange(per_rev) + 0.5) / per_rev
+    phi_st, phi_ex = cut.angles
+    engaged = (theta >= phi_st) & (theta <= phi_ex)
+    k = np.arange(sim.force.shape[0] // 2, sim.force.shape[0])
+    slots = (k[:, None] + m * np.arange(cut.teeth)) % per_rev
+    in_cut = engaged[slots].any(axis=1)
+    idle = np.all(sim.force[k] == 0.0, axis=1)
+    return float(np.mean(idle[in_cut])) if in_cut.any() else 0.0
+
+
+def verdicts(cases: list[Case], conv: Converged, quick: bool, report: Report) -> None:
+    # Slotting flip lobes (12000, 21000 rpm) are left out: there the forced vibration at
+    # 0.85× the boundary already throws the teeth out of the cut (see ACCURACY.md), so the
+    # simulation tests the nonlinearity, not the linear boundary.
+    # 18000 and 24000 rpm in slotting: ZOA is 20 % below and 30 % above SDM there, so the
+    # simulation also says which of the two is right.
+    speeds = {"1dof_slot": [6000.0, 15000.0, 18000.0, 9000.0, 24000.0]}
+    speeds["1dof_ae005"] = [9000.0, 12000.0, 18000.0, 21000.0]
+    if quick:
+        speeds = {k: v[:3] for k, v in speeds.items()}
+    rows = []
+    for case in cases:
+        sdm, kinds = conv.get(case, speeds[case.key])
+        for j, rpm in enumerate(speeds[case.key]):
+            for factor, expect in ((0.85, "stable"), (1.15, "chatter")):
+                sim = simulate_milling(case.ss, case.model.cutting, rpm * RPM, factor * sdm[j])
+                ok = sim.verdict == expect
+                if not ok:
+                    report.failures.append(
+                        f"verdict {case.key} {rpm:g} rpm {factor}× SDM: {sim.verdict}, SDM {expect}"
+                    )
+                rows.append(
+                    [
+                        case.key,
+                        f"{rpm:g}",
+                        kinds[j],
+                        f"{factor:.2f}",
+                        mm(factor * sdm[j]),
+                        expect,
+                        sim.verdict,
+                        f"{sim.spread_ratio:.3g}",
+                        f"{100 * left_cut_fraction(sim, case):.1f}",
+                        "yes" if ok else "**NO**",
+                    ]
+                )
+    report.sections.append(
+        "## 3. Time-domain verdicts\n\n"
+        "`simulate_milling` (60 revolutions, 64 steps per tooth, feed 0.1 mm/tooth) at 0.85× and "
+        "1.15× the converged SDM depth. *ratio*: spread of the once-per-tooth samples, last "
+        "quarter over third quarter (chatter above 0.9); *out of cut %*: engaged steps in the "
+        "last half with zero force (teeth that left the cut).\n\n"
+        + table(
+            [
+                "case",
+                "rpm",
+                "type",
+                "× SDM",
+                "depth",
+                "SDM",
+                "simulation",
+                "ratio",
+                "out of cut %",
+                "agree",
+            ],
+            rows,
+        )
+    )
+
+
+# ---------------------------------------------------------------- 4. 200-speed boundary
+
+
+def timed(fn: Callable[[], object]) -> tuple[object, float]:
+    t0 = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - t0
+
+
+def boundary_200(case: Case, quick: bool, report: Report) -> None:
+    grid = np.linspace(5000.0, 25000.0, 200)
+    # Every grid speed is checked in full mode; quick mode checks every 10th (the flip lobes
+    # that set the step count are 1000 rpm wide, so every 10th speed samples each of them).
+    check = grid if not quick else grid[::10]
+    ref, t_ref = timed(lambda: solve(case, check, CONVERGED).depth_limit)
+    rows, chosen = [], None
+    for steps in (20, 40, 60, 80, 100, 120):
+        method = SemiDiscretization(steps, richardson=True)
+        err = rel(solve(case, check, method).depth_limit, ref)
+        worst = int(np.argmax(err))
+        rows.append([str(steps), f"{100 * err.max():.3f}", f"{check[worst]:.0f}"])
+        if err.max() <= REL_TOL:
+            chosen = method
+            break
+    if chosen is None:
+        report.failures.append("200-speed boundary: no step count reached 0.5 %")
+        return
+    b, wall = timed(lambda: solve(case, grid, chosen))
+    report.timings_s["boundary_200"] = wall
+    report.values[f"{case.key}@200speeds_min"] = float(np.min(b.depth_limit))
+    verdict = "within" if wall <= TIME_TARGET_S else "**over**"
+    report.sections.append(
+        "## 4. 200-speed SDM boundary (1-DOF slotting, 5000–25000 rpm)\n\n"
+        f"Error of `SemiDiscretization(n, richardson=True)` against the converged value at "
+        f"{check.size} of the 200 grid speeds (reference took {t_ref:.1f} s); the smallest n "
+        "within 0.5 % is used.\n\n"
+        + table(["n", "max error %", "at rpm"], rows)
+        + f"\n\n**n = {chosen.steps}: 200 speeds in {wall:.2f} s** ({verdict} the "
+        f"{TIME_TARGET_S:g} s target), OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}; "
+        f"minimum depth {mm(float(np.min(b.depth_limit)))} mm "
+        f"(ZOA closed form {mm(closed_form(case))} mm)."
+    )
+
+
+def closed_form(case: Case) -> float:
+    """8kζ(1+ζ)/(N Kt Kr): the ZOA absolute limit of one x-mode in slotting."""
+    mode = case.model.structure.modes_x[0]
+    cut = case.model.cutting
+    z = mode.damping_ratio
+    return 8 * mode.stiffness * z * (1 + z) / (cut.teeth * cut.kt * cut.kr)
+
+
+# ---------------------------------------------------------------- reference and output
+
+
+def check_reference(report: Report, update: bool) -> str:
+    if update:
+        old = json.loads(REFERENCE.read_text())["depth_m"] if REFERENCE.exists() else {}
+        data = {
+            "note": "converged SDM values [m] written by benchmarks/accuracy.py --update-reference",
+            "method": {"steps": CONVERGED.steps, "richardson": CONVERGED.richardson},
+            "rel_tol": REL_TOL,
+            "depth_m": dict(sorted({**old, **report.values}.items())),
+        }
+        REFERENCE.parent.mkdir(parents=True, exist_ok=True)
+        REFERENCE.write_text(json.dumps(data, indent=1) + "\n")
+        return f"reference updated: {len(report.values)} values written to {REFERENCE.name}"
+    if not REFERENCE.exists():
+        report.failures.append(f"{REFERENCE.name} missing: run with --update-reference")
+        return "no reference"
+    ref = json.loads(REFERENCE.read_text())["depth_m"]
+    worst = 0.0
+    for key, value in report.values.items():
+        if key not in ref:
+            report.failures.append(f"{key}: not in {REFERENCE.name}")
+            continue
+        drift = float(rel(value, ref[key])) if np.isfinite(ref[key]) else 0.0
+        worst = max(worst, drift)
+        if drift > REL_TOL or np.isfinite(value) != np.isfinite(ref[key]):
+            report.failures.append(f"{key}: {value:.6g} m, reference {ref[key]:.6g} m")
+    return (
+        f"{len(report.values)} converged values checked against {REFERENCE.name}: "
+        f"largest drift {100 * worst:.4f} % (limit {100 * REL_TOL:g} %)"
+    )
+
+
+def machine() -> str:
+    try:
+        commit = subprocess.run(
+            ["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        commit = "unknown"
+    return (
+        f"- machine: {platform.machine()}, {os.cpu_count()} CPUs, {platform.platform()}\n"
+        f"- Python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}"
+        f", lobes {lobes.__version__} (commit {commit})\n"
+        f"- OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}"
+    )
+
+
+def write(report: Report, out: Path, command: str, ref_line: str) -> None:
+    status = "FAILED:\n" + "\n".join(f"- {f}" for f in report.failures) if report.failures else "OK"
+    times = ", ".join(f"{k} {v:.1f} s" for k, v in report.timings_s.items())
+    text = (
+        "# Accuracy benchmark\n\n"
+        f"Written by `{command}` ({times}). Explained in `benchmarks/ACCURACY.md`.\n\n"
+        f"{machine()}\n\n{ref_line}\n\nStatus: {status}\n\n" + "\n\n".join(report.sections) + "\n"
+    )
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="the CI subset (well under 3 min)")
+    parser.add_argument("--update-reference", action="store_true", help="rewrite the JSON")
+    parser.add_argument("--out", type=Path, default=RESULTS / "accuracy.md")
+    args = parser.parse_args(argv)
+    report = Report()
+    conv = Converged(report)
+    t0 = time.perf_counter()
+    one_dof, amb = one_dof_cases(), amb_cases()
+    steps: list[tuple[str, Callable[[], None]]] = [
+        ("convergence", lambda: convergence(one_dof, conv, args.quick, report)),
+        ("zoa_vs_sdm", lambda: zoa_vs_sdm(one_dof + amb, conv, args.quick, report)),
+        ("verdicts", lambda: verdicts(one_dof, conv, args.quick, report)),
+        ("boundary_200_total", lambda: boundary_200(one_dof[0], args.quick, report)),
+    ]
+    for name, step in steps:
+        _, report.timings_s[name] = timed(step)
+        print(f"{name}: {report.timings_s[name]:.1f} s", file=sys.stderr)
+    report.timings_s["total"] = time.perf_counter() - t0
+    ref_line = check_reference(report, args.update_reference)
+    command = "python benchmarks/accuracy.py" + " --quick" * args.quick
+    command += " --update-reference" * args.update_reference
+    write(report, args.out, command, ref_line)
+    print("\n\n".join(report.sections))
+    print(f"\n{ref_line}\ntotal {report.timings_s['total']:.1f} s")
+    for f in report.failures:
+        print(f"FAIL: {f}", file=sys.stderr)
+    return 1 if report.failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
