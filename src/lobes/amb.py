@@ -178,7 +178,9 @@ def _sum_of_poles(
         rows = slice(start, start + POLE_BLOCK)
         inv = np.subtract.outer(1j * omega[rows], lam)
         np.reciprocal(inv, out=inv)
-        out[rows] = inv @ flat
+        # einsum's own loop, not BLAS: a multithreaded zgemm with inner size n was measured
+        # ~10× slower than this on 2 busy cores (OpenBLAS thread hand-off dominates).
+        out[rows] = np.einsum("wk,kj->wj", inv, flat)
     return out.reshape(omega.size, *res.shape[1:])
 
 
