@@ -13,6 +13,8 @@ that they agree with it, so a speed ratio always compares equal answers.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
@@ -63,7 +65,7 @@ def zoa_per_point(
             step = np.sign(np.diff(s))
             breaks = np.flatnonzero((step[1:] != step[:-1]) | ~np.isfinite(inv[1:-1]))
             edges = np.concatenate([[0], breaks + 1, [n_freq - 1]])
-            for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+            for lo, hi in itertools.pairwise(edges):
                 run = slice(lo, hi + 1)
                 if not (np.isfinite(inv[lo]) and np.isfinite(inv[hi])) or hi == lo:
                     continue

@@ -30,8 +30,9 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 
-import lobes  # noqa: E402
 from baselines import classic_sdm_critical_depth, zoa_per_point  # noqa: E402
+
+import lobes  # noqa: E402
 from lobes.model import build_model  # noqa: E402
 from lobes.sdm import SemiDiscretization, sdm_boundary  # noqa: E402
 from lobes.zoa import lobe_boundary, speed_consistent_boundary, zoa_lobes  # noqa: E402
@@ -201,9 +202,7 @@ def bench_memory(points: float) -> dict[str, Any]:
     n_lobes = 50
     n_freq = int(points // n_lobes)
     wall, rss = run_process([sys.executable, "-c", _MEMORY, str(ONE_DOF), str(n_freq), "50"])
-    base_wall, base_rss = run_process(
-        [sys.executable, "-c", _MEMORY, str(ONE_DOF), "1000", str(n_lobes)]
-    )
+    _, base_rss = run_process([sys.executable, "-c", _MEMORY, str(ONE_DOF), "1000", str(n_lobes)])
     return {
         "freq": n_freq,
         "lobes": n_lobes,
@@ -222,7 +221,8 @@ def bench_sdm(repeats: int, speeds_rpm: list[float]) -> dict[str, Any]:
     speeds = np.array(speeds_rpm) * RPM
     steps = 40
 
-    def ours(method: SemiDiscretization = SemiDiscretization(steps)) -> np.ndarray:
+    def ours(method: SemiDiscretization | None = None) -> np.ndarray:
+        method = method or SemiDiscretization(steps)
         return sdm_boundary(ss, cut, speeds, 10e-3, method).depth_limit
 
     def theirs() -> np.ndarray:
