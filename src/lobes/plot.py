@@ -30,6 +30,24 @@ def _figure(n_panels: int, height: float = 4.5) -> tuple[Figure, list[Any]]:
     return fig, axes
 
 
+def _lobe_polyline(
+    speed: np.ndarray, depth: np.ndarray, lo: float, hi: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Curves (lobe, branch) of ``speed`` (n_lobe, n_freq, 2) and ``depth`` (n_freq, 2)
+    joined into one array each, NaN between curves; points off [lo, hi] become gaps."""
+    s = np.moveaxis(speed, 2, 1)  # (n_lobe, 2, n_freq)
+    d = np.broadcast_to(depth.T, s.shape)
+    off = (s < lo) | (s > hi)
+    d = np.where(off, np.nan, d)
+    keep = ~np.all(np.isnan(d), axis=-1)  # curves with something to draw
+    s, d = s[keep], d[keep]
+    gap = np.full((s.shape[0], 1), np.nan)
+    return (
+        np.concatenate([s, gap], axis=1).ravel(),
+        np.concatenate([d, gap], axis=1).ravel(),
+    )
+
+
 def lobes_figure(
     result: SweepResult, overlay: SweepResult | None = None, ceiling: float | None = None
 ) -> Figure:
@@ -55,12 +73,9 @@ def lobes_figure(
                 depth_mm = case.lobes.depth_limit * 1e3
                 if ceiling is not None:
                     depth_mm = np.where(depth_mm <= ceiling * 1e3, depth_mm, np.nan)
-                for k in range(speeds.shape[0]):
-                    for branch in range(2):
-                        s = speeds[k, :, branch]
-                        if s.max() < lo or s.min() > hi:
-                            continue
-                        ax.plot(s, depth_mm[:, branch], color=color, lw=0.6, alpha=0.45)
+                # Every lobe and branch as one NaN-separated polyline: one artist per case.
+                s, d = _lobe_polyline(speeds, depth_mm, lo, hi)
+                ax.plot(s, d, color=color, lw=0.6, alpha=0.45)
             depth = b.depth_limit * 1e3
             if case.rotor_speed_label and not consistent:
                 label = f"rotor speed {case.rotor_speed_label} rpm"
