@@ -25,6 +25,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -34,6 +35,7 @@ from numpy.typing import NDArray
 
 import lobes
 from lobes.amb import AmbSpindle
+from lobes.cutting import Cutting
 from lobes.milling_sim import simulate_milling
 from lobes.model import Model, state_space_of
 from lobes.sdm import SemiDiscretization, sdm_boundary
@@ -44,11 +46,14 @@ RESULTS = ROOT / "benchmarks" / "results"
 REFERENCE = RESULTS / "accuracy_reference.json"
 RPM = 2 * np.pi / 60  # rad/s per rpm
 REL_TOL = 0.005  # allowed drift of a converged value, and the 200-speed accuracy target
-# The converged value: Richardson on 160/80 steps (error O(h⁴)); a finer run moves it by
-# ~1e-4 relative at the worst (flip) point, far below REL_TOL.
-CONVERGED = SemiDiscretization(160, richardson=True)
+# The converged value: Richardson on 320/160 steps. At the worst speeds of the 1-DOF slotting
+# boundary (lobe crossings below 7000 rpm) 640/320 moves it by < 2e-4 relative, far below
+# REL_TOL; 160/80 was off by 0.3 % there, too close to the tolerance to judge others by.
+CONVERGED = SemiDiscretization(320, richardson=True)
 ROOT_RTOL = 1e-7  # brentq tolerance, so the root finder adds nothing to the step error
+USER_RTOL = 1e-4  # sdm_boundary's default: what the timed 200-speed run uses
 TIME_TARGET_S = 20.0
+WORKERS = min(2, os.cpu_count() or 1)  # processes for the 200-speed runs
 
 
 @dataclass(frozen=True)
@@ -160,7 +165,7 @@ def observed_orders(depth: NDArray[np.float64], steps: list[int], ref: float):
 
 
 def convergence(cases: list[Case], conv: Converged, quick: bool, report: Report) -> None:
-    steps = [10, 20, 40, 80, 160] if quick else [10, 20, 40, 80, 160, 320]
+    steps = [10, 20, 40, 80, 160] if quick else [10, 20, 40, 80, 160, 320, 640]
     speeds = {"1dof_slot": [6000.0, 12000.0, 15000.0, 21000.0]}
     speeds["1dof_ae005"] = [9000.0, 15000.0, 18000.0, 21000.0]
     if quick:
@@ -320,37 +325,80 @@ def timed(fn: Callable[[], object]) -> tuple[object, float]:
     return out, time.perf_counter() - t0
 
 
-def boundary_200(case: Case, quick: bool, report: Report) -> None:
-    grid = np.linspace(5000.0, 25000.0, 200)
-    # Every grid speed is checked in full mode; quick mode checks every 10th (the flip lobes
-    # that set the step count are 1000 rpm wide, so every 10th speed samples each of them).
-    check = grid if not quick else grid[::10]
-    ref, t_ref = timed(lambda: solve(case, check, CONVERGED).depth_limit)
-    rows, chosen = [], None
-    for steps in (20, 40, 60, 80, 100, 120):
+Chunk = tuple[StateSpace, Cutting, NDArray[np.float64], float, SemiDiscretization, float]
+
+
+def _solve_chunk(args: Chunk) -> NDArray[np.float64]:
+    ss, cutting, speeds, depth_max_m, method, rtol = args
+    return sdm_boundary(ss, cutting, speeds, depth_max_m, method, rtol).depth_limit
+
+
+def solve_parallel(
+    case: Case,
+    rpm: NDArray[np.float64],
+    method: SemiDiscretization,
+    workers: int,
+    rtol: float = ROOT_RTOL,
+) -> NDArray[np.float64]:
+    """Critical depths [m] at ``rpm``, the speeds dealt round-robin to ``workers`` processes
+    (round-robin because the cost per speed falls with speed: contiguous chunks would not
+    balance)."""
+    parts = [np.asarray(rpm[i::workers]) * RPM for i in range(workers)]
+    args = [(case.ss, case.model.cutting, p, case.depth_max_m, method, rtol) for p in parts]
+    if workers == 1:
+        return _solve_chunk(args[0])
+    with ProcessPoolExecutor(workers) as pool:
+        results = list(pool.map(_solve_chunk, args))
+    depth = np.empty(len(rpm))
+    for i, r in enumerate(results):
+        depth[i::workers] = r
+    return depth
+
+
+def choose_steps(
+    case: Case, check: NDArray[np.float64], ref: NDArray[np.float64]
+) -> tuple[SemiDiscretization | None, list[list[str]]]:
+    """Smallest Richardson step count within REL_TOL of ``ref`` at every ``check`` speed."""
+    rows = []
+    for steps in (80, 120, 160, 200, 240):
         method = SemiDiscretization(steps, richardson=True)
-        err = rel(solve(case, check, method).depth_limit, ref)
+        err = rel(solve_parallel(case, check, method, WORKERS, USER_RTOL), ref)
         worst = int(np.argmax(err))
         rows.append([str(steps), f"{100 * err.max():.3f}", f"{check[worst]:.0f}"])
         if err.max() <= REL_TOL:
-            chosen = method
-            break
+            return method, rows
+    return None, rows
+
+
+def boundary_200(case: Case, quick: bool, report: Report) -> None:
+    grid = np.linspace(5000.0, 25000.0, 200)
+    # The largest errors sit where two lobes cross (a kink with steep flanks: a small shift
+    # of a lobe in speed is a large change of depth), a few per 1000 rpm at low speed. Full
+    # mode checks every grid speed; quick mode every 5th, which can miss the worst kink.
+    check = grid if not quick else grid[::5]
+    ref, t_ref = timed(lambda: solve_parallel(case, check, CONVERGED, WORKERS))
+    chosen, rows = choose_steps(case, check, ref)
+    intro = (
+        "## 4. 200-speed SDM boundary (1-DOF slotting, 5000–25000 rpm)\n\n"
+        f"Largest error of `SemiDiscretization(n, richardson=True)` against the converged value "
+        f"at {check.size} of the 200 grid speeds (reference: {t_ref:.1f} s on {WORKERS} "
+        "processes); the smallest n within 0.5 % is used.\n\n"
+        + table(["n", "max error %", "at rpm"], rows)
+    )
     if chosen is None:
         report.failures.append("200-speed boundary: no step count reached 0.5 %")
+        report.sections.append(intro)
         return
-    b, wall = timed(lambda: solve(case, grid, chosen))
-    report.timings_s["boundary_200"] = wall
-    report.values[f"{case.key}@200speeds_min"] = float(np.min(b.depth_limit))
-    verdict = "within" if wall <= TIME_TARGET_S else "**over**"
+    depth, wall_1 = timed(lambda: solve_parallel(case, grid, chosen, 1, USER_RTOL))
+    _, wall_n = timed(lambda: solve_parallel(case, grid, chosen, WORKERS, USER_RTOL))
+    report.timings_s["boundary_200"] = wall_1
+    report.values[f"{case.key}@200speeds_min"] = float(np.min(depth))
+    verdict = "within" if min(wall_1, wall_n) <= TIME_TARGET_S else "**over**"
+    threads = os.environ["OPENBLAS_NUM_THREADS"]
     report.sections.append(
-        "## 4. 200-speed SDM boundary (1-DOF slotting, 5000–25000 rpm)\n\n"
-        f"Error of `SemiDiscretization(n, richardson=True)` against the converged value at "
-        f"{check.size} of the 200 grid speeds (reference took {t_ref:.1f} s); the smallest n "
-        "within 0.5 % is used.\n\n"
-        + table(["n", "max error %", "at rpm"], rows)
-        + f"\n\n**n = {chosen.steps}: 200 speeds in {wall:.2f} s** ({verdict} the "
-        f"{TIME_TARGET_S:g} s target), OPENBLAS_NUM_THREADS={os.environ['OPENBLAS_NUM_THREADS']}; "
-        f"minimum depth {mm(float(np.min(b.depth_limit)))} mm "
+        intro + f"\n\n**n = {chosen.steps}: 200 speeds in {wall_1:.1f} s in one process, "
+        f"{wall_n:.1f} s on {WORKERS} processes** ({verdict} the {TIME_TARGET_S:g} s target), "
+        f"OPENBLAS_NUM_THREADS={threads}; minimum depth {mm(float(np.min(depth)))} mm "
         f"(ZOA closed form {mm(closed_form(case))} mm)."
     )
 
