@@ -169,17 +169,35 @@ def lobe_boundary(lobes: LobeSet, spindle_speed: NDArray[np.float64]) -> Boundar
     if i.size == 0:
         return Boundary(grid, best, best_freq, best_lobe)
 
-    # Lobe k lies within [ωmin/(N(k+1)), ωmax/(N k)] since 0 < ε < 2π: skip the others.
-    k_all = np.arange(lobes.n_lobes)
+    # Lobe k maps a frequency ω to a speed in (ω/(N(k+1)), ω/(N k)) since 0 < ε < 2π, so
+    # only the segments with N·k·Ω_min ≤ ω1 and ω0 ≤ N(k+1)·Ω_max can reach the grid. The
+    # segments are ordered by frequency: that is one contiguous run [lo, lo + size) per lobe.
+    # (Widened by 1e-9 so that rounding never drops a segment ending on a grid speed.)
     n = lobes.teeth
-    lo_bound = w[0] / (n * (k_all + 1))
-    with np.errstate(divide="ignore"):
-        hi_bound = np.where(k_all > 0, w[-1] / (n * np.maximum(k_all, 1)), np.inf)
-    k_use = k_all[(hi_bound >= grid[0]) & (lo_bound <= grid[-1])]
-    chunk = max(1, _CHUNK_POINTS // i.size)
-    for start in range(0, k_use.size, chunk):
-        _scatter_min(grid, seg, k_use[start : start + chunk], n, best, best_freq, best_lobe)
+    k_all = np.arange(lobes.n_lobes)
+    lo = np.searchsorted(seg.w1, n * k_all * grid[0] * (1 - 1e-9), side="left")
+    hi = np.searchsorted(seg.w0, n * (k_all + 1) * grid[-1] * (1 + 1e-9), side="right")
+    size = np.maximum(hi - lo, 0)
+    used = np.flatnonzero(size > 0)
+    # Chunks of whole lobes with at most _CHUNK_POINTS (lobe, segment) pairs (or one lobe).
+    end = np.cumsum(size[used])
+    start = 0
+    while start < used.size:
+        stop = max(
+            start + 1,
+            int(np.searchsorted(end, end[start] - size[used[start]] + _CHUNK_POINTS, side="right")),
+        )
+        ks = used[start:stop]
+        _scatter_min(grid, seg, ks, lo[ks], size[ks], n, best, best_freq, best_lobe)
+        start = stop
     return Boundary(grid, best, best_freq, best_lobe)
+
+
+def _ragged(starts: NDArray[np.int_], counts: NDArray[np.int_]) -> tuple[NDArray[np.int_], ...]:
+    """Flatten the runs ``starts[j] + [0, counts[j])``: (owner j, value) per element."""
+    owner = np.repeat(np.arange(counts.size), counts)
+    offset = np.arange(owner.size) - np.repeat(np.cumsum(counts) - counts, counts)
+    return owner, starts[owner] + offset
 
 
 @dataclass(frozen=True)
@@ -198,28 +216,30 @@ def _scatter_min(
     grid: NDArray[np.float64],
     seg: _Segments,
     k: NDArray[np.int_],
+    first_seg: NDArray[np.int_],
+    n_seg: NDArray[np.int_],
     teeth: int,
     best: NDArray[np.float64],
     best_freq: NDArray[np.float64],
     best_lobe: NDArray[np.int_],
 ) -> None:
-    """Interpolate every segment of lobes ``k`` at the grid speeds it spans; keep the
-    running minimum in ``best``, ``best_freq``, ``best_lobe`` (updated in place)."""
-    two_pi_k = 2 * np.pi * k[:, None]
-    s0 = 2 * np.pi * seg.w0 / (teeth * (seg.ph0 + two_pi_k))  # (n_k, n_seg)
-    s1 = 2 * np.pi * seg.w1 / (teeth * (seg.ph1 + two_pi_k))
+    """Interpolate segments ``first_seg[j] + [0, n_seg[j])`` of lobes ``k[j]`` (all (n_k,))
+    at the grid speeds they span; keep the running minimum in ``best``, ``best_freq``,
+    ``best_lobe`` (updated in place)."""
+    kk, ss = _ragged(first_seg, n_seg)  # flat (lobe, segment) pairs, shape (n_pair,)
+    two_pi_k = 2 * np.pi * k[kk]
+    s0 = 2 * np.pi * seg.w0[ss] / (teeth * (seg.ph0[ss] + two_pi_k))
+    s1 = 2 * np.pi * seg.w1[ss] / (teeth * (seg.ph1[ss] + two_pi_k))
     first = np.searchsorted(grid, np.minimum(s0, s1), side="left")
     count = np.searchsorted(grid, np.maximum(s0, s1), side="right") - first
-    kk, ss = np.nonzero(count > 0)
-    if kk.size == 0:
+    hit = np.flatnonzero(count > 0)
+    if hit.size == 0:
         return
-    count = count[kk, ss]
     # Expand each segment into the grid indices it spans (ragged → flat).
-    rep = np.repeat(np.arange(kk.size), count)
-    offset = np.arange(rep.size) - np.repeat(np.cumsum(count) - count, count)
-    kk, ss = kk[rep], ss[rep]
-    idx = first[kk, ss] + offset
-    x0, x1 = s0[kk, ss], s1[kk, ss]
+    rep, idx = _ragged(first[hit], count[hit])
+    pair = hit[rep]
+    kk, ss = kk[pair], ss[pair]
+    x0, x1 = s0[pair], s1[pair]
     span = x1 - x0
     with np.errstate(divide="ignore", invalid="ignore"):
         t = np.where(span != 0, (grid[idx] - x0) / span, 0.5)
