@@ -24,7 +24,15 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import numpy as np
+# One BLAS thread unless told otherwise, set before numpy loads OpenBLAS: on 2 busy cores a
+# threaded dgemm/zgemm of small matrices stalls for milliseconds per call, which made the
+# baselines (python-control, the classic SDM port) 10–100× slower from run to run and the
+# ratios meaningless. `lobes` itself avoids BLAS in its small kernels; the end-to-end row
+# is measured both ways (`OPENBLAS_NUM_THREADS` unset and 1) in child processes.
+_THREADS_GIVEN = "OPENBLAS_NUM_THREADS" in os.environ
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -159,14 +167,18 @@ print(dt, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024, rc)
 """
 
 
-def run_process(cmd: list[str], env: dict[str, str] | None = None) -> tuple[float, float]:
-    """Wall time [s] and peak RSS [MB] of ``cmd`` as a whole process (interpreter included)."""
+def run_process(cmd: list[str], threads: str | None = "1") -> tuple[float, float]:
+    """Wall time [s] and peak RSS [MB] of ``cmd`` as a whole process (interpreter included).
+
+    threads : OPENBLAS_NUM_THREADS for the child; None = the environment run.py was given.
+    """
+    env = dict(os.environ)
+    if threads is not None:
+        env["OPENBLAS_NUM_THREADS"] = threads
+    elif not _THREADS_GIVEN:
+        del env["OPENBLAS_NUM_THREADS"]
     res = subprocess.run(
-        [sys.executable, "-c", _MEASURE, *cmd],
-        capture_output=True,
-        text=True,
-        check=True,
-        env={**os.environ, **(env or {})},
+        [sys.executable, "-c", _MEASURE, *cmd], capture_output=True, text=True, check=True, env=env
     )
     wall, rss, rc = res.stdout.split()
     if int(rc) != 0:
@@ -180,9 +192,9 @@ def bench_end_to_end(repeats: int) -> dict[str, Any]:
     with tempfile.TemporaryDirectory(prefix="h5_e2e_") as out:
         cmd = [exe, "sweep", str(QIAO), "--out", out, "--quiet"]
         out_d: dict[str, Any] = {}
-        for label, env in (("", None), ("_1thread", {"OPENBLAS_NUM_THREADS": "1"})):
-            run_process(cmd, env)  # warm-up (file cache, .pyc)
-            runs = [run_process(cmd, env) for _ in range(repeats)]
+        for label, threads in (("", None), ("_1thread", "1")):
+            run_process(cmd, threads)  # warm-up (file cache, .pyc)
+            runs = [run_process(cmd, threads) for _ in range(repeats)]
             out_d["wall" + label] = statistics.median(r[0] for r in runs)
             out_d["rss_mb" + label] = max(r[1] for r in runs)
     return out_d
@@ -328,7 +340,8 @@ def table(r: dict[str, Any]) -> list[str]:
     if "end_to_end" in r:
         e = r["end_to_end"]
         rows.append(
-            f"| end to end `lobes sweep` qiao (wall, RSS) | {e['wall']:.2f} s, "
+            f"| end to end `lobes sweep` qiao, BLAS threads default (wall, RSS) "
+            f"| {e['wall']:.2f} s, "
             f"{e['rss_mb']:.0f} MB | | | < 2 s | {'yes' if e['wall'] < 2 else 'no'} |"
         )
         rows.append(
@@ -380,7 +393,7 @@ def main() -> int:
     if not quick:
         results = HERE / "results"
         results.mkdir(exist_ok=True)
-        tag = "_1thread" if os.environ.get("OPENBLAS_NUM_THREADS") == "1" else ""
+        tag = "" if not _THREADS_GIVEN else f"_threads{os.environ['OPENBLAS_NUM_THREADS']}"
         (results / f"speed{tag}.json").write_text(json.dumps(r, indent=2) + "\n")
         (results / f"speed{tag}.md").write_text(
             f"`python benchmarks/run.py` on {r['machine']}\n\n" + "\n".join(rows) + "\n"

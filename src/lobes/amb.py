@@ -17,7 +17,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.linalg import eigh, matrix_balance
 
 from lobes.bearings import Bearings
 from lobes.controllers import ControlLaw, Controller
@@ -131,6 +130,7 @@ def _pade_realization(
     if order < 1:
         raise ValueError(f"Padé order must be at least 1, got {order}")
     import control  # python-control imports matplotlib: keep `import lobes` light
+    from scipy.linalg import matrix_balance  # scipy.linalg costs ~0.2 s of start-up
 
     num, den = control.pade(1.0, order)
     sys = control.tf2ss(num, den)
@@ -528,6 +528,8 @@ class AmbSpindle:
             wg = qg.conj().T @ kin @ qg
             if np.linalg.cond(wg) > 1e8:
                 continue
+            from scipy.linalg import eigh  # only for repeated roots: keep start-up light
+
             sense[group], rot = eigh(qg.conj().T @ ang @ qg, wg)
             q[:, group] = qg @ rot
         return sense * (-1.0 if speed < 0 else 1.0), q
