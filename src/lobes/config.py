@@ -264,7 +264,12 @@ class SweepConfig(_Model):
     depth_max_mm: float = Field(
         default=10.0, gt=0, description="sdm: critical-depth search range [mm]"
     )
-    sdm_steps: int = Field(default=40, ge=4, description="sdm: steps per tooth period [-]")
+    sdm_steps: int = Field(
+        default=160,
+        ge=4,
+        description="sdm: steps per tooth period, with Richardson extrapolation from half as "
+        "many; 160 keeps the 1-DOF benchmark within 0.5% of the converged boundary [-]",
+    )
 
 
 class OutputConfig(_Model):

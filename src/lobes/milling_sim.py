@@ -41,6 +41,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
+from lobes._threads import single_blas_thread
 from lobes.cutting import Cutting
 from lobes.structures import StateSpace
 
@@ -96,6 +97,7 @@ def _chatter_freq(u: NDArray[np.float64], per_tooth: int, dt: float) -> float:
     return float(2 * np.pi * (k + shift) / (rest.shape[0] * dt))
 
 
+@single_blas_thread
 def simulate_milling(
     ss: StateSpace,
     cutting: Cutting,

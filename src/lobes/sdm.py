@@ -55,6 +55,7 @@ import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
+from lobes._threads import single_blas_thread
 from lobes.cutting import Cutting, time_varying_directional_matrix
 from lobes.errors import InputError
 from lobes.structures import StateSpace
@@ -324,6 +325,7 @@ def monodromy(
     return _monodromy(per, np.array([float(depth)]))[0]
 
 
+@single_blas_thread
 def spectral_radius(
     ss: StateSpace,
     cutting: Cutting,
@@ -418,6 +420,7 @@ def _critical(
     return (a if a <= depth_max else np.inf), mu_f, fine.period
 
 
+@single_blas_thread
 def critical_depth(
     ss: StateSpace,
     cutting: Cutting,
@@ -435,6 +438,7 @@ def critical_depth(
     return float(b.depth_limit[0]), complex(b.multiplier[0])
 
 
+@single_blas_thread
 def sdm_boundary(
     ss: StateSpace,
     cutting: Cutting,

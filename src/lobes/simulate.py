@@ -37,6 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg import expm
 
+from lobes._threads import single_blas_thread
 from lobes.amb import AmbSpindle
 from lobes.axial import AxialBearing, AxialPD
 from lobes.controllers import ControlLaw, Controller
@@ -558,6 +559,7 @@ def _simulate_one(
     return states, currents, ts
 
 
+@single_blas_thread
 def run_simulation(
     spindle: AmbSpindle,
     controllers: dict[str, Controller],

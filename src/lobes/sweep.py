@@ -69,7 +69,7 @@ class SemiDiscretized:
     """Semi-discretization reference (full discretization, :mod:`lobes.sdm`): the critical
     depth per spindle speed up to ``depth_max`` [m], ``steps`` steps per tooth period."""
 
-    steps: int = 40
+    steps: int = 160
     depth_max: float = 10e-3
 
     def _boundary(
