@@ -256,7 +256,7 @@ class SweepConfig(_Model):
         description="amb only: fixed rotor speeds [rpm], or 'spindle' (rotor = spindle speed)",
     )
     speed_consistent_nodes: int = Field(
-        default=41,
+        default=81,
         ge=2,
         description="amb with 'spindle': rotor speeds across the spindle range at which the "
         "FRF is computed; the boundary is interpolated between them [-]",
