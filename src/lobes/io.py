@@ -136,8 +136,11 @@ def _column_text(col: Any, n: int) -> np.ndarray:
         return np.where(np.isfinite(a.real), text, "")
     if a.dtype.kind in "iub":
         return np.char.mod("%d", a)
-    text = np.array([_quote(str(v)) for v in a.tolist()], dtype=str) if a.size else a.astype(str)
-    return text
+    if not a.size:
+        return a.astype(str)
+    # Text columns repeat a few values (controller names, labels): quote each value once.
+    values, inverse = np.unique(a.astype(str), return_inverse=True)
+    return np.array([_quote(v) for v in values.tolist()], dtype=str)[inverse.ravel()]
 
 
 def _quote(text: str) -> str:
