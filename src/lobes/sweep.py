@@ -13,7 +13,6 @@ from lobes.amb import AmbSpindle
 from lobes.controllers import Controller
 from lobes.model import Model, dominant_frequency, state_space_of
 from lobes.results import CaseResult, SweepResult
-from lobes.sdm import SemiDiscretization, sdm_boundary, unfold_chatter_freq
 from lobes.structures import StateSpace
 from lobes.zoa import Boundary, lobe_boundary, speed_consistent_boundary, zoa_lobes
 
@@ -75,6 +74,9 @@ class SemiDiscretized:
     def _boundary(
         self, model: Model, ss: StateSpace, speeds: NDArray[np.float64], near: float
     ) -> tuple[Boundary, NDArray[np.str_]]:
+        # Imported here: scipy.optimize and scipy.linalg cost 0.3 s of every CLI start.
+        from lobes.sdm import SemiDiscretization, sdm_boundary, unfold_chatter_freq
+
         b = sdm_boundary(ss, model.cutting, speeds, self.depth_max, SemiDiscretization(self.steps))
         freq = unfold_chatter_freq(b.chatter_freq, speeds, model.cutting.teeth, near)
         lobe = np.full(speeds.size, -1, dtype=int)
