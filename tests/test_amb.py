@@ -8,7 +8,7 @@ import pytest
 from scipy.optimize import linear_sum_assignment
 
 import lobes.amb
-from lobes.amb import AmbSpindle, AmbStructure, iso_zone, kw_correction_frf
+from lobes.amb import AmbSpindle, iso_zone, kw_correction_frf
 from lobes.bearings import Bearings
 from lobes.controllers import DecentralizedPID, ModalDecoupling
 from lobes.errors import InputError
@@ -252,8 +252,15 @@ def test_batch_frf_matches_independent_python_control_interconnect():
     b = np.vstack([np.zeros((4, 6)), inv_m @ np.hstack([KI * b_cur, arms(zt)])])
     sens = np.vstack([disp(sa)[0], disp(sb)[0], disp(sa)[1], disp(sb)[1]])
     c = np.hstack([np.vstack([sens, disp(zt)]), np.zeros((6, 4))])
-    rotor = control.ss(a, b, c, 0, inputs=[*(f"i{k}" for k in range(4)), "fx", "fy"],
-                       outputs=[*(f"s{k}" for k in range(4)), "ux", "uy"], name="rotor")
+    rotor = control.ss(
+        a,
+        b,
+        c,
+        0,
+        inputs=[*(f"i{k}" for k in range(4)), "fx", "fy"],
+        outputs=[*(f"s{k}" for k in range(4)), "ux", "uy"],
+        name="rotor",
+    )
     s = control.tf("s")
     blocks = [rotor]
     for k in range(4):
@@ -283,14 +290,11 @@ def test_frf_chunking_does_not_change_result(monkeypatch):
     assert full.shape == (5, 37, 2, 2)
 
 
-def test_structure_adapter_has_one_case_per_rotor_speed():
+def test_state_space_at_speed_with_amplifier_equals_batch_frf():
     sp = AmbSpindle.collocated(ROTOR, SYMMETRIC, 0.30, TWO_PI * 3000)
-    speeds = (0.0, TWO_PI * 6000 / 60)
-    st = AmbStructure(sp, PID, speeds)
     w = TWO_PI * np.linspace(50, 1000, 20)
-    assert st.cases == ("0 rpm", "6000 rpm")
-    np.testing.assert_array_equal(st.frf(w), sp.tool_frf(PID, w, np.array(speeds)))
-    assert rel_err(st.state_space(1).frf(w), st.frf(w)[1]) < 1e-9
+    speed = TWO_PI * 6000 / 60
+    assert rel_err(sp.state_space(PID, speed).frf(w), sp.tool_frf(PID, w, speed)[0]) < 1e-9
 
 
 def test_kw_form_is_bearing_b_receptance_scaled_in_x():
@@ -331,11 +335,17 @@ def test_output_sensitivity_equals_direct_inverse():
     w = TWO_PI * np.linspace(30, 2500, 120)
     spin = 700.0
     tb, ts = station_map(-0.12, 0.18), station_map(-0.16, 0.23)
-    h = (1 / (1 + 1j * w / (TWO_PI * 3000)) / (1 + 1j * w / (TWO_PI * 10000))
-         * np.exp(-1j * w * 20e-6))[:, None, None]
-    z_ol = -(w**2)[:, None, None] * ROTOR.mass_matrix() + 1j * w[:, None, None] * (
-        ROTOR.gyroscopic(spin)
-    ) - KS * tb.T @ tb
+    h = (
+        1
+        / (1 + 1j * w / (TWO_PI * 3000))
+        / (1 + 1j * w / (TWO_PI * 10000))
+        * np.exp(-1j * w * 20e-6)
+    )[:, None, None]
+    z_ol = (
+        -(w**2)[:, None, None] * ROTOR.mass_matrix()
+        + 1j * w[:, None, None] * (ROTOR.gyroscopic(spin))
+        - KS * tb.T @ tb
+    )
     kc = PID_FILTERED.transfer(w, ASYMMETRIC, ts)
     plant = h * ts @ np.linalg.solve(z_ol, np.broadcast_to(KI * tb.T, z_ol.shape))
     direct = np.linalg.inv(np.eye(4) + plant @ kc)
@@ -361,16 +371,22 @@ def test_iso_zone_boundaries(peak, zone):
     ("make", "match"),
     [
         (lambda: AmbSpindle(ROTOR, SYMMETRIC, 0.1, 0.1, 0.3), "sensors A and B"),
-        (lambda: AmbSpindle.collocated(ROTOR, SYMMETRIC, 0.3, amplifier_bandwidth=0.0),
-         "amplifier bandwidth"),
-        (lambda: AmbSpindle.collocated(ROTOR, SYMMETRIC, 0.3, sensor_bandwidth=-1.0),
-         "sensor bandwidth"),
+        (
+            lambda: AmbSpindle.collocated(ROTOR, SYMMETRIC, 0.3, amplifier_bandwidth=0.0),
+            "amplifier bandwidth",
+        ),
+        (
+            lambda: AmbSpindle.collocated(ROTOR, SYMMETRIC, 0.3, sensor_bandwidth=-1.0),
+            "sensor bandwidth",
+        ),
         (lambda: AmbSpindle.collocated(ROTOR, SYMMETRIC, 0.3, loop_delay=-1e-6), "loop delay"),
         (lambda: DecentralizedPID(1e5, 10.0, derivative_filter=0.0), "derivative filter"),
         (lambda: DecentralizedPID(1e5, -10.0), "derivative gain"),
         (lambda: ModalDecoupling.from_targets(ROTOR, (0.0, 0.1), (1.0, 0.1)), "translation"),
-        (lambda: DecentralizedPID.from_translation_target(ROTOR, SYMMETRIC, -1.0, 0.1),
-         "frequency"),
+        (
+            lambda: DecentralizedPID.from_translation_target(ROTOR, SYMMETRIC, -1.0, 0.1),
+            "frequency",
+        ),
     ],
 )
 def test_constructors_reject_bad_input(make, match):

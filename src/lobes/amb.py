@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from lobes.amb_modes import ISO_14839_LIMITS, Campbell, ClosedLoopModes, iso_zone
 from lobes.bearings import Bearings
 from lobes.controllers import ControlLaw, Controller
 from lobes.errors import InputError
@@ -27,7 +28,6 @@ from lobes.structures import StateSpace
 __all__ = [
     "ISO_14839_LIMITS",
     "AmbSpindle",
-    "AmbStructure",
     "Campbell",
     "ClosedLoopModes",
     "iso_zone",
@@ -40,9 +40,6 @@ CHUNK = 100_000
 POLE_BLOCK = 8192
 """Frequencies per block of the pole–residue sum (``POLE_BLOCK × n_state`` complex)."""
 
-ISO_14839_LIMITS = (3.0, 4.0, 5.0)
-"""Peak output sensitivity bounds of zones A/B, B/C, C/D (ISO 14839-3; 9.5, 12, 14 dB)."""
-
 # A root counts as a mode when its damping ratio is below 0.99 (Im λ > 0.141 |λ|): the
 # amplifier and sensor poles, which gyroscopic coupling turns slightly complex
 # (ζ ≈ 0.99999 at a few Hz of damped frequency), are not whirl modes.
@@ -54,63 +51,6 @@ _STABILITY_MARGIN = 1e-9
 
 def _rpm(w: float) -> float:
     return w * 60.0 / (2.0 * np.pi)
-
-
-@dataclass(frozen=True)
-class ClosedLoopModes:
-    """Closed-loop modes (roots with Im λ > 0, ζ < 0.99) at one rotor speed, sorted by
-    natural frequency.
-
-    rotor_speed : float                 [rad/s]
-    eigenvalue : ndarray (n_mode,)      complex roots with Im λ > 0 [rad/s]
-    natural_frequency : ndarray         |λ| [rad/s]
-    damped_frequency : ndarray          Im λ [rad/s] (the whirl frequency)
-    damping_ratio : ndarray             −Re λ/|λ| [-]
-    whirl : tuple of str                'forward' | 'backward' per mode
-    whirl_sense : ndarray               orbit angular momentum of the mode, normalized to
-                                        [−1, 1], positive with the spin (sign of Ω; +z at 0)
-    shape : ndarray (n_mode, 4)         rotor part ``q = [x, y, θx, θy]`` of each
-                                        eigenvector (rotor frame), unit 2-norm; the motion
-                                        is ``Re(shape e^{λt})``
-    """
-
-    rotor_speed: float
-    eigenvalue: NDArray[np.complex128]
-    natural_frequency: NDArray[np.float64]
-    damped_frequency: NDArray[np.float64]
-    damping_ratio: NDArray[np.float64]
-    whirl: tuple[str, ...]
-    whirl_sense: NDArray[np.float64]
-    shape: NDArray[np.complex128]
-
-
-@dataclass(frozen=True)
-class Campbell:
-    """Closed-loop whirl modes against rotor speed; NaN / '' pad speeds with fewer modes.
-
-    rotor_speed : ndarray (n_speed,)             [rad/s]
-    frequency : ndarray (n_speed, n_mode)        damped (whirl) frequency Im λ [rad/s]
-    natural_frequency : ndarray (n_speed, n_mode) |λ| [rad/s]
-    damping_ratio : ndarray (n_speed, n_mode)    [-]
-    whirl : ndarray of str (n_speed, n_mode)     'forward' | 'backward' | ''
-    Modes are sorted by natural frequency at each speed, not tracked across speeds.
-    """
-
-    rotor_speed: NDArray[np.float64]
-    frequency: NDArray[np.float64]
-    natural_frequency: NDArray[np.float64]
-    damping_ratio: NDArray[np.float64]
-    whirl: NDArray[np.str_]
-
-
-def iso_zone(peak: float, limits: tuple[float, float, float] = ISO_14839_LIMITS) -> str:
-    """ISO 14839-3 zone of a peak sensitivity ``|S|max`` [-]: 'A' < 3 ≤ 'B' < 4 ≤ 'C' < 5 ≤ 'D'."""
-    if not np.isfinite(peak) or peak < 0:
-        raise ValueError(f"sensitivity peak must be a non-negative number, got {peak}")
-    for zone, bound in zip("ABC", limits, strict=True):
-        if peak < bound:
-            return zone
-    return "D"
 
 
 def _low_pass(omega: NDArray[np.float64], corner: float | None) -> NDArray[np.complex128]:
@@ -606,34 +546,6 @@ class AmbSpindle:
             f"closed loop unstable at {_rpm(float(speed[k_speed])):g} rpm: mode at "
             f"{f_hz:.1f} Hz has damping ratio {zeta[k_speed, k_mode]:.3g}",
         )
-
-
-@dataclass(frozen=True)
-class AmbStructure:
-    """An AMB spindle under one controller at fixed rotor speeds, seen as a structure
-    (``lobes.structures`` interface: ``frf(omega)`` → (n_case, n_freq, 2, 2) [m/N]).
-
-    spindle : AmbSpindle
-    controller : Controller
-    rotor_speeds : tuple of float   one case per rotor speed [rad/s]
-    """
-
-    spindle: AmbSpindle
-    controller: Controller
-    rotor_speeds: tuple[float, ...]
-
-    @property
-    def cases(self) -> tuple[str, ...]:
-        """Case labels, ``"<rpm> rpm"``."""
-        return tuple(f"{_rpm(w):g} rpm" for w in self.rotor_speeds)
-
-    def frf(self, omega: ArrayLike) -> NDArray[np.complex128]:
-        """Tool FRF (milling frame), shape (n_case, n_freq, 2, 2) [m/N]; omega [rad/s]."""
-        return self.spindle.tool_frf(self.controller, omega, np.asarray(self.rotor_speeds))
-
-    def state_space(self, case: int = 0, pade_order: int = 6) -> StateSpace:
-        """Closed-loop state space of case ``case`` (see :meth:`AmbSpindle.state_space`)."""
-        return self.spindle.state_space(self.controller, self.rotor_speeds[case], pade_order)
 
 
 def kw_correction_frf(
