@@ -44,6 +44,8 @@ from lobes.controllers import ControlLaw, Controller
 from lobes.decoupling import OutputFeedbackController
 from lobes.errors import InputError
 from lobes.rotor import ROTOR_TO_MILLING, point_map
+from lobes.sim_metrics import scenario_metrics, settling_time
+from lobes.sim_settings import SCENARIOS, SimulationSettings, settings_from_config
 from lobes.simulation_config import SimulationConfig
 
 __all__ = [
@@ -53,9 +55,8 @@ __all__ = [
     "SimulationSettings",
     "run_simulation",
     "settings_from_config",
+    "settling_time",
 ]
-
-SCENARIOS = ("step", "disturbance", "tracking", "startup")
 
 TABLE_HEADER = [
     "controller",
@@ -87,126 +88,6 @@ references, the tool point in the milling frame and the disturbance force)."""
 # of the sample rate, |λ| T ≤ 2π/10. Below that a ZOH loop is no longer a faithful model
 # of the continuous design (documented in docs/simulation.md).
 _SAMPLES_PER_PERIOD = 10.0
-
-
-@dataclass(frozen=True)
-class SimulationSettings:
-    """One simulation run, in SI (``SimulationConfig`` is its unit-carrying edge).
-
-    scenario : str                  'step' | 'disturbance' | 'tracking' | 'startup'
-    duration : float                simulated time [s] > 0
-    sample_rate : float             controller sample rate [Hz]
-    rotor_speed : float             constant rotor speed Ω [rad/s]
-    nonlinear_bearing : bool        exact magnet force (needs the bearings' Electromagnet)
-    current_limit : float | None    |i| ≤ limit on every coil command [A]; None: unlimited
-    axial_bearing : AxialBearing | None   thrust bearing; None: z not simulated (z = 0)
-    axial_target : (float, float)   (frequency [rad/s], damping ratio [-]) of the axial PD
-                                    used with linear (radial-only) controllers
-    step_size : float               step scenario: desired x_A [m] (others 0)
-    axial_step : float              step scenario: desired z [m] (default 0)
-    level : float                   disturbance/tracking: desired position of the
-                                    non-tracking radial axes [m]
-    disturbance_time : float        start of the disturbance pulse [s]
-    disturbance_displacement : float   pulse size, as the displacement the pulse alone
-                                    would give bearing A of the free rotor [m]
-    disturbance_duration : float    pulse length [s]
-    tracking_mean : float           square-wave centre on x_B [m]
-    tracking_amplitude : float      square-wave amplitude [m] (±)
-    tracking_frequency : float      square-wave angular frequency [rad/s]
-    startup_offset : tuple (4,)     startup: initial [xA, xB, yA, yB] at the sensors [m]
-    switch_on_time : float          startup: controller output enabled from here [s]
-    output_every : int              keep every n-th sample in the result [-]
-    """
-
-    scenario: str = "step"
-    duration: float = 1.0
-    sample_rate: float = 10_000.0
-    rotor_speed: float = 0.0
-    nonlinear_bearing: bool = False
-    current_limit: float | None = None
-    axial_bearing: AxialBearing | None = None
-    axial_target: tuple[float, float] = (2 * np.pi * 100.0, 0.7)
-    step_size: float = 1.25e-4
-    axial_step: float = 0.0
-    level: float = 1.25e-4
-    disturbance_time: float = 1.0
-    disturbance_displacement: float = 2e-4
-    disturbance_duration: float = 0.1
-    tracking_mean: float = 1.4e-4
-    tracking_amplitude: float = 3e-5
-    tracking_frequency: float = 10.0
-    startup_offset: tuple[float, float, float, float] = (4e-5, 6e-5, 0.0, 0.0)
-    switch_on_time: float = 0.02
-    output_every: int = 1
-
-    def __post_init__(self) -> None:
-        if self.scenario not in SCENARIOS:
-            raise InputError(
-                "simulation.scenario",
-                f"unknown scenario {self.scenario!r}; choose one of {', '.join(SCENARIOS)}",
-            )
-        if not (np.isfinite(self.duration) and self.duration > 0):
-            raise InputError("simulation.duration_s", f"must be positive, got {self.duration}")
-        if not (np.isfinite(self.sample_rate) and self.sample_rate > 0):
-            raise InputError(
-                "simulation.sample_rate_hz", f"must be positive, got {self.sample_rate}"
-            )
-        if self.duration * self.sample_rate < 2:
-            raise InputError("simulation.duration_s", "shorter than two samples")
-        if self.current_limit is not None and not self.current_limit > 0:
-            raise InputError(
-                "simulation.current_limit_a", f"must be positive, got {self.current_limit}"
-            )
-        if self.output_every < 1:
-            raise InputError("simulation.output_every", "must be at least 1")
-        if self.disturbance_duration <= 0:
-            raise InputError("simulation.disturbance.duration_s", "must be positive")
-
-
-def settings_from_config(cfg: SimulationConfig) -> SimulationSettings:
-    """The SI settings of a :class:`~lobes.simulation_config.SimulationConfig`."""
-    ax = cfg.axial_bearing
-    axial: AxialBearing | None = None
-    if ax is not None:
-        if ax.air_gap_m is not None:
-            assert ax.bias_current_a is not None
-            assert ax.turns is not None
-            assert ax.pole_area_m2 is not None
-            axial = AxialBearing.from_physical(
-                ax.air_gap_m, ax.bias_current_a, ax.turns, ax.pole_area_m2
-            )
-        else:
-            assert ax.displacement_stiffness_n_per_m is not None
-            assert ax.current_stiffness_n_per_a is not None
-            axial = AxialBearing(ax.displacement_stiffness_n_per_m, ax.current_stiffness_n_per_a)
-    mm = 1e-3
-    return SimulationSettings(
-        scenario=cfg.scenario,
-        duration=cfg.duration_s,
-        sample_rate=cfg.sample_rate_hz,
-        rotor_speed=cfg.rotor_speed_rpm * 2 * np.pi / 60,
-        nonlinear_bearing=cfg.nonlinear_bearing,
-        current_limit=cfg.current_limit_a,
-        axial_bearing=axial,
-        axial_target=(2 * np.pi * cfg.axial_pd.frequency_hz, cfg.axial_pd.damping_ratio),
-        step_size=cfg.step.x_a_mm * mm,
-        axial_step=cfg.step.z_mm * mm,
-        level=cfg.disturbance.level_mm * mm
-        if cfg.scenario == "disturbance"
-        else cfg.tracking.others_mm * mm,
-        disturbance_time=cfg.disturbance.time_s,
-        disturbance_displacement=cfg.disturbance.displacement_mm * mm,
-        disturbance_duration=cfg.disturbance.duration_s,
-        tracking_mean=cfg.tracking.mean_mm * mm,
-        tracking_amplitude=cfg.tracking.amplitude_mm * mm,
-        tracking_frequency=cfg.tracking.frequency_rad_per_s,
-        startup_offset=tuple(v * mm for v in cfg.startup.offset_mm),  # type: ignore[arg-type]
-        switch_on_time=cfg.startup.switch_on_s,
-        output_every=cfg.output_every,
-    )
-
-
-# ------------------------------------------------------------------ result
 
 
 @dataclass(frozen=True)
@@ -615,80 +496,8 @@ def run_simulation(
         rotor_speed=sim.rotor_speed,
         sample_rate=sim.sample_rate,
         metrics={
-            nm: _metrics(sim, time, d, a, ref, tl)
+            nm: scenario_metrics(sim, time, d, a, ref, tl)
             for nm, d, a, tl in zip(names, disp, axial, tool, strict=True)
         },
     )
     return result
-
-
-# ------------------------------------------------------------------ metrics
-
-
-def settling_time(
-    time: NDArray[np.float64], signal: NDArray[np.float64], target: float, band: float
-) -> float:
-    """Time [s] after which ``|signal − target| ≤ band`` for good; ``inf`` if it never
-    settles, ``time[0]`` if it always was. time (n,) [s], signal (n,), target, band [same]."""
-    out = np.abs(signal - target) > band
-    if not out.any():
-        return float(time[0])
-    last = int(np.flatnonzero(out)[-1])
-    if last == time.size - 1:
-        return float("inf")
-    return float(time[last + 1])
-
-
-def _metrics(
-    sim: SimulationSettings,
-    time: NDArray[np.float64],
-    disp: NDArray[np.float64],
-    axial: NDArray[np.float64],
-    ref: NDArray[np.float64],
-    tool: NDArray[np.float64],
-) -> dict[str, float]:
-    """Scenario metrics [SI, units in the keys]; docs/simulation.md defines each."""
-    y = np.column_stack([disp, axial])  # (n, 5)
-    err = y - ref
-    tail = time >= time[-1] - 0.05 * (time[-1] - time[0])
-    out: dict[str, float] = {}
-    if sim.scenario == "step":
-        step = sim.step_size
-        out["settling_time_s"] = settling_time(time, y[:, 0], step, 0.02 * abs(step))
-        # seed 001's 0.497 s for PD is the 1% settling time of s² + 20 s + 150: give both
-        out["settling_time_1pct_s"] = settling_time(time, y[:, 0], step, 0.01 * abs(step))
-        out["overshoot_pct"] = float(max(0.0, (y[:, 0].max() - step) / step * 100.0))
-        out["steady_state_error_m"] = float(abs(err[tail, 0].mean()))
-        cross = float(np.abs(err[:, 1:4]).max())
-        out["cross_axis_peak_m"] = cross
-        out["cross_axis_peak_ratio"] = cross / abs(step)
-        if sim.axial_step:
-            out["axial_settling_time_s"] = settling_time(
-                time, y[:, 4], sim.axial_step, 0.02 * abs(sim.axial_step)
-            )
-        else:
-            out["axial_peak_m"] = float(np.abs(err[:, 4]).max())
-    elif sim.scenario == "disturbance":
-        after = time >= sim.disturbance_time
-        out["peak_deviation_m"] = float(np.abs(err[after, 0]).max())
-        band = 0.02 * sim.disturbance_displacement
-        out["recovery_time_s"] = (
-            settling_time(time[after], y[after, 0], ref[-1, 0], band) - sim.disturbance_time
-        )
-        out["cross_axis_peak_m"] = float(np.abs(err[after, 1:4]).max())
-        out["steady_state_error_m"] = float(abs(err[tail, 0].mean()))
-    elif sim.scenario == "tracking":
-        out["tracking_rms_error_m"] = float(np.sqrt(np.mean(err[:, 1] ** 2)))
-        out["cross_axis_peak_m"] = float(np.abs(err[:, [0, 2, 3]]).max())
-    else:
-        on = time >= sim.switch_on_time
-        mag = np.hypot(tool[:, 0], tool[:, 1])
-        peak = float(mag[on].max())
-        out["tool_peak_m"] = peak
-        out["tool_at_switch_on_m"] = float(mag[on][0])
-        out["tool_settling_time_s"] = (
-            settling_time(time[on], mag[on], 0.0, 0.02 * peak) - sim.switch_on_time
-        )
-        out["tool_residual_m"] = float(mag[tail].max())
-        out["bearing_peak_m"] = float(np.abs(disp).max())
-    return out
