@@ -16,3 +16,7 @@ class InputError(Exception):
         super().__init__(f"{where}: {what}")
         self.where = where
         self.what = what
+
+    def __reduce__(self) -> tuple[type[InputError], tuple[str, str]]:
+        # Rebuild from both parts when it crosses a process boundary (parallel SDM).
+        return (InputError, (self.where, self.what))

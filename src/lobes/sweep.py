@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import multiprocessing
+import os
 import time
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -71,55 +75,99 @@ class SemiDiscretized:
     steps: int = 160
     depth_max: float = 10e-3
 
-    def _boundary(
-        self, model: Model, ss: StateSpace, speeds: NDArray[np.float64], near: float
-    ) -> tuple[Boundary, NDArray[np.str_]]:
-        # Imported here: scipy.optimize and scipy.linalg cost 0.3 s of every CLI start.
-        from lobes.sdm import SemiDiscretization, sdm_boundary, unfold_chatter_freq
-
-        b = sdm_boundary(ss, model.cutting, speeds, self.depth_max, SemiDiscretization(self.steps))
-        freq = unfold_chatter_freq(b.chatter_freq, speeds, model.cutting.teeth, near)
-        lobe = np.full(speeds.size, -1, dtype=int)
-        return Boundary(speeds, b.depth_limit, np.where(b.kind != "", freq, np.nan), lobe), b.kind
-
     def solve(self, model: Model, progress: Progress | None = None) -> list[CaseResult]:
+        from lobes.sdm import unfold_chatter_freq
+
         grid, w = model.spindle_speed, model.chatter_freq
+        # Per case: its label and a list of (structure, grid indices, dominant frequency).
+        plans: list[tuple[str, float | None, str, list[_Task]]] = []
         if not isinstance(model.structure, AmbSpindle):
-            ss = state_space_of(model)
             near = dominant_frequency(model, model.structure.frf(w)[0])
-            boundary, kind = self._boundary(model, ss, grid, near)
-            return [CaseResult("", None, "", boundary, kind=kind)]
-        spindle = model.structure
+            plans.append(("", None, "", _split(state_space_of(model), grid.size, near)))
+        else:
+            spindle = model.structure
+            for name, ctrl in model.controllers:
+                for label, speed in model.rotor_speeds:
+                    if speed is not None:
+                        near = dominant_frequency(model, spindle.tool_frf(ctrl, w, speed)[0])
+                        ss = state_space_of(model, ctrl, speed)
+                        plans.append((name, speed, label, _split(ss, grid.size, near)))
+                        continue
+                    # Speed-consistent: the structure at each spindle speed is its own.
+                    tasks = [
+                        _Task(
+                            state_space_of(model, ctrl, float(s)),
+                            np.array([i]),
+                            dominant_frequency(model, spindle.tool_frf(ctrl, w, float(s))[0]),
+                        )
+                        for i, s in enumerate(grid)
+                    ]
+                    plans.append((name, None, label, tasks))
+        if progress:
+            progress(f"sdm: {sum(len(p[3]) for p in plans)} task(s)")
+        results = iter(_run_sdm([t for p in plans for t in p[3]], model, self))
         cases = []
-        for name, ctrl in model.controllers:
-            for label, speed in model.rotor_speeds:
-                if progress:
-                    progress(f"{name}, rotor speed {label}")
-                if speed is not None:
-                    ss = state_space_of(model, ctrl, speed)
-                    near = dominant_frequency(model, spindle.tool_frf(ctrl, w, speed)[0])
-                    boundary, kind = self._boundary(model, ss, grid, near)
-                    cases.append(CaseResult(name, speed, label, boundary, kind=kind))
-                    continue
-                # Speed-consistent: the structure at each spindle speed is its own.
-                parts = [
-                    self._boundary(
-                        model,
-                        state_space_of(model, ctrl, float(s)),
-                        np.array([s]),
-                        dominant_frequency(model, spindle.tool_frf(ctrl, w, float(s))[0]),
-                    )
-                    for s in grid
-                ]
-                boundary = Boundary(
-                    grid,
-                    np.concatenate([p[0].depth_limit for p in parts]),
-                    np.concatenate([p[0].chatter_freq for p in parts]),
-                    np.full(grid.size, -1, dtype=int),
+        for name, speed, label, tasks in plans:
+            depth = np.full(grid.size, np.inf)
+            kind = np.full(grid.size, "", dtype="<U4")
+            freq = np.full(grid.size, np.nan)
+            for task in tasks:
+                b = next(results)
+                depth[task.index], kind[task.index] = b.depth_limit, b.kind
+                unfolded = unfold_chatter_freq(
+                    b.chatter_freq, grid[task.index], model.cutting.teeth, task.near
                 )
-                kind = np.concatenate([p[1] for p in parts])
-                cases.append(CaseResult(name, None, label, boundary, kind=kind))
+                freq[task.index] = np.where(b.kind != "", unfolded, np.nan)
+            boundary = Boundary(grid, depth, freq, np.full(grid.size, -1, dtype=int))
+            cases.append(CaseResult(name, speed, label, boundary, kind=kind))
         return cases
+
+
+@dataclass(frozen=True)
+class _Task:
+    """One SDM job: the structure, the grid indices it covers, the dominant FRF peak [rad/s]
+    (to unfold the aliased chatter frequency)."""
+
+    ss: StateSpace
+    index: NDArray[np.int_]
+    near: float
+
+
+# Below this many spindle speeds a process pool costs more (≈1 s to start) than it saves.
+_PARALLEL_MIN_SPEEDS = 16
+
+
+def _workers() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def _split(ss: StateSpace, n: int, near: float) -> list[_Task]:
+    """Interleaved chunks of one structure's speeds, so that every worker gets low and high
+    speeds alike (low speeds cost more: more lobes, smaller depths)."""
+    parts = max(1, 3 * _workers()) if n >= _PARALLEL_MIN_SPEEDS else 1
+    return [_Task(ss, np.arange(i, n, parts), near) for i in range(min(parts, n))]
+
+
+def _run_sdm(tasks: list[_Task], model: Model, method: SemiDiscretized) -> list[Any]:
+    """sdm_boundary for every task, on a process pool when there is enough work: the speeds
+    are independent, and each process runs one BLAS thread."""
+    from lobes.sdm import SemiDiscretization, sdm_boundary
+
+    sdm = SemiDiscretization(method.steps)
+    args = [
+        (t.ss, model.cutting, model.spindle_speed[t.index], method.depth_max, sdm) for t in tasks
+    ]
+    n_speeds = sum(t.index.size for t in tasks)
+    workers = min(_workers(), len(tasks))
+    if workers < 2 or n_speeds < _PARALLEL_MIN_SPEEDS:
+        return [sdm_boundary(*a) for a in args]
+    # spawn, not fork: forking a process that has BLAS threads can deadlock.
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = [pool.submit(sdm_boundary, *a) for a in args]
+        return [f.result() for f in futures]
 
 
 def method_of(model: Model) -> ZeroOrder | SemiDiscretized:
