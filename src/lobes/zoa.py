@@ -25,8 +25,16 @@ __all__ = [
     "zoa_lobes",
 ]
 
-# Bound each chunk of the (lobe × frequency × branch) work to about this many points.
-_CHUNK_POINTS = 2_000_000
+# (lobe, segment) pairs per chunk of the boundary work. Small enough that the dozen
+# temporaries of a chunk (8 bytes a pair each) stay in cache: 16 k pairs ran the Qiao
+# boundary 2.5× faster than 2 M pairs per chunk, where every temporary was fresh memory.
+_CHUNK_POINTS = 16_384
+
+# A grid is "uniform" when no speed is further than this many steps from ``linspace``;
+# the pre-filter in ``_scatter_min`` then widens each segment by ``_UNIFORM_SLACK`` steps,
+# which covers that deviation and the rounding of the index arithmetic many times over.
+_UNIFORM_TOL = 1e-6
+_UNIFORM_SLACK = 1e-3
 
 
 def eig2x2(m: NDArray[np.complex128]) -> NDArray[np.complex128]:
@@ -173,24 +181,47 @@ def lobe_boundary(lobes: LobeSet, spindle_speed: NDArray[np.float64]) -> Boundar
     # only the segments with N·k·Ω_min ≤ ω1 and ω0 ≤ N(k+1)·Ω_max can reach the grid. The
     # segments are ordered by frequency: that is one contiguous run [lo, lo + size) per lobe.
     # (Widened by 1e-9 so that rounding never drops a segment ending on a grid speed.)
+    uniform = _uniform_step(grid)
     n = lobes.teeth
     k_all = np.arange(lobes.n_lobes)
     lo = np.searchsorted(seg.w1, n * k_all * grid[0] * (1 - 1e-9), side="left")
     hi = np.searchsorted(seg.w0, n * (k_all + 1) * grid[-1] * (1 + 1e-9), side="right")
     size = np.maximum(hi - lo, 0)
     used = np.flatnonzero(size > 0)
-    # Chunks of whole lobes with at most _CHUNK_POINTS (lobe, segment) pairs (or one lobe).
-    end = np.cumsum(size[used])
-    start = 0
-    while start < used.size:
-        stop = max(
-            start + 1,
-            int(np.searchsorted(end, end[start] - size[used[start]] + _CHUNK_POINTS, side="right")),
+    # The pairs of all lobes laid end to end, cut into chunks of _CHUNK_POINTS (a chunk may
+    # end inside a lobe's run). Pairs keep their order, so ties between equal depths go
+    # the same way whatever the chunk size.
+    run_end = np.cumsum(size[used])
+    run_start = run_end - size[used]
+    for c0 in range(0, int(run_end[-1]) if used.size else 0, _CHUNK_POINTS):
+        c1 = c0 + _CHUNK_POINTS  # this chunk: pairs [c0, c1) of the whole sequence
+        j = slice(np.searchsorted(run_end, c0, side="right"), np.searchsorted(run_start, c1))
+        first = np.maximum(run_start[j], c0)
+        count = np.minimum(run_end[j], c1) - first
+        ks = used[j]
+        _scatter_min(
+            grid,
+            uniform,
+            seg,
+            ks,
+            lo[ks] + first - run_start[j],
+            count,
+            n,
+            best,
+            best_freq,
+            best_lobe,
         )
-        ks = used[start:stop]
-        _scatter_min(grid, seg, ks, lo[ks], size[ks], n, best, best_freq, best_lobe)
-        start = stop
     return Boundary(grid, best, best_freq, best_lobe)
+
+
+def _uniform_step(grid: NDArray[np.float64]) -> tuple[float, float] | None:
+    """``(grid[0], 1/step)`` [rad/s, s/rad] when ``grid`` (increasing, shape (n,)) is
+    uniform to within ``_UNIFORM_TOL`` of a step, as ``np.linspace`` builds it; else None."""
+    if grid.size < 2:
+        return None
+    step = (grid[-1] - grid[0]) / (grid.size - 1)
+    dev = np.max(np.abs(grid - (grid[0] + step * np.arange(grid.size))))
+    return (float(grid[0]), float(1 / step)) if dev <= _UNIFORM_TOL * step else None
 
 
 def _ragged(starts: NDArray[np.int_], counts: NDArray[np.int_]) -> tuple[NDArray[np.int_], ...]:
@@ -214,6 +245,7 @@ class _Segments:
 
 def _scatter_min(
     grid: NDArray[np.float64],
+    uniform: tuple[float, float] | None,
     seg: _Segments,
     k: NDArray[np.int_],
     first_seg: NDArray[np.int_],
@@ -223,22 +255,41 @@ def _scatter_min(
     best_freq: NDArray[np.float64],
     best_lobe: NDArray[np.int_],
 ) -> None:
-    """Interpolate segments ``first_seg[j] + [0, n_seg[j])`` of lobes ``k[j]`` (all (n_k,))
-    at the grid speeds they span; keep the running minimum in ``best``, ``best_freq``,
-    ``best_lobe`` (updated in place)."""
-    kk, ss = _ragged(first_seg, n_seg)  # flat (lobe, segment) pairs, shape (n_pair,)
-    two_pi_k = 2 * np.pi * k[kk]
+    """Interpolate segments ``first_seg[j] + [0, n_seg[j])`` (``n_seg[j] > 0``) of lobes
+    ``k[j]`` (all (n_k,)) at the grid speeds they span; keep the running minimum in
+    ``best``, ``best_freq``, ``best_lobe`` (updated in place). ``uniform`` is
+    :func:`_uniform_step` of ``grid``."""
+    # Flat (lobe, segment) pairs, shape (n_pair,): the runs of segments laid end to end.
+    run_end = np.cumsum(n_seg)
+    ss = np.arange(run_end[-1]) + np.repeat(first_seg - (run_end - n_seg), n_seg)
+    two_pi_k = np.repeat(2 * np.pi * k, n_seg)
     s0 = 2 * np.pi * seg.w0[ss] / (teeth * (seg.ph0[ss] + two_pi_k))
     s1 = 2 * np.pi * seg.w1[ss] / (teeth * (seg.ph1[ss] + two_pi_k))
-    first = np.searchsorted(grid, np.minimum(s0, s1), side="left")
-    count = np.searchsorted(grid, np.maximum(s0, s1), side="right") - first
-    hit = np.flatnonzero(count > 0)
+    s_lo, s_hi = np.minimum(s0, s1), np.maximum(s0, s1)
+    if uniform is None:
+        cand = np.arange(ss.size)
+    else:
+        # Only ~5 % of the pairs span a grid speed. On a uniform grid, a segment can only
+        # span one if its (widened) ends in grid-step units fall on different integers; that
+        # test is a few cheap ufuncs, and the exact binary search below, ~20× dearer per
+        # pair, runs on those candidates only, so the result is the same as without it.
+        g0, inv_step = uniform
+        top = (s_hi - g0) * inv_step
+        top += _UNIFORM_SLACK
+        bottom = (s_lo - g0) * inv_step
+        bottom -= _UNIFORM_SLACK
+        cand = np.flatnonzero(np.floor(top, out=top) > np.floor(bottom, out=bottom))
+    first = np.searchsorted(grid, s_lo[cand], side="left")
+    count = np.searchsorted(grid, s_hi[cand], side="right") - first
+    spans = count > 0
+    hit = cand[spans]
     if hit.size == 0:
         return
     # Expand each segment into the grid indices it spans (ragged → flat).
-    rep, idx = _ragged(first[hit], count[hit])
+    rep, idx = _ragged(first[spans], count[spans])
     pair = hit[rep]
-    kk, ss = kk[pair], ss[pair]
+    kk = np.searchsorted(run_end, pair, side="right")  # owner run of each pair
+    ss = ss[pair]
     x0, x1 = s0[pair], s1[pair]
     span = x1 - x0
     with np.errstate(divide="ignore", invalid="ignore"):
