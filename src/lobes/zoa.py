@@ -176,12 +176,13 @@ def lobe_boundary(lobes: LobeSet, spindle_speed: NDArray[np.float64]) -> Boundar
     if w.size < 2 or grid.size == 0:
         return Boundary(grid, best, best_freq, best_lobe)
 
-    # Segments between neighbouring points of the same branch, both ends with a limit.
-    ok = np.isfinite(b[:-1]) & np.isfinite(b[1:])
-    i, br = np.nonzero(ok)
-    seg = _Segments(w[i], w[i + 1], ph[i, br], ph[i + 1, br], 1 / b[i, br], 1 / b[i + 1, br])
-    if i.size == 0:
-        return Boundary(grid, best, best_freq, best_lobe)
+    # Segment slot q = 2i + br joins points i and i + 1 of branch br: with the (n_freq, 2)
+    # arrays flattened, its ends are entries q and q + 2, so every array below is a view.
+    # Slots without a limit at both ends stay in (1/b is nan there) and are dropped in
+    # _scatter_min once a slot spans a grid speed: cheaper than compressing all slots.
+    w_slot = np.repeat(w, 2)
+    ph_flat, inv_flat = ph.ravel(), 1 / b.ravel()
+    seg = _Segments(w_slot[:-2], w_slot[2:], ph_flat[:-2], ph_flat[2:], inv_flat[:-2], inv_flat[2:])
 
     # Lobe k maps a frequency ω to a speed in (ω/(N(k+1)), ω/(N k)) since 0 < ε < 2π, so
     # only the segments with N·k·Ω_min ≤ ω1 and ω0 ≤ N(k+1)·Ω_max can reach the grid. The
@@ -239,7 +240,8 @@ def _ragged(starts: NDArray[np.int_], counts: NDArray[np.int_]) -> tuple[NDArray
 
 @dataclass(frozen=True)
 class _Segments:
-    """Lobe-independent ends of every valid segment, shape (n_seg,) each."""
+    """Lobe-independent ends of every segment slot, shape (n_seg,) each; ``inv*`` [1/m]
+    is nan where a slot's end has no limit."""
 
     w0: NDArray[np.float64]
     w1: NDArray[np.float64]
@@ -285,6 +287,9 @@ def _scatter_min(
         bottom = (s_lo - g0) * inv_step
         bottom -= _UNIFORM_SLACK
         cand = np.flatnonzero(np.floor(top, out=top) > np.floor(bottom, out=bottom))
+    # Slots without a limit at an end (1/b nan there, never −inf) are no segments.
+    sc = ss[cand]
+    cand = cand[~np.isnan(seg.inv0[sc] + seg.inv1[sc])]
     first = np.searchsorted(grid, s_lo[cand], side="left")
     count = np.searchsorted(grid, s_hi[cand], side="right") - first
     spans = count > 0
