@@ -59,10 +59,11 @@ TARGETS: dict[str, tuple[float, str]] = {
     "memory_1e8": (1024.0, "max"),
 }
 
-# Quick mode fails when a ratio drops below its floor: half its target, or half of what this
-# code measured in quick mode where the target is not met (benchmarks/README.md), so that
-# only a large regression fails CI, never machine-to-machine noise.
-FLOORS: dict[str, float] = {"frf": 5.0, "zoa": 8.0, "sdm": 1.0}
+# Quick mode fails when a ratio drops below its floor: about half of what this code measured
+# in quick mode (ZOA: 40×, on a busy machine as low as 30×) or of its target, whichever is
+# lower (benchmarks/README.md), so that only a large regression fails CI, never
+# machine-to-machine noise.
+FLOORS: dict[str, float] = {"frf": 5.0, "zoa": 20.0, "sdm": 1.0}
 
 
 def median_time(fn: Callable[[], object], repeats: int) -> float:
