@@ -295,7 +295,3 @@ def simulate(config: ConfigArg, out: OutOpt = None) -> None:
         )
         typer.echo(f"{key:<34} {vals}")
     typer.echo(f"wrote {out_dir}/simulation.csv, simulation.png, run.json")
-
-
-def main() -> None:  # pragma: no cover - console entry point alias
-    app()

@@ -9,7 +9,7 @@ import json
 import math
 import os
 import tempfile
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +23,6 @@ __all__ = [
     "check_writable",
     "read_frf_csv",
     "write_campbell",
-    "write_csv",
     "write_frf",
     "write_json",
     "write_simulation",
@@ -108,23 +107,6 @@ def atomic_write(path: Path, mode: str = "w") -> Iterator[Any]:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
-
-
-def _cell(v: Any) -> str:
-    if v is None:
-        return ""
-    if isinstance(v, float | np.floating):
-        return "" if not math.isfinite(float(v)) else repr(float(v))
-    return str(v)
-
-
-def write_csv(path: Path, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> None:
-    """Comma-separated, header row, ``.`` decimals; non-finite numbers become empty cells."""
-    with atomic_write(path) as fh:
-        w = csv.writer(fh, lineterminator="\n")
-        w.writerow(header)
-        for row in rows:
-            w.writerow([_cell(v) for v in row])
 
 
 def _column_text(col: Any, n: int) -> np.ndarray:

@@ -31,16 +31,11 @@ __all__ = [
     "Model",
     "build_model",
     "dominant_frequency",
-    "rpm_to_rad_s",
     "state_space_of",
 ]
 
 RPM = 2 * np.pi / 60  # rad/s per rpm
 HZ = 2 * np.pi  # rad/s per Hz
-
-
-def rpm_to_rad_s(rpm: float | NDArray[np.float64]) -> NDArray[np.float64]:
-    return np.asarray(rpm, dtype=float) * RPM
 
 
 def _grid(r: RangeConfig, unit: float) -> NDArray[np.float64]:

@@ -10,7 +10,7 @@ from lobes.errors import InputError
 from lobes.model import RPM, Model
 from lobes.results import FrfResult, ModeReport
 
-__all__ = ["campbell_data", "check_report", "frf_data", "report_speeds"]
+__all__ = ["campbell_data", "check_report", "frf_data"]
 
 
 def _fixed_speeds(model: Model, rotor_speed_rpm: float | None) -> list[tuple[str, float]]:
@@ -29,9 +29,6 @@ def _fixed_speeds(model: Model, rotor_speed_rpm: float | None) -> list[tuple[str
     for label, speed in out:
         unique.setdefault(speed, label)
     return [(unique[speed], speed) for speed in sorted(unique)]
-
-
-report_speeds = _fixed_speeds
 
 
 def frf_data(model: Model, rotor_speed_rpm: float | None = None) -> FrfResult:

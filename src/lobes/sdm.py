@@ -420,7 +420,6 @@ def _critical(
     return (a if a <= depth_max else np.inf), mu_f, fine.period
 
 
-@single_blas_thread
 def critical_depth(
     ss: StateSpace,
     cutting: Cutting,
