@@ -1,0 +1,56 @@
+"""Every bundled config gives the boundary.csv it gave before the architecture move (issue 9).
+
+The reference files in ``tests/data/golden`` were written by ``lobes sweep`` at commit a32f9e8,
+before any module moved. ZOA boundaries must agree to 1e-7 relative; the SDM one to 0.5%.
+Regenerate them only for a change that is meant to move the numbers, and say so in the commit.
+"""
+
+from __future__ import annotations
+
+import csv
+import gzip
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from lobes.cli import app
+
+ROOT = Path(__file__).resolve().parents[1]
+GOLDEN = ROOT / "tests" / "data" / "golden"
+CONFIGS = sorted((ROOT / "configs").glob("*.yaml"))
+
+
+def _read(path: Path) -> list[dict[str, str]]:
+    opener = gzip.open if path.suffix == ".gz" else open
+    with opener(path, "rt", newline="") as f:  # type: ignore[operator]
+        return list(csv.DictReader(f))
+
+
+def _compare(new: list[dict[str, str]], old: list[dict[str, str]], rtol: float) -> None:
+    assert len(new) == len(old)
+    for key in ("controller", "rotor_speed_rpm", "lobe"):
+        assert [r[key] for r in new] == [r[key] for r in old], key
+    for key in ("spindle_speed_rpm", "b_lim_mm", "chatter_freq_hz"):
+        a = np.array([float(r[key]) if r[key] else np.nan for r in new])
+        b = np.array([float(r[key]) if r[key] else np.nan for r in old])
+        np.testing.assert_array_equal(np.isnan(a), np.isnan(b), err_msg=key)
+        ok = ~np.isnan(b)
+        np.testing.assert_allclose(a[ok], b[ok], rtol=rtol, atol=0, err_msg=key)
+
+
+@pytest.mark.parametrize("config", CONFIGS, ids=[c.stem for c in CONFIGS])
+def test_bundled_config_boundary_unchanged(config: Path, tmp_path: Path) -> None:
+    result = CliRunner().invoke(app, ["sweep", str(config), "--out", str(tmp_path), "--quiet"])
+    assert result.exit_code == 0, result.output
+    _compare(
+        _read(tmp_path / "boundary.csv"), _read(GOLDEN / f"{config.stem}.boundary.csv.gz"), 1e-7
+    )
+
+
+def test_sdm_boundary_unchanged(tmp_path: Path) -> None:
+    config = GOLDEN / "sdm_slot.yaml"
+    result = CliRunner().invoke(app, ["sweep", str(config), "--out", str(tmp_path), "--quiet"])
+    assert result.exit_code == 0, result.output
+    _compare(_read(tmp_path / "boundary.csv"), _read(GOLDEN / "sdm_slot.boundary.csv.gz"), 5e-3)
