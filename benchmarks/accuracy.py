@@ -34,11 +34,11 @@ import scipy
 from numpy.typing import NDArray
 
 import lobes
-from lobes.amb import AmbSpindle
+from lobes.amb.spindle import AmbSpindle
+from lobes.config.build import Model, state_space_of
 from lobes.cutting import Cutting
-from lobes.milling_sim import simulate_milling
-from lobes.model import Model, state_space_of
-from lobes.sdm import SemiDiscretization, sdm_boundary
+from lobes.sim.milling import simulate_milling
+from lobes.stability.sdm import SemiDiscretization, sdm_boundary
 from lobes.structures import StateSpace
 
 ROOT = Path(__file__).resolve().parents[1]

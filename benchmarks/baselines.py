@@ -33,7 +33,8 @@ def zoa_per_point(
     """Boundary depth [m] on ``spindle_speed`` (n_speed,) [rad/s], inf where no lobe.
 
     frf : (n_freq, 2, 2) [m/N] milling frame; chatter_freq : (n_freq,) [rad/s].
-    Same mathematics as :func:`lobes.zoa.zoa_lobes` + :func:`lobes.zoa.lobe_boundary`
+    Same mathematics as :func:`lobes.stability.zoa.zoa_lobes` +
+    :func:`lobes.stability.zoa.lobe_boundary`
     (both eigenvalues, branches labelled by continuity, interpolation in ``1/b`` along each
     lobe curve), written point by point.
     """
@@ -133,8 +134,8 @@ def classic_sdm_critical_depth(
 ) -> float:
     """Critical depth [m] of the 1-DOF (x only) tool at ``spindle_speed`` [rad/s].
 
-    The same depth search as :func:`lobes.sdm.sdm_boundary` (geometric scan, then brentq to
-    ``rtol``), so only the construction of the monodromy matrix differs.
+    The same depth search as :func:`lobes.stability.sdm.sdm_boundary` (geometric scan, then
+    brentq to ``rtol``), so only the construction of the monodromy matrix differs.
     """
     tau = 2 * np.pi / (cutting.teeth * spindle_speed)
     mass = stiffness / wn**2

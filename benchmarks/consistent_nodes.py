@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 
 import lobes
-from lobes.amb import AmbSpindle
-from lobes.zoa import lobe_boundary, speed_consistent_boundary, zoa_lobes
+from lobes.amb.spindle import AmbSpindle
+from lobes.stability.zoa import lobe_boundary, speed_consistent_boundary, zoa_lobes
 
 ROOT = Path(__file__).resolve().parents[1]
 RPM = 2 * np.pi / 60

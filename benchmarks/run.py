@@ -41,9 +41,9 @@ sys.path.insert(0, str(HERE))
 from baselines import classic_sdm_critical_depth, zoa_per_point  # noqa: E402
 
 import lobes  # noqa: E402
-from lobes.model import build_model  # noqa: E402
-from lobes.sdm import SemiDiscretization, sdm_boundary  # noqa: E402
-from lobes.zoa import lobe_boundary, speed_consistent_boundary, zoa_lobes  # noqa: E402
+from lobes.config.build import build_model  # noqa: E402
+from lobes.stability.sdm import SemiDiscretization, sdm_boundary  # noqa: E402
+from lobes.stability.zoa import lobe_boundary, speed_consistent_boundary, zoa_lobes  # noqa: E402
 
 QIAO = ROOT / "configs" / "qiao2020_amb_spindle.yaml"
 ONE_DOF = ROOT / "configs" / "benchmark_1dof_slot.yaml"
@@ -203,8 +203,8 @@ def bench_end_to_end(repeats: int) -> dict[str, Any]:
 
 _MEMORY = """
 import sys, numpy as np, lobes
-from lobes.model import build_model
-from lobes.sweep import run_sweep
+from lobes.config.build import build_model
+from lobes.stability.sweep import run_sweep
 cfg, folder = lobes.load_config(sys.argv[1])
 n_freq, n_lobes = int(sys.argv[2]), int(sys.argv[3])
 sweep = cfg.sweep.model_copy(update={

@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 from scipy.optimize import linear_sum_assignment
 
-import lobes.amb
-from lobes.amb import AmbSpindle, iso_zone, kw_correction_frf
-from lobes.bearings import Bearings
-from lobes.controllers import DecentralizedPID, ModalDecoupling
+import lobes.amb.spindle
+from lobes.amb.bearings import Bearings
+from lobes.amb.controllers import DecentralizedPID, ModalDecoupling
+from lobes.amb.rotor import Rotor, station_map
+from lobes.amb.spindle import AmbSpindle, iso_zone, kw_correction_frf
 from lobes.errors import InputError
-from lobes.rotor import Rotor, station_map
 
 TWO_PI = 2 * np.pi
 # Seed 000, Table 1
@@ -227,7 +227,7 @@ def test_state_space_with_pade_delay_approaches_exact_delay():
 
 def test_batch_frf_matches_independent_python_control_interconnect():
     # Built by hand from DESIGN.md §1 (x(z) = x + z θy, y(z) = y − z θx; forces enter as
-    # virtual work), wired with control.interconnect; shares no code with lobes.amb.
+    # virtual work), wired with control.interconnect; shares no code with lobes.amb.spindle.
     za, zb, sa, sb, zt = -0.12, 0.18, -0.16, 0.23, 0.30
     m, j, jz = ROTOR.mass, ROTOR.transverse_inertia, ROTOR.polar_inertia
     spin, wa, ws = 1300.0, TWO_PI * 3000, TWO_PI * 10000
@@ -285,7 +285,7 @@ def test_frf_chunking_does_not_change_result(monkeypatch):
     w = TWO_PI * np.linspace(5, 3000, 37)
     speeds = np.linspace(0, 2000, 5)
     full = sp.tool_frf(MODAL, w, speeds)
-    monkeypatch.setattr(lobes.amb, "CHUNK", 10)  # splits frequencies and speeds
+    monkeypatch.setattr(lobes.amb.spindle, "CHUNK", 10)  # splits frequencies and speeds
     np.testing.assert_array_equal(sp.tool_frf(MODAL, w, speeds), full)
     assert full.shape == (5, 37, 2, 2)
 
@@ -330,7 +330,7 @@ def test_amplifier_lag_destabilizes_a_stiff_loop():
 
 def test_output_sensitivity_equals_direct_inverse():
     # S_o = (I + P K_c)⁻¹ with P = H T_s Z_ol⁻¹ T_bᵀ ki, evaluated directly (away from
-    # open-loop poles) against the push-through form in lobes.amb.
+    # open-loop poles) against the push-through form in lobes.amb.spindle.
     sp = AmbSpindle(ROTOR, ASYMMETRIC, -0.16, 0.23, 0.30, TWO_PI * 3000, TWO_PI * 10000, 20e-6)
     w = TWO_PI * np.linspace(30, 2500, 120)
     spin = 700.0

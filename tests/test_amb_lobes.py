@@ -15,13 +15,13 @@ from scipy.signal import find_peaks
 from typer.testing import CliRunner
 
 import lobes
-from lobes.amb import AmbSpindle
-from lobes.bearings import Bearings
+from lobes.amb.bearings import Bearings
+from lobes.amb.controllers import DecentralizedPID, ModalDecoupling
+from lobes.amb.rotor import Rotor
+from lobes.amb.spindle import AmbSpindle
 from lobes.cli import app
-from lobes.controllers import DecentralizedPID, ModalDecoupling
 from lobes.cutting import Cutting
-from lobes.rotor import Rotor
-from lobes.zoa import lobe_boundary, speed_consistent_boundary, zoa_lobes
+from lobes.stability.zoa import lobe_boundary, speed_consistent_boundary, zoa_lobes
 
 TWO_PI = 2 * np.pi
 RPM = TWO_PI / 60
@@ -232,7 +232,7 @@ def test_sdm_on_the_amb_closed_loop_agrees_with_zoa_for_constant_directional_mat
     # the delay equation is time-invariant and ZOA is exact: SDM on the AMB closed loop
     # (controller states included) must agree with it up to its own discretization error
     # (fourth order with Richardson at 40 steps).
-    from lobes.sdm import SemiDiscretization, sdm_boundary
+    from lobes.stability.sdm import SemiDiscretization, sdm_boundary
 
     slot = Cutting(teeth=4, kt=2173e6, kr=0.3, radial_immersion=1.0, milling="down")
     speeds = np.array([2500.0, 6000.0, 11000.0]) * RPM

@@ -72,7 +72,7 @@ def test_sweep_writes_contract_files(tmp_path: Path) -> None:
 
 def test_csv_round_trip_matches_api(tmp_path: Path) -> None:
     from lobes import load_config, run_sweep
-    from lobes.model import build_model
+    from lobes.config.build import build_model
 
     cfg_path = _write(tmp_path, BASE_CONFIG)
     out = tmp_path / "res"

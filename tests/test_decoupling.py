@@ -9,10 +9,9 @@ import pytest
 import yaml
 from pydantic import ValidationError
 
-from lobes.amb import AmbSpindle
-from lobes.bearings import Bearings
-from lobes.controllers import ModalDecoupling
-from lobes.decoupling import (
+from lobes.amb.bearings import Bearings
+from lobes.amb.controllers import ModalDecoupling
+from lobes.amb.decoupling import (
     FuzzyPDChannel,
     OutputFeedbackController,
     PDChannel,
@@ -20,8 +19,9 @@ from lobes.decoupling import (
     decouple,
     decoupling_indices,
 )
-from lobes.rotor import Rotor, station_map
-from lobes.simulation_config import (
+from lobes.amb.rotor import Rotor, station_map
+from lobes.amb.spindle import AmbSpindle
+from lobes.config.simulation import (
     OutputFeedbackConfig,
     SimulationConfig,
     build_output_feedback_controller,

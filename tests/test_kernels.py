@@ -12,13 +12,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import lobes.amb
-from lobes.amb import AmbSpindle
-from lobes.bearings import Bearings
-from lobes.controllers import DecentralizedPID, ModalDecoupling
+import lobes.amb.spindle
+from lobes.amb.bearings import Bearings
+from lobes.amb.controllers import DecentralizedPID, ModalDecoupling
+from lobes.amb.rotor import ROTOR_TO_MILLING, Rotor, to_milling_frame
+from lobes.amb.spindle import AmbSpindle
 from lobes.cutting import Cutting
-from lobes.rotor import ROTOR_TO_MILLING, Rotor, to_milling_frame
-from lobes.zoa import eig2x2, zoa_lobes
+from lobes.stability.zoa import eig2x2, zoa_lobes
 
 TWO_PI = 2 * np.pi
 ROTOR = Rotor(25.8, 0.2251, 0.3388)
@@ -50,13 +50,13 @@ def test_pole_residue_tool_frf_equals_4x4_solves(ctrl, amp, sens) -> None:
 def test_pole_block_size_does_not_change_the_frf(monkeypatch) -> None:
     sp = AmbSpindle.collocated(ROTOR, BEARINGS, 0.30)
     full = sp.tool_frf(MODAL, W, SPEEDS)
-    monkeypatch.setattr(lobes.amb, "POLE_BLOCK", 7)
+    monkeypatch.setattr(lobes.amb.spindle, "POLE_BLOCK", 7)
     assert rel_err(sp.tool_frf(MODAL, W, SPEEDS), full) < 1e-14
 
 
 def test_ill_conditioned_eigenvectors_fall_back_to_solves(monkeypatch) -> None:
     sp = AmbSpindle.collocated(ROTOR, BEARINGS, 0.30)
-    monkeypatch.setattr(lobes.amb, "_MAX_EIGVEC_COND", 0.0)  # every speed falls back
+    monkeypatch.setattr(lobes.amb.spindle, "_MAX_EIGVEC_COND", 0.0)  # every speed falls back
     np.testing.assert_array_equal(
         sp.tool_frf(PID, W, SPEEDS), sp.point_frf(PID, W, SPEEDS, 0.30, 0.30)
     )

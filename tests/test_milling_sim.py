@@ -1,4 +1,4 @@
-"""Time-domain milling (lobes.milling_sim) against the SDM boundary and closed forms.
+"""Time-domain milling (lobes.sim.milling) against the SDM boundary and closed forms.
 
 1-DOF benchmark of DESIGN.md §6 (N = 2, Kt = 6e8 N/m², Kr = 1/3, fn = 922 Hz, ζ = 0.011).
 """
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from lobes.cutting import Cutting
-from lobes.milling_sim import simulate_milling
-from lobes.sdm import SemiDiscretization, sdm_boundary
+from lobes.sim.milling import simulate_milling
+from lobes.stability.sdm import SemiDiscretization, sdm_boundary
 from lobes.structures import ModalStructure, Mode
 
 WN = 2 * np.pi * 922.0

@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from lobes.bearings import MU0, Bearings, Electromagnet
-from lobes.rotor import ROTOR_TO_MILLING, Rotor, point_map, station_map, to_milling_frame
+from lobes.amb.bearings import MU0, Bearings, Electromagnet
+from lobes.amb.rotor import ROTOR_TO_MILLING, Rotor, point_map, station_map, to_milling_frame
 
 # Seed 000, Table 1
 ROTOR = Rotor(mass=25.8, transverse_inertia=0.2251, polar_inertia=0.3388)

@@ -1,4 +1,4 @@
-"""Discretized one-period map (lobes.sdm) against invariants and independent routes.
+"""Discretized one-period map (lobes.stability.sdm) against invariants and independent routes.
 
 Benchmark (DESIGN.md §6; Insperger & Stépán 2004, Gradišek et al. 2005): N = 2,
 Kt = 6e8 N/m², Kr = 1/3, fn = 922 Hz, ζ = 0.011, m = 0.03993 kg, one mode in x, down milling.
@@ -12,7 +12,7 @@ from scipy.optimize import brentq
 
 from lobes.cutting import Cutting, time_varying_directional_matrix
 from lobes.errors import InputError
-from lobes.sdm import (
+from lobes.stability.sdm import (
     SemiDiscretization,
     critical_depth,
     sdm_boundary,

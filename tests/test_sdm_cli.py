@@ -104,7 +104,7 @@ def test_verify_bad_options(tmp_path: Path, args: list[str], where: str) -> None
 def test_parallel_sdm_equals_serial(monkeypatch) -> None:
     # The process pool only distributes independent speeds: the result must be identical.
     import lobes
-    from lobes import sweep
+    from lobes.stability import sweep
 
     cfg = lobes.parse_config(AE005.replace("points: 13}", "points: 8}"))
     model = lobes.build_model(cfg, Path("."))

@@ -9,26 +9,26 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from lobes.amb import AmbSpindle
-from lobes.axial import AxialBearing
-from lobes.bearings import Bearings
-from lobes.controllers import DecentralizedPID, ModalDecoupling
-from lobes.decoupling import (
+from lobes.amb.axial import AxialBearing
+from lobes.amb.bearings import Bearings
+from lobes.amb.controllers import DecentralizedPID, ModalDecoupling
+from lobes.amb.decoupling import (
     FuzzyPDChannel,
     OutputFeedbackController,
     PDChannel,
     SlidingModeChannel,
 )
+from lobes.amb.rotor import Rotor
+from lobes.amb.spindle import AmbSpindle
+from lobes.config.simulation import SimulationConfig
 from lobes.errors import InputError
-from lobes.rotor import Rotor
-from lobes.simulate import (
+from lobes.sim.amb_loop import (
     TABLE_HEADER,
     SimulationSettings,
     run_simulation,
     settings_from_config,
     settling_time,
 )
-from lobes.simulation_config import SimulationConfig
 
 ROTOR_001 = Rotor(2.8, 0.0214, 7.646e-4)
 BEARINGS_001 = Bearings(-0.1217, 0.13383, 3.2368e5, 43.7931)
@@ -269,7 +269,7 @@ def test_table_has_the_contract_columns(step) -> None:
 
 
 def test_plot_draws_every_axis(step) -> None:
-    from lobes.plot_time import plot_simulation
+    from lobes.plot.simulation import plot_simulation
 
     fig = plot_simulation(step)
     assert len(fig.axes) == 6

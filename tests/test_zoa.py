@@ -10,11 +10,11 @@ import pytest
 from conftest import KR, KT, STIFFNESS, ZETA
 from scipy.optimize import brentq
 
-from lobes import zoa
 from lobes.cutting import Cutting
-from lobes.io import read_frf_csv
+from lobes.io.files import read_frf_csv
+from lobes.stability import zoa
+from lobes.stability.zoa import eig2x2, lobe_boundary, zoa_lobes
 from lobes.structures import ModalStructure, Mode
-from lobes.zoa import eig2x2, lobe_boundary, zoa_lobes
 
 RPM = 2 * np.pi / 60
 

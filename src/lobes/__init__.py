@@ -2,24 +2,24 @@
 
 from __future__ import annotations
 
-from lobes.amb import AmbSpindle
-from lobes.bearings import Bearings
-from lobes.config import Config, load_config, parse_config
-from lobes.controllers import DecentralizedPID, ModalDecoupling
+from lobes.amb.bearings import Bearings
+from lobes.amb.controllers import DecentralizedPID, ModalDecoupling
+from lobes.amb.rotor import Rotor
+from lobes.amb.spindle import AmbSpindle
+from lobes.config.build import Model, build_model
+from lobes.config.schema import Config, load_config, parse_config
 from lobes.cutting import Cutting, average_directional_matrix, immersion_angles
 from lobes.errors import InputError
-from lobes.io import read_frf_csv, write_sweep
-from lobes.model import Model, build_model
-from lobes.results import CaseResult, SweepResult
-from lobes.rotor import Rotor
+from lobes.io.files import read_frf_csv, write_sweep
+from lobes.stability.results import CaseResult, SweepResult
+from lobes.stability.sweep import SemiDiscretized, ZeroOrder, run_sweep
+from lobes.stability.zoa import Boundary, LobeSet, lobe_boundary, zoa_lobes
 from lobes.structures import MeasuredFRF, ModalStructure, Mode, StateSpace
-from lobes.sweep import SemiDiscretized, ZeroOrder, run_sweep
-from lobes.zoa import Boundary, LobeSet, lobe_boundary, zoa_lobes
 
 __version__ = "0.1.0"
 
-# lobes.sdm, lobes.milling_sim and lobes.simulate are imported on use (scipy.optimize and
-# the time-domain machinery cost a third of a second at start-up).
+# lobes.stability.sdm, lobes.sim.milling and lobes.sim.amb_loop are imported on use
+# (scipy.optimize and the time-domain machinery cost a third of a second at start-up).
 __all__ = [
     "AmbSpindle",
     "Bearings",

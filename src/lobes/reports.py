@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from lobes.amb import AmbSpindle, Campbell, iso_zone
+from lobes.amb.spindle import AmbSpindle, Campbell, iso_zone
+from lobes.config.build import RPM, Model
 from lobes.errors import InputError
-from lobes.model import RPM, Model
-from lobes.results import FrfResult, ModeReport
+from lobes.stability.results import FrfResult, ModeReport
 
 __all__ = ["campbell_data", "check_report", "frf_data"]
 

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from lobes.zoa import Boundary, LobeSet
+from lobes.stability.zoa import Boundary, LobeSet
 
 __all__ = ["CaseResult", "SweepResult"]
 

@@ -6,13 +6,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from lobes.results import FrfResult, SweepResult
+from lobes.stability.results import FrfResult, SweepResult
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from lobes.amb import Campbell
-    from lobes.milling_sim import MillingSimulation
+    from lobes.amb.spindle import Campbell
+    from lobes.sim.milling import MillingSimulation
 
 __all__ = ["campbell_figure", "frf_figure", "lobes_figure", "verify_figure"]
 

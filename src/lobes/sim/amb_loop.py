@@ -14,10 +14,10 @@ residuals (4 + 1), the external disturbance force at bearing A in x (1). The loo
 of the spindle is a whole number of samples on the measurement (rounded). Gyroscopics
 at the scenario's rotor speed are in ``A``; the rotor speed is constant.
 
-Digital controllers: a linear :class:`~lobes.controllers.ControlLaw` (decentralized PID,
+Digital controllers: a linear :class:`~lobes.amb.controllers.ControlLaw` (decentralized PID,
 modal decoupling) acts on ``y − w`` with rectangular integration and a backward-difference
 derivative (or its derivative filter discretized exactly); its axial loop is an
-:class:`~lobes.axial.AxialPD`. An :class:`~lobes.decoupling.OutputFeedbackController` runs
+:class:`~lobes.amb.axial.AxialPD`. An :class:`~lobes.amb.decoupling.OutputFeedbackController` runs
 its nonlinear channel law on all five channels and the decoupler ``i = P r − F y``.
 With ``hold_compensation`` the decoupler is made to suit the hold: the velocity is
 estimated as ``(y_k − y_{k−1})/T + r_{k−1} T/2`` (exact for the decoupled double integrator
@@ -38,15 +38,15 @@ from numpy.typing import NDArray
 from scipy.linalg import expm
 
 from lobes._threads import single_blas_thread
-from lobes.amb import AmbSpindle
-from lobes.axial import AxialBearing, AxialPD
-from lobes.controllers import ControlLaw, Controller
-from lobes.decoupling import OutputFeedbackController
+from lobes.amb.axial import AxialBearing, AxialPD
+from lobes.amb.controllers import ControlLaw, Controller
+from lobes.amb.decoupling import OutputFeedbackController
+from lobes.amb.rotor import ROTOR_TO_MILLING, point_map
+from lobes.amb.spindle import AmbSpindle
+from lobes.config.simulation import SimulationConfig
 from lobes.errors import InputError
-from lobes.rotor import ROTOR_TO_MILLING, point_map
-from lobes.sim_metrics import scenario_metrics, settling_time
-from lobes.sim_settings import SCENARIOS, SimulationSettings, settings_from_config
-from lobes.simulation_config import SimulationConfig
+from lobes.sim.metrics import scenario_metrics, settling_time
+from lobes.sim.settings import SCENARIOS, SimulationSettings, settings_from_config
 
 __all__ = [
     "SCENARIOS",

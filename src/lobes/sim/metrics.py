@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:
-    from lobes.simulate import SimulationSettings
+    from lobes.sim.amb_loop import SimulationSettings
 
 __all__ = ["scenario_metrics", "settling_time"]
 

@@ -18,8 +18,8 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from lobes.bearings import Bearings
-from lobes.rotor import Rotor
+from lobes.amb.bearings import Bearings
+from lobes.amb.rotor import Rotor
 
 __all__ = [
     "ControlLaw",
@@ -263,4 +263,3 @@ class ModalDecoupling:
     ) -> NDArray[np.complex128]:
         """``K_c(iω)`` [A/m], shape ``omega.shape + (4, 4)``."""
         return self.law(bearings, sensor_map).transfer(omega)
-

@@ -13,12 +13,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from lobes.amb import AmbSpindle
-from lobes.controllers import Controller
-from lobes.model import Model, dominant_frequency, state_space_of
-from lobes.results import CaseResult, SweepResult
+from lobes.amb.controllers import Controller
+from lobes.amb.spindle import AmbSpindle
+from lobes.config.build import Model, dominant_frequency, state_space_of
+from lobes.stability.results import CaseResult, SweepResult
+from lobes.stability.zoa import Boundary, lobe_boundary, speed_consistent_boundary, zoa_lobes
 from lobes.structures import StateSpace
-from lobes.zoa import Boundary, lobe_boundary, speed_consistent_boundary, zoa_lobes
 
 __all__ = ["SemiDiscretized", "ZeroOrder", "method_of", "run_sweep"]
 
@@ -69,14 +69,14 @@ class ZeroOrder:
 
 @dataclass(frozen=True)
 class SemiDiscretized:
-    """Semi-discretization reference (full discretization, :mod:`lobes.sdm`): the critical
+    """Semi-discretization reference (full discretization, :mod:`lobes.stability.sdm`): the critical
     depth per spindle speed up to ``depth_max`` [m], ``steps`` steps per tooth period."""
 
     steps: int = 160
     depth_max: float = 10e-3
 
     def solve(self, model: Model, progress: Progress | None = None) -> list[CaseResult]:
-        from lobes.sdm import unfold_chatter_freq
+        from lobes.stability.sdm import unfold_chatter_freq
 
         grid, w = model.spindle_speed, model.chatter_freq
         # Per case: its label and a list of (structure, grid indices, dominant frequency).
@@ -154,7 +154,7 @@ def _split(ss: StateSpace, n: int, near: float) -> list[_Task]:
 def _run_sdm(tasks: list[_Task], model: Model, method: SemiDiscretized) -> list[Any]:
     """sdm_boundary for every task, on a process pool when there is enough work: the speeds
     are independent, and each process runs one BLAS thread."""
-    from lobes.sdm import SemiDiscretization, sdm_boundary
+    from lobes.stability.sdm import SemiDiscretization, sdm_boundary
 
     sdm = SemiDiscretization(method.steps)
     args = [

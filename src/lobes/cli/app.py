@@ -12,10 +12,10 @@ from typing import Annotated, Any, TypeVar
 import numpy as np
 import typer
 
-from lobes.config import load_config
+from lobes.config.build import build_model
+from lobes.config.schema import load_config
 from lobes.errors import InputError
-from lobes.io import check_writable
-from lobes.model import build_model
+from lobes.io.files import check_writable
 
 app = typer.Typer(
     add_completion=False,
@@ -70,8 +70,8 @@ def sweep(
     ] = None,
 ) -> None:
     """Stability lobes and boundary: boundary.csv, lobes.csv, lobes.png, run.json."""
-    from lobes.io import write_sweep
-    from lobes.sweep import SemiDiscretized, ZeroOrder, run_sweep
+    from lobes.io.files import write_sweep
+    from lobes.stability.sweep import SemiDiscretized, ZeroOrder, run_sweep
 
     if overlay not in (None, "zoa", "sdm"):
         raise InputError("--overlay", f"must be zoa or sdm, got {overlay!r}")
@@ -115,7 +115,7 @@ def sweep(
 def check(config: ConfigArg) -> None:
     """Validate the config; for an AMB spindle report the closed-loop modes and the
     sensitivity peaks (ISO 14839-3 zones) per controller and rotor speed."""
-    from lobes.amb import AmbSpindle
+    from lobes.amb.spindle import AmbSpindle
     from lobes.reports import check_report
 
     cfg, base = load_config(config)
@@ -166,7 +166,7 @@ def frf(
     out: OutOpt = None,
 ) -> None:
     """Tool-point FRF in the milling frame: frf.csv, frf.png."""
-    from lobes.io import write_frf
+    from lobes.io.files import write_frf
     from lobes.reports import frf_data
 
     if rotor_speed_rpm is not None and rotor_speed_rpm < 0:
@@ -184,7 +184,7 @@ def frf(
 @_input_errors
 def campbell(config: ConfigArg, out: OutOpt = None) -> None:
     """Closed-loop whirl frequencies and damping against rotor speed: campbell.csv, .png."""
-    from lobes.io import write_campbell
+    from lobes.io.files import write_campbell
     from lobes.reports import campbell_data
 
     cfg, base = load_config(config)
@@ -217,9 +217,9 @@ def verify(
 ) -> None:
     """Time-domain milling simulation at one point: prints `verdict: stable` or
     `verdict: chatter` (and the chatter frequency); writes verify.csv, verify.png."""
-    from lobes.io import write_verify
-    from lobes.milling_sim import simulate_milling
-    from lobes.model import state_space_of
+    from lobes.config.build import state_space_of
+    from lobes.io.files import write_verify
+    from lobes.sim.milling import simulate_milling
 
     if spindle_speed_rpm <= 0:
         raise InputError("--spindle-speed-rpm", f"must be positive, got {spindle_speed_rpm:g}")
@@ -262,9 +262,9 @@ def simulate(config: ConfigArg, out: OutOpt = None) -> None:
     """Time-domain AMB simulation of the config's `simulation` scenario for every controller:
     simulation.csv, simulation.png, run.json; metrics on stdout."""
     from lobes import __version__
-    from lobes.amb import AmbSpindle
-    from lobes.io import write_simulation
-    from lobes.simulate import run_simulation
+    from lobes.amb.spindle import AmbSpindle
+    from lobes.io.files import write_simulation
+    from lobes.sim.amb_loop import run_simulation
 
     t0 = time.perf_counter()
     cfg, base = load_config(config)

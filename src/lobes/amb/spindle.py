@@ -8,7 +8,7 @@ Rotor equations (rotor frame, DESIGN.md §1–4), bearing forces ``f_b = ks T_b 
 with first-order low passes ``H_amp = ωa/(s + ωa)``, ``H_sens = ωs/(s + ωs)`` (``None``:
 ideal) and loop delay ``τ``. Dynamic stiffness
 ``Z(iω; Ω) = −ω² M + iω G(Ω) − T_bᵀ ks T_b + T_bᵀ ki H K_c T_s``; tool receptance
-``T(z_t) Z⁻¹ T(z_t)ᵀ``, mapped to the milling frame by :data:`lobes.rotor.ROTOR_TO_MILLING`.
+``T(z_t) Z⁻¹ T(z_t)ᵀ``, mapped to the milling frame by :data:`lobes.amb.rotor.ROTOR_TO_MILLING`.
 """
 
 from __future__ import annotations
@@ -18,11 +18,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from lobes.amb_modes import ISO_14839_LIMITS, Campbell, ClosedLoopModes, iso_zone
-from lobes.bearings import Bearings
-from lobes.controllers import ControlLaw, Controller
+from lobes.amb.bearings import Bearings
+from lobes.amb.controllers import ControlLaw, Controller
+from lobes.amb.modes import ISO_14839_LIMITS, Campbell, ClosedLoopModes, iso_zone
+from lobes.amb.rotor import ROTOR_TO_MILLING, Rotor, point_map, station_map, to_milling_frame
 from lobes.errors import InputError
-from lobes.rotor import ROTOR_TO_MILLING, Rotor, point_map, station_map, to_milling_frame
 from lobes.structures import StateSpace
 
 __all__ = [

@@ -12,8 +12,8 @@ from typing import Annotated, Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from lobes.config.simulation import OutputFeedbackConfig, SimulationConfig
 from lobes.errors import InputError
-from lobes.simulation_config import OutputFeedbackConfig, SimulationConfig
 
 __all__ = [
     "AmbSpindleConfig",

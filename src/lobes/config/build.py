@@ -8,9 +8,11 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from lobes.amb import AmbSpindle
-from lobes.bearings import Bearings
-from lobes.config import (
+from lobes.amb.bearings import Bearings
+from lobes.amb.controllers import Controller, DecentralizedPID, ModalDecoupling
+from lobes.amb.rotor import Rotor
+from lobes.amb.spindle import AmbSpindle
+from lobes.config.schema import (
     AmbSpindleConfig,
     Config,
     ControllerConfig,
@@ -19,12 +21,10 @@ from lobes.config import (
     RangeConfig,
     TargetConfig,
 )
-from lobes.controllers import Controller, DecentralizedPID, ModalDecoupling
+from lobes.config.simulation import build_output_feedback_controller
 from lobes.cutting import Cutting
 from lobes.errors import InputError
-from lobes.io import read_frf_csv
-from lobes.rotor import Rotor
-from lobes.simulation_config import build_output_feedback_controller
+from lobes.io.files import read_frf_csv
 from lobes.structures import MeasuredFRF, ModalStructure, Mode, StateSpace
 
 __all__ = [

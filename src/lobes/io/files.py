@@ -272,7 +272,7 @@ def write_sweep(
     second method's result, adds its boundaries to lobes.png (dashed).
     """
     from lobes import __version__
-    from lobes.plot import lobes_figure
+    from lobes.plot.figures import lobes_figure
 
     ceiling = lobes_ceiling(result, lobes_depth_max)
     run = {
@@ -319,7 +319,7 @@ def _stage_and_move(out_dir: Path, writers: dict[str, Any]) -> list[Path]:
 
 def write_frf(frf: Any, out_dir: Path) -> list[Path]:
     """frf.csv and frf.png of an :class:`lobes.frf_data.FrfResult`."""
-    from lobes.plot import frf_figure
+    from lobes.plot.figures import frf_figure
 
     def csv_(path: Path) -> None:
         cols: list[list[Any]] = [[] for _ in FRF_COLUMNS]
@@ -344,8 +344,8 @@ def write_frf(frf: Any, out_dir: Path) -> list[Path]:
 
 
 def write_campbell(campbells: Any, out_dir: Path) -> list[Path]:
-    """campbell.csv and campbell.png of ``[(controller, lobes.amb.Campbell), ...]``."""
-    from lobes.plot import campbell_figure
+    """campbell.csv and campbell.png of ``[(controller, lobes.amb.spindle.Campbell), ...]``."""
+    from lobes.plot.figures import campbell_figure
 
     def csv_(path: Path) -> None:
         cols: list[list[Any]] = [[] for _ in CAMPBELL_COLUMNS]
@@ -382,8 +382,8 @@ def write_verify(
     sim: Any, teeth: int, spindle_speed: float, title: str, out_dir: Path
 ) -> list[Path]:
     """verify.csv (columns VERIFY_COLUMNS; ``tooth_pass`` is 1 on the once-per-tooth
-    samples) and verify.png of a :class:`lobes.milling_sim.MillingSimulation`."""
-    from lobes.plot import verify_figure
+    samples) and verify.png of a :class:`lobes.sim.milling.MillingSimulation`."""
+    from lobes.plot.figures import verify_figure
 
     mark = np.zeros(sim.time.size, dtype=int)
     mark[sim.tooth_pass_index] = 1
@@ -408,8 +408,8 @@ def write_verify(
 
 def write_simulation(result: Any, title: str, run: dict[str, Any], out_dir: Path) -> list[Path]:
     """simulation.csv (CONTRACT.md columns, then the extra ones of ``result.table()``),
-    simulation.png and run.json of a :class:`lobes.simulate.SimulationResult`."""
-    from lobes.plot_time import plot_simulation
+    simulation.png and run.json of a :class:`lobes.sim.amb_loop.SimulationResult`."""
+    from lobes.plot.simulation import plot_simulation
 
     header, columns = result.table()
     return _stage_and_move(

@@ -1,4 +1,4 @@
-"""Figures of a :class:`lobes.simulate.SimulationResult` in seed 001's style (one panel per
+"""Figures of a :class:`lobes.sim.amb_loop.SimulationResult` in seed 001's style (one panel per
 axis, one line per controller, the reference dashed) and, for start-up, seed 000's tool
 point x, y and orbit. Draws only; matplotlib is imported inside the functions."""
 
@@ -7,7 +7,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from lobes.simulate import SimulationResult
+    from lobes.sim.amb_loop import SimulationResult
 
 __all__ = ["plot_simulation"]
 

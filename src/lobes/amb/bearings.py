@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from lobes.rotor import station_map
+from lobes.amb.rotor import station_map
 
 __all__ = ["MU0", "Bearings", "Electromagnet"]
 
@@ -112,9 +112,7 @@ class Bearings:
         if not (np.isfinite(self.a_position) and np.isfinite(self.b_position)):
             raise ValueError("bearing positions must be finite")
         if self.a_position == self.b_position:
-            raise ValueError(
-                f"bearings A and B are at the same axial position {self.a_position} m"
-            )
+            raise ValueError(f"bearings A and B are at the same axial position {self.a_position} m")
         _positive("bearing displacement stiffness ks (a magnitude)", self.displacement_stiffness)
         _positive("bearing current stiffness ki", self.current_stiffness)
 

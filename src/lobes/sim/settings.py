@@ -6,9 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lobes.axial import AxialBearing
+from lobes.amb.axial import AxialBearing
+from lobes.config.simulation import SimulationConfig
 from lobes.errors import InputError
-from lobes.simulation_config import SimulationConfig
 
 __all__ = ["SCENARIOS", "SimulationSettings", "settings_from_config"]
 
@@ -90,7 +90,7 @@ class SimulationSettings:
 
 
 def settings_from_config(cfg: SimulationConfig) -> SimulationSettings:
-    """The SI settings of a :class:`~lobes.simulation_config.SimulationConfig`."""
+    """The SI settings of a :class:`~lobes.config.simulation.SimulationConfig`."""
     ax = cfg.axial_bearing
     axial: AxialBearing | None = None
     if ax is not None:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from lobes.bearings import Electromagnet
+from lobes.amb.bearings import Electromagnet
 
 __all__ = ["AxialBearing", "AxialPD"]
 

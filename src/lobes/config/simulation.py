@@ -2,7 +2,7 @@
 
 ``SimulationConfig`` is the ``simulation:`` section of a config; ``OutputFeedbackConfig``
 a controller entry ``output_feedback_decoupling: {law: pd | fuzzy_pd | sliding_mode, ...}``.
-Units are in the names; :func:`lobes.simulate.settings_from_config` converts to SI.
+Units are in the names; :func:`lobes.sim.amb_loop.settings_from_config` converts to SI.
 Defaults are seed 001's values (and the choices of docs/simulation.md where it has none).
 """
 
@@ -12,14 +12,14 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from lobes.decoupling import (
+from lobes.amb.decoupling import (
     ChannelLaw,
     FuzzyPDChannel,
     OutputFeedbackController,
     PDChannel,
     SlidingModeChannel,
 )
-from lobes.rotor import Rotor
+from lobes.amb.rotor import Rotor
 
 __all__ = [
     "AxialBearingConfig",

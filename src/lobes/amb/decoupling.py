@@ -40,9 +40,9 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from lobes.bearings import Bearings
-from lobes.controllers import ControlLaw
-from lobes.rotor import Rotor
+from lobes.amb.bearings import Bearings
+from lobes.amb.controllers import ControlLaw
+from lobes.amb.rotor import Rotor
 
 __all__ = [
     "FUZZY_KD_RULES",
@@ -379,13 +379,13 @@ class SlidingModeChannel:
 
 @dataclass(frozen=True)
 class OutputFeedbackController:
-    """Output-feedback decoupling with a channel law: a :class:`lobes.controllers.Controller`.
+    """Output-feedback decoupling with a channel law: a :class:`lobes.amb.controllers.Controller`.
 
     rotor : Rotor                  the model the decoupling is computed from (P needs M)
     channel : ChannelLaw           PDChannel | FuzzyPDChannel | SlidingModeChannel
     hold_compensation : bool       sampled-data only: apply F to the mean position over the
                                    coming hold interval instead of the sample (see
-                                   :mod:`lobes.simulate`); no effect on the linear law
+                                   :mod:`lobes.sim.amb_loop`); no effect on the linear law
 
     The decoupler uses the nominal ``ks``, ``ki`` of the bearings it is given and the
     rotor's nominal inertia; gyroscopics are neglected as in seed 001.

@@ -1,0 +1,1 @@
+"""The AMB spindle: rigid rotor, magnetic bearings, controllers and the closed loop."""

@@ -1,0 +1,1 @@
+"""The friendly layer: YAML configs (pydantic schema) and their translation to SI objects."""

@@ -1,0 +1,1 @@
+"""Files: measured FRFs in, result tables, figures and run records out (atomically)."""

@@ -1,0 +1,1 @@
+"""Figures from results; they compute nothing and never change the matplotlib backend."""

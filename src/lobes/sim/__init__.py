@@ -1,0 +1,1 @@
+"""Time-domain simulation: the milling cut (``lobes verify``) and the AMB control loop."""

@@ -1,0 +1,1 @@
+"""Stability methods (zero-order, semi-discretization), their results and the sweep."""
