@@ -1,8 +1,8 @@
-# Seed 001 (B. Li and L. Zeng 2023, "Position Decoupling Control of Rigid Rotor of AMB"),
+# Li & Zeng (2023) (B. Li and L. Zeng 2023, "Position Decoupling Control of Rigid Rotor of AMB"),
 # §5.2, Figs. 9-10: all four radial axes held at 0.125 mm; at 1 s a disturbance at x_A. After
 # linear output-feedback decoupling, PD (kp = 150, kd = 20), fuzzy PD (same initial gains, Table 2) and
 # sliding mode (v = 100, eps = 0.001).
-# Rotor and bearings: seed 001 Table 1 (stiffnesses as magnitudes, DESIGN.md §2). Sensors
+# Rotor and bearings: Li & Zeng (2023) Table 1 (stiffnesses as magnitudes, docs/theory.md §2). Sensors
 # collocated with the bearings (the paper integrates them in the bearing planes).
 # The paper's disturbance "makes x_A deviate by 0.2 mm"; here it is a force pulse at bearing A
 # along x, 0.1 s long, sized so that alone it would move bearing A of the free rotor by 0.2 mm
@@ -14,7 +14,7 @@
 # 10 kHz sampling with zero-order hold and hold compensation; rotor at rest, as in the paper
 # (it neglects gyroscopics below 60000 rpm: rotor_speed_rpm shows how much comes back).
 # The cutting and sweep sections only make the file a valid main config (a small sweep).
-name: seed 001 anti-disturbance (Figs. 9-10)
+name: Li & Zeng (2023) anti-disturbance (Figs. 9-10)
 structure:
   amb_spindle:
     rotor: {mass_kg: 2.8, transverse_inertia_kgm2: 0.0214, polar_inertia_kgm2: 7.646e-4}

@@ -1,15 +1,15 @@
-# Seed 001 (B. Li and L. Zeng 2023, "Position Decoupling Control of Rigid Rotor of AMB"),
+# Li & Zeng (2023) (B. Li and L. Zeng 2023, "Position Decoupling Control of Rigid Rotor of AMB"),
 # §5.1, Figs. 7-8: step to x_A = 0.125 mm, the other axes at 0, after linear output-feedback
 # decoupling, with PD (kp = 150, kd = 20), fuzzy PD (same initial gains, Table 2) and
 # sliding mode (v = 100, eps = 0.001).
-# Rotor and bearings: seed 001 Table 1 (stiffnesses as magnitudes, DESIGN.md §2). Sensors
+# Rotor and bearings: Li & Zeng (2023) Table 1 (stiffnesses as magnitudes, docs/theory.md §2). Sensors
 # collocated with the bearings (the paper integrates them in the bearing planes).
 # Assumptions (not in the paper): tool point 0.2 m from the centre of mass (the paper has no
 # tool); SMC reaching gain k = 200 1/s and boundary layer 1e-3 m/s (docs/simulation.md);
 # 10 kHz sampling with zero-order hold and hold compensation; rotor at rest, as in the paper
 # (it neglects gyroscopics below 60000 rpm: rotor_speed_rpm shows how much comes back).
 # The cutting and sweep sections only make the file a valid main config (a small sweep).
-name: seed 001 step response (Figs. 7-8)
+name: Li & Zeng (2023) step response (Figs. 7-8)
 structure:
   amb_spindle:
     rotor: {mass_kg: 2.8, transverse_inertia_kgm2: 0.0214, polar_inertia_kgm2: 7.646e-4}

@@ -1,16 +1,16 @@
-# Seed 001 (B. Li and L. Zeng 2023, "Position Decoupling Control of Rigid Rotor of AMB"),
+# Li & Zeng (2023) (B. Li and L. Zeng 2023, "Position Decoupling Control of Rigid Rotor of AMB"),
 # §5.3, Fig. 11: square-wave reference on x_B at 10 rad/s around 0.14 mm, the other radial axes
 # at 0.125 mm. The paper prints the amplitude as "0.14 +- 0.3 mm", which would swing x_B to
 # -0.16 mm and 0.44 mm; read here as +-0.03 mm (0.11 .. 0.17 mm, docs/simulation.md). The
 # paper shows SMC only; PD and fuzzy PD are added for comparison.
-# Rotor and bearings: seed 001 Table 1 (stiffnesses as magnitudes, DESIGN.md §2). Sensors
+# Rotor and bearings: Li & Zeng (2023) Table 1 (stiffnesses as magnitudes, docs/theory.md §2). Sensors
 # collocated with the bearings (the paper integrates them in the bearing planes).
 # Assumptions (not in the paper): tool point 0.2 m from the centre of mass (the paper has no
 # tool); SMC reaching gain k = 200 1/s and boundary layer 1e-3 m/s (docs/simulation.md);
 # 10 kHz sampling with zero-order hold and hold compensation; rotor at rest, as in the paper
 # (it neglects gyroscopics below 60000 rpm: rotor_speed_rpm shows how much comes back).
 # The cutting and sweep sections only make the file a valid main config (a small sweep).
-name: seed 001 square-wave tracking (Fig. 11)
+name: Li & Zeng (2023) square-wave tracking (Fig. 11)
 structure:
   amb_spindle:
     rotor: {mass_kg: 2.8, transverse_inertia_kgm2: 0.0214, polar_inertia_kgm2: 7.646e-4}

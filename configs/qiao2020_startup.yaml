@@ -1,19 +1,19 @@
-# Seed 000 (the AMB electric-spindle milling paper, Figs. 4-5): start-up at speed, the rotor
+# Qiao & Tang (2020) (the AMB electric-spindle milling paper, Figs. 4-5): start-up at speed, the rotor
 # released from an offset with the controller off, switched on at 0.02 s; tool (workpiece)
 # point x, y and orbit under decentralized PID and under modal decoupling.
-# Rotor and bearings: seed 000 Table 1 (m = 25.8 kg, J = 0.2251, Jz = 0.3388 kg m², bearings
+# Rotor and bearings: Qiao & Tang (2020) Table 1 (m = 25.8 kg, J = 0.2251, Jz = 0.3388 kg m², bearings
 # at +-150 mm, air gap 0.4 mm, ks = 1.508e5 N/m, ki = 37.7 N/A). The exact magnet force needs
 # the magnet design, which the paper does not give; bias current i0 = ks g0/ki = 1.6 A,
 # 57 turns and 1.0e-3 m² poles reproduce ks, ki to 0.1% (Eqs. (1)-(4)).
 # Assumptions (not in the paper): tool point at 0.30 m; rotor speed 15000 rpm (the paper's
 # second speed); initial offset 20 / 30 µm at bearings A / B in x; PID gains for a 150 Hz,
-# zeta = 0.1 translation target (kp = 3.08e5 A/m, kd = 64.5 A s/m, DESIGN.md §3); modal
+# zeta = 0.1 translation target (kp = 3.08e5 A/m, kd = 64.5 A s/m, docs/theory.md §3); modal
 # decoupling 150 Hz / 0.1 translation, 400 Hz / 0.1 tilt (the paper gives no gains). Linear
 # bearing force, unlimited current, as the paper. For the exact magnet force set
 # nonlinear_bearing: true, and then limit the coil currents to the bias (current_limit_a: 1.6):
 # a coil current cannot reverse, and without the limit the exact force lets the rotor touch
 # down (docs/simulation.md). No axial bearing data: z is not simulated.
-name: seed 000 start-up at the tool point (Figs. 4-5)
+name: Qiao & Tang (2020) start-up at the tool point (Figs. 4-5)
 structure:
   amb_spindle:
     rotor: {mass_kg: 25.8, transverse_inertia_kgm2: 0.2251, polar_inertia_kgm2: 0.3388}

@@ -1,6 +1,6 @@
 # The tool point of two_direction_modes.yaml as a measured FRF: tap_test.csv is a synthetic
 # tap test made by make_tap_test.py from those modes, with the principal axes turned by 5°
-# (so cross FRFs xy, yx are present) and 1% noise. Columns per CONTRACT.md, m/N.
+# (so cross FRFs xy, yx are present) and 1% noise. Columns per the README, m/N.
 # Chatter frequencies default to the measured range (200–3200 Hz); asking for frequencies
 # outside it is an error.
 name: two-direction end mill, tap-test FRF

@@ -1,6 +1,6 @@
 # A two-direction, multi-mode tool point: an end mill in a stiff spindle, the numbers typical
 # of a 12 mm carbide end mill with 40 mm stick-out in a 40-taper holder (illustrative, not a
-# measured machine). x = feed, y = normal, per CONTRACT.md; no cross terms.
+# measured machine). x = feed, y = normal, per the README; no cross terms.
 # Cutting data: aluminium 7075 with a 3-flute cutter, Kt = 796 N/mm², Kr = 0.212
 # (Altintas, "Manufacturing Automation", 2nd ed., Table 2.1 style values, rounded).
 # The same tool point as a "measured" FRF is in two_direction_frf.yaml / tap_test.csv.

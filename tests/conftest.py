@@ -1,4 +1,4 @@
-"""Shared fixtures: the 1-DOF benchmark of DESIGN.md §6 (Insperger & Stépán 2004)."""
+"""Shared fixtures: the 1-DOF benchmark of docs/theory.md §6 (Insperger & Stépán 2004)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""AMB spindle: controllers, tool FRF, closed-loop state space, modes (DESIGN.md §1–4)."""
+"""AMB spindle: controllers, tool FRF, closed-loop state space, modes (docs/theory.md §1–4)."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from lobes.amb.spindle import AmbSpindle, iso_zone, kw_correction_frf
 from lobes.errors import InputError
 
 TWO_PI = 2 * np.pi
-# Seed 000, Table 1
+# Qiao & Tang (2020), Table 1
 ROTOR = Rotor(mass=25.8, transverse_inertia=0.2251, polar_inertia=0.3388)
 KS, KI = 15.08e4, 37.7
 SYMMETRIC = Bearings(-0.15, 0.15, KS, KI)
@@ -39,7 +39,7 @@ def assert_same_roots(actual, expected, rtol):
 
 
 def modal_poles(d, p, spin):
-    """Roots of det(M s² + (G + D) s + P) via the companion linearization (seed 000 Eq. 23)."""
+    """Roots of det(M s² + (G + D) s + P), companion form (Qiao & Tang 2020, Eq. 23)."""
     m = ROTOR.mass_matrix()
     c = ROTOR.gyroscopic(spin) + d
     minv = np.linalg.inv(m)
@@ -51,7 +51,7 @@ def modal_poles(d, p, spin):
 
 
 def test_pid_from_translation_target_matches_contract_example():
-    # CONTRACT.md's example config: kp = 3.08e5 A/m, kd = 64.5 A s/m for 150 Hz, ζ = 0.1
+    # the README's example config: kp = 3.08e5 A/m, kd = 64.5 A s/m for 150 Hz, ζ = 0.1
     assert PID.kp == pytest.approx(3.08e5, rel=2e-3)
     assert PID.kd == pytest.approx(64.5, rel=2e-3)
 
@@ -81,8 +81,9 @@ def test_modal_targets_follow_design_formulas():
 
 @pytest.mark.parametrize("spin", [0.0, 900.0, -1500.0])
 def test_modal_decoupling_closes_to_modal_equation(spin):
-    # seed 000 Eq. (23), DESIGN.md §3: with an ideal loop, M q̈ + (G + D) q̇ + P q = 0 for
-    # any bearing and sensor positions (negative-stiffness compensation included).
+    # Qiao & Tang (2020) Eq. (23), docs/theory.md §3: with an ideal loop,
+    # M q̈ + (G + D) q̇ + P q = 0 for any bearing and sensor positions (negative-stiffness
+    # compensation included).
     sp = AmbSpindle(ROTOR, ASYMMETRIC, -0.16, 0.23, 0.30)
     poles = np.linalg.eigvals(sp.state_space(MODAL, spin).a)
     p = np.diag([MODAL.pt, MODAL.pt, MODAL.pr, MODAL.pr])
@@ -92,7 +93,7 @@ def test_modal_decoupling_closes_to_modal_equation(spin):
 
 
 def test_tilt_whirl_follows_gyroscopic_quadratic():
-    # DESIGN.md §1: undamped tilt under modal decoupling, J ω² ∓ Jz Ω ω − pr = 0;
+    # docs/theory.md §1: undamped tilt under modal decoupling, J ω² ∓ Jz Ω ω − pr = 0;
     # forward (+) rises with Ω, backward (−) falls.
     ctrl = ModalDecoupling.from_targets(ROTOR, (TWO_PI * 150, 0.1), (TWO_PI * 400, 0.0))
     sp = AmbSpindle.collocated(ROTOR, SYMMETRIC, 0.30)
@@ -124,7 +125,7 @@ def _split_translation_tilt(sp, ctrl):
 
 
 def test_symmetric_spindle_decouples_translation_and_tilt_at_rest():
-    # DESIGN.md §1: equal bearings at ±l, Ω = 0: every mode is pure translation or pure tilt
+    # docs/theory.md §1: equal bearings at ±l, Ω = 0: every mode is pure translation or pure tilt
     sym = AmbSpindle.collocated(ROTOR, SYMMETRIC, 0.30)
     assert _split_translation_tilt(sym, PID).max() < 1e-9
     # the same PID on the asymmetric layout couples them: the check can fail
@@ -133,7 +134,7 @@ def test_symmetric_spindle_decouples_translation_and_tilt_at_rest():
 
 
 def test_forward_whirl_of_tool_point_turns_with_cutter():
-    # DESIGN.md §1: in the milling frame the cutter's φ runs clockwise from +y towards +x,
+    # docs/theory.md §1: in the milling frame the cutter's φ runs clockwise from +y towards +x,
     # and the rotor turns with the cutter, so a forward whirl orbit of the tool point, in
     # the library's milling-frame output, must advance φ = atan2(x, y); a backward recedes.
     sp = AmbSpindle.collocated(ROTOR, SYMMETRIC, 0.30)
@@ -226,7 +227,7 @@ def test_state_space_with_pade_delay_approaches_exact_delay():
 
 
 def test_batch_frf_matches_independent_python_control_interconnect():
-    # Built by hand from DESIGN.md §1 (x(z) = x + z θy, y(z) = y − z θx; forces enter as
+    # Built by hand from docs/theory.md §1 (x(z) = x + z θy, y(z) = y − z θx; forces enter as
     # virtual work), wired with control.interconnect; shares no code with lobes.amb.spindle.
     za, zb, sa, sb, zt = -0.12, 0.18, -0.16, 0.23, 0.30
     m, j, jz = ROTOR.mass, ROTOR.transverse_inertia, ROTOR.polar_inertia
@@ -320,7 +321,7 @@ def test_unstable_loop_raises_input_error_naming_speed_and_mode():
 
 
 def test_amplifier_lag_destabilizes_a_stiff_loop():
-    # Phase lag of a slow amplifier on a stiff, lightly damped loop (seed 000 §1)
+    # Phase lag of a slow amplifier on a stiff, lightly damped loop (Qiao & Tang (2020) §1)
     ctrl = ModalDecoupling.from_targets(ROTOR, (TWO_PI * 150, 0.1), (TWO_PI * 400, 0.02))
     sp = AmbSpindle.collocated(ROTOR, SYMMETRIC, 0.30, amplifier_bandwidth=TWO_PI * 1500)
     with pytest.raises(InputError, match="unstable at 0 rpm"):

@@ -1,5 +1,5 @@
 """AMB spindle lobes: frames cross-checked in the rotor frame, the speed-consistent boundary
-against exact per-speed solutions, the gyroscopic shift of the lobes (seed 000's Fig. 6
+against exact per-speed solutions, the gyroscopic shift of the lobes (Qiao & Tang's (2020) Fig. 6
 claims, checked), and the CLI on AMB configs including their bad inputs."""
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ TWO_PI = 2 * np.pi
 RPM = TWO_PI / 60
 ROOT = Path(__file__).resolve().parents[1]
 QIAO = ROOT / "configs" / "qiao2020_amb_spindle.yaml"
-# Seed 000 Table 1
+# Qiao & Tang (2020) Table 1
 ROTOR = Rotor(25.8, 0.2251, 0.3388)
 BEARINGS = Bearings(-0.15, 0.15, 15.08e4, 37.7)
 SPINDLE = AmbSpindle.collocated(ROTOR, BEARINGS, tool_position=0.30)
@@ -42,7 +42,7 @@ def _rotor_frame_alpha(cutting: Cutting) -> np.ndarray:
     """[α] built in the rotor frame, needing no frame mapping: teeth at θ from +x_r towards
     +y_r turn with the spin; chip h = Δ·r̂ with r̂ = (cos θ, sin θ); force on the tool
     F = −a Kt h (t̂ + Kr r̂), t̂ = (−sin θ, cos θ), so tangential (sin θ, −cos θ)·Ft
-    (DESIGN.md §5); engaged where the milling angle φ = θ + π/2 is in [φst, φex]."""
+    (docs/theory.md §5); engaged where the milling angle φ = θ + π/2 is in [φst, φex]."""
     st, ex = cutting.angles
 
     def a(theta: float, i: int, j: int) -> float:
@@ -112,8 +112,8 @@ def _features(case: lobes.CaseResult) -> tuple[float, float]:
 
 
 def test_gyroscopics_move_lobes_down_and_left_less_under_modal_decoupling() -> None:
-    # DESIGN.md §5 "which whirl chatters": the cut excites the backward tilt whirl, whose
-    # frequency falls with speed, so lobes move to lower speed and lower depth; seed 000's
+    # docs/theory.md §5 "which whirl chatters": the cut excites the backward tilt whirl, whose
+    # frequency falls with speed, so lobes move to lower speed and lower depth; Qiao & Tang's (2020)
     # Fig. 6 reports the opposite. Modal decoupling with a stiffer, independent tilt mode
     # (400 Hz vs 238 Hz under PID) should shrink the move: that part of the paper we check.
     result = _fixed_speed_sweep()
@@ -228,7 +228,7 @@ def test_unstable_loop_names_speed_and_mode(tmp_path: Path) -> None:
 
 
 def test_sdm_on_the_amb_closed_loop_agrees_with_zoa_for_constant_directional_matrix() -> None:
-    # Four teeth in slotting make A(t) constant (two teeth always in cut, DESIGN.md §5), so
+    # Four teeth in slotting make A(t) constant (two teeth always in cut, docs/theory.md §5), so
     # the delay equation is time-invariant and ZOA is exact: SDM on the AMB closed loop
     # (controller states included) must agree with it up to its own discretization error
     # (fourth order with Richardson at 40 steps).

@@ -47,7 +47,7 @@ def test_sweep_writes_contract_files(tmp_path: Path) -> None:
     ]
     assert len(rows) == 400
     depth = np.array([float(r["b_lim_mm"]) for r in rows])
-    # The 1-DOF closed form, 8kζ(1+ζ)/(N Kt Kr) (DESIGN.md §5), on this coarse grid to 1%.
+    # The 1-DOF closed form, 8kζ(1+ζ)/(N Kt Kr) (docs/theory.md §5), on this coarse grid to 1%.
     expected_mm = 8 * STIFFNESS * ZETA * (1 + ZETA) / (2 * KT * KR) * 1e3
     assert depth.min() == pytest.approx(expected_mm, rel=1e-2)
     assert f"absolute limit {depth.min():.4g} mm" in r.stdout

@@ -1,5 +1,5 @@
 """Directional coefficients: closed forms of Altintas & Budak (1995) against the numerical
-time average of the time-varying matrix (DESIGN.md §5)."""
+time average of the time-varying matrix (docs/theory.md §5)."""
 
 from __future__ import annotations
 
@@ -39,7 +39,7 @@ def test_average_matches_time_average(ae: float, kr: float, teeth: int, milling:
 
 
 def test_slotting_closed_form() -> None:
-    # Slotting, φ from 0 to π: [α] = π·[[−Kr, −1], [1, −Kr]] (DESIGN.md §5, isotropic case).
+    # Slotting, φ from 0 to π: [α] = π·[[−Kr, −1], [1, −Kr]] (docs/theory.md §5, isotropic case).
     kr = 0.3
     alpha = average_directional_matrix(*immersion_angles(1.0, "down"), kr)
     assert np.allclose(alpha, np.pi * np.array([[-kr, -1.0], [1.0, -kr]]))

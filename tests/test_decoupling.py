@@ -1,4 +1,4 @@
-"""Output-feedback decoupling (seed 001 §3) and the channel laws (§4), frequency domain."""
+"""Output-feedback decoupling (Li & Zeng (2023) §3) and the channel laws (§4), frequency domain."""
 
 from __future__ import annotations
 
@@ -27,7 +27,7 @@ from lobes.config.simulation import (
     build_output_feedback_controller,
 )
 
-# seed 001 Table 1 (magnitudes of the negative stiffnesses)
+# Li & Zeng (2023) Table 1 (magnitudes of the negative stiffnesses)
 ROTOR = Rotor(2.8, 0.0214, 7.646e-4)
 BEARINGS = Bearings(-0.1217, 0.13383, 3.2368e5, 43.7931)
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
@@ -50,11 +50,11 @@ def _assert_diagonal_double_integrator(h: np.ndarray, s: np.ndarray) -> None:
     np.testing.assert_allclose(np.diagonal(h2, axis1=1, axis2=2), 1.0, rtol=1e-9)
 
 
-def test_seed001_decoupling_gives_double_integrators() -> None:
+def test_li_zeng_2023_decoupling_gives_double_integrators() -> None:
     dec = decouple(ROTOR, BEARINGS, BEARINGS.station_map())
     np.testing.assert_array_equal(dec.indices, [1, 1, 1, 1])
     _assert_diagonal_double_integrator(dec.transfer(S_POINTS), S_POINTS)
-    # B* = B21 from Table 1 (DESIGN.md §3: 45.95, not the paper's printed 48.92); F = ks/ki
+    # B* = B21 from Table 1 (docs/theory.md §3: 45.95, not the paper's printed 48.92); F = ks/ki
     assert dec.b_star[0, 0] == pytest.approx(45.95, abs=0.01)
     assert dec.b_star[1, 1] == pytest.approx(52.29, abs=0.01)
     np.testing.assert_allclose(np.diag(dec.feedback), 3.2368e5 / 43.7931, rtol=1e-12)
@@ -91,7 +91,7 @@ def test_decoupled_transfer_at_speed_matches_rotor_model() -> None:
 def test_coupling_rate_is_gyroscopic_and_linear_in_speed() -> None:
     dec = decouple(ROTOR, BEARINGS, BEARINGS.station_map())
     assert dec.coupling_rate(0.0) == 0.0
-    w = 2 * np.pi * 1000  # 60000 rpm, seed 001's upper speed
+    w = 2 * np.pi * 1000  # 60000 rpm, Li & Zeng's (2023) upper speed
     assert dec.coupling_rate(2 * w) == pytest.approx(2 * dec.coupling_rate(w))
     # collocated: ‖A22‖ is Jz Ω / J times a geometry factor of order one
     ratio = dec.coupling_rate(w) / (ROTOR.polar_inertia * w / ROTOR.transverse_inertia)
@@ -167,7 +167,7 @@ def test_sliding_mode_reaches_and_is_linear_in_the_layer() -> None:
     s = smc.surface(e, ed)
     # channel ÿ = r with constant reference: ë = −r, ṡ = v ė − r
     s_dot = smc.surface_slope * ed - smc.acceleration(e, ed)
-    assert np.all(s * s_dot <= 0)  # V = s²/2 decreases (seed 001 Eq. (27))
+    assert np.all(s * s_dot <= 0)  # V = s²/2 decreases (Li & Zeng (2023) Eq. (27))
     inside = np.abs(s) < smc.boundary_layer
     kp, kd = smc.linear_gains()
     np.testing.assert_allclose(smc.acceleration(e, ed)[inside], (kp * e + kd * ed)[inside])

@@ -1,6 +1,6 @@
 """Time-domain milling (lobes.sim.milling) against the SDM boundary and closed forms.
 
-1-DOF benchmark of DESIGN.md §6 (N = 2, Kt = 6e8 N/m², Kr = 1/3, fn = 922 Hz, ζ = 0.011).
+1-DOF benchmark of docs/theory.md §6 (N = 2, Kt = 6e8 N/m², Kr = 1/3, fn = 922 Hz, ζ = 0.011).
 """
 
 from __future__ import annotations

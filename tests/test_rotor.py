@@ -1,4 +1,4 @@
-"""Rigid rotor kinematics and AMB linearization (DESIGN.md §1–2)."""
+"""Rigid rotor kinematics and AMB linearization (docs/theory.md §1–2)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from lobes.amb.bearings import MU0, Bearings, Electromagnet
 from lobes.amb.rotor import ROTOR_TO_MILLING, Rotor, point_map, station_map, to_milling_frame
 
-# Seed 000, Table 1
+# Qiao & Tang (2020), Table 1
 ROTOR = Rotor(mass=25.8, transverse_inertia=0.2251, polar_inertia=0.3388)
 
 finite = st.floats(-1.0, 1.0, allow_nan=False)
@@ -20,7 +20,7 @@ finite = st.floats(-1.0, 1.0, allow_nan=False)
 
 @given(finite, finite, finite, finite, finite)
 def test_point_map_is_small_angle_rigid_motion(x, y, tx, ty, z):
-    # DESIGN.md §1: a rotation θ = (θx, θy) moves the point z·e_z by θ × z e_z
+    # docs/theory.md §1: a rotation θ = (θx, θy) moves the point z·e_z by θ × z e_z
     # = (z θy, −z θx, 0); add the translation.
     u = point_map(z) @ np.array([x, y, tx, ty])
     expected = np.array([x, y]) + np.cross([tx, ty, 0.0], [0.0, 0.0, z])[:2]
@@ -115,8 +115,8 @@ def test_bearings_reject_bad_input():
         Bearings.from_physical(-0.1, 0.1, 0.0, 2.0, 100, 1e-4)
 
 
-def test_physical_coefficients_match_seed_001_formulas():
-    # seed 001 Eqs. (1)–(4): k = μ0 N² A cos α / 4, ks = 4k i0²/g0³, ki = 4k i0/g0²
+def test_physical_coefficients_match_li_zeng_2023_formulas():
+    # Li & Zeng (2023) Eqs. (1)–(4): k = μ0 N² A cos α / 4, ks = 4k i0²/g0³, ki = 4k i0/g0²
     g0, i0, n, area, alpha = 0.4e-3, 2.5, 120, 4e-4, math.pi / 8
     b = Bearings.from_physical(-0.15, 0.15, g0, i0, n, area, alpha)
     k = MU0 * n**2 * area * math.cos(alpha) / 4

@@ -1,6 +1,6 @@
 """Discretized one-period map (lobes.stability.sdm) against invariants and independent routes.
 
-Benchmark (DESIGN.md §6; Insperger & Stépán 2004, Gradišek et al. 2005): N = 2,
+Benchmark (docs/theory.md §6; Insperger & Stépán 2004, Gradišek et al. 2005): N = 2,
 Kt = 6e8 N/m², Kr = 1/3, fn = 922 Hz, ζ = 0.011, m = 0.03993 kg, one mode in x, down milling.
 """
 

@@ -26,7 +26,7 @@ def _rows(path: Path) -> list[dict[str, str]]:
 
 
 def test_sdm_sweep_marks_flip_and_hopf_and_overlays_zoa(tmp_path: Path) -> None:
-    # DESIGN.md §6: at a_e/D = 0.05 the 1-DOF benchmark has flip lobes (near 15–18 krpm,
+    # docs/theory.md §6: at a_e/D = 0.05 the 1-DOF benchmark has flip lobes (near 15–18 krpm,
     # Insperger & Stépán 2004) that ZOA cannot see.
     cfg = tmp_path / "c.yaml"
     cfg.write_text(AE005.replace("  lobes: 12", "  lobes: 12\n  method: sdm"))

@@ -1,4 +1,5 @@
-"""Sampled-data AMB simulation: seed 001 §5 scenarios, seed 000 start-up, exactness, inputs."""
+"""Sampled-data AMB simulation: Li & Zeng (2023) §5 scenarios, Qiao & Tang (2020)
+start-up, exactness, inputs."""
 
 from __future__ import annotations
 
@@ -53,7 +54,7 @@ def step() -> object:
     )
 
 
-def test_pd_step_matches_the_continuous_design_and_seed001(step) -> None:
+def test_pd_step_matches_the_continuous_design_and_li_zeng_2023(step) -> None:
     m = step.metrics["PD"]
     # closed form: ẍ = 150 (w − x) − 20 ẋ, derivative on the measurement
     t = np.linspace(0, 1, 100_001)
@@ -61,18 +62,18 @@ def test_pd_step_matches_the_continuous_design_and_seed001(step) -> None:
     y = np.squeeze(y)
     assert m["settling_time_s"] == pytest.approx(settling_time(t, y, 1.0, 0.02), abs=2e-3)
     assert m["overshoot_pct"] < 2.0
-    # seed 001's 0.497 s (Fig. 7) is this loop's 1% settling time; its 2% time is 0.318 s
+    # Li & Zeng's (2023) 0.497 s (Fig. 7) is this loop's 1% settling time; its 2% time is 0.318 s
     assert 0.4 < m["settling_time_1pct_s"] < 0.6
     assert m["steady_state_error_m"] < 1e-3 * 1.25e-4
 
 
 def test_sliding_mode_settles_within_a_tenth_of_a_second(step) -> None:
-    assert step.metrics["SMC"]["settling_time_s"] < 0.1  # seed 001: 0.05 s
+    assert step.metrics["SMC"]["settling_time_s"] < 0.1  # Li & Zeng (2023): 0.05 s
     assert step.metrics["SMC"]["overshoot_pct"] < 1.0
 
 
 def test_fuzzy_pd_settles(step) -> None:
-    # numbers are reported in docs/simulation.md beside seed 001's 0.277 s, not tuned to it
+    # numbers are reported in docs/simulation.md beside Li & Zeng's (2023) 0.277 s, not tuned to it
     m = step.metrics["fuzzy PD"]
     assert m["settling_time_s"] < 1.0
     assert m["steady_state_error_m"] < 0.02 * 1.25e-4
@@ -166,7 +167,7 @@ def test_sampled_loop_converges_to_the_exact_continuous_loop() -> None:
 
 
 def test_linear_controller_startup_matches_python_control() -> None:
-    # seed 000 spindle; PID with a pure derivative has no states: closed loop is [q, q̇]
+    # Qiao & Tang (2020) spindle; PID with a pure derivative has no states: closed loop is [q, q̇]
     rotor = Rotor(25.8, 0.2251, 0.3388)
     bearings = Bearings(-0.15, 0.15, 1.508e5, 37.7)
     spindle = AmbSpindle.collocated(rotor, bearings, 0.30)
@@ -321,7 +322,7 @@ def test_bad_config_is_rejected() -> None:
 
 
 def test_sample_rate_too_low_for_the_loop_is_an_error() -> None:
-    # seed 001 tilt: open-loop pole at 112 Hz must be cancelled between samples
+    # Li & Zeng (2023) tilt: open-loop pole at 112 Hz must be cancelled between samples
     with pytest.raises(InputError, match="too low") as info:
         run_simulation(
             SPINDLE_001, {"SMC": _ofd(SlidingModeChannel())}, SimulationSettings(sample_rate=500.0)

@@ -1,4 +1,5 @@
-"""`lobes simulate` through the CLI on the bundled seed-001 step config, and its bad inputs."""
+"""`lobes simulate` through the CLI on the bundled Li & Zeng (2023)
+step config, and its bad inputs."""
 
 from __future__ import annotations
 
@@ -35,7 +36,7 @@ def test_simulate_writes_contract_columns_and_metrics(tmp_path: Path) -> None:
         "i_xa_a", "i_xb_a", "i_ya_a", "i_yb_a",
     ]  # fmt: skip
     data = np.genfromtxt(out / "simulation.csv", delimiter=",", skip_header=1, usecols=(1, 2))
-    # The step: x_A ends at the 0.125 mm command (PD settles in about 0.3 s, seed 001 §5.1).
+    # The step: x_A ends at the 0.125 mm command (PD settles in about 0.3 s, Li & Zeng (2023) §5.1).
     assert data[-1, 1] == pytest.approx(0.125, rel=0.02)
     run = json.loads((out / "run.json").read_text())
     assert set(run["metrics"]) == {"PD", "fuzzy PD", "SMC"}

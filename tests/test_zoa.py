@@ -21,7 +21,7 @@ RPM = 2 * np.pi / 60
 
 def test_single_mode_slotting_matches_closed_form(one_dof, slotting) -> None:
     # Altintas (2000), Manufacturing Automation: one mode in x, slotting,
-    # min b_lim = 8kζ(1+ζ)/(N·Kt·Kr) = 0.298 mm for the 1-DOF benchmark (DESIGN.md §5).
+    # min b_lim = 8kζ(1+ζ)/(N·Kt·Kr) = 0.298 mm for the 1-DOF benchmark (docs/theory.md §5).
     wn = one_dof.modes_x[0].natural_freq
     w = np.linspace(0.99 * wn, 1.03 * wn, 8001)
     lobes = zoa_lobes(one_dof.frf(w)[0], w, slotting, 1)

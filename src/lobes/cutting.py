@@ -1,7 +1,7 @@
 """Cutting geometry and force model: immersion angles and directional matrices.
 
 Milling frame (Altintas): ``x`` = feed, ``y`` = normal; tooth angle ``φ`` measured
-clockwise from ``+y``, seen from the spindle looking at the tool tip (DESIGN.md §1, §5).
+clockwise from ``+y``, seen from the spindle looking at the tool tip (docs/theory.md §1, §5).
 """
 
 from __future__ import annotations
@@ -64,7 +64,7 @@ def immersion_angles(radial_immersion: float, milling: Milling) -> tuple[float, 
 def average_directional_matrix(phi_start: float, phi_exit: float, kr: float) -> NDArray[np.float64]:
     """Altintas–Budak directional coefficients ``[α]``, shape (2, 2) [-].
 
-    Each entry is the bracket of DESIGN.md §5 evaluated from ``phi_start`` to ``phi_exit``
+    Each entry is the bracket of docs/theory.md §5 evaluated from ``phi_start`` to ``phi_exit``
     [rad]; the time average of the time-varying matrix is ``N/(2π)·[α]``.
     """
 

@@ -1,9 +1,9 @@
 """Axial (thrust) magnetic bearing: the fifth degree of freedom ``z`` of the rotor.
 
-Seed 001 §2.2: the axial motion couples to the radial ones only weakly and is controlled on
-its own, ``m z̈ = ksz z + kiz iz`` (seed 001 Eq. (7), fifth row; its Table 1 prints the
+Li & Zeng (2023) §2.2: the axial motion couples to the radial ones only weakly and is controlled on
+its own, ``m z̈ = ksz z + kiz iz`` (Li & Zeng (2023) Eq. (7), fifth row; its Table 1 prints the
 displacement stiffness with a negative sign, the magnitude is what the physics needs: a
-differential thrust bearing pulls the rotor towards the nearer pole, DESIGN.md §2). The
+differential thrust bearing pulls the rotor towards the nearer pole, docs/theory.md §2). The
 rotor's ``z`` is its axial displacement from the centre of the thrust bearing [m].
 """
 

@@ -1,12 +1,12 @@
 """Radial active magnetic bearings: differential-drive electromagnets, linearized and exact.
 
-Per bearing axis (seed 001 Eqs. (1)–(4), DESIGN.md §2): two opposed magnets with bias
+Per bearing axis (Li & Zeng (2023) Eqs. (1)–(4), docs/theory.md §2): two opposed magnets with bias
 current ``i0`` and control current ``±i``, air gap ``g0 ∓ u``. The net force along ``+u``
 
     f(u, i) = k [ (i0 + i)² / (g0 − u)² − (i0 − i)² / (g0 + u)² ],   k = μ0 N² A cos α / 4
 
 linearizes at ``u = i = 0`` to ``f = ks u + ki i`` with ``ks = 4 k i0²/g0³ > 0`` (the magnet
-pulls the rotor further off centre: negative stiffness) and ``ki = 4 k i0/g0²``. Seed 001
+pulls the rotor further off centre: negative stiffness) and ``ki = 4 k i0/g0²``. Li & Zeng (2023)
 writes the current with the opposite sign; the sign of ``ki`` is a convention, ours makes a
 positive current push towards ``+u``.
 """
@@ -127,7 +127,7 @@ class Bearings:
         pole_area: float,
         pole_half_angle: float = math.pi / 8,
     ) -> Bearings:
-        """Bearings from the magnet design (seed 001 Eqs. (1)–(4)); units as in
+        """Bearings from the magnet design (Li & Zeng (2023) Eqs. (1)–(4)); units as in
         :class:`Electromagnet` and the positions in [m]."""
         magnet = Electromagnet(air_gap, bias_current, turns, pole_area, pole_half_angle)
         return cls(

@@ -1,4 +1,4 @@
-"""AMB position controllers: decentralized PID and modal decoupling (DESIGN.md §3).
+"""AMB position controllers: decentralized PID and modal decoupling (docs/theory.md §3).
 
 Every controller reduces, for a given bearing/sensor geometry, to one linear law on the
 sensed displacements ``y = [xA, xB, yA, yB]`` [m] (sensor order, rotor frame):
@@ -6,7 +6,7 @@ sensed displacements ``y = [xA, xB, yA, yB]`` [m] (sensor order, rotor frame):
     i = −K_c(s) y,    K_c(s) = Kp + KI/s + Kd·s/(1 + s/ωd)              (4×4 gain matrices)
 
 with control currents ``i`` [A] in bearing order ``[xA, xB, yA, yB]``. ``K_c`` carries the
-controller's sign convention of DESIGN.md §4: the loop enters the dynamic stiffness as
+controller's sign convention of docs/theory.md §4: the loop enters the dynamic stiffness as
 ``+ T_bᵀ ki K_c T_s``. ``ωd = None`` is a pure derivative.
 """
 
@@ -173,7 +173,7 @@ class DecentralizedPID:
         ``ki kd = ζ ω m``, i.e. ``kp = (m ω²/2 + ks)/ki``, ``kd = ζ ω m / ki``.
         Exact for bearings symmetric about the centre of mass, no integral action, ideal
         amplifier and sensors; otherwise it is the stiffness and damping the rotor sees in
-        pure translation, and the mode moves somewhat. Seed 000 Table 1 with 150 Hz,
+        pure translation, and the mode moves somewhat. Qiao & Tang (2020) Table 1 with 150 Hz,
         ζ = 0.1 gives kp = 3.08e5 A/m, kd = 64.5 A s/m.
         """
         if not (np.isfinite(frequency) and frequency > 0):
@@ -198,7 +198,8 @@ class DecentralizedPID:
 
 @dataclass(frozen=True)
 class ModalDecoupling:
-    """Modal decoupling with negative-stiffness compensation (seed 000 §3, DESIGN.md §3).
+    """Modal decoupling with negative-stiffness compensation (Qiao & Tang 2020 §3;
+    docs/theory.md §3).
 
     pt : float   translational stiffness [N/m]      dt : translational damping [N s/m]
     pr : float   tilt stiffness [N m/rad]           dr : tilt damping [N m s/rad]

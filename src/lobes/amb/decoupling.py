@@ -1,15 +1,15 @@
-"""Linear output-feedback decoupling (seed 001 §3) and the channel laws PD, fuzzy PD and
-sliding mode (seed 001 §4) on the decoupled double integrators.
+"""Linear output-feedback decoupling (Li & Zeng (2023) §3) and the channel laws PD, fuzzy PD and
+sliding mode (Li & Zeng (2023) §4) on the decoupled double integrators.
 
-Plant in sensor coordinates ``y = T_s q = [xA, xB, yA, yB]`` [m] (DESIGN.md §1–3). From
+Plant in sensor coordinates ``y = T_s q = [xA, xB, yA, yB]`` [m] (docs/theory.md §1–3). From
 ``M q̈ + G(Ω) q̇ = T_bᵀ (ks T_b q + ki i)``:
 
     ÿ = A21 y + A22(Ω) ẏ + B21 i,   A21 = ks T_s M⁻¹ T_bᵀ T_b T_s⁻¹,
                                     A22 = −T_s M⁻¹ G(Ω) T_s⁻¹,   B21 = ki T_s M⁻¹ T_bᵀ
 
 State ``X = [y, ẏ]``, ``A = [[0, I], [A21, A22]]``, ``B = [[0], [B21]]``, ``C = [I, 0]``.
-Decoupling indices ``d_i = min{k : c_iᵀ Aᵏ B ≠ 0}`` (seed 001 Eq. (14)) are all 1, the
-decoupling matrix ``B* = [c_iᵀ A^{d_i} B] = B21`` and, with ``M_k = 0`` in seed 001
+Decoupling indices ``d_i = min{k : c_iᵀ Aᵏ B ≠ 0}`` (Li & Zeng (2023) Eq. (14)) are all 1, the
+decoupling matrix ``B* = [c_iᵀ A^{d_i} B] = B21`` and, with ``M_k = 0`` in Li & Zeng (2023)
 Eq. (15), the state feedback ``K = B*⁻¹ C A²  = B21⁻¹ [A21, A22]``. At ``Ω = 0`` its
 velocity part vanishes, so it is an output feedback ``K = F C``:
 
@@ -17,8 +17,8 @@ velocity part vanishes, so it is an output feedback ``K = F C``:
 
 and ``H(s) = C (sI − A + B F C)⁻¹ B P = I/s²``: four independent double integrators
 ``ÿ_j = r_j`` in the virtual accelerations ``r`` [m/s²]. The axial channel is the same
-with ``F_z = ksz/kiz``, ``P_z = m/kiz``. Seed 001 prints ``B*`` and ``F`` numbers that do
-not follow from its Table 1 (DESIGN.md §3); the tests check the property, not the prints.
+with ``F_z = ksz/kiz``, ``P_z = m/kiz``. Li & Zeng (2023) prints ``B*`` and ``F`` numbers that do
+not follow from its Table 1 (docs/theory.md §3); the tests check the property, not the prints.
 At speed the gyroscopic term ``A22(Ω) ẏ`` returns and couples all four radial channels
 (:meth:`OutputFeedbackDecoupling.coupling_rate`).
 
@@ -28,7 +28,7 @@ output-feedback controller is also the linear law (``w = 0``)
 
     K_c(s) = F + P (kp + kd s),
 
-which is seed 000's modal decoupling with ``P_modal = M kp``, ``D = M kd``; the lobe
+which is Qiao & Tang's (2020) modal decoupling with ``P_modal = M kp``, ``D = M kd``; the lobe
 engine uses it through :class:`OutputFeedbackController.law`.
 """
 
@@ -66,7 +66,7 @@ def decoupling_indices(
 ) -> tuple[NDArray[np.int_], NDArray[np.float64]]:
     """Decoupling indices ``d`` (p,) and decoupling matrix ``B*`` (p, m) of ``(A, B, C)``.
 
-    ``d_i = min{k : c_iᵀ Aᵏ B ≠ 0, k < n}`` (``n − 1`` if none), seed 001 Eq. (14); a row
+    ``d_i = min{k : c_iᵀ Aᵏ B ≠ 0, k < n}`` (``n − 1`` if none), Li & Zeng (2023) Eq. (14); a row
     counts as zero below ``rtol`` times the size of ``c_iᵀ Aᵏ`` times ``‖B‖`` (units of the
     Markov parameters differ by powers of [1/s], so the test is relative).
     """
@@ -128,7 +128,7 @@ class OutputFeedbackDecoupling:
     def transfer(self, s: ArrayLike, spin: float = 0.0) -> NDArray[np.complex128]:
         """Decoupled transfer ``H(s) = C (sI − A + B F C)⁻¹ B P`` from ``r`` [m/s²] to ``y``
         [m], shape ``s.shape + (4, 4)``; s [rad/s] complex, spin Ω [rad/s].
-        ``I/s²`` at ``Ω = 0`` (seed 001 Eq. (17))."""
+        ``I/s²`` at ``Ω = 0`` (Li & Zeng (2023) Eq. (17))."""
         a, b, c = self.state_space(spin)
         acl = a - b @ self.feedback @ c
         s_arr = np.asarray(s, dtype=complex)[..., None, None]
@@ -148,11 +148,11 @@ class OutputFeedbackDecoupling:
 def decouple(
     rotor: Rotor, bearings: Bearings, sensor_map: NDArray[np.float64]
 ) -> OutputFeedbackDecoupling:
-    """Output-feedback decoupling computed from the model (seed 001 §3), at ``Ω = 0``.
+    """Output-feedback decoupling computed from the model (Li & Zeng (2023) §3), at ``Ω = 0``.
 
     sensor_map : ``T_s`` (4, 4), q → sensed ``[xA, xB, yA, yB]`` [m/m, m/rad].
     Raises ``ValueError`` if ``B*`` is singular or the state feedback needs velocities
-    (then no output feedback ``F`` exists, seed 001's rank condition after Eq. (16)).
+    (then no output feedback ``F`` exists, Li & Zeng's (2023) rank condition after Eq. (16)).
     """
     ts = np.asarray(sensor_map, dtype=float)
     tb = bearings.station_map()
@@ -168,7 +168,7 @@ def decouple(
     d, b_star = decoupling_indices(a, b, c)
     if abs(np.linalg.det(b_star)) <= 1e-12 * np.prod(np.linalg.norm(b_star, axis=1)):
         raise ValueError("decoupling matrix B* is singular: the plant cannot be decoupled")
-    # C* rows c_iᵀ A^{d_i + 1}; M_k = 0 puts all decoupled poles at s = 0 (seed 001 Eq. (15))
+    # C* rows c_iᵀ A^{d_i + 1}; M_k = 0 puts all decoupled poles at s = 0 (Li & Zeng 2023, Eq. (15))
     c_star = np.stack([c[i] @ np.linalg.matrix_power(a, int(d[i]) + 1) for i in range(4)])
     k_state = np.linalg.solve(b_star, c_star)
     # output feedback K = F C exists iff the velocity columns of K vanish
@@ -204,7 +204,7 @@ def _positive(name: str, value: float) -> None:
 
 @dataclass(frozen=True)
 class PDChannel:
-    """``r = kp e + kd ė`` on each channel (seed 001 §5.1: kp = 150, kd = 20).
+    """``r = kp e + kd ė`` on each channel (Li & Zeng (2023) §5.1: kp = 150, kd = 20).
 
     kp : float   [1/s²]      kd : float   [1/s]
     Closed channel ``s² + kd s + kp``: with the paper's gains, poles −10 ± 7.07j.
@@ -228,7 +228,7 @@ class PDChannel:
         return self.kp, self.kd
 
 
-# Seed 001 Table 2, rows e = NB..PB, columns de/dt = NB..PB; entries are the output sets
+# Li & Zeng (2023) Table 2, rows e = NB..PB, columns de/dt = NB..PB; entries are the output sets
 # as indices -3..3 for NB, NM, NS, ZO, PS, PM, PB.
 _NB, _NM, _NS, _ZO, _PS, _PM, _PB = range(-3, 4)
 FUZZY_KP_RULES: NDArray[np.int_] = np.array(
@@ -264,7 +264,7 @@ def _memberships(x: NDArray[np.float64], half_range: float) -> NDArray[np.float6
 
 @dataclass(frozen=True)
 class FuzzyPDChannel:
-    """Fuzzy self-tuning PD (seed 001 §4.1, Table 2): ``r = (kp + Δkp) e + (kd + Δkd) ė``.
+    """Fuzzy self-tuning PD (Li & Zeng (2023) §4.1, Table 2): ``r = (kp + Δkp) e + (kd + Δkd) ė``.
 
     kp, kd : float              initial gains [1/s²], [1/s] (paper: 150, 20)
     error_range : float         domain of e is [−U, U] [m] (paper 2.5e-5)
@@ -326,7 +326,7 @@ class FuzzyPDChannel:
 
 @dataclass(frozen=True)
 class SlidingModeChannel:
-    """Sliding mode with the exponential reaching law (seed 001 §4.2) and a boundary layer.
+    """Sliding mode with the exponential reaching law (Li & Zeng (2023) §4.2) and a boundary layer.
 
     surface_slope : float    v in ``s = v e + ė`` [1/s] (paper 100)
     switching_gain : float   ε in ``ṡ = −ε sgn(s) − k s`` [m/s²] (paper 0.001)
@@ -336,9 +336,9 @@ class SlidingModeChannel:
     boundary_layer : float   φ [m/s]: ``sgn(s)`` is replaced by ``sat(s/φ)``; default
                              1e-3 m/s, i.e. the surface value of a 10 µm error at v = 100
 
-    On the decoupled channel ``ÿ = r`` (seed 001: A21 = A22 = 0, B21 = I) and with a
+    On the decoupled channel ``ÿ = r`` (Li & Zeng (2023): A21 = A22 = 0, B21 = I) and with a
     constant reference, ``ṡ = v ė − r``, so the reaching law gives
-    ``r = v ė + ε sat(s/φ) + k s``. Seed 001's Eq. (25) prints ``− ε sgn(s) − k s``: a sign
+    ``r = v ė + ε sat(s/φ) + k s``. Li & Zeng's (2023) Eq. (25) prints ``− ε sgn(s) − k s``: a sign
     slip, with which ``V̇ = sṡ > 0``. Inside the layer the law is the PD
     ``kp = v K``, ``kd = v + K`` with ``K = k + ε/φ``: closed channel ``(s + v)(s + K)``.
     """
@@ -388,7 +388,7 @@ class OutputFeedbackController:
                                    :mod:`lobes.sim.amb_loop`); no effect on the linear law
 
     The decoupler uses the nominal ``ks``, ``ki`` of the bearings it is given and the
-    rotor's nominal inertia; gyroscopics are neglected as in seed 001.
+    rotor's nominal inertia; gyroscopics are neglected as in Li & Zeng (2023).
     """
 
     rotor: Rotor

@@ -1,6 +1,6 @@
 """Rigid rotor: point maps ``T(z)``, mass and gyroscopic matrices, rotor→milling frame map.
 
-Rotor frame (DESIGN.md §1): origin at the centre of mass, ``z`` along the spin axis from
+Rotor frame (docs/theory.md §1): origin at the centre of mass, ``z`` along the spin axis from
 bearing A towards the tool. Generalized coordinates ``q = [x, y, θx, θy]`` [m, m, rad, rad].
 A point of the axis at ``z`` moves by ``x(z) = x + z θy``, ``y(z) = y − z θx``.
 
@@ -25,7 +25,7 @@ __all__ = [
 
 # x_m = x_r, y_m = −y_r. The rotor spins +Ω about +z_r, which points away from a viewer
 # at the spindle looking at the tool tip; the milling frame's φ runs clockwise from +y_m
-# for that viewer. One reflection makes the two senses agree (DESIGN.md §1).
+# for that viewer. One reflection makes the two senses agree (docs/theory.md §1).
 ROTOR_TO_MILLING: NDArray[np.float64] = np.array([[1.0, 0.0], [0.0, -1.0]])
 ROTOR_TO_MILLING.setflags(write=False)
 

@@ -1,6 +1,6 @@
 """Spindle on two radial AMBs: tool-point FRF, closed-loop state space, modes, sensitivity.
 
-Rotor equations (rotor frame, DESIGN.md §1–4), bearing forces ``f_b = ks T_b q + ki i``:
+Rotor equations (rotor frame, docs/theory.md §1–4), bearing forces ``f_b = ks T_b q + ki i``:
 
     M q̈ + G(Ω) q̇ = T_bᵀ (ks T_b q + ki i) + T(z_t)ᵀ f_tool
     i = −H(s) K_c(s) T_s q,    H(s) = H_amp(s) H_sens(s) e^{−sτ}
@@ -555,7 +555,7 @@ def kw_correction_frf(
     rotor_speed: ArrayLike,
     kw: float,
 ) -> NDArray[np.complex128]:
-    """Seed 000's tool FRF (Eqs. 31–33), to reproduce the paper; prefer ``tool_frf``.
+    """Qiao & Tang's (2020) tool FRF (Eqs. 31–33), to reproduce the paper; prefer ``tool_frf``.
 
     The paper applies the cutting force at bearing B and takes the tool displacement as
     ``x_cw = kw x_mB`` (its dynamic chip is ``Δe = [kw Δx_B, Δy_B]``, y unscaled):

@@ -208,7 +208,7 @@ class ControllerConfig(_Model):
     modal: ModalConfig | None = Field(default=None, description="modal decoupling")
     output_feedback_decoupling: OutputFeedbackConfig | None = Field(
         default=None,
-        description="linear output-feedback decoupling (seed 001) with a PD, fuzzy-PD or "
+        description="linear output-feedback decoupling (Li & Zeng (2023)) with a PD, fuzzy-PD or "
         "sliding-mode law per channel",
     )
 

@@ -3,7 +3,7 @@
 ``SimulationConfig`` is the ``simulation:`` section of a config; ``OutputFeedbackConfig``
 a controller entry ``output_feedback_decoupling: {law: pd | fuzzy_pd | sliding_mode, ...}``.
 Units are in the names; :func:`lobes.sim.amb_loop.settings_from_config` converts to SI.
-Defaults are seed 001's values (and the choices of docs/simulation.md where it has none).
+Defaults are Li & Zeng's (2023) values (and the choices of docs/simulation.md where it has none).
 """
 
 from __future__ import annotations
@@ -97,7 +97,7 @@ class TrackingConfig(_Model):
     amplitude_mm: float = Field(
         default=0.03,
         ge=0,
-        description="square-wave amplitude ± [mm] (seed 001 prints '0.14 ± 0.3 mm'; see "
+        description="square-wave amplitude ± [mm] (Li & Zeng (2023) prints '0.14 ± 0.3 mm'; see "
         "docs/simulation.md)",
     )
     frequency_rad_per_s: float = Field(
@@ -125,7 +125,8 @@ class SimulationConfig(_Model):
     rotor_speed_rpm: float = Field(default=0.0, description="constant rotor speed [rpm]")
     nonlinear_bearing: bool = Field(
         default=False,
-        description="exact magnet force (seed 001 Eq. (3)); needs the bearings' physical data",
+        description="exact magnet force (Li & Zeng 2023, Eq. (3)); needs the bearings' physical "
+        "data",
     )
     current_limit_a: float | None = Field(
         default=None, gt=0, description="limit on each control current |i| [A]; none: unlimited"

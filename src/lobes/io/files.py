@@ -36,7 +36,7 @@ _FRF_CROSS = ("xy_re", "xy_im", "yx_re", "yx_im")
 
 
 def read_frf_csv(path: Path, label: str | None = None) -> MeasuredFRF:
-    """Read a tap-test FRF [m/N] with the CONTRACT.md columns; errors name ``file:line``."""
+    """Read a tap-test FRF [m/N] with the columns the README lists; errors name ``file:line``."""
     name = label or str(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -407,7 +407,7 @@ def write_verify(
 
 
 def write_simulation(result: Any, title: str, run: dict[str, Any], out_dir: Path) -> list[Path]:
-    """simulation.csv (CONTRACT.md columns, then the extra ones of ``result.table()``),
+    """simulation.csv (the README columns, then the extra ones of ``result.table()``),
     simulation.png and run.json of a :class:`lobes.sim.amb_loop.SimulationResult`."""
     from lobes.plot.simulation import plot_simulation
 

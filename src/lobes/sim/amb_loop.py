@@ -1,8 +1,8 @@
-"""Sampled-data time simulation of the 5-DOF AMB rotor (DESIGN.md §7), scenarios, metrics.
+"""Sampled-data time simulation of the 5-DOF AMB rotor (docs/theory.md §7), scenarios, metrics.
 
 The controller runs at a sample rate ``f_s`` with a zero-order hold; between samples the
 linear plant is advanced exactly with one precomputed ``expm`` (``Φ = e^{A T}``,
-``Γ = ∫₀ᵀ e^{A τ} dτ B``). Nonlinear parts (the exact bearing force of seed 001 Eq. (3),
+``Γ = ∫₀ᵀ e^{A τ} dτ B``). Nonlinear parts (the exact bearing force of Li & Zeng (2023) Eq. (3),
 a current limit) enter per step as held inputs: the plant's linear part carries the
 linearized force ``ks u + ki i``, the residual ``f(u, i) − ks u − ki i`` at the sample is
 held over the step. States (rotor frame, SI):
@@ -24,7 +24,7 @@ estimated as ``(y_k − y_{k−1})/T + r_{k−1} T/2`` (exact for the decoupled 
 under ZOH) and ``F`` acts on the mean position over the coming step,
 ``y_k + ẏ_k T/2 + r_k T²/6``. Without it, ``F y_k`` held over a step leaves the cancelled
 negative stiffness ``λ`` acting on ``y(t) − y_k ≈ ẏ (t − t_k)``: a negative damping
-``≈ λ T/2`` per channel (25 1/s for seed 001's tilt at 10 kHz, more than the PD's
+``≈ λ T/2`` per channel (25 1/s for Li & Zeng's (2023) tilt at 10 kHz, more than the PD's
 ``kd = 20``), see docs/simulation.md.
 """
 
@@ -80,7 +80,7 @@ TABLE_HEADER = [
     "tool_y_mm",
     "disturbance_force_n",
 ]
-"""CSV columns of :meth:`SimulationResult.table` (CONTRACT.md ``simulation.csv``, then
+"""CSV columns of :meth:`SimulationResult.table` (the README ``simulation.csv``, then
 references, the tool point in the milling frame and the disturbance force)."""
 
 # Sample rate rule: the fastest linearized closed-loop pole and the fastest open-loop pole

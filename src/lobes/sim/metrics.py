@@ -46,7 +46,7 @@ def scenario_metrics(
     if sim.scenario == "step":
         step = sim.step_size
         out["settling_time_s"] = settling_time(time, y[:, 0], step, 0.02 * abs(step))
-        # seed 001's 0.497 s for PD is the 1% settling time of s² + 20 s + 150: give both
+        # Li & Zeng's (2023) 0.497 s for PD is the 1% settling time of s² + 20 s + 150: give both
         out["settling_time_1pct_s"] = settling_time(time, y[:, 0], step, 0.01 * abs(step))
         out["overshoot_pct"] = float(max(0.0, (y[:, 0].max() - step) / step * 100.0))
         out["steady_state_error_m"] = float(abs(err[tail, 0].mean()))

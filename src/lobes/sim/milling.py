@@ -1,4 +1,4 @@
-"""Time-domain milling simulation: a nonlinear check of the stability boundary (DESIGN.md §7).
+"""Time-domain milling simulation: a nonlinear check of the stability boundary (docs/theory.md §7).
 
 Fixed step ``dt = T/m`` (``T = 2π/(N Ω)`` the tooth period, ``m`` steps per tooth). The
 structure ``ẋ = A x + B f``, ``u = C x`` is advanced exactly over a step with the force held
@@ -11,7 +11,7 @@ Chip and force per tooth j at angle ``φ_j = Ω t + 2πj/N`` inside ``[φst, φe
 ``n = (sin φ, cos φ)`` and the tool centre at ``p(t) = (f_t t/T + u_x, u_y)``, the chip is
 ``h = n·p(t) − s(φ)`` where ``s`` is the surface left at that cutter angle, kept in a ring
 buffer with one slot per step of a revolution. When the previous tooth cut there,
-``h = f_t sin φ + n·(u(t) − u(t − T))``, the chip of DESIGN.md §5; a tooth whose chip would be
+``h = f_t sin φ + n·(u(t) − u(t − T))``, the chip of docs/theory.md §5; a tooth whose chip would be
 negative has left the cut: its force is 0 and the surface slot keeps the older surface, so a
 later tooth sees the multiple regeneration. ``F_t = Kt a h``, ``F_r = Kr F_t``,
 ``F_x = −F_t cos φ − F_r sin φ``, ``F_y = F_t sin φ − F_r cos φ`` (force on the tool), which

@@ -1,7 +1,7 @@
 """Discretized one-period map of the milling delay equation: the accuracy reference.
 
 The structure ``ẋ = A x + B f``, ``u = C x`` (any size: a modal model or an AMB closed loop)
-cutting with depth ``a`` obeys the periodic delay equation (DESIGN.md §6)
+cutting with depth ``a`` obeys the periodic delay equation (docs/theory.md §6)
 
     ẋ = A x + B f(t),   f(t) = a·K(t)·(u(t) − u(t − T)),   K(t) = ½·Kt·A(t),
 

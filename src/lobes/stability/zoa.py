@@ -333,7 +333,7 @@ def speed_consistent_boundary(
     n_lobes: int,
     spindle_speed: NDArray[np.float64],
 ) -> Boundary:
-    """Boundary where the structure's rotor speed equals the spindle speed (DESIGN.md §5).
+    """Boundary where the structure's rotor speed equals the spindle speed (docs/theory.md §5).
 
     frf_at(Ω) gives the tool FRF, shape (n_freq, 2, 2) [m/N], at rotor speed Ω [rad/s];
     nodes : shape (n_node,), increasing rotor speeds [rad/s] spanning ``spindle_speed``.
