@@ -1,6 +1,7 @@
 """Figures of a :class:`lobes.sim.amb_loop.SimulationResult` in Li & Zeng's (2023)
 style (one panel per axis, one line per controller, the reference dashed) and, for
-start-up, Qiao & Tang's (2020) tool point x, y and orbit. Draws only; matplotlib is imported inside the functions."""
+start-up, Qiao & Tang's (2020) tool point x, y and orbit. Draws only; matplotlib is imported
+inside the functions."""
 
 from __future__ import annotations
 
