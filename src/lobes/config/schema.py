@@ -1,19 +1,21 @@
-"""Config models (pydantic, ``extra="forbid"``) and safe YAML loading with field paths.
+"""Config models (pydantic): strict, bounded numbers with the unit in every key's name.
 
-Every key carries its unit in its name at this edge; the library below works in SI.
+Every key carries its unit in its name at this edge; the library below works in SI. Every
+number has a range where the arithmetic below holds (written into its description); sizes
+that cannot fit are refused here, for every command (:mod:`lobes.config.limits`). YAML
+loading lives in :mod:`lobes.config.load`; ``load_config`` and ``parse_config`` are
+re-exported here.
 """
 
 from __future__ import annotations
 
-import re
-from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Literal
 
-import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import Field, model_validator
 
+from lobes.config import limits
+from lobes.config.base import ConfigModel, Count, FieldError, Real, bounded
 from lobes.config.simulation import OutputFeedbackConfig, SimulationConfig
-from lobes.errors import InputError
 
 __all__ = [
     "AmbSpindleConfig",
@@ -27,21 +29,22 @@ __all__ = [
     "parse_config",
 ]
 
-
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-PositiveFloat = Annotated[float, Field(gt=0)]
-
-
-class ModeConfig(_Model):
-    frequency_hz: float = Field(gt=0, description="natural frequency [Hz]")
-    damping_ratio: float = Field(gt=0, lt=1, description="modal damping ratio ζ [-]")
-    stiffness_n_per_m: float = Field(gt=0, description="modal stiffness k at the tool [N/m]")
+# Ranges shared by many fields: wide enough for any machine tool, narrow enough that the
+# products and squares below stay finite and well above round-off.
+F_MIN, F_MAX = 1e-3, 1e6  # frequency [Hz]
+RPM_MAX = 1e6  # speed [rpm]; RangeConfig's F_MAX bounds the spindle speeds alike
+K_MIN, K_MAX = 1e-3, 1e12  # stiffness [N/m], [N m/rad]
+X_MAX = 10.0  # axial position from the centre of mass [m]
+ZETA_MIN = 1e-10  # damping ratio: light damping (issue of ζ = 1e-9) stays representable
 
 
-class ModesConfig(_Model):
+class ModeConfig(ConfigModel):
+    frequency_hz: Real = bounded(F_MIN, F_MAX, "natural frequency [Hz]")
+    damping_ratio: Real = bounded(ZETA_MIN, 1, "modal damping ratio ζ [-]", open_hi=True)
+    stiffness_n_per_m: Real = bounded(K_MIN, K_MAX, "modal stiffness k at the tool [N/m]")
+
+
+class ModesConfig(ConfigModel):
     x: list[ModeConfig] = Field(default=[], description="modes in the feed direction x")
     y: list[ModeConfig] = Field(default=[], description="modes in the normal direction y")
 
@@ -52,36 +55,37 @@ class ModesConfig(_Model):
         return self
 
 
-class RotorConfig(_Model):
-    mass_kg: float = Field(gt=0, description="rotor mass m [kg]")
-    transverse_inertia_kgm2: float = Field(
-        gt=0,
-        description="transverse moment of inertia about the centre of mass J [kg m²]",
+class RotorConfig(ConfigModel):
+    mass_kg: Real = bounded(1e-3, 1e5, "rotor mass m [kg]")
+    transverse_inertia_kgm2: Real = bounded(
+        1e-9, 1e5, "transverse moment of inertia about the centre of mass J [kg m²]"
     )
-    polar_inertia_kgm2: float = Field(
-        gt=0, description="polar moment of inertia about the spin axis Jz [kg m²]"
+    polar_inertia_kgm2: Real = bounded(
+        1e-9, 1e5, "polar moment of inertia about the spin axis Jz [kg m²]"
     )
 
 
-class BearingsConfig(_Model):
-    a_position_m: float = Field(
-        description="axial position of bearing A from the centre of mass [m]"
+class BearingsConfig(ConfigModel):
+    a_position_m: Real = bounded(
+        -X_MAX, X_MAX, "axial position of bearing A from the centre of mass [m]"
     )
-    b_position_m: float = Field(
-        description="axial position of bearing B from the centre of mass [m]"
+    b_position_m: Real = bounded(
+        -X_MAX, X_MAX, "axial position of bearing B from the centre of mass [m]"
     )
-    displacement_stiffness_n_per_m: float | None = Field(
-        default=None, gt=0, description="ks, magnitude of the negative stiffness per axis [N/m]"
+    displacement_stiffness_n_per_m: Real | None = bounded(
+        K_MIN, K_MAX, "ks, magnitude of the negative stiffness per axis [N/m]", default=None
     )
-    current_stiffness_n_per_a: float | None = Field(
-        default=None, gt=0, description="ki, force per control current per axis [N/A]"
+    current_stiffness_n_per_a: Real | None = bounded(
+        1e-3, 1e6, "ki, force per control current per axis [N/A]", default=None
     )
-    air_gap_m: float | None = Field(default=None, gt=0, description="nominal air gap g0 [m]")
-    bias_current_a: float | None = Field(default=None, gt=0, description="bias current i0 [A]")
-    turns: int | None = Field(default=None, gt=0, description="coil turns per magnet N [-]")
-    pole_area_m2: float | None = Field(default=None, gt=0, description="pole face area A [m²]")
-    pole_angle_deg: float = Field(
-        default=22.5, ge=0, lt=90, description="half angle between a pole pair and the axis α [deg]"
+    air_gap_m: Real | None = bounded(1e-6, 0.1, "nominal air gap g0 [m]", default=None)
+    bias_current_a: Real | None = bounded(1e-3, 1e3, "bias current i0 [A]", default=None)
+    turns: Count | None = Field(
+        default=None, ge=1, le=100_000, description="coil turns per magnet N [-]; 1 to 1e5"
+    )
+    pole_area_m2: Real | None = bounded(1e-8, 1.0, "pole face area A [m²]", default=None)
+    pole_angle_deg: Real = bounded(
+        0, 90, "half angle between a pole pair and the axis α [deg]", default=22.5, open_hi=True
     )
 
     @model_validator(mode="after")
@@ -107,12 +111,12 @@ class BearingsConfig(_Model):
         return self
 
 
-class SensorsConfig(_Model):
-    a_position_m: float = Field(
-        description="axial position of sensor A from the centre of mass [m]"
+class SensorsConfig(ConfigModel):
+    a_position_m: Real = bounded(
+        -X_MAX, X_MAX, "axial position of sensor A from the centre of mass [m]"
     )
-    b_position_m: float = Field(
-        description="axial position of sensor B from the centre of mass [m]"
+    b_position_m: Real = bounded(
+        -X_MAX, X_MAX, "axial position of sensor B from the centre of mass [m]"
     )
 
     @model_validator(mode="after")
@@ -122,27 +126,26 @@ class SensorsConfig(_Model):
         return self
 
 
-class AmbSpindleConfig(_Model):
+class AmbSpindleConfig(ConfigModel):
     rotor: RotorConfig
     bearings: BearingsConfig
     sensors: SensorsConfig | None = Field(
         default=None, description="sensor positions; default collocated with the bearings"
     )
-    tool_position_m: float = Field(description="axial position of the tool point [m]")
-    amplifier_bandwidth_hz: float | None = Field(
-        default=None,
-        gt=0,
-        description="current-amplifier bandwidth (first order) [Hz]; none: ideal",
+    tool_position_m: Real = bounded(-X_MAX, X_MAX, "axial position of the tool point [m]")
+    amplifier_bandwidth_hz: Real | None = bounded(
+        F_MIN, F_MAX, "current-amplifier bandwidth (first order) [Hz]; none: ideal", default=None
     )
-    sensor_bandwidth_hz: float | None = Field(
+    sensor_bandwidth_hz: Real | None = bounded(
+        F_MIN,
+        F_MAX,
+        "displacement-sensor bandwidth (first order) [Hz]; none: ideal",
         default=None,
-        gt=0,
-        description="displacement-sensor bandwidth (first order) [Hz]; none: ideal",
     )
-    loop_delay_s: float = Field(default=0.0, ge=0, description="control-loop delay τ [s]")
+    loop_delay_s: Real = bounded(0, 1, "control-loop delay τ [s]", default=0.0)
 
 
-class StructureConfig(_Model):
+class StructureConfig(ConfigModel):
     modes: ModesConfig | None = Field(default=None, description="modal parameters at the tool")
     frf_file: str | None = Field(
         default=None, description="measured FRF CSV, relative to the config's folder [m/N]"
@@ -157,17 +160,17 @@ class StructureConfig(_Model):
         return self
 
 
-class TargetConfig(_Model):
-    frequency_hz: float = Field(gt=0, description="target natural frequency [Hz]")
-    damping_ratio: float = Field(gt=0, lt=1.5, description="target damping ratio [-]")
+class TargetConfig(ConfigModel):
+    frequency_hz: Real = bounded(F_MIN, F_MAX, "target natural frequency [Hz]")
+    damping_ratio: Real = bounded(ZETA_MIN, 1.5, "target damping ratio [-]", open_hi=True)
 
 
-class DecentralizedConfig(_Model):
-    kp_a_per_m: float | None = Field(default=None, gt=0, description="proportional gain [A/m]")
-    kd_as_per_m: float | None = Field(default=None, ge=0, description="derivative gain [A s/m]")
-    ki_a_per_ms: float = Field(default=0.0, ge=0, description="integral gain [A/(m s)]")
-    derivative_filter_hz: float | None = Field(
-        default=None, gt=0, description="derivative roll-off frequency [Hz]; none: pure derivative"
+class DecentralizedConfig(ConfigModel):
+    kp_a_per_m: Real | None = bounded(1e-6, 1e12, "proportional gain [A/m]", default=None)
+    kd_as_per_m: Real | None = bounded(0, 1e9, "derivative gain [A s/m]", default=None)
+    ki_a_per_ms: Real = bounded(0, 1e15, "integral gain [A/(m s)]", default=0.0)
+    derivative_filter_hz: Real | None = bounded(
+        F_MIN, F_MAX, "derivative roll-off frequency [Hz]; none: pure derivative", default=None
     )
     translation: TargetConfig | None = Field(
         default=None, description="place the translational mode here instead of giving kp, kd"
@@ -183,26 +186,26 @@ class DecentralizedConfig(_Model):
         return self
 
 
-class ModalGainsConfig(_Model):
-    stiffness: float = Field(
-        gt=0, description="modal stiffness [N/m] (translation) or [N m/rad] (tilt)"
+class ModalGainsConfig(ConfigModel):
+    stiffness: Real = bounded(
+        K_MIN, K_MAX, "modal stiffness [N/m] (translation) or [N m/rad] (tilt)"
     )
-    damping: float = Field(ge=0, description="modal damping [N s/m] or [N m s/rad]")
+    damping: Real = bounded(0, 1e9, "modal damping [N s/m] or [N m s/rad]")
 
 
-class ModalConfig(_Model):
+class ModalConfig(ConfigModel):
     translation: TargetConfig | ModalGainsConfig = Field(
         description="translational mode: {frequency_hz, damping_ratio} or {stiffness, damping}"
     )
     tilt: TargetConfig | ModalGainsConfig = Field(
         description="tilt mode: target {frequency_hz, damping_ratio} or {stiffness, damping}"
     )
-    derivative_filter_hz: float | None = Field(
-        default=None, gt=0, description="derivative roll-off frequency [Hz]; none: pure derivative"
+    derivative_filter_hz: Real | None = bounded(
+        F_MIN, F_MAX, "derivative roll-off frequency [Hz]; none: pure derivative", default=None
     )
 
 
-class ControllerConfig(_Model):
+class ControllerConfig(ConfigModel):
     name: str = Field(min_length=1, description="unique name, used in CSV and plots")
     decentralized: DecentralizedConfig | None = Field(default=None, description="decentralized PID")
     modal: ModalConfig | None = Field(default=None, description="modal decoupling")
@@ -220,18 +223,20 @@ class ControllerConfig(_Model):
         return self
 
 
-class CuttingConfig(_Model):
-    teeth: int = Field(ge=1, description="number of teeth N [-]")
-    kt_n_per_mm2: float = Field(gt=0, description="tangential cutting coefficient Kt [N/mm²]")
-    kr: float = Field(ge=0, description="radial-to-tangential coefficient ratio Kr = Kn/Kt [-]")
-    radial_immersion: float = Field(gt=0, le=1, description="radial depth over diameter a_e/D [-]")
+class CuttingConfig(ConfigModel):
+    teeth: Count = Field(ge=1, le=100, description="number of teeth N [-]; 1 to 100")
+    kt_n_per_mm2: Real = bounded(1e-3, 1e5, "tangential cutting coefficient Kt [N/mm²]")
+    kr: Real = bounded(0, 1e3, "radial-to-tangential coefficient ratio Kr = Kn/Kt [-]")
+    radial_immersion: Real = bounded(1e-6, 1, "radial depth over diameter a_e/D [-]")
     milling: Literal["down", "up"] = Field(default="down", description="down | up")
 
 
-class RangeConfig(_Model):
-    min: float = Field(gt=0, description="lowest value")
-    max: float = Field(gt=0, description="highest value")
-    points: int = Field(ge=2, description="number of grid points")
+class RangeConfig(ConfigModel):
+    min: Real = bounded(F_MIN, F_MAX, "lowest value [Hz] or [rpm]")
+    max: Real = bounded(F_MIN, F_MAX, "highest value [Hz] or [rpm]")
+    points: Count = Field(
+        ge=2, description=f"number of grid points; 2 to {limits.MAX_GRID_POINTS:g}"
+    )
 
     @model_validator(mode="after")
     def _ordered(self) -> RangeConfig:
@@ -240,52 +245,81 @@ class RangeConfig(_Model):
         return self
 
 
-RotorSpeed = Annotated[float, Field(ge=0)] | Literal["spindle"]
+RotorSpeed = Annotated[Real, Field(ge=0, le=RPM_MAX)] | Literal["spindle"]
 
 
-class SweepConfig(_Model):
+class SweepConfig(ConfigModel):
     method: Literal["zoa", "sdm"] = Field(default="zoa", description="zoa | sdm")
     spindle_speed_rpm: RangeConfig = Field(description="spindle-speed grid [rpm]")
     chatter_freq_hz: RangeConfig | None = Field(
         default=None, description="chatter-frequency grid [Hz] (zoa); default follows the structure"
     )
-    lobes: int = Field(default=30, ge=1, description="zoa: lobe numbers k = 0 .. lobes-1")
+    lobes: Count = Field(
+        default=30,
+        ge=1,
+        description=f"zoa: lobe numbers k = 0 .. lobes-1; 1 to {limits.MAX_LOBES}",
+    )
     rotor_speeds_rpm: list[RotorSpeed] = Field(
         default=["spindle"],
         min_length=1,
-        description="amb only: fixed rotor speeds [rpm], or 'spindle' (rotor = spindle speed)",
+        description="amb only: fixed rotor speeds [rpm], 0 to 1e6, or 'spindle' (rotor = "
+        "spindle speed)",
     )
-    speed_consistent_nodes: int = Field(
+    speed_consistent_nodes: Count = Field(
         default=81,
         ge=2,
         description="amb with 'spindle': rotor speeds across the spindle range at which the "
-        "FRF is computed; the boundary is interpolated between them [-]",
+        "FRF is computed; the boundary is interpolated between them [-]; 2 to "
+        f"{limits.MAX_CONSISTENT_NODES}",
     )
-    depth_max_mm: float = Field(
-        default=10.0, gt=0, description="sdm: critical-depth search range [mm]"
-    )
-    sdm_steps: int = Field(
+    depth_max_mm: Real = bounded(1e-6, 1e4, "sdm: critical-depth search range [mm]", default=10.0)
+    sdm_steps: Count = Field(
         default=160,
         ge=4,
         description="sdm: steps per tooth period, with Richardson extrapolation from half as "
-        "many; 160 keeps the 1-DOF benchmark within 0.5% of the converged boundary [-]",
+        "many; 160 keeps the 1-DOF benchmark within 0.5% of the converged boundary [-]; 4 to "
+        f"{limits.MAX_SDM_STEPS}",
     )
 
+    @property
+    def chatter_points(self) -> int:
+        """Points of the chatter grid, given or default."""
+        c = self.chatter_freq_hz
+        return limits.DEFAULT_CHATTER_POINTS if c is None else c.points
 
-class OutputConfig(_Model):
+    @model_validator(mode="after")
+    def _sizes(self) -> SweepConfig:
+        limits.check_grid_points(
+            "spindle_speed_rpm.points", self.spindle_speed_rpm.points, limits.SPEED_BYTES
+        )
+        limits.check_grid_points(
+            "chatter_freq_hz.points",
+            self.chatter_points,
+            limits.FRF_BYTES + 2 * limits.LOBE_BYTES * min(self.lobes, limits.MAX_LOBES),
+        )
+        limits.check_lobes(self.lobes, self.chatter_points)
+        limits.check_consistent_nodes(self.speed_consistent_nodes)
+        limits.check_sdm_steps(self.sdm_steps, self.spindle_speed_rpm.points)
+        return self
+
+
+class OutputConfig(ConfigModel):
     dir: str = Field(default="out", description="output folder, relative to the working directory")
-    lobes_depth_max_mm: float | None = Field(
+    lobes_depth_max_mm: Real | None = bounded(
+        1e-6,
+        1e6,
+        "deepest lobe point written to lobes.csv [mm]; default 3× the highest boundary value",
         default=None,
-        gt=0,
-        description="deepest lobe point written to lobes.csv [mm]; default 3× the highest "
-        "boundary value",
     )
 
 
-class CheckConfig(_Model):
-    sensitivity_zone_limits: tuple[float, float, float] = Field(
+ZoneLimit = Annotated[Real, Field(ge=1, le=1e6)]
+
+
+class CheckConfig(ConfigModel):
+    sensitivity_zone_limits: tuple[ZoneLimit, ZoneLimit, ZoneLimit] = Field(
         default=(3.0, 4.0, 5.0),
-        description="peak sensitivity |S| bounds of ISO 14839-3 zones A/B, B/C, C/D [-]",
+        description="peak sensitivity |S| bounds of ISO 14839-3 zones A/B, B/C, C/D [-]; 1 to 1e6",
     )
 
     @model_validator(mode="after")
@@ -296,7 +330,7 @@ class CheckConfig(_Model):
         return self
 
 
-class Config(_Model):
+class Config(ConfigModel):
     name: str = Field(default="lobes", description="free text, used in titles")
     structure: StructureConfig
     controllers: list[ControllerConfig] | None = Field(
@@ -314,129 +348,51 @@ class Config(_Model):
     def _controllers_match_structure(self) -> Config:
         amb = self.structure.amb_spindle is not None
         if amb and not self.controllers:
-            raise ValueError("controllers: an amb_spindle needs at least one controller")
+            raise FieldError("controllers", "an amb_spindle needs at least one controller")
         if not amb and self.controllers:
-            raise ValueError("controllers: only an amb_spindle structure takes controllers")
+            raise FieldError("controllers", "only an amb_spindle structure takes controllers")
         names = [c.name for c in self.controllers or []]
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
-            raise ValueError(f"controllers: duplicate name {dup[0]!r}")
+            raise FieldError("controllers", f"duplicate name {dup[0]!r}")
         if not amb and self.sweep.rotor_speeds_rpm != ["spindle"]:
-            raise ValueError(
-                "sweep.rotor_speeds_rpm: only an amb_spindle structure has a rotor speed"
+            raise FieldError(
+                "sweep.rotor_speeds_rpm", "only an amb_spindle structure has a rotor speed"
             )
         return self
 
+    @model_validator(mode="after")
+    def _fits(self) -> Config:
+        sw = self.sweep
+        n_ctrl = len(self.controllers or []) or 1
+        cases = n_ctrl * len(sw.rotor_speeds_rpm)
+        try:
+            limits.check_sweep_memory(
+                cases, sw.spindle_speed_rpm.points, sw.chatter_points, sw.lobes
+            )
+        except FieldError as exc:
+            raise FieldError("sweep", str(exc)) from None
+        if self.simulation is not None:
+            try:
+                limits.check_simulation_memory(self.simulation.samples, n_ctrl)
+            except FieldError as exc:
+                raise FieldError(f"simulation.{exc.field}", str(exc)) from None
+        return self
 
-# --- YAML -------------------------------------------------------------------------------
-
-
-class _Loader(yaml.SafeLoader):
-    """Safe loader that reads ``2.5e5`` and ``1e-3`` as floats (YAML 1.1 wants a dot)."""
-
-
-_FLOAT = re.compile(
-    r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
-    |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
-    |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
-    |[-+]?\.(?:inf|Inf|INF)
-    |\.(?:nan|NaN|NAN))$""",
-    re.X,
-)
-_Loader.yaml_implicit_resolvers = {
-    k: [(tag, rx) for tag, rx in v if tag != "tag:yaml.org,2002:float"]
-    for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()
-}
-_Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT, list("-+0123456789."))
-
-
-def _node_lines(node: yaml.Node, path: tuple[Any, ...], out: dict[tuple[Any, ...], int]) -> None:
-    """Record the 1-based line of every mapping key and sequence item under ``node``."""
-    out[path] = node.start_mark.line + 1
-    if isinstance(node, yaml.MappingNode):
-        for key, value in node.value:
-            sub = (*path, key.value)
-            _node_lines(value, sub, out)
-            out[sub] = key.start_mark.line + 1
-    elif isinstance(node, yaml.SequenceNode):
-        for i, item in enumerate(node.value):
-            _node_lines(item, (*path, i), out)
+    def size_warnings(self) -> list[str]:
+        """Things that fit but take long: an SDM sweep of more than an hour."""
+        sw = self.sweep
+        if sw.method != "sdm":
+            return []
+        cases = (len(self.controllers or []) or 1) * len(sw.rotor_speeds_rpm)
+        hours = limits.sdm_hours(sw.spindle_speed_rpm.points, sw.sdm_steps, cases)
+        if hours <= limits.SDM_WARN_HOURS:
+            return []
+        return [
+            f"sweep.sdm_steps: {sw.sdm_steps} steps × {sw.spindle_speed_rpm.points} speeds × "
+            f"{cases} case(s) may take about {hours:.3g} h on one core"
+        ]
 
 
-def _format_loc(loc: tuple[Any, ...]) -> str:
-    text = ""
-    for part in loc:
-        if isinstance(part, int):
-            text += f"[{part}]"
-        else:
-            text += ("." if text else "") + str(part)
-    return text or "config"
-
-
-def _field_loc(loc: tuple[Any, ...], data: Any) -> tuple[Any, ...]:
-    """Drop pydantic's union-member tags (e.g. ``TargetConfig``) from an error location."""
-    out: list[Any] = []
-    node = data
-    for part in loc:
-        if (isinstance(node, dict) and part in node) or (
-            isinstance(node, list) and isinstance(part, int) and part < len(node)
-        ):
-            out.append(part)
-            node = node[part]
-        elif isinstance(node, dict | list) and not isinstance(part, int) and part[:1].isupper():
-            continue  # a union member's name
-        else:
-            out.append(part)
-            node = None
-    return tuple(out)
-
-
-def parse_config(text: str, source: str = "config") -> Config:
-    """Validate YAML ``text``; errors name ``source``, the line and the field path."""
-    try:
-        node = yaml.compose(text, Loader=_Loader)
-        data = yaml.load(text, Loader=_Loader)
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark
-        line = f":{mark.line + 1}" if mark is not None else ""
-        raise InputError(f"{source}{line}", f"YAML syntax: {exc.problem}") from None
-    except yaml.YAMLError as exc:
-        raise InputError(source, f"YAML: {exc}") from None
-    if not isinstance(data, dict):
-        raise InputError(source, "the config must be a YAML mapping of keys to values")
-    lines: dict[tuple[Any, ...], int] = {}
-    if node is not None:
-        _node_lines(node, (), lines)
-    try:
-        return Config.model_validate(data)
-    except ValidationError as exc:
-        # A misspelled key also makes its correct spelling "missing": report the spelling.
-        errors = sorted(exc.errors(), key=lambda e: e["type"] != "extra_forbidden")
-        err = errors[0]
-        loc = _field_loc(tuple(err["loc"]), data)
-        msg = err["msg"].removeprefix("Value error, ")
-        field = _format_loc(loc)
-        if msg.startswith("controllers:") or msg.startswith("sweep.rotor_speeds_rpm:"):
-            field, _, msg = msg.partition(": ")
-            loc = tuple(field.split("."))
-        if err["type"] == "extra_forbidden":
-            msg = "unknown key"
-        elif "input" in err and not isinstance(err["input"], dict | list) and loc in lines:
-            msg = f"{msg} (got {err['input']!r})"
-        probe = loc
-        while probe and probe not in lines:
-            probe = probe[:-1]
-        where = f"{source}:{lines[probe]}: {field}" if probe in lines else f"{source}: {field}"
-        raise InputError(where, msg) from None
-
-
-def load_config(path: str | Path) -> tuple[Config, Path]:
-    """Read and validate a config file; returns the config and its folder."""
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(str(p), "config file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(str(p), f"cannot read the config: {exc}") from None
-    return parse_config(text, str(p)), p.resolve().parent
+# Loading lives in lobes.config.load, which imports this module only when it runs.
+from lobes.config.load import load_config, parse_config  # noqa: E402
