@@ -12,6 +12,7 @@ from lobes.amb.bearings import Bearings
 from lobes.amb.controllers import Controller, DecentralizedPID, ModalDecoupling
 from lobes.amb.rotor import Rotor
 from lobes.amb.spindle import AmbSpindle
+from lobes.config.load import located
 from lobes.config.schema import (
     AmbSpindleConfig,
     Config,
@@ -182,9 +183,10 @@ def build_controller(c: ControllerConfig, spindle: AmbSpindle, index: int) -> Co
         raise _value_error(where, exc) from None
 
 
+@located
 def build_model(cfg: Config, base_dir: Path) -> Model:
     """Resolve files, grids and defaults; raise InputError naming the field on bad values."""
-    warnings: list[str] = []
+    warnings: list[str] = cfg.size_warnings()
     cutting = Cutting(
         teeth=cfg.cutting.teeth,
         kt=cfg.cutting.kt_n_per_mm2 * 1e6,

@@ -222,7 +222,8 @@ def format_path(loc: Path_) -> str:
         if isinstance(part, int):
             text += f"[{part}]"
         else:
-            text += ("." if text else "") + str(part)
+            name = str(part) if re.fullmatch(r"[\w-]+", str(part)) else repr(part)
+            text += ("." if text else "") + name
     return text or "config"
 
 

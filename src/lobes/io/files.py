@@ -1,12 +1,9 @@
-"""All file input and output: measured-FRF CSV in, result CSV/JSON/PNG out, atomically."""
+"""All file output: result CSV/JSON/PNG, atomically (the FRF reader is io/frf.py)."""
 
 from __future__ import annotations
 
 import contextlib
-import csv
-import io
 import json
-import math
 import os
 import tempfile
 from collections.abc import Iterator, Sequence
@@ -16,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from lobes.errors import InputError
-from lobes.structures import MeasuredFRF
+from lobes.io.frf import read_frf_csv  # re-exported: the reader moved to io/frf.py
 
 __all__ = [
     "atomic_write",
@@ -30,64 +27,6 @@ __all__ = [
     "write_table",
     "write_verify",
 ]
-
-_FRF_REQUIRED = ("frequency_hz", "xx_re", "xx_im", "yy_re", "yy_im")
-_FRF_CROSS = ("xy_re", "xy_im", "yx_re", "yx_im")
-
-
-def read_frf_csv(path: Path, label: str | None = None) -> MeasuredFRF:
-    """Read a tap-test FRF [m/N] with the columns the README lists; errors name ``file:line``."""
-    name = label or str(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(name, "FRF file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(name, f"cannot read the FRF file: {exc}") from None
-    reader = csv.reader(io.StringIO(text))
-    header = next(reader, None)
-    if header is None:
-        raise InputError(f"{name}:1", "empty FRF file")
-    header = [h.strip() for h in header]
-    missing = [c for c in _FRF_REQUIRED if c not in header]
-    if missing:
-        raise InputError(f"{name}:1", f"missing column(s) {', '.join(missing)}")
-    cross = [c in header for c in _FRF_CROSS]
-    if any(cross) and not all(cross):
-        raise InputError(f"{name}:1", "give all of xy_re, xy_im, yx_re, yx_im or none")
-    cols = [header.index(c) for c in _FRF_REQUIRED + (_FRF_CROSS if all(cross) else ())]
-    rows: list[list[float]] = []
-    for line_no, row in enumerate(reader, start=2):
-        if not row or all(not cell.strip() for cell in row):
-            continue
-        if len(row) != len(header):
-            raise InputError(f"{name}:{line_no}", f"expected {len(header)} values, got {len(row)}")
-        values = []
-        for c in cols:
-            try:
-                v = float(row[c])
-            except ValueError:
-                raise InputError(
-                    f"{name}:{line_no}", f"{header[c]} is not a number ({row[c].strip()!r})"
-                ) from None
-            if not math.isfinite(v):
-                raise InputError(f"{name}:{line_no}", f"{header[c]} is not finite ({v})")
-            values.append(v)
-        if values[0] <= 0:
-            raise InputError(f"{name}:{line_no}", "frequency_hz must be positive")
-        if rows and values[0] <= rows[-1][0]:
-            raise InputError(f"{name}:{line_no}", "frequency_hz must be strictly increasing")
-        rows.append(values)
-    if len(rows) < 2:
-        raise InputError(name, "an FRF file needs at least two rows of data")
-    a = np.array(rows)
-    h = np.zeros((a.shape[0], 2, 2), dtype=complex)
-    h[:, 0, 0] = a[:, 1] + 1j * a[:, 2]
-    h[:, 1, 1] = a[:, 3] + 1j * a[:, 4]
-    if all(cross):
-        h[:, 0, 1] = a[:, 5] + 1j * a[:, 6]
-        h[:, 1, 0] = a[:, 7] + 1j * a[:, 8]
-    return MeasuredFRF(2 * np.pi * a[:, 0], h)
 
 
 @contextlib.contextmanager
