@@ -250,13 +250,14 @@ def field_location(lines: Mapping[Path_, int], source: str, field: str | Path_) 
     return f"{source}:{lines[probe]}: {text}" if probe in lines else f"{source}: {text}"
 
 
-def _message(err: Any, loc: Path_, tags: tuple[str, ...], lines: Mapping[Path_, int]) -> str:
+def _message(err: Any, loc: Path_, raw: Path_, lines: Mapping[Path_, int]) -> str:
+    """What is wrong; ``loc`` is the field path, ``raw`` pydantic's (with union tags)."""
     from lobes.config.schema import Config
 
     msg = str(err["msg"]).removeprefix("Value error, ")
     value = err.get("input")
     if err["type"] == "extra_forbidden":
-        near = difflib.get_close_matches(str(loc[-1]), _keys_at(Config, (*loc, *tags)), n=1)
+        near = difflib.get_close_matches(str(loc[-1]), _keys_at(Config, raw), n=1)
         return "unknown key" + (f" (did you mean `{near[0]}`?)" if near else "")
     if isinstance(value, bool) and err["type"] in ("float_type", "int_type", "literal_error"):
         return f"a boolean is not a number (got {str(value).lower()})"
@@ -275,15 +276,15 @@ def _validation_error(
         error = err.get("ctx", {}).get("error")
         if isinstance(error, FieldError) and error.field:
             loc = (*loc, *(_parse_path(error.field) or ()))
-        errors.append((err, loc, tags))
+        errors.append((err, loc, tags, tuple(err["loc"])))
     # A union member that has keys the data lacks is the wrong member: report the member
     # with the fewest unknown keys, and in it an unknown key first (a misspelled key also
     # makes its correct spelling "missing": report the spelling).
     extras: dict[tuple[str, ...], int] = {}
-    for err, _, tags in errors:
+    for err, _, tags, _ in errors:
         extras[tags] = extras.get(tags, 0) + (err["type"] == "extra_forbidden")
-    err, loc, tags = min(errors, key=lambda e: (extras[e[2]], e[0]["type"] != "extra_forbidden"))
-    return loc, _message(err, loc, tags, lines)
+    err, loc, _, raw = min(errors, key=lambda e: (extras[e[2]], e[0]["type"] != "extra_forbidden"))
+    return loc, _message(err, loc, raw, lines)
 
 
 # The source file and line map of every config that parse_config built, for errors raised
