@@ -622,3 +622,20 @@ def test_interrupt_during_import_is_one_line_exit_130(monkeypatch, capsys) -> No
         _entry.main()
     assert info.value.code == 130
     assert capsys.readouterr().err == "interrupted\n"
+
+
+def test_locate_maps_build_errors_and_keeps_them_one_line() -> None:
+    from lobes.config.load import locate
+
+    text = BASE_CONFIG
+    cfg = parse_config(text, "c.yaml")
+    line = _line_of(text, "chatter_freq_hz")
+    moved = locate(cfg, InputError("sweep.chatter_freq_hz", "outside\nthe range"))
+    assert (moved.where, moved.what) == (
+        f"c.yaml:{line}: sweep.chatter_freq_hz",
+        "outside the range",
+    )
+    other = InputError("tap.csv:3", "not finite")
+    assert locate(cfg, other) is other
+    from_dict = parse_config(yaml.safe_load(BASE_CONFIG.replace("1.34005e6", "1.34005e+6")))
+    assert locate(from_dict, InputError("cutting", "x")).where == "config: cutting"

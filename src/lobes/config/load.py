@@ -319,16 +319,19 @@ def parse_config(text: str | Mapping[str, Any], source: str = "config") -> Confi
 
 
 def locate(cfg: Config, exc: InputError) -> InputError:
-    """``exc`` with its ``where`` as ``file:line: field`` when it names a field of ``cfg``
-    (a config from :func:`parse_config`); otherwise ``exc`` itself."""
+    """``exc`` on one line, with its ``where`` as ``file:line: field`` when it names a field
+    of ``cfg`` (a config from :func:`parse_config`); ``exc`` itself if nothing changes."""
     from lobes.config.schema import Config
 
+    where, what = _one_line(exc.where), _one_line(exc.what)
     known = _SOURCES.get(id(cfg))
-    loc = _parse_path(exc.where)
-    if known is None or loc is None or loc[0] not in Config.model_fields:
+    loc = _parse_path(where)
+    if known is not None and loc is not None and loc[0] in Config.model_fields:
+        source, lines = known
+        where = field_location(lines, source, where)
+    if (where, what) == (exc.where, exc.what):
         return exc
-    source, lines = known
-    return InputError(field_location(lines, source, exc.where), exc.what)
+    return InputError(where, what)
 
 
 F = TypeVar("F", bound=Callable[..., Any])
