@@ -60,7 +60,8 @@ class _Loader(yaml.SafeLoader):
         self._depth = 0
 
     def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node | None:
-        event = self.peek_event()
+        peek: Callable[[], Any] = self.peek_event  # PyYAML's own methods are untyped
+        event = peek()
         if isinstance(event, yaml.AliasEvent):
             raise _Refused(event.start_mark, "YAML aliases (*name) are not supported")
         if getattr(event, "anchor", None) is not None:
@@ -244,7 +245,9 @@ def field_location(lines: Mapping[Path_, int], source: str, field: str | Path_) 
     (``file: field`` when no part of it is there)."""
     loc = _parse_path(field) if isinstance(field, str) else field
     text = field if isinstance(field, str) else format_path(field)
-    probe = loc or ()
+    if loc is None:
+        return f"{source}: {text}"
+    probe = loc
     while probe and probe not in lines:
         probe = probe[:-1]
     return f"{source}:{lines[probe]}: {text}" if probe in lines else f"{source}: {text}"
@@ -261,7 +264,7 @@ def _message(err: Any, loc: Path_, raw: Path_, lines: Mapping[Path_, int]) -> st
         return "unknown key" + (f" (did you mean `{near[0]}`?)" if near else "")
     if isinstance(value, bool) and err["type"] in ("float_type", "int_type", "literal_error"):
         return f"a boolean is not a number (got {str(value).lower()})"
-    if "input" in err and not isinstance(value, dict | list) and loc in lines:
+    if "input" in err and err["type"] != "missing" and not isinstance(value, dict | list):
         return f"{msg} (got {value!r})"
     return msg
 
