@@ -34,9 +34,8 @@ import scipy
 from numpy.typing import NDArray
 
 import lobes
-from lobes.amb.spindle import AmbSpindle
-from lobes.config.build import Model, state_space_of
 from lobes.cutting import Cutting
+from lobes.problem import Problem
 from lobes.sim.milling import simulate_milling
 from lobes.stability.sdm import SemiDiscretization, sdm_boundary
 from lobes.structures import StateSpace
@@ -62,7 +61,7 @@ class Case:
 
     key: str
     label: str
-    model: Model
+    model: Problem
     ss: StateSpace
     depth_max_m: float
     frf: NDArray[np.complex128]  # tool FRF on model.chatter_freq, for ZOA
@@ -86,22 +85,23 @@ def one_dof_cases() -> list[Case]:
         ("1dof_ae005", "configs/benchmark_1dof_ae005.yaml"),
     ):
         cfg, folder = lobes.load_config(ROOT / path)
-        model = lobes.build_model(cfg, folder)
-        frf = model.structure.frf(model.chatter_freq)[0]
-        cases.append(Case(key, cfg.name, model, state_space_of(model), 10e-3, frf, cfg.sweep.lobes))
+        model = lobes.build_problem(cfg, folder)
+        tool = model.cases[0].at(0.0)
+        frf = tool.frf(model.chatter_freq)
+        cases.append(Case(key, cfg.name, model, tool.state_space(), 10e-3, frf, cfg.sweep.lobes))
     return cases
 
 
 def amb_cases() -> list[Case]:
     """Qiao (2020) spindle at rest (rotor speed 0), one case per controller."""
     cfg, folder = lobes.load_config(ROOT / "configs/qiao2020_amb_spindle.yaml")
-    model = lobes.build_model(cfg, folder)
-    spindle = model.structure
-    assert isinstance(spindle, AmbSpindle)
+    model = lobes.build_problem(cfg, folder)
+    spindle = model.spindle
+    assert spindle is not None
     cases = []
     for name, ctrl in model.controllers:
         frf = spindle.tool_frf(ctrl, model.chatter_freq, 0.0)[0]
-        ss = state_space_of(model, ctrl, 0.0)
+        ss = spindle.state_space(ctrl, 0.0)
         key = "amb_" + name.replace(" ", "_")
         cases.append(Case(key, f"AMB, {name}, rotor 0 rpm", model, ss, 20e-3, frf, cfg.sweep.lobes))
     return cases
@@ -405,7 +405,7 @@ def boundary_200(case: Case, quick: bool, report: Report) -> None:
 
 def closed_form(case: Case) -> float:
     """8kζ(1+ζ)/(N Kt Kr): the ZOA absolute limit of one x-mode in slotting."""
-    mode = case.model.structure.modes_x[0]
+    mode = case.model.cases[0].structure.modes_x[0]  # type: ignore[union-attr]
     cut = case.model.cutting
     z = mode.damping_ratio
     return 8 * mode.stiffness * z * (1 + z) / (cut.teeth * cut.kt * cut.kr)

@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 
 import lobes
-from lobes.amb.spindle import AmbSpindle
 from lobes.stability.zoa import lobe_boundary, speed_consistent_boundary, zoa_lobes
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -22,9 +21,9 @@ RPM = 2 * np.pi / 60
 
 def main() -> None:
     cfg, base = lobes.load_config(ROOT / "configs" / "qiao2020_amb_spindle.yaml")
-    model = lobes.build_model(cfg, base)
-    spindle, w, grid, cut = model.structure, model.chatter_freq, model.spindle_speed, model.cutting
-    assert isinstance(spindle, AmbSpindle)
+    model = lobes.build_problem(cfg, base)
+    spindle, w, grid, cut = model.spindle, model.chatter_freq, model.spindle_speed, model.cutting
+    assert spindle is not None
     for name, ctrl in model.controllers:
 
         def frf_at(speed: float, ctrl: object = ctrl) -> np.ndarray:
@@ -40,7 +39,9 @@ def main() -> None:
         )
         for n_nodes in (41, 81, 161):
             nodes = np.linspace(grid[0], grid[-1], n_nodes)
-            approx = speed_consistent_boundary(frf_at, nodes, w, cut, cfg.sweep.lobes, grid)
+            approx = speed_consistent_boundary(
+                lambda s, c=ctrl: spindle.tool_frf(c, w, s), nodes, w, cut, cfg.sweep.lobes, grid
+            )
             err = np.abs(approx.depth_limit / exact - 1)
             print(
                 f"{name}, {n_nodes} nodes: worst {err.max():.3%} at "

@@ -41,7 +41,7 @@ sys.path.insert(0, str(HERE))
 from baselines import classic_sdm_critical_depth, zoa_per_point  # noqa: E402
 
 import lobes  # noqa: E402
-from lobes.config.build import build_model  # noqa: E402
+from lobes.config.build import build_problem  # noqa: E402
 from lobes.stability.sdm import SemiDiscretization, sdm_boundary  # noqa: E402
 from lobes.stability.zoa import lobe_boundary, speed_consistent_boundary, zoa_lobes  # noqa: E402
 
@@ -79,7 +79,7 @@ def median_time(fn: Callable[[], object], repeats: int) -> float:
 
 def qiao_model() -> Any:
     cfg, folder = lobes.load_config(QIAO)
-    return build_model(cfg, folder)
+    return build_problem(cfg, folder)
 
 
 # ---------------------------------------------------------------- stages
@@ -90,7 +90,8 @@ def bench_frf(repeats: int) -> dict[str, Any]:
     import control
 
     model = qiao_model()
-    sp, w = model.structure, model.chatter_freq
+    sp, w = model.spindle, model.chatter_freq
+    assert sp is not None
     speeds = np.array([0.0, 6000.0, 15000.0]) * RPM
 
     def ours() -> list[np.ndarray]:
@@ -115,7 +116,8 @@ def bench_frf(repeats: int) -> dict[str, Any]:
 def bench_zoa(repeats: int, cases: int) -> dict[str, Any]:
     """ZOA, lobes 0–49, boundary on 2,000 speeds, from the FRF-stage FRFs."""
     model = qiao_model()
-    sp, w, cut = model.structure, model.chatter_freq, model.cutting
+    sp, w, cut = model.spindle, model.chatter_freq, model.cutting
+    assert sp is not None
     grid = np.linspace(1500, 16000, 2000) * RPM
     frfs = [
         g
@@ -141,8 +143,10 @@ def bench_zoa(repeats: int, cases: int) -> dict[str, Any]:
 def bench_consistent(repeats: int, sizes: list[int]) -> dict[str, Any]:
     """Speed-consistent boundary, both controllers, config nodes and lobes, per grid size."""
     model = qiao_model()
-    sp, w, cut, nodes = model.structure, model.chatter_freq, model.cutting, model.consistent_nodes
-    n_lobes = model.config.sweep.lobes
+    sp, w, cut, nodes = model.spindle, model.chatter_freq, model.cutting, model.consistent_nodes
+    assert sp is not None
+    assert nodes is not None
+    n_lobes = model.settings.lobes
     out: dict[str, Any] = {"nodes": int(nodes.size)}
     for n in sizes:
         grid = np.linspace(nodes[0], nodes[-1], n)
@@ -150,10 +154,10 @@ def bench_consistent(repeats: int, sizes: list[int]) -> dict[str, Any]:
         def run(grid: np.ndarray = grid) -> None:
             for _, ctrl in model.controllers:
 
-                def frf_at(s: float, ctrl: Any = ctrl) -> np.ndarray:
-                    return sp.tool_frf(ctrl, w, s)[0]
+                def frf_over(s: np.ndarray, ctrl: Any = ctrl) -> np.ndarray:
+                    return sp.tool_frf(ctrl, w, s)
 
-                speed_consistent_boundary(frf_at, nodes, w, cut, n_lobes, grid)
+                speed_consistent_boundary(frf_over, nodes, w, cut, n_lobes, grid)
 
         out[str(n)] = median_time(run, repeats)
     return out
@@ -203,14 +207,14 @@ def bench_end_to_end(repeats: int) -> dict[str, Any]:
 
 _MEMORY = """
 import sys, numpy as np, lobes
-from lobes.config.build import build_model
+from lobes.config.build import build_problem
 from lobes.stability.sweep import run_sweep
 cfg, folder = lobes.load_config(sys.argv[1])
 n_freq, n_lobes = int(sys.argv[2]), int(sys.argv[3])
 sweep = cfg.sweep.model_copy(update={
     "chatter_freq_hz": cfg.sweep.chatter_freq_hz.model_copy(update={"points": n_freq}),
     "lobes": n_lobes})
-res = run_sweep(build_model(cfg.model_copy(update={"sweep": sweep}), folder))
+res = run_sweep(build_problem(cfg.model_copy(update={"sweep": sweep}), folder))
 assert np.isfinite(res.cases[0].boundary.depth_limit).any()
 """
 
@@ -233,9 +237,10 @@ def bench_memory(points: float) -> dict[str, Any]:
 def bench_sdm(repeats: int, speeds_rpm: list[float], equal_accuracy: bool) -> dict[str, Any]:
     """1-DOF benchmark: critical depth per speed, 40 steps, against the classic port."""
     cfg, folder = lobes.load_config(ONE_DOF)
-    model = build_model(cfg, folder)
-    mode = model.structure.modes_x[0]
-    ss, cut = model.structure.state_space(), model.cutting
+    model = build_problem(cfg, folder)
+    tool = model.cases[0].structure
+    mode = tool.modes_x[0]  # type: ignore[union-attr]
+    ss, cut = tool.state_space(), model.cutting  # type: ignore[union-attr]
     speeds = np.array(speeds_rpm) * RPM
     steps = 40
 

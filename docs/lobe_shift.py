@@ -18,7 +18,7 @@ CONFIG = Path(__file__).resolve().parents[1] / "configs" / "qiao2020_amb_spindle
 
 def main() -> None:
     cfg, folder = lobes.load_config(CONFIG)
-    result = lobes.run_sweep(lobes.build_model(cfg, folder))
+    result = lobes.run_sweep(lobes.build_problem(cfg, folder))
     print("controller | rotor speed | absolute limit [mm] at [rpm] | dominant pocket [rpm, mm]")
     for case in result.cases:
         b = case.boundary

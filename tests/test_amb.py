@@ -12,7 +12,7 @@ from lobes.amb.bearings import Bearings
 from lobes.amb.controllers import DecentralizedPID, ModalDecoupling
 from lobes.amb.rotor import Rotor, station_map
 from lobes.amb.spindle import AmbSpindle, iso_zone, kw_correction_frf
-from lobes.errors import InputError
+from lobes.errors import UnstableLoopError
 
 TWO_PI = 2 * np.pi
 # Qiao & Tang (2020), Table 1
@@ -313,10 +313,12 @@ def test_kw_form_is_bearing_b_receptance_scaled_in_x():
 def test_unstable_loop_raises_input_error_naming_speed_and_mode():
     weak = DecentralizedPID(kp=0.9 * KS / KI, kd=PID.kd)  # ki kp < ks: net negative stiffness
     sp = AmbSpindle.collocated(ROTOR, SYMMETRIC, 0.30)
-    with pytest.raises(InputError, match=r"closed loop unstable at 6000 rpm: mode at .* Hz") as e:
+    with pytest.raises(
+        UnstableLoopError, match=r"closed loop unstable at 6000 rpm: mode at .* Hz"
+    ) as e:
         sp.check_stable(weak, TWO_PI * 6000 / 60, "weak")
-    assert e.value.where == "controllers.weak"
-    assert "damping ratio -1" in e.value.what  # a real positive root
+    assert e.value.controller == "weak"
+    assert "damping ratio -1" in str(e.value)  # a real positive root
     sp.check_stable(PID, np.array([0.0, TWO_PI * 6000 / 60]), "baseline")  # no raise
 
 
@@ -324,7 +326,7 @@ def test_amplifier_lag_destabilizes_a_stiff_loop():
     # Phase lag of a slow amplifier on a stiff, lightly damped loop (Qiao & Tang (2020) §1)
     ctrl = ModalDecoupling.from_targets(ROTOR, (TWO_PI * 150, 0.1), (TWO_PI * 400, 0.02))
     sp = AmbSpindle.collocated(ROTOR, SYMMETRIC, 0.30, amplifier_bandwidth=TWO_PI * 1500)
-    with pytest.raises(InputError, match="unstable at 0 rpm"):
+    with pytest.raises(UnstableLoopError, match="unstable at 0 rpm"):
         sp.check_stable(ctrl, 0.0, "modal")
     AmbSpindle.collocated(ROTOR, SYMMETRIC, 0.30).check_stable(ctrl, 0.0, "modal")
 

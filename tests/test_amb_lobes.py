@@ -85,7 +85,7 @@ def test_rotor_frame_route_gives_the_milling_frame_boundary(ctrl) -> None:
 def test_speed_consistent_boundary_matches_exact_per_speed_solution() -> None:
     nodes = np.linspace(GRID[0], GRID[-1], 41)
     consistent = speed_consistent_boundary(
-        lambda s: SPINDLE.tool_frf(PID, W, s)[0], nodes, W, CUT, 30, GRID
+        lambda s: SPINDLE.tool_frf(PID, W, s), nodes, W, CUT, 30, GRID
     )
     for n in GRID[[3, 77, 150, 211, 333, 398]]:
         exact = lobe_boundary(zoa_lobes(SPINDLE.tool_frf(PID, W, n)[0], W, CUT, 30), np.array([n]))
@@ -99,7 +99,7 @@ def _fixed_speed_sweep() -> lobes.SweepResult:
         "rotor_speeds_rpm: [0, 6000, 15000, spindle]", "rotor_speeds_rpm: [0, 6000, 15000]"
     )
     text = text.replace("points: 20000", "points: 8000")
-    return lobes.run_sweep(lobes.build_model(lobes.parse_config(text), QIAO.parent))
+    return lobes.run_sweep(lobes.build_problem(lobes.parse_config(text), QIAO.parent))
 
 
 def _features(case: lobes.CaseResult) -> tuple[float, float]:

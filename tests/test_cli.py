@@ -72,13 +72,13 @@ def test_sweep_writes_contract_files(tmp_path: Path) -> None:
 
 def test_csv_round_trip_matches_api(tmp_path: Path) -> None:
     from lobes import load_config, run_sweep
-    from lobes.config.build import build_model
+    from lobes.config.build import build_problem
 
     cfg_path = _write(tmp_path, BASE_CONFIG)
     out = tmp_path / "res"
     assert _run("sweep", str(cfg_path), "--out", str(out), "--quiet").exit_code == 0
     cfg, base = load_config(cfg_path)
-    result = run_sweep(build_model(cfg, base))
+    result = run_sweep(build_problem(cfg, base))
     b = result.cases[0].boundary
     data = np.genfromtxt(out / "boundary.csv", delimiter=",", skip_header=1)
     assert np.allclose(data[:, 2], b.spindle_speed * 60 / (2 * np.pi), rtol=1e-9)

@@ -122,7 +122,7 @@ def test_constant_directional_matrix_matches_delay_equation() -> None:
         period = 2 * np.pi / (4 * omega)
 
         def depth(w: float, period: float = period) -> complex:
-            g = st.frf(np.array([w]))[0, 0, 0, 0]
+            g = st.frf(np.array([w]))[0, 0, 0]
             return complex(2 / (KT * g * a_bar * (1 - np.exp(-1j * w * period))))
 
         w = np.linspace(1.0, 4 * WN, 40001)

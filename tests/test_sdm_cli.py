@@ -104,18 +104,18 @@ def test_verify_bad_options(tmp_path: Path, args: list[str], where: str) -> None
 def test_parallel_sdm_equals_serial(monkeypatch) -> None:
     # The process pool only distributes independent speeds: the result must be identical.
     import lobes
-    from lobes.stability import sweep
+    from lobes.stability import pool as sweep
 
     cfg = lobes.parse_config(AE005.replace("points: 13}", "points: 8}"))
-    model = lobes.build_model(cfg, Path("."))
-    method = lobes.SemiDiscretized(steps=20)
+    model = lobes.build_problem(cfg, Path("."))
+    method = lobes.SemiDiscretization(steps=20)
     monkeypatch.setattr(sweep, "_PARALLEL_MIN_SPEEDS", 10**9)
     serial = lobes.run_sweep(model, method=method).cases[0]
     monkeypatch.setattr(sweep, "_PARALLEL_MIN_SPEEDS", 2)
     monkeypatch.setattr(sweep, "_workers", lambda: 2)
     parallel = lobes.run_sweep(model, method=method).cases[0]
     assert np.array_equal(serial.boundary.depth_limit, parallel.boundary.depth_limit)
-    assert np.array_equal(serial.kind, parallel.kind)
+    assert np.array_equal(serial.boundary.kind, parallel.boundary.kind)
     assert np.array_equal(
         serial.boundary.chatter_freq, parallel.boundary.chatter_freq, equal_nan=True
     )

@@ -21,13 +21,13 @@ from lobes.amb.decoupling import (
 )
 from lobes.amb.rotor import Rotor
 from lobes.amb.spindle import AmbSpindle
+from lobes.config.build import settings_from_config
 from lobes.config.simulation import SimulationConfig
 from lobes.errors import InputError
 from lobes.sim.amb_loop import (
     TABLE_HEADER,
     SimulationSettings,
     run_simulation,
-    settings_from_config,
     settling_time,
 )
 
@@ -298,18 +298,19 @@ def test_config_converts_to_si() -> None:
 
 
 @pytest.mark.parametrize(
-    ("kwargs", "where"),
+    ("kwargs", "what"),
     [
-        ({"scenario": "spin-up"}, "simulation.scenario"),
-        ({"duration": 0.0}, "simulation.duration_s"),
-        ({"duration": -1.0}, "simulation.duration_s"),
-        ({"sample_rate": 0.0}, "simulation.sample_rate_hz"),
+        ({"scenario": "spin-up"}, "unknown scenario"),
+        ({"duration": 0.0}, "duration must be positive"),
+        ({"duration": -1.0}, "duration must be positive"),
+        ({"sample_rate": 0.0}, "sample rate must be positive"),
+        ({"rotor_speed": -1.0}, "rotor speed must be finite and non-negative"),
     ],
 )
-def test_bad_settings_name_the_field(kwargs, where) -> None:
-    with pytest.raises(InputError) as info:
+def test_bad_settings_are_refused_by_the_core(kwargs, what) -> None:
+    # The core speaks SI and raises ValueError; the config layer names the field.
+    with pytest.raises(ValueError, match=what):
         SimulationSettings(**kwargs)
-    assert info.value.where == where
 
 
 def test_bad_config_is_rejected() -> None:

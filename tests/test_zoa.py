@@ -24,7 +24,7 @@ def test_single_mode_slotting_matches_closed_form(one_dof, slotting) -> None:
     # min b_lim = 8kζ(1+ζ)/(N·Kt·Kr) = 0.298 mm for the 1-DOF benchmark (docs/theory.md §5).
     wn = one_dof.modes_x[0].natural_freq
     w = np.linspace(0.99 * wn, 1.03 * wn, 8001)
-    lobes = zoa_lobes(one_dof.frf(w)[0], w, slotting, 1)
+    lobes = zoa_lobes(one_dof.frf(w), w, slotting, 1)
     expected = 8 * STIFFNESS * ZETA * (1 + ZETA) / (2 * KT * KR)
     assert np.nanmin(lobes.depth_limit) == pytest.approx(expected, rel=1e-6)
     assert expected == pytest.approx(0.298e-3, rel=2e-3)
@@ -60,7 +60,7 @@ def test_points_satisfy_characteristic_equation() -> None:
     s = _two_dof()
     cut = Cutting(3, 8e8, 0.3, 0.5, "up")
     w = np.linspace(2 * np.pi * 300, 2 * np.pi * 2500, 3000)
-    g = s.frf(w)[0]
+    g = s.frf(w)
     lobes = zoa_lobes(g, w, cut, 5)
     speed = lobes.spindle_speed()  # (5, n, 2)
     period = 2 * np.pi / (cut.teeth * speed)
@@ -78,14 +78,14 @@ def test_limits_scale_with_kt_and_stiffness() -> None:
     w = np.linspace(2 * np.pi * 300, 2 * np.pi * 2500, 2000)
     cut = Cutting(3, 8e8, 0.3, 0.5, "down")
     grid = np.linspace(4000, 30000, 300) * RPM
-    base = lobe_boundary(zoa_lobes(_two_dof().frf(w)[0], w, cut, 20), grid)
+    base = lobe_boundary(zoa_lobes(_two_dof().frf(w), w, cut, 20), grid)
     cut2 = Cutting(3, 2.5 * 8e8, 0.3, 0.5, "down")
-    b_kt = lobe_boundary(zoa_lobes(_two_dof().frf(w)[0], w, cut2, 20), grid)
+    b_kt = lobe_boundary(zoa_lobes(_two_dof().frf(w), w, cut2, 20), grid)
     stiff = ModalStructure(
         tuple(Mode(m.natural_freq, m.damping_ratio, 3 * m.stiffness) for m in _two_dof().modes_x),
         tuple(Mode(m.natural_freq, m.damping_ratio, 3 * m.stiffness) for m in _two_dof().modes_y),
     )
-    b_k = lobe_boundary(zoa_lobes(stiff.frf(w)[0], w, cut, 20), grid)
+    b_k = lobe_boundary(zoa_lobes(stiff.frf(w), w, cut, 20), grid)
     assert np.allclose(b_kt.depth_limit, base.depth_limit / 2.5, rtol=1e-12)
     assert np.allclose(b_k.depth_limit, base.depth_limit * 3, rtol=1e-12)
     assert np.array_equal(b_k.lobe, base.lobe)
@@ -95,12 +95,12 @@ def test_boundary_matches_independent_root_finding(one_dof, slotting) -> None:
     # At fixed spindle speeds, solve n_k(ωc) = n0 for ωc by bracketing on the exact FRF and
     # take the lowest depth over lobes: no grid interpolation involved.
     w = np.linspace(2 * np.pi * 600, 2 * np.pi * 1600, 20000)
-    lobes = zoa_lobes(one_dof.frf(w)[0], w, slotting, 12)
+    lobes = zoa_lobes(one_dof.frf(w), w, slotting, 12)
     speeds = np.array([5200.0, 7777.0, 9300.0, 12000.0, 16000.0, 24000.0]) * RPM
     boundary = lobe_boundary(lobes, speeds)
 
     def solve_at(wc: float, k: int) -> tuple[float, float]:
-        one = zoa_lobes(one_dof.frf(np.array([wc]))[0], np.array([wc]), slotting, k + 1)
+        one = zoa_lobes(one_dof.frf(np.array([wc])), np.array([wc]), slotting, k + 1)
         return float(one.spindle_speed([k])[0, 0, 0]), float(one.depth_limit[0, 0])
 
     for n0, got in zip(speeds, boundary.depth_limit, strict=True):
@@ -123,7 +123,7 @@ def test_boundary_matches_independent_root_finding(one_dof, slotting) -> None:
 def test_chunking_does_not_change_the_boundary(one_dof, slotting, monkeypatch) -> None:
     w = np.linspace(2 * np.pi * 600, 2 * np.pi * 1600, 5000)
     grid = np.linspace(5000, 25000, 500) * RPM
-    lobes = zoa_lobes(one_dof.frf(w)[0], w, slotting, 20)
+    lobes = zoa_lobes(one_dof.frf(w), w, slotting, 20)
     whole = lobe_boundary(lobes, grid)
     monkeypatch.setattr(zoa, "_CHUNK_POINTS", 1)  # one lobe per chunk
     chunked = lobe_boundary(lobes, grid)
@@ -134,7 +134,7 @@ def test_chunking_does_not_change_the_boundary(one_dof, slotting, monkeypatch) -
 def test_frf_file_gives_same_boundary_as_modes(tmp_path: Path) -> None:
     s = _two_dof()
     f_hz = np.linspace(300, 2500, 4000)
-    g = s.frf(2 * np.pi * f_hz)[0]
+    g = s.frf(2 * np.pi * f_hz)
     lines = ["frequency_hz,xx_re,xx_im,yy_re,yy_im"]
     lines += [
         f"{f:.17g},{a.real:.17g},{a.imag:.17g},{d.real:.17g},{d.imag:.17g}"
@@ -146,8 +146,8 @@ def test_frf_file_gives_same_boundary_as_modes(tmp_path: Path) -> None:
     w = 2 * np.pi * f_hz
     cut = Cutting(3, 8e8, 0.3, 0.5, "down")
     grid = np.linspace(4000, 30000, 300) * RPM
-    a = lobe_boundary(zoa_lobes(s.frf(w)[0], w, cut, 20), grid)
-    b = lobe_boundary(zoa_lobes(measured.frf(w)[0], w, cut, 20), grid)
+    a = lobe_boundary(zoa_lobes(s.frf(w), w, cut, 20), grid)
+    b = lobe_boundary(zoa_lobes(measured.frf(w), w, cut, 20), grid)
     assert np.allclose(a.depth_limit, b.depth_limit, rtol=1e-9)
 
 
@@ -155,7 +155,7 @@ def test_boundary_is_lowest_lobe_everywhere(one_dof, slotting) -> None:
     # Every lobe point is a vertex of its lobe's polyline, so the boundary evaluated at that
     # point's own speed can be no higher than the point.
     w = np.linspace(2 * np.pi * 600, 2 * np.pi * 1600, 20000)
-    lobes = zoa_lobes(one_dof.frf(w)[0], w, slotting, 12)
+    lobes = zoa_lobes(one_dof.frf(w), w, slotting, 12)
     speed = lobes.spindle_speed()
     depth = np.broadcast_to(lobes.depth_limit, speed.shape)
     inside = np.isfinite(depth) & (speed > 5000 * RPM) & (speed < 25000 * RPM)

@@ -1,22 +1,46 @@
-"""lobes: milling stability lobes for AMB spindles, modal models and measured FRFs."""
+"""lobes: milling stability lobes for AMB spindles, modal models and measured FRFs.
+
+The public API, in the order of a calculation::
+
+    cfg, base = lobes.load_config("configs/benchmark_1dof_slot.yaml")   # or build objects
+    problem = lobes.build_problem(cfg, base)                             # SI objects
+    result = lobes.run_sweep(problem, method="zoa")                      # or "sdm"
+    lobes.write_sweep(result, Path("out"))                               # files
+"""
 
 from __future__ import annotations
+
+from importlib.metadata import PackageNotFoundError, version
 
 from lobes.amb.bearings import Bearings
 from lobes.amb.controllers import DecentralizedPID, ModalDecoupling
 from lobes.amb.rotor import Rotor
 from lobes.amb.spindle import AmbSpindle
-from lobes.config.build import Model, build_model
+from lobes.amb.tool_point import ControlledSpindle, SpindleAtSpeed
+from lobes.config.build import build_problem
 from lobes.config.schema import Config, load_config, parse_config
 from lobes.cutting import Cutting, average_directional_matrix, immersion_angles
-from lobes.errors import InputError
+from lobes.errors import InputError, UnstableLoopError, UnstableStructureError
 from lobes.io.files import read_frf_csv, write_sweep
-from lobes.stability.results import CaseResult, SweepResult
-from lobes.stability.sweep import SemiDiscretized, ZeroOrder, run_sweep
-from lobes.stability.zoa import Boundary, LobeSet, lobe_boundary, zoa_lobes
-from lobes.structures import MeasuredFRF, ModalStructure, Mode, StateSpace
+from lobes.problem import Case, Problem, SweepSettings
+from lobes.stability.methods import SemiDiscretization, ZeroOrder, method_named
+from lobes.stability.results import Boundary, CaseResult, LobeSet, SweepResult
+from lobes.stability.sweep import run_sweep
+from lobes.stability.zoa import lobe_boundary, zoa_lobes
+from lobes.structures import (
+    MeasuredFRF,
+    ModalStructure,
+    Mode,
+    NoStateSpaceError,
+    SpeedDependent,
+    StateSpace,
+    Structure,
+)
 
-__version__ = "0.1.0"
+try:
+    __version__ = version("lobes")
+except PackageNotFoundError:  # pragma: no cover - running from a source tree, not installed
+    __version__ = "0+unknown"
 
 # lobes.stability.sdm, lobes.sim.milling and lobes.sim.amb_loop are imported on use
 # (scipy.optimize and the time-domain machinery cost a third of a second at start-up).
@@ -24,8 +48,10 @@ __all__ = [
     "AmbSpindle",
     "Bearings",
     "Boundary",
+    "Case",
     "CaseResult",
     "Config",
+    "ControlledSpindle",
     "Cutting",
     "DecentralizedPID",
     "InputError",
@@ -34,18 +60,26 @@ __all__ = [
     "ModalDecoupling",
     "ModalStructure",
     "Mode",
-    "Model",
+    "NoStateSpaceError",
+    "Problem",
     "Rotor",
-    "SemiDiscretized",
+    "SemiDiscretization",
+    "SpeedDependent",
+    "SpindleAtSpeed",
     "StateSpace",
+    "Structure",
     "SweepResult",
+    "SweepSettings",
+    "UnstableLoopError",
+    "UnstableStructureError",
     "ZeroOrder",
     "__version__",
     "average_directional_matrix",
-    "build_model",
+    "build_problem",
     "immersion_angles",
     "load_config",
     "lobe_boundary",
+    "method_named",
     "parse_config",
     "read_frf_csv",
     "run_sweep",

@@ -5,71 +5,78 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from lobes.amb.spindle import AmbSpindle, Campbell, iso_zone
-from lobes.config.build import RPM, Model
-from lobes.errors import InputError
+from lobes.amb.modes import ISO_14839_LIMITS, Campbell, iso_zone
+from lobes.amb.spindle import AmbSpindle
+from lobes.amb.tool_point import ControlledSpindle
+from lobes.problem import Problem
 from lobes.stability.results import FrfResult, ModeReport
+from lobes.units import RPM
 
-__all__ = ["campbell_data", "check_report", "frf_data"]
+__all__ = ["NoSpindleError", "campbell_data", "check_report", "frf_data", "report_speeds"]
 
 
-def _fixed_speeds(model: Model, rotor_speed_rpm: float | None) -> list[tuple[str, float]]:
-    """Rotor speeds to report: the one asked for, else the config's fixed speeds and, for
-    'spindle', the ends of the spindle-speed range."""
-    if rotor_speed_rpm is not None:
-        return [(f"{rotor_speed_rpm:g}", rotor_speed_rpm * RPM)]
-    out: list[tuple[str, float]] = []
-    for label, speed in model.rotor_speeds:
-        if speed is not None:
-            out.append((label, speed))
-        else:
-            for end in (model.spindle_speed[0], model.spindle_speed[-1]):
-                out.append((f"{end / RPM:g}", float(end)))
+class NoSpindleError(ValueError):
+    """The analysis needs an AMB spindle and the problem has none."""
+
+
+def report_speeds(problem: Problem, rotor_speed: float | None = None) -> list[tuple[str, float]]:
+    """(label, rotor speed [rad/s]) to report: ``rotor_speed`` if given, else the fixed
+    rotor speeds of the cases and, for a speed-consistent case, the ends of the spindle
+    speed range; sorted, without repeats."""
+    if rotor_speed is not None:
+        return [(f"{rotor_speed / RPM:g}", rotor_speed)]
     unique: dict[float, str] = {}
-    for label, speed in out:
-        unique.setdefault(speed, label)
-    return [(unique[speed], speed) for speed in sorted(unique)]
+    for case in problem.cases:
+        if case.rotor_speed is not None:
+            unique.setdefault(case.rotor_speed, case.rotor_speed_label)
+        elif case.consistent:
+            for end in (problem.spindle_speed[0], problem.spindle_speed[-1]):
+                unique.setdefault(float(end), f"{end / RPM:g}")
+    return [(unique[s], s) for s in sorted(unique)]
 
 
-def frf_data(model: Model, rotor_speed_rpm: float | None = None) -> FrfResult:
-    """The tool FRF on the model's chatter-frequency grid, per controller and rotor speed."""
-    w = model.chatter_freq
-    if not isinstance(model.structure, AmbSpindle):
-        if rotor_speed_rpm is not None:
-            raise InputError("--rotor-speed-rpm", "only an amb_spindle structure has a rotor speed")
-        return FrfResult(model.config.name, w, model.structure.frf(w), (("", ""),))
-    speeds = _fixed_speeds(model, rotor_speed_rpm)
-    if rotor_speed_rpm is not None:
-        for name, ctrl in model.controllers:
-            model.structure.check_stable(ctrl, np.array([speeds[0][1]]), name)
+def frf_data(problem: Problem, rotor_speed: float | None = None) -> FrfResult:
+    """The tool FRF on the problem's chatter-frequency grid, per controller and rotor speed
+    (``rotor_speed`` [rad/s]: that one only; AMB spindles only)."""
+    w = problem.chatter_freq
+    if problem.spindle is None:
+        if rotor_speed is not None:
+            raise NoSpindleError("only an amb_spindle structure has a rotor speed")
+        case = problem.cases[0]
+        return FrfResult(problem.name, w, case.at(0.0).frf(w)[None], (("", ""),))
+    speeds = report_speeds(problem, rotor_speed)
+    if rotor_speed is not None:
+        for name, ctrl in problem.controllers:
+            problem.spindle.check_stable(ctrl, np.array([rotor_speed]), name)
     blocks, cases = [], []
-    for name, ctrl in model.controllers:
-        blocks.append(model.structure.tool_frf(ctrl, w, np.array([s for _, s in speeds])))
+    for name, ctrl in problem.controllers:
+        family = ControlledSpindle(problem.spindle, ctrl)
+        blocks.append(family.frf_over(w, np.array([s for _, s in speeds])))
         cases += [(name, label) for label, _ in speeds]
-    return FrfResult(model.config.name, w, np.concatenate(blocks), tuple(cases))
+    return FrfResult(problem.name, w, np.concatenate(blocks), tuple(cases))
 
 
 def campbell_data(
-    model: Model, rotor_speed: NDArray[np.float64] | None = None
+    problem: Problem, rotor_speed: NDArray[np.float64] | None = None
 ) -> list[tuple[str, Campbell]]:
     """Closed-loop whirl modes per controller from 0 to the top spindle speed [rad/s]."""
-    spindle = _amb(model, "campbell")
-    speeds = np.linspace(0.0, model.spindle_speed[-1], 61) if rotor_speed is None else rotor_speed
-    return [(name, spindle.campbell(ctrl, speeds)) for name, ctrl in model.controllers]
+    spindle = _spindle(problem)
+    speeds = np.linspace(0.0, problem.spindle_speed[-1], 61) if rotor_speed is None else rotor_speed
+    return [(name, spindle.campbell(ctrl, speeds)) for name, ctrl in problem.controllers]
 
 
 def check_report(
-    model: Model, limits: tuple[float, float, float] = (3.0, 4.0, 5.0)
+    problem: Problem, limits: tuple[float, float, float] = ISO_14839_LIMITS
 ) -> list[ModeReport]:
     """Modes and sensitivity peaks per controller and reported rotor speed (AMB only).
 
     The sensitivity is evaluated on 4000 log-spaced frequencies from 1 Hz to 10 kHz.
     """
-    spindle = _amb(model, "check")
+    spindle = _spindle(problem)
     w = 2 * np.pi * np.logspace(0, 4, 4000)
     out = []
-    for name, ctrl in model.controllers:
-        for _, speed in _fixed_speeds(model, None):
+    for name, ctrl in problem.controllers:
+        for _, speed in report_speeds(problem):
             modes = spindle.closed_loop_modes(ctrl, speed)
             peaks = np.asarray(spindle.sensitivity_peaks(ctrl, speed, w))
             out.append(
@@ -87,7 +94,7 @@ def check_report(
     return out
 
 
-def _amb(model: Model, command: str) -> AmbSpindle:
-    if not isinstance(model.structure, AmbSpindle):
-        raise InputError("structure", f"`lobes {command}` needs an amb_spindle structure")
-    return model.structure
+def _spindle(problem: Problem) -> AmbSpindle:
+    if problem.spindle is None:
+        raise NoSpindleError("needs an amb_spindle structure")
+    return problem.spindle

@@ -1,18 +1,64 @@
 """Structures seen by the cutting process: a 2×2 tool-point FRF in the milling frame.
 
-Every structure answers ``frf(omega)`` with shape ``(n_case, n_freq, 2, 2)`` [m/N]: one
-case for a fixed structure, one per rotor speed for an AMB spindle. Structures that are
-parametric also answer ``state_space()`` for semi-discretization and time simulation.
+Every structure satisfies :class:`Structure`: ``frf(omega)`` with shape ``(n_freq, 2, 2)``
+[m/N], ``state_space()`` for semi-discretization and time simulation (a measured FRF has
+none and raises :class:`NoStateSpaceError`), and ``natural_freqs()`` for the default
+chatter band. A structure whose dynamics change with rotor speed (an AMB spindle under a
+controller) satisfies :class:`SpeedDependent`: ``at(rotor_speed)`` is a :class:`Structure`.
+The sweep, the reports and the CLI dispatch through these two protocols only.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["MeasuredFRF", "ModalStructure", "Mode", "StateSpace"]
+__all__ = [
+    "MeasuredFRF",
+    "ModalStructure",
+    "Mode",
+    "NoStateSpaceError",
+    "SpeedDependent",
+    "StateSpace",
+    "Structure",
+]
+
+
+class NoStateSpaceError(ValueError):
+    """The structure is known only by its FRF (a measurement): no state-space model."""
+
+
+class Structure(Protocol):
+    """A tool point at fixed conditions, in the milling frame."""
+
+    def frf(self, omega: NDArray[np.float64]) -> NDArray[np.complex128]:
+        """Receptance at ``omega`` (n_freq,) [rad/s], shape (n_freq, 2, 2) [m/N]."""
+        ...
+
+    def state_space(self) -> StateSpace:
+        """``ẋ = A x + B f``, ``u = C x``; raises :class:`NoStateSpaceError` if none."""
+        ...
+
+    def natural_freqs(self) -> NDArray[np.float64]:
+        """Known natural frequencies [rad/s], shape (n_mode,); empty if unknown."""
+        ...
+
+
+class SpeedDependent(Protocol):
+    """A tool point whose dynamics depend on the rotor speed (gyroscopics, AMB loop)."""
+
+    def at(self, rotor_speed: float) -> Structure:
+        """The structure at ``rotor_speed`` [rad/s]."""
+        ...
+
+    def frf_over(
+        self, omega: NDArray[np.float64], rotor_speeds: ArrayLike
+    ) -> NDArray[np.complex128]:
+        """Receptance, shape (n_speed, n_freq, 2, 2) [m/N], batched over rotor speeds."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -51,9 +97,19 @@ class StateSpace:
 
     def frf(self, omega: NDArray[np.float64]) -> NDArray[np.complex128]:
         """``C (iωI − A)⁻¹ B`` at ``omega`` [rad/s], shape (n_freq, 2, 2) [m/N]."""
+        omega = np.asarray(omega, dtype=float)
         n = self.a.shape[0]
         z = 1j * omega[:, None, None] * np.eye(n) - self.a
         return self.c @ np.linalg.solve(z, np.broadcast_to(self.b, (omega.size, n, 2)))
+
+    def state_space(self) -> StateSpace:
+        return self
+
+    def natural_freqs(self) -> NDArray[np.float64]:
+        """Magnitudes of the oscillatory eigenvalues of ``A`` [rad/s]."""
+        lam = np.linalg.eigvals(self.a)
+        lam = lam[lam.imag > 0]
+        return np.sort(np.abs(lam))
 
 
 @dataclass(frozen=True)
@@ -67,12 +123,12 @@ class ModalStructure:
     modes_y: tuple[Mode, ...] = ()
 
     def frf(self, omega: NDArray[np.float64]) -> NDArray[np.complex128]:
-        """Tool FRF at ``omega`` [rad/s], shape (1, n_freq, 2, 2) [m/N]."""
+        """Tool FRF at ``omega`` [rad/s], shape (n_freq, 2, 2) [m/N]."""
         omega = np.asarray(omega, dtype=float)
-        g = np.zeros((1, omega.size, 2, 2), dtype=complex)
+        g = np.zeros((omega.size, 2, 2), dtype=complex)
         for axis, modes in enumerate((self.modes_x, self.modes_y)):
             for mode in modes:
-                g[0, :, axis, axis] += mode.receptance(omega)
+                g[:, axis, axis] += mode.receptance(omega)
         return g
 
     def natural_freqs(self) -> NDArray[np.float64]:
@@ -108,14 +164,23 @@ class MeasuredFRF:
     h: NDArray[np.complex128]
 
     def frf(self, omega: NDArray[np.float64]) -> NDArray[np.complex128]:
-        """Tool FRF at ``omega`` [rad/s] inside the measured range, shape (1, n_freq, 2, 2)."""
+        """Tool FRF at ``omega`` [rad/s] inside the measured range, shape (n_freq, 2, 2)."""
         omega = np.asarray(omega, dtype=float)
         if omega.min() < self.freq[0] or omega.max() > self.freq[-1]:
             raise ValueError("frequency outside the measured range")
-        g = np.empty((1, omega.size, 2, 2), dtype=complex)
+        g = np.empty((omega.size, 2, 2), dtype=complex)
         for i in range(2):
             for j in range(2):
-                g[0, :, i, j] = np.interp(omega, self.freq, self.h[:, i, j].real) + 1j * np.interp(
+                g[:, i, j] = np.interp(omega, self.freq, self.h[:, i, j].real) + 1j * np.interp(
                     omega, self.freq, self.h[:, i, j].imag
                 )
         return g
+
+    def state_space(self) -> StateSpace:
+        raise NoStateSpaceError(
+            "a measured FRF has no state-space model, so it cannot be semi-discretized or "
+            "simulated: use the zero-order method, or fit modes and give them as modes"
+        )
+
+    def natural_freqs(self) -> NDArray[np.float64]:
+        return np.empty(0)

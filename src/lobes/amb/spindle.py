@@ -22,8 +22,9 @@ from lobes.amb.bearings import Bearings
 from lobes.amb.controllers import ControlLaw, Controller
 from lobes.amb.modes import ISO_14839_LIMITS, Campbell, ClosedLoopModes, iso_zone
 from lobes.amb.rotor import ROTOR_TO_MILLING, Rotor, point_map, station_map, to_milling_frame
-from lobes.errors import InputError
+from lobes.errors import UnstableLoopError
 from lobes.structures import StateSpace
+from lobes.units import hz, rpm
 
 __all__ = [
     "ISO_14839_LIMITS",
@@ -47,10 +48,6 @@ _OSCILLATORY = float(np.sqrt(1.0 - 0.99**2))
 # Closed-loop roots with damping ratio below this are reported unstable (marginal included:
 # an undamped mode makes the tool FRF infinite, so lobes are meaningless).
 _STABILITY_MARGIN = 1e-9
-
-
-def _rpm(w: float) -> float:
-    return w * 60.0 / (2.0 * np.pi)
 
 
 def _low_pass(omega: NDArray[np.float64], corner: float | None) -> NDArray[np.complex128]:
@@ -530,7 +527,7 @@ class AmbSpindle:
     def check_stable(
         self, controller: Controller, rotor_speed: ArrayLike, name: str, pade_order: int = 6
     ) -> None:
-        """Raise :class:`InputError` at ``controllers.<name>`` if the closed loop has a root
+        """Raise :class:`UnstableLoopError` (for controller ``name``) if the closed loop has a root
         with damping ratio ≤ 1e-9 at any of ``rotor_speed`` [rad/s] (delay as Padé)."""
         speed, lam, _ = self._eig(controller, rotor_speed, pade_order)
         mag = np.abs(lam)
@@ -540,10 +537,10 @@ class AmbSpindle:
             return
         zeta_bad = np.where(bad, zeta, np.inf)
         k_speed, k_mode = np.unravel_index(np.argmin(zeta_bad), zeta.shape)
-        f_hz = mag[k_speed, k_mode] / (2 * np.pi)
-        raise InputError(
-            f"controllers.{name}",
-            f"closed loop unstable at {_rpm(float(speed[k_speed])):g} rpm: mode at "
+        f_hz = hz(float(mag[k_speed, k_mode]))
+        raise UnstableLoopError(
+            name,
+            f"closed loop unstable at {rpm(float(speed[k_speed])):g} rpm: mode at "
             f"{f_hz:.1f} Hz has damping ratio {zeta[k_speed, k_mode]:.3g}",
         )
 

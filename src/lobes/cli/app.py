@@ -1,4 +1,7 @@
-"""The ``lobes`` command line: load → validate → call the library → write → exit code."""
+"""The ``lobes`` command line: load → validate → call the library → write → exit code.
+
+Each command is thin; errors become one line and exit code 2 in :func:`_input_errors`.
+"""
 
 from __future__ import annotations
 
@@ -9,13 +12,15 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
-import numpy as np
 import typer
 
-from lobes.config.build import build_model
-from lobes.config.schema import load_config
-from lobes.errors import InputError
+from lobes.config.build import build_problem, unstable_loop_input_error
+from lobes.config.schema import Config, load_config
+from lobes.errors import InputError, UnstableLoopError, UnstableStructureError
 from lobes.io.files import check_writable
+from lobes.problem import Problem
+from lobes.structures import NoStateSpaceError
+from lobes.units import HZ, MM, RPM
 
 app = typer.Typer(
     add_completion=False,
@@ -33,15 +38,23 @@ QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="no progress messa
 
 
 def _input_errors(func: F) -> F:
-    """Turn bad input into one line on stderr and exit code 2; nothing else is caught."""
+    """Turn bad input (and domain errors that are the input's fault) into one line on
+    stderr and exit code 2; nothing else is caught."""
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
             return func(*args, **kwargs)
+        except UnstableLoopError as exc:
+            err = unstable_loop_input_error(exc)
+        except NoStateSpaceError as exc:
+            err = InputError("structure.frf_file", str(exc))
+        except UnstableStructureError as exc:
+            err = InputError("structure", str(exc))
         except InputError as exc:
-            typer.echo(f"error: {exc}", err=True)
-            raise typer.Exit(2) from None
+            err = exc
+        typer.echo(f"error: {err}", err=True)
+        raise typer.Exit(2) from None
 
     return wrapper  # type: ignore[return-value]
 
@@ -52,8 +65,23 @@ def _progress(quiet: bool) -> Callable[[str], None] | None:
     return lambda stage: typer.echo(f"… {stage}", err=True)
 
 
-def _out_dir(out: Path | None, cfg_dir: str) -> tuple[Path, str]:
-    return (out, "--out") if out is not None else (Path(cfg_dir), "output.dir")
+def _load(config: Path, warn: bool = False) -> tuple[Config, Problem]:
+    """The config and its problem; ``warn`` prints the problem's warnings (lobe sweeps)."""
+    cfg, base = load_config(config)
+    problem = build_problem(cfg, base)
+    for w in problem.warnings if warn else ():
+        typer.echo(f"warning: {w}", err=True)
+    return cfg, problem
+
+
+def _out_dir(out: Path | None, cfg: Config) -> Path:
+    out_dir, where = (out, "--out") if out is not None else (Path(cfg.output.dir), "output.dir")
+    check_writable(out_dir, where)
+    return out_dir
+
+
+def _wrote(out_dir: Path, paths: list[Path]) -> None:
+    typer.echo(f"wrote {out_dir}/: {', '.join(p.name for p in paths)}")
 
 
 @app.command()
@@ -71,39 +99,30 @@ def sweep(
 ) -> None:
     """Stability lobes and boundary: boundary.csv, lobes.csv, lobes.png, run.json."""
     from lobes.io.files import write_sweep
-    from lobes.stability.sweep import SemiDiscretized, ZeroOrder, run_sweep
+    from lobes.stability.methods import METHOD_NAMES
+    from lobes.stability.sweep import run_sweep
 
-    if overlay not in (None, "zoa", "sdm"):
-        raise InputError("--overlay", f"must be zoa or sdm, got {overlay!r}")
-
+    if overlay not in (None, *METHOD_NAMES):
+        raise InputError("--overlay", f"must be one of {', '.join(METHOD_NAMES)}, got {overlay!r}")
     t0 = time.perf_counter()
-    cfg, base = load_config(config)
-    model = build_model(cfg, base)
-    out_dir, where = _out_dir(out, cfg.output.dir)
-    check_writable(out_dir, where)
-    for w in model.warnings:
-        typer.echo(f"warning: {w}", err=True)
-    result = run_sweep(model, progress=_progress(quiet))
+    cfg, problem = _load(config, warn=True)
+    out_dir = _out_dir(out, cfg)
+    result = run_sweep(problem, progress=_progress(quiet))
     other = None
     if overlay is not None and overlay != result.method:
-        sw = cfg.sweep
-        method = (
-            ZeroOrder(sw.lobes)
-            if overlay == "zoa"
-            else SemiDiscretized(sw.sdm_steps, sw.depth_max_mm * 1e-3)
-        )
-        other = run_sweep(model, progress=_progress(quiet), method=method)
+        other = run_sweep(problem, method=overlay, progress=_progress(quiet))
     cap = cfg.output.lobes_depth_max_mm
-    write_sweep(
+    paths = write_sweep(
         result,
         out_dir,
+        cfg.model_dump(mode="json"),
         {"load_and_solve": time.perf_counter() - t0},
-        None if cap is None else cap * 1e-3,
+        None if cap is None else cap * MM,
         other,
     )
     for line in result.summary():
         typer.echo(line)
-    typer.echo(f"wrote {out_dir}/boundary.csv, lobes.png, run.json")
+    _wrote(out_dir, paths)
     if other is not None:
         typer.echo(f"{other.method.upper()} overlay in lobes.png:")
         for line in other.summary():
@@ -115,35 +134,30 @@ def sweep(
 def check(config: ConfigArg) -> None:
     """Validate the config; for an AMB spindle report the closed-loop modes and the
     sensitivity peaks (ISO 14839-3 zones) per controller and rotor speed."""
-    from lobes.amb.spindle import AmbSpindle
     from lobes.reports import check_report
 
-    cfg, base = load_config(config)
-    model = build_model(cfg, base)
-    for w in model.warnings:
-        typer.echo(f"warning: {w}", err=True)
-    hz = model.chatter_freq / (2 * np.pi)
+    cfg, problem = _load(config, warn=True)
+    hz = problem.chatter_freq / HZ
+    rpm = problem.spindle_speed / RPM
     typer.echo(f"{cfg.name}: config is valid")
     typer.echo(
         f"chatter frequencies {hz[0]:.6g}–{hz[-1]:.6g} Hz ({hz.size} points); "
-        f"spindle speeds {cfg.sweep.spindle_speed_rpm.min:g}–{cfg.sweep.spindle_speed_rpm.max:g}"
-        f" rpm ({cfg.sweep.spindle_speed_rpm.points} points)"
+        f"spindle speeds {rpm[0]:g}–{rpm[-1]:g} rpm ({rpm.size} points)"
     )
-    if not isinstance(model.structure, AmbSpindle):
+    if problem.spindle is None:
         return
-    used = model.amb_speeds() * 60 / (2 * np.pi)
+    used = problem.rotor_speeds_used() / RPM
     typer.echo(
         f"AMB loop stable for every controller at the {used.size} rotor speed(s) the sweep uses "
         f"({used[0]:g}–{used[-1]:g} rpm)"
     )
     limits = cfg.check.sensitivity_zone_limits
-    for rep in check_report(model, limits):
-        rpm = rep.rotor_speed * 60 / (2 * np.pi)
-        typer.echo(f"\n{rep.controller} at {rpm:g} rpm")
+    for rep in check_report(problem, limits):
+        typer.echo(f"\n{rep.controller} at {rep.rotor_speed / RPM:g} rpm")
         typer.echo("  mode  frequency_hz  damping_ratio  whirl")
         for k in range(rep.damped_frequency.size):
             typer.echo(
-                f"  {k:4d}  {rep.damped_frequency[k] / (2 * np.pi):12.2f}  "
+                f"  {k:4d}  {rep.damped_frequency[k] / HZ:12.2f}  "
                 f"{rep.damping_ratio[k]:13.4f}  {rep.whirl[k]}"
             )
         peaks = ", ".join(
@@ -167,33 +181,35 @@ def frf(
 ) -> None:
     """Tool-point FRF in the milling frame: frf.csv, frf.png."""
     from lobes.io.files import write_frf
-    from lobes.reports import frf_data
+    from lobes.reports import NoSpindleError, frf_data
 
     if rotor_speed_rpm is not None and rotor_speed_rpm < 0:
         raise InputError("--rotor-speed-rpm", f"must be non-negative, got {rotor_speed_rpm:g}")
-    cfg, base = load_config(config)
-    model = build_model(cfg, base)
-    out_dir, where = _out_dir(out, cfg.output.dir)
-    check_writable(out_dir, where)
-    data = frf_data(model, rotor_speed_rpm)
-    write_frf(data, out_dir)
-    typer.echo(f"wrote {out_dir}/frf.csv, frf.png ({len(data.cases)} case(s))")
+    cfg, problem = _load(config)
+    out_dir = _out_dir(out, cfg)
+    try:
+        data = frf_data(problem, None if rotor_speed_rpm is None else rotor_speed_rpm * RPM)
+    except NoSpindleError as exc:
+        raise InputError("--rotor-speed-rpm", str(exc)) from None
+    paths = write_frf(data, out_dir)
+    _wrote(out_dir, paths)
 
 
 @app.command()
 @_input_errors
 def campbell(config: ConfigArg, out: OutOpt = None) -> None:
-    """Closed-loop whirl frequencies and damping against rotor speed: campbell.csv, .png."""
+    """Closed-loop whirl frequencies and damping against rotor speed: campbell.csv,
+    campbell.png."""
     from lobes.io.files import write_campbell
-    from lobes.reports import campbell_data
+    from lobes.reports import NoSpindleError, campbell_data
 
-    cfg, base = load_config(config)
-    model = build_model(cfg, base)
-    out_dir, where = _out_dir(out, cfg.output.dir)
-    check_writable(out_dir, where)
-    data = campbell_data(model)
-    write_campbell(data, out_dir)
-    typer.echo(f"wrote {out_dir}/campbell.csv, campbell.png")
+    cfg, problem = _load(config)
+    out_dir = _out_dir(out, cfg)
+    try:
+        data = campbell_data(problem)
+    except NoSpindleError:
+        raise InputError("structure", "`lobes campbell` needs an amb_spindle structure") from None
+    _wrote(out_dir, write_campbell(data, out_dir))
 
 
 @app.command()
@@ -217,9 +233,8 @@ def verify(
 ) -> None:
     """Time-domain milling simulation at one point: prints `verdict: stable` or
     `verdict: chatter` (and the chatter frequency); writes verify.csv, verify.png."""
-    from lobes.config.build import state_space_of
     from lobes.io.files import write_verify
-    from lobes.sim.milling import simulate_milling
+    from lobes.sim.verify import verify_point
 
     if spindle_speed_rpm <= 0:
         raise InputError("--spindle-speed-rpm", f"must be positive, got {spindle_speed_rpm:g}")
@@ -227,33 +242,31 @@ def verify(
         raise InputError("--depth-mm", f"must be positive, got {depth_mm:g}")
     if revolutions < 4:
         raise InputError("--revolutions", f"must be at least 4, got {revolutions}")
-    cfg, base = load_config(config)
-    model = build_model(cfg, base)
-    speed = spindle_speed_rpm * 2 * np.pi / 60
-    title = cfg.name
-    ctrl = None
-    if model.controllers:
-        names = [n for n, _ in model.controllers]
-        name = controller if controller is not None else names[0]
-        if name not in names:
-            raise InputError("--controller", f"no controller named {name!r} (have {names})")
-        ctrl = dict(model.controllers)[name]
-        # The rotor turns with the cutter: its gyroscopics are those of this speed.
-        model.structure.check_stable(ctrl, np.array([speed]), name)  # type: ignore[union-attr]
-        title = f"{cfg.name} — {name}"
-    elif controller is not None:
-        raise InputError("--controller", "only an amb_spindle structure has controllers")
-    ss = state_space_of(model, ctrl, speed)
-    out_dir, where = _out_dir(out, cfg.output.dir)
-    check_writable(out_dir, where)
-    sim = simulate_milling(ss, model.cutting, speed, depth_mm * 1e-3, revolutions=revolutions)
+    cfg, problem = _load(config)
+    out_dir = _out_dir(out, cfg)
+    try:
+        res = verify_point(problem, spindle_speed_rpm * RPM, depth_mm * MM, controller, revolutions)
+    except KeyError as exc:
+        raise InputError("--controller", str(exc.args[0])) from None
+    title = f"{cfg.name} — {res.controller}" if res.controller else cfg.name
     title += f", {spindle_speed_rpm:g} rpm, {depth_mm:g} mm"
-    write_verify(sim, model.cutting.teeth, speed, title, out_dir)
+    paths = write_verify(res.simulation, problem.cutting.teeth, res.spindle_speed, title, out_dir)
+    sim = res.simulation
     if sim.verdict == "chatter":
-        typer.echo(f"verdict: chatter at {sim.chatter_freq / (2 * np.pi):.1f} Hz")
+        typer.echo(f"verdict: chatter at {sim.chatter_freq / HZ:.1f} Hz")
     else:
         typer.echo("verdict: stable")
-    typer.echo(f"wrote {out_dir}/verify.csv, verify.png")
+    if res.rotor_speed is not None:
+        typer.echo(f"rotor speed {res.rotor_speed / RPM:g} rpm (the rotor turns with the cutter)")
+    typer.echo(
+        f"predicted boundary (zero-order) at {spindle_speed_rpm:g} rpm: "
+        + (
+            f"{res.predicted_depth / MM:.4g} mm; asked depth is {res.depth_ratio:.3g}× that"
+            if res.predicted_depth < float("inf")
+            else "no limit in the searched range"
+        )
+    )
+    _wrote(out_dir, paths)
 
 
 @app.command()
@@ -261,30 +274,28 @@ def verify(
 def simulate(config: ConfigArg, out: OutOpt = None) -> None:
     """Time-domain AMB simulation of the config's `simulation` scenario for every controller:
     simulation.csv, simulation.png, run.json; metrics on stdout."""
-    from lobes import __version__
-    from lobes.amb.spindle import AmbSpindle
+    from lobes.config.build import settings_from_config
     from lobes.io.files import write_simulation
     from lobes.sim.amb_loop import run_simulation
 
     t0 = time.perf_counter()
-    cfg, base = load_config(config)
+    cfg, problem = _load(config)
     if cfg.simulation is None:
         raise InputError("simulation", "`lobes simulate` needs a simulation section")
-    model = build_model(cfg, base)
-    if not isinstance(model.structure, AmbSpindle):
+    if problem.spindle is None:
         raise InputError("structure", "`lobes simulate` needs an amb_spindle structure")
-    out_dir, where = _out_dir(out, cfg.output.dir)
-    check_writable(out_dir, where)
-    result = run_simulation(model.structure, dict(model.controllers), cfg.simulation)
-    run = {
-        "version": __version__,
-        "name": cfg.name,
-        "config": cfg.model_dump(mode="json"),
-        "warnings": list(model.warnings),
-        "metrics": result.metrics,
-        "wall_time_s": {"simulate": time.perf_counter() - t0},
-    }
-    write_simulation(result, f"{cfg.name}: {cfg.simulation.scenario}", run, out_dir)
+    out_dir = _out_dir(out, cfg)
+    settings = settings_from_config(cfg.simulation)
+    result = run_simulation(problem.spindle, dict(problem.controllers), settings)
+    paths = write_simulation(
+        result,
+        f"{cfg.name}: {cfg.simulation.scenario}",
+        out_dir,
+        cfg.model_dump(mode="json"),
+        problem.warnings,
+        {"simulate": time.perf_counter() - t0},
+        name=cfg.name,
+    )
     names = sorted({k for m in result.metrics.values() for k in m})
     width = max(len(n) for n in result.metrics) if result.metrics else 10
     typer.echo(f"{'metric':<34} " + " ".join(f"{n:>{max(width, 12)}}" for n in result.metrics))
@@ -294,4 +305,4 @@ def simulate(config: ConfigArg, out: OutOpt = None) -> None:
             for n in result.metrics
         )
         typer.echo(f"{key:<34} {vals}")
-    typer.echo(f"wrote {out_dir}/simulation.csv, simulation.png, run.json")
+    _wrote(out_dir, paths)

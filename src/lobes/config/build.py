@@ -1,17 +1,22 @@
-"""From a validated config to library objects in SI: structure, cutting, grids, cases."""
+"""From a validated config to library objects in SI: structure, cutting, grids, cases.
+
+This is the only place where config models become core objects; the core never sees a
+config. Constructor ``ValueError``s become :class:`InputError`s naming the config field.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
+from lobes.amb.axial import AxialBearing
 from lobes.amb.bearings import Bearings
 from lobes.amb.controllers import Controller, DecentralizedPID, ModalDecoupling
 from lobes.amb.rotor import Rotor
 from lobes.amb.spindle import AmbSpindle
+from lobes.amb.tool_point import ControlledSpindle
 from lobes.config.schema import (
     AmbSpindleConfig,
     Config,
@@ -21,60 +26,31 @@ from lobes.config.schema import (
     RangeConfig,
     TargetConfig,
 )
-from lobes.config.simulation import build_output_feedback_controller
+from lobes.config.simulation import SimulationConfig, build_output_feedback_controller
 from lobes.cutting import Cutting
-from lobes.errors import InputError
+from lobes.errors import InputError, UnstableLoopError
 from lobes.io.files import read_frf_csv
-from lobes.structures import MeasuredFRF, ModalStructure, Mode, StateSpace
+from lobes.problem import Case, Problem, SweepSettings
+from lobes.sim.settings import SimulationSettings
+from lobes.structures import MeasuredFRF, ModalStructure, Mode, Structure
+from lobes.units import HZ, MM, RPM
 
 __all__ = [
-    "Model",
-    "build_model",
-    "dominant_frequency",
-    "state_space_of",
+    "build_controller",
+    "build_problem",
+    "build_spindle",
+    "settings_from_config",
+    "unstable_loop_input_error",
 ]
-
-RPM = 2 * np.pi / 60  # rad/s per rpm
-HZ = 2 * np.pi  # rad/s per Hz
 
 
 def _grid(r: RangeConfig, unit: float) -> NDArray[np.float64]:
     return np.linspace(r.min, r.max, r.points) * unit
 
 
-@dataclass(frozen=True)
-class Model:
-    """Everything a sweep needs, in SI.
-
-    structure : ModalStructure | MeasuredFRF | AmbSpindle
-    spindle_speed : ndarray, shape (n_speed,) [rad/s]
-    chatter_freq : ndarray, shape (n_freq,) [rad/s]
-    warnings : tuple of str, things the user should know (also written to run.json)
-    controllers : tuple of (name, Controller), AMB only
-    rotor_speeds : tuple of (label, rotor speed [rad/s] or None for 'spindle'), AMB only
-    consistent_nodes : ndarray, shape (n_node,) [rad/s], rotor speeds at which the
-        speed-consistent boundary is computed and interpolated (AMB with 'spindle' only)
-    """
-
-    config: Config
-    structure: ModalStructure | MeasuredFRF | AmbSpindle
-    cutting: Cutting
-    spindle_speed: NDArray[np.float64]
-    chatter_freq: NDArray[np.float64]
-    warnings: tuple[str, ...]
-    controllers: tuple[tuple[str, Controller], ...] = ()
-    rotor_speeds: tuple[tuple[str, float | None], ...] = ()
-    consistent_nodes: NDArray[np.float64] | None = None
-
-    @property
-    def is_amb(self) -> bool:
-        return isinstance(self.structure, AmbSpindle)
-
-    def amb_speeds(self) -> NDArray[np.float64]:
-        """Every rotor speed the sweep uses [rad/s]: fixed ones and consistent nodes."""
-        fixed = [w for _, w in self.rotor_speeds if w is not None]
-        nodes = [] if self.consistent_nodes is None else list(self.consistent_nodes)
-        return np.array(sorted(set(fixed + nodes)))
+def unstable_loop_input_error(exc: UnstableLoopError) -> InputError:
+    """The config field of an unstable controller: ``controllers.<name>``."""
+    return InputError(f"controllers.{exc.controller}", str(exc))
 
 
 def _modal(cfg: Config) -> ModalStructure:
@@ -182,7 +158,43 @@ def build_controller(c: ControllerConfig, spindle: AmbSpindle, index: int) -> Co
         raise _value_error(where, exc) from None
 
 
-def build_model(cfg: Config, base_dir: Path) -> Model:
+def _amb_cases(
+    cfg: Config, spindle: AmbSpindle, speed: NDArray[np.float64]
+) -> tuple[tuple[Case, ...], tuple[tuple[str, Controller], ...], NDArray[np.float64] | None]:
+    """The controller × rotor-speed cases, expanded once; each loop checked at every rotor
+    speed it is used at."""
+    assert cfg.controllers is not None
+    controllers = tuple(
+        (c.name, build_controller(c, spindle, i)) for i, c in enumerate(cfg.controllers)
+    )
+    labels = [("spindle", None) if s == "spindle" else (f"{s:g}", float(s) * RPM)
+              for s in cfg.sweep.rotor_speeds_rpm]  # fmt: skip
+    nodes = None
+    if any(w is None for _, w in labels):
+        nodes = np.linspace(speed[0], speed[-1], cfg.sweep.speed_consistent_nodes)
+    used = sorted({w for _, w in labels if w is not None} | set(nodes if nodes is not None else []))
+    cases = []
+    for name, ctrl in controllers:
+        try:
+            spindle.check_stable(ctrl, np.array(used), name)
+        except UnstableLoopError as exc:
+            raise unstable_loop_input_error(exc) from None
+        family = ControlledSpindle(spindle, ctrl)
+        for label, w in labels:
+            if w is None:
+                cases.append(Case(name, label, None, family=family))
+            else:
+                cases.append(Case(name, label, w, structure=family.at(w)))
+    return tuple(cases), controllers, nodes
+
+
+def _default_band(structures: list[Structure]) -> tuple[float, float]:
+    fn = np.concatenate([s.natural_freqs() for s in structures])
+    fn = fn[fn > 0]
+    return 0.5 * float(fn.min()), 2.0 * float(fn.max())
+
+
+def build_problem(cfg: Config, base_dir: Path) -> Problem:
     """Resolve files, grids and defaults; raise InputError naming the field on bad values."""
     warnings: list[str] = []
     cutting = Cutting(
@@ -192,64 +204,50 @@ def build_model(cfg: Config, base_dir: Path) -> Model:
         radial_immersion=cfg.cutting.radial_immersion,
         milling=cfg.cutting.milling,
     )
-    structure: ModalStructure | MeasuredFRF | AmbSpindle
-    controllers: tuple[tuple[str, Controller], ...] = ()
-    rotor_speeds: tuple[tuple[str, float | None], ...] = ()
-    nodes = None
     speed = _grid(cfg.sweep.spindle_speed_rpm, RPM)
+    spindle: AmbSpindle | None = None
+    controllers: tuple[tuple[str, Controller], ...] = ()
+    nodes = None
+    measured: MeasuredFRF | None = None
     if cfg.structure.amb_spindle is not None:
-        structure = build_spindle(cfg.structure.amb_spindle)
-        assert cfg.controllers is not None
-        controllers = tuple(
-            (c.name, build_controller(c, structure, i)) for i, c in enumerate(cfg.controllers)
-        )
-        rotor_speeds = tuple(
-            ("spindle", None) if s == "spindle" else (f"{s:g}", float(s) * RPM)
-            for s in cfg.sweep.rotor_speeds_rpm
-        )
-        if any(w is None for _, w in rotor_speeds):
-            nodes = np.linspace(speed[0], speed[-1], cfg.sweep.speed_consistent_nodes)
-        used = sorted(
-            {w for _, w in rotor_speeds if w is not None} | set(nodes if nodes is not None else [])
-        )
-        for name, ctrl in controllers:
-            structure.check_stable(ctrl, np.array(used), name)
-        freqs = [
-            structure.closed_loop_modes(ctrl, w).natural_frequency
-            for _, ctrl in controllers
-            for w in (used[0], used[-1])
-        ]
-        fn = np.concatenate(freqs)
+        spindle = build_spindle(cfg.structure.amb_spindle)
+        cases, controllers, nodes = _amb_cases(cfg, spindle, speed)
+        # The band follows the closed-loop modes at the lowest and highest rotor speed used.
+        used = [w for c in cases if (w := c.rotor_speed) is not None]
+        used += [] if nodes is None else [float(nodes[0]), float(nodes[-1])]
+        lo, hi = min(used), max(used)
+        tools = [ControlledSpindle(spindle, c).at(w) for _, c in controllers for w in (lo, hi)]
+        fn = np.concatenate([t.natural_freqs() for t in tools])
         fn = fn[fn > 0]
-        band = (0.25 * fn.min(), 2.0 * fn.max())
+        band = (0.25 * float(fn.min()), 2.0 * float(fn.max()))
     elif cfg.structure.modes is not None:
-        structure = _modal(cfg)
-        fn = structure.natural_freqs()
-        band = (0.5 * fn.min(), 2.0 * fn.max())
+        modal = _modal(cfg)
+        cases = (Case("", "", None, structure=modal),)
+        band = _default_band([modal])
     elif cfg.structure.frf_file is not None:
-        path = base_dir / cfg.structure.frf_file
-        structure = read_frf_csv(path, label=cfg.structure.frf_file)
-        band = (float(structure.freq[0]), float(structure.freq[-1]))
+        measured = read_frf_csv(base_dir / cfg.structure.frf_file, label=cfg.structure.frf_file)
+        cases = (Case("", "", None, structure=measured),)
+        band = (float(measured.freq[0]), float(measured.freq[-1]))
     else:  # pragma: no cover - the config validator admits exactly one structure
         raise AssertionError("no structure")
 
     sweep = cfg.sweep
     if sweep.chatter_freq_hz is not None:
         chatter = _grid(sweep.chatter_freq_hz, HZ)
-        if isinstance(structure, MeasuredFRF) and (
-            chatter[0] < structure.freq[0] * (1 - 1e-12)
-            or chatter[-1] > structure.freq[-1] * (1 + 1e-12)
+        if measured is not None and (
+            chatter[0] < measured.freq[0] * (1 - 1e-12)
+            or chatter[-1] > measured.freq[-1] * (1 + 1e-12)
         ):
             raise InputError(
                 "sweep.chatter_freq_hz",
                 f"{sweep.chatter_freq_hz.min:g}–{sweep.chatter_freq_hz.max:g} Hz lies outside "
-                f"the measured range {structure.freq[0] / HZ:g}–{structure.freq[-1] / HZ:g} Hz "
+                f"the measured range {measured.freq[0] / HZ:g}–{measured.freq[-1] / HZ:g} Hz "
                 f"of {cfg.structure.frf_file}",
             )
     else:
         chatter = np.linspace(band[0], band[1], 20_000)
-    if isinstance(structure, MeasuredFRF):
-        chatter = np.clip(chatter, structure.freq[0], structure.freq[-1])
+    if measured is not None:
+        chatter = np.clip(chatter, measured.freq[0], measured.freq[-1])
 
     # Lobe k reaches down to about Ω = ωc_max / (N (k + 1)); fewer lobes leave a gap at low speed.
     needed = int(np.ceil(chatter[-1] / (cutting.teeth * speed[0]))) if sweep.method == "zoa" else 0
@@ -258,30 +256,75 @@ def build_model(cfg: Config, base_dir: Path) -> Model:
             f"sweep.lobes: {sweep.lobes} lobes may not reach down to "
             f"{sweep.spindle_speed_rpm.min:g} rpm; about {needed} are needed"
         )
-    return Model(
-        cfg, structure, cutting, speed, chatter, tuple(warnings), controllers, rotor_speeds, nodes
+    settings = SweepSettings(sweep.method, sweep.lobes, sweep.sdm_steps, sweep.depth_max_mm * MM)
+    return Problem(
+        cases=cases,
+        cutting=cutting,
+        spindle_speed=speed,
+        chatter_freq=chatter,
+        consistent_nodes=nodes,
+        settings=settings,
+        name=cfg.name,
+        warnings=tuple(warnings),
+        spindle=spindle,
+        controllers=controllers,
     )
 
 
-def state_space_of(
-    model: Model, controller: Controller | None = None, rotor_speed: float = 0.0
-) -> StateSpace:
-    """The structure as ``ẋ = Ax + Bf, u = Cx`` (milling frame) for SDM and simulation;
-    ``rotor_speed`` [rad/s] and ``controller`` for an AMB spindle."""
-    s = model.structure
-    if isinstance(s, MeasuredFRF):
-        raise InputError(
-            "structure.frf_file",
-            "a measured FRF has no state-space model, so it cannot be semi-discretized or "
-            "simulated: use sweep.method zoa, or fit modes and give structure.modes",
-        )
-    if isinstance(s, ModalStructure):
-        return s.state_space()
-    assert controller is not None
-    return s.state_space(controller, rotor_speed)
+def settings_from_config(cfg: SimulationConfig) -> SimulationSettings:
+    """The SI settings of a :class:`~lobes.config.simulation.SimulationConfig`; a value the
+    core refuses becomes an InputError at ``simulation``."""
+    try:
+        return _settings(cfg)
+    except ValueError as exc:
+        raise InputError("simulation", str(exc)) from None
 
 
-def dominant_frequency(model: Model, frf: NDArray[np.complex128]) -> float:
-    """Chatter-grid frequency [rad/s] of the largest direct compliance |Gxx| + |Gyy|."""
-    mag = np.abs(frf[..., 0, 0]) + np.abs(frf[..., 1, 1])
-    return float(model.chatter_freq[int(np.argmax(mag))])
+def _axial(cfg: SimulationConfig) -> AxialBearing | None:
+    ax = cfg.axial_bearing
+    axial: AxialBearing | None = None
+    if ax is not None:
+        if ax.air_gap_m is not None:
+            assert ax.bias_current_a is not None
+            assert ax.turns is not None
+            assert ax.pole_area_m2 is not None
+            axial = AxialBearing.from_physical(
+                ax.air_gap_m, ax.bias_current_a, ax.turns, ax.pole_area_m2
+            )
+        else:
+            assert ax.displacement_stiffness_n_per_m is not None
+            assert ax.current_stiffness_n_per_a is not None
+            axial = AxialBearing(ax.displacement_stiffness_n_per_m, ax.current_stiffness_n_per_a)
+    return axial
+
+
+def _settings(cfg: SimulationConfig) -> SimulationSettings:
+    try:
+        axial = _axial(cfg)
+    except ValueError as exc:
+        raise InputError("simulation.axial_bearing", str(exc)) from None
+    mm = MM
+    return SimulationSettings(
+        scenario=cfg.scenario,
+        duration=cfg.duration_s,
+        sample_rate=cfg.sample_rate_hz,
+        rotor_speed=cfg.rotor_speed_rpm * RPM,
+        nonlinear_bearing=cfg.nonlinear_bearing,
+        current_limit=cfg.current_limit_a,
+        axial_bearing=axial,
+        axial_target=(HZ * cfg.axial_pd.frequency_hz, cfg.axial_pd.damping_ratio),
+        step_size=cfg.step.x_a_mm * mm,
+        axial_step=cfg.step.z_mm * mm,
+        level=cfg.disturbance.level_mm * mm
+        if cfg.scenario == "disturbance"
+        else cfg.tracking.others_mm * mm,
+        disturbance_time=cfg.disturbance.time_s,
+        disturbance_displacement=cfg.disturbance.displacement_mm * mm,
+        disturbance_duration=cfg.disturbance.duration_s,
+        tracking_mean=cfg.tracking.mean_mm * mm,
+        tracking_amplitude=cfg.tracking.amplitude_mm * mm,
+        tracking_frequency=cfg.tracking.frequency_rad_per_s,
+        startup_offset=tuple(v * mm for v in cfg.startup.offset_mm),  # type: ignore[arg-type]
+        switch_on_time=cfg.startup.switch_on_s,
+        output_every=cfg.output_every,
+    )

@@ -11,17 +11,25 @@ import os
 import tempfile
 from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from lobes.errors import InputError
 from lobes.structures import MeasuredFRF
+from lobes.units import HZ, MM, RPM
+
+if TYPE_CHECKING:
+    from lobes.amb.modes import Campbell
+    from lobes.sim.amb_loop import SimulationResult
+    from lobes.sim.milling import MillingSimulation
+    from lobes.stability.results import FrfResult, SweepResult
 
 __all__ = [
     "atomic_write",
     "check_writable",
     "read_frf_csv",
+    "run_record",
     "write_campbell",
     "write_frf",
     "write_json",
@@ -154,8 +162,32 @@ def write_json(path: Path, data: Any) -> None:
         fh.write("\n")
 
 
-_RAD_S_TO_RPM = 60 / (2 * np.pi)
-_RAD_S_TO_HZ = 1 / (2 * np.pi)
+_RAD_S_TO_RPM = 1 / RPM
+_RAD_S_TO_HZ = 1 / HZ
+
+
+def run_record(
+    name: str,
+    config: dict[str, Any],
+    warnings: tuple[str, ...] | list[str],
+    wall_time: dict[str, float],
+    **extra: Any,
+) -> dict[str, Any]:
+    """The content of run.json, for every command that writes one: the package version,
+    the name, the resolved config (provenance), warnings, wall time per stage [s], and
+    the command's own ``extra`` entries."""
+    from lobes import __version__
+
+    return {
+        "version": __version__,
+        "name": name,
+        **{k: v for k, v in extra.items() if k in ("method",)},
+        "config": config,
+        "warnings": list(warnings),
+        "wall_time_s": wall_time,
+        **{k: v for k, v in extra.items() if k not in ("method",)},
+    }
+
 
 BOUNDARY_COLUMNS = (
     "controller",
@@ -190,17 +222,17 @@ def check_writable(out_dir: Path, where: str) -> None:
         raise InputError(where, f"cannot write to {out_dir}: {probe} is not writable")
 
 
-def _write_boundary(path: Path, result: Any) -> None:
+def _write_boundary(path: Path, result: SweepResult) -> None:
     cols: list[list[Any]] = [[] for _ in BOUNDARY_COLUMNS]
     for case in result.cases:
         b = case.boundary
         n = b.spindle_speed.size
-        lobe = case.kind if case.kind is not None else np.where(b.lobe >= 0, b.lobe.astype(str), "")
+        lobe = b.label()
         parts = (
             np.full(n, case.controller, dtype=object),
             np.full(n, case.rotor_speed_label, dtype=object),
             b.spindle_speed * _RAD_S_TO_RPM,
-            b.depth_limit * 1e3,
+            b.depth_limit / MM,
             b.chatter_freq * _RAD_S_TO_HZ,
             np.asarray(lobe, dtype=object),
         )
@@ -209,7 +241,7 @@ def _write_boundary(path: Path, result: Any) -> None:
     write_table(path, BOUNDARY_COLUMNS, [np.concatenate(c) for c in cols])
 
 
-def lobes_ceiling(result: Any, depth_max: float | None = None) -> float:
+def lobes_ceiling(result: SweepResult, depth_max: float | None = None) -> float:
     """Deepest lobe point worth writing [m]: ``depth_max``, or 3× the highest finite
     boundary value of the sweep (lobe ends run off to infinity near resonances)."""
     if depth_max is not None:
@@ -222,7 +254,7 @@ def lobes_ceiling(result: Any, depth_max: float | None = None) -> float:
     return 3 * max(tops) if tops else np.inf
 
 
-def _write_lobes(path: Path, result: Any, ceiling: float) -> None:
+def _write_lobes(path: Path, result: SweepResult, ceiling: float) -> None:
     cols: list[list[Any]] = [[] for _ in LOBES_COLUMNS]
     for case in result.cases:
         lobes = case.lobes
@@ -242,7 +274,7 @@ def _write_lobes(path: Path, result: Any, ceiling: float) -> None:
             br,
             lobes.chatter_freq[i] * _RAD_S_TO_HZ,
             speed[keep] * _RAD_S_TO_RPM,
-            depth[keep] * 1e3,
+            depth[keep] / MM,
         )
         for c, p in zip(cols, parts, strict=True):
             c.append(p)
@@ -258,32 +290,32 @@ def _save_figure(fig: Any, path: Path) -> None:
 
 
 def write_sweep(
-    result: Any,
+    result: SweepResult,
     out_dir: Path,
+    config: dict[str, Any] | None = None,
     wall_time: dict[str, float] | None = None,
     lobes_depth_max: float | None = None,
-    overlay: Any = None,
+    overlay: SweepResult | None = None,
 ) -> list[Path]:
-    """Write boundary.csv, lobes.csv, lobes.png and run.json; returns the paths written.
+    """Write boundary.csv, lobes.csv (ZOA), lobes.png and run.json; returns the paths.
 
+    ``config`` is the resolved config, recorded in run.json as provenance.
     ``lobes_depth_max`` [m] caps the depth of the points in lobes.csv (default: 3× the
     highest boundary value). All files are staged in a hidden folder and renamed into
     place at the end, so a failure leaves the previous outputs untouched. ``overlay``, a
     second method's result, adds its boundaries to lobes.png (dashed).
     """
-    from lobes import __version__
     from lobes.plot.figures import lobes_figure
 
     ceiling = lobes_ceiling(result, lobes_depth_max)
-    run = {
-        "version": __version__,
-        "name": result.name,
-        "method": result.method,
-        "config": result.config,
-        "warnings": list(result.warnings),
-        "wall_time_s": {**result.timings, **(wall_time or {})},
-        "summary": result.summary(),
-    }
+    run = run_record(
+        result.name,
+        config or {},
+        result.warnings,
+        {**result.timings, **(wall_time or {})},
+        method=result.method,
+        summary=result.summary(),
+    )
     writers: dict[str, Any] = {"boundary.csv": lambda p: _write_boundary(p, result)}
     if result.method == "zoa":
         writers["lobes.csv"] = lambda p: _write_lobes(p, result, ceiling)
@@ -317,8 +349,8 @@ def _stage_and_move(out_dir: Path, writers: dict[str, Any]) -> list[Path]:
     return [out_dir / n for n in writers]
 
 
-def write_frf(frf: Any, out_dir: Path) -> list[Path]:
-    """frf.csv and frf.png of an :class:`lobes.frf_data.FrfResult`."""
+def write_frf(frf: FrfResult, out_dir: Path) -> list[Path]:
+    """frf.csv and frf.png of a :class:`~lobes.stability.results.FrfResult`."""
     from lobes.plot.figures import frf_figure
 
     def csv_(path: Path) -> None:
@@ -343,7 +375,7 @@ def write_frf(frf: Any, out_dir: Path) -> list[Path]:
     )
 
 
-def write_campbell(campbells: Any, out_dir: Path) -> list[Path]:
+def write_campbell(campbells: list[tuple[str, Campbell]], out_dir: Path) -> list[Path]:
     """campbell.csv and campbell.png of ``[(controller, lobes.amb.spindle.Campbell), ...]``."""
     from lobes.plot.figures import campbell_figure
 
@@ -379,7 +411,7 @@ VERIFY_COLUMNS = ("time_s", "x_mm", "y_mm", "fx_n", "fy_n", "tooth_pass")
 
 
 def write_verify(
-    sim: Any, teeth: int, spindle_speed: float, title: str, out_dir: Path
+    sim: MillingSimulation, teeth: int, spindle_speed: float, title: str, out_dir: Path
 ) -> list[Path]:
     """verify.csv (columns VERIFY_COLUMNS; ``tooth_pass`` is 1 on the once-per-tooth
     samples) and verify.png of a :class:`lobes.sim.milling.MillingSimulation`."""
@@ -389,8 +421,8 @@ def write_verify(
     mark[sim.tooth_pass_index] = 1
     cols = [
         sim.time,
-        sim.displacement[:, 0] * 1e3,
-        sim.displacement[:, 1] * 1e3,
+        sim.displacement[:, 0] / MM,
+        sim.displacement[:, 1] / MM,
         sim.force[:, 0],
         sim.force[:, 1],
         mark,
@@ -406,12 +438,21 @@ def write_verify(
     )
 
 
-def write_simulation(result: Any, title: str, run: dict[str, Any], out_dir: Path) -> list[Path]:
+def write_simulation(
+    result: SimulationResult,
+    title: str,
+    out_dir: Path,
+    config: dict[str, Any] | None = None,
+    warnings: tuple[str, ...] = (),
+    wall_time: dict[str, float] | None = None,
+    name: str = "",
+) -> list[Path]:
     """simulation.csv (the README columns, then the extra ones of ``result.table()``),
     simulation.png and run.json of a :class:`lobes.sim.amb_loop.SimulationResult`."""
     from lobes.plot.simulation import plot_simulation
 
     header, columns = result.table()
+    run = run_record(name or title, config or {}, warnings, wall_time or {}, metrics=result.metrics)
     return _stage_and_move(
         out_dir,
         {

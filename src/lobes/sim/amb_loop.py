@@ -43,10 +43,9 @@ from lobes.amb.controllers import ControlLaw, Controller
 from lobes.amb.decoupling import OutputFeedbackController
 from lobes.amb.rotor import ROTOR_TO_MILLING, point_map
 from lobes.amb.spindle import AmbSpindle
-from lobes.config.simulation import SimulationConfig
 from lobes.errors import InputError
 from lobes.sim.metrics import scenario_metrics, settling_time
-from lobes.sim.settings import SCENARIOS, SimulationSettings, settings_from_config
+from lobes.sim.settings import SCENARIOS, SimulationSettings
 
 __all__ = [
     "SCENARIOS",
@@ -54,7 +53,6 @@ __all__ = [
     "SimulationResult",
     "SimulationSettings",
     "run_simulation",
-    "settings_from_config",
     "settling_time",
 ]
 
@@ -444,20 +442,19 @@ def _simulate_one(
 def run_simulation(
     spindle: AmbSpindle,
     controllers: dict[str, Controller],
-    sim: SimulationSettings | SimulationConfig,
+    sim: SimulationSettings,
 ) -> SimulationResult:
     """Simulate every controller on ``sim``'s scenario; see the module docstring.
 
     spindle : AmbSpindle (rotor, radial bearings, sensors, tool point, loop dynamics)
     controllers : name → Controller (DecentralizedPID, ModalDecoupling,
                   OutputFeedbackController, or any object with ``law``)
-    sim : SimulationSettings (SI) or SimulationConfig (unit-carrying)
+    sim : SimulationSettings (SI; :func:`lobes.config.build.settings_from_config` makes
+          one from a config)
     Raises :class:`~lobes.errors.InputError` for a bad setting, a sample rate below ten
     samples per period of the fastest loop pole, a nonlinear run without magnet data, a
     touchdown or a diverging loop.
     """
-    if isinstance(sim, SimulationConfig):
-        sim = settings_from_config(sim)
     if not controllers:
         raise InputError("controllers", "give at least one controller to simulate")
     if sim.nonlinear_bearing and spindle.bearings.magnet is None:

@@ -1,4 +1,4 @@
-"""Settings of a time-domain AMB scenario in SI, and their conversion from the config."""
+"""Settings of a time-domain AMB scenario in SI."""
 
 from __future__ import annotations
 
@@ -7,10 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from lobes.amb.axial import AxialBearing
-from lobes.config.simulation import SimulationConfig
-from lobes.errors import InputError
 
-__all__ = ["SCENARIOS", "SimulationSettings", "settings_from_config"]
+__all__ = ["SCENARIOS", "SimulationSettings"]
 
 SCENARIOS = ("step", "disturbance", "tracking", "startup")
 
@@ -67,69 +65,23 @@ class SimulationSettings:
 
     def __post_init__(self) -> None:
         if self.scenario not in SCENARIOS:
-            raise InputError(
-                "simulation.scenario",
-                f"unknown scenario {self.scenario!r}; choose one of {', '.join(SCENARIOS)}",
+            raise ValueError(
+                f"unknown scenario {self.scenario!r}; choose one of {', '.join(SCENARIOS)}"
             )
         if not (np.isfinite(self.duration) and self.duration > 0):
-            raise InputError("simulation.duration_s", f"must be positive, got {self.duration}")
+            raise ValueError(f"duration must be positive [s], got {self.duration}")
         if not (np.isfinite(self.sample_rate) and self.sample_rate > 0):
-            raise InputError(
-                "simulation.sample_rate_hz", f"must be positive, got {self.sample_rate}"
-            )
+            raise ValueError(f"sample rate must be positive [Hz], got {self.sample_rate}")
         if self.duration * self.sample_rate < 2:
-            raise InputError("simulation.duration_s", "shorter than two samples")
+            raise ValueError("the duration is shorter than two samples")
         if self.current_limit is not None and not self.current_limit > 0:
-            raise InputError(
-                "simulation.current_limit_a", f"must be positive, got {self.current_limit}"
-            )
+            raise ValueError(f"current limit must be positive [A], got {self.current_limit}")
         if self.output_every < 1:
-            raise InputError("simulation.output_every", "must be at least 1")
+            raise ValueError("output_every must be at least 1")
         if self.disturbance_duration <= 0:
-            raise InputError("simulation.disturbance.duration_s", "must be positive")
-
-
-def settings_from_config(cfg: SimulationConfig) -> SimulationSettings:
-    """The SI settings of a :class:`~lobes.config.simulation.SimulationConfig`."""
-    ax = cfg.axial_bearing
-    axial: AxialBearing | None = None
-    if ax is not None:
-        if ax.air_gap_m is not None:
-            assert ax.bias_current_a is not None
-            assert ax.turns is not None
-            assert ax.pole_area_m2 is not None
-            axial = AxialBearing.from_physical(
-                ax.air_gap_m, ax.bias_current_a, ax.turns, ax.pole_area_m2
-            )
-        else:
-            assert ax.displacement_stiffness_n_per_m is not None
-            assert ax.current_stiffness_n_per_a is not None
-            axial = AxialBearing(ax.displacement_stiffness_n_per_m, ax.current_stiffness_n_per_a)
-    mm = 1e-3
-    return SimulationSettings(
-        scenario=cfg.scenario,
-        duration=cfg.duration_s,
-        sample_rate=cfg.sample_rate_hz,
-        rotor_speed=cfg.rotor_speed_rpm * 2 * np.pi / 60,
-        nonlinear_bearing=cfg.nonlinear_bearing,
-        current_limit=cfg.current_limit_a,
-        axial_bearing=axial,
-        axial_target=(2 * np.pi * cfg.axial_pd.frequency_hz, cfg.axial_pd.damping_ratio),
-        step_size=cfg.step.x_a_mm * mm,
-        axial_step=cfg.step.z_mm * mm,
-        level=cfg.disturbance.level_mm * mm
-        if cfg.scenario == "disturbance"
-        else cfg.tracking.others_mm * mm,
-        disturbance_time=cfg.disturbance.time_s,
-        disturbance_displacement=cfg.disturbance.displacement_mm * mm,
-        disturbance_duration=cfg.disturbance.duration_s,
-        tracking_mean=cfg.tracking.mean_mm * mm,
-        tracking_amplitude=cfg.tracking.amplitude_mm * mm,
-        tracking_frequency=cfg.tracking.frequency_rad_per_s,
-        startup_offset=tuple(v * mm for v in cfg.startup.offset_mm),  # type: ignore[arg-type]
-        switch_on_time=cfg.startup.switch_on_s,
-        output_every=cfg.output_every,
-    )
+            raise ValueError("the disturbance duration must be positive [s]")
+        if not (np.isfinite(self.rotor_speed) and self.rotor_speed >= 0):
+            raise ValueError(f"rotor speed must be finite and non-negative, got {self.rotor_speed}")
 
 
 # ------------------------------------------------------------------ result

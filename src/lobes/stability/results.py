@@ -1,16 +1,86 @@
-"""Frozen result containers of a sweep, in SI."""
+"""Frozen result containers, in SI: lobes, boundaries, cases, sweeps, FRFs, loop reports."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
-from lobes.stability.zoa import Boundary, LobeSet
+from lobes.units import MM, RPM
 
-__all__ = ["CaseResult", "SweepResult"]
+__all__ = [
+    "Boundary",
+    "CaseResult",
+    "FrfResult",
+    "LobeSet",
+    "MethodName",
+    "ModeReport",
+    "SweepResult",
+]
+
+MethodName = Literal["zoa", "sdm"]
+
+
+@dataclass(frozen=True)
+class LobeSet:
+    """Every lobe and eigenvalue branch of one case, on the chatter-frequency grid.
+
+    chatter_freq  : ndarray, shape (n_freq,)                  [rad/s]
+    depth_limit   : ndarray, shape (n_freq, 2)                [m], nan where not positive
+    phase         : ndarray, shape (n_freq, 2)                ε [rad]
+    eigenvalues   : ndarray, shape (n_freq, 2) complex        λ of [α]G [m/N]
+    teeth         : int
+    n_lobes       : int                                       lobes k = 0 .. n_lobes − 1
+    """
+
+    chatter_freq: NDArray[np.float64]
+    depth_limit: NDArray[np.float64]
+    phase: NDArray[np.float64]
+    eigenvalues: NDArray[np.complex128]
+    teeth: int
+    n_lobes: int
+
+    def spindle_speed(self, lobes: NDArray[np.int_] | None = None) -> NDArray[np.float64]:
+        """Spindle speed of every point, shape (n_lobe, n_freq, 2) [rad/s].
+
+        ``Ω = 2π/(N·T)`` with ``T = (ε + 2kπ)/ωc``.
+        """
+        k = np.arange(self.n_lobes) if lobes is None else np.asarray(lobes)
+        period = (self.phase[None] + 2 * np.pi * k[:, None, None]) / self.chatter_freq[
+            None, :, None
+        ]
+        return 2 * np.pi / (self.teeth * period)
+
+
+@dataclass(frozen=True)
+class Boundary:
+    """Stability boundary on a spindle-speed grid: the lowest limit over lobes and branches.
+
+    spindle_speed : ndarray, shape (n_speed,)   [rad/s]
+    depth_limit   : ndarray, shape (n_speed,)   [m], inf where no lobe reaches
+    chatter_freq  : ndarray, shape (n_speed,)   [rad/s], nan where no lobe reaches
+    lobe          : ndarray of int, shape (n_speed,), ZOA lobe number k; −1 where no lobe
+                    reaches, and for SDM
+    kind          : ndarray of str, shape (n_speed,) or None; SDM: 'hopf' | 'flip' | ''
+                    (no limit found); None for ZOA
+    multiplier    : ndarray complex, shape (n_speed,) or None; SDM: the critical Floquet
+                    multiplier μ (|μ| ≈ 1), nan where no limit; None for ZOA
+    """
+
+    spindle_speed: NDArray[np.float64]
+    depth_limit: NDArray[np.float64]
+    chatter_freq: NDArray[np.float64]
+    lobe: NDArray[np.int_]
+    kind: NDArray[np.str_] | None = None
+    multiplier: NDArray[np.complex128] | None = None
+
+    def label(self) -> NDArray[np.str_]:
+        """Per spindle speed: 'hopf' | 'flip' (SDM), the lobe number (ZOA), or ''."""
+        if self.kind is not None:
+            return self.kind
+        return np.where(self.lobe >= 0, self.lobe.astype(str), "")
 
 
 @dataclass(frozen=True)
@@ -23,7 +93,6 @@ class CaseResult:
     rotor_speed_label : str           '' (non-AMB), a number in rpm, or 'spindle'
     boundary : Boundary               on the sweep's spindle-speed grid
     lobes : LobeSet | None            ZOA lobes (fixed rotor speed only)
-    kind : ndarray of str | None      SDM: 'hopf' | 'flip' | '' per spindle speed, shape (n_speed,)
     """
 
     controller: str
@@ -31,7 +100,6 @@ class CaseResult:
     rotor_speed_label: str
     boundary: Boundary
     lobes: LobeSet | None = None
-    kind: NDArray[np.str_] | None = None
 
     @property
     def title(self) -> str:
@@ -47,27 +115,25 @@ class CaseResult:
 class SweepResult:
     """A whole sweep: every case, plus what a user needs to reproduce it.
 
-    name : str                   the config's name
-    method : str                 'zoa' | 'sdm'
+    name : str                   the problem's name (titles)
+    method : 'zoa' | 'sdm'
     cases : tuple of CaseResult
     warnings : tuple of str
     timings : dict of stage → wall time [s]
-    config : dict, the resolved config
     """
 
     name: str
-    method: str
+    method: MethodName
     cases: tuple[CaseResult, ...]
     warnings: tuple[str, ...] = ()
     timings: dict[str, float] = field(default_factory=dict)
-    config: dict[str, Any] = field(default_factory=dict)
 
     def summary(self) -> list[str]:
         """Per case: the absolute limit and the best pocket, as lines of text."""
         lines = []
         for case in self.cases:
             b = case.boundary
-            rpm = b.spindle_speed * 60 / (2 * np.pi)
+            rpm = b.spindle_speed / RPM
             head = f"{case.title}: " if case.title else ""
             finite = np.isfinite(b.depth_limit)
             if not finite.any():
@@ -76,8 +142,8 @@ class SweepResult:
             i_min = int(np.argmin(np.where(finite, b.depth_limit, np.inf)))
             i_max = int(np.argmax(np.where(finite, b.depth_limit, -np.inf)))
             lines.append(
-                f"{head}absolute limit {b.depth_limit[i_min] * 1e3:.4g} mm at "
-                f"{rpm[i_min]:.0f} rpm; best pocket {b.depth_limit[i_max] * 1e3:.4g} mm at "
+                f"{head}absolute limit {b.depth_limit[i_min] / MM:.4g} mm at "
+                f"{rpm[i_min]:.0f} rpm; best pocket {b.depth_limit[i_max] / MM:.4g} mm at "
                 f"{rpm[i_max]:.0f} rpm"
             )
         return lines

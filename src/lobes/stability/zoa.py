@@ -15,10 +15,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from lobes.cutting import Cutting
+from lobes.stability.results import Boundary, LobeSet
 
 __all__ = [
-    "Boundary",
-    "LobeSet",
     "eig2x2",
     "lobe_boundary",
     "speed_consistent_boundary",
@@ -63,53 +62,6 @@ def _eig2x2(
     with np.errstate(divide="ignore", invalid="ignore"):
         small = np.where(big != 0, det / np.where(big != 0, big, 1), 0)
     return big, small
-
-
-@dataclass(frozen=True)
-class LobeSet:
-    """Every lobe and eigenvalue branch of one case, on the chatter-frequency grid.
-
-    chatter_freq  : ndarray, shape (n_freq,)                  [rad/s]
-    depth_limit   : ndarray, shape (n_freq, 2)                [m], nan where not positive
-    phase         : ndarray, shape (n_freq, 2)                ε [rad]
-    eigenvalues   : ndarray, shape (n_freq, 2) complex        λ of [α]G [m/N]
-    teeth         : int
-    n_lobes       : int                                       lobes k = 0 .. n_lobes − 1
-    """
-
-    chatter_freq: NDArray[np.float64]
-    depth_limit: NDArray[np.float64]
-    phase: NDArray[np.float64]
-    eigenvalues: NDArray[np.complex128]
-    teeth: int
-    n_lobes: int
-
-    def spindle_speed(self, lobes: NDArray[np.int_] | None = None) -> NDArray[np.float64]:
-        """Spindle speed of every point, shape (n_lobe, n_freq, 2) [rad/s].
-
-        ``Ω = 2π/(N·T)`` with ``T = (ε + 2kπ)/ωc``.
-        """
-        k = np.arange(self.n_lobes) if lobes is None else np.asarray(lobes)
-        period = (self.phase[None] + 2 * np.pi * k[:, None, None]) / self.chatter_freq[
-            None, :, None
-        ]
-        return 2 * np.pi / (self.teeth * period)
-
-
-@dataclass(frozen=True)
-class Boundary:
-    """Stability boundary on a spindle-speed grid: the lowest limit over lobes and branches.
-
-    spindle_speed : ndarray, shape (n_speed,)   [rad/s]
-    depth_limit   : ndarray, shape (n_speed,)   [m], inf where no lobe reaches
-    chatter_freq  : ndarray, shape (n_speed,)   [rad/s], nan where no lobe reaches
-    lobe          : ndarray of int, shape (n_speed,), −1 where no lobe reaches
-    """
-
-    spindle_speed: NDArray[np.float64]
-    depth_limit: NDArray[np.float64]
-    chatter_freq: NDArray[np.float64]
-    lobe: NDArray[np.int_]
 
 
 def zoa_lobes(
@@ -325,8 +277,13 @@ def _scatter_min(
     best_lobe[idx] = lobe[better]
 
 
+_NODE_BATCH = 8
+"""Rotor-speed nodes per batched FRF call of the speed-consistent boundary (memory:
+``_NODE_BATCH × n_freq × 4`` complex)."""
+
+
 def speed_consistent_boundary(
-    frf_at: Callable[[float], NDArray[np.complex128]],
+    frf_over: Callable[[NDArray[np.float64]], NDArray[np.complex128]],
     nodes: NDArray[np.float64],
     chatter_freq: NDArray[np.float64],
     cutting: Cutting,
@@ -335,11 +292,12 @@ def speed_consistent_boundary(
 ) -> Boundary:
     """Boundary where the structure's rotor speed equals the spindle speed (docs/theory.md §5).
 
-    frf_at(Ω) gives the tool FRF, shape (n_freq, 2, 2) [m/N], at rotor speed Ω [rad/s];
-    nodes : shape (n_node,), increasing rotor speeds [rad/s] spanning ``spindle_speed``.
-    At each node the fixed-speed boundary is found on the grid speeds next to it; between
-    two nodes the limit is interpolated linearly in ``1/b`` against rotor speed, and the
-    chatter frequency and lobe are those of the nearer node.
+    frf_over(Ω) gives the tool FRF, shape (n, n_freq, 2, 2) [m/N], at rotor speeds Ω (n,)
+    [rad/s] (called on batches of nodes); nodes : shape (n_node,), increasing rotor speeds
+    [rad/s] spanning ``spindle_speed``. At each node the fixed-speed boundary is found on
+    the grid speeds next to it; between two nodes the limit is interpolated linearly in
+    ``1/b`` against rotor speed, and the chatter frequency and lobe are those of the
+    nearer node.
     """
     grid = np.asarray(spindle_speed, dtype=float)
     nodes = np.asarray(nodes, dtype=float)
@@ -350,16 +308,18 @@ def speed_consistent_boundary(
     inv = np.zeros((2, grid.size))
     freq = np.full((2, grid.size), np.nan)
     lobe = np.full((2, grid.size), -1, dtype=int)
-    for j, omega in enumerate(nodes):
-        use = (slot == j) | (slot == j - 1)
-        if not use.any():
-            continue
-        lobes = zoa_lobes(frf_at(float(omega)), chatter_freq, cutting, n_lobes)
-        b = lobe_boundary(lobes, grid[use])
-        for side, own in ((0, slot[use] == j), (1, slot[use] == j - 1)):
-            at = np.flatnonzero(use)[own]
-            inv[side, at] = 1 / b.depth_limit[own]
-            freq[side, at], lobe[side, at] = b.chatter_freq[own], b.lobe[own]
+    needed = np.flatnonzero([((slot == j) | (slot == j - 1)).any() for j in range(nodes.size)])
+    for start in range(0, needed.size, _NODE_BATCH):
+        batch = needed[start : start + _NODE_BATCH]
+        frfs = frf_over(nodes[batch])
+        for j, g in zip(batch, frfs, strict=True):
+            use = (slot == j) | (slot == j - 1)
+            lobes = zoa_lobes(g, chatter_freq, cutting, n_lobes)
+            b = lobe_boundary(lobes, grid[use])
+            for side, own in ((0, slot[use] == j), (1, slot[use] == j - 1)):
+                at = np.flatnonzero(use)[own]
+                inv[side, at] = 1 / b.depth_limit[own]
+                freq[side, at], lobe[side, at] = b.chatter_freq[own], b.lobe[own]
     t = (grid - nodes[slot]) / (nodes[slot + 1] - nodes[slot])
     inv_b = (1 - t) * inv[0] + t * inv[1]
     with np.errstate(divide="ignore"):

@@ -1,0 +1,162 @@
+"""Stability methods as values: each has one job, ``solve(problem) → [CaseResult]``.
+
+``ZeroOrder`` is the Altintas–Budak zero-order solution (docs/theory.md §5);
+``SemiDiscretization`` the full-discretization reference (docs/theory.md §6). A method can
+also be named: :func:`method_named` builds it from a name and the problem's settings.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from lobes.problem import Case, Problem, SweepSettings
+from lobes.stability.results import Boundary, CaseResult, MethodName
+from lobes.stability.zoa import lobe_boundary, speed_consistent_boundary, zoa_lobes
+
+__all__ = ["METHOD_NAMES", "Method", "SemiDiscretization", "ZeroOrder", "method_named"]
+
+Progress = Callable[[str], None]
+
+METHOD_NAMES: tuple[MethodName, ...] = ("zoa", "sdm")
+
+
+class Method(Protocol):
+    """A stability method."""
+
+    @property
+    def name(self) -> MethodName: ...
+
+    def solve(self, problem: Problem, progress: Progress | None = None) -> list[CaseResult]: ...
+
+
+def _title(case: Case) -> str:
+    parts = [case.controller] if case.controller else []
+    if case.consistent:
+        parts.append("rotor speed = spindle speed")
+    elif case.rotor_speed_label:
+        parts.append(f"rotor speed {case.rotor_speed_label} rpm")
+    return ", ".join(parts) or "structure"
+
+
+@dataclass(frozen=True)
+class ZeroOrder:
+    """Altintas–Budak zero-order solution with ``lobes`` lobe numbers k = 0 .. lobes − 1."""
+
+    lobes: int = 30
+
+    @property
+    def name(self) -> MethodName:
+        return "zoa"
+
+    def solve(self, problem: Problem, progress: Progress | None = None) -> list[CaseResult]:
+        w, cut, grid = problem.chatter_freq, problem.cutting, problem.spindle_speed
+        out = []
+        for case in problem.cases:
+            if progress:
+                progress(_title(case))
+            if case.family is not None:
+                assert problem.consistent_nodes is not None
+                family = case.family
+                boundary = speed_consistent_boundary(
+                    functools.partial(family.frf_over, w),
+                    problem.consistent_nodes,
+                    w,
+                    cut,
+                    self.lobes,
+                    grid,
+                )
+                out.append(CaseResult(case.controller, None, case.rotor_speed_label, boundary))
+                continue
+            assert case.structure is not None
+            lobes = zoa_lobes(case.structure.frf(w), w, cut, self.lobes)
+            out.append(
+                CaseResult(
+                    case.controller,
+                    case.rotor_speed,
+                    case.rotor_speed_label,
+                    lobe_boundary(lobes, grid),
+                    lobes,
+                )
+            )
+        return out
+
+
+def dominant_frequency(chatter_freq: NDArray[np.float64], frf: NDArray[np.complex128]) -> float:
+    """Grid frequency [rad/s] of the largest direct compliance |Gxx| + |Gyy|."""
+    mag = np.abs(frf[..., 0, 0]) + np.abs(frf[..., 1, 1])
+    return float(chatter_freq[int(np.argmax(mag))])
+
+
+@dataclass(frozen=True)
+class SemiDiscretization:
+    """Full-discretization reference (Ding et al. 2010): the critical depth per spindle
+    speed up to ``depth_max`` [m], ``steps`` steps per tooth period."""
+
+    steps: int = 160
+    depth_max: float = 10e-3
+
+    @property
+    def name(self) -> MethodName:
+        return "sdm"
+
+    def solve(self, problem: Problem, progress: Progress | None = None) -> list[CaseResult]:
+        from lobes.stability.pool import _run_sdm, _split, _Task
+        from lobes.stability.sdm import unfold_chatter_freq
+
+        grid, w = problem.spindle_speed, problem.chatter_freq
+        # Per case: a list of (state space, grid indices, dominant frequency) tasks.
+        plans: list[tuple[Case, list[_Task]]] = []
+        for case in problem.cases:
+            if not case.consistent:
+                tool = case.at(0.0)
+                near = dominant_frequency(w, tool.frf(w))
+                plans.append((case, _split(tool.state_space(), grid.size, near)))
+                continue
+            # Speed-consistent: the structure at each spindle speed is its own.
+            tasks = []
+            for i, s in enumerate(grid):
+                tool = case.at(float(s))
+                near = dominant_frequency(w, tool.frf(w))
+                tasks.append(_Task(tool.state_space(), np.array([i]), near))
+            plans.append((case, tasks))
+        if progress:
+            progress(f"sdm: {sum(len(p[1]) for p in plans)} task(s)")
+        results = iter(_run_sdm([t for p in plans for t in p[1]], problem, self))
+        out = []
+        for case, tasks in plans:
+            depth = np.full(grid.size, np.inf)
+            kind = np.full(grid.size, "", dtype="<U4")
+            freq = np.full(grid.size, np.nan)
+            mult = np.full(grid.size, complex(np.nan, np.nan))
+            for task in tasks:
+                b = next(results)
+                depth[task.index], kind[task.index] = b.depth_limit, b.kind
+                mult[task.index] = b.multiplier
+                unfolded = unfold_chatter_freq(
+                    b.chatter_freq, grid[task.index], problem.cutting.teeth, task.near
+                )
+                freq[task.index] = np.where(b.kind != "", unfolded, np.nan)
+            lobe = np.full(grid.size, -1, dtype=int)
+            boundary = Boundary(grid, depth, freq, lobe, kind=kind, multiplier=mult)
+            out.append(
+                CaseResult(case.controller, case.rotor_speed, case.rotor_speed_label, boundary)
+            )
+        return out
+
+
+def method_named(
+    name: str, settings: SweepSettings | None = None
+) -> ZeroOrder | SemiDiscretization:
+    """The method called ``name`` ('zoa' | 'sdm') with ``settings`` (default settings if None)."""
+    s = settings or SweepSettings()
+    if name == "zoa":
+        return ZeroOrder(s.lobes)
+    if name == "sdm":
+        return SemiDiscretization(s.sdm_steps, s.depth_max)
+    raise ValueError(f"unknown method {name!r}: use one of {', '.join(METHOD_NAMES)}")
