@@ -1,4 +1,5 @@
-"""Shared fixtures: the 1-DOF benchmark of docs/theory.md §6 (Insperger & Stépán 2004)."""
+"""Shared fixtures and constants: the 1-DOF benchmark of docs/theory.md §6 (Insperger &
+Stépán 2004). Test modules import the constants from here instead of redefining them."""
 
 from __future__ import annotations
 
@@ -9,9 +10,10 @@ from lobes.cutting import Cutting
 from lobes.structures import ModalStructure, Mode
 
 FN_HZ = 922.0
+WN = 2 * np.pi * FN_HZ  # rad/s
 ZETA = 0.011
 MASS_KG = 0.03993
-STIFFNESS = MASS_KG * (2 * np.pi * FN_HZ) ** 2  # N/m
+STIFFNESS = MASS_KG * WN**2  # N/m
 KT = 6e8  # N/m²
 KR = 1 / 3
 

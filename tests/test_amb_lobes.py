@@ -22,9 +22,9 @@ from lobes.amb.spindle import AmbSpindle
 from lobes.cli import app
 from lobes.cutting import Cutting
 from lobes.stability.zoa import lobe_boundary, speed_consistent_boundary, zoa_lobes
+from lobes.units import RPM
 
 TWO_PI = 2 * np.pi
-RPM = TWO_PI / 60
 ROOT = Path(__file__).resolve().parents[1]
 QIAO = ROOT / "configs" / "qiao2020_amb_spindle.yaml"
 # Qiao & Tang (2020) Table 1

@@ -13,10 +13,8 @@ from lobes.sim.milling import simulate_milling
 from lobes.stability.sdm import SemiDiscretization, sdm_boundary
 from lobes.structures import ModalStructure, Mode
 
-WN = 2 * np.pi * 922.0
-K = 0.03993 * WN**2
-BENCH = ModalStructure(modes_x=(Mode(WN, 0.011, K),)).state_space()
-KT, KR = 6e8, 1 / 3
+K = STIFFNESS
+BENCH = ModalStructure(modes_x=(Mode(WN, ZETA, K),)).state_space()
 
 
 def rpm(n: float) -> float:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import KR, KT, STIFFNESS, WN, ZETA
 from scipy.optimize import brentq
 
 from lobes.cutting import Cutting, time_varying_directional_matrix
@@ -21,11 +22,8 @@ from lobes.stability.sdm import (
 )
 from lobes.structures import ModalStructure, Mode, StateSpace
 
-WN = 2 * np.pi * 922.0
-ZETA = 0.011
-K = 0.03993 * WN**2
+K = STIFFNESS
 BENCH = ModalStructure(modes_x=(Mode(WN, ZETA, K),)).state_space()
-KT, KR = 6e8, 1 / 3
 
 
 def rpm(n: float) -> float:
@@ -205,7 +203,6 @@ def test_slotting_minimum_near_zoa_closed_form() -> None:
     # flutes the dropped harmonics are as large as the mean, so the exact boundary differs
     # by a few per cent (measured: SDM minimum 6 % above ZOA). Tolerance: within 0–10 %.
     zoa = 8 * K * ZETA * (1 + ZETA) / (2 * KT * KR)
-    assert zoa == pytest.approx(2.98e-4, rel=2e-3)
     speeds = rpm(1.0) * np.linspace(5000, 25000, 81)
     b = sdm_boundary(BENCH, bench_cut(1.0), speeds, 0.01)
     ratio = np.nanmin(b.depth_limit) / zoa

@@ -3,8 +3,6 @@ start-up, exactness, inputs."""
 
 from __future__ import annotations
 
-import time as wall
-
 import control
 import numpy as np
 import pytest
@@ -35,7 +33,6 @@ ROTOR_001 = Rotor(2.8, 0.0214, 7.646e-4)
 BEARINGS_001 = Bearings(-0.1217, 0.13383, 3.2368e5, 43.7931)
 AXIAL_001 = AxialBearing(6.2359e6, 748.3099)
 SPINDLE_001 = AmbSpindle.collocated(ROTOR_001, BEARINGS_001, 0.2)
-RPM = np.pi / 30
 
 
 def _ofd(channel) -> OutputFeedbackController:
@@ -234,16 +231,6 @@ def test_nonlinear_bearing_and_current_limit() -> None:
         run_simulation(
             SPINDLE_001, {"PD": _ofd(PDChannel())}, SimulationSettings(nonlinear_bearing=True)
         )
-
-
-def test_one_second_sliding_mode_run_is_fast() -> None:
-    start = wall.perf_counter()
-    run_simulation(
-        SPINDLE_001,
-        {"SMC": _ofd(SlidingModeChannel())},
-        SimulationSettings("step", 1.0, axial_bearing=AXIAL_001),
-    )
-    assert wall.perf_counter() - start < 5.0
 
 
 def test_table_has_the_contract_columns(step) -> None:

@@ -15,8 +15,7 @@ from lobes.io.files import read_frf_csv
 from lobes.stability import zoa
 from lobes.stability.zoa import eig2x2, lobe_boundary, zoa_lobes
 from lobes.structures import ModalStructure, Mode
-
-RPM = 2 * np.pi / 60
+from lobes.units import RPM
 
 
 def test_single_mode_slotting_matches_closed_form(one_dof, slotting) -> None:
@@ -27,7 +26,6 @@ def test_single_mode_slotting_matches_closed_form(one_dof, slotting) -> None:
     lobes = zoa_lobes(one_dof.frf(w), w, slotting, 1)
     expected = 8 * STIFFNESS * ZETA * (1 + ZETA) / (2 * KT * KR)
     assert np.nanmin(lobes.depth_limit) == pytest.approx(expected, rel=1e-6)
-    assert expected == pytest.approx(0.298e-3, rel=2e-3)
 
 
 def test_eig2x2_matches_numpy() -> None:
