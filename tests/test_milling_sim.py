@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import KR, KT, STIFFNESS, WN, ZETA
 
 from lobes.cutting import Cutting
 from lobes.sim.milling import simulate_milling

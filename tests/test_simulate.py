@@ -28,6 +28,7 @@ from lobes.sim.amb_loop import (
     run_simulation,
     settling_time,
 )
+from lobes.units import RPM
 
 ROTOR_001 = Rotor(2.8, 0.0214, 7.646e-4)
 BEARINGS_001 = Bearings(-0.1217, 0.13383, 3.2368e5, 43.7931)
