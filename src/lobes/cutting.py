@@ -98,4 +98,4 @@ def time_varying_directional_matrix(
     a[..., 0, 1] = -((1 + c) + kr * s)
     a[..., 1, 0] = (1 - c) - kr * s
     a[..., 1, 1] = s - kr * (1 + c)
-    return a * in_cut[..., None, None]
+    return np.asarray(a * in_cut[..., None, None], dtype=float)

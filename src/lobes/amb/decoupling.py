@@ -259,7 +259,7 @@ def _memberships(x: NDArray[np.float64], half_range: float) -> NDArray[np.float6
     step = half_range / 3.0
     u = np.clip(np.asarray(x, dtype=float), -half_range, half_range) / step
     centres = np.arange(-3, 4, dtype=float)
-    return np.maximum(0.0, 1.0 - np.abs(u[..., None] - centres))
+    return np.asarray(np.maximum(0.0, 1.0 - np.abs(u[..., None] - centres)), dtype=float)
 
 
 @dataclass(frozen=True)

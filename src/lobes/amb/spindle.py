@@ -330,7 +330,7 @@ class AmbSpindle:
         """
         s = self.output_sensitivity(controller, omega, rotor_speed)
         peaks = np.abs(np.diagonal(s, axis1=-2, axis2=-1)).max(axis=1)
-        return peaks[0] if np.ndim(rotor_speed) == 0 else peaks
+        return np.asarray(peaks[0] if np.ndim(rotor_speed) == 0 else peaks, dtype=float)
 
     # ------------------------------------------------------------------ state space
 

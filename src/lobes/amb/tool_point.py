@@ -47,7 +47,7 @@ class SpindleAtSpeed:
 
     def frf(self, omega: NDArray[np.float64]) -> NDArray[np.complex128]:
         """Tool FRF, shape (n_freq, 2, 2) [m/N], at ``omega`` [rad/s]."""
-        return self.spindle.tool_frf(self.controller, omega, self.rotor_speed)[0]
+        return np.asarray(self.spindle.tool_frf(self.controller, omega, self.rotor_speed)[0])
 
     def state_space(self) -> StateSpace:
         """Closed loop with the loop delay as a Padé approximant (milling frame)."""

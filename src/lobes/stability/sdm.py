@@ -322,7 +322,7 @@ def monodromy(
     method = method or SemiDiscretization()
     _check(spindle_speed, depth)
     per = _period(ss, _schedule(cutting, method.steps), spindle_speed)
-    return _monodromy(per, np.array([float(depth)]))[0]
+    return np.asarray(_monodromy(per, np.array([float(depth)]))[0], dtype=float)
 
 
 @single_blas_thread
@@ -508,4 +508,4 @@ def unfold_chatter_freq(
         k = np.round((near - sign * w) / wt)
         candidates.append(sign * w + k * wt)
     c0, c1 = candidates
-    return np.where(np.abs(c0 - near) <= np.abs(c1 - near), c0, c1)
+    return np.asarray(np.where(np.abs(c0 - near) <= np.abs(c1 - near), c0, c1), dtype=float)
