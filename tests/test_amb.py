@@ -50,7 +50,7 @@ def modal_poles(d, p, spin):
 # ---------------------------------------------------------------- controller gains
 
 
-def test_pid_from_translation_target_matches_contract_example():
+def test_pid_from_translation_target_matches_readme_example():
     # the README's example config: kp = 3.08e5 A/m, kd = 64.5 A s/m for 150 Hz, ζ = 0.1
     assert PID.kp == pytest.approx(3.08e5, rel=2e-3)
     assert PID.kd == pytest.approx(64.5, rel=2e-3)
