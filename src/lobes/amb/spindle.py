@@ -490,6 +490,16 @@ class AmbSpindle:
             shape=(q / np.linalg.norm(q, axis=0)).T,
         )
 
+    def natural_frequencies(
+        self, controller: Controller, rotor_speed: float, pade_order: int = 6
+    ) -> NDArray[np.float64]:
+        """Natural frequencies |λ| [rad/s] of the oscillatory closed-loop modes at
+        ``rotor_speed`` [rad/s], ascending: :meth:`closed_loop_modes` without the whirl
+        analysis (which costs a scipy import and a basis rotation for repeated roots)."""
+        _, lam, _ = self._eig(controller, rotor_speed, pade_order)
+        lam = lam[0][lam[0].imag > _OSCILLATORY * np.abs(lam[0])]
+        return np.sort(np.abs(lam))
+
     def closed_loop_modes(
         self, controller: Controller, rotor_speed: float, pade_order: int = 6
     ) -> ClosedLoopModes:

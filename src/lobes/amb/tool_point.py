@@ -55,5 +55,4 @@ class SpindleAtSpeed:
 
     def natural_freqs(self) -> NDArray[np.float64]:
         """Natural frequencies of the oscillatory closed-loop modes [rad/s]."""
-        modes = self.spindle.closed_loop_modes(self.controller, self.rotor_speed)
-        return np.asarray(modes.natural_frequency, dtype=float)
+        return self.spindle.natural_frequencies(self.controller, self.rotor_speed)
