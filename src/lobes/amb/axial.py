@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from lobes.amb.bearings import Electromagnet
+from lobes.amb.bearings import Electromagnet, LinearizedForce
 
 __all__ = ["AxialBearing", "AxialPD"]
 
@@ -26,7 +26,7 @@ def _positive(name: str, value: float) -> None:
 
 
 @dataclass(frozen=True)
-class AxialBearing:
+class AxialBearing(LinearizedForce):
     """Differential thrust bearing, linearized at the bias point: ``f = ksz z + kiz iz``.
 
     displacement_stiffness : float  ksz > 0, magnitude of the negative stiffness [N/m]
@@ -51,16 +51,6 @@ class AxialBearing:
         pole area [m²]; the poles face the disc squarely (half-angle 0)."""
         magnet = Electromagnet(air_gap, bias_current, turns, pole_area, 0.0)
         return cls(magnet.displacement_stiffness, magnet.current_stiffness, magnet)
-
-    @property
-    def ks(self) -> float:
-        """Axial displacement stiffness magnitude [N/m]."""
-        return self.displacement_stiffness
-
-    @property
-    def ki(self) -> float:
-        """Axial current stiffness [N/A]."""
-        return self.current_stiffness
 
     def linear_force(self, displacement: ArrayLike, current: ArrayLike) -> NDArray[np.float64]:
         """``f = ksz z + kiz iz`` [N]; displacement [m], current [A], broadcast."""

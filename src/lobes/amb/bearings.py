@@ -32,6 +32,24 @@ def _positive(name: str, value: float) -> None:
         raise ValueError(f"{name} must be positive and finite, got {value}")
 
 
+class LinearizedForce:
+    """``f = ks·u + ki·i`` at the bias point: the short names ``ks`` [N/m] and ``ki`` [N/A]
+    of a bearing's ``displacement_stiffness`` and ``current_stiffness``."""
+
+    displacement_stiffness: float
+    current_stiffness: float
+
+    @property
+    def ks(self) -> float:
+        """Displacement stiffness magnitude [N/m]."""
+        return self.displacement_stiffness
+
+    @property
+    def ki(self) -> float:
+        """Current stiffness [N/A]."""
+        return self.current_stiffness
+
+
 @dataclass(frozen=True)
 class Electromagnet:
     """One bearing axis: a differential pair of electromagnets.
@@ -92,7 +110,7 @@ class Electromagnet:
 
 
 @dataclass(frozen=True)
-class Bearings:
+class Bearings(LinearizedForce):
     """Two equal radial bearings A and B, linearized at the bias point.
 
     a_position : float               axial position of bearing A from the centre of mass [m]
@@ -137,16 +155,6 @@ class Bearings:
             magnet.current_stiffness,
             magnet,
         )
-
-    @property
-    def ks(self) -> float:
-        """Displacement stiffness magnitude [N/m]."""
-        return self.displacement_stiffness
-
-    @property
-    def ki(self) -> float:
-        """Current stiffness [N/A]."""
-        return self.current_stiffness
 
     def station_map(self) -> NDArray[np.float64]:
         """``T_b``: ``q`` → bearing displacements ``[xA, xB, yA, yB]`` [m], shape (4, 4)."""

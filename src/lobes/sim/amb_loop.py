@@ -35,8 +35,8 @@ from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import expm
 
+from lobes._discretize import hold_integrals
 from lobes._threads import single_blas_thread
 from lobes.amb.axial import AxialBearing, AxialPD
 from lobes.amb.controllers import ControlLaw, Controller
@@ -193,12 +193,8 @@ def _plant(spindle: AmbSpindle, sim: SimulationSettings) -> _Plant:
         ws = float(spindle.sensor_bandwidth)  # type: ignore[arg-type]
         a[sens, 0:4] = ws * ts
         a[sens, sens] = -ws * np.eye(4)
-    t = 1.0 / sim.sample_rate
-    big = np.zeros((n + n_in, n + n_in))
-    big[:n, :n] = a * t
-    big[:n, n:] = b * t
-    e = expm(big)
-    return _Plant(e[:n, :n], e[:n, n:], n, amp, sens)
+    phi, gamma = hold_integrals(a, b, 1.0 / sim.sample_rate)
+    return _Plant(phi, gamma, n, amp, sens)
 
 
 # ------------------------------------------------------------------ digital controllers

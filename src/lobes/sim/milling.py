@@ -38,9 +38,9 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import NDArray
 
+from lobes._discretize import hold_integrals
 from lobes._threads import single_blas_thread
 from lobes.cutting import Cutting
 from lobes.structures import StateSpace
@@ -133,13 +133,8 @@ def simulate_milling(
     n_teeth, m = cutting.teeth, int(steps_per_tooth)
     period = 2 * np.pi / (n_teeth * spindle_speed)
     dt = period / m
-    big = np.zeros((n + 2, n + 2))
-    big[:n, :n] = a_mat * dt
-    big[:n, n:] = b_mat * dt
-    e = scipy.linalg.expm(big)
-    phi_step, gamma = e[:n, :n], e[:n, n:]
-    e = scipy.linalg.expm(0.5 * big)
-    phi_half, gamma_half = e[:n, :n], e[:n, n:]
+    phi_step, gamma = hold_integrals(a_mat, b_mat, dt)
+    phi_half, gamma_half = hold_integrals(a_mat, b_mat, 0.5 * dt)
 
     # Cutter angle is tabulated per step of a revolution; tooth j sits m·j slots ahead.
     per_rev = n_teeth * m
