@@ -203,29 +203,34 @@ class _Segments:
     inv1: NDArray[np.float64]
 
 
-def _scatter_min(
-    grid: NDArray[np.float64],
-    uniform: tuple[float, float] | None,
+def _pair_speeds(
     seg: _Segments,
     k: NDArray[np.int_],
     first_seg: NDArray[np.int_],
     n_seg: NDArray[np.int_],
     teeth: int,
-    best: NDArray[np.float64],
-    best_freq: NDArray[np.float64],
-    best_lobe: NDArray[np.int_],
-) -> None:
-    """Interpolate segments ``first_seg[j] + [0, n_seg[j])`` (``n_seg[j] > 0``) of lobes
-    ``k[j]`` (all (n_k,)) at the grid speeds they span; keep the running minimum in
-    ``best``, ``best_freq``, ``best_lobe`` (updated in place). ``uniform`` is
-    :func:`_uniform_step` of ``grid``."""
-    # Flat (lobe, segment) pairs, shape (n_pair,): the runs of segments laid end to end.
+) -> tuple[NDArray[np.int_], NDArray[np.int_], NDArray[np.float64], NDArray[np.float64]]:
+    """Flat (lobe, segment) pairs, shape (n_pair,): the runs of segments laid end to end.
+    Returns the segment slot of each pair, the runs' ends, and the spindle speeds [rad/s]
+    of both ends of each pair on its lobe."""
     run_end = np.cumsum(n_seg)
     ss = np.arange(run_end[-1]) + np.repeat(first_seg - (run_end - n_seg), n_seg)
     two_pi_k = np.repeat(2 * np.pi * k, n_seg)
     s0 = 2 * np.pi * seg.w0[ss] / (teeth * (seg.ph0[ss] + two_pi_k))
     s1 = 2 * np.pi * seg.w1[ss] / (teeth * (seg.ph1[ss] + two_pi_k))
-    s_lo, s_hi = np.minimum(s0, s1), np.maximum(s0, s1)
+    return ss, run_end, s0, s1
+
+
+def _spanning(
+    grid: NDArray[np.float64],
+    uniform: tuple[float, float] | None,
+    seg: _Segments,
+    ss: NDArray[np.int_],
+    s_lo: NDArray[np.float64],
+    s_hi: NDArray[np.float64],
+) -> tuple[NDArray[np.int_], NDArray[np.int_], NDArray[np.int_]]:
+    """The pairs that span at least one grid speed, with the first grid index and the
+    count of grid speeds each spans."""
     if uniform is None:
         cand = np.arange(ss.size)
     else:
@@ -245,11 +250,31 @@ def _scatter_min(
     first = np.searchsorted(grid, s_lo[cand], side="left")
     count = np.searchsorted(grid, s_hi[cand], side="right") - first
     spans = count > 0
-    hit = cand[spans]
+    return cand[spans], first[spans], count[spans]
+
+
+def _scatter_min(
+    grid: NDArray[np.float64],
+    uniform: tuple[float, float] | None,
+    seg: _Segments,
+    k: NDArray[np.int_],
+    first_seg: NDArray[np.int_],
+    n_seg: NDArray[np.int_],
+    teeth: int,
+    best: NDArray[np.float64],
+    best_freq: NDArray[np.float64],
+    best_lobe: NDArray[np.int_],
+) -> None:
+    """Interpolate segments ``first_seg[j] + [0, n_seg[j])`` (``n_seg[j] > 0``) of lobes
+    ``k[j]`` (all (n_k,)) at the grid speeds they span; keep the running minimum in
+    ``best``, ``best_freq``, ``best_lobe`` (updated in place). ``uniform`` is
+    :func:`_uniform_step` of ``grid``."""
+    ss, run_end, s0, s1 = _pair_speeds(seg, k, first_seg, n_seg, teeth)
+    hit, first, count = _spanning(grid, uniform, seg, ss, np.minimum(s0, s1), np.maximum(s0, s1))
     if hit.size == 0:
         return
     # Expand each segment into the grid indices it spans (ragged → flat).
-    rep, idx = _ragged(first[spans], count[spans])
+    rep, idx = _ragged(first, count)
     pair = hit[rep]
     kk = np.searchsorted(run_end, pair, side="right")  # owner run of each pair
     ss = ss[pair]
