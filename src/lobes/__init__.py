@@ -10,8 +10,6 @@ The public API, in the order of a calculation::
 
 from __future__ import annotations
 
-from importlib.metadata import PackageNotFoundError, version
-
 from lobes.amb.bearings import Bearings
 from lobes.amb.controllers import DecentralizedPID, ModalDecoupling
 from lobes.amb.rotor import Rotor
@@ -37,10 +35,19 @@ from lobes.structures import (
     Structure,
 )
 
-try:
-    __version__ = version("lobes")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree, not installed
-    __version__ = "0+unknown"
+
+def __getattr__(name: str) -> str:
+    # The version is written once, in pyproject.toml; importlib.metadata costs ~50 ms at
+    # start-up, so it is read only when asked for.
+    if name == "__version__":
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            return version("lobes")
+        except PackageNotFoundError:  # pragma: no cover - a source tree, not installed
+            return "0+unknown"
+    raise AttributeError(f"module 'lobes' has no attribute {name!r}")
+
 
 # lobes.stability.sdm, lobes.sim.milling and lobes.sim.amb_loop are imported on use
 # (scipy.optimize and the time-domain machinery cost a third of a second at start-up).

@@ -261,20 +261,24 @@ def _write_lobes(path: Path, result: SweepResult, ceiling: float) -> None:
         if lobes is None:
             continue
         grid = case.boundary.spindle_speed
-        speed = lobes.spindle_speed()  # (n_lobe, n_freq, 2)
-        depth = np.broadcast_to(lobes.depth_limit, speed.shape)
-        # Only points on the chart: inside the swept speeds and below the ceiling.
-        keep = np.isfinite(depth) & (depth <= ceiling) & (speed >= grid[0]) & (speed <= grid[-1])
-        k, i, br = np.nonzero(keep)
-        n = k.size
+        # Only points on the chart: below the ceiling (a property of the frequency and
+        # branch alone, so tested first, on (n_freq, 2)) and inside the swept speeds.
+        low = np.isfinite(lobes.depth_limit) & (lobes.depth_limit <= ceiling)
+        i, br = np.nonzero(low)
+        k = np.arange(lobes.n_lobes)[:, None]
+        period = (lobes.phase[i, br] + 2 * np.pi * k) / lobes.chatter_freq[i]
+        speed = 2 * np.pi / (lobes.teeth * period)  # (n_lobe, n_low), as LobeSet.spindle_speed
+        keep = (speed >= grid[0]) & (speed <= grid[-1])
+        kk, j = np.nonzero(keep)
+        n = kk.size
         parts = (
             np.full(n, case.controller, dtype=object),
             np.full(n, case.rotor_speed_label, dtype=object),
-            k,
-            br,
-            lobes.chatter_freq[i] * _RAD_S_TO_HZ,
+            kk,
+            br[j],
+            lobes.chatter_freq[i[j]] * _RAD_S_TO_HZ,
             speed[keep] * _RAD_S_TO_RPM,
-            depth[keep] / MM,
+            lobes.depth_limit[i[j], br[j]] / MM,
         )
         for c, p in zip(cols, parts, strict=True):
             c.append(p)
