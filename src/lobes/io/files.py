@@ -253,8 +253,17 @@ def _write_lobes(path: Path, result: Any, ceiling: float) -> None:
 
 
 def _save_figure(fig: Any, path: Path) -> None:
-    with atomic_write(path, "wb") as fh:
-        fig.savefig(fh, format="png", dpi=130)
+    """Save a figure made for this file, then close it (saved or not)."""
+    try:
+        with atomic_write(path, "wb") as fh:
+            fig.savefig(fh, format="png", dpi=130)
+    finally:
+        # lobes.plot makes bare Figures, which nothing else holds; one that pyplot
+        # registered is released from pyplot too.
+        if getattr(fig.canvas, "manager", None) is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(fig)
 
 
 def write_sweep(
@@ -272,7 +281,7 @@ def write_sweep(
     second method's result, adds its boundaries to lobes.png (dashed).
     """
     from lobes import __version__
-    from lobes.plot.figures import lobes_figure
+    from lobes.plot import lobes_figure
 
     ceiling = lobes_ceiling(result, lobes_depth_max)
     run = {
@@ -319,7 +328,7 @@ def _stage_and_move(out_dir: Path, writers: dict[str, Any]) -> list[Path]:
 
 def write_frf(frf: Any, out_dir: Path) -> list[Path]:
     """frf.csv and frf.png of an :class:`lobes.frf_data.FrfResult`."""
-    from lobes.plot.figures import frf_figure
+    from lobes.plot import frf_figure
 
     def csv_(path: Path) -> None:
         cols: list[list[Any]] = [[] for _ in FRF_COLUMNS]
@@ -345,7 +354,7 @@ def write_frf(frf: Any, out_dir: Path) -> list[Path]:
 
 def write_campbell(campbells: Any, out_dir: Path) -> list[Path]:
     """campbell.csv and campbell.png of ``[(controller, lobes.amb.spindle.Campbell), ...]``."""
-    from lobes.plot.figures import campbell_figure
+    from lobes.plot import campbell_figure
 
     def csv_(path: Path) -> None:
         cols: list[list[Any]] = [[] for _ in CAMPBELL_COLUMNS]
@@ -383,7 +392,7 @@ def write_verify(
 ) -> list[Path]:
     """verify.csv (columns VERIFY_COLUMNS; ``tooth_pass`` is 1 on the once-per-tooth
     samples) and verify.png of a :class:`lobes.sim.milling.MillingSimulation`."""
-    from lobes.plot.figures import verify_figure
+    from lobes.plot import verify_figure
 
     mark = np.zeros(sim.time.size, dtype=int)
     mark[sim.tooth_pass_index] = 1
@@ -409,7 +418,7 @@ def write_verify(
 def write_simulation(result: Any, title: str, run: dict[str, Any], out_dir: Path) -> list[Path]:
     """simulation.csv (the README columns, then the extra ones of ``result.table()``),
     simulation.png and run.json of a :class:`lobes.sim.amb_loop.SimulationResult`."""
-    from lobes.plot.simulation import plot_simulation
+    from lobes.plot import plot_simulation
 
     header, columns = result.table()
     return _stage_and_move(

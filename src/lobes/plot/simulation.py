@@ -1,67 +1,147 @@
-"""Figures of a :class:`lobes.sim.amb_loop.SimulationResult` in Li & Zeng's (2023)
-style (one panel per axis, one line per controller, the reference dashed) and, for
-start-up, Qiao & Tang's (2020) tool point x, y and orbit. Draws only; matplotlib is imported
-inside the functions."""
+"""Figures of a :class:`lobes.sim.amb_loop.SimulationResult` in Li & Zeng's (2023) style
+(one panel per axis, one colour per controller in every panel, the reference dashed) and,
+for start-up, Qiao & Tang's (2020) tool point x, y and orbit. Draws only."""
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
+from lobes.plot._style import RAD_S_TO_RPM, controller_colors, figure_axes, length_unit, note
+
 if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
     from lobes.sim.amb_loop import SimulationResult
 
-__all__ = ["plot_simulation"]
+__all__ = ["FLAT_RELATIVE", "ROUNDOFF_RELATIVE", "plot_simulation"]
+
+FLAT_RELATIVE = 1e-6
+"""A displacement panel whose peak-to-peak is below this fraction of the largest panel's
+does not move: it is noted, not drawn."""
+
+ROUNDOFF_RELATIVE = 1e-9
+"""A panel whose peak-to-peak is below this fraction of its own level is round-off: flat."""
 
 _AXES = ("x_A", "x_B", "y_A", "y_B", "z")
 
 
-def plot_simulation(result: SimulationResult, title: str = "") -> Any:
-    """A matplotlib Figure of ``result``: five axis panels [mm] against time [s]; for the
-    startup scenario also the tool point's x, y (milling frame) and its orbit [mm]."""
-    import matplotlib
+def plot_simulation(result: SimulationResult, title: str = "", *, axes: Any = None) -> Figure:
+    """Five axis panels (x_A, x_B, y_A, y_B, z) and the coil current i_xA against time [s];
+    for the start-up scenario also the tool point's x, y (milling frame) and its orbit.
 
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
+    axes : 3×2 Axes (4×2 for start-up), in row order, or None for a new Figure with shared
+           time axes (no pyplot, no backend change). Returns the Figure drawn on.
+    Each panel picks its length unit (mm, µm, nm); panels that do not move
+    (:data:`FLAT_RELATIVE`, :data:`ROUNDOFF_RELATIVE`) carry a note instead of lines.
+    """
     startup = result.scenario == "startup"
     n_rows = 4 if startup else 3
-    fig, axes = plt.subplots(n_rows, 2, figsize=(11, 2.6 * n_rows), squeeze=False)
+    fig, grid, made = figure_axes(axes, (n_rows, 2), (11, 2.7 * n_rows), "plot_simulation")
+    panels = list(grid.ravel())
+    if made:
+        for ax in panels[1 : 7 if startup else 6]:
+            ax.sharex(panels[0])
+    colors = controller_colors(result.controllers)
     t = result.time
-    mm = 1e3
-    panels = [ax for row in axes for ax in row]
-    for j, label in enumerate(_AXES):
-        ax = panels[j]
-        for c, name in enumerate(result.controllers):
-            y = result.displacement[c, :, j] if j < 4 else result.axial[c]
-            ax.plot(t, y * mm, label=name, lw=1.2)
-        ax.plot(t, result.reference[:, j] * mm, "k--", lw=0.8, label="reference")
-        ax.set_ylabel(f"{label} [mm]")
-        ax.set_xlabel("time [s]")
-        ax.grid(True, alpha=0.3)
-    panels[0].legend(fontsize=8)
-    ax = panels[5]
-    for c, name in enumerate(result.controllers):
-        ax.plot(t, result.current[c, :, 0], label=name, lw=1.0)
-    ax.set_ylabel("i_xA [A]")
+    signals = [result.displacement[:, :, j] for j in range(4)] + [result.axial]
+    largest = max(_ptp(s, result.reference[:, j]) for j, s in enumerate(signals))
+    for j, name in enumerate(_AXES):
+        _draw_signal(panels[j], t, signals[j], result.reference[:, j], name, colors, largest)
+    _draw_signal(panels[5], t, result.current[:, :, 0], None, "i_xA", colors, None)
+    if startup:
+        _draw_tool(panels[6], panels[7], result, colors)
+    if made:
+        rpm = result.rotor_speed * RAD_S_TO_RPM
+        head = title or f"{result.scenario} response"
+        fig.suptitle(f"{head} ({rpm:g} rpm, {result.sample_rate / 1e3:g} kHz sampling)")
+    _legend(fig, panels[0], result.controllers, colors, made)
+    return fig
+
+
+def _ptp(y: np.ndarray, ref: np.ndarray | None) -> float:
+    """The largest peak-to-peak of any line of a panel."""
+    values = y if ref is None else np.vstack([y, ref[None]])
+    return float(np.ptp(values, axis=1).max()) if values.size else 0.0
+
+
+def _draw_signal(
+    ax: Axes,
+    t: np.ndarray,
+    y: np.ndarray,
+    ref: np.ndarray | None,
+    name: str,
+    colors: dict[str, str],
+    largest: float | None,
+) -> None:
+    """One panel: ``y`` (n_c, n) per controller [m] (or [A] with ``largest`` None)."""
+    values = y if ref is None else np.vstack([y, ref[None]])
+    # Flat: every line (each controller, the reference) is constant to round-off or moves
+    # by a negligible fraction of the largest panel.
+    spread = np.ptp(values, axis=1) if values.size else np.zeros(1)
+    level = np.max(np.abs(values), axis=1) if values.size else np.zeros(1)
+    floor = FLAT_RELATIVE * largest if largest is not None else 0.0
+    flat = bool(np.all(spread <= np.maximum(ROUNDOFF_RELATIVE * level, floor)))
+    if largest is None:
+        unit, factor = "A", 1.0
+    else:  # a flat panel speaks in mm, as the README does; a moving one in its own scale
+        unit, factor = ("mm", 1e3) if flat else length_unit(float(level.max()))
+    ax.set_ylabel(f"{name} [{unit}]")
     ax.set_xlabel("time [s]")
     ax.grid(True, alpha=0.3)
-    if startup:
-        ax_t, ax_o = panels[6], panels[7]
-        for c, name in enumerate(result.controllers):
-            ax_t.plot(t, result.tool[c, :, 0] * mm, lw=1.0, label=f"{name}: x")
-            ax_t.plot(t, result.tool[c, :, 1] * mm, lw=1.0, ls=":", label=f"{name}: y")
-            ax_o.plot(result.tool[c, :, 0] * mm, result.tool[c, :, 1] * mm, lw=0.8, label=name)
-        ax_t.set_xlabel("time [s]")
-        ax_t.set_ylabel("tool point [mm]")
-        ax_t.legend(fontsize=7)
-        ax_t.grid(True, alpha=0.3)
-        ax_o.set_xlabel("tool x (feed) [mm]")
-        ax_o.set_ylabel("tool y (normal) [mm]")
-        ax_o.set_aspect("equal", adjustable="datalim")
-        ax_o.legend(fontsize=7)
-        ax_o.grid(True, alpha=0.3)
-    rpm = result.rotor_speed * 60 / (2 * 3.141592653589793)
-    head = title or f"{result.scenario} response"
-    fig.suptitle(f"{head} ({rpm:g} rpm, {result.sample_rate / 1e3:g} kHz sampling)")
-    fig.tight_layout()
-    return fig
+    if flat:
+        ax.set_yticks([])
+        note(ax, _flat_text(name, values.mean(axis=1) * factor, spread.max() * factor, unit))
+        return
+    for c, controller in enumerate(colors):
+        ax.plot(t, y[c] * factor, color=colors[controller], lw=1.2, label=controller)
+    if ref is not None:
+        ax.plot(t, ref * factor, "k--", lw=0.8, label="reference")
+    ax.ticklabel_format(axis="y", useOffset=False)
+
+
+def _flat_text(name: str, means: np.ndarray, spread: float, unit: str) -> str:
+    if np.ptp(means) <= ROUNDOFF_RELATIVE * np.max(np.abs(means)):
+        at = f"{means[0]:.4g} {unit} throughout"
+    else:
+        at = f"each line constant, {means.min():.4g} to {means.max():.4g} {unit}"
+    extra = f" (peak-to-peak {spread:.1g} {unit})" if spread > 0 else ""
+    return f"{name} does not move: {at}{extra}"
+
+
+def _draw_tool(ax_t: Axes, ax_o: Axes, result: SimulationResult, colors: dict[str, str]) -> None:
+    t = result.time
+    unit, factor = length_unit(float(np.max(np.abs(result.tool))) if result.tool.size else 0.0)
+    for c, controller in enumerate(colors):
+        tool = result.tool[c] * factor
+        color = colors[controller]
+        ax_t.plot(t, tool[:, 0], color=color, lw=1.0, label=f"{controller}: x")
+        ax_t.plot(t, tool[:, 1], color=color, lw=1.0, ls=":", label=f"{controller}: y")
+        ax_o.plot(tool[:, 0], tool[:, 1], color=color, lw=0.8, label=controller)
+    ax_t.set_xlabel("time [s]")
+    ax_t.set_ylabel(f"tool point [{unit}]")
+    note(ax_t, "solid: x (feed), dotted: y (normal)", "upper right")
+    ax_t.grid(True, alpha=0.3)
+    ax_o.set_xlabel(f"tool x (feed) [{unit}]")
+    ax_o.set_ylabel(f"tool y (normal) [{unit}]")
+    ax_o.set_aspect("equal", adjustable="datalim")
+    ax_o.grid(True, alpha=0.3)
+    for ax in (ax_t, ax_o):
+        ax.ticklabel_format(useOffset=False)
+
+
+def _legend(
+    fig: Figure, first: Axes, controllers: tuple[str, ...], colors: dict[str, str], made: bool
+) -> None:
+    """One legend for every panel: the colours are the same throughout."""
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color=colors[c], lw=1.2) for c in controllers]
+    handles.append(Line2D([], [], color="k", ls="--", lw=0.8))
+    labels = [*controllers, "reference"]
+    if made:
+        fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), fontsize=8)
+    else:
+        first.legend(handles, labels, fontsize=8)

@@ -1,0 +1,174 @@
+"""The stability-lobe chart of a sweep: lobes and boundaries [mm] against spindle speed [rpm]."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from lobes.plot._style import RAD_S_TO_HZ, RAD_S_TO_RPM, figure_axes, note
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from lobes.stability.results import CaseResult, SweepResult
+
+__all__ = ["lobes_figure"]
+
+
+def lobes_figure(
+    result: SweepResult,
+    overlay: SweepResult | None = None,
+    ceiling: float | None = None,
+    *,
+    ax: Axes | None = None,
+    axes: Any = None,
+) -> Figure:
+    """Lobes [mm] against spindle speed [rpm], after Qiao & Tang's (2020) Fig. 6: one panel
+    per controller, one colour per rotor speed (thin lobes, the boundary drawn over them),
+    and the speed-consistent boundary bold black. Returns the Figure drawn on.
+
+    overlay : a second method's result (e.g. SDM over ZOA), its boundaries dashed
+    ceiling : [m] lobe points above it are not drawn
+    ax : one Axes to draw on (a result with one controller)
+    axes : one Axes per controller, in the order of ``result.cases``
+    Without ``ax``/``axes`` a new Figure is made (no pyplot, no backend change).
+    Where only one lobe reaches the speed range, a note on the panel says where the
+    lobes are.
+    """
+    if ax is not None and axes is not None:
+        raise ValueError("give ax= or axes=, not both")
+    controllers = list(dict.fromkeys(c.controller for c in result.cases))
+    n = len(controllers)
+    fig, grid, _ = figure_axes(
+        [ax] if ax is not None else axes, (n, 1), (9, 4.5 * n), "lobes_figure"
+    )
+    for panel, controller in zip(grid[:, 0], controllers, strict=True):
+        cases = [c for c in result.cases if c.controller == controller]
+        _draw_cases(panel, cases, result.method, ceiling)
+        if overlay is not None:
+            over = [c for c in overlay.cases if c.controller == controller]
+            _draw_overlay(panel, over, overlay.method, single=len(cases) == 1)
+        panel.set_title(result.name + (f" — {controller}" if controller else ""))
+        text = _where_the_lobes_are(cases)
+        if text:
+            note(panel, text, "lower right")
+        panel.legend(loc="upper left", fontsize=8, framealpha=0.9)
+    return fig
+
+
+def _lobe_polyline(
+    speed: np.ndarray, depth: np.ndarray, lo: float, hi: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Curves (lobe, branch) of ``speed`` (n_lobe, n_freq, 2) and ``depth`` (n_freq, 2)
+    joined into one array each, NaN between curves; points off [lo, hi] become gaps."""
+    s = np.moveaxis(speed, 2, 1)  # (n_lobe, 2, n_freq)
+    d = np.broadcast_to(depth.T, s.shape)
+    off = (s < lo) | (s > hi)
+    d = np.where(off, np.nan, d)
+    keep = ~np.all(np.isnan(d), axis=-1)  # curves with something to draw
+    s, d = s[keep], d[keep]
+    gap = np.full((s.shape[0], 1), np.nan)
+    return (
+        np.concatenate([s, gap], axis=1).ravel(),
+        np.concatenate([d, gap], axis=1).ravel(),
+    )
+
+
+def _label(case: CaseResult, method: str) -> str:
+    if case.rotor_speed_label == "spindle":
+        return "rotor speed = spindle speed"
+    if case.rotor_speed_label:
+        return f"rotor speed {case.rotor_speed_label} rpm"
+    return f"{method.upper()} boundary"
+
+
+def _draw_cases(ax: Axes, cases: list[CaseResult], method: str, ceiling: float | None) -> None:
+    top = 0.0
+    lo = hi = 0.0
+    for i, case in enumerate(cases):
+        consistent = case.rotor_speed_label == "spindle"
+        color = "black" if consistent else f"C{i}"
+        b = case.boundary
+        rpm = b.spindle_speed * RAD_S_TO_RPM
+        lo, hi = rpm[0], rpm[-1]
+        if case.lobes is not None:
+            speeds = case.lobes.spindle_speed() * RAD_S_TO_RPM
+            depth_mm = case.lobes.depth_limit * 1e3
+            if ceiling is not None:
+                depth_mm = np.where(depth_mm <= ceiling * 1e3, depth_mm, np.nan)
+            # Every lobe and branch as one NaN-separated polyline: one artist per case.
+            s, d = _lobe_polyline(speeds, depth_mm, lo, hi)
+            ax.plot(s, d, color=color, lw=0.6, alpha=0.45)
+        depth = b.depth_limit * 1e3
+        ax.plot(
+            rpm,
+            np.where(np.isfinite(depth), depth, np.nan),
+            color=color,
+            lw=2.6 if consistent or len(cases) == 1 else 1.8,
+            label=_label(case, method),
+            zorder=3,
+        )
+        finite = depth[np.isfinite(depth)]
+        if finite.size:
+            top = max(top, float(np.percentile(finite, 99)))
+    ax.set_xlim(lo, hi)
+    ax.set_ylim(0, 1.5 * top if top > 0 else 1.0)
+    ax.set_xlabel("spindle speed [rpm]")
+    ax.set_ylabel("axial depth of cut [mm]")
+    ax.grid(True, alpha=0.3)
+
+
+def _draw_overlay(ax: Axes, cases: list[CaseResult], method: str, single: bool) -> None:
+    for j, case in enumerate(cases):
+        color_index = 3 if single else j  # a distinct colour over a single case
+        depth = case.boundary.depth_limit * 1e3
+        ax.plot(
+            case.boundary.spindle_speed * RAD_S_TO_RPM,
+            np.where(np.isfinite(depth), depth, np.nan),
+            color="black" if case.rotor_speed_label == "spindle" else f"C{color_index}",
+            lw=1.6,
+            ls="--",
+            label=f"{case.title + ', ' if case.title else ''}{method.upper()} boundary",
+            zorder=4,
+        )
+
+
+def _where_the_lobes_are(cases: list[CaseResult]) -> str:
+    """A note for a panel on which no lobe pocket shows: every case's boundary lies on one
+    lobe (ZOA cases; SDM boundaries carry no lobe number). Empty when lobes show."""
+    lines: list[str] = []
+    for case in cases:
+        b = case.boundary
+        on = b.lobe[(b.lobe >= 0) & np.isfinite(b.depth_limit)]
+        if case.lobes is None or np.unique(on).size != 1:
+            return ""
+        rpm = b.spindle_speed * RAD_S_TO_RPM
+        hz = b.chatter_freq[np.isfinite(b.chatter_freq)] * RAD_S_TO_HZ
+        head = f"rotor {case.rotor_speed_label} rpm: " if len(cases) > 1 else ""
+        lines.append(
+            f"{head}only lobe {on[0]} reaches {rpm[0]:.0f}–{rpm[-1]:.0f} rpm "
+            f"(chatter at {hz.min():.3g}–{hz.max():.3g} Hz): no pockets here."
+        )
+        lines.append(_lowest_lobe(case))
+    return "\n".join(lines)
+
+
+def _lowest_lobe(case: CaseResult) -> str:
+    """Where the lowest limit of any lobe lies: depth, chatter frequency, spindle speeds."""
+    assert case.lobes is not None
+    lobes = case.lobes
+    depth = np.where(np.isfinite(lobes.depth_limit), lobes.depth_limit, np.inf)
+    i, j = np.unravel_index(np.argmin(depth), depth.shape)
+    speeds = lobes.spindle_speed(np.arange(min(2, lobes.n_lobes)))[:, i, j] * RAD_S_TO_RPM
+    at = ", ".join(f"{s:.0f} rpm (lobe {k})" for k, s in enumerate(speeds))
+    hz = lobes.chatter_freq * RAD_S_TO_HZ
+    text = (
+        f"Lowest limit of any lobe: {depth[i, j] * 1e3:.3g} mm, chatter at {hz[i]:.3g} Hz, "
+        f"at {at}, …"
+    )
+    if i in (0, hz.size - 1):
+        end = "lower" if i == 0 else "upper"
+        text += f"\nat the {end} end of the chatter-frequency grid: the modes lie beyond it."
+    return text

@@ -1,0 +1,347 @@
+"""lobes.plot: figures draw into the caller's Axes, leave the backend alone, draw the result's
+own data (they compute nothing), and carry the fixes of the first-use review (issue 10,
+item 8: round-off terms, wrapped phase, flat panels, offsets, colours, Campbell scaling,
+the li2023 Campbell gaps and lobe charts without lobes). Results come from the library API
+on the bundled configs, with small grids."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+import numpy as np
+import pytest
+from conftest import BASE_CONFIG
+from matplotlib.colors import to_hex
+from matplotlib.figure import Figure
+
+import lobes
+from lobes.io.files import write_campbell, write_frf, write_simulation, write_sweep
+from lobes.plot import (
+    campbell_figure,
+    frf_figure,
+    lobes_figure,
+    plot_simulation,
+    verify_figure,
+)
+from lobes.plot.frf import ZERO_RELATIVE
+from lobes.reports import campbell_data, frf_data
+from lobes.sim.amb_loop import SimulationResult, run_simulation
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+RPM = 2 * np.pi / 60  # rad/s per rpm
+
+
+def _model(name: str, *subs: tuple[str, str]) -> tuple[lobes.Config, lobes.Model]:
+    text = (CONFIGS / name).read_text()
+    for old, new in subs:
+        assert old in text
+        text = text.replace(old, new)
+    cfg = lobes.parse_config(text)
+    return cfg, lobes.build_model(cfg, CONFIGS)
+
+
+@pytest.fixture(scope="module")
+def one_dof_sweep() -> lobes.SweepResult:
+    return lobes.run_sweep(lobes.build_model(lobes.parse_config(BASE_CONFIG), CONFIGS))
+
+
+@pytest.fixture(scope="module")
+def li_model() -> tuple[lobes.Config, lobes.Model]:
+    return _model("li2023_step.yaml", ("duration_s: 1.0", "duration_s: 0.2"))
+
+
+@pytest.fixture(scope="module")
+def li_sweep(li_model: tuple[lobes.Config, lobes.Model]) -> lobes.SweepResult:
+    return lobes.run_sweep(li_model[1])
+
+
+@pytest.fixture(scope="module")
+def li_simulation(li_model: tuple[lobes.Config, lobes.Model]) -> SimulationResult:
+    cfg, model = li_model
+    return run_simulation(model.structure, dict(model.controllers), cfg.simulation)
+
+
+@pytest.fixture(scope="module")
+def startup_simulation() -> SimulationResult:
+    cfg, model = _model("qiao2020_startup.yaml", ("duration_s: 0.3", "duration_s: 0.1"))
+    return run_simulation(model.structure, dict(model.controllers), cfg.simulation)
+
+
+@pytest.fixture(scope="module")
+def qiao_frf() -> Any:
+    # Rotor speeds 0, 1500, 6000, 15000, 16000 rpm: at 0 the symmetric rotor's cross terms
+    # are round-off (~1e-21 m/N against ~1e-6 m/N).
+    return frf_data(_model("qiao2020_amb_spindle.yaml", ("points: 20000", "points: 1000"))[1])
+
+
+@pytest.fixture(scope="module")
+def li_campbell(li_model: tuple[lobes.Config, lobes.Model]) -> Any:
+    return campbell_data(li_model[1], np.linspace(0, 20000, 41) * RPM)
+
+
+def _texts(ax: Any) -> str:
+    return "\n".join(t.get_text() for t in ax.texts)
+
+
+# --- notebook use: the caller's Axes, the caller's backend, nothing left open ------------
+
+
+def test_lobes_figure_draws_on_the_callers_axes(one_dof_sweep: lobes.SweepResult) -> None:
+    fig = Figure()
+    ax = fig.add_subplot()
+    out = lobes_figure(one_dof_sweep, ax=ax)
+    assert out is fig
+    assert fig.axes == [ax]
+    b = one_dof_sweep.cases[0].boundary
+    drawn = [line for line in ax.lines if line.get_label() == "ZOA boundary"]
+    assert len(drawn) == 1
+    # The line is the result's own data in user units: nothing recomputed.
+    x, y = (np.asarray(a, dtype=float) for a in drawn[0].get_data())
+    np.testing.assert_allclose(x, b.spindle_speed * 60 / (2 * np.pi), rtol=1e-12)
+    np.testing.assert_allclose(y, np.where(np.isfinite(b.depth_limit), b.depth_limit * 1e3, np.nan))
+
+
+def test_lobes_figure_draws_one_panel_per_controller_on_given_axes(
+    li_sweep: lobes.SweepResult,
+) -> None:
+    fig = Figure()
+    axes = fig.subplots(3, 1)
+    assert lobes_figure(li_sweep, axes=axes) is fig
+    controllers = [c.controller for c in li_sweep.cases]
+    for ax, name in zip(axes, controllers, strict=True):
+        assert ax.get_title().endswith(name)
+        assert ax.lines
+    with pytest.raises(ValueError, match="3 Axes"):
+        lobes_figure(li_sweep, ax=fig.add_subplot(4, 1, 4))
+
+
+def _builders(
+    one_dof: lobes.SweepResult, frf: Any, campbell: Any, sim: SimulationResult
+) -> list[Any]:
+    return [
+        lambda: lobes_figure(one_dof),
+        lambda: frf_figure(frf),
+        lambda: campbell_figure(campbell),
+        lambda: plot_simulation(sim, "t"),
+    ]
+
+
+def test_drawing_keeps_the_callers_backend(
+    one_dof_sweep: lobes.SweepResult,
+    qiao_frf: Any,
+    li_campbell: Any,
+    li_simulation: SimulationResult,
+) -> None:
+    import io
+
+    import matplotlib.pyplot as plt
+
+    before = matplotlib.get_backend()
+    n_open = len(plt.get_fignums())
+    try:
+        matplotlib.use("svg")  # a backend the package must not switch away from
+        import lobes.plot  # noqa: F401
+
+        for build in _builders(one_dof_sweep, qiao_frf, li_campbell, li_simulation):
+            fig = build()
+            fig.savefig(io.BytesIO(), format="png", dpi=40)
+            assert matplotlib.get_backend().lower() == "svg"
+        assert len(plt.get_fignums()) == n_open  # nothing registered with pyplot
+    finally:
+        matplotlib.use(before)
+
+
+def test_writers_leave_no_figure_open(
+    tmp_path: Path,
+    one_dof_sweep: lobes.SweepResult,
+    qiao_frf: Any,
+    li_campbell: Any,
+    li_simulation: SimulationResult,
+) -> None:
+    import matplotlib.pyplot as plt
+
+    n_open = len(plt.get_fignums())
+    write_sweep(one_dof_sweep, tmp_path / "s")
+    write_frf(qiao_frf, tmp_path / "f")
+    write_campbell(li_campbell, tmp_path / "c")
+    write_simulation(li_simulation, "t", {}, tmp_path / "m")
+    assert len(plt.get_fignums()) == n_open
+    for name in ("s/lobes.png", "f/frf.png", "c/campbell.png", "m/simulation.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_verify_figure_draws_on_given_axes() -> None:
+    from lobes.config.build import state_space_of
+    from lobes.sim.milling import simulate_milling
+
+    model = lobes.build_model(lobes.parse_config(BASE_CONFIG), CONFIGS)
+    speed = 10000 * RPM
+    ss = state_space_of(model, None, speed)
+    sim = simulate_milling(ss, model.cutting, speed, 1e-4, revolutions=10)
+    fig = Figure()
+    axes = fig.subplots(2, 1)
+    assert verify_figure(sim, model.cutting.teeth, speed, "t", axes=axes) is fig
+    x = np.asarray(axes[0].lines[0].get_ydata(), dtype=float)
+    np.testing.assert_allclose(x, sim.displacement[:, 0] * 1e6)
+
+
+# --- frf.png -----------------------------------------------------------------------------
+
+
+def test_frf_leaves_out_round_off_terms(qiao_frf: Any) -> None:
+    fig = frf_figure(qiao_frf)
+    top = fig.axes[:4]  # magnitude row: xx, xy, yx, yy
+    mag = np.abs(qiao_frf.frf)
+    for col, (i, j) in enumerate(((0, 0), (0, 1), (1, 0), (1, 1))):
+        for line in top[col].lines:
+            y = np.asarray(line.get_ydata(), dtype=float)
+            assert np.nanmax(y) > ZERO_RELATIVE * mag.max()
+        nonzero = mag[:, :, i, j].max(axis=1) > ZERO_RELATIVE * mag.max(axis=(1, 2, 3))
+        assert len(top[col].lines) == nonzero.sum()
+    cross = mag[:, :, 0, 1].max(axis=1) > ZERO_RELATIVE * mag.max(axis=(1, 2, 3))
+    zero_speed = {s for (_, s), on in zip(qiao_frf.cases, cross, strict=True) if not on}
+    assert zero_speed == {"0"}  # the symmetric rotor at rest
+    assert "0 rpm" in top[1].get_title()
+
+
+def test_frf_phase_is_unwrapped(qiao_frf: Any) -> None:
+    fig = frf_figure(qiao_frf)
+    lines = [line for ax in fig.axes[4:] for line in ax.lines]
+    assert lines
+    for line in lines:
+        assert np.max(np.abs(np.diff(np.asarray(line.get_ydata(), dtype=float)))) <= 180.0
+
+
+def test_frf_frequency_axis_is_log_where_the_grid_spans_decades(
+    li_model: tuple[lobes.Config, lobes.Model], one_dof_sweep: lobes.SweepResult
+) -> None:
+    wide = frf_data(li_model[1])  # 5–2000 Hz, the loop's modes at 1–3 Hz
+    assert {ax.get_xscale() for ax in frf_figure(wide).axes} == {"log"}
+    narrow = frf_data(lobes.build_model(lobes.parse_config(BASE_CONFIG), CONFIGS))  # 600–1600
+    assert {ax.get_xscale() for ax in frf_figure(narrow).axes} == {"linear"}
+
+
+def test_frf_one_colour_per_controller_and_legend_off_the_axes(qiao_frf: Any) -> None:
+    fig = frf_figure(qiao_frf)
+    colour: dict[str, set[str]] = {}
+    for line in fig.axes[0].lines:
+        controller = line.get_label().rsplit(", ", 1)[0]
+        colour.setdefault(controller, set()).add(to_hex(line.get_color()))
+    assert set(colour) == {c for c, _ in qiao_frf.cases}
+    assert all(len(c) == 1 for c in colour.values())
+    assert len({next(iter(c)) for c in colour.values()}) == len(colour)
+    assert all(ax.get_legend() is None for ax in fig.axes)
+    assert len(fig.legends) == 1
+
+
+# --- simulation.png ----------------------------------------------------------------------
+
+
+def test_simulation_marks_panels_that_do_not_move(li_simulation: SimulationResult) -> None:
+    fig = plot_simulation(li_simulation)
+    x_a, x_b, y_a, y_b, z = fig.axes[:5]
+    # A step on x_A after decoupling: y and z stay exactly at rest.
+    for j, ax in ((2, y_a), (3, y_b)):
+        assert np.ptp(li_simulation.displacement[:, :, j]) == 0
+        assert not ax.lines
+        assert "does not move" in _texts(ax)
+    assert not z.lines
+    assert len(x_a.lines) == len(li_simulation.controllers) + 1  # and the reference
+    assert x_b.lines  # nanometres of coupling: small, but it moves
+
+
+def test_simulation_treats_round_off_as_flat_and_has_no_offsets(
+    li_simulation: SimulationResult,
+) -> None:
+    # z held at 0.125 mm with round-off on top: the offset label `1e-14+1.25e-1` of issue 10.
+    noise = 1e-17 * np.sin(np.arange(li_simulation.time.size))
+    sim = dataclasses.replace(
+        li_simulation, axial=np.full_like(li_simulation.axial, 1.25e-4) + noise
+    )
+    fig = plot_simulation(sim)
+    z = fig.axes[4]
+    assert not z.lines
+    assert "0.125 mm" in _texts(z)
+    assert "0 to 0.125 mm" in _texts(z)  # the reference stays at 0
+    fig.draw_without_rendering()
+    for ax in fig.axes:
+        assert ax.yaxis.get_offset_text().get_text() == ""
+
+
+def test_simulation_colours_are_the_same_in_every_panel(
+    startup_simulation: SimulationResult,
+) -> None:
+    fig = plot_simulation(startup_simulation)
+    seen: dict[str, set[str]] = {}
+    for ax in fig.axes:
+        for line in ax.lines:
+            name = line.get_label().split(": ")[0]
+            if name in startup_simulation.controllers:
+                seen.setdefault(name, set()).add(to_hex(line.get_color()))
+    assert set(seen) == set(startup_simulation.controllers)
+    assert all(len(c) == 1 for c in seen.values())
+    assert len({next(iter(c)) for c in seen.values()}) == len(seen)
+    # The tool-point panels (where the colours used to differ) are among them.
+    assert {line.get_label() for line in fig.axes[6].lines} >= {
+        f"{c}: {a}" for c in startup_simulation.controllers for a in "xy"
+    }
+
+
+# --- campbell.png ------------------------------------------------------------------------
+
+
+def test_campbell_title_shared_x_and_scaled_to_the_modes(li_campbell: Any) -> None:
+    fig = campbell_figure(li_campbell)
+    assert fig.get_suptitle()
+    first = fig.axes[0]
+    assert all(first.get_shared_x_axes().joined(first, ax) for ax in fig.axes)
+    top_hz = max(np.nanmax(cb.frequency) for _, cb in li_campbell) / (2 * np.pi)
+    one_x_hz = li_campbell[0][1].rotor_speed[-1] / (2 * np.pi)  # 333 Hz at 20000 rpm
+    for ax in fig.axes[: len(li_campbell)]:
+        hi = ax.get_ylim()[1]
+        assert top_hz <= hi <= 1.5 * top_hz < one_x_hz
+
+
+def test_campbell_shades_and_explains_speeds_without_whirl_modes(li_campbell: Any) -> None:
+    fig = campbell_figure(li_campbell)
+    n = len(li_campbell)
+    for col, (name, cb) in enumerate(li_campbell):
+        ax = fig.axes[col]
+        count = np.isfinite(cb.frequency).sum(axis=1)
+        missing = count < count.max()
+        rpm = cb.rotor_speed / RPM
+        shaded = np.zeros(rpm.size, dtype=bool)
+        for patch in ax.patches:
+            xs = patch.get_path().transformed(patch.get_patch_transform()).vertices[:, 0]
+            shaded |= (rpm >= xs.min()) & (rpm <= xs.max())
+        np.testing.assert_array_equal(shaded, missing, err_msg=name)
+        if missing.any():
+            assert "over-damped" in _texts(ax)
+            assert fig.axes[n + col].patches  # the damping panel is shaded too
+    # Li & Zeng (2023) configs: fuzzy PD and SMC have none at low speed, PD has all.
+    gaps = {
+        name: bool(np.any(np.isfinite(cb.frequency).sum(axis=1) == 0)) for name, cb in li_campbell
+    }
+    assert gaps == {"PD": False, "fuzzy PD": True, "SMC": True}
+
+
+# --- lobes.png without lobes -------------------------------------------------------------
+
+
+def test_lobe_chart_says_where_the_lobes_are_when_none_show(
+    li_sweep: lobes.SweepResult, one_dof_sweep: lobes.SweepResult
+) -> None:
+    fig = lobes_figure(li_sweep)
+    for ax, case in zip(fig.axes, li_sweep.cases, strict=True):
+        assert case.lobes is not None
+        assert np.unique(case.boundary.lobe).tolist() == [0]
+        text = _texts(ax)
+        assert "only lobe 0" in text
+        lowest = np.nanmin(case.lobes.depth_limit) * 1e3
+        assert f"{lowest:.3g} mm" in text
+    # Where lobes show (the 1-DOF benchmark, many lobes in range), no note.
+    assert len(np.unique(one_dof_sweep.cases[0].boundary.lobe)) > 1
+    assert not _texts(lobes_figure(one_dof_sweep).axes[0])
