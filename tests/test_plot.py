@@ -269,6 +269,17 @@ def test_simulation_treats_round_off_as_flat_and_has_no_offsets(
     fig.draw_without_rendering()
     for ax in fig.axes:
         assert ax.yaxis.get_offset_text().get_text() == ""
+    # x_A held at 0.125 mm, moving by a nanometre: drawn as the deviation, in nm.
+    wiggle = 1e-9 * np.sin(np.linspace(0, 20, li_simulation.time.size))
+    x = li_simulation.displacement.copy()
+    x[:, :, 0] = 1.25e-4 + wiggle
+    ref = li_simulation.reference.copy()
+    ref[:, 0] = 1.25e-4
+    fig = plot_simulation(dataclasses.replace(sim, displacement=x, reference=ref))
+    x_a = fig.axes[0]
+    assert x_a.get_ylabel() == "x_A − 0.125 mm [nm]"
+    y = np.asarray(x_a.lines[0].get_ydata(), dtype=float)
+    np.testing.assert_allclose(y, wiggle * 1e9, atol=1e-9)
 
 
 def test_simulation_colours_are_the_same_in_every_panel(

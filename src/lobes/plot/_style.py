@@ -84,6 +84,7 @@ def note(ax: Axes, text: str, loc: str = "center", width: int = 64) -> None:
         "upper right": (0.98, 0.96, "right", "top"),
         "lower right": (0.98, 0.04, "right", "bottom"),
         "upper left": (0.02, 0.96, "left", "top"),
+        "upper center": (0.5, 0.96, "center", "top"),
     }[loc]
     ax.text(
         x,
@@ -92,6 +93,7 @@ def note(ax: Axes, text: str, loc: str = "center", width: int = 64) -> None:
         transform=ax.transAxes,
         ha=ha,
         va=va,
+        multialignment="left",
         fontsize=8,
         in_layout=False,
         bbox={"boxstyle": "round", "facecolor": "white", "edgecolor": "0.6", "alpha": 0.9},

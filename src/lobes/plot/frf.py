@@ -64,8 +64,11 @@ def frf_figure(frf: FrfResult, *, axes: Any = None) -> Figure:
         _style_column(grid[:, col], name, frf, shown[:, i, j], log_x)
     grid[0, 0].set_ylabel("magnitude [m/N]")
     grid[1, 0].set_ylabel("phase, unwrapped [deg]")
+    if list(handles) == [frf.name]:
+        handles = {}  # one unnamed case: the title names it
     if made:
         fig.suptitle(f"{frf.name}: tool-point FRF (milling frame)")
+    if made and handles:
         fig.legend(
             list(handles.values()),
             list(handles),
@@ -73,7 +76,7 @@ def frf_figure(frf: FrfResult, *, axes: Any = None) -> Figure:
             ncol=min(len(handles), 4),
             fontsize=8,
         )
-    else:
+    elif handles:
         grid[0, -1].legend(
             list(handles.values()),
             list(handles),

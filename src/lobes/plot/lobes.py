@@ -53,7 +53,7 @@ def lobes_figure(
         panel.set_title(result.name + (f" — {controller}" if controller else ""))
         text = _where_the_lobes_are(cases)
         if text:
-            note(panel, text, "lower right")
+            note(panel, text, "upper center")  # the boundary stays below 2/3 of the height
         panel.legend(loc="upper left", fontsize=8, framealpha=0.9)
     return fig
 
@@ -149,7 +149,8 @@ def _where_the_lobes_are(cases: list[CaseResult]) -> str:
         head = f"rotor {case.rotor_speed_label} rpm: " if len(cases) > 1 else ""
         lines.append(
             f"{head}only lobe {on[0]} reaches {rpm[0]:.0f}–{rpm[-1]:.0f} rpm "
-            f"(chatter at {hz.min():.3g}–{hz.max():.3g} Hz): no pockets here."
+            f"(chatter at {hz.min():.3g}–{hz.max():.3g} Hz), so no pocket between lobes "
+            "shows here."
         )
         lines.append(_lowest_lobe(case))
     return "\n".join(lines)
@@ -165,10 +166,13 @@ def _lowest_lobe(case: CaseResult) -> str:
     at = ", ".join(f"{s:.0f} rpm (lobe {k})" for k, s in enumerate(speeds))
     hz = lobes.chatter_freq * RAD_S_TO_HZ
     text = (
-        f"Lowest limit of any lobe: {depth[i, j] * 1e3:.3g} mm, chatter at {hz[i]:.3g} Hz, "
-        f"at {at}, …"
+        f"Lowest limit of any lobe: {depth[i, j] * 1e3:.3g} mm (chatter at {hz[i]:.3g} Hz), "
+        f"reached at {at}, …"
     )
     if i in (0, hz.size - 1):
         end = "lower" if i == 0 else "upper"
-        text += f"\nat the {end} end of the chatter-frequency grid: the modes lie beyond it."
+        text += (
+            f"\nThat is the {end} end of the chatter-frequency grid: the structure's modes "
+            "may lie beyond it, and the limit with them lower still."
+        )
     return text

@@ -16,7 +16,7 @@ if TYPE_CHECKING:
 
     from lobes.sim.amb_loop import SimulationResult
 
-__all__ = ["FLAT_RELATIVE", "ROUNDOFF_RELATIVE", "plot_simulation"]
+__all__ = ["FLAT_RELATIVE", "ROUNDOFF_RELATIVE", "SMALL_MOTION", "plot_simulation"]
 
 FLAT_RELATIVE = 1e-6
 """A displacement panel whose peak-to-peak is below this fraction of the largest panel's
@@ -24,6 +24,9 @@ does not move: it is noted, not drawn."""
 
 ROUNDOFF_RELATIVE = 1e-9
 """A panel whose peak-to-peak is below this fraction of its own level is round-off: flat."""
+
+SMALL_MOTION = 1e-2
+"""A length panel moving by less than this fraction of its level shows the deviation."""
 
 _AXES = ("x_A", "x_B", "y_A", "y_B", "z")
 
@@ -84,11 +87,16 @@ def _draw_signal(
     level = np.max(np.abs(values), axis=1) if values.size else np.zeros(1)
     floor = FLAT_RELATIVE * largest if largest is not None else 0.0
     flat = bool(np.all(spread <= np.maximum(ROUNDOFF_RELATIVE * level, floor)))
-    if largest is None:
-        unit, factor = "A", 1.0
-    else:  # a flat panel speaks in mm, as the README does; a moving one in its own scale
-        unit, factor = ("mm", 1e3) if flat else length_unit(float(level.max()))
-    ax.set_ylabel(f"{name} [{unit}]")
+    unit, factor = ("A", 1.0) if largest is None else ("mm", 1e3)  # the README's units
+    if flat:
+        ax.set_ylabel(f"{name} [{unit}]")
+    elif largest is not None:
+        base, unit, factor = _length_scale(values, ref)
+        ax.set_ylabel(f"{name} − {base * 1e3:.4g} mm [{unit}]" if base else f"{name} [{unit}]")
+        values, y = values - base, y - base
+        ref = None if ref is None else ref - base
+    else:
+        ax.set_ylabel(f"{name} [{unit}]")
     ax.set_xlabel("time [s]")
     ax.grid(True, alpha=0.3)
     if flat:
@@ -100,6 +108,18 @@ def _draw_signal(
     if ref is not None:
         ax.plot(t, ref * factor, "k--", lw=0.8, label="reference")
     ax.ticklabel_format(axis="y", useOffset=False)
+
+
+def _length_scale(values: np.ndarray, ref: np.ndarray | None) -> tuple[float, str, float]:
+    """(base [m], unit, factor from metres) for a moving length panel: its own unit, and
+    the deviation from a base level where the motion is tiny against it (x_A held at
+    0.125 mm moving by nanometres), so that the tick labels stay short."""
+    whole = float(np.ptp(values))
+    base = 0.0
+    if whole < SMALL_MOTION * float(np.max(np.abs(values))):
+        base = float(ref[0]) if ref is not None else float(np.median(values))
+    unit, factor = length_unit(float(np.max(np.abs(values - base))))
+    return base, unit, factor
 
 
 def _flat_text(name: str, means: np.ndarray, spread: float, unit: str) -> str:
