@@ -289,8 +289,17 @@ def _write_lobes(path: Path, result: SweepResult, ceiling: float) -> None:
 
 
 def _save_figure(fig: Any, path: Path) -> None:
-    with atomic_write(path, "wb") as fh:
-        fig.savefig(fh, format="png", dpi=130)
+    """Save a figure made for this file, then close it (saved or not)."""
+    try:
+        with atomic_write(path, "wb") as fh:
+            fig.savefig(fh, format="png", dpi=130)
+    finally:
+        # lobes.plot makes bare Figures, which nothing else holds; one that pyplot
+        # registered is released from pyplot too.
+        if getattr(fig.canvas, "manager", None) is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(fig)
 
 
 def write_sweep(
@@ -309,7 +318,7 @@ def write_sweep(
     place at the end, so a failure leaves the previous outputs untouched. ``overlay``, a
     second method's result, adds its boundaries to lobes.png (dashed).
     """
-    from lobes.plot.figures import lobes_figure
+    from lobes.plot import lobes_figure
 
     ceiling = lobes_ceiling(result, lobes_depth_max)
     run = run_record(
@@ -355,7 +364,7 @@ def _stage_and_move(out_dir: Path, writers: dict[str, Any]) -> list[Path]:
 
 def write_frf(frf: FrfResult, out_dir: Path) -> list[Path]:
     """frf.csv and frf.png of a :class:`~lobes.stability.results.FrfResult`."""
-    from lobes.plot.figures import frf_figure
+    from lobes.plot import frf_figure
 
     def csv_(path: Path) -> None:
         cols: list[list[Any]] = [[] for _ in FRF_COLUMNS]
@@ -381,7 +390,7 @@ def write_frf(frf: FrfResult, out_dir: Path) -> list[Path]:
 
 def write_campbell(campbells: list[tuple[str, Campbell]], out_dir: Path) -> list[Path]:
     """campbell.csv and campbell.png of ``[(controller, lobes.amb.spindle.Campbell), ...]``."""
-    from lobes.plot.figures import campbell_figure
+    from lobes.plot import campbell_figure
 
     def csv_(path: Path) -> None:
         cols: list[list[Any]] = [[] for _ in CAMPBELL_COLUMNS]
@@ -419,7 +428,7 @@ def write_verify(
 ) -> list[Path]:
     """verify.csv (columns VERIFY_COLUMNS; ``tooth_pass`` is 1 on the once-per-tooth
     samples) and verify.png of a :class:`lobes.sim.milling.MillingSimulation`."""
-    from lobes.plot.figures import verify_figure
+    from lobes.plot import verify_figure
 
     mark = np.zeros(sim.time.size, dtype=int)
     mark[sim.tooth_pass_index] = 1
@@ -453,7 +462,7 @@ def write_simulation(
 ) -> list[Path]:
     """simulation.csv (the README columns, then the extra ones of ``result.table()``),
     simulation.png and run.json of a :class:`lobes.sim.amb_loop.SimulationResult`."""
-    from lobes.plot.simulation import plot_simulation
+    from lobes.plot import plot_simulation
 
     header, columns = result.table()
     run = run_record(name or title, config or {}, warnings, wall_time or {}, metrics=result.metrics)
