@@ -12,7 +12,7 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from lobes.stability.results import CaseResult, SweepResult
+    from lobes.stability.results import CaseResult, LobeSet, SweepResult
 
 __all__ = ["lobes_figure"]
 
@@ -59,21 +59,39 @@ def lobes_figure(
 
 
 def _lobe_polyline(
-    speed: np.ndarray, depth: np.ndarray, lo: float, hi: float
+    lobes: LobeSet, ceiling: float | None, lo: float, hi: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Curves (lobe, branch) of ``speed`` (n_lobe, n_freq, 2) and ``depth`` (n_freq, 2)
-    joined into one array each, NaN between curves; points off [lo, hi] become gaps."""
-    s = np.moveaxis(speed, 2, 1)  # (n_lobe, 2, n_freq)
-    d = np.broadcast_to(depth.T, s.shape)
-    off = (s < lo) | (s > hi)
-    d = np.where(off, np.nan, d)
-    keep = ~np.all(np.isnan(d), axis=-1)  # curves with something to draw
-    s, d = s[keep], d[keep]
-    gap = np.full((s.shape[0], 1), np.nan)
-    return (
-        np.concatenate([s, gap], axis=1).ravel(),
-        np.concatenate([d, gap], axis=1).ravel(),
-    )
+    """Every curve (lobe, branch) of ``lobes`` joined into one array of spindle speeds [rpm]
+    and one of depths [mm], NaN between curves; points deeper than ``ceiling`` [m] or off
+    [lo, hi] [rpm] become gaps.
+
+    Only what is drawn is built: speeds at the frequencies where a branch lies below the
+    ceiling (a property of frequency and branch alone), the points inside the chart, and
+    one NaN per gap. The drawing is the same as evaluating every lobe at every frequency.
+    """
+    depth = lobes.depth_limit  # (n_freq, 2) [m], nan where not positive
+    low = np.isfinite(depth) if ceiling is None else depth <= ceiling
+    rows = np.flatnonzero(low.any(axis=1))
+    if rows.size == 0:
+        return np.empty(0), np.empty(0)
+    # Curves laid end to end: (lobe, branch, frequency row), shape (n_lobe, 2, n_rows).
+    k = np.arange(lobes.n_lobes)[:, None, None]
+    period = (lobes.phase[rows].T[None] + 2 * np.pi * k) / lobes.chatter_freq[rows]
+    speed = (2 * np.pi * RAD_S_TO_RPM / lobes.teeth) / period
+    drawn = low[rows].T[None] & (speed >= lo) & (speed <= hi)
+    # A point starts a new run after a gap, at a break in the frequency rows, or where a
+    # curve begins; a NaN goes before each run start.
+    begins = np.ones(drawn.shape, dtype=bool)
+    begins[..., 1:] = ~drawn[..., :-1] | (np.diff(rows) > 1)
+    at = np.flatnonzero(drawn.ravel())
+    runs = np.cumsum(begins.ravel()[at])
+    pos = np.arange(at.size) + runs  # room for one NaN before each run
+    x = np.full(at.size + (runs[-1] if at.size else 0), np.nan)
+    y = x.copy()
+    x[pos] = speed.ravel()[at]
+    depth_mm = (depth[rows] * 1e3).T.ravel()  # (branch, row): the same for every lobe
+    y[pos] = depth_mm[at % depth_mm.size]
+    return x, y
 
 
 def _label(case: CaseResult, method: str) -> str:
@@ -94,12 +112,8 @@ def _draw_cases(ax: Axes, cases: list[CaseResult], method: str, ceiling: float |
         rpm = b.spindle_speed * RAD_S_TO_RPM
         lo, hi = rpm[0], rpm[-1]
         if case.lobes is not None:
-            speeds = case.lobes.spindle_speed() * RAD_S_TO_RPM
-            depth_mm = case.lobes.depth_limit * 1e3
-            if ceiling is not None:
-                depth_mm = np.where(depth_mm <= ceiling * 1e3, depth_mm, np.nan)
             # Every lobe and branch as one NaN-separated polyline: one artist per case.
-            s, d = _lobe_polyline(speeds, depth_mm, lo, hi)
+            s, d = _lobe_polyline(case.lobes, ceiling, lo, hi)
             ax.plot(s, d, color=color, lw=0.6, alpha=0.45)
         depth = b.depth_limit * 1e3
         ax.plot(
