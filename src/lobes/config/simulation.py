@@ -25,6 +25,7 @@ from lobes.amb.decoupling import (
 from lobes.amb.rotor import Rotor
 from lobes.config import limits
 from lobes.config.base import ConfigModel, Count, FieldError, Flag, Real, bounded
+from lobes.units import HZ
 
 __all__ = [
     "AxialBearingConfig",
@@ -113,7 +114,7 @@ class TrackingConfig(ConfigModel):
         default=0.03,
     )
     frequency_rad_per_s: Real = bounded(
-        1e-6, 2 * math.pi * F_MAX, "square-wave angular frequency [rad/s]", default=10.0
+        1e-6, HZ * F_MAX, "square-wave angular frequency [rad/s]", default=10.0
     )
     others_mm: Real = bounded(-MM_MAX, MM_MAX, "desired x_A, y_A, y_B [mm]", default=0.125)
 

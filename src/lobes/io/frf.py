@@ -16,6 +16,7 @@ import numpy as np
 
 from lobes.errors import InputError
 from lobes.structures import MeasuredFRF
+from lobes.units import HZ
 
 __all__ = ["FRF_CROSS", "FRF_REQUIRED", "read_frf_csv"]
 
@@ -95,4 +96,4 @@ def read_frf_csv(path: Path, label: str | None = None) -> MeasuredFRF:
     if len(cols) == len(FRF_REQUIRED) + len(FRF_CROSS):
         h[:, 0, 1] = a[:, 5] + 1j * a[:, 6]
         h[:, 1, 0] = a[:, 7] + 1j * a[:, 8]
-    return MeasuredFRF(2 * np.pi * a[:, 0], h)
+    return MeasuredFRF(HZ * a[:, 0], h)
