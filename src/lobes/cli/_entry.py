@@ -9,7 +9,6 @@ this to cover the whole start-up.
 
 from __future__ import annotations
 
-import importlib
 import sys
 
 __all__ = ["main"]
@@ -18,7 +17,8 @@ __all__ = ["main"]
 def main() -> None:
     """Import the typer app and run it; a KeyboardInterrupt is one line and exit 130."""
     try:
-        app = importlib.import_module("lobes.cli.app").app
+        from lobes.cli.app import app
+
         app()
     except KeyboardInterrupt:
         sys.stderr.write("interrupted\n")
