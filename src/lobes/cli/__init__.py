@@ -10,14 +10,14 @@ TYPE_CHECKING = False  # no typing import at start-up (see lobes/__init__.py)
 if TYPE_CHECKING:
     from typing import Any
 
-    from lobes.cli.app import app
+    from lobes.cli.commands import app
 
 __all__ = ["app"]
 
 
 def __getattr__(name: str) -> Any:
     if name == "app":
-        from lobes.cli.app import app
+        from lobes.cli.commands import app
 
         return app
     raise AttributeError(f"module 'lobes.cli' has no attribute {name!r}")

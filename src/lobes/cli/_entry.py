@@ -17,9 +17,9 @@ __all__ = ["main"]
 def main() -> None:
     """Import the typer app and run it; a KeyboardInterrupt is one line and exit 130."""
     try:
-        from lobes.cli.app import app
+        import importlib
 
-        app()
+        importlib.import_module("lobes.cli.commands").app()
     except KeyboardInterrupt:
         sys.stderr.write("interrupted\n")
         raise SystemExit(130) from None
