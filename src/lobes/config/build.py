@@ -12,6 +12,7 @@ from lobes.amb.bearings import Bearings
 from lobes.amb.controllers import Controller, DecentralizedPID, ModalDecoupling
 from lobes.amb.rotor import Rotor
 from lobes.amb.spindle import AmbSpindle
+from lobes.config.measured import build_measured
 from lobes.config.schema import (
     AmbSpindleConfig,
     Config,
@@ -24,7 +25,7 @@ from lobes.config.schema import (
 from lobes.config.simulation import build_output_feedback_controller
 from lobes.cutting import Cutting
 from lobes.errors import InputError
-from lobes.io.files import read_frf_csv
+from lobes.fit import FittedStructure
 from lobes.structures import MeasuredFRF, ModalStructure, Mode, StateSpace
 
 __all__ = [
@@ -57,7 +58,7 @@ class Model:
     """
 
     config: Config
-    structure: ModalStructure | MeasuredFRF | AmbSpindle
+    structure: ModalStructure | MeasuredFRF | FittedStructure | AmbSpindle
     cutting: Cutting
     spindle_speed: NDArray[np.float64]
     chatter_freq: NDArray[np.float64]
@@ -192,7 +193,7 @@ def build_model(cfg: Config, base_dir: Path) -> Model:
         radial_immersion=cfg.cutting.radial_immersion,
         milling=cfg.cutting.milling,
     )
-    structure: ModalStructure | MeasuredFRF | AmbSpindle
+    structure: ModalStructure | MeasuredFRF | FittedStructure | AmbSpindle
     controllers: tuple[tuple[str, Controller], ...] = ()
     rotor_speeds: tuple[tuple[str, float | None], ...] = ()
     nodes = None
@@ -226,10 +227,9 @@ def build_model(cfg: Config, base_dir: Path) -> Model:
         structure = _modal(cfg)
         fn = structure.natural_freqs()
         band = (0.5 * fn.min(), 2.0 * fn.max())
-    elif cfg.structure.frf_file is not None:
-        path = base_dir / cfg.structure.frf_file
-        structure = read_frf_csv(path, label=cfg.structure.frf_file)
-        band = (float(structure.freq[0]), float(structure.freq[-1]))
+    elif cfg.structure.frf_file is not None or cfg.structure.frf_files is not None:
+        structure, band, notes = build_measured(cfg.structure, cfg.sweep, base_dir)
+        warnings.extend(notes)
     else:  # pragma: no cover - the config validator admits exactly one structure
         raise AssertionError("no structure")
 
@@ -273,9 +273,9 @@ def state_space_of(
         raise InputError(
             "structure.frf_file",
             "a measured FRF has no state-space model, so it cannot be semi-discretized or "
-            "simulated: use sweep.method zoa, or fit modes and give structure.modes",
+            "simulated: use sweep.method zoa, or add structure.fit: {modes: auto}",
         )
-    if isinstance(s, ModalStructure):
+    if isinstance(s, ModalStructure | FittedStructure):
         return s.state_space()
     assert controller is not None
     return s.state_space(controller, rotor_speed)

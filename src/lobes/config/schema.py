@@ -12,6 +12,7 @@ from typing import Annotated, Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from lobes.config.measured import FitConfig, FrfFilesConfig
 from lobes.config.simulation import OutputFeedbackConfig, SimulationConfig
 from lobes.errors import InputError
 
@@ -145,15 +146,28 @@ class AmbSpindleConfig(_Model):
 class StructureConfig(_Model):
     modes: ModesConfig | None = Field(default=None, description="modal parameters at the tool")
     frf_file: str | None = Field(
-        default=None, description="measured FRF CSV, relative to the config's folder [m/N]"
+        default=None,
+        description="measured FRF [m/N] by suffix: .csv, .uff/.unv (UFF 58/58b), relative to "
+        "the config's folder",
+    )
+    frf_files: FrfFilesConfig | None = Field(
+        default=None, description="measured FRF, one file per term {xx, yy, xy, yx}"
+    )
+    fit: FitConfig | None = Field(
+        default=None, description="fit a modal model to the measured FRF (for sdm, verify)"
     )
     amb_spindle: AmbSpindleConfig | None = Field(default=None, description="AMB spindle model")
 
     @model_validator(mode="after")
     def _exactly_one(self) -> StructureConfig:
-        n = sum(v is not None for v in (self.modes, self.frf_file, self.amb_spindle))
+        kinds = (self.modes, self.frf_file, self.frf_files, self.amb_spindle)
+        n = sum(v is not None for v in kinds)
         if n != 1:
-            raise ValueError(f"give exactly one of modes, frf_file, amb_spindle (got {n})")
+            raise ValueError(
+                f"give exactly one of modes, frf_file, frf_files, amb_spindle (got {n})"
+            )
+        if self.fit is not None and self.frf_file is None and self.frf_files is None:
+            raise ValueError("fit needs a measured FRF (frf_file or frf_files)")
         return self
 
 

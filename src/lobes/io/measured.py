@@ -1,0 +1,170 @@
+"""Measured tool-point FRFs from files chosen by suffix, merged into one 2×2 MeasuredFRF.
+
+``.csv`` (all terms, the README's columns), ``.uff``/``.unv`` (UFF 58/58b: every FRF record,
+placed by its response and reference directions) and ``.frf`` (one term, CutPro text).
+Per-term files may lie on different frequency grids: they are merged on the union of their
+grids over the range they share, which reproduces each term's own linear interpolation
+exactly (every breakpoint of every term is a point of the union).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from lobes.errors import InputError
+from lobes.io.frf_formats import (
+    FrfTerm,
+    Quantity,
+    UffRecord,
+    read_frf_text,
+    read_uff,
+    to_receptance,
+)
+from lobes.structures import MeasuredFRF
+
+__all__ = ["TERMS", "TermSource", "merge_terms", "read_measured_file", "read_measured_terms"]
+
+TERMS = ("xx", "yy", "xy", "yx")
+_INDEX = {"xx": (0, 0), "yy": (1, 1), "xy": (0, 1), "yx": (1, 0)}
+_UFF = (".uff", ".unv")
+_AXIS = {1: "x", 2: "y"}
+
+
+@dataclass(frozen=True)
+class TermSource:
+    """Where one term comes from.
+
+    path : the file; label : how messages name it (as written in the config)
+    quantity : receptance | mobility | accelerance, or None (what the file says, else receptance)
+    where : the config field, for a contradicted ``quantity``
+    """
+
+    path: Path
+    label: str
+    quantity: Quantity | None = None
+    where: str = "structure.frf_files"
+
+
+def _uff_term(rec: UffRecord) -> tuple[str | None, float]:
+    """The term ``xy`` (response x over force y) of a record and its sign, or None."""
+    r, f = _AXIS.get(abs(rec.response_dir)), _AXIS.get(abs(rec.reference_dir))
+    if r is None or f is None:
+        return None, 1.0
+    return r + f, float(np.sign(rec.response_dir) * np.sign(rec.reference_dir))
+
+
+def _signed(term: FrfTerm, sign: float) -> FrfTerm:
+    return term if sign > 0 else FrfTerm(term.freq, -term.h, term.quantity, term.where, term.points)
+
+
+def _check_units(records: list[UffRecord], name: str) -> None:
+    first = records[0]
+    for rec in records[1:]:
+        if rec.units != first.units or rec.term.quantity != first.term.quantity:
+            raise InputError(
+                rec.term.where,
+                f"mixed units in {name}: {rec.units!r} here, {first.units!r} in "
+                f"{first.term.where.rpartition(': ')[2]}",
+            )
+
+
+def _resolve(term: FrfTerm, quantity: Quantity | None, where: str) -> FrfTerm:
+    if quantity is not None and term.quantity is not None and quantity != term.quantity:
+        raise InputError(where, f"is {quantity}, but {term.where} holds a {term.quantity}")
+    return to_receptance(term, quantity or term.quantity or "receptance")
+
+
+def read_term(src: TermSource, term: str) -> FrfTerm:
+    """One term [m/N] from a ``.uff``/``.unv`` or ``.frf`` file."""
+    suffix = src.path.suffix.lower()
+    if suffix == ".frf":
+        raw = read_frf_text(src.path, src.label)
+    elif suffix in _UFF:
+        records = read_uff(src.path, src.label)
+        if len(records) == 1:
+            placed, sign = _uff_term(records[0])
+            raw = _signed(records[0].term, sign if placed == term else 1.0)
+        else:
+            match = [(r, s) for r in records for t, s in [_uff_term(r)] if t == term]
+            if len(match) != 1:
+                raise InputError(
+                    src.label,
+                    f"{len(records)} FRF records and {len(match)} with the directions of "
+                    f"{term}: give one record per file, or one per term in one file "
+                    "(structure.frf_file)",
+                )
+            raw = _signed(match[0][0].term, match[0][1])
+    elif suffix == ".csv":
+        raise InputError(
+            src.label, "a CSV holds all terms: give it as structure.frf_file, not per term"
+        )
+    else:
+        raise InputError(src.label, f"unknown FRF file type {suffix!r}: want .uff, .unv or .frf")
+    return _resolve(raw, src.quantity, f"{src.where}.{term}.quantity")
+
+
+def merge_terms(terms: Mapping[str, FrfTerm], where: str) -> MeasuredFRF:
+    """One MeasuredFRF on the union of the terms' grids over their shared positive range.
+
+    ``terms`` holds xx and yy, and xy with yx or neither; missing cross terms are zero.
+    """
+    lo = max(float(t.freq[t.freq > 0][0]) if (t.freq > 0).any() else np.inf for t in terms.values())
+    hi = min(float(t.freq[-1]) for t in terms.values())
+    if not lo < hi:
+        spans = ", ".join(
+            f"{k} {t.freq[0] / (2 * np.pi):g}–{t.freq[-1] / (2 * np.pi):g} Hz"
+            for k, t in terms.items()
+        )
+        raise InputError(where, f"the terms share no frequency range ({spans})")
+    grid = np.unique(np.concatenate([t.freq for t in terms.values()]))
+    grid = grid[(grid >= lo) & (grid <= hi)]
+    h = np.zeros((grid.size, 2, 2), dtype=complex)
+    for k, t in terms.items():
+        i, j = _INDEX[k]
+        h[:, i, j] = np.interp(grid, t.freq, t.h.real) + 1j * np.interp(grid, t.freq, t.h.imag)
+    return MeasuredFRF(grid, h)
+
+
+def read_measured_terms(sources: Mapping[str, TermSource], where: str) -> MeasuredFRF:
+    """``structure.frf_files``: one file per term, each converted to receptance and merged."""
+    return merge_terms({k: read_term(s, k) for k, s in sources.items()}, where)
+
+
+def read_measured_file(path: Path, label: str, where: str = "structure.frf_file") -> MeasuredFRF:
+    """``structure.frf_file`` by suffix: ``.csv`` or a UFF file with one record per term."""
+    suffix = path.suffix.lower()
+    if suffix == ".csv":
+        from lobes.io.files import read_frf_csv
+
+        return read_frf_csv(path, label=label)
+    if suffix == ".frf":
+        raise InputError(
+            label,
+            "a .frf file holds one term: give the x and y files as structure.frf_files "
+            "{xx: {path: ...}, yy: {path: ...}}",
+        )
+    if suffix not in _UFF:
+        raise InputError(label, f"unknown FRF file type {suffix!r}: want .csv, .uff, .unv")
+    records = read_uff(path, label)
+    _check_units(records, label)
+    terms: dict[str, FrfTerm] = {}
+    for rec in records:
+        term, sign = _uff_term(rec)
+        if term is None:
+            continue  # z or rotational records: not a milling-plane term
+        if term in terms:
+            raise InputError(rec.term.where, f"a second record for {term} ({terms[term].where})")
+        terms[term] = _resolve(_signed(rec.term, sign), None, where)
+    missing = [t for t in ("xx", "yy") if t not in terms]
+    if missing:
+        raise InputError(
+            label, f"no FRF record for {' and '.join(missing)} (response/reference direction 1/2)"
+        )
+    if ("xy" in terms) != ("yx" in terms):
+        have, lack = ("xy", "yx") if "xy" in terms else ("yx", "xy")
+        raise InputError(label, f"has {have} but no {lack}: give both cross terms or neither")
+    return merge_terms(terms, label)
