@@ -1,0 +1,20 @@
+# The tool point of two_direction_modes.yaml with its axes turned by 5° (cross terms xy = yx),
+# noise-free, 200–3200 Hz; written by configs/make_measured_examples.py. Every measured_*
+# config here gives the same boundary (tests/test_measured_formats.py).
+# As accelerance [(m/s^2)/N] in UFF 58b, as a hammer and an accelerometer give it; the file's
+# ordinate type (12, acceleration) makes lobes divide by -ω².
+name: tool point, accelerance UFF
+structure:
+  frf_file: tool_accel.uff
+cutting:
+  teeth: 3
+  kt_n_per_mm2: 796
+  kr: 0.212
+  radial_immersion: 0.5
+  milling: down
+sweep:
+  method: zoa
+  spindle_speed_rpm: {min: 4000, max: 30000, points: 2000}
+  lobes: 40
+output:
+  dir: out/measured_accelerance
