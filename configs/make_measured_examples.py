@@ -16,6 +16,7 @@ measured_*.yaml use these files. Needs pyuff.
 from __future__ import annotations
 
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -99,7 +100,10 @@ def write_uff(
         )
         if not binary:
             dset["ord_data_type"] = 5  # complex single precision: E13.5 fields
-        uff.write_sets(dset, mode="add", force_double=binary)
+        with warnings.catch_warnings():
+            # pyuff's binary writer drops an open handle (2.5.8): its warning, not ours.
+            warnings.simplefilter("ignore", ResourceWarning)
+            uff.write_sets(dset, mode="add", force_double=binary)
 
 
 def main() -> int:

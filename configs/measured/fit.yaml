@@ -20,7 +20,7 @@ cutting:
   milling: down
 sweep:
   method: sdm
-  spindle_speed_rpm: {min: 4000, max: 30000, points: 120}
+  spindle_speed_rpm: {min: 4000, max: 30000, points: 40}
   depth_max_mm: 20
 output:
   dir: out/measured_fit

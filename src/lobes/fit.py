@@ -1,15 +1,15 @@
 """A pole-residue model fitted to a measured FRF (vector fitting), so SDM and `verify` run on it.
 
-Each term ``G_ij(s)`` of the 2×2 tool FRF is fitted on its own by vector fitting
+The terms ``G_ij(s)`` of the 2×2 tool FRF are fitted together by vector fitting
 (Gustavsen & Semlyen (1999), "Rational approximation of frequency domain responses by vector
-fitting", IEEE Trans. Power Delivery 14(3)) as a strictly proper sum of stable poles,
+fitting", IEEE Trans. Power Delivery 14(3)) as strictly proper sums over common stable poles,
 
-    G_ij(s) ≈ Σ_k r_k / (s − p_k) + conj,
+    G_ij(s) ≈ Σ_k r_ij,k / (s − p_k) + conj,
 
-and realised as a real state space (one 2-state block per complex pole pair). A receptance
-of real modes is exactly of this form, so a tap test of a modal tool point is reproduced to
-its noise floor. The fit is checked where the stability boundary is decided: near the
-dominant modes, where Re G is negative.
+and realised as a real state space (per force direction, one 2-state block per pole
+pair). A receptance of real modes is exactly of this form, so a tap test of a modal tool
+point is reproduced to its noise floor. The fit is checked where the stability boundary
+is decided: near the dominant modes, where Re G is negative.
 """
 
 from __future__ import annotations
@@ -20,14 +20,16 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from lobes._threads import single_blas_thread
 from lobes.errors import InputError
 from lobes.structures import MeasuredFRF, StateSpace
 
-__all__ = ["FittedStructure", "FittedTerm", "fit_structure", "fit_term", "vector_fit"]
+__all__ = ["FittedStructure", "FittedTerm", "fit_structure", "vector_fit"]
 
 _INDEX = {"xx": (0, 0), "yy": (1, 1), "xy": (0, 1), "yx": (1, 0)}
 _AUTO_MAX = 8  # pole pairs tried per term by modes: auto
 _AUTO_SLACK = 1.1  # auto: the fewest pairs within 10% of the best misfit (the noise floor)
+_AUTO_FLOOR = 1e-4  # auto: or this close (noise-free data fits to rounding with any surplus)
 
 
 def _basis(s: NDArray[np.complex128], poles: NDArray[np.complex128]) -> NDArray[np.complex128]:
@@ -93,31 +95,47 @@ def _residues(c: NDArray[np.float64], poles: NDArray[np.complex128]) -> NDArray[
 def vector_fit(
     omega: NDArray[np.float64], h: NDArray[np.complex128], n_pairs: int, iterations: int = 30
 ) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
-    """Poles and residues of ``h(iω) ≈ Σ r/(iω − p) + conj`` (Gustavsen & Semlyen (1999)).
+    """Common poles and per-response residues of ``h_t(iω) ≈ Σ r_t/(iω − p) + conj``.
 
-    omega : shape (n,) [rad/s]; h : shape (n,) complex; n_pairs : starting complex pole pairs.
-    Returns poles, shape (m,), stable, pairs listed once with Im p > 0 and real poles with
-    Im p = 0 [rad/s], and their residues, shape (m,) [h·rad/s]. Frequency and magnitude are
-    scaled to 1 for conditioning.
+    Vector fitting (Gustavsen & Semlyen (1999)) with one weight function σ shared by all
+    responses. omega : shape (n,) [rad/s]; h : shape (n,) or (n_resp, n) complex;
+    n_pairs : starting complex pole pairs. Returns the poles, shape (m,), stable, pairs listed
+    once with Im p > 0 and real poles with Im p = 0 [rad/s], and the residues, shape (m,) or
+    (n_resp, m) [h·rad/s]. Frequency and each response's magnitude are scaled to 1.
     """
+    hs = np.atleast_2d(h)
     w0 = float(omega.max())
-    f0 = float(np.abs(h).max())
+    f0 = np.abs(hs).max(axis=1)
+    f0[f0 == 0] = 1.0
     s: NDArray[np.complex128] = (1j * omega / w0).astype(complex)
-    f = h / f0
+    f = hs / f0[:, None]
+    n_resp = f.shape[0]
     beta = np.linspace(omega.min() / w0, 1.0, n_pairs)
     poles: NDArray[np.complex128] = (-beta / 100 + 1j * beta).astype(complex)
     for _ in range(iterations):
         phi = _basis(s, poles)
-        x = _lstsq(np.concatenate([phi, -f[:, None] * phi], axis=1), f)
-        sigma = x[phi.shape[1] :]
+        nb = phi.shape[1]
+        # Per response t, [Φ, −f_t Φ] [c_t, c̃] = f_t; a QR of each block leaves the rows in
+        # c̃ alone, stacked over responses (fast VF, Deschrijver et al. (2008)).
+        lower, rhs = [], []
+        for t in range(n_resp):
+            blk = np.concatenate([phi, -f[t][:, None] * phi], axis=1)
+            a_t = np.concatenate([blk.real, blk.imag])
+            q, r = np.linalg.qr(a_t)
+            lower.append(r[nb:, nb:])
+            rhs.append(q[:, nb:].T @ np.concatenate([f[t].real, f[t].imag]))
+        sigma = np.linalg.lstsq(np.concatenate(lower), np.concatenate(rhs), rcond=None)[0]
         a_mat, b = _pole_matrix(poles)
         new = _tidy(np.linalg.eigvals(a_mat - np.outer(b, sigma)).astype(complex))
         converged = new.size == poles.size and np.allclose(new, poles, rtol=1e-10, atol=1e-12)
         poles = new
         if converged:
             break
-    c = _lstsq(_basis(s, poles), f)
-    return np.asarray(poles * w0, dtype=complex), _residues(c, poles) * w0 * f0
+    phi = _basis(s, poles)
+    res = np.array([_residues(_lstsq(phi, f[t]), poles) for t in range(n_resp)])
+    res = res * w0 * f0[:, None]
+    out = np.asarray(poles * w0, dtype=complex)
+    return out, (res[0] if np.ndim(h) == 1 else res)
 
 
 def _evaluate(
@@ -135,7 +153,8 @@ class FittedTerm:
     """One fitted term of the tool FRF.
 
     term : 'xx', 'yy', 'xy' or 'yx'
-    poles : ndarray, shape (m,) complex [rad/s]; pairs once (Im > 0), real poles Im = 0
+    poles : ndarray, shape (m,) complex [rad/s], shared by all terms; pairs once (Im > 0),
+        real poles Im = 0
     residues : ndarray, shape (m,) complex [m/(N s)]
     misfit : rms |G_fit − G| where Re G is below half its minimum, over |min Re G| [-]
     misfit_band : rms |G_fit − G| over rms |G|, the whole measured band [-]
@@ -156,7 +175,7 @@ class FittedTerm:
 class FittedStructure:
     """A measured FRF's fitted pole-residue model; answers ``frf`` and ``state_space``.
 
-    terms : the fitted terms (xx, yy, and xy, yx when measured)
+    terms : the fitted terms (xx, yy, and xy, yx when measured), on common poles
     measured : the FRF it was fitted to, for overlays
     tolerance : the misfit allowed near the dominant modes [-]
     """
@@ -175,38 +194,35 @@ class FittedStructure:
         return g
 
     def state_space(self) -> StateSpace:
-        """One real block per pole (pair) and term: input j of term ij drives its block,
-        output i reads it (``c (sI − A)⁻¹ b`` = the term)."""
-        blocks = []
+        """Per force direction j one copy of the pole blocks, driven by input j; output i
+        reads it through the residues of term ij (``c (sI − A)⁻¹ b`` = the term)."""
+        poles = self.terms[0].poles
+        a_p, b_p = _pole_matrix(poles)
+        m = a_p.shape[0]
+        a = np.zeros((2 * m, 2 * m))
+        b = np.zeros((2 * m, 2))
+        c = np.zeros((2, 2 * m))
+        for j in range(2):
+            a[j * m : (j + 1) * m, j * m : (j + 1) * m] = a_p
+            b[j * m : (j + 1) * m, j] = b_p
         for t in self.terms:
             i, j = _INDEX[t.term]
-            a_mat, b = _pole_matrix(t.poles)
-            pairs = zip(t.poles, t.residues, strict=True)
-            c = np.concatenate([[r.real] if p.imag == 0 else [r.real, r.imag] for p, r in pairs])
-            blocks.append((a_mat, b, c, i, j))
-        n = sum(blk[0].shape[0] for blk in blocks)
-        a = np.zeros((n, n))
-        bb = np.zeros((n, 2))
-        cc = np.zeros((2, n))
-        k = 0
-        for a_mat, b, c, i, j in blocks:
-            m = a_mat.shape[0]
-            a[k : k + m, k : k + m] = a_mat
-            bb[k : k + m, j] = b
-            cc[i, k : k + m] = c
-            k += m
-        return StateSpace(a, bb, cc)
+            pairs = zip(poles, t.residues, strict=True)
+            row = np.concatenate([[r.real] if p.imag == 0 else [r.real, r.imag] for p, r in pairs])
+            c[i, j * m : (j + 1) * m] = row
+        return StateSpace(a, b, c)
 
     def natural_freqs(self) -> NDArray[np.float64]:
         """Undamped natural frequencies |p| of the fitted pole pairs [rad/s], shape (n,)."""
-        return np.concatenate([np.abs(t.poles[t.poles.imag != 0]) for t in self.terms])
+        p = self.terms[0].poles
+        return np.asarray(np.abs(p[p.imag != 0]), dtype=float)
 
     def report(self) -> tuple[str, ...]:
         """One line per term: pole pairs and misfits."""
+        n = int((self.terms[0].poles.imag != 0).sum())
         return tuple(
-            f"structure.fit: {t.term}: {int((t.poles.imag != 0).sum())} mode(s), misfit "
-            f"{t.misfit:.2%} near the dominant modes (tolerance {self.tolerance:.0%}), "
-            f"{t.misfit_band:.2%} over the band"
+            f"structure.fit: {t.term}: {n} mode(s), misfit {t.misfit:.2%} near the dominant "
+            f"modes (tolerance {self.tolerance:.0%}), {t.misfit_band:.2%} over the band"
             for t in self.terms
         )
 
@@ -217,55 +233,60 @@ def _dominant(h: NDArray[np.complex128]) -> NDArray[np.bool_]:
     return h.real <= 0.5 * low if low < 0 else np.zeros(h.shape, dtype=bool)
 
 
-def fit_term(
+def _fit_terms(
     omega: NDArray[np.float64],
-    h: NDArray[np.complex128],
-    modes: int | Literal["auto"],
-    term: str,
-    region: NDArray[np.bool_],
-    scale: float,
-) -> FittedTerm:
-    """Fit one term; ``region`` and ``scale`` [m/N] define the misfit near the dominant modes."""
-    counts = range(1, _AUTO_MAX + 1) if modes == "auto" else [modes]
-    fits = []
-    for n in counts:
-        poles, res = vector_fit(omega, h, n)
-        err = _evaluate(omega, poles, res) - h
-        band = float(np.sqrt(np.mean(np.abs(err) ** 2) / np.mean(np.abs(h) ** 2)))
-        near = float(np.sqrt(np.mean(np.abs(err[region]) ** 2))) / scale if region.any() else 0.0
-        fits.append(FittedTerm(term, poles, res, near, band))
-    best = min(f.misfit_band for f in fits)
-    return next(f for f in fits if f.misfit_band <= _AUTO_SLACK * best)
+    h: dict[str, NDArray[np.complex128]],
+    n_pairs: int,
+    regions: dict[str, NDArray[np.bool_]],
+    scales: dict[str, float],
+) -> tuple[FittedTerm, ...]:
+    names = list(h)
+    poles, res = vector_fit(omega, np.array([h[t] for t in names]), n_pairs)
+    out = []
+    for t, r in zip(names, res, strict=True):
+        err = _evaluate(omega, poles, r) - h[t]
+        band = float(np.sqrt(np.mean(np.abs(err) ** 2) / np.mean(np.abs(h[t]) ** 2)))
+        reg = regions[t]
+        near = float(np.sqrt(np.mean(np.abs(err[reg]) ** 2))) / scales[t] if reg.any() else 0.0
+        out.append(FittedTerm(t, poles, r, near, band))
+    return tuple(out)
 
 
+@single_blas_thread  # many small least-squares problems: threads only add overhead
 def fit_structure(
     frf: MeasuredFRF, modes: int | Literal["auto"], tolerance: float, where: str
 ) -> FittedStructure:
-    """Fit every measured term; refuse (InputError at ``where``) a fit that misses the data
-    by more than ``tolerance`` near the dominant modes.
+    """Fit every measured term on common poles; refuse (InputError at ``where``) a fit that
+    misses the data by more than ``tolerance`` near the dominant modes.
 
-    Direct terms are judged where their own Re G is below half its minimum, relative to that
-    minimum; cross terms where either direct term is, relative to the smaller direct minimum.
+    ``modes: auto`` takes the fewest pole pairs (1 .. 8) whose worst band misfit is within 10%
+    of the best (the noise floor) or below 1e-4. Direct terms are judged where their own
+    Re G is below half its minimum, relative to that minimum; cross terms where either direct
+    term is, relative to the smaller direct minimum.
     """
     w = frf.freq
-    present = ["xx", "yy"] + (["xy", "yx"] if np.any(frf.h[:, 0, 1]) else [])
-    direct = {t: frf.h[:, _INDEX[t][0], _INDEX[t][1]] for t in ("xx", "yy")}
-    regions = {t: _dominant(g) for t, g in direct.items()}
-    scales = {t: max(-float(g.real.min()), 0.0) for t, g in direct.items()}
-    cross_region = regions["xx"] | regions["yy"]
-    cross_scale = min((v for v in scales.values() if v > 0), default=0.0)
-    terms = []
-    for t in present:
-        i, j = _INDEX[t]
-        region = regions.get(t, cross_region)
-        scale = scales.get(t, cross_scale)
-        fitted = fit_term(w, frf.h[:, i, j], modes, t, region, scale or 1.0)
-        if fitted.misfit > tolerance:
+    present = ["xx", "yy"] + (["xy", "yx"] if np.any(frf.h[:, 0, 1] != 0) else [])
+    h = {t: frf.h[:, _INDEX[t][0], _INDEX[t][1]] for t in present}
+    regions = {t: _dominant(h[t]) for t in ("xx", "yy")}
+    scales = {t: max(-float(h[t].real.min()), 0.0) or 1.0 for t in ("xx", "yy")}
+    for t in ("xy", "yx"):
+        regions[t] = regions["xx"] | regions["yy"]
+        scales[t] = min(scales["xx"], scales["yy"])
+    counts = range(1, _AUTO_MAX + 1) if modes == "auto" else [modes]
+    fits = [_fit_terms(w, h, n, regions, scales) for n in counts]
+    worst = [max(t.misfit_band for t in fit) for fit in fits]
+    floor = max(_AUTO_SLACK * min(worst), _AUTO_FLOOR)
+    terms = (
+        next(fit for fit, e in zip(fits, worst, strict=True) if e <= floor)
+        if len(fits) > 1
+        else fits[0]
+    )
+    for ft in terms:
+        if ft.misfit > tolerance:
             raise InputError(
                 where,
-                f"{t}: the fit misses the measured FRF by {fitted.misfit:.1%} (rms near the "
+                f"{ft.term}: the fit misses the measured FRF by {ft.misfit:.1%} (rms near the "
                 f"dominant modes, where Re G < 0) > tolerance {tolerance:.0%}; give more "
                 "modes, or check the measurement",
             )
-        terms.append(fitted)
-    return FittedStructure(tuple(terms), frf, tolerance)
+    return FittedStructure(terms, frf, tolerance)

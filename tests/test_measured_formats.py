@@ -1,0 +1,177 @@
+"""Measured FRFs in every format (issue 13): the same tool point gives the same boundary.
+
+The bundled files in configs/measured are written by configs/make_measured_examples.py from
+known modes. Full-precision files (CSV, UFF 58b, accelerance UFF 58b, CutPro .frf) agree
+with the CSV to 1e-9; the ASCII UFF 58 is single precision (E13.5: 6 digits), 1e-4.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lobes.config.build import build_model
+from lobes.config.schema import load_config
+from lobes.io.frf_formats import FrfTerm, read_frf_text, read_uff, to_receptance
+from lobes.io.measured import merge_terms
+from lobes.stability.sweep import ZeroOrder, run_sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+MEASURED = ROOT / "configs" / "measured"
+
+
+def _examples():  # type: ignore[no-untyped-def]
+    spec = importlib.util.spec_from_file_location("make_measured_examples", ROOT / "configs" /
+                                                  "make_measured_examples.py")  # fmt: skip
+    assert spec is not None
+    assert spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["make_measured_examples"] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+EX = _examples()
+
+
+def _boundary(config: Path) -> tuple[np.ndarray, np.ndarray]:
+    cfg, base = load_config(config)
+    model = build_model(cfg, base)
+    b = run_sweep(model, method=ZeroOrder(cfg.sweep.lobes)).cases[0].boundary
+    return b.depth_limit, b.chatter_freq
+
+
+def test_bundled_examples_are_what_the_script_writes(tmp_path: Path) -> None:
+    # The committed files are reproducible: regenerate them and compare byte for byte.
+    saved = EX.OUT
+    EX.OUT = tmp_path
+    try:
+        EX.main()
+    finally:
+        EX.OUT = saved
+    for f in sorted(tmp_path.iterdir()):
+        if f.suffix != ".uff" or ("58b" not in f.name and "accel" not in f.name):
+            assert f.read_bytes() == (MEASURED / f.name).read_bytes(), f.name
+        else:  # binary records are written in the machine's byte order
+            assert read_uff(f)[0].term.h.tolist() == read_uff(MEASURED / f.name)[0].term.h.tolist()
+
+
+@pytest.mark.parametrize(
+    ("config", "rtol"),
+    [("uff58b", 1e-9), ("accelerance", 1e-9), ("frf", 1e-9), ("uff", 1e-4)],
+)
+def test_same_tool_point_same_boundary(config: str, rtol: float) -> None:
+    ref_b, ref_w = _boundary(MEASURED / "csv.yaml")
+    b, w = _boundary(MEASURED / f"{config}.yaml")
+    assert np.isfinite(ref_b).all()
+    np.testing.assert_allclose(b, ref_b, rtol=rtol, atol=0)
+    np.testing.assert_allclose(w, ref_w, rtol=max(rtol, 1e-9), atol=0)
+
+
+def test_ascii_uff_is_not_bit_identical() -> None:
+    # The 1e-4 tolerance is needed, and met: single-precision fields do move the boundary.
+    ref_b, _ = _boundary(MEASURED / "csv.yaml")
+    b, _ = _boundary(MEASURED / "uff.yaml")
+    err = np.max(np.abs(b / ref_b - 1))
+    assert 1e-9 < err < 1e-4
+
+
+def test_csv_example_is_the_known_tool_point() -> None:
+    cfg, base = load_config(MEASURED / "csv.yaml")
+    s = build_model(cfg, base).structure
+    f = s.freq / (2 * np.pi)  # type: ignore[union-attr]
+    np.testing.assert_allclose(s.h, EX.tool_frf(f), rtol=1e-15)  # type: ignore[union-attr]
+
+
+def write_records(path: Path, f_hz: np.ndarray, records: list[dict], binary: bool = True) -> None:
+    """UFF 58 records by pyuff: each dict holds rsp_dir, ref_dir, data and any overrides."""
+    import pyuff
+
+    path.unlink(missing_ok=True)
+    uff = pyuff.UFF(str(path))
+    for rec in records:
+        fields = {
+            "func_type": 4, "rsp_node": 1, "ref_node": 1, "abscissa_spacing": 0,
+            "abscissa_spec_data_type": 18, "abscissa_axis_units_lab": "Hz",
+            "ordinate_spec_data_type": 8, "ordinate_axis_units_lab": "m",
+            "orddenom_spec_data_type": 13, "orddenom_axis_units_lab": "N", "x": f_hz,
+        } | rec  # fmt: skip
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ResourceWarning)  # pyuff's binary writer leaks
+            uff.write_sets(pyuff.prepare_58(binary=int(binary), **fields), mode="add")
+
+
+def test_uff_records_placed_by_direction_with_sign(tmp_path: Path) -> None:
+    from lobes.io.measured import read_measured_file
+
+    f = np.arange(100.0, 400.0, 5.0)
+    g = EX.tool_frf(f)
+    path = tmp_path / "t.uff"
+    # Out of order, and the xy record measured towards −X: its sign is flipped back.
+    write_records(path, f, [
+        {"rsp_dir": 2, "ref_dir": 1, "data": g[:, 1, 0]},
+        {"rsp_dir": -1, "ref_dir": 2, "data": -g[:, 0, 1]},
+        {"rsp_dir": 2, "ref_dir": 2, "data": g[:, 1, 1]},
+        {"rsp_dir": 1, "ref_dir": 1, "data": g[:, 0, 0]},
+        {"rsp_dir": 3, "ref_dir": 3, "data": g[:, 0, 0]},  # z: not a milling-plane term
+    ])  # fmt: skip
+    frf = read_measured_file(path, "t.uff")
+    np.testing.assert_allclose(frf.freq, 2 * np.pi * f, rtol=1e-15)
+    np.testing.assert_array_equal(frf.h, g)
+
+
+def test_mobility_and_accelerance_to_receptance_exactly() -> None:
+    w = np.array([10.0, 20.0, 40.0])
+    g = np.array([1 + 2j, -3 + 0.5j, 0.25 - 1j])
+    pts = np.array(["a:1", "a:2", "a:3"])
+    mob = to_receptance(FrfTerm(w, 1j * w * g, None, "a", pts), "mobility")
+    acc = to_receptance(FrfTerm(w, -(w**2) * g, None, "a", pts), "accelerance")
+    np.testing.assert_allclose(mob.h, g, rtol=1e-15)
+    np.testing.assert_allclose(acc.h, g, rtol=1e-15)
+
+
+def test_frf_text_cutpro_and_plain_header_and_units(tmp_path: Path) -> None:
+    f = np.array([100.0, 150.0, 225.0])
+    h = np.array([1e-7 - 2e-8j, 3e-7 - 1e-7j, -2e-7 - 4e-7j])
+    cut = tmp_path / "a.frf"
+    EX.write_frf(cut, f, h)
+    t = read_frf_text(cut)
+    np.testing.assert_allclose(t.freq, 2 * np.pi * f, rtol=1e-15)
+    np.testing.assert_allclose(t.h, h, rtol=1e-12)
+    assert t.quantity == "receptance"
+    plain = tmp_path / "b.frf"
+    rows = "\n".join(
+        f"{float(2 * np.pi * fi)!r}\t{float(v.real * 1e3)!r}\t{float(v.imag * 1e3)!r}"
+        for fi, v in zip(f, h, strict=True)
+    )
+    plain.write_text(f"frequency rad/s real mm/N imag\n{rows}\n")
+    u = read_frf_text(plain)
+    np.testing.assert_allclose(u.freq, 2 * np.pi * f, rtol=1e-15)
+    np.testing.assert_allclose(u.h, h, rtol=1e-14)
+
+
+def test_terms_on_different_grids_merge_exactly() -> None:
+    # The union grid reproduces each term's own linear interpolation at any frequency.
+    rng = np.random.default_rng(3)
+    fx = np.sort(rng.uniform(100, 1000, 40))
+    fy = np.sort(rng.uniform(50, 900, 55))
+
+    def term(f: np.ndarray) -> FrfTerm:
+        h = rng.standard_normal(f.size) + 1j * rng.standard_normal(f.size)
+        return FrfTerm(f, h, None, "t", np.array([f"t:{i}" for i in range(f.size)]))
+
+    tx, ty = term(fx), term(fy)
+    frf = merge_terms({"xx": tx, "yy": ty}, "structure.frf_files")
+    assert frf.freq[0] == fx[0]
+    assert frf.freq[-1] == fy[-1]
+    probe = np.linspace(fx[0], fy[-1], 997)
+    g = frf.frf(probe)[0]
+    for t, (i, j) in ((tx, (0, 0)), (ty, (1, 1))):
+        want = np.interp(probe, t.freq, t.h.real) + 1j * np.interp(probe, t.freq, t.h.imag)
+        np.testing.assert_allclose(g[:, i, j], want, rtol=1e-12, atol=1e-14)
+    assert not g[:, 0, 1].any()
