@@ -116,7 +116,8 @@ def to_receptance(term: FrfTerm, quantity: Quantity) -> FrfTerm:
     if term.freq[0] == 0:
         raise InputError(
             str(term.points[0]),
-            f"a {quantity} at 0 Hz has no receptance; drop the DC point from the file",
+            f"{'an' if quantity == 'accelerance' else 'a'} {quantity} at 0 Hz has no "
+            "receptance; drop the DC point from the file",
         )
     w = term.freq
     h = term.h / (1j * w) if quantity == "mobility" else term.h / -(w**2)
@@ -241,10 +242,10 @@ def _uff_record(d: dict[str, Any], where: str) -> UffRecord:
     spec = int(d.get("abscissa_spec_data_type", 0))
     if spec not in (*_UFF_UNKNOWN, 18):
         raise InputError(where, f"abscissa specific data type {spec} is not frequency (18)")
-    unit = _label(d.get("abscissa_axis_units_lab", "")).lower()
-    if unit and unit not in _FREQ_UNITS:
+    unit = _label(d.get("abscissa_axis_units_lab", ""))
+    if unit and unit.lower() not in _FREQ_UNITS:
         raise InputError(where, f"abscissa units {unit!r}: want Hz or rad/s")
-    freq_unit = _FREQ_UNITS.get(unit, _HZ)
+    freq_unit = _FREQ_UNITS.get(unit.lower(), _HZ)
     # Ordinate: response over force; the quantity from the specific data type and the labels.
     num_spec = int(d.get("ordinate_spec_data_type", 0))
     den_spec = int(d.get("orddenom_spec_data_type", 0))

@@ -74,7 +74,8 @@ def _check_units(records: list[UffRecord], name: str) -> None:
 
 def _resolve(term: FrfTerm, quantity: Quantity | None, where: str) -> FrfTerm:
     if quantity is not None and term.quantity is not None and quantity != term.quantity:
-        raise InputError(where, f"is {quantity}, but {term.where} holds a {term.quantity}")
+        article = "an" if term.quantity == "accelerance" else "a"
+        raise InputError(where, f"is {quantity}, but {term.where} holds {article} {term.quantity}")
     return to_receptance(term, quantity or term.quantity or "receptance")
 
 
