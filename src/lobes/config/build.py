@@ -26,6 +26,7 @@ from lobes.config.simulation import build_output_feedback_controller
 from lobes.cutting import Cutting
 from lobes.errors import InputError
 from lobes.fit import FittedStructure
+from lobes.stability.speed_measured import SpeedDependentFRF
 from lobes.structures import MeasuredFRF, ModalStructure, Mode, StateSpace
 
 __all__ = [
@@ -58,7 +59,7 @@ class Model:
     """
 
     config: Config
-    structure: ModalStructure | MeasuredFRF | FittedStructure | AmbSpindle
+    structure: ModalStructure | MeasuredFRF | FittedStructure | SpeedDependentFRF | AmbSpindle
     cutting: Cutting
     spindle_speed: NDArray[np.float64]
     chatter_freq: NDArray[np.float64]
@@ -193,7 +194,7 @@ def build_model(cfg: Config, base_dir: Path) -> Model:
         radial_immersion=cfg.cutting.radial_immersion,
         milling=cfg.cutting.milling,
     )
-    structure: ModalStructure | MeasuredFRF | FittedStructure | AmbSpindle
+    structure: ModalStructure | MeasuredFRF | FittedStructure | SpeedDependentFRF | AmbSpindle
     controllers: tuple[tuple[str, Controller], ...] = ()
     rotor_speeds: tuple[tuple[str, float | None], ...] = ()
     nodes = None
@@ -227,11 +228,9 @@ def build_model(cfg: Config, base_dir: Path) -> Model:
         structure = _modal(cfg)
         fn = structure.natural_freqs()
         band = (0.5 * fn.min(), 2.0 * fn.max())
-    elif cfg.structure.frf_file is not None or cfg.structure.frf_files is not None:
+    else:  # measured: frf_file, frf_files or frf_by_spindle_speed
         structure, band, notes = build_measured(cfg.structure, cfg.sweep, base_dir)
         warnings.extend(notes)
-    else:  # pragma: no cover - the config validator admits exactly one structure
-        raise AssertionError("no structure")
 
     sweep = cfg.sweep
     if sweep.chatter_freq_hz is not None:
@@ -269,7 +268,7 @@ def state_space_of(
     """The structure as ``ẋ = Ax + Bf, u = Cx`` (milling frame) for SDM and simulation;
     ``rotor_speed`` [rad/s] and ``controller`` for an AMB spindle."""
     s = model.structure
-    if isinstance(s, MeasuredFRF):
+    if isinstance(s, MeasuredFRF | SpeedDependentFRF):
         raise InputError(
             "structure.frf_file",
             "a measured FRF has no state-space model, so it cannot be semi-discretized or "

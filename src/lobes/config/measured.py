@@ -6,20 +6,28 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Annotated, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
 
 from lobes.errors import InputError
 from lobes.io.measured import TermSource, read_measured_file, read_measured_terms
+from lobes.stability.speed_measured import SpeedDependentFRF
 from lobes.structures import MeasuredFRF
 
 if TYPE_CHECKING:
     from lobes.config.schema import StructureConfig, SweepConfig
     from lobes.fit import FittedStructure
 
-__all__ = ["FitConfig", "FrfFilesConfig", "FrfTermConfig", "build_measured"]
+__all__ = [
+    "FitConfig",
+    "FrfAtSpeedConfig",
+    "FrfBySpeed",
+    "FrfFilesConfig",
+    "FrfTermConfig",
+    "build_measured",
+]
 
 
 class _Model(BaseModel):
@@ -73,42 +81,103 @@ class FitConfig(_Model):
         return self
 
 
-def _check_range(frf: MeasuredFRF, sweep: SweepConfig, field: str, label: str) -> None:
+class FrfAtSpeedConfig(_Model):
+    spindle_speed_rpm: float = Field(ge=0, description="spindle speed of this measurement [rpm]")
+    frf_file: str | None = Field(
+        default=None, description="measured FRF by suffix (.csv, .uff/.unv), as structure.frf_file"
+    )
+    frf_files: FrfFilesConfig | None = Field(
+        default=None, description="one file per term, as structure.frf_files"
+    )
+
+    @model_validator(mode="after")
+    def _one_source(self) -> FrfAtSpeedConfig:
+        if (self.frf_file is None) == (self.frf_files is None):
+            raise ValueError("give exactly one of frf_file, frf_files")
+        return self
+
+
+def _distinct_speeds(items: list[FrfAtSpeedConfig]) -> list[FrfAtSpeedConfig]:
+    speeds = [m.spindle_speed_rpm for m in items]
+    for i, s in enumerate(speeds):
+        if s in speeds[:i]:
+            raise ValueError(
+                f"duplicate spindle speed {s:g} rpm (entries {speeds.index(s)} and {i})"
+            )
+    return items
+
+
+FrfBySpeed = Annotated[
+    list[FrfAtSpeedConfig], Field(min_length=2), AfterValidator(_distinct_speeds)
+]
+
+
+def _check_range(lo: float, hi: float, sweep: SweepConfig, field: str, label: str) -> None:
     r = sweep.chatter_freq_hz
     if r is None:
         return
     hz = 2 * np.pi
-    if r.min * hz < frf.freq[0] * (1 - 1e-12) or r.max * hz > frf.freq[-1] * (1 + 1e-12):
+    if r.min * hz < lo * (1 - 1e-12) or r.max * hz > hi * (1 + 1e-12):
         raise InputError(
             "sweep.chatter_freq_hz",
             f"{r.min:g}–{r.max:g} Hz lies outside the measured range "
-            f"{frf.freq[0] / hz:g}–{frf.freq[-1] / hz:g} Hz of {label} ({field})",
+            f"{lo / hz:g}–{hi / hz:g} Hz of {label} ({field})",
         )
+
+
+def _read(
+    frf_file: str | None, frf_files: FrfFilesConfig | None, base_dir: Path, field: str
+) -> tuple[MeasuredFRF, str]:
+    if frf_files is not None:
+        sources = {
+            k: TermSource(base_dir / t.path, t.path, t.quantity, field)
+            for k in ("xx", "yy", "xy", "yx")
+            if (t := getattr(frf_files, k)) is not None
+        }
+        return read_measured_terms(sources, field), ", ".join(t.label for t in sources.values())
+    assert frf_file is not None
+    return read_measured_file(base_dir / frf_file, frf_file), frf_file
+
+
+def _by_speed(s: StructureConfig, sweep: SweepConfig, base_dir: Path) -> SpeedDependentFRF:
+    field = "structure.frf_by_spindle_speed"
+    items = sorted(enumerate(s.frf_by_spindle_speed or []), key=lambda e: e[1].spindle_speed_rpm)
+    frfs = []
+    for i, m in items:
+        frf, label = _read(m.frf_file, m.frf_files, base_dir, f"{field}[{i}].frf_files")
+        _check_range(float(frf.freq[0]), float(frf.freq[-1]), sweep, f"{field}[{i}]", label)
+        frfs.append(frf)
+    rpm = np.array([m.spindle_speed_rpm for _, m in items])
+    grid = sweep.spindle_speed_rpm
+    if grid.min < rpm[0] or grid.max > rpm[-1]:
+        raise InputError(
+            "sweep.spindle_speed_rpm",
+            f"{grid.min:g}–{grid.max:g} rpm reaches outside the measured speeds "
+            f"{rpm[0]:g}–{rpm[-1]:g} rpm ({field}): the dynamics there are not known",
+        )
+    structure = SpeedDependentFRF(rpm * 2 * np.pi / 60, tuple(frfs))
+    lo, hi = structure.freq_range
+    if not lo < hi:
+        raise InputError(field, "the measurements share no frequency range")
+    return structure
 
 
 def build_measured(
     s: StructureConfig, sweep: SweepConfig, base_dir: Path
-) -> tuple[MeasuredFRF | FittedStructure, tuple[float, float], tuple[str, ...]]:
-    """The measured structure of ``structure.frf_file`` or ``structure.frf_files``.
+) -> tuple[MeasuredFRF | FittedStructure | SpeedDependentFRF, tuple[float, float], tuple[str, ...]]:
+    """The measured structure of ``structure.frf_file``, ``frf_files`` or
+    ``frf_by_spindle_speed``.
 
-    Returns the structure (a MeasuredFRF, or its fitted model with ``structure.fit``), the
-    measured range [rad/s] that the chatter grid defaults to, and notes for the user (the fit
-    error per term).
+    Returns the structure (a MeasuredFRF, its fitted model with ``structure.fit``, or a
+    SpeedDependentFRF), the measured range [rad/s] that the chatter grid defaults to, and
+    notes for the user (the fit error per term).
     """
-    if s.frf_files is not None:
-        files = s.frf_files
-        sources = {
-            k: TermSource(base_dir / t.path, t.path, t.quantity)
-            for k in ("xx", "yy", "xy", "yx")
-            if (t := getattr(files, k)) is not None
-        }
-        frf = read_measured_terms(sources, "structure.frf_files")
-        field, label = "structure.frf_files", ", ".join(t.label for t in sources.values())
-    else:
-        assert s.frf_file is not None
-        frf = read_measured_file(base_dir / s.frf_file, s.frf_file)
-        field, label = "structure.frf_file", s.frf_file
-    _check_range(frf, sweep, field, label)
+    if s.frf_by_spindle_speed is not None:
+        by_speed = _by_speed(s, sweep, base_dir)
+        return by_speed, by_speed.freq_range, ()
+    field = "structure.frf_files" if s.frf_files is not None else "structure.frf_file"
+    frf, label = _read(s.frf_file, s.frf_files, base_dir, field)
+    _check_range(float(frf.freq[0]), float(frf.freq[-1]), sweep, field, label)
     band = (float(frf.freq[0]), float(frf.freq[-1]))
     if s.fit is None:
         return frf, band, ()

@@ -12,7 +12,7 @@ from typing import Annotated, Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from lobes.config.measured import FitConfig, FrfFilesConfig
+from lobes.config.measured import FitConfig, FrfBySpeed, FrfFilesConfig
 from lobes.config.simulation import OutputFeedbackConfig, SimulationConfig
 from lobes.errors import InputError
 
@@ -156,15 +156,19 @@ class StructureConfig(_Model):
     fit: FitConfig | None = Field(
         default=None, description="fit a modal model to the measured FRF (for sdm, verify)"
     )
+    frf_by_spindle_speed: FrfBySpeed | None = Field(
+        default=None, description="measured FRFs at several spindle speeds (speed-consistent)"
+    )
     amb_spindle: AmbSpindleConfig | None = Field(default=None, description="AMB spindle model")
 
     @model_validator(mode="after")
     def _exactly_one(self) -> StructureConfig:
-        kinds = (self.modes, self.frf_file, self.frf_files, self.amb_spindle)
-        n = sum(v is not None for v in kinds)
+        kinds = (self.modes, self.frf_file, self.frf_files, self.frf_by_spindle_speed)
+        n = sum(v is not None for v in (*kinds, self.amb_spindle))
         if n != 1:
             raise ValueError(
-                f"give exactly one of modes, frf_file, frf_files, amb_spindle (got {n})"
+                "give exactly one of modes, frf_file, frf_files, frf_by_spindle_speed, "
+                f"amb_spindle (got {n})"
             )
         if self.fit is not None and self.frf_file is None and self.frf_files is None:
             raise ValueError("fit needs a measured FRF (frf_file or frf_files)")

@@ -17,6 +17,7 @@ from lobes.amb.controllers import Controller
 from lobes.amb.spindle import AmbSpindle
 from lobes.config.build import Model, dominant_frequency, state_space_of
 from lobes.stability.results import CaseResult, SweepResult
+from lobes.stability.speed_measured import SpeedDependentFRF
 from lobes.stability.zoa import Boundary, lobe_boundary, speed_consistent_boundary, zoa_lobes
 from lobes.structures import StateSpace
 
@@ -33,6 +34,8 @@ class ZeroOrder:
 
     def solve(self, model: Model, progress: Progress | None = None) -> list[CaseResult]:
         w, cut, grid = model.chatter_freq, model.cutting, model.spindle_speed
+        if isinstance(model.structure, SpeedDependentFRF):
+            return model.structure.zoa_cases(w, cut, self.lobes, grid)
         if not isinstance(model.structure, AmbSpindle):
             lobes = zoa_lobes(model.structure.frf(w)[0], w, cut, self.lobes)
             return [CaseResult("", None, "", lobe_boundary(lobes, grid), lobes)]

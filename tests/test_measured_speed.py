@@ -1,0 +1,93 @@
+"""Speed-dependent measurements (issue 13): FRFs tap-tested at several spindle speeds give
+the speed-consistent boundary of the exact speed-dependent structure, within 1% away from
+cusps; bad input is refused."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from test_measured_errors import _fails
+from test_measured_formats import EX
+
+from lobes.config.build import build_model
+from lobes.config.schema import load_config
+from lobes.cutting import Cutting
+from lobes.stability.speed_measured import SpeedDependentFRF
+from lobes.stability.sweep import run_sweep
+from lobes.stability.zoa import speed_consistent_boundary
+
+HZ = 2 * np.pi
+RPM = 2 * np.pi / 60
+F = np.arange(200.0, 3200.0 + 1e-9, 1.0)
+MEASURED_RPM = (0, 5000, 10000, 15000, 20000, 25000, 30000)
+TOP = 30000 * RPM
+
+
+def exact_frf(f_hz: np.ndarray, speed: float) -> np.ndarray:
+    """The two-direction tool point whose modes soften with speed (bearing softening, 4% in
+    frequency at the top speed), shape (n, 2, 2) [m/N]."""
+    w = HZ * f_hz
+    soft = 1 - 0.04 * (speed / TOP) ** 2
+    g = np.zeros((f_hz.size, 2, 2), dtype=complex)
+    for axis, modes in enumerate((EX.MODES_X, EX.MODES_Y)):
+        for fn, z, k in modes:
+            r = w / (HZ * fn * soft)
+            g[:, axis, axis] += 1 / (k * soft**2 * (1 - r**2 + 2j * z * r))
+    return g
+
+
+def _write(tmp_path: Path) -> Path:
+    entries = []
+    for rpm in MEASURED_RPM:
+        EX.write_csv(tmp_path / f"tap_{rpm}.csv", F, exact_frf(F, rpm * RPM))
+        entries.append(f"    - {{spindle_speed_rpm: {rpm}, frf_file: tap_{rpm}.csv}}")
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(
+        "structure:\n  frf_by_spindle_speed:\n" + "\n".join(entries) + "\n"
+        "cutting: {teeth: 3, kt_n_per_mm2: 796, kr: 0.212, radial_immersion: 0.5}\n"
+        "sweep:\n  spindle_speed_rpm: {min: 4000, max: 30000, points: 400}\n"
+        "  chatter_freq_hz: {min: 300, max: 2000, points: 6000}\n  lobes: 40\n"
+    )
+    return cfg
+
+
+def test_speed_dependent_route_matches_exact_structure(tmp_path: Path) -> None:
+    cfg, base = load_config(_write(tmp_path))
+    model = build_model(cfg, base)
+    assert isinstance(model.structure, SpeedDependentFRF)
+    result = run_sweep(model)
+    assert [c.rotor_speed_label for c in result.cases] == [
+        *(f"{r:g}" for r in MEASURED_RPM),
+        "spindle",
+    ]
+    got = result.cases[-1].boundary
+    grid, w = model.spindle_speed, model.chatter_freq
+    cut = Cutting(teeth=3, kt=796e6, kr=0.212, radial_immersion=0.5, milling="down")
+    # The exact speed-dependent structure: every grid speed is its own node.
+    exact = speed_consistent_boundary(lambda s: exact_frf(w / HZ, s), grid, w, cut, 40, grid)
+    lobe = exact.lobe
+    steady = np.ones(grid.size, dtype=bool)
+    for shift in range(-3, 4):  # away from cusps: the same lobe 3 grid points either side
+        steady &= np.roll(lobe, shift) == lobe
+    steady[:3] = steady[-3:] = False
+    steady &= got.lobe == lobe
+    assert steady.mean() > 0.8
+    np.testing.assert_allclose(got.depth_limit[steady], exact.depth_limit[steady], rtol=0.01)
+    # And the speed dependence matters: the 0-rpm measurement alone misses by more.
+    static = result.cases[0].boundary.depth_limit
+    assert np.max(np.abs(static[steady] / exact.depth_limit[steady] - 1)) > 0.05
+
+
+def test_duplicate_speeds_and_range_refused(tmp_path: Path) -> None:
+    cfg = _write(tmp_path)
+    text = cfg.read_text()
+    dup = tmp_path / "dup.yaml"
+    dup.write_text(text.replace("spindle_speed_rpm: 5000,", "spindle_speed_rpm: 0,"))
+    _fails(dup, "structure.frf_by_spindle_speed", "duplicate spindle speed 0 rpm")
+    wide = tmp_path / "wide.yaml"
+    wide.write_text(text.replace("max: 30000, points", "max: 32000, points"))
+    _fails(wide, "sweep.spindle_speed_rpm", "outside the measured speeds 0–30000 rpm")
+    sdm = tmp_path / "sdm.yaml"
+    sdm.write_text(text + "  method: sdm\n")
+    _fails(sdm, "no state-space model")
