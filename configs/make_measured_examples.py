@@ -8,6 +8,8 @@ the cross terms xy = yx are present), noise-free, 200–3200 Hz in 2 Hz steps:
     measured/tool_58b.uff        UFF 58b, binary, double precision, uneven abscissa
     measured/tool_accel.uff      UFF 58b accelerance [(m/s^2)/N], the hammer-test quantity
     measured/tool_{xx,yy,xy,yx}.frf   CutPro .frf text, one term each
+    measured/tap_{0,15000,30000}rpm.uff  UFF 58b tap tests at three spindle speeds of a tool
+                                 point whose modes soften with speed (4% at 30000 rpm)
 
 Run from the repository root: ``python configs/make_measured_examples.py``. The configs
 measured_*.yaml use these files. Needs pyuff.
@@ -42,6 +44,19 @@ def tool_frf(f_hz: np.ndarray) -> np.ndarray:
     t = np.deg2rad(TILT_DEG)
     rot = np.array([[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]])
     return rot @ g @ rot.T
+
+
+def tool_frf_at_speed(f_hz: np.ndarray, rpm: float) -> np.ndarray:
+    """The tool point with every mode softened by ``1 − 0.04 (rpm/30000)²`` in frequency at
+    constant modal mass (bearing softening with speed), no tilt, shape (n, 2, 2) [m/N]."""
+    w = 2 * np.pi * f_hz
+    soft = 1 - 0.04 * (rpm / 30000) ** 2
+    g = np.zeros((f_hz.size, 2, 2), dtype=complex)
+    for axis, modes in enumerate((MODES_X, MODES_Y)):
+        for fn, z, k in modes:
+            r = w / (2 * np.pi * fn * soft)
+            g[:, axis, axis] += 1 / (k * soft**2 * (1 - r**2 + 2j * z * r))
+    return g
 
 
 def write_csv(path: Path, f_hz: np.ndarray, g: np.ndarray) -> None:
@@ -116,6 +131,9 @@ def main() -> int:
     write_uff(OUT / "tool_accel.uff", f_hz, g, binary=True, accelerance=True)
     for term, (i, j) in INDEX.items():
         write_frf(OUT / f"tool_{term}.frf", f_hz, g[:, i, j])
+    f_tap = np.arange(200.0, 3200.0 + 1e-9, 4.0)
+    for rpm in (0, 15000, 30000):
+        write_uff(OUT / f"tap_{rpm}rpm.uff", f_tap, tool_frf_at_speed(f_tap, rpm), binary=True)
     print(f"wrote the measured examples to {OUT}")
     return 0
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 from test_measured_errors import _fails
 from test_measured_formats import EX
 
@@ -91,3 +92,14 @@ def test_duplicate_speeds_and_range_refused(tmp_path: Path) -> None:
     sdm = tmp_path / "sdm.yaml"
     sdm.write_text(text + "  method: sdm\n")
     _fails(sdm, "no state-space model")
+
+
+def test_bundled_by_speed_example_meets_each_measurement_at_its_speed() -> None:
+    cfg, base = load_config(EX.OUT / "by_speed.yaml")
+    result = run_sweep(build_model(cfg, base))
+    *each, consistent = result.cases
+    assert [c.rotor_speed_label for c in each] == ["0", "15000", "30000"]
+    # At a measured speed the speed-consistent limit is that measurement's own.
+    top = consistent.boundary.depth_limit[-1]
+    assert top == pytest.approx(each[-1].boundary.depth_limit[-1], rel=1e-12)
+    assert top != pytest.approx(each[0].boundary.depth_limit[-1], rel=1e-3)
