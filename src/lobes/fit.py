@@ -221,8 +221,9 @@ class FittedStructure:
         """One line per term: pole pairs and misfits."""
         n = int((self.terms[0].poles.imag != 0).sum())
         return tuple(
-            f"structure.fit: {t.term}: {n} mode(s), misfit {t.misfit:.2%} near the dominant "
-            f"modes (tolerance {self.tolerance:.0%}), {t.misfit_band:.2%} over the band"
+            f"structure.fit: {t.term}: {n} mode(s), misfit {100 * t.misfit:.2g}% near the "
+            f"dominant modes (tolerance {100 * self.tolerance:g}%), "
+            f"{100 * t.misfit_band:.2g}% over the band"
             for t in self.terms
         )
 
