@@ -175,3 +175,27 @@ def test_terms_on_different_grids_merge_exactly() -> None:
         want = np.interp(probe, t.freq, t.h.real) + 1j * np.interp(probe, t.freq, t.h.imag)
         np.testing.assert_allclose(g[:, i, j], want, rtol=1e-12, atol=1e-14)
     assert not g[:, 0, 1].any()
+
+
+def test_uff_units_of_dataset_164_when_records_name_none(tmp_path: Path) -> None:
+    import pyuff
+
+    from lobes.io.measured import read_measured_file
+
+    f = np.arange(100.0, 400.0, 5.0)
+    g = EX.tool_frf(f)
+    length, force = 39.37007874015748, 0.22480894309971047  # inch, lbf per m, N
+    path = tmp_path / "in.uff"
+    units = pyuff.prepare_164(units_code=7, units_description="inch lbf", temp_mode=1,
+                              length=length, force=force, temp=1.8, temp_offset=459.67)  # fmt: skip
+    pyuff.UFF(str(path)).write_sets(units, mode="add")
+    write_records(tmp_path / "rec.uff", f, [
+        {"rsp_dir": 1, "ref_dir": 1, "data": g[:, 0, 0] * length / force,
+         "ordinate_axis_units_lab": "NONE", "orddenom_axis_units_lab": "NONE"},
+        {"rsp_dir": 2, "ref_dir": 2, "data": g[:, 1, 1] * length / force,
+         "ordinate_axis_units_lab": "NONE", "orddenom_axis_units_lab": "NONE"},
+    ])  # fmt: skip
+    path.write_bytes(path.read_bytes() + (tmp_path / "rec.uff").read_bytes())
+    frf = read_measured_file(path, "in.uff")
+    np.testing.assert_allclose(frf.h[:, 0, 0], g[:, 0, 0], rtol=1e-14)
+    np.testing.assert_allclose(frf.h[:, 1, 1], g[:, 1, 1], rtol=1e-14)

@@ -232,7 +232,9 @@ def _label(value: Any) -> str:
     return "" if text.upper() == "NONE" else text
 
 
-def _uff_record(d: dict[str, Any], where: str) -> UffRecord:
+def _uff_record(d: dict[str, Any], where: str, file_units: float = 1.0) -> UffRecord:
+    """``file_units``: SI per file unit of the ordinate from dataset 164 (force/length factor),
+    used when the record names no ordinate units."""
     if d.get("func_type") != _UFF_FRF:
         raise InputError(
             where,
@@ -280,6 +282,8 @@ def _uff_record(d: dict[str, Any], where: str) -> UffRecord:
         if den_unit.lower() not in _FORCE_UNITS:
             raise InputError(where, f"ordinate denominator units {den_unit!r}: want N or kN")
         factor = 1.0 / _FORCE_UNITS[den_unit.lower()]
+    else:
+        factor = file_units
     x = np.asarray(d["x"], dtype=float)
     data = np.asarray(d["data"])
     if not np.iscomplexobj(data):
@@ -298,8 +302,9 @@ def _uff_record(d: dict[str, Any], where: str) -> UffRecord:
 def read_uff(path: Path, label: str | None = None) -> list[UffRecord]:
     """Every dataset-58 FRF record of a UFF file (ASCII 58 or binary 58b), read by ``pyuff``.
 
-    The file's abscissa units, ordinate units and specific data types are honoured. Records
-    are named ``file: record k`` (k counts all datasets in the file from 1).
+    The file's abscissa units, ordinate units and specific data types are honoured; a record
+    that names no ordinate units is in the units of the file's dataset 164 (SI without one).
+    Records are named ``file: record k`` (k counts all datasets in the file from 1).
     """
     name = label or str(path)
     if not path.is_file():
@@ -315,6 +320,18 @@ def read_uff(path: Path, label: str | None = None) -> list[UffRecord]:
     if not where58:
         found = ", ".join(str(t) for t in sorted(set(types))) or "none"
         raise InputError(name, f"no dataset 58 (function at nodal DOF); datasets found: {found}")
+    file_units = 1.0
+    if 164 in types:
+        # Dataset 164: divide by its factors to get SI; an FRF is length over force.
+        i164 = types.index(164)
+        try:
+            units = uff.read_sets(i164)
+            file_units = float(units["force"]) / float(units["length"])
+        except Exception as exc:
+            where164 = f"{name}: record {i164 + 1}"
+            raise InputError(where164, f"cannot read dataset 164: {exc}") from None
+        if not (math.isfinite(file_units) and file_units > 0):
+            raise InputError(f"{name}: record {i164 + 1}", "dataset 164 unit factors must be > 0")
     records = []
     for i in where58:
         where = f"{name}: record {i + 1}"
@@ -322,5 +339,5 @@ def read_uff(path: Path, label: str | None = None) -> list[UffRecord]:
             d = uff.read_sets(i)
         except Exception as exc:
             raise InputError(where, f"cannot read dataset 58: {exc}") from None
-        records.append(_uff_record(d, where))
+        records.append(_uff_record(d, where, file_units))
     return records
