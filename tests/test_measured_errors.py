@@ -13,6 +13,7 @@ from typer.testing import CliRunner
 
 from lobes.cli import app
 from lobes.errors import InputError
+from lobes.units import HZ
 
 runner = CliRunner()
 F = np.arange(200.0, 3200.0 + 1e-9, 10.0)
@@ -98,7 +99,7 @@ def test_uff_mixed_units_within_a_record(tmp_path: Path) -> None:
 def test_uff_units_honoured_mm_per_kn_and_g(tmp_path: Path) -> None:
     from lobes.io.measured import read_measured_file
 
-    w = 2 * np.pi * F
+    w = HZ * F
     _uff(tmp_path, [
         {"rsp_dir": 1, "ref_dir": 1, "data": G[:, 0, 0] * 1e6, "ordinate_axis_units_lab": "mm",
          "orddenom_axis_units_lab": "kN"},
@@ -150,7 +151,7 @@ def test_frf_files_cross_term_without_partner(tmp_path: Path) -> None:
 
 def test_accelerance_dc_point(tmp_path: Path) -> None:
     f = np.concatenate([[0.0], F])
-    w = 2 * np.pi * f
+    w = HZ * f
     g = EX.tool_frf(np.maximum(f, 1.0))
     write_records(tmp_path / "a.uff", f, [{"rsp_dir": 1, "ref_dir": 1, "data": -(w**2) * g[:, 0, 0],
                   "ordinate_spec_data_type": 12, "ordinate_axis_units_lab": "m/s^2"}])  # fmt: skip
@@ -220,7 +221,7 @@ def test_chatter_range_outside_a_term(tmp_path: Path) -> None:
 def test_measured_sdm_without_fit_names_the_fit(tmp_path: Path) -> None:
     _uff(tmp_path, _all_terms())
     cfg = _config(tmp_path, "  frf_file: t.uff", TAIL + "  method: sdm\n")
-    _fails(cfg, "structure.frf_file", "structure.fit")
+    _fails(cfg, "structure.frf_file", "no state-space model")
 
 
 def test_fit_without_measured_data(tmp_path: Path) -> None:

@@ -17,9 +17,8 @@ from lobes.errors import InputError
 from lobes.fit import fit_structure, vector_fit
 from lobes.stability.sdm import SemiDiscretization, sdm_boundary
 from lobes.structures import MeasuredFRF, ModalStructure, Mode, StateSpace
+from lobes.units import HZ, RPM
 
-HZ = 2 * np.pi
-RPM = 2 * np.pi / 60
 F = np.arange(200.0, 3200.0 + 1e-9, 2.0)
 W = HZ * F
 
@@ -56,7 +55,7 @@ def test_fitted_state_space_is_the_fitted_frf() -> None:
     frf = MeasuredFRF(W, EX.tool_frf(F))
     fitted = fit_structure(frf, "auto", 0.1, "structure.fit")
     assert len(fitted.terms) == 4
-    np.testing.assert_allclose(fitted.state_space().frf(W), fitted.frf(W)[0], rtol=1e-9)
+    np.testing.assert_allclose(fitted.state_space().frf(W), fitted.frf(W), rtol=1e-9)
     # Noise-free modal data: 4 pole pairs (2 modes per axis, mixed by the tilt), to rounding.
     np.testing.assert_allclose(np.sort(fitted.natural_freqs()) / HZ, [610, 650, 1420, 1510],
                                rtol=1e-8)  # fmt: skip

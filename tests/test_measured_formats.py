@@ -15,11 +15,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lobes.config.build import build_model
+from lobes.config.build import build_problem
 from lobes.config.schema import load_config
 from lobes.io.frf_formats import FrfTerm, read_frf_text, read_uff, to_receptance
 from lobes.io.measured import merge_terms
-from lobes.stability.sweep import ZeroOrder, run_sweep
+from lobes.stability.sweep import run_sweep
+from lobes.structures import MeasuredFRF
+from lobes.units import HZ
 
 ROOT = Path(__file__).resolve().parents[1]
 MEASURED = ROOT / "configs" / "measured"
@@ -41,8 +43,7 @@ EX = _examples()
 
 def _boundary(config: Path) -> tuple[np.ndarray, np.ndarray]:
     cfg, base = load_config(config)
-    model = build_model(cfg, base)
-    b = run_sweep(model, method=ZeroOrder(cfg.sweep.lobes)).cases[0].boundary
+    b = run_sweep(build_problem(cfg, base), "zoa").cases[0].boundary
     return b.depth_limit, b.chatter_freq
 
 
@@ -83,9 +84,9 @@ def test_ascii_uff_is_not_bit_identical() -> None:
 
 def test_csv_example_is_the_known_tool_point() -> None:
     cfg, base = load_config(MEASURED / "csv.yaml")
-    s = build_model(cfg, base).structure
-    f = s.freq / (2 * np.pi)  # type: ignore[union-attr]
-    np.testing.assert_allclose(s.h, EX.tool_frf(f), rtol=1e-15)  # type: ignore[union-attr]
+    s = build_problem(cfg, base).cases[0].structure
+    assert isinstance(s, MeasuredFRF)
+    np.testing.assert_allclose(s.h, EX.tool_frf(s.freq / HZ), rtol=1e-15)
 
 
 def write_records(path: Path, f_hz: np.ndarray, records: list[dict], binary: bool = True) -> None:
@@ -121,7 +122,7 @@ def test_uff_records_placed_by_direction_with_sign(tmp_path: Path) -> None:
         {"rsp_dir": 3, "ref_dir": 3, "data": g[:, 0, 0]},  # z: not a milling-plane term
     ])  # fmt: skip
     frf = read_measured_file(path, "t.uff")
-    np.testing.assert_allclose(frf.freq, 2 * np.pi * f, rtol=1e-15)
+    np.testing.assert_allclose(frf.freq, HZ * f, rtol=1e-15)
     np.testing.assert_array_equal(frf.h, g)
 
 
@@ -141,17 +142,17 @@ def test_frf_text_cutpro_and_plain_header_and_units(tmp_path: Path) -> None:
     cut = tmp_path / "a.frf"
     EX.write_frf(cut, f, h)
     t = read_frf_text(cut)
-    np.testing.assert_allclose(t.freq, 2 * np.pi * f, rtol=1e-15)
+    np.testing.assert_allclose(t.freq, HZ * f, rtol=1e-15)
     np.testing.assert_allclose(t.h, h, rtol=1e-12)
     assert t.quantity == "receptance"
     plain = tmp_path / "b.frf"
     rows = "\n".join(
-        f"{float(2 * np.pi * fi)!r}\t{float(v.real * 1e3)!r}\t{float(v.imag * 1e3)!r}"
+        f"{float(HZ * fi)!r}\t{float(v.real * 1e3)!r}\t{float(v.imag * 1e3)!r}"
         for fi, v in zip(f, h, strict=True)
     )
     plain.write_text(f"frequency rad/s real mm/N imag\n{rows}\n")
     u = read_frf_text(plain)
-    np.testing.assert_allclose(u.freq, 2 * np.pi * f, rtol=1e-15)
+    np.testing.assert_allclose(u.freq, HZ * f, rtol=1e-15)
     np.testing.assert_allclose(u.h, h, rtol=1e-14)
 
 
@@ -170,7 +171,7 @@ def test_terms_on_different_grids_merge_exactly() -> None:
     assert frf.freq[0] == fx[0]
     assert frf.freq[-1] == fy[-1]
     probe = np.linspace(fx[0], fy[-1], 997)
-    g = frf.frf(probe)[0]
+    g = frf.frf(probe)
     for t, (i, j) in ((tx, (0, 0)), (ty, (1, 1))):
         want = np.interp(probe, t.freq, t.h.real) + 1j * np.interp(probe, t.freq, t.h.imag)
         np.testing.assert_allclose(g[:, i, j], want, rtol=1e-12, atol=1e-14)

@@ -11,15 +11,14 @@ import pytest
 from test_measured_errors import _fails
 from test_measured_formats import EX
 
-from lobes.config.build import build_model
+from lobes.config.build import build_problem
 from lobes.config.schema import load_config
 from lobes.cutting import Cutting
-from lobes.stability.speed_measured import SpeedDependentFRF
 from lobes.stability.sweep import run_sweep
 from lobes.stability.zoa import speed_consistent_boundary
+from lobes.structures_speed import SpeedDependentFRF
+from lobes.units import HZ, RPM
 
-HZ = 2 * np.pi
-RPM = 2 * np.pi / 60
 F = np.arange(200.0, 3200.0 + 1e-9, 1.0)
 MEASURED_RPM = (0, 5000, 10000, 15000, 20000, 25000, 30000)
 TOP = 30000 * RPM
@@ -55,8 +54,8 @@ def _write(tmp_path: Path) -> Path:
 
 def test_speed_dependent_route_matches_exact_structure(tmp_path: Path) -> None:
     cfg, base = load_config(_write(tmp_path))
-    model = build_model(cfg, base)
-    assert isinstance(model.structure, SpeedDependentFRF)
+    model = build_problem(cfg, base)
+    assert isinstance(model.cases[-1].family, SpeedDependentFRF)
     result = run_sweep(model)
     assert [c.rotor_speed_label for c in result.cases] == [
         *(f"{r:g}" for r in MEASURED_RPM),
@@ -65,8 +64,12 @@ def test_speed_dependent_route_matches_exact_structure(tmp_path: Path) -> None:
     got = result.cases[-1].boundary
     grid, w = model.spindle_speed, model.chatter_freq
     cut = Cutting(teeth=3, kt=796e6, kr=0.212, radial_immersion=0.5, milling="down")
+
     # The exact speed-dependent structure: every grid speed is its own node.
-    exact = speed_consistent_boundary(lambda s: exact_frf(w / HZ, s), grid, w, cut, 40, grid)
+    def exact_over(nodes: np.ndarray) -> np.ndarray:
+        return np.stack([exact_frf(w / HZ, s) for s in nodes])
+
+    exact = speed_consistent_boundary(exact_over, grid, w, cut, 40, grid)
     lobe = exact.lobe
     steady = np.ones(grid.size, dtype=bool)
     for shift in range(-3, 4):  # away from cusps: the same lobe 3 grid points either side
@@ -96,7 +99,7 @@ def test_duplicate_speeds_and_range_refused(tmp_path: Path) -> None:
 
 def test_bundled_by_speed_example_meets_each_measurement_at_its_speed() -> None:
     cfg, base = load_config(EX.OUT / "by_speed.yaml")
-    result = run_sweep(build_model(cfg, base))
+    result = run_sweep(build_problem(cfg, base))
     *each, consistent = result.cases
     assert [c.rotor_speed_label for c in each] == ["0", "15000", "30000"]
     # At a measured speed the speed-consistent limit is that measurement's own.

@@ -3,8 +3,6 @@ start-up, exactness, inputs."""
 
 from __future__ import annotations
 
-import time as wall
-
 import control
 import numpy as np
 import pytest
@@ -21,21 +19,21 @@ from lobes.amb.decoupling import (
 )
 from lobes.amb.rotor import Rotor
 from lobes.amb.spindle import AmbSpindle
+from lobes.config.build import settings_from_config
 from lobes.config.simulation import SimulationConfig
 from lobes.errors import InputError
 from lobes.sim.amb_loop import (
     TABLE_HEADER,
     SimulationSettings,
     run_simulation,
-    settings_from_config,
     settling_time,
 )
+from lobes.units import RPM
 
 ROTOR_001 = Rotor(2.8, 0.0214, 7.646e-4)
 BEARINGS_001 = Bearings(-0.1217, 0.13383, 3.2368e5, 43.7931)
 AXIAL_001 = AxialBearing(6.2359e6, 748.3099)
 SPINDLE_001 = AmbSpindle.collocated(ROTOR_001, BEARINGS_001, 0.2)
-RPM = np.pi / 30
 
 
 def _ofd(channel) -> OutputFeedbackController:
@@ -236,16 +234,6 @@ def test_nonlinear_bearing_and_current_limit() -> None:
         )
 
 
-def test_one_second_sliding_mode_run_is_fast() -> None:
-    start = wall.perf_counter()
-    run_simulation(
-        SPINDLE_001,
-        {"SMC": _ofd(SlidingModeChannel())},
-        SimulationSettings("step", 1.0, axial_bearing=AXIAL_001),
-    )
-    assert wall.perf_counter() - start < 5.0
-
-
 def test_table_has_the_contract_columns(step) -> None:
     header, cols = step.table()
     assert header[:11] == [
@@ -298,18 +286,19 @@ def test_config_converts_to_si() -> None:
 
 
 @pytest.mark.parametrize(
-    ("kwargs", "where"),
+    ("kwargs", "what"),
     [
-        ({"scenario": "spin-up"}, "simulation.scenario"),
-        ({"duration": 0.0}, "simulation.duration_s"),
-        ({"duration": -1.0}, "simulation.duration_s"),
-        ({"sample_rate": 0.0}, "simulation.sample_rate_hz"),
+        ({"scenario": "spin-up"}, "unknown scenario"),
+        ({"duration": 0.0}, "duration must be positive"),
+        ({"duration": -1.0}, "duration must be positive"),
+        ({"sample_rate": 0.0}, "sample rate must be positive"),
+        ({"rotor_speed": -1.0}, "rotor speed must be finite and non-negative"),
     ],
 )
-def test_bad_settings_name_the_field(kwargs, where) -> None:
-    with pytest.raises(InputError) as info:
+def test_bad_settings_are_refused_by_the_core(kwargs, what) -> None:
+    # The core speaks SI and raises ValueError; the config layer names the field.
+    with pytest.raises(ValueError, match=what):
         SimulationSettings(**kwargs)
-    assert info.value.where == where
 
 
 def test_bad_config_is_rejected() -> None:

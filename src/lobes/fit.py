@@ -185,12 +185,12 @@ class FittedStructure:
     tolerance: float
 
     def frf(self, omega: NDArray[np.float64]) -> NDArray[np.complex128]:
-        """Tool FRF at ``omega`` [rad/s], shape (1, n_freq, 2, 2) [m/N]."""
+        """Tool FRF at ``omega`` [rad/s], shape (n_freq, 2, 2) [m/N]."""
         omega = np.asarray(omega, dtype=float)
-        g = np.zeros((1, omega.size, 2, 2), dtype=complex)
+        g = np.zeros((omega.size, 2, 2), dtype=complex)
         for t in self.terms:
             i, j = _INDEX[t.term]
-            g[0, :, i, j] = t.frf(omega)
+            g[:, i, j] = t.frf(omega)
         return g
 
     def state_space(self) -> StateSpace:

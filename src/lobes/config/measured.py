@@ -9,16 +9,18 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Literal
 
 import numpy as np
+from numpy.typing import NDArray
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
 
 from lobes.errors import InputError
 from lobes.io.measured import TermSource, read_measured_file, read_measured_terms
-from lobes.stability.speed_measured import SpeedDependentFRF
+from lobes.problem import Case
 from lobes.structures import MeasuredFRF
+from lobes.structures_speed import SpeedDependentFRF
+from lobes.units import HZ, RPM
 
 if TYPE_CHECKING:
     from lobes.config.schema import StructureConfig, SweepConfig
-    from lobes.fit import FittedStructure
 
 __all__ = [
     "FitConfig",
@@ -116,7 +118,7 @@ def _check_range(lo: float, hi: float, sweep: SweepConfig, field: str, label: st
     r = sweep.chatter_freq_hz
     if r is None:
         return
-    hz = 2 * np.pi
+    hz = HZ
     if r.min * hz < lo * (1 - 1e-12) or r.max * hz > hi * (1 + 1e-12):
         raise InputError(
             "sweep.chatter_freq_hz",
@@ -155,7 +157,7 @@ def _by_speed(s: StructureConfig, sweep: SweepConfig, base_dir: Path) -> SpeedDe
             f"{grid.min:g}–{grid.max:g} rpm reaches outside the measured speeds "
             f"{rpm[0]:g}–{rpm[-1]:g} rpm ({field}): the dynamics there are not known",
         )
-    structure = SpeedDependentFRF(rpm * 2 * np.pi / 60, tuple(frfs))
+    structure = SpeedDependentFRF(rpm * RPM, tuple(frfs))
     lo, hi = structure.freq_range
     if not lo < hi:
         raise InputError(field, "the measurements share no frequency range")
@@ -164,24 +166,29 @@ def _by_speed(s: StructureConfig, sweep: SweepConfig, base_dir: Path) -> SpeedDe
 
 def build_measured(
     s: StructureConfig, sweep: SweepConfig, base_dir: Path
-) -> tuple[MeasuredFRF | FittedStructure | SpeedDependentFRF, tuple[float, float], tuple[str, ...]]:
-    """The measured structure of ``structure.frf_file``, ``frf_files`` or
-    ``frf_by_spindle_speed``.
+) -> tuple[tuple[Case, ...], tuple[float, float], NDArray[np.float64] | None, tuple[str, ...]]:
+    """The cases of ``structure.frf_file``, ``frf_files`` or ``frf_by_spindle_speed``.
 
-    Returns the structure (a MeasuredFRF, its fitted model with ``structure.fit``, or a
-    SpeedDependentFRF), the measured range [rad/s] that the chatter grid defaults to, and
-    notes for the user (the fit error per term).
+    Returns the cases (the MeasuredFRF or, with ``structure.fit``, its fitted model; or one
+    case per measurement speed and the speed-consistent case), the measured range [rad/s]
+    that the chatter grid defaults to and is clipped to, the speed-consistent nodes (the
+    measurement speeds [rad/s], or None), and notes for the user (the fit error per term).
     """
     if s.frf_by_spindle_speed is not None:
-        by_speed = _by_speed(s, sweep, base_dir)
-        return by_speed, by_speed.freq_range, ()
+        family = _by_speed(s, sweep, base_dir)
+        cases = [
+            Case("", f"{v / RPM:g}", float(v), structure=m)
+            for v, m in zip(family.speeds, family.measurements, strict=True)
+        ]
+        cases.append(Case("", "spindle", None, family=family))
+        return tuple(cases), family.freq_range, family.speeds, ()
     field = "structure.frf_files" if s.frf_files is not None else "structure.frf_file"
     frf, label = _read(s.frf_file, s.frf_files, base_dir, field)
     _check_range(float(frf.freq[0]), float(frf.freq[-1]), sweep, field, label)
     band = (float(frf.freq[0]), float(frf.freq[-1]))
     if s.fit is None:
-        return frf, band, ()
+        return (Case("", "", None, structure=frf),), band, None, ()
     from lobes.fit import fit_structure
 
     fitted = fit_structure(frf, s.fit.modes, s.fit.tolerance, "structure.fit")
-    return fitted, band, fitted.report()
+    return (Case("", "", None, structure=fitted),), band, None, fitted.report()

@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from lobes.errors import InputError
+from lobes.units import HZ
 
 __all__ = [
     "QUANTITIES",
@@ -29,7 +30,6 @@ __all__ = [
 
 Quantity = Literal["receptance", "mobility", "accelerance"]
 QUANTITIES: tuple[Quantity, ...] = ("receptance", "mobility", "accelerance")
-_HZ = 2 * np.pi  # rad/s per Hz
 _G0 = 9.80665  # standard gravity [m/s²], for accelerometers calibrated in g
 
 # Response units [SI of the quantity per unit] and the quantity they imply.
@@ -51,7 +51,7 @@ _RESPONSE_UNITS: dict[str, tuple[Quantity, float]] = {
     "g": ("accelerance", _G0),
 }
 _FORCE_UNITS = {"n": 1.0, "kn": 1e3}
-_FREQ_UNITS = {"hz": _HZ, "rad/s": 1.0}
+_FREQ_UNITS = {"hz": HZ, "rad/s": 1.0}
 # UFF record 8-10 "specific data type" codes.
 _UFF_RESPONSE_TYPES: dict[int, Quantity] = {8: "receptance", 11: "mobility", 12: "accelerance"}
 _UFF_FORCE_TYPES = (9, 13)
@@ -88,18 +88,18 @@ def _check_values(freq: NDArray[np.float64], h: NDArray[np.complex128], points: 
         i = int(np.argmax(bad))
         raise InputError(str(points[i]), f"FRF value is not finite ({h[i]})")
     if freq[0] < 0:
-        raise InputError(str(points[0]), f"frequency is negative ({freq[0] / _HZ:g} Hz)")
+        raise InputError(str(points[0]), f"frequency is negative ({freq[0] / HZ:g} Hz)")
     step = np.diff(freq)
     if (step == 0).any():
         i = int(np.argmax(step == 0)) + 1
         raise InputError(
-            str(points[i]), f"duplicate frequency {freq[i] / _HZ:g} Hz (also at {points[i - 1]})"
+            str(points[i]), f"duplicate frequency {freq[i] / HZ:g} Hz (also at {points[i - 1]})"
         )
     if (step < 0).any():
         i = int(np.argmax(step < 0)) + 1
         raise InputError(
             str(points[i]),
-            f"frequencies must increase ({freq[i] / _HZ:g} Hz after {freq[i - 1] / _HZ:g} Hz)",
+            f"frequencies must increase ({freq[i] / HZ:g} Hz after {freq[i - 1] / HZ:g} Hz)",
         )
     if freq.size < 2:
         raise InputError(str(points[0]), "an FRF needs at least two frequencies")
@@ -168,7 +168,7 @@ def read_frf_text(path: Path, label: str | None = None) -> FrfTerm:
     if n_lead not in (0, 3):
         raise InputError(f"{name}:1", f"header: expected 3 numbers then labels, got {n_lead}")
     labels = head[n_lead:]
-    freq_unit = _HZ
+    freq_unit = HZ
     quantity: Quantity | None = None
     factor = 1.0
     freq_labels = [t for t in labels if t.lower() in _FREQ_UNITS]
@@ -247,7 +247,7 @@ def _uff_record(d: dict[str, Any], where: str, file_units: float = 1.0) -> UffRe
     unit = _label(d.get("abscissa_axis_units_lab", ""))
     if unit and unit.lower() not in _FREQ_UNITS:
         raise InputError(where, f"abscissa units {unit!r}: want Hz or rad/s")
-    freq_unit = _FREQ_UNITS.get(unit.lower(), _HZ)
+    freq_unit = _FREQ_UNITS.get(unit.lower(), HZ)
     # Ordinate: response over force; the quantity from the specific data type and the labels.
     num_spec = int(d.get("ordinate_spec_data_type", 0))
     den_spec = int(d.get("orddenom_spec_data_type", 0))

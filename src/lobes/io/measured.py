@@ -25,6 +25,7 @@ from lobes.io.frf_formats import (
     to_receptance,
 )
 from lobes.structures import MeasuredFRF
+from lobes.units import HZ
 
 __all__ = ["TERMS", "TermSource", "merge_terms", "read_measured_file", "read_measured_terms"]
 
@@ -117,8 +118,7 @@ def merge_terms(terms: Mapping[str, FrfTerm], where: str) -> MeasuredFRF:
     hi = min(float(t.freq[-1]) for t in terms.values())
     if not lo < hi:
         spans = ", ".join(
-            f"{k} {t.freq[0] / (2 * np.pi):g}–{t.freq[-1] / (2 * np.pi):g} Hz"
-            for k, t in terms.items()
+            f"{k} {t.freq[0] / HZ:g}–{t.freq[-1] / HZ:g} Hz" for k, t in terms.items()
         )
         raise InputError(where, f"the terms share no frequency range ({spans})")
     grid = np.unique(np.concatenate([t.freq for t in terms.values()]))
