@@ -112,3 +112,16 @@ def test_verify_runs_on_the_fitted_model(tmp_path: Path) -> None:
     assert r.exit_code == 0, r.output
     assert "verdict: stable" in r.output
     assert (tmp_path / "verify.csv").exists()
+
+
+def test_frf_command_overlays_measured_and_fitted(tmp_path: Path) -> None:
+    r = CliRunner().invoke(app, ["frf", str(MEASURED / "fit.yaml"), "--out", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    rows = (tmp_path / "frf.csv").read_text().splitlines()[1:]
+    kinds = [row.split(",")[0] for row in rows]
+    assert kinds.count("measured") == kinds.count("fitted") == len(rows) // 2
+    # Noise-free data: the fitted model is the exact FRF, the measured one its linear
+    # interpolation between 2 Hz points (about 1e-5 of the peak apart).
+    a = np.array([[float(v) for v in row.split(",")[3:]] for row in rows])
+    half = len(rows) // 2
+    np.testing.assert_allclose(a[half:], a[:half], rtol=0, atol=1e-4 * np.abs(a).max())

@@ -14,6 +14,7 @@ is decided: near the dominant modes, where Re G is negative.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -22,7 +23,7 @@ from numpy.typing import NDArray
 
 from lobes._threads import single_blas_thread
 from lobes.errors import InputError
-from lobes.structures import MeasuredFRF, StateSpace
+from lobes.structures import MeasuredFRF, StateSpace, Structure
 
 __all__ = ["FittedStructure", "FittedTerm", "fit_structure", "vector_fit"]
 
@@ -291,3 +292,23 @@ def fit_structure(
                 "modes, or check the measurement",
             )
     return FittedStructure(terms, frf, tolerance)
+
+
+def frf_overlay(
+    structures: Sequence[tuple[str, Structure]], omega: NDArray[np.float64]
+) -> tuple[NDArray[np.complex128], tuple[tuple[str, str], ...]]:
+    """FRFs of fixed structures for ``lobes frf``, a fitted model beside what it was fitted to.
+
+    structures : (rotor-speed label, structure) per fixed case
+    Returns the FRFs, shape (n_case, n_freq, 2, 2) [m/N], and (name, label) per case:
+    ('measured', label) and ('fitted', label) for a fitted model, ('', label) otherwise.
+    """
+    frfs, labels = [], []
+    for label, s in structures:
+        if isinstance(s, FittedStructure):
+            frfs += [s.measured.frf(omega), s.frf(omega)]
+            labels += [("measured", label), ("fitted", label)]
+        else:
+            frfs.append(s.frf(omega))
+            labels.append(("", label))
+    return np.stack(frfs), tuple(labels)

@@ -42,8 +42,10 @@ def frf_data(problem: Problem, rotor_speed: float | None = None) -> FrfResult:
     if problem.spindle is None:
         if rotor_speed is not None:
             raise NoSpindleError("only an amb_spindle structure has a rotor speed")
-        case = problem.cases[0]
-        return FrfResult(problem.name, w, case.at(0.0).frf(w)[None], (("", ""),))
+        from lobes.fit import frf_overlay  # measured beside fitted; each measured speed
+
+        fixed = [(c.rotor_speed_label, c.structure) for c in problem.cases if c.structure]
+        return FrfResult(problem.name, w, *frf_overlay(fixed, w))
     speeds = report_speeds(problem, rotor_speed)
     if rotor_speed is not None:
         for name, ctrl in problem.controllers:
