@@ -106,3 +106,14 @@ def test_bundled_by_speed_example_meets_each_measurement_at_its_speed() -> None:
     top = consistent.boundary.depth_limit[-1]
     assert top == pytest.approx(each[-1].boundary.depth_limit[-1], rel=1e-12)
     assert top != pytest.approx(each[0].boundary.depth_limit[-1], rel=1e-3)
+
+
+def test_frf_command_shows_every_measured_speed(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from lobes.cli import app
+
+    r = CliRunner().invoke(app, ["frf", str(EX.OUT / "by_speed.yaml"), "--out", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    rows = (tmp_path / "frf.csv").read_text().splitlines()[1:]
+    assert list(dict.fromkeys(row.split(",")[1] for row in rows)) == ["0", "15000", "30000"]
