@@ -102,7 +102,8 @@ def test_fitted_config_reports_and_refuses_through_the_cli(tmp_path: Path) -> No
     bad.write_text(cfg.read_text().replace("fit: {modes: auto}", "fit: {modes: 1}"))
     r = CliRunner().invoke(app, ["check", str(bad)])
     assert r.exit_code == 2
-    assert r.output.startswith("error: structure.fit: xx: the fit misses")
+    assert r.output.startswith("error: ")
+    assert ": structure.fit: xx: the fit misses" in r.output
 
 
 def test_verify_runs_on_the_fitted_model(tmp_path: Path) -> None:

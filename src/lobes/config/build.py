@@ -17,6 +17,7 @@ from lobes.amb.controllers import Controller, DecentralizedPID, ModalDecoupling
 from lobes.amb.rotor import Rotor
 from lobes.amb.spindle import AmbSpindle
 from lobes.amb.tool_point import ControlledSpindle
+from lobes.config.load import located
 from lobes.config.measured import build_measured
 from lobes.config.schema import (
     AmbSpindleConfig,
@@ -194,9 +195,10 @@ def _default_band(structures: list[Structure]) -> tuple[float, float]:
     return 0.5 * float(fn.min()), 2.0 * float(fn.max())
 
 
+@located
 def build_problem(cfg: Config, base_dir: Path) -> Problem:
     """Resolve files, grids and defaults; raise InputError naming the field on bad values."""
-    warnings: list[str] = []
+    warnings: list[str] = cfg.size_warnings()
     cutting = Cutting(
         teeth=cfg.cutting.teeth,
         kt=cfg.cutting.kt_n_per_mm2 * 1e6,

@@ -10,8 +10,9 @@ from typing import TYPE_CHECKING, Annotated, Literal
 
 import numpy as np
 from numpy.typing import NDArray
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
+from pydantic import AfterValidator, Field, model_validator
 
+from lobes.config.base import ConfigModel, Count, Real, bounded
 from lobes.errors import InputError
 from lobes.io.measured import TermSource, read_measured_file, read_measured_terms
 from lobes.problem import Case
@@ -32,11 +33,7 @@ __all__ = [
 ]
 
 
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class FrfTermConfig(_Model):
+class FrfTermConfig(ConfigModel):
     path: str = Field(
         min_length=1,
         description="FRF file of this term (.uff/.unv UFF 58 or 58b, .frf text), relative to "
@@ -49,7 +46,7 @@ class FrfTermConfig(_Model):
     )
 
 
-class FrfFilesConfig(_Model):
+class FrfFilesConfig(ConfigModel):
     xx: FrfTermConfig = Field(description="x response over x force, milling frame")
     yy: FrfTermConfig = Field(description="y response over y force, milling frame")
     xy: FrfTermConfig | None = Field(default=None, description="x response over y force")
@@ -63,17 +60,19 @@ class FrfFilesConfig(_Model):
         return self
 
 
-class FitConfig(_Model):
-    modes: Literal["auto"] | int = Field(
+class FitConfig(ConfigModel):
+    modes: Literal["auto"] | Count = Field(
         default="auto",
         description="modes (complex pole pairs) fitted per term, or 'auto': the fewest that "
         "reach the noise floor [-]",
     )
-    tolerance: float = Field(
+    tolerance: Real = bounded(
+        0,
+        1,
+        "largest rms misfit allowed where Re G is below half its minimum (near the dominant "
+        "modes), relative to that minimum [-]",
         default=0.1,
-        gt=0,
-        description="largest rms misfit allowed where Re G is below half its minimum (near the "
-        "dominant modes), relative to that minimum [-]",
+        open_lo=True,
     )
 
     @model_validator(mode="after")
@@ -83,8 +82,8 @@ class FitConfig(_Model):
         return self
 
 
-class FrfAtSpeedConfig(_Model):
-    spindle_speed_rpm: float = Field(ge=0, description="spindle speed of this measurement [rpm]")
+class FrfAtSpeedConfig(ConfigModel):
+    spindle_speed_rpm: Real = bounded(0, 1e6, "spindle speed of this measurement [rpm]")
     frf_file: str | None = Field(
         default=None, description="measured FRF by suffix (.csv, .uff/.unv), as structure.frf_file"
     )

@@ -139,7 +139,7 @@ def read_measured_file(path: Path, label: str, where: str = "structure.frf_file"
     """``structure.frf_file`` by suffix: ``.csv`` or a UFF file with one record per term."""
     suffix = path.suffix.lower()
     if suffix == ".csv":
-        from lobes.io.files import read_frf_csv
+        from lobes.io.frf import read_frf_csv
 
         return read_frf_csv(path, label=label)
     if suffix == ".frf":
