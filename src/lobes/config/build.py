@@ -18,6 +18,7 @@ from lobes.amb.rotor import Rotor
 from lobes.amb.spindle import AmbSpindle
 from lobes.amb.tool_point import ControlledSpindle
 from lobes.config.load import located
+from lobes.config.measured import build_measured
 from lobes.config.schema import (
     AmbSpindleConfig,
     Config,
@@ -30,10 +31,9 @@ from lobes.config.schema import (
 from lobes.config.simulation import SimulationConfig, build_output_feedback_controller
 from lobes.cutting import Cutting
 from lobes.errors import InputError, UnstableLoopError
-from lobes.io.files import read_frf_csv
 from lobes.problem import Case, Problem, SweepSettings
 from lobes.sim.settings import SimulationSettings
-from lobes.structures import MeasuredFRF, ModalStructure, Mode, Structure
+from lobes.structures import ModalStructure, Mode, Structure
 from lobes.units import HZ, MM, RPM
 
 __all__ = [
@@ -210,7 +210,7 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
     spindle: AmbSpindle | None = None
     controllers: tuple[tuple[str, Controller], ...] = ()
     nodes = None
-    measured: MeasuredFRF | None = None
+    measured: tuple[float, float] | None = None  # the measured range [rad/s]
     if cfg.structure.amb_spindle is not None:
         spindle = build_spindle(cfg.structure.amb_spindle)
         cases, controllers, nodes = _amb_cases(cfg, spindle, speed)
@@ -226,30 +226,18 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
         modal = _modal(cfg)
         cases = (Case("", "", None, structure=modal),)
         band = _default_band([modal])
-    elif cfg.structure.frf_file is not None:
-        measured = read_frf_csv(base_dir / cfg.structure.frf_file, label=cfg.structure.frf_file)
-        cases = (Case("", "", None, structure=measured),)
-        band = (float(measured.freq[0]), float(measured.freq[-1]))
-    else:  # pragma: no cover - the config validator admits exactly one structure
-        raise AssertionError("no structure")
+    else:  # measured: frf_file, frf_files or frf_by_spindle_speed (range checked there)
+        cases, band, nodes, notes = build_measured(cfg.structure, cfg.sweep, base_dir)
+        measured = band
+        warnings.extend(notes)
 
     sweep = cfg.sweep
     if sweep.chatter_freq_hz is not None:
         chatter = _grid(sweep.chatter_freq_hz, HZ)
-        if measured is not None and (
-            chatter[0] < measured.freq[0] * (1 - 1e-12)
-            or chatter[-1] > measured.freq[-1] * (1 + 1e-12)
-        ):
-            raise InputError(
-                "sweep.chatter_freq_hz",
-                f"{sweep.chatter_freq_hz.min:g}–{sweep.chatter_freq_hz.max:g} Hz lies outside "
-                f"the measured range {measured.freq[0] / HZ:g}–{measured.freq[-1] / HZ:g} Hz "
-                f"of {cfg.structure.frf_file}",
-            )
     else:
         chatter = np.linspace(band[0], band[1], 20_000)
     if measured is not None:
-        chatter = np.clip(chatter, measured.freq[0], measured.freq[-1])
+        chatter = np.clip(chatter, *measured)
 
     # Lobe k reaches down to about Ω = ωc_max / (N (k + 1)); fewer lobes leave a gap at low speed.
     needed = int(np.ceil(chatter[-1] / (cutting.teeth * speed[0]))) if sweep.method == "zoa" else 0

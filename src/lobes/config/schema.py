@@ -15,6 +15,7 @@ from pydantic import Field, model_validator
 
 from lobes.config import limits
 from lobes.config.base import ConfigModel, Count, FieldError, Real, bounded
+from lobes.config.measured import FitConfig, FrfBySpeed, FrfFilesConfig
 from lobes.config.simulation import OutputFeedbackConfig, SimulationConfig
 
 __all__ = [
@@ -148,15 +149,32 @@ class AmbSpindleConfig(ConfigModel):
 class StructureConfig(ConfigModel):
     modes: ModesConfig | None = Field(default=None, description="modal parameters at the tool")
     frf_file: str | None = Field(
-        default=None, description="measured FRF CSV, relative to the config's folder [m/N]"
+        default=None,
+        description="measured FRF [m/N] by suffix: .csv, .uff/.unv (UFF 58/58b), relative to "
+        "the config's folder",
+    )
+    frf_files: FrfFilesConfig | None = Field(
+        default=None, description="measured FRF, one file per term {xx, yy, xy, yx}"
+    )
+    fit: FitConfig | None = Field(
+        default=None, description="fit a modal model to the measured FRF (for sdm, verify)"
+    )
+    frf_by_spindle_speed: FrfBySpeed | None = Field(
+        default=None, description="measured FRFs at several spindle speeds (speed-consistent)"
     )
     amb_spindle: AmbSpindleConfig | None = Field(default=None, description="AMB spindle model")
 
     @model_validator(mode="after")
     def _exactly_one(self) -> StructureConfig:
-        n = sum(v is not None for v in (self.modes, self.frf_file, self.amb_spindle))
+        kinds = (self.modes, self.frf_file, self.frf_files, self.frf_by_spindle_speed)
+        n = sum(v is not None for v in (*kinds, self.amb_spindle))
         if n != 1:
-            raise ValueError(f"give exactly one of modes, frf_file, amb_spindle (got {n})")
+            raise ValueError(
+                "give exactly one of modes, frf_file, frf_files, frf_by_spindle_speed, "
+                f"amb_spindle (got {n})"
+            )
+        if self.fit is not None and self.frf_file is None and self.frf_files is None:
+            raise ValueError("fit needs a measured FRF (frf_file or frf_files)")
         return self
 
 
