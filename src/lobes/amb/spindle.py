@@ -9,6 +9,11 @@ with first-order low passes ``H_amp = ωa/(s + ωa)``, ``H_sens = ωs/(s + ωs)`
 ideal) and loop delay ``τ``. Dynamic stiffness
 ``Z(iω; Ω) = −ω² M + iω G(Ω) − T_bᵀ ks T_b + T_bᵀ ki H K_c T_s``; tool receptance
 ``T(z_t) Z⁻¹ T(z_t)ᵀ``, mapped to the milling frame by :data:`lobes.amb.rotor.ROTOR_TO_MILLING`.
+
+Tool modes (``tool_modes``): the tool's and holder's own modes relative to the spindle
+nose, in the milling frame. A light tool, rigidly clamped: its inertia does not load the
+rotor, the cutting force passes through it unchanged, so its receptance adds to the
+spindle's (springs in series) and its modal states run beside the closed loop's.
 """
 
 from __future__ import annotations
@@ -23,7 +28,7 @@ from lobes.amb.controllers import ControlLaw, Controller
 from lobes.amb.modes import ISO_14839_LIMITS, Campbell, ClosedLoopModes, iso_zone
 from lobes.amb.rotor import ROTOR_TO_MILLING, Rotor, point_map, station_map, to_milling_frame
 from lobes.errors import InputError
-from lobes.structures import StateSpace
+from lobes.structures import ModalStructure, StateSpace
 
 __all__ = [
     "ISO_14839_LIMITS",
@@ -135,6 +140,8 @@ class AmbSpindle:
     amplifier_bandwidth : float | None             current-amplifier corner ωa [rad/s]
     sensor_bandwidth : float | None                sensor corner ωs [rad/s]
     loop_delay : float                             loop delay τ [s]
+    tool_modes : ModalStructure | None             tool and holder modes relative to the
+                                                   spindle nose, milling frame (module doc)
     """
 
     rotor: Rotor
@@ -145,6 +152,7 @@ class AmbSpindle:
     amplifier_bandwidth: float | None = None
     sensor_bandwidth: float | None = None
     loop_delay: float = 0.0
+    tool_modes: ModalStructure | None = None
 
     def __post_init__(self) -> None:
         sa, sb = self.sensor_a_position, self.sensor_b_position
@@ -169,6 +177,7 @@ class AmbSpindle:
         amplifier_bandwidth: float | None = None,
         sensor_bandwidth: float | None = None,
         loop_delay: float = 0.0,
+        tool_modes: ModalStructure | None = None,
     ) -> AmbSpindle:
         """Sensors at the bearings."""
         return cls(
@@ -180,6 +189,7 @@ class AmbSpindle:
             amplifier_bandwidth,
             sensor_bandwidth,
             loop_delay,
+            tool_modes,
         )
 
     # ------------------------------------------------------------------ geometry, loop
@@ -279,8 +289,18 @@ class AmbSpindle:
     ) -> NDArray[np.complex128]:
         """Tool-point FRF in the milling frame, shape (n_Ω, n_w, 2, 2) complex [m/N].
 
-        omega : (n_w,) [rad/s]; rotor_speed : (n_Ω,) or scalar [rad/s].
+        omega : (n_w,) [rad/s]; rotor_speed : (n_Ω,) or scalar [rad/s]. The spindle-nose
+        receptance plus that of the tool modes, if any.
         """
+        g = self._spindle_frf(controller, omega, rotor_speed)
+        if self.tool_modes is not None:
+            g = g + self.tool_modes.frf(np.atleast_1d(np.asarray(omega, dtype=float)))
+        return g
+
+    def _spindle_frf(
+        self, controller: Controller, omega: ArrayLike, rotor_speed: ArrayLike
+    ) -> NDArray[np.complex128]:
+        """Closed-loop receptance at ``tool_position`` without the tool modes (tool_frf)."""
         z = self.tool_position
         if self.loop_delay > 0:
             # e^{−iωτ} has no finite pole–residue form: solve Z(iω) per frequency.
@@ -417,10 +437,19 @@ class AmbSpindle:
         displacement ``u`` [m] out, both in the milling frame; ``rotor_speed`` [rad/s].
 
         The loop delay becomes a Padé approximant of ``pade_order`` per axis
-        (``control.pade``); the other elements are exact.
+        (``control.pade``); the other elements are exact. Tool modes, if any, are modal
+        states after the closed loop's, driven by the same force, their displacement
+        added to the output.
         """
         a0, a1, b, c = self._closed_loop(controller, pade_order)
-        return StateSpace(a0 + float(rotor_speed) * a1, b, c)
+        ss = StateSpace(a0 + float(rotor_speed) * a1, b, c)
+        if self.tool_modes is None:
+            return ss
+        tool = self.tool_modes.state_space()
+        n, m = ss.a.shape[0], tool.a.shape[0]
+        a = np.zeros((n + m, n + m))
+        a[:n, :n], a[n:, n:] = ss.a, tool.a
+        return StateSpace(a, np.vstack([ss.b, tool.b]), np.hstack([ss.c, tool.c]))
 
     # ------------------------------------------------------------------ modes
 

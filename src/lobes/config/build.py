@@ -18,6 +18,7 @@ from lobes.config.schema import (
     ControllerConfig,
     ModalGainsConfig,
     ModeConfig,
+    ModesConfig,
     RangeConfig,
     TargetConfig,
 )
@@ -80,7 +81,10 @@ class Model:
 def _modal(cfg: Config) -> ModalStructure:
     modes = cfg.structure.modes
     assert modes is not None
+    return _modes_of(modes)
 
+
+def _modes_of(modes: ModesConfig) -> ModalStructure:
     def conv(ms: list[ModeConfig]) -> tuple[Mode, ...]:
         return tuple(Mode(m.frequency_hz * HZ, m.damping_ratio, m.stiffness_n_per_m) for m in ms)
 
@@ -138,6 +142,7 @@ def build_spindle(amb: AmbSpindleConfig) -> AmbSpindle:
             None if amb.amplifier_bandwidth_hz is None else amb.amplifier_bandwidth_hz * HZ,
             None if amb.sensor_bandwidth_hz is None else amb.sensor_bandwidth_hz * HZ,
             amb.loop_delay_s,
+            None if amb.tool_modes is None else _modes_of(amb.tool_modes),
         )
     except ValueError as exc:
         raise _value_error(where, exc) from None
@@ -219,6 +224,8 @@ def build_model(cfg: Config, base_dir: Path) -> Model:
             for _, ctrl in controllers
             for w in (used[0], used[-1])
         ]
+        if structure.tool_modes is not None:
+            freqs.append(structure.tool_modes.natural_freqs())
         fn = np.concatenate(freqs)
         fn = fn[fn > 0]
         band = (0.25 * fn.min(), 2.0 * fn.max())

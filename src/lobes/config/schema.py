@@ -140,6 +140,11 @@ class AmbSpindleConfig(_Model):
         description="displacement-sensor bandwidth (first order) [Hz]; none: ideal",
     )
     loop_delay_s: float = Field(default=0.0, ge=0, description="control-loop delay τ [s]")
+    tool_modes: ModesConfig | None = Field(
+        default=None,
+        description="tool and holder modes relative to the spindle nose, milling frame, in "
+        "series with the spindle (a light tool, rigidly clamped) [Hz, -, N/m]",
+    )
 
 
 class StructureConfig(_Model):
