@@ -18,6 +18,7 @@ spindle's (springs in series) and its modal states run beside the closed loop's.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -64,6 +65,7 @@ def _low_pass(omega: NDArray[np.float64], corner: float | None) -> NDArray[np.co
     return np.asarray(corner / (1j * omega + corner), dtype=np.complex128)
 
 
+@functools.lru_cache(maxsize=32)
 def _pade_realization(
     delay: float, order: int
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
@@ -84,7 +86,10 @@ def _pade_realization(
     a = a * scale[None, :] / scale[:, None]
     b = b / scale[:, None]
     c = c * scale[None, :]
-    return a / delay, b / delay, c, d
+    out = (a / delay, b / delay, c, d)
+    for m in out:
+        m.setflags(write=False)  # cached: shared by every caller
+    return out
 
 
 # Above this eigenvector condition number the pole–residue sum loses more than ~1e-8 of
@@ -127,6 +132,16 @@ def _sum_of_poles(
         # ~10× slower than this on 2 busy cores (OpenBLAS thread hand-off dominates).
         out[rows] = np.einsum("wk,kj->wj", inv, flat)
     return out.reshape(omega.size, *res.shape[1:])
+
+
+_Ports = tuple[
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+]
 
 
 @dataclass(frozen=True)
@@ -365,6 +380,20 @@ class AmbSpindle:
         States, in order: q (4), q̇ (4), sensor filter (4, if any), Padé delay (4·order, if
         τ > 0), controller (integrators, derivative filters), amplifier (4, if any).
         """
+        a0, a1, b, c, _, _ = self.closed_loop_ports(controller, pade_order)
+        return a0, a1, b, c
+
+    def closed_loop_ports(self, controller: Controller, pade_order: int = 6) -> _Ports:
+        """``(A0, A1, B, C, Bs, Cs)``: the closed loop ``A(Ω) = A0 + Ω A1`` [SI], shape
+        (n, n) each, with two ports. Tool: force (2,) [N] in by ``B`` (n, 2), displacement
+        [m] out by ``C`` (2, n), milling frame, tool modes excluded. Sensitivity: a
+        disturbance ``d`` [m] added to the controller's input by ``Bs`` (n, 4), that
+        input out by ``Cs`` (4, n), so ``S_o(s) = I + Cs (sI − A)⁻¹ Bs``
+        (:meth:`output_sensitivity`; the filters are scalar per axis and commute).
+
+        The sensitivity port needs a filtered derivative: a pure one would differentiate
+        ``d``. States as in ``_closed_loop``.
+        """
         m_inv = np.linalg.inv(self.rotor.mass_matrix())
         tb, ts = self.bearings.station_map(), self.sensor_map()
         ks, ki = self.bearings.ks, self.bearings.ki
@@ -428,7 +457,16 @@ class AmbSpindle:
         b = np.zeros((n, 2))
         b[idx["v"]] = m_inv @ t_tool.T @ ROTOR_TO_MILLING.T
         c = ROTOR_TO_MILLING @ t_tool @ sel("q")
-        return a0, a1, b, c
+        # d enters like y: the controller states through real.b, the command through real.d
+        bs = np.zeros((n, 4))
+        bs[idx["ctrl"]] = real.b
+        if self.amplifier_bandwidth is None:
+            bs[idx["v"]] = -m_inv @ (ki * tb.T @ real.d)
+        else:
+            bs[idx["amp"]] = -self.amplifier_bandwidth * real.d
+        if np.any(real.e):
+            bs = np.full((n, 4), np.nan)  # no finite sensitivity port (docstring)
+        return a0, a1, b, c, bs, y
 
     def state_space(
         self, controller: Controller, rotor_speed: float, pade_order: int = 6

@@ -1,0 +1,1 @@
+"""`lobes design`: search AMB controller gains for the deepest chatter-free cut."""

@@ -1,0 +1,377 @@
+"""Batch evaluation of candidate controllers: poles, sensitivity, tool FRF and boundary.
+
+Every candidate's law ``K_c(s) = Kp + KI/s + Kd s/(1 + s/ωd)`` is stacked over candidates,
+and the three questions are answered in batches over candidates × rotor speeds ×
+frequencies (docs/theory.md §3–5):
+
+- damping: the roots ``λ`` of the closed loop ``A(Ω) = A0 + Ω A1`` (delay as a Padé
+  approximant of ``pade_order``), ``ζ = −Re λ/|λ|`` for every root at every rotor speed;
+- the tool-point FRF ``T Z⁻¹ Tᵀ`` and the output sensitivity
+  ``S_o = I − H T_s Z⁻¹ T_bᵀ ki K_c`` (exact delay), with
+  ``Z = −ω²M + iωΩG − T_bᵀ ks T_b + T_bᵀ ki H K_c T_s``;
+- the speed-consistent ZOA boundary (rotor speed = spindle speed) on those FRFs.
+
+The spindle is isotropic (the same loop in the x and y planes), so every one of these
+matrices commutes with the quarter turn ``J`` of the x/y pairs and splits on the ``±i``
+eigenspaces of ``J``: ``Z₊ = Pᴴ Z P`` is 2×2 (inverted in closed form) and
+``Z⁻¹(iω) = P Z₊(ω)⁻¹ Pᴴ + conj(P Z₊(−ω)⁻¹ Pᴴ)``; the closed loop's roots are those of
+``Pᴴ A P`` (half the states) and their conjugates. :func:`evaluate_serial` is the same
+evaluation through the one-at-a-time :class:`~lobes.amb.spindle.AmbSpindle` methods.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from lobes.amb.controllers import ControlLaw
+from lobes.amb.rotor import ROTOR_TO_MILLING, point_map
+from lobes.amb.spindle import AmbSpindle
+from lobes.cutting import Cutting
+from lobes.design.candidates import Family, controller_of
+from lobes.errors import InputError
+from lobes.stability.zoa import speed_consistent_boundary
+
+__all__ = ["DesignProblem", "Evaluation", "evaluate", "evaluate_serial"]
+
+# Roots with damping ratio at or below this count as unstable (as AmbSpindle.check_stable).
+_STABILITY_MARGIN = 1e-9
+# Candidates per block of the FRF and sensitivity batch: its largest array is
+# (block × n_r × 2 n_w × 4 × 4) complex, ~80 MB at 13 rotor speeds and 1500 frequencies.
+_CANDIDATES_PER_BLOCK = 8
+
+
+@dataclass(frozen=True)
+class DesignProblem:
+    """What a candidate is judged on, in SI.
+
+    spindle : AmbSpindle (hardware, tool modes)     cutting : Cutting
+    family : 'modal' | 'decentralized'
+    chatter_freq : (n_w,) [rad/s], increasing; the grid of the tool FRF
+    sensitivity_freq : (n_ws,) [rad/s], increasing; the grid of the sensitivity peaks
+    spindle_speed : (n_s,) [rad/s], increasing; the objective's grid
+    rotor_speeds : (n_r,) [rad/s], increasing from 0 to the top speed; the constraint
+        grid and the nodes of the speed-consistent boundary (they span ``spindle_speed``)
+    lobes : int                                     ZOA lobes k = 0 .. lobes − 1
+    window : (lo, hi) [rad/s] or None               objective: lowest limit in the window;
+                                                    None: over all of ``spindle_speed``
+    min_damping_ratio : float [-]                   max_sensitivity : float [-]
+    pade_order : int                                Padé order of the loop delay
+    """
+
+    spindle: AmbSpindle
+    cutting: Cutting
+    family: Family
+    chatter_freq: NDArray[np.float64]
+    sensitivity_freq: NDArray[np.float64]
+    spindle_speed: NDArray[np.float64]
+    rotor_speeds: NDArray[np.float64]
+    lobes: int
+    window: tuple[float, float] | None
+    min_damping_ratio: float
+    max_sensitivity: float
+    pade_order: int = 6
+
+    def objective_of(self, depth: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Objective [m] of boundaries ``depth`` (..., n_s) [m]: their minimum over the
+        spindle speeds of the window (all of them without one)."""
+        grid = self.spindle_speed
+        use = (
+            np.ones(grid.size, dtype=bool)
+            if self.window is None
+            else (grid >= self.window[0]) & (grid <= self.window[1])
+        )
+        return np.asarray(np.min(depth[..., use], axis=-1))
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Figures of ``n_c`` candidates.
+
+    parameters : (n_c, n_p)            the rows evaluated (units of candidates.PARAMETERS)
+    min_damping_ratio : (n_c,) [-]     least ζ of any closed-loop root at any rotor speed
+    sensitivity_peak : (n_c, 4) [-]    peak |S_o[j, j]| per axis [xA, xB, yA, yB] over
+                                       rotor speeds and frequencies (inf if unstable)
+    max_sensitivity : (n_c,) [-]       the largest of those
+    feasible : (n_c,) bool             both constraints met
+    boundary : (n_c, n_s) [m]          speed-consistent boundary; nan unless feasible
+    objective : (n_c,) [m]             objective of the boundary; nan unless feasible
+    """
+
+    parameters: NDArray[np.float64]
+    min_damping_ratio: NDArray[np.float64]
+    sensitivity_peak: NDArray[np.float64]
+    max_sensitivity: NDArray[np.float64]
+    feasible: NDArray[np.bool_]
+    boundary: NDArray[np.float64]
+    objective: NDArray[np.float64]
+
+
+def _damping(lam: NDArray[np.complex128]) -> NDArray[np.float64]:
+    mag = np.abs(lam)
+    return np.where(mag > 0, -lam.real / np.where(mag > 0, mag, 1.0), 0.0)
+
+
+_J4 = np.array([[0, 0, -1, 0], [0, 0, 0, -1], [1, 0, 0, 0], [0, 1, 0, 0]], dtype=float)
+"""Quarter turn of the four axis channels [xA, xB, yA, yB]: (x, y) → (−y, x)."""
+_JQ = np.array([[0, -1, 0, 0], [1, 0, 0, 0], [0, 0, 0, -1], [0, 0, 1, 0]], dtype=float)
+"""Quarter turn of ``q = [x, y, θx, θy]``: (x, y) → (−y, x), (θx, θy) → (−θy, θx)."""
+
+
+def _half(j: NDArray[np.float64]) -> NDArray[np.complex128]:
+    """Orthonormal basis (n, n/2) of the ``+i`` eigenspace of a quarter turn ``j``."""
+    val, vec = np.linalg.eigh(1j * j)  # Hermitian; J v = i v ⇔ (iJ) v = −v
+    return np.asarray(vec[:, val < 0])
+
+
+_PQ = _half(_JQ)
+
+
+def _half_basis(spindle: AmbSpindle, n: int, pade_order: int) -> NDArray[np.complex128]:
+    """Orthonormal basis ``P`` (n, n/2) of the ``+i`` eigenspace of the quarter turn ``J``
+    of the closed-loop states (order of ``AmbSpindle.closed_loop_ports``)."""
+    from scipy.linalg import block_diag
+
+    n_sens = 4 if spindle.sensor_bandwidth is not None else 0
+    n_amp = 4 if spindle.amplifier_bandwidth is not None else 0
+    blocks = [_JQ, _JQ]
+    if n_sens:
+        blocks.append(_J4)
+    if spindle.loop_delay > 0:
+        blocks.append(np.kron(_J4, np.eye(pade_order)))  # Padé states axis by axis
+    n_ctrl = n - 8 - n_sens - n_amp - (4 * pade_order if spindle.loop_delay > 0 else 0)
+    if n_ctrl:
+        blocks.append(np.kron(np.eye(n_ctrl // 4), _J4))  # blocks of four channels
+    if n_amp:
+        blocks.append(_J4)
+    return _half(block_diag(*blocks))
+
+
+def _law_terms(
+    laws: list[ControlLaw], omega: NDArray[np.float64]
+) -> tuple[list[NDArray[np.float64]], list[NDArray[np.complex128]]]:
+    """Stacked gains ``[Kp, Kd, KI]`` (n_c, 4, 4) each and their frequency factors
+    ``[1, s/(1 + s/ωd), 1/s]`` (n_c, n_w) at ``s = iω``: ``K_c = Σ gain · factor``."""
+    s = 1j * omega
+    gains = [
+        np.stack([lw.proportional for lw in laws]),
+        np.stack([lw.derivative for lw in laws]),
+        np.stack([lw.integral for lw in laws]),
+    ]
+    wd = np.array([np.inf if lw.derivative_filter is None else lw.derivative_filter for lw in laws])
+    n_c = len(laws)
+    factors = [
+        np.ones((n_c, omega.size), dtype=complex),
+        s / (1 + s / wd[:, None]),
+        np.broadcast_to(1 / s, (n_c, omega.size)),
+    ]
+    return gains, factors
+
+
+def _z_half_inverse(
+    problem: DesignProblem,
+    gains: list[NDArray[np.float64]],
+    factors: list[NDArray[np.complex128]],
+    omega: NDArray[np.float64],
+) -> NDArray[np.complex128]:
+    """Entries ``[a, b]`` of ``Z₊(ω)⁻¹`` (2, 2, n_c, n_r, n_w) [m/N] at ``omega`` (n_w,).
+
+    ``Z₊ = Pᴴ(−ω²M − ks T_bᵀT_b)P + iωΩ PᴴG(1)P + ki H (Pᴴ T_bᵀ) K_c (T_s P)``. The 2×2
+    matrices are held as their four entries, each an array over (candidate, rotor speed,
+    frequency): elementwise products run ~10× faster than matmul or einsum on millions
+    of 2×2 stacks.
+    """
+    sp, speeds = problem.spindle, problem.rotor_speeds
+    tb, ts = sp.bearings.station_map(), sp.sensor_map()
+    ks, ki = sp.bearings.ks, sp.bearings.ki
+    ph = _PQ.conj().T
+    left, right = ts @ _PQ, ph @ tb.T
+    h = sp.loop_filter(omega)
+    z_fixed = ph @ (-(omega**2)[:, None, None] * sp.rotor.mass_matrix() - ks * tb.T @ tb) @ _PQ
+    g1 = ph @ sp.rotor.gyroscopic(1.0) @ _PQ
+    spin = 1j * speeds[:, None] * omega[None, :]  # (n_r, n_w)
+    z = np.empty((2, 2, gains[0].shape[0], speeds.size, omega.size), dtype=complex)
+    for ia in range(2):
+        for ib in range(2):
+            loop = sum(
+                (ki * right[ia] @ k @ left[:, ib])[:, None] * f
+                for k, f in zip(gains, factors, strict=True)
+            )
+            z[ia, ib] = (h * loop + z_fixed[:, ia, ib])[:, None] + spin * g1[ia, ib]
+    det = z[0, 0] * z[1, 1] - z[0, 1] * z[1, 0]
+    return np.array([[z[1, 1], -z[0, 1]], [-z[1, 0], z[0, 0]]]) / det
+
+
+def _tool_frf(problem: DesignProblem, laws: list[ControlLaw]) -> NDArray[np.complex128]:
+    """Tool FRF (n_c, n_r, n_w, 2, 2) [m/N], milling frame, tool modes included, on the
+    chatter grid: ``T Z⁻¹ Tᵀ = F(ω) + conj(F(−ω))``, ``F = (TP) Z₊⁻¹ (TP)ᴴ``."""
+    sp, w = problem.spindle, problem.chatter_freq
+    n_w = w.size
+    both = np.concatenate([w, -w])
+    inv = _z_half_inverse(problem, *_law_terms(laws, both), both)
+    tp = ROTOR_TO_MILLING @ point_map(sp.tool_position) @ _PQ  # (2, 2)
+    frf = np.empty((len(laws), problem.rotor_speeds.size, n_w, 2, 2), dtype=complex)
+    for p in range(2):
+        for q in range(2):
+            f = sum(
+                tp[p, ia] * np.conj(tp[q, ib]) * inv[ia, ib] for ia in range(2) for ib in range(2)
+            )
+            frf[..., p, q] = f[..., :n_w] + np.conj(f[..., n_w:])
+    if sp.tool_modes is not None:
+        frf += sp.tool_modes.frf(w)[0]
+    return frf
+
+
+def _sensitivity_peaks(problem: DesignProblem, laws: list[ControlLaw]) -> NDArray[np.float64]:
+    """Peak ``|S_o[j, j]|`` (n_c, 4) over rotor speeds and the sensitivity grid.
+
+    ``S_o = I − H T_s Z⁻¹ T_bᵀ ki K_c``, so with ``L = T_s P``, ``R = Pᴴ T_bᵀ``:
+    ``S_jj(ω) = 1 − Σ_ab [Z₊⁻¹(ω)_ab Q_abj + conj(Z₊⁻¹(−ω))_ab Q̄_abj]``,
+    ``Q_abj = L_ja (R ki H K_c)_bj``, ``Q̄`` the same with ``L``, ``R`` conjugated.
+    """
+    sp, w = problem.spindle, problem.sensitivity_freq
+    n_w = w.size
+    both = np.concatenate([w, -w])
+    gains, factors = _law_terms(laws, both)
+    inv = _z_half_inverse(problem, gains, factors, both)
+    plus, minus = inv[..., :n_w], np.conj(inv[..., n_w:])
+    left, right = sp.sensor_map() @ _PQ, _PQ.conj().T @ sp.bearings.station_map().T
+    hk = sp.bearings.ki * sp.loop_filter(w)
+    peaks = np.empty((len(laws), 4))
+    for j in range(4):
+        sj = np.ones(plus.shape[2:], dtype=complex)
+        for ib in range(2):
+            # (R ki K_c)_bj over (candidate, frequency), and with R conjugated
+            rk = sum(
+                (k[:, :, j] @ right[ib])[:, None] * f[:, :n_w]
+                for k, f in zip(gains, factors, strict=True)
+            )
+            rk_bar = sum(
+                (k[:, :, j] @ right[ib].conj())[:, None] * f[:, :n_w]
+                for k, f in zip(gains, factors, strict=True)
+            )
+            for ia in range(2):
+                sj -= plus[ia, ib] * (hk * left[j, ia] * rk)[:, None]
+                sj -= minus[ia, ib] * (hk * np.conj(left[j, ia]) * rk_bar)[:, None]
+        peaks[:, j] = np.abs(sj).max(axis=(1, 2))
+    return peaks
+
+
+def _checked_half_basis(
+    spindle: AmbSpindle, a0: NDArray[np.float64], a1: NDArray[np.float64], pade_order: int
+) -> NDArray[np.complex128]:
+    """:func:`_half_basis`, after checking that the loop is isotropic (it commutes)."""
+    basis = _half_basis(spindle, a0.shape[-1], pade_order)
+    j = np.real(1j * basis @ basis.conj().T - 1j * basis.conj() @ basis.T)  # iPPᴴ − iP̄Pᵀ
+    for a in (a0, a1):
+        if np.abs(j @ a - a @ j).max() > 1e-9 * max(np.abs(a).max(), 1.0):
+            raise ValueError("the closed loop is not isotropic in x and y")
+    return basis
+
+
+def _boundaries(problem: DesignProblem, frf: NDArray[np.complex128]) -> NDArray[np.float64]:
+    """Speed-consistent boundary (n_c, n_s) [m] of tool FRFs (n_c, n_r, n_w, 2, 2)."""
+    at = {float(s): k for k, s in enumerate(problem.rotor_speeds)}
+    out = np.empty((frf.shape[0], problem.spindle_speed.size))
+    for i in range(frf.shape[0]):
+        b = speed_consistent_boundary(
+            lambda s, i=i: frf[i, at[s]],  # type: ignore[misc]
+            problem.rotor_speeds,
+            problem.chatter_freq,
+            problem.cutting,
+            problem.lobes,
+            problem.spindle_speed,
+        )
+        out[i] = b.depth_limit
+    return out
+
+
+def evaluate(problem: DesignProblem, x: NDArray[np.float64]) -> Evaluation:
+    """Evaluate candidate rows ``x`` (n_c, n_p) in one batch (module docstring).
+
+    Candidates whose realization has another state count (a decentralized ``ki`` of
+    exactly 0 has no integrator) are batched apart.
+    """
+    x = np.atleast_2d(np.asarray(x, dtype=float))
+    n_c = x.shape[0]
+    sp = problem.spindle
+    ports = []
+    laws: list[ControlLaw] = []
+    for row in x:
+        try:
+            ctrl = controller_of(problem.family, row, sp.rotor)
+        except ValueError as exc:
+            raise InputError("design.bounds", str(exc)) from None
+        laws.append(sp.law(ctrl))
+        ports.append(sp.closed_loop_ports(ctrl, problem.pade_order))
+    zeta = np.empty(n_c)
+    peaks = np.full((n_c, 4), np.inf)
+    depth = np.full((n_c, problem.spindle_speed.size), np.nan)
+    n_state = np.array([p[0].shape[0] for p in ports])
+    speeds = problem.rotor_speeds
+    for n in np.unique(n_state):
+        idx = np.flatnonzero(n_state == n)
+        a0 = np.stack([ports[i][0] for i in idx])
+        a1 = ports[idx[0]][1]  # gyroscopics: the same for every candidate
+        basis = _checked_half_basis(sp, a0, a1, problem.pade_order)
+        bh = basis.conj().T
+        lam = np.linalg.eigvals(bh @ (a0[:, None] + speeds[None, :, None, None] * a1) @ basis)
+        zeta[idx] = _damping(lam).min(axis=(1, 2))
+    stable = np.flatnonzero(zeta > _STABILITY_MARGIN)
+    for c0 in range(0, stable.size, _CANDIDATES_PER_BLOCK):
+        sel = stable[c0 : c0 + _CANDIDATES_PER_BLOCK]
+        pk = _sensitivity_peaks(problem, [laws[i] for i in sel])
+        peaks[sel] = pk
+        good = sel[
+            (zeta[sel] >= problem.min_damping_ratio) & (pk.max(axis=1) <= problem.max_sensitivity)
+        ]
+        if good.size:
+            depth[good] = _boundaries(problem, _tool_frf(problem, [laws[i] for i in good]))
+    return _evaluation(problem, x, zeta, peaks, depth)
+
+
+def _evaluation(
+    problem: DesignProblem,
+    x: NDArray[np.float64],
+    zeta: NDArray[np.float64],
+    peaks: NDArray[np.float64],
+    depth: NDArray[np.float64],
+) -> Evaluation:
+    worst = peaks.max(axis=1)
+    feasible = (zeta >= problem.min_damping_ratio) & (worst <= problem.max_sensitivity)
+    objective = np.where(
+        feasible, problem.objective_of(np.where(feasible[:, None], depth, 0)), np.nan
+    )
+    return Evaluation(x, zeta, peaks, worst, feasible, depth, objective)
+
+
+def evaluate_serial(problem: DesignProblem, x: NDArray[np.float64]) -> Evaluation:
+    """:func:`evaluate` one candidate at a time through the public AmbSpindle methods
+    (``campbell``, ``check_stable``, ``sensitivity_peaks``, ``tool_frf``, exact delay) and
+    :func:`~lobes.stability.zoa.speed_consistent_boundary`: the reference route."""
+    x = np.atleast_2d(np.asarray(x, dtype=float))
+    sp, w, speeds = problem.spindle, problem.chatter_freq, problem.rotor_speeds
+    zeta = np.empty(x.shape[0])
+    peaks = np.full((x.shape[0], 4), np.inf)
+    depth = np.full((x.shape[0], problem.spindle_speed.size), np.nan)
+    for i, row in enumerate(x):
+        ctrl = controller_of(problem.family, row, sp.rotor)
+        try:
+            sp.check_stable(ctrl, speeds, "candidate", problem.pade_order)
+        except InputError:
+            zeta[i] = -1.0  # unstable: below any constraint
+            continue
+        zeta[i] = float(np.nanmin(sp.campbell(ctrl, speeds, problem.pade_order).damping_ratio))
+        peaks[i] = sp.sensitivity_peaks(ctrl, speeds, problem.sensitivity_freq).max(axis=0)
+        if zeta[i] < problem.min_damping_ratio or peaks[i].max() > problem.max_sensitivity:
+            continue
+
+        def frf_at(s: float, ctrl: object = ctrl) -> NDArray[np.complex128]:
+            return sp.tool_frf(ctrl, w, s)[0]  # type: ignore[arg-type]
+
+        depth[i] = speed_consistent_boundary(
+            frf_at, speeds, w, problem.cutting, problem.lobes, problem.spindle_speed
+        ).depth_limit
+    return _evaluation(problem, x, zeta, peaks, depth)
