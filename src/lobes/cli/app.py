@@ -295,3 +295,6 @@ def simulate(config: ConfigArg, out: OutOpt = None) -> None:
         )
         typer.echo(f"{key:<34} {vals}")
     typer.echo(f"wrote {out_dir}/simulation.csv, simulation.png, run.json")
+
+
+from lobes.cli import design as _design  # noqa: E402, F401  (registers `lobes design`)

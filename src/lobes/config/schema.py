@@ -12,6 +12,7 @@ from typing import Annotated, Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from lobes.config.design import DesignConfig
 from lobes.config.simulation import OutputFeedbackConfig, SimulationConfig
 from lobes.errors import InputError
 
@@ -314,6 +315,7 @@ class Config(_Model):
     simulation: SimulationConfig | None = Field(
         default=None, description="`lobes simulate`: the time-domain AMB scenario"
     )
+    design: DesignConfig | None = Field(default=None, description="`lobes design`: the search")
 
     @model_validator(mode="after")
     def _controllers_match_structure(self) -> Config:

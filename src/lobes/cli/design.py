@@ -1,0 +1,118 @@
+"""`lobes design`: the AMB controller that cuts deepest without chatter on this hardware."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from lobes.cli.app import ConfigArg, OutOpt, QuietOpt, _input_errors, _out_dir, app
+from lobes.errors import InputError
+
+__all__ = ["design"]
+
+
+def _bar(quiet: bool) -> Any:
+    if quiet or not sys.stderr.isatty():
+        return None
+
+    def show(gen: int, of: int, best: float, eta: float) -> None:
+        best_text = "none feasible yet" if best != best else f"best {best * 1e3:.4g} mm"
+        done = int(20 * gen / max(of, 1))
+        typer.echo(
+            f"\r[{'#' * done}{'.' * (20 - done)}] generation {gen}/{of}, {best_text}, "
+            f"ETA {eta:.0f} s   ",
+            err=True,
+            nl=False,
+        )
+
+    return show
+
+
+@app.command()
+@_input_errors
+def design(
+    config: ConfigArg,
+    out: OutOpt = None,
+    seed: Annotated[int, typer.Option("--seed", help="seed of the search")] = 0,
+    scheduler: Annotated[
+        str | None,
+        typer.Option("--scheduler", help="Dask scheduler address (optional extra `dask`)"),
+    ] = None,
+    quiet: QuietOpt = False,
+) -> None:
+    """Search the controller of the config's `design` section: design.yaml (the config plus
+    the controller `designed`), design.csv, design.png, run.json."""
+    import yaml
+
+    from lobes import __version__
+    from lobes.config.schema import _Loader, load_config
+    from lobes.design.figure import design_figure
+    from lobes.design.run import run_design
+    from lobes.io.files import (
+        _save_figure,
+        _stage_and_move,
+        check_writable,
+        write_json,
+        write_table,
+    )
+
+    if scheduler is not None:
+        try:
+            import distributed  # noqa: F401
+        except ImportError:
+            raise InputError(
+                "--scheduler", "needs dask.distributed: pip install 'lobes[dask]'"
+            ) from None
+    t0 = time.perf_counter()
+    cfg, base = load_config(config)
+    source = yaml.load(Path(config).read_text(encoding="utf-8"), Loader=_Loader)
+    out_dir, where = _out_dir(out, cfg.output.dir)
+    check_writable(out_dir, where)
+    result = run_design(cfg, base, source, seed, scheduler, progress=_bar(quiet))
+    if not quiet and sys.stderr.isatty():
+        typer.echo("", err=True)
+    for w in result.warnings:
+        typer.echo(f"warning: {w}", err=True)
+    assert cfg.design is not None
+    h = result.history
+    columns = [
+        *(h.parameters[:, j] for j in range(len(h.names))),
+        h.min_damping_ratio,
+        h.max_sensitivity,
+        h.feasible.astype(int),
+        h.objective * 1e3,
+    ]
+    header = [*h.names, "min_damping_ratio", "max_sensitivity", "feasible", "objective_mm"]
+    run = {
+        "version": __version__,
+        "name": cfg.name,
+        "seed": seed,
+        "config": cfg.model_dump(mode="json"),
+        "warnings": list(result.warnings),
+        "design": dict(zip(h.names, result.best.tolist(), strict=True)),
+        "evaluations": int(h.objective.size),
+        "generations": int(h.best_per_generation.size),
+        "summary": result.summary(),
+        "wall_time_s": {**result.timings, "load_and_design": time.perf_counter() - t0},
+    }
+    title = cfg.name
+    limit = cfg.design.constraints.max_sensitivity
+    _stage_and_move(
+        out_dir,
+        {
+            "design.yaml": lambda p: p.write_text(
+                yaml.safe_dump(result.config, sort_keys=False, allow_unicode=True),
+                encoding="utf-8",
+            ),
+            "design.csv": lambda p: write_table(p, header, columns),
+            "design.png": lambda p: _save_figure(design_figure(result, title, limit), p),
+            "run.json": lambda p: write_json(p, run),
+        },
+    )
+    for line in result.summary():
+        typer.echo(line)
+    typer.echo(f"wrote {out_dir}/design.yaml, design.csv, design.png, run.json")

@@ -1,0 +1,210 @@
+"""The search: differential evolution over a family's parameters, then a local polish.
+
+Candidates are judged by :func:`lobes.design.evaluate.evaluate` a population at a time
+(scipy's ``vectorized`` interface), split over local processes or a Dask cluster. The
+cost is ``−objective [mm]`` for a feasible candidate and ``1000 + violation`` for one
+that breaks a constraint, so every feasible design beats every infeasible one and the
+infeasible are ranked by how far they miss.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import time
+from collections.abc import Callable
+from concurrent.futures import Executor, ProcessPoolExecutor
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from lobes.design.evaluate import DesignProblem, Evaluation, evaluate
+from lobes.design.results import SearchHistory
+
+__all__ = ["PopulationEvaluator", "SearchSettings", "search"]
+
+_PENALTY = 1000.0
+
+
+@dataclass(frozen=True)
+class SearchSettings:
+    """popsize : population per parameter (scipy's ``popsize``) [-]
+    maxiter : generations after the initial population [-]
+    tol : relative spread of the population's costs at which the search stops [-]
+    polish_evaluations : Nelder–Mead evaluations of the local polish [-]"""
+
+    popsize: int = 8
+    maxiter: int = 40
+    tol: float = 0.01
+    polish_evaluations: int = 80
+
+
+def _workers() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def _concat(parts: list[Evaluation]) -> Evaluation:
+    return Evaluation(
+        *(np.concatenate([getattr(p, f) for p in parts]) for f in Evaluation.__dataclass_fields__)
+    )
+
+
+@dataclass
+class PopulationEvaluator:
+    """Evaluate a population in ``workers`` parts on local processes (spawned, one part
+    each), on a Dask cluster (``scheduler`` address), or in this process (``workers=1``).
+    Use as a context manager: the pool lives as long as the search."""
+
+    workers: int = field(default_factory=_workers)
+    scheduler: str | None = None
+    _pool: Executor | None = None
+    _client: Any = None
+
+    def __enter__(self) -> PopulationEvaluator:
+        if self.scheduler is not None:
+            from distributed import Client  # optional extra `dask`
+
+            self._client = Client(self.scheduler)
+            self.workers = max(1, sum(self._client.nthreads().values()))
+        elif self.workers > 1:
+            # spawn, not fork: forking a process that has BLAS threads can deadlock
+            ctx = multiprocessing.get_context("spawn")
+            self._pool = ProcessPoolExecutor(self.workers, mp_context=ctx)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(cancel_futures=True)
+        if self._client is not None:
+            self._client.close()
+
+    def __call__(self, problem: DesignProblem, x: NDArray[np.float64]) -> Evaluation:
+        parts = [p for p in np.array_split(x, min(self.workers, len(x))) if len(p)]
+        if self._client is not None:
+            futures = self._client.map(evaluate, [problem] * len(parts), parts, pure=False)
+            return _concat(self._client.gather(futures))
+        if self._pool is None or len(parts) < 2:
+            return evaluate(problem, x)
+        return _concat(list(self._pool.map(evaluate, [problem] * len(parts), parts)))
+
+
+@dataclass(frozen=True)
+class _Scale:
+    """Unit cube ↔ parameters: logarithmic where ``lo > 0`` and ``hi/lo ≥ 10``."""
+
+    lo: NDArray[np.float64]
+    hi: NDArray[np.float64]
+
+    @property
+    def log(self) -> NDArray[np.bool_]:
+        return (self.lo > 0) & (self.hi >= 10 * self.lo)
+
+    def params(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        u = np.clip(u, 0.0, 1.0)
+        lin = self.lo + u * (self.hi - self.lo)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            geo = self.lo * (self.hi / self.lo) ** u
+        return np.where(self.log, geo, lin)
+
+
+def cost(problem: DesignProblem, ev: Evaluation) -> NDArray[np.float64]:
+    """Cost of each candidate (to minimize): ``−objective [mm]`` if feasible, else
+    ``1000 + violation`` (relative shortfall of damping plus log excess of sensitivity;
+    an unstable loop adds 10)."""
+    zr, sr = problem.min_damping_ratio, problem.max_sensitivity
+    short = np.maximum(0.0, zr - ev.min_damping_ratio) / max(zr, 1e-3)
+    excess = np.where(
+        np.isfinite(ev.max_sensitivity),
+        np.log(np.maximum(ev.max_sensitivity, sr) / sr),
+        10.0,
+    )
+    return np.where(ev.feasible, -ev.objective * 1e3, _PENALTY + short + excess)
+
+
+Progress = Callable[[int, int, float, float], None]
+"""progress(generation, of generations, best objective so far [m] or nan, ETA [s])."""
+
+
+def search(
+    problem: DesignProblem,
+    bounds: NDArray[np.float64],
+    names: tuple[str, ...],
+    seed: int,
+    evaluator: Callable[[DesignProblem, NDArray[np.float64]], Evaluation] = evaluate,
+    settings: SearchSettings | None = None,
+    progress: Progress | None = None,
+) -> SearchHistory:
+    """Differential evolution (scipy, ``vectorized``, seeded) over ``bounds`` (n_p, 2),
+    then a bounded Nelder–Mead polish from the best candidate; every evaluation is kept."""
+    from scipy.optimize import differential_evolution, minimize
+
+    settings = settings or SearchSettings()
+    scale = _Scale(bounds[:, 0], bounds[:, 1])
+    n_p = bounds.shape[0]
+    log: list[tuple[Evaluation, int]] = []
+    gen = [0]  # generations completed
+    calls = [0]  # population evaluations: 0 the initial one, g that of generation g
+    best_per_gen: list[float] = []
+    evaluated: list[int] = []
+    t0 = time.perf_counter()
+
+    def run(u: NDArray[np.float64], generation: int) -> NDArray[np.float64]:
+        ev = evaluator(problem, scale.params(np.atleast_2d(u)))
+        log.append((ev, generation))
+        return cost(problem, ev)
+
+    def population(u_t: NDArray[np.float64]) -> NDArray[np.float64]:
+        calls[0] += 1
+        return run(u_t.T, calls[0] - 1)
+
+    def best_so_far() -> float:
+        obj = np.concatenate([e.objective for e, _ in log])
+        return float(np.nanmax(obj)) if np.isfinite(obj).any() else float("nan")
+
+    def callback(intermediate_result: Any) -> None:
+        gen[0] += 1
+        best_per_gen.append(best_so_far())
+        evaluated.append(sum(len(e.objective) for e, _ in log))
+        if progress is not None:
+            per_gen = (time.perf_counter() - t0) / gen[0]
+            progress(
+                gen[0], settings.maxiter, best_per_gen[-1], per_gen * (settings.maxiter - gen[0])
+            )
+
+    de = differential_evolution(
+        population,
+        [(0.0, 1.0)] * n_p,
+        popsize=settings.popsize,
+        maxiter=settings.maxiter,
+        tol=settings.tol,
+        rng=np.random.default_rng(seed),
+        polish=False,
+        vectorized=True,
+        updating="deferred",
+        callback=callback,
+    )
+    if settings.polish_evaluations > 0:
+        minimize(
+            lambda u: float(run(u, -1)[0]),
+            de.x,
+            method="Nelder-Mead",
+            bounds=[(0.0, 1.0)] * n_p,
+            options={"maxfev": settings.polish_evaluations, "xatol": 1e-4, "fatol": 1e-5},
+        )
+    evs = [e for e, _ in log]
+    return SearchHistory(
+        names=names,
+        parameters=np.concatenate([e.parameters for e in evs]),
+        min_damping_ratio=np.concatenate([e.min_damping_ratio for e in evs]),
+        max_sensitivity=np.concatenate([e.max_sensitivity for e in evs]),
+        feasible=np.concatenate([e.feasible for e in evs]),
+        objective=np.concatenate([e.objective for e in evs]),
+        generation=np.concatenate([np.full(len(e.objective), g) for e, g in log]),
+        best_per_generation=np.array(best_per_gen),
+        evaluated_after_generation=np.array(evaluated, dtype=int),
+    )

@@ -1,0 +1,113 @@
+"""Frozen results of `lobes design`, in SI (parameters in the units of their names)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from lobes.stability.zoa import Boundary
+
+__all__ = ["ControllerFigures", "DesignResult", "SearchHistory"]
+
+
+@dataclass(frozen=True)
+class SearchHistory:
+    """Every candidate the search evaluated, in order.
+
+    parameters : (n_eval, n_p)       rows in the units of ``names``
+    min_damping_ratio : (n_eval,) [-]
+    max_sensitivity : (n_eval,) [-]  inf where the loop is unstable
+    feasible : (n_eval,) bool
+    objective : (n_eval,) [m]        nan unless feasible
+    generation : (n_eval,) int       0 = the initial population; −1 = the local polish
+    best_per_generation : (n_gen,) [m]  best feasible objective so far after each
+                                        generation (nan while none is feasible)
+    evaluated_after_generation : (n_gen,) int  candidates evaluated by then
+    """
+
+    names: tuple[str, ...]
+    parameters: NDArray[np.float64]
+    min_damping_ratio: NDArray[np.float64]
+    max_sensitivity: NDArray[np.float64]
+    feasible: NDArray[np.bool_]
+    objective: NDArray[np.float64]
+    generation: NDArray[np.int_]
+    best_per_generation: NDArray[np.float64]
+    evaluated_after_generation: NDArray[np.int_]
+
+
+@dataclass(frozen=True)
+class ControllerFigures:
+    """One controller judged on the sweep's own grids (the `lobes sweep` route).
+
+    name : str                      stable : bool (on the fine rotor-speed grid)
+    min_damping_ratio : float [-]   max_sensitivity : float [-] (inf if unstable)
+    limit : float [m]               the objective on the sweep's speed-consistent boundary
+                                    (nan if unstable)
+    limit_speed : float [rad/s]     where it is reached (nan if unstable)
+    boundary : Boundary | None      the speed-consistent boundary (None if unstable)
+    """
+
+    name: str
+    stable: bool
+    min_damping_ratio: float
+    max_sensitivity: float
+    limit: float
+    limit_speed: float
+    boundary: Boundary | None
+
+
+@dataclass(frozen=True)
+class DesignResult:
+    """The outcome of a design run.
+
+    family : 'modal' | 'decentralized'
+    best : (n_p,)                       the designed parameters, as written to design.yaml
+    designed : ControllerFigures        the designed controller
+    starting : tuple of ControllerFigures, the config's own controllers
+    history : SearchHistory
+    config : dict                       design.yaml's content
+    sensitivity_freq : (n_ws,) [rad/s]  sensitivity_designed : (n_ws, 4) [-], peak |S_jj|
+                                        over rotor speeds, for the figure
+    warnings : tuple of str             seed : int
+    timings : dict of stage → wall time [s]
+    """
+
+    family: str
+    best: NDArray[np.float64]
+    designed: ControllerFigures
+    starting: tuple[ControllerFigures, ...]
+    history: SearchHistory
+    config: dict[str, Any]
+    sensitivity_freq: NDArray[np.float64]
+    sensitivity_designed: NDArray[np.float64]
+    warnings: tuple[str, ...] = ()
+    seed: int = 0
+    timings: dict[str, float] = field(default_factory=dict)
+
+    def summary(self) -> list[str]:
+        """The design and its figures beside the starting controllers', as lines."""
+        names = self.history.names
+        params = ", ".join(f"{n} {v:.4g}" for n, v in zip(names, self.best, strict=True))
+        lines = [f"designed ({self.family}): {params}"]
+        width = max(len(f.name) for f in (self.designed, *self.starting))
+        lines.append(
+            f"{'controller':<{width}}  {'limit_mm':>9}  {'at_rpm':>7}  "
+            f"{'min_damping':>11}  {'max_|S|':>7}"
+        )
+        for f in (self.designed, *self.starting):
+            if not f.stable:
+                lines.append(
+                    f"{f.name:<{width}}  {'unstable':>9}  {'':>7}  {f.min_damping_ratio:>11.4f}  "
+                    f"{'':>7}"
+                )
+                continue
+            rpm = f.limit_speed * 60 / (2 * np.pi)
+            lines.append(
+                f"{f.name:<{width}}  {f.limit * 1e3:>9.4g}  {rpm:>7.0f}"
+                f"  {f.min_damping_ratio:>11.4f}  {f.max_sensitivity:>7.3f}"
+            )
+        return lines
