@@ -83,7 +83,7 @@ class DesignConfig(_Model):
     constraints: ConstraintsConfig = Field(
         default_factory=ConstraintsConfig, description="limits every design must meet"
     )
-    objective: Literal["absolute_limit"] | WindowConfig = Field(
+    objective: WindowConfig | Literal["absolute_limit"] = Field(
         default="absolute_limit",
         description="absolute_limit (the lowest speed-consistent limit over the sweep's "
         "spindle-speed range) or {window_rpm: [min, max]}; maximized [mm]",

@@ -14,7 +14,7 @@ import os
 import time
 from collections.abc import Callable
 from concurrent.futures import Executor, ProcessPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -60,12 +60,13 @@ class PopulationEvaluator:
     each), on a Dask cluster (``scheduler`` address), or in this process (``workers=1``).
     Use as a context manager: the pool lives as long as the search."""
 
-    workers: int = field(default_factory=_workers)
+    workers: int = 0  # 0: one per core this process may use
     scheduler: str | None = None
     _pool: Executor | None = None
     _client: Any = None
 
     def __enter__(self) -> PopulationEvaluator:
+        self.workers = self.workers or _workers()
         if self.scheduler is not None:
             from distributed import Client  # optional extra `dask`
 

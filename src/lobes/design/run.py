@@ -17,7 +17,13 @@ from lobes.amb.spindle import AmbSpindle
 from lobes.config.build import build_controller, build_model, build_spindle
 from lobes.config.schema import Config, parse_config
 from lobes.cutting import Cutting
-from lobes.design.candidates import DEFAULT_BOUNDS, PARAMETERS, Family, controller_config
+from lobes.design.candidates import (
+    DEFAULT_BOUNDS,
+    PARAMETERS,
+    Family,
+    controller_config,
+    controller_of,
+)
 from lobes.design.evaluate import DesignProblem
 from lobes.design.optimize import PopulationEvaluator, Progress, SearchSettings, search
 from lobes.design.results import ControllerFigures, DesignResult, SearchHistory
@@ -40,6 +46,8 @@ SENSITIVITY_BAND_HZ = (5.0, 10_000.0)
 MAX_SPINDLE_POINTS = 300
 # Designs tried, best first, until one passes the fine check.
 _TRIES = 10
+SETTINGS = SearchSettings()
+"""The search settings `lobes design` uses (population, generations, polish)."""
 
 
 def _cutting(cfg: Config) -> Cutting:
@@ -196,7 +204,7 @@ def run_design(
     if workers is not None:
         kw["workers"] = workers
     with PopulationEvaluator(**kw) as evaluator:
-        history = search(problem, bounds, names, seed, evaluator, settings, progress)
+        history = search(problem, bounds, names, seed, evaluator, settings or SETTINGS, progress)
     t_search = time.perf_counter() - t0
 
     top = float(problem.rotor_speeds[-1])
@@ -206,8 +214,6 @@ def run_design(
         if not history.feasible[i]:
             break
         x = _rounded(history.parameters[i])
-        from lobes.design.candidates import controller_of
-
         ctrl = controller_of(family, x, spindle.rotor)
         stable, zeta, sens = _fine_figures(spindle, ctrl, top)
         if stable and zeta >= problem.min_damping_ratio and sens.max() <= problem.max_sensitivity:

@@ -1,0 +1,195 @@
+"""`lobes design` end to end on configs/qiao2020_design.yaml (Qiao & Tang (2020) spindle on
+real hardware with a tool mode), on coarse grids and a small search so that it runs in
+seconds: the design meets its constraints, `lobes sweep` on design.yaml reproduces the
+reported limit, the search repeats for a seed, and bad input exits 2 naming the field."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+import lobes.design.run as design_run
+from lobes.cli import app
+from lobes.config.build import build_model
+from lobes.config.schema import _Loader, parse_config
+from lobes.design.optimize import SearchSettings, search
+from lobes.errors import InputError
+from lobes.stability.sweep import run_sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIG = ROOT / "configs" / "qiao2020_design.yaml"
+SMALL = SearchSettings(popsize=3, maxiter=3, polish_evaluations=6)
+
+
+def _text(**replace: str) -> str:
+    """The bundled design config on coarse grids, with text replacements."""
+    text = CONFIG.read_text(encoding="utf-8")
+    text = text.replace("points: 1000}", "points: 120}").replace("points: 10000}", "points: 2500}")
+    text = text.replace("[spindle]", "[spindle]\n  speed_consistent_nodes: 17")
+    for old, new in replace.items():
+        assert old in text, old
+        text = text.replace(old, new)
+    return text
+
+
+def _run(text: str, seed: int = 1, settings: SearchSettings = SMALL) -> design_run.DesignResult:
+    cfg = parse_config(text)
+    source = yaml.load(text, Loader=_Loader)
+    return design_run.run_design(cfg, ROOT, source, seed, settings=settings, workers=1)
+
+
+@pytest.fixture(scope="module")
+def result() -> design_run.DesignResult:
+    return _run(_text())
+
+
+def test_design_meets_both_constraints(result: design_run.DesignResult) -> None:
+    d = result.designed
+    assert d.stable
+    assert d.min_damping_ratio >= 0.05
+    assert d.max_sensitivity <= 3.0
+    assert np.isfinite(d.limit)
+    assert d.limit > 0
+    # the constraints also hold in the search's own record of it
+    h = result.history
+    assert h.feasible.any()
+    assert np.all(h.min_damping_ratio[h.feasible] >= 0.05)
+    assert np.all(h.max_sensitivity[h.feasible] <= 3.0)
+
+
+def test_sweep_on_design_yaml_reproduces_the_limit(result: design_run.DesignResult) -> None:
+    """design.yaml through the plain `lobes sweep` route: same boundary minimum."""
+    model = build_model(parse_config(yaml.safe_dump(result.config)), ROOT)
+    sweep = run_sweep(model)
+    (case,) = [c for c in sweep.cases if c.controller == "designed"]
+    assert case.rotor_speed_label == "spindle"
+    b = case.boundary
+    assert b.depth_limit.min() == pytest.approx(result.designed.limit, rel=1e-12)
+    k = int(np.argmin(b.depth_limit))
+    assert b.spindle_speed[k] == pytest.approx(result.designed.limit_speed)
+    # and `lobes check` accepts it: stable at every rotor speed the sweep uses
+    spindle = model.structure
+    spindle.check_stable(dict(model.controllers)["designed"], model.amb_speeds(), "designed")  # type: ignore[union-attr]
+
+
+def test_designed_controller_is_written_in_the_configs_own_syntax(
+    result: design_run.DesignResult,
+) -> None:
+    entry = result.config["controllers"][-1]
+    assert entry["name"] == "designed"
+    modal = entry["modal"]
+    assert set(modal) == {"translation", "tilt", "derivative_filter_hz"}
+    assert modal["tilt"]["frequency_hz"] == pytest.approx(result.best[2])
+    # the starting controllers are kept, before it
+    assert [c["name"] for c in result.config["controllers"]] == [
+        "decentralized PID",
+        "modal decoupling",
+        "designed",
+    ]
+
+
+def test_the_search_repeats_for_a_seed() -> None:
+    cfg = parse_config(_text())
+    model_free = design_run.build_spindle(cfg.structure.amb_spindle)  # type: ignore[arg-type]
+    problem, bounds = design_run.design_problem(cfg, model_free, design_run._cutting(cfg), 5)
+    tiny = SearchSettings(popsize=2, maxiter=1, polish_evaluations=3)
+    names = ("a", "b", "c", "d", "e")
+    a, b, c = (search(problem, bounds, names, seed, settings=tiny) for seed in (7, 7, 8))
+    np.testing.assert_array_equal(a.parameters, b.parameters)
+    np.testing.assert_array_equal(a.objective, b.objective)
+    assert not np.array_equal(a.parameters, c.parameters)
+    # every row lies inside the bounds; the polish rows are marked −1
+    assert np.all((a.parameters >= bounds[:, 0]) & (a.parameters <= bounds[:, 1]))
+    assert np.sum(a.generation == -1) == 3
+
+
+def test_unstable_starting_controller_leaves_design_yaml() -> None:
+    """The bundled 400 Hz modal tilt is unstable on this hardware (issue 11's finding)."""
+    r = _run(
+        _text(**{"tilt: {frequency_hz: 250,": "tilt: {frequency_hz: 400,"}),
+        settings=SearchSettings(popsize=2, maxiter=1, polish_evaluations=0),
+    )
+    assert not r.starting[1].stable
+    assert [c["name"] for c in r.config["controllers"]] == ["decentralized PID", "designed"]
+    assert any("controllers[1]" in w and "unstable" in w for w in r.warnings)
+
+
+def test_no_feasible_design_names_the_constraint() -> None:
+    text = _text(**{"max_sensitivity: 3.0": "max_sensitivity: 1.05"})
+    with pytest.raises(InputError, match=r"design\.constraints\.max_sensitivity") as exc:
+        _run(text, settings=SearchSettings(popsize=2, maxiter=1, polish_evaluations=0))
+    assert re.search(r"lowest peak sensitivity reached was \d", str(exc.value))
+
+
+runner = CliRunner()
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "field"),
+    [
+        ("  objective: absolute_limit", "  bounds: {tilt_hz: [500, 400]}", "design.bounds.tilt_hz"),
+        ("controller: modal", "controller: fuzzy", "design.controller"),
+        ("controller: modal", "controller: decentralized\n  bounds: {tilt_hz: [100, 400]}",
+         "design.bounds.tilt_hz"),
+        ("objective: absolute_limit", "objective: {window_rpm: [9000, 8000]}",
+         "design.objective.window_rpm"),
+    ],
+)  # fmt: skip
+def test_bad_design_input_exits_2_naming_the_field(
+    tmp_path: Path, old: str, new: str, field: str
+) -> None:
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(_text(**{old: new}), encoding="utf-8")
+    res = runner.invoke(app, ["design", str(cfg), "--out", str(tmp_path / "out")])
+    assert res.exit_code == 2, res.output
+    lines = res.output.strip().splitlines()
+    assert len(lines) == 1
+    assert field in lines[0]
+    assert lines[0].startswith("error: ")
+    assert not (tmp_path / "out").exists()
+
+
+def test_design_on_a_modal_structure_exits_2(tmp_path: Path) -> None:
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(
+        """
+structure:
+  modes: {x: [{frequency_hz: 500, damping_ratio: 0.03, stiffness_n_per_m: 2e7}]}
+cutting: {teeth: 4, kt_n_per_mm2: 2000, kr: 0.3, radial_immersion: 1.0}
+sweep: {spindle_speed_rpm: {min: 2000, max: 10000, points: 50}}
+design: {controller: modal}
+""",
+        encoding="utf-8",
+    )
+    res = runner.invoke(app, ["design", str(cfg), "--out", str(tmp_path / "out")])
+    assert res.exit_code == 2
+    assert res.output.startswith("error: design: needs a structure.amb_spindle")
+
+
+def test_cli_writes_the_four_outputs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(design_run, "SETTINGS", SMALL)
+    monkeypatch.setattr("lobes.design.optimize._workers", lambda: 1)  # no process start-up
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(_text(), encoding="utf-8")
+    out = tmp_path / "out"
+    res = runner.invoke(app, ["design", str(cfg), "--out", str(out), "--seed", "1", "--quiet"])
+    assert res.exit_code == 0, res.output
+    assert sorted(p.name for p in out.iterdir()) == [
+        "design.csv",
+        "design.png",
+        "design.yaml",
+        "run.json",
+    ]
+    header = (out / "design.csv").read_text().splitlines()[0].split(",")
+    assert header[-4:] == ["min_damping_ratio", "max_sensitivity", "feasible", "objective_mm"]
+    assert "designed" in res.output
+    assert "decentralized PID" in res.output
+    # design.yaml runs as it is
+    res2 = runner.invoke(app, ["sweep", str(out / "design.yaml"), "--out", str(tmp_path / "s")])
+    assert res2.exit_code == 0, res2.output
+    assert "designed, rotor speed = spindle speed: absolute limit" in res2.output
