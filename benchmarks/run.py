@@ -46,6 +46,7 @@ from lobes.stability.sdm import SemiDiscretization, sdm_boundary  # noqa: E402
 from lobes.stability.zoa import lobe_boundary, speed_consistent_boundary, zoa_lobes  # noqa: E402
 
 QIAO = ROOT / "configs" / "qiao2020_amb_spindle.yaml"
+QIAO_DESIGN = ROOT / "configs" / "qiao2020_design.yaml"
 ONE_DOF = ROOT / "configs" / "benchmark_1dof_slot.yaml"
 RPM = 2 * np.pi / 60
 
@@ -57,6 +58,8 @@ TARGETS: dict[str, tuple[float, str]] = {
     "consistent_2000": (1.0, "max"),
     "end_to_end": (2.0, "max"),
     "memory_1e8": (1024.0, "max"),
+    "design": (10.0, "ratio"),
+    "design_wall": (120.0, "max"),
 }
 
 # Quick mode fails when a ratio drops below its floor: about half of what this code measured
@@ -282,6 +285,48 @@ def bench_sdm(repeats: int, speeds_rpm: list[float], equal_accuracy: bool) -> di
     return out
 
 
+def bench_design(repeats: int, n_candidates: int) -> dict[str, Any]:
+    """`lobes design` kernel on qiao2020_design.yaml's search grids: candidates per second,
+    the batch (lobes.design.evaluate.evaluate) against the one-at-a-time AmbSpindle route
+    (evaluate_serial), on the same random candidates inside the default modal bounds."""
+    from lobes.config.build import build_spindle
+    from lobes.design.candidates import DEFAULT_BOUNDS, PARAMETERS
+    from lobes.design.evaluate import evaluate, evaluate_serial
+    from lobes.design.run import _cutting, design_problem
+
+    cfg, _ = lobes.load_config(QIAO_DESIGN)
+    assert cfg.structure.amb_spindle is not None
+    problem, _ = design_problem(cfg, build_spindle(cfg.structure.amb_spindle), _cutting(cfg))
+    bounds = np.array([DEFAULT_BOUNDS["modal"][p] for p in PARAMETERS["modal"]])
+    rng = np.random.default_rng(0)
+    x = bounds[:, 0] + (bounds[:, 1] - bounds[:, 0]) * rng.random((n_candidates, len(bounds)))
+    a, b = evaluate(problem, x), evaluate_serial(problem, x)
+    f = b.feasible
+    assert np.array_equal(a.feasible, f), "batch and one-at-a-time disagree on feasibility"
+    err = float(np.max(np.abs(a.objective[f] / b.objective[f] - 1))) if f.any() else 0.0
+    t_ours = median_time(lambda: evaluate(problem, x), repeats)
+    t_base = median_time(lambda: evaluate_serial(problem, x), max(1, repeats // 3))
+    return {
+        "ours": t_ours / n_candidates,
+        "baseline": t_base / n_candidates,
+        "ratio": t_base / t_ours,
+        "agreement": err,
+        "candidates": n_candidates,
+        "feasible": int(f.sum()),
+        "stable": int(np.sum(b.min_damping_ratio > 0)),
+        "per_s": n_candidates / t_ours,
+        "per_s_baseline": n_candidates / t_base,
+    }
+
+
+def bench_design_wall() -> dict[str, Any]:
+    """``lobes design configs/qiao2020_design.yaml`` as a whole process, once."""
+    exe = str(Path(sys.executable).with_name("lobes"))
+    with tempfile.TemporaryDirectory(prefix="h5_design_") as out:
+        wall, rss = run_process([exe, "design", str(QIAO_DESIGN), "--out", out, "--quiet"], None)
+    return {"wall": wall, "rss_mb": rss}
+
+
 # ---------------------------------------------------------------- report
 
 
@@ -338,6 +383,19 @@ def table(r: dict[str, Any]) -> list[str]:
             f"| consistent: time × for speeds × "
             f"{int(sizes[-1]) // int(sizes[0])} | {growth:.2f}× | | | ≈ linear or less | |"
         )
+    d = r["design"]
+    rows.append(
+        f"| design: {d['candidates']} random modal candidates ({d['stable']} stable, "
+        f"{d['feasible']} feasible), per candidate; {d['per_s']:.0f} against "
+        f"{d['per_s_baseline']:.0f} candidates/s | {ms(d['ours'])} | {ms(d['baseline'])} "
+        f"| {d['ratio']:.1f}× | ≥ 10× | {'yes' if d['ratio'] >= 10 else 'no'} |"
+    )
+    if "design_wall" in r:
+        e = r["design_wall"]
+        rows.append(
+            f"| `lobes design` qiao2020_design (wall, RSS) | {e['wall']:.1f} s, "
+            f"{e['rss_mb']:.0f} MB | | | < 120 s | {'yes' if e['wall'] < 120 else 'no'} |"
+        )
     if "end_to_end" in r:
         e = r["end_to_end"]
         rows.append(
@@ -377,7 +435,9 @@ def main() -> int:
         else bench_sdm(rep, [6000.0, 9000.0, 12000.0, 18000.0, 24000.0], True)
     )
     r["consistent"] = bench_consistent(rep if quick else 5, [2000] if quick else [200, 2000, 20000])
+    r["design"] = bench_design(rep, 16 if quick else 64)
     if not quick:
+        r["design_wall"] = bench_design_wall()
         r["end_to_end"] = bench_end_to_end(5)
         r["memory"] = bench_memory(1e8)
     r["total_wall"] = time.perf_counter() - t0
@@ -389,7 +449,8 @@ def main() -> int:
         f"agreement: FRF {r['frf']['agreement']:.1e} (rel. to python-control), "
         f"ZOA boundary {r['zoa']['agreement']:.1e} (rel. to the per-point baseline), "
         f"SDM error vs 400 steps: lobes {r['sdm']['err_ours']:.1e}, "
-        f"classic {r['sdm']['err_baseline']:.1e}; total {r['total_wall']:.0f} s"
+        f"classic {r['sdm']['err_baseline']:.1e}, design objective "
+        f"{r['design']['agreement']:.1e} (batch vs one at a time); total {r['total_wall']:.0f} s"
     )
     if not quick:
         results = HERE / "results"
