@@ -193,3 +193,33 @@ def test_cli_writes_the_four_outputs(tmp_path: Path, monkeypatch: pytest.MonkeyP
     res2 = runner.invoke(app, ["sweep", str(out / "design.yaml"), "--out", str(tmp_path / "s")])
     assert res2.exit_code == 0, res2.output
     assert "designed, rotor speed = spindle speed: absolute limit" in res2.output
+
+
+def test_design_is_verified_by_sdm_and_time_domain(result: design_run.DesignResult) -> None:
+    """Other routes on the design (issue 11): SDM within 2 % of the ZOA boundary at five
+    speeds including the critical one; time-domain milling stable at 0.85× and chattering
+    at 1.15× of the limit at the critical speed."""
+    from lobes.config.build import state_space_of
+    from lobes.sim.milling import simulate_milling
+    from lobes.stability.sdm import SemiDiscretization, sdm_boundary
+
+    model = build_model(parse_config(yaml.safe_dump(result.config)), ROOT)
+    ctrl = dict(model.controllers)["designed"]
+    b = result.designed.boundary
+    assert b is not None
+    k = int(np.argmin(b.depth_limit))
+    # 80 steps per tooth period resolve the 2.3 kHz tool mode with ≥ 8 steps per period
+    # from 4000 rpm up (at 1500 rpm they would need ~300 steps)
+    lo = int(np.searchsorted(b.spindle_speed, 4000 * 2 * np.pi / 60))
+    picks = [k, *np.linspace(lo, b.spindle_speed.size - 1, 4).astype(int)]
+    for i in picks:
+        s = float(b.spindle_speed[i])
+        ss = state_space_of(model, ctrl, s)
+        sdm = sdm_boundary(ss, model.cutting, np.array([s]), 5e-3, SemiDiscretization(80))
+        assert sdm.depth_limit[0] == pytest.approx(b.depth_limit[i], rel=0.02)
+    s = float(b.spindle_speed[k])
+    ss = state_space_of(model, ctrl, s)
+    below = simulate_milling(ss, model.cutting, s, 0.85 * result.designed.limit, revolutions=60)
+    above = simulate_milling(ss, model.cutting, s, 1.15 * result.designed.limit, revolutions=60)
+    assert below.verdict == "stable"
+    assert above.verdict == "chatter"
