@@ -30,6 +30,7 @@ from lobes.amb.controllers import ControlLaw
 from lobes.amb.rotor import ROTOR_TO_MILLING, point_map
 from lobes.amb.spindle import AmbSpindle
 from lobes.cutting import Cutting
+from lobes.design.boundary import consistent_boundaries
 from lobes.design.candidates import Family, controller_of
 from lobes.errors import InputError
 from lobes.stability.zoa import speed_consistent_boundary
@@ -273,19 +274,14 @@ def _checked_half_basis(
 
 def _boundaries(problem: DesignProblem, frf: NDArray[np.complex128]) -> NDArray[np.float64]:
     """Speed-consistent boundary (n_c, n_s) [m] of tool FRFs (n_c, n_r, n_w, 2, 2)."""
-    at = {float(s): k for k, s in enumerate(problem.rotor_speeds)}
-    out = np.empty((frf.shape[0], problem.spindle_speed.size))
-    for i in range(frf.shape[0]):
-        b = speed_consistent_boundary(
-            lambda s, i=i: frf[i, at[s]],  # type: ignore[misc]
-            problem.rotor_speeds,
-            problem.chatter_freq,
-            problem.cutting,
-            problem.lobes,
-            problem.spindle_speed,
-        )
-        out[i] = b.depth_limit
-    return out
+    return consistent_boundaries(
+        frf,
+        problem.rotor_speeds,
+        problem.chatter_freq,
+        problem.cutting,
+        problem.lobes,
+        problem.spindle_speed,
+    )
 
 
 def evaluate(problem: DesignProblem, x: NDArray[np.float64]) -> Evaluation:

@@ -40,12 +40,12 @@ HZ = 2 * np.pi  # rad/s per Hz
 ROTOR_SPEEDS = 13  # 0 .. top speed: constraint grid and speed-consistent nodes
 FINE_ROTOR_SPEEDS = 49
 CHATTER_POINTS = 1200  # log-spaced: 0.4 % steps over a 20 Hz – 5 kHz band
-SENSITIVITY_POINTS = 300
+SENSITIVITY_POINTS = 600  # 1.1 % steps: a ζ = 0.05 peak is sampled to ~0.5 %
 FINE_SENSITIVITY_POINTS = 2000
 SENSITIVITY_BAND_HZ = (5.0, 10_000.0)
 MAX_SPINDLE_POINTS = 300
 # Designs tried, best first, until one passes the fine check.
-_TRIES = 10
+_TRIES = 30
 SETTINGS = SearchSettings()
 """The search settings `lobes design` uses (population, generations, polish)."""
 
@@ -161,6 +161,13 @@ def _fine_figures(
 def _infeasible(problem: DesignProblem, h: SearchHistory) -> InputError:
     """Name the constraint that no candidate met and the best value reached."""
     zr, sr = problem.min_damping_ratio, problem.max_sensitivity
+    if h.feasible.any():
+        return InputError(
+            "design.constraints",
+            f"the {_TRIES} best designs of the search miss min_damping_ratio {zr:g} or "
+            f"max_sensitivity {sr:g} on the fine check grids ({FINE_ROTOR_SPEEDS} rotor speeds, "
+            f"{FINE_SENSITIVITY_POINTS} frequencies): widen the bounds or relax the limits",
+        )
     damped = h.min_damping_ratio >= zr
     if not damped.any():
         return InputError(
@@ -173,6 +180,19 @@ def _infeasible(problem: DesignProblem, h: SearchHistory) -> InputError:
         f"no design inside the bounds with enough damping stays below {sr:g}: the lowest "
         f"peak sensitivity reached was {np.min(h.max_sensitivity[damped]):.4g}",
     )
+
+
+def _ranked(h: SearchHistory) -> NDArray[np.int_]:
+    """Feasible candidates, best first. Designs within 0.1 % of the best objective are
+    equals (the limit is often the tool's, whatever the controller): among them the one
+    with the lowest sensitivity comes first, the one with most margin on the fine check."""
+    feas = np.flatnonzero(h.feasible)
+    if not feas.size:
+        return feas
+    obj = h.objective[feas]
+    tied = obj >= (1 - 1e-3) * obj.max()
+    order = np.lexsort((h.max_sensitivity[feas], -np.where(tied, obj.max(), obj)))
+    return feas[order]
 
 
 def _rounded(x: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -208,11 +228,8 @@ def run_design(
     t_search = time.perf_counter() - t0
 
     top = float(problem.rotor_speeds[-1])
-    order = np.argsort(np.where(history.feasible, -history.objective, np.inf), kind="stable")
     chosen = None
-    for i in order[: _TRIES if history.feasible.any() else 0]:
-        if not history.feasible[i]:
-            break
+    for i in _ranked(history)[:_TRIES]:
         x = _rounded(history.parameters[i])
         ctrl = controller_of(family, x, spindle.rotor)
         stable, zeta, sens = _fine_figures(spindle, ctrl, top)
