@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 from lobes.design.evaluate import DesignProblem, Evaluation, evaluate
 from lobes.design.results import SearchHistory
+from lobes.errors import InputError
 
 __all__ = ["PopulationEvaluator", "SearchSettings", "search"]
 
@@ -70,7 +71,10 @@ class PopulationEvaluator:
         if self.scheduler is not None:
             from distributed import Client  # optional extra `dask`
 
-            self._client = Client(self.scheduler)
+            try:
+                self._client = Client(self.scheduler, timeout=5)  # seconds
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise InputError("--scheduler", f"cannot reach {self.scheduler}: {exc}") from None
             self.workers = max(1, sum(self._client.nthreads().values()))
         elif self.workers > 1:
             # spawn, not fork: forking a process that has BLAS threads can deadlock
