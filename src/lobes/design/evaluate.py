@@ -39,9 +39,10 @@ __all__ = ["DesignProblem", "Evaluation", "evaluate", "evaluate_serial"]
 
 # Roots with damping ratio at or below this count as unstable (as AmbSpindle.check_stable).
 _STABILITY_MARGIN = 1e-9
-# Candidates per block of the FRF and sensitivity batch: its largest array is
-# (block × n_r × 2 n_w × 4 × 4) complex, ~80 MB at 13 rotor speeds and 1500 frequencies.
-_CANDIDATES_PER_BLOCK = 8
+# Candidates per block of the FRF and sensitivity batch: its largest arrays, Z₊ and its
+# inverse, are (2 × 2 × block × n_r × 2 n_w) complex, ~32 MB each at 13 rotor speeds and
+# 1200 frequencies.
+_CANDIDATES_PER_BLOCK = 16
 
 
 @dataclass(frozen=True)

@@ -82,9 +82,10 @@ class PopulationEvaluator:
             self._pool = ProcessPoolExecutor(self.workers, mp_context=ctx)
         return self
 
-    def __exit__(self, *exc: object) -> None:
+    def __exit__(self, kind: object, *exc: object) -> None:
         if self._pool is not None:
-            self._pool.shutdown(cancel_futures=True)
+            # On an error or Ctrl-C, do not wait for the parts still running.
+            self._pool.shutdown(wait=kind is None, cancel_futures=True)
         if self._client is not None:
             self._client.close()
 
