@@ -223,3 +223,17 @@ def test_design_is_verified_by_sdm_and_time_domain(result: design_run.DesignResu
     above = simulate_milling(ss, model.cutting, s, 1.15 * result.designed.limit, revolutions=60)
     assert below.verdict == "stable"
     assert above.verdict == "chatter"
+
+
+def test_ideal_hardware_is_allowed_with_a_warning() -> None:
+    ideal = _text(
+        **{
+            "    amplifier_bandwidth_hz: 3000\n    sensor_bandwidth_hz: 10000\n"
+            "    loop_delay_s: 50.0e-6\n": ""
+        }
+    )
+    family, warnings = design_run._check(parse_config(ideal))
+    assert family == "modal"
+    assert len(warnings) == 1
+    assert "ideal amplifier_bandwidth_hz, sensor_bandwidth_hz, loop_delay_s" in warnings[0]
+    assert design_run._check(parse_config(_text()))[1] == []
