@@ -9,10 +9,16 @@ with first-order low passes ``H_amp = ωa/(s + ωa)``, ``H_sens = ωs/(s + ωs)`
 ideal) and loop delay ``τ``. Dynamic stiffness
 ``Z(iω; Ω) = −ω² M + iω G(Ω) − T_bᵀ ks T_b + T_bᵀ ki H K_c T_s``; tool receptance
 ``T(z_t) Z⁻¹ T(z_t)ᵀ``, mapped to the milling frame by :data:`lobes.amb.rotor.ROTOR_TO_MILLING`.
+
+Tool modes (``tool_modes``): the tool's and holder's own modes relative to the spindle
+nose, in the milling frame. A light tool, rigidly clamped: its inertia does not load the
+rotor, the cutting force passes through it unchanged, so its receptance adds to the
+spindle's (springs in series) and its modal states run beside the closed loop's.
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,7 +29,7 @@ from lobes.amb.controllers import ControlLaw, Controller
 from lobes.amb.modes import ISO_14839_LIMITS, Campbell, ClosedLoopModes, iso_zone
 from lobes.amb.rotor import ROTOR_TO_MILLING, Rotor, point_map, station_map, to_milling_frame
 from lobes.errors import UnstableLoopError
-from lobes.structures import StateSpace
+from lobes.structures import ModalStructure, StateSpace
 from lobes.units import hz, rpm
 
 __all__ = [
@@ -56,6 +62,7 @@ def _low_pass(omega: NDArray[np.float64], corner: float | None) -> NDArray[np.co
     return np.asarray(corner / (1j * omega + corner), dtype=np.complex128)
 
 
+@functools.lru_cache(maxsize=32)
 def _pade_realization(
     delay: float, order: int
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
@@ -76,7 +83,10 @@ def _pade_realization(
     a = a * scale[None, :] / scale[:, None]
     b = b / scale[:, None]
     c = c * scale[None, :]
-    return a / delay, b / delay, c, d
+    out = (a / delay, b / delay, c, d)
+    for m in out:
+        m.setflags(write=False)  # cached: shared by every caller
+    return out
 
 
 # Above this eigenvector condition number the pole–residue sum loses more than ~1e-8 of
@@ -121,6 +131,16 @@ def _sum_of_poles(
     return out.reshape(omega.size, *res.shape[1:])
 
 
+_Ports = tuple[
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.float64],
+]
+
+
 @dataclass(frozen=True)
 class AmbSpindle:
     """A rigid rotor on two radial AMBs with a tool on the axis.
@@ -132,6 +152,8 @@ class AmbSpindle:
     amplifier_bandwidth : float | None             current-amplifier corner ωa [rad/s]
     sensor_bandwidth : float | None                sensor corner ωs [rad/s]
     loop_delay : float                             loop delay τ [s]
+    tool_modes : ModalStructure | None             tool and holder modes relative to the
+                                                   spindle nose, milling frame (module doc)
     """
 
     rotor: Rotor
@@ -142,6 +164,7 @@ class AmbSpindle:
     amplifier_bandwidth: float | None = None
     sensor_bandwidth: float | None = None
     loop_delay: float = 0.0
+    tool_modes: ModalStructure | None = None
 
     def __post_init__(self) -> None:
         sa, sb = self.sensor_a_position, self.sensor_b_position
@@ -166,6 +189,7 @@ class AmbSpindle:
         amplifier_bandwidth: float | None = None,
         sensor_bandwidth: float | None = None,
         loop_delay: float = 0.0,
+        tool_modes: ModalStructure | None = None,
     ) -> AmbSpindle:
         """Sensors at the bearings."""
         return cls(
@@ -177,6 +201,7 @@ class AmbSpindle:
             amplifier_bandwidth,
             sensor_bandwidth,
             loop_delay,
+            tool_modes,
         )
 
     # ------------------------------------------------------------------ geometry, loop
@@ -276,8 +301,18 @@ class AmbSpindle:
     ) -> NDArray[np.complex128]:
         """Tool-point FRF in the milling frame, shape (n_Ω, n_w, 2, 2) complex [m/N].
 
-        omega : (n_w,) [rad/s]; rotor_speed : (n_Ω,) or scalar [rad/s].
+        omega : (n_w,) [rad/s]; rotor_speed : (n_Ω,) or scalar [rad/s]. The spindle-nose
+        receptance plus that of the tool modes, if any.
         """
+        g = self._spindle_frf(controller, omega, rotor_speed)
+        if self.tool_modes is not None:
+            g = g + self.tool_modes.frf(np.atleast_1d(np.asarray(omega, dtype=float)))
+        return g
+
+    def _spindle_frf(
+        self, controller: Controller, omega: ArrayLike, rotor_speed: ArrayLike
+    ) -> NDArray[np.complex128]:
+        """Closed-loop receptance at ``tool_position`` without the tool modes (tool_frf)."""
         z = self.tool_position
         if self.loop_delay > 0:
             # e^{−iωτ} has no finite pole–residue form: solve Z(iω) per frequency.
@@ -342,6 +377,20 @@ class AmbSpindle:
         States, in order: q (4), q̇ (4), sensor filter (4, if any), Padé delay (4·order, if
         τ > 0), controller (integrators, derivative filters), amplifier (4, if any).
         """
+        a0, a1, b, c, _, _ = self.closed_loop_ports(controller, pade_order)
+        return a0, a1, b, c
+
+    def closed_loop_ports(self, controller: Controller, pade_order: int = 6) -> _Ports:
+        """``(A0, A1, B, C, Bs, Cs)``: the closed loop ``A(Ω) = A0 + Ω A1`` [SI], shape
+        (n, n) each, with two ports. Tool: force (2,) [N] in by ``B`` (n, 2), displacement
+        [m] out by ``C`` (2, n), milling frame, tool modes excluded. Sensitivity: a
+        disturbance ``d`` [m] added to the controller's input by ``Bs`` (n, 4), that
+        input out by ``Cs`` (4, n), so ``S_o(s) = I + Cs (sI − A)⁻¹ Bs``
+        (:meth:`output_sensitivity`; the filters are scalar per axis and commute).
+
+        The sensitivity port needs a filtered derivative: a pure one would differentiate
+        ``d``. States as in ``_closed_loop``.
+        """
         m_inv = np.linalg.inv(self.rotor.mass_matrix())
         tb, ts = self.bearings.station_map(), self.sensor_map()
         ks, ki = self.bearings.ks, self.bearings.ki
@@ -405,7 +454,16 @@ class AmbSpindle:
         b = np.zeros((n, 2))
         b[idx["v"]] = m_inv @ t_tool.T @ ROTOR_TO_MILLING.T
         c = ROTOR_TO_MILLING @ t_tool @ sel("q")
-        return a0, a1, b, c
+        # d enters like y: the controller states through real.b, the command through real.d
+        bs = np.zeros((n, 4))
+        bs[idx["ctrl"]] = real.b
+        if self.amplifier_bandwidth is None:
+            bs[idx["v"]] = -m_inv @ (ki * tb.T @ real.d)
+        else:
+            bs[idx["amp"]] = -self.amplifier_bandwidth * real.d
+        if np.any(real.e):
+            bs = np.full((n, 4), np.nan)  # no finite sensitivity port (docstring)
+        return a0, a1, b, c, bs, y
 
     def state_space(
         self, controller: Controller, rotor_speed: float, pade_order: int = 6
@@ -414,10 +472,19 @@ class AmbSpindle:
         displacement ``u`` [m] out, both in the milling frame; ``rotor_speed`` [rad/s].
 
         The loop delay becomes a Padé approximant of ``pade_order`` per axis
-        (``control.pade``); the other elements are exact.
+        (``control.pade``); the other elements are exact. Tool modes, if any, are modal
+        states after the closed loop's, driven by the same force, their displacement
+        added to the output.
         """
         a0, a1, b, c = self._closed_loop(controller, pade_order)
-        return StateSpace(a0 + float(rotor_speed) * a1, b, c)
+        ss = StateSpace(a0 + float(rotor_speed) * a1, b, c)
+        if self.tool_modes is None:
+            return ss
+        tool = self.tool_modes.state_space()
+        n, m = ss.a.shape[0], tool.a.shape[0]
+        a = np.zeros((n + m, n + m))
+        a[:n, :n], a[n:, n:] = ss.a, tool.a
+        return StateSpace(a, np.vstack([ss.b, tool.b]), np.hstack([ss.c, tool.c]))
 
     # ------------------------------------------------------------------ modes
 

@@ -306,3 +306,6 @@ def simulate(config: ConfigArg, out: OutOpt = None) -> None:
         )
         typer.echo(f"{key:<34} {vals}")
     _wrote(out_dir, paths)
+
+
+from lobes.cli import design as _design  # noqa: E402, F401  (registers `lobes design`)

@@ -25,6 +25,7 @@ from lobes.config.schema import (
     ControllerConfig,
     ModalGainsConfig,
     ModeConfig,
+    ModesConfig,
     RangeConfig,
     TargetConfig,
 )
@@ -57,7 +58,10 @@ def unstable_loop_input_error(exc: UnstableLoopError) -> InputError:
 def _modal(cfg: Config) -> ModalStructure:
     modes = cfg.structure.modes
     assert modes is not None
+    return _modes_of(modes)
 
+
+def _modes_of(modes: ModesConfig) -> ModalStructure:
     def conv(ms: list[ModeConfig]) -> tuple[Mode, ...]:
         return tuple(Mode(m.frequency_hz * HZ, m.damping_ratio, m.stiffness_n_per_m) for m in ms)
 
@@ -115,6 +119,7 @@ def build_spindle(amb: AmbSpindleConfig) -> AmbSpindle:
             None if amb.amplifier_bandwidth_hz is None else amb.amplifier_bandwidth_hz * HZ,
             None if amb.sensor_bandwidth_hz is None else amb.sensor_bandwidth_hz * HZ,
             amb.loop_delay_s,
+            None if amb.tool_modes is None else _modes_of(amb.tool_modes),
         )
     except ValueError as exc:
         raise _value_error(where, exc) from None
@@ -214,12 +219,16 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
     if cfg.structure.amb_spindle is not None:
         spindle = build_spindle(cfg.structure.amb_spindle)
         cases, controllers, nodes = _amb_cases(cfg, spindle, speed)
-        # The band follows the closed-loop modes at the lowest and highest rotor speed used.
+        # The band follows the closed-loop modes at the lowest and highest rotor speed used,
+        # and the tool's own modes (which the closed-loop modes of the rotor leave out).
         used = [w for c in cases if (w := c.rotor_speed) is not None]
         used += [] if nodes is None else [float(nodes[0]), float(nodes[-1])]
         lo, hi = min(used), max(used)
         tools = [ControlledSpindle(spindle, c).at(w) for _, c in controllers for w in (lo, hi)]
-        fn = np.concatenate([t.natural_freqs() for t in tools])
+        freqs = [t.natural_freqs() for t in tools]
+        if spindle.tool_modes is not None:
+            freqs.append(spindle.tool_modes.natural_freqs())
+        fn = np.concatenate(freqs)
         fn = fn[fn > 0]
         band = (0.25 * float(fn.min()), 2.0 * float(fn.max()))
     elif cfg.structure.modes is not None:

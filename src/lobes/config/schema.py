@@ -15,6 +15,7 @@ from pydantic import Field, model_validator
 
 from lobes.config import limits
 from lobes.config.base import ConfigModel, Count, FieldError, Real, bounded
+from lobes.config.design import DesignConfig
 from lobes.config.measured import FitConfig, FrfBySpeed, FrfFilesConfig
 from lobes.config.simulation import OutputFeedbackConfig, SimulationConfig
 
@@ -144,6 +145,11 @@ class AmbSpindleConfig(ConfigModel):
         default=None,
     )
     loop_delay_s: Real = bounded(0, 1, "control-loop delay τ [s]", default=0.0)
+    tool_modes: ModesConfig | None = Field(
+        default=None,
+        description="tool and holder modes relative to the spindle nose, milling frame, in "
+        "series with the spindle (a light tool, rigidly clamped) [Hz, -, N/m]",
+    )
 
 
 class StructureConfig(ConfigModel):
@@ -361,6 +367,7 @@ class Config(ConfigModel):
     simulation: SimulationConfig | None = Field(
         default=None, description="`lobes simulate`: the time-domain AMB scenario"
     )
+    design: DesignConfig | None = Field(default=None, description="`lobes design`: the search")
 
     @model_validator(mode="after")
     def _controllers_match_structure(self) -> Config:
