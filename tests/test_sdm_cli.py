@@ -128,3 +128,66 @@ def test_input_error_survives_a_process_boundary() -> None:
 
     err = pickle.loads(pickle.dumps(InputError("structure", "unstable")))
     assert (err.where, err.what, str(err)) == ("structure", "unstable", "structure: unstable")
+
+
+def _children(pid: int) -> list[int]:
+    kids: list[int] = []
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        kids += [int(k) for k in (task / "children").read_text().split()]
+    return kids
+
+
+def _alive(pid: int) -> bool:
+    status = Path(f"/proc/{pid}/status")
+    try:
+        state = next(x for x in status.read_text().splitlines() if x.startswith("State:"))
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+    return "Z" not in state.split()[1]  # a zombie has ended; only its entry waits for reaping
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs Linux /proc")
+def test_ctrl_c_stops_the_sdm_pool_at_once(tmp_path: Path) -> None:
+    # Issue 10 item 5: Ctrl-C on a long SDM run took ~40 s and left workers running.
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    root = Path(__file__).resolve().parents[1]
+    text = (root / "configs" / "benchmark_1dof_slot.yaml").read_text()
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(text.replace("method: zoa", "method: sdm\n  sdm_steps: 320"))  # minutes
+    env = dict(os.environ, PYTHONPATH=str(root / "src"))
+    cmd = [sys.executable, "-c", "from lobes.cli import app; app()", "sweep", str(cfg)]
+    proc = subprocess.Popen(
+        [*cmd, "--out", str(tmp_path / "o"), "--quiet"],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    try:
+        workers: list[int] = []
+        deadline = time.monotonic() + 60
+        while len(workers) < 2 and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.05)
+            workers = [
+                k
+                for k in _children(proc.pid)
+                if b"spawn_main" in Path(f"/proc/{k}/cmdline").read_bytes()
+            ]
+        assert len(workers) >= 2, "the pool never started"
+        time.sleep(1.0)  # the workers are computing now
+        t0 = time.monotonic()
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=10)
+        elapsed = time.monotonic() - t0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert elapsed < 2.0
+    assert proc.returncode == 130
+    assert not (tmp_path / "o" / "boundary.csv").exists()
+    assert not [k for k in workers if _alive(k)]

@@ -47,11 +47,14 @@ X. Zhang, H. Ding, A full-discretization method for prediction of milling stabil
 
 from __future__ import annotations
 
+import functools
 import itertools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
+import scipy.sparse
+import scipy.sparse.linalg
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
@@ -68,12 +71,25 @@ __all__ = [
     "sdm_boundary",
     "spectral_radius",
     "unfold_chatter_freq",
+    "zoa_estimate",
 ]
 
 # A multiplier this close to the negative real axis (relative imaginary part) is a flip.
 # LAPACK returns real eigenvalues of a real matrix with an exactly zero imaginary part; the
 # tolerance only absorbs a pair that is about to split off the axis.
 _FLIP_TOL = 1e-7
+
+# Maps up to this size (n + 2M unknowns) are formed and solved by dense ``eigvals``, batched
+# over depths; larger ones by Arnoldi on the matrix-free step maps. Measured crossover
+# (benchmarks/README.md, "SDM: dense or Arnoldi"): see there.
+_DENSE_MAX_DIM = 120
+# Arnoldi: multipliers sought per call, and ARPACK's relative tolerance (ρ to ~1e-10, far
+# below the 1e-4 of the depth root).
+_ARNOLDI_K = 6
+_ARNOLDI_TOL = 1e-10
+# Fine depth cells per scan ratio: the searches end in a cell of ratio (1/scan_low)^(1/
+# (scan−1)/_SUBDIV) (1.019 for the defaults), where brentq needs 2–4 evaluations.
+_SUBDIV = 16
 
 
 @dataclass(frozen=True)
@@ -87,6 +103,14 @@ class SemiDiscretization:
     scan : int         depths scanned, geometrically from ``depth_max·scan_low`` to
                        ``depth_max``, to bracket the first crossing of ``ρ = 1`` (≥ 2)
     scan_low : float   lowest scanned depth as a fraction of ``depth_max``, in (0, 1)
+    start : str        'zoa': the bracket starts at the ZOA limit of the speed (the first
+                       speed) or at the neighbouring speed's depth; 'scan': the scan from
+                       the bottom at every speed (the search before the guessed start)
+    islands : bool     with a guessed start, also evaluate every scan depth below the
+                       bracket, so that the guess never skips a crossing that the scan
+                       finds (an unstable island below the guess)
+    route : str        'auto' | 'dense' | 'arnoldi': how multipliers are found (dense
+                       ``eigvals`` of the formed map, or Arnoldi on the step maps)
 
     A crossing pair closer together than one scan ratio ``(1/scan_low)^(1/(scan−1))``
     (a narrow unstable island in depth) can be missed; raise ``scan`` to resolve it.
@@ -96,6 +120,9 @@ class SemiDiscretization:
     richardson: bool = True
     scan: int = 24
     scan_low: float = 1e-3
+    start: str = "zoa"
+    islands: bool = True
+    route: str = "auto"
 
     def __post_init__(self) -> None:
         if int(self.steps) != self.steps or self.steps < 2:
@@ -106,6 +133,10 @@ class SemiDiscretization:
             raise ValueError(f"scan must be an integer ≥ 2, got {self.scan}")
         if not 0.0 < self.scan_low < 1.0:
             raise ValueError(f"scan_low must lie in (0, 1), got {self.scan_low}")
+        if self.start not in ("zoa", "scan"):
+            raise ValueError(f"start must be zoa or scan, got {self.start!r}")
+        if self.route not in ("auto", "dense", "arnoldi"):
+            raise ValueError(f"route must be auto, dense or arnoldi, got {self.route!r}")
 
 
 @dataclass(frozen=True)
@@ -120,6 +151,11 @@ class SdmBoundary:
     multiplier    : ndarray complex, shape (n,)   critical multiplier μ at the limit
                                                   (|μ| ≈ 1); nan where no limit
     depth_max     : float                         [m], the searched range
+    extrapolated  : ndarray of bool, shape (n,)   Richardson applied at that speed (False
+                                                  where it is off, no limit was found, or
+                                                  the two step counts found different lobes)
+    warnings      : tuple of str                  speeds whose depth may miss the accuracy
+                                                  that ``steps`` promises, named in rpm
     """
 
     spindle_speed: NDArray[np.float64]
@@ -128,6 +164,8 @@ class SdmBoundary:
     chatter_freq: NDArray[np.float64]
     multiplier: NDArray[np.complex128]
     depth_max: float
+    extrapolated: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    warnings: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -298,13 +336,144 @@ def _check(spindle_speed: float, depth: float) -> None:
         raise ValueError(f"depth must be ≥ 0 [m], got {depth}")
 
 
-def _radii(
+def _radii_dense(
     per: _Period, depth: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
     mu = np.linalg.eigvals(_monodromy(per, depth))
     j = np.argmax(np.abs(mu), axis=-1)
     crit = np.take_along_axis(mu, j[:, None], axis=-1)[:, 0].astype(complex)
     return np.abs(crit).astype(float), crit
+
+
+@dataclass(frozen=True)
+class _Pattern:
+    """Sparsity of the step maps of a period with ``m`` nodes and ``n`` states (depth-free).
+
+    The states x_1..x_M at the nodes solve the block lower-bidiagonal system
+    ``x_{i+1} − T_i x_i = F0_i v_i + F1_i v_{i+1}`` (v: delayed displacement at the node,
+    v_M = u_0 = C x_0), so one period is ``z ↦ [x_M; C x_0; C x_1 … C x_{M−1}]`` with
+    ``z = [x_0; v_0 … v_{M−1}]``. ``*_perm`` map the natural order of the block entries to
+    CSC/CSR order, so each depth only fills ``data``.
+    """
+
+    l_indices: NDArray[np.int32]
+    l_indptr: NDArray[np.int32]
+    l_perm: NDArray[np.int_]
+    b_indices: NDArray[np.int32]
+    b_indptr: NDArray[np.int32]
+    b_perm: NDArray[np.int_]
+    out: scipy.sparse.csr_matrix  # (dim, nM) picks x_M and C x_i out of the node states
+    head: scipy.sparse.csr_matrix  # (dim, dim): C x_0 into the rows of u_0
+
+
+def _ordered(
+    rows: NDArray[np.int_], cols: NDArray[np.int_], shape: tuple[int, int], fmt: str
+) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int_]]:
+    """Indices, pointers and the permutation from entry order to ``fmt`` (csr/csc) order."""
+    tag = np.arange(1, rows.size + 1, dtype=float)
+    mat = scipy.sparse.coo_matrix((tag, (rows, cols)), shape=shape).asformat(fmt)
+    return mat.indices, mat.indptr, mat.data.astype(int) - 1
+
+
+@functools.lru_cache(maxsize=32)
+def _pattern(n: int, m: int, c_bytes: bytes) -> _Pattern:
+    c = np.frombuffer(c_bytes).reshape(2, n)
+    nm, dim = n * m, n + 2 * m
+    ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    i2, j2 = np.meshgrid(np.arange(n), np.arange(2), indexing="ij")
+    blk = np.arange(m)[:, None, None]
+    # L = I − subdiag(T_1 … T_{M−1}); entry order: diagonal, then T_i blocks.
+    l_rows = np.concatenate([np.arange(nm), ((blk[1:]) * n + ii).ravel()])
+    l_cols = np.concatenate([np.arange(nm), ((blk[1:] - 1) * n + jj).ravel()])
+    l_ind, l_ptr, l_perm = _ordered(l_rows, l_cols, (nm, nm), "csc")
+    # B: T_0 on x_0, F0_i on v_i, F1_i on v_{i+1} (i < M−1), F1_{M−1} C on x_0.
+    b_rows = np.concatenate(
+        [
+            ii.ravel(),
+            (blk * n + i2).ravel(),
+            (blk[:-1] * n + i2).ravel(),
+            ((m - 1) * n + ii).ravel(),
+        ]
+    )
+    b_cols = np.concatenate(
+        [jj.ravel(), (n + blk * 2 + j2).ravel(), (n + (blk[1:]) * 2 + j2).ravel(), jj.ravel()]
+    )
+    b_ind, b_ptr, b_perm = _ordered(b_rows, b_cols, (nm, dim), "csr")
+    i3, j3 = np.meshgrid(np.arange(2), np.arange(n), indexing="ij")
+    o_rows = np.concatenate([np.arange(n), (n + 2 * blk[1:, :2] + i3).ravel()])
+    o_cols = np.concatenate([(m - 1) * n + np.arange(n), ((blk[:-1, :2]) * n + j3).ravel()])
+    o_data = np.concatenate([np.ones(n), np.broadcast_to(c, (m - 1, 2, n)).ravel()])
+    out = scipy.sparse.csr_matrix((o_data, (o_rows, o_cols)), shape=(dim, nm))
+    h_rows = (n + i3).ravel()
+    head = scipy.sparse.csr_matrix((c.ravel(), (h_rows, j3.ravel())), shape=(dim, dim))
+    return _Pattern(l_ind, l_ptr, l_perm, b_ind, b_ptr, b_perm, out, head)
+
+
+def _operator(per: _Period, depth: float) -> scipy.sparse.linalg.LinearOperator:
+    """The one-period map at ``depth`` [m] as a product of sparse step maps, never formed.
+
+    Same scheme as :func:`_monodromy`; each step is solved for x_{i+1} in closed form
+    (``D_i x_{i+1} = E_i x_i + …`` with the n×n ``D_i = I − a G1 K⁻ C``), and the
+    period is one sparse triangular solve (SuperLU, natural order: L is already lower
+    triangular with a unit diagonal, so the factorization is a copy).
+    """
+    sch, c = per.schedule, per.c
+    n, m = c.shape[1], sch.cut.size
+    g0k = per.g0 @ sch.k_start  # (M, n, 2)
+    g1k = per.g1 @ sch.k_end
+    d_inv = np.linalg.inv(np.eye(n) - depth * (g1k @ c))
+    t = d_inv @ (per.phi + depth * (g0k @ c))
+    f0 = -depth * (d_inv @ g0k)
+    f1 = -depth * (d_inv @ g1k)
+    pat = _pattern(n, m, np.ascontiguousarray(c, dtype=float).tobytes())
+    nm, dim = n * m, n + 2 * m
+    l_data = np.concatenate([np.ones(nm), -t[1:].ravel()])[pat.l_perm]
+    lower = scipy.sparse.csc_matrix((l_data, pat.l_indices, pat.l_indptr), shape=(nm, nm))
+    b_data = np.concatenate([t[0].ravel(), f0.ravel(), f1[:-1].ravel(), (f1[-1] @ c).ravel()])
+    rhs = scipy.sparse.csr_matrix((b_data[pat.b_perm], pat.b_indices, pat.b_indptr), (nm, dim))
+    lu = scipy.sparse.linalg.splu(lower, permc_spec="NATURAL", diag_pivot_thresh=0.0)
+    out, head = pat.out, pat.head
+
+    def apply(z: NDArray[np.float64]) -> NDArray[np.float64]:
+        return head @ z + out @ lu.solve(rhs @ z)
+
+    return scipy.sparse.linalg.LinearOperator((dim, dim), matvec=apply, matmat=apply, dtype=float)
+
+
+def _leading_arnoldi(per: _Period, depth: float) -> complex:
+    """Largest-modulus multiplier at ``depth`` [m] by implicitly restarted Arnoldi (ARPACK).
+
+    The start vector is fixed (seeded), so a speed gives the same multiplier whatever else
+    the process computed before: serial and parallel sweeps agree bit for bit.
+    """
+    op = _operator(per, depth)
+    dim = op.shape[0]
+    # A few multipliers, not one: a conjugate pair and a real multiplier of nearly the same
+    # modulus (a Hopf and a flip lobe crossing) must both be resolved to rank them.
+    k = min(_ARNOLDI_K, dim - 2)
+    v0 = np.random.default_rng(dim).standard_normal(dim)
+    try:
+        mu = scipy.sparse.linalg.eigs(
+            op, k=k, which="LM", tol=_ARNOLDI_TOL, v0=v0, return_eigenvectors=False
+        )
+    except scipy.sparse.linalg.ArpackNoConvergence:
+        return complex(_radii_dense(per, np.array([depth]))[1][0])
+    return complex(mu[np.argmax(np.abs(mu))])
+
+
+def _radii(
+    per: _Period, depth: NDArray[np.float64], route: str = "auto"
+) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
+    """Spectral radius and critical multiplier of the one-period map at each depth [m].
+
+    route : 'dense' (the formed map, batched over depths; faster for small maps),
+            'arnoldi' (matrix-free), or 'auto' (by the map's size, ``_DENSE_MAX_DIM``)
+    """
+    dim = per.c.shape[1] + 2 * per.schedule.cut.size
+    if route == "dense" or (route == "auto" and dim <= _DENSE_MAX_DIM):
+        return _radii_dense(per, depth)
+    mu = np.array([_leading_arnoldi(per, float(a)) for a in depth], dtype=complex)
+    return np.abs(mu), mu
 
 
 def monodromy(
@@ -332,16 +501,20 @@ def spectral_radius(
     spindle_speed: float,
     depth: float,
     method: SemiDiscretization | None = None,
+    route: str = "auto",
 ) -> tuple[float, complex]:
     """Spectral radius ``ρ`` [-] of the one-period map and its critical multiplier ``μ``.
 
     spindle_speed [rad/s] > 0, depth [m] ≥ 0. Stable iff ``ρ < 1``. At zero depth
     ``ρ = exp(σ_max T)`` with ``σ_max`` the largest real part of the eigenvalues of ``A``.
+    route : 'auto' | 'dense' | 'arnoldi' (see the module docstring).
     """
     method = method or SemiDiscretization()
     _check(spindle_speed, depth)
+    if route not in ("auto", "dense", "arnoldi"):
+        raise ValueError(f"route must be auto, dense or arnoldi, got {route!r}")
     per = _period(ss, _schedule(cutting, method.steps), spindle_speed)
-    rho, mu = _radii(per, np.array([float(depth)]))
+    rho, mu = _radii(per, np.array([float(depth)]), route)
     return float(rho[0]), complex(mu[0])
 
 
@@ -349,26 +522,141 @@ def _kind(mu: complex) -> str:
     return "flip" if mu.real < 0 and abs(mu.imag) <= _FLIP_TOL * abs(mu) else "hopf"
 
 
-def _first_crossing(per: _Period, scan: NDArray[np.float64], rtol: float) -> tuple[float, complex]:
-    """First crossing of ρ = 1 bracketed by the ascending depths ``scan`` [m] (ρ < 1 at 0).
+class _Search:
+    """Critical-depth search on one map, on a fixed fine geometric grid of depths.
 
-    Returns (depth [m], μ), or (inf, nan) if ρ < 1 at every scanned depth.
+    ``fine[k] = depth_max·q^(k − K)``, with the scan grid's ratio an integer power of q
+    (``_SUBDIV``), so every scan depth is a fine depth. Any search (from the bottom of the
+    scan, from a ZOA or neighbouring-speed guess) ends in the fine cell ``[fine[k],
+    fine[k+1]]`` with ρ < 1 ≤ ρ at its ends and runs ``brentq`` there: the root depends on
+    the cell only, not on the guess, so serial and parallel sweeps agree bit for bit and a
+    guessed start gives the scan's depth. Evaluations are cached by index.
     """
-    rho, _ = _radii(per, scan)
-    above = np.flatnonzero(rho >= 1.0)
-    if above.size == 0:
-        return np.inf, complex(np.nan, np.nan)
-    j = int(above[0])
-    lo = float(scan[j - 1]) if j > 0 else 0.0
-    hi = float(scan[j])
 
-    def excess(a: float) -> float:
-        return float(_radii(per, np.array([a]))[0][0]) - 1.0
+    def __init__(
+        self, per: _Period, depth_max: float, method: SemiDiscretization, rtol: float
+    ) -> None:
+        self.per, self.rtol, self.route = per, rtol, method.route
+        self.sub = _SUBDIV
+        size = self.sub * (method.scan - 1) + 1
+        self.fine = depth_max * np.geomspace(method.scan_low, 1.0, size)
+        self.cache: dict[int, tuple[float, complex]] = {}
+        self.extra: dict[float, tuple[float, complex]] = {}
 
-    root = float(brentq(excess, lo, hi, xtol=1e-9 * hi, rtol=rtol))
-    # The multiplier just beyond the root is the one that has crossed the unit circle.
-    _, mu = _radii(per, np.array([min(root * (1 + rtol), hi)]))
-    return root, complex(mu[0])
+    def rho(self, index: ArrayLike) -> NDArray[np.float64]:
+        k = np.atleast_1d(np.asarray(index, dtype=int))
+        todo = np.array([i for i in dict.fromkeys(k.tolist()) if i not in self.cache], dtype=int)
+        if todo.size:
+            r, mu = _radii(self.per, self.fine[todo], self.route)
+            self.cache.update(
+                zip(todo.tolist(), zip(r.tolist(), mu.tolist(), strict=True), strict=True)
+            )
+        return np.array([self.cache[i][0] for i in k.tolist()])
+
+    def _at(self, depth: float) -> tuple[float, complex]:
+        if depth not in self.extra:
+            r, mu = _radii(self.per, np.array([depth]), self.route)
+            self.extra[depth] = (float(r[0]), complex(mu[0]))
+        return self.extra[depth]
+
+    def index_of(self, depth: float) -> int:
+        top = self.fine.size - 1
+        k = top + np.log(depth / self.fine[-1]) / np.log(self.fine[1] / self.fine[0])
+        return int(np.clip(np.round(k), 0, top))
+
+    def refine(self, k: int) -> tuple[float, complex]:
+        """brentq on ρ − 1 in the cell ``[fine[k], fine[k+1]]`` (k = −1: ``[0, fine[0]]``)."""
+        lo = float(self.fine[k]) if k >= 0 else 0.0
+        hi = float(self.fine[k + 1])
+
+        def excess(a: float) -> float:
+            if a == hi:
+                return float(self.rho(k + 1)[0]) - 1.0
+            if k >= 0 and a == lo:
+                return float(self.rho(k)[0]) - 1.0
+            return self._at(a)[0] - 1.0
+
+        root = float(brentq(excess, lo, hi, xtol=1e-9 * hi, rtol=self.rtol))
+        # The multiplier just beyond the root is the one that has crossed the unit circle.
+        probe = min(root * (1 + self.rtol), hi)
+        mu = self.cache[k + 1][1] if probe == hi else self._at(probe)[1]
+        return root, complex(mu)
+
+    def _narrow(self, lo: int, hi: int) -> int:
+        """From ρ(lo) < 1 ≤ ρ(hi) to adjacent indices (secant on log ρ, kept inside)."""
+        while hi - lo > 1:
+            r_lo, r_hi = np.log(self.rho([lo, hi]))
+            t = -r_lo / (r_hi - r_lo) if r_hi > r_lo else 0.5
+            k = int(np.clip(round(lo + t * (hi - lo)), lo + 1, hi - 1))
+            if self.rho(k)[0] >= 1.0:
+                hi = k
+            else:
+                lo = k
+        return lo
+
+    def bracket(self, guess: float, limit: int | None = None) -> int | None:
+        """Lower index of a cell with a crossing, searched from ``guess`` [m]; None if none
+        within ``limit`` indices of it (or, without a limit, in the whole fine grid above
+        ``fine[0]``)."""
+        top = self.fine.size - 1
+        k0 = self.index_of(guess)
+        lo_bound = 0 if limit is None else max(0, k0 - limit)
+        hi_bound = top if limit is None else min(top, k0 + limit)
+        up = self.rho(k0)[0] < 1.0
+        prev, step = k0, 1
+        while True:
+            k = int(np.clip(prev + (step if up else -step), lo_bound, hi_bound))
+            if k == prev:
+                return None
+            below = self.rho(k)[0] < 1.0
+            if below != up:  # the crossing lies between prev and k
+                lo, hi = (prev, k) if up else (k, prev)
+                return self._narrow(lo, hi)
+            r_prev, r_k = np.log(self.rho([prev, k]))
+            slope = (r_k - r_prev) / (k - prev)
+            jump = -r_k / slope if slope != 0 else np.inf
+            if np.isfinite(jump) and (jump > 0) == up:
+                step = int(np.clip(np.ceil(abs(jump) * 1.25), 1, 4 * step))
+            else:
+                step *= 2
+            prev = k
+
+    def scan(self, below: int | None = None) -> int | None:
+        """The scan grid (every ``sub``-th fine depth) from the bottom, below fine index
+        ``below`` if given: the lower index of the cell of the first crossing, −1 if ρ ≥ 1
+        already at the lowest scan depth, None if ρ < 1 at every scanned depth."""
+        idx = np.arange(0, self.fine.size, self.sub)
+        if below is not None:
+            idx = idx[idx < below]
+        if idx.size == 0:
+            return None
+        unstable = np.flatnonzero(self.rho(idx) >= 1.0)
+        if unstable.size == 0:
+            return None
+        j = int(unstable[0])
+        return -1 if j == 0 else self._narrow(int(idx[j - 1]), int(idx[j]))
+
+    def first_crossing(self, guess: float | None, islands: bool) -> tuple[float, complex]:
+        """Lowest crossing of ρ = 1 (ρ < 1 at 0), or (inf, nan) if ρ < 1 on the scan grid.
+
+        Without ``guess``: the scan grid from the bottom, as before. With a guess [m] (ZOA
+        limit, the neighbouring speed's depth): a bracket searched from the guess; then, if
+        ``islands``, every scan depth below that bracket is evaluated too, and the lowest
+        unstable one wins, so no crossing that the scan finds is skipped.
+        """
+        if guess is None or not np.isfinite(guess) or guess <= 0:
+            k = self.scan()
+        else:
+            k = self.bracket(guess)
+            if k is None:
+                k = self.scan()
+            elif islands:
+                lower = self.scan(below=k + 1)
+                if lower is not None and lower < k:
+                    k = lower
+        if k is None:
+            return np.inf, complex(np.nan, np.nan)
+        return self.refine(k)
 
 
 def _critical(
@@ -378,46 +666,44 @@ def _critical(
     depth_max: float,
     method: SemiDiscretization,
     rtol: float,
-) -> tuple[float, complex, float]:
-    """Critical depth [m] at one speed, its multiplier and the tooth period [s].
+    guess: float | None,
+) -> tuple[float, complex, float, str]:
+    """Critical depth [m] at one speed, its multiplier, the tooth period [s] and a note.
 
-    With Richardson extrapolation the scan and a first root use the coarse map (half the
+    With Richardson extrapolation the bracket and a first root use the coarse map (half the
     steps, cheap), the fine map is solved in a narrow bracket around it, and the two roots
     are combined as ``a_f + (a_f − a_c)/(r² − 1)`` (second-order error, step ratio ``r``).
     So the first crossing is the coarse map's: a crossing that only the fine map has below
-    the bracket (a near-tangency of ρ = 1) would be missed.
+    the bracket (a near-tangency of ρ = 1) would be missed. ``note`` is '' or 'lobes'
+    (the two maps found different lobes: no extrapolation, the fine map's depth).
     """
     fine_sch, coarse_sch = schedules
-    fine = _period(ss, fine_sch, spindle_speed)
-    scan = depth_max * np.geomspace(method.scan_low, 1.0, method.scan)
+    fine = _Search(_period(ss, fine_sch, spindle_speed), depth_max, method, rtol)
+    period = fine.per.period
     if coarse_sch is None:
-        root, mu = _first_crossing(fine, scan, rtol)
-        return root, mu, fine.period
-    coarse = _period(ss, coarse_sch, spindle_speed)
-    a_c, mu_c = _first_crossing(coarse, scan, rtol)
+        root, mu = fine.first_crossing(guess, method.islands)
+        return root, mu, period, ""
+    coarse = _Search(_period(ss, coarse_sch, spindle_speed), depth_max, method, rtol)
+    a_c, mu_c = coarse.first_crossing(guess, method.islands)
     if not np.isfinite(a_c):
-        if _radii(fine, np.array([depth_max]))[0][0] < 1.0:
-            return np.inf, complex(np.nan, np.nan), fine.period
-        root, mu = _first_crossing(fine, scan, rtol)
-        return root, mu, fine.period
-    # The two maps differ by O(h²), so the fine root lies close to the coarse one: widen a
-    # bracket around it until it holds (cheaper than a second full scan).
-    for widen in (1.05, 1.3, 2.0):
-        lo, hi = a_c / widen, min(a_c * widen, depth_max)
-        rho_lo, rho_hi = _radii(fine, np.array([lo, hi]))[0]
-        if rho_lo < 1.0 <= rho_hi:
-            break
-    else:
+        if fine.rho(fine.fine.size - 1)[0] < 1.0:
+            return np.inf, complex(np.nan, np.nan), period, ""
+        root, mu = fine.first_crossing(None, method.islands)
+        return root, mu, period, "lobes"
+    # The two maps differ by O(h²), so the fine root lies close to the coarse one: search
+    # within a factor 2 of it (cheaper than a second full scan).
+    k = fine.bracket(a_c, limit=int(np.ceil(np.log(2.0) / np.log(fine.fine[1] / fine.fine[0]))))
+    if k is None:
         # Resolutions disagree (a lobe crossing or far too few steps): fine map alone.
-        root, mu = _first_crossing(fine, scan, rtol)
-        return root, mu, fine.period
-    a_f, mu_f = _first_crossing(fine, np.array([lo, hi]), rtol)
+        root, mu = fine.first_crossing(a_c, method.islands)
+        return root, mu, period, "lobes"
+    a_f, mu_f = fine.refine(k)
     if _kind(mu_f) != _kind(mu_c) or abs(mu_f - mu_c) > 0.1:
         # Different branches at the two resolutions (a lobe intersection): no extrapolation.
-        return a_f, mu_f, fine.period
+        return a_f, mu_f, period, "lobes"
     r = fine_sch.cut.sum() / coarse_sch.cut.sum()
     a = a_f + (a_f - a_c) / (r**2 - 1.0)
-    return (a if a <= depth_max else np.inf), mu_f, fine.period
+    return (a if a <= depth_max else np.inf), mu_f, period, ""
 
 
 def critical_depth(
@@ -437,6 +723,25 @@ def critical_depth(
     return float(b.depth_limit[0]), complex(b.multiplier[0])
 
 
+def zoa_estimate(
+    ss: StateSpace, cutting: Cutting, spindle_speed: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """ZOA limit [m] of the state space at each spindle speed [rad/s] (inf: no lobe there).
+
+    The bracket's starting point only: its chatter grid spans the structure's modes (4,000
+    points from 0.2× the lowest to 2× the highest modal frequency), coarse for a boundary
+    but within a few per cent of it, far closer than the SDM search needs.
+    """
+    from lobes.stability.zoa import lobe_boundary, zoa_lobes
+
+    lam = np.linalg.eigvals(np.asarray(ss.a, float))
+    wd = np.abs(lam.imag[lam.imag > 0])
+    wn = np.abs(lam[lam.imag > 0]) if wd.size else np.abs(lam)
+    w = np.linspace(0.2 * wn.min(), 2.0 * wn.max(), 4000)
+    lobes = int(np.ceil(w[-1] / (cutting.teeth * spindle_speed.min()))) + 2
+    return lobe_boundary(zoa_lobes(ss.frf(w), w, cutting, lobes), spindle_speed).depth_limit
+
+
 @single_blas_thread
 def sdm_boundary(
     ss: StateSpace,
@@ -445,6 +750,7 @@ def sdm_boundary(
     depth_max: float,
     method: SemiDiscretization | None = None,
     rtol: float = 1e-4,
+    zoa_depth: ArrayLike | None = None,
 ) -> SdmBoundary:
     """Stability boundary on a spindle-speed grid.
 
@@ -453,6 +759,8 @@ def sdm_boundary(
     depth_max : [m] > 0, upper end of the depth search
     rtol : relative tolerance of the critical depth from ``brentq`` (the discretization
            error is set by ``method.steps``, not by this)
+    zoa_depth : shape (n,) [m], the ZOA limit at each speed, the search's first guess
+                (``method.start == 'zoa'``); computed from ``ss.frf`` when not given
 
     Raises ``InputError`` ('structure') if the structure itself is unstable (ρ ≥ 1 at zero
     depth): lobes of an unstable structure mean nothing.
@@ -473,23 +781,54 @@ def sdm_boundary(
             "structure",
             f"unstable or marginal: an eigenvalue of A has real part {eig_a.real.max():.3g} 1/s",
         )
+    n = speeds.size
+    if method.start == "zoa":
+        guess = (
+            zoa_estimate(ss, cutting, speeds)
+            if zoa_depth is None
+            else np.broadcast_to(np.asarray(zoa_depth, dtype=float), (n,))
+        )
+    else:
+        guess = np.full(n, np.nan)
     schedules = (
         _schedule(cutting, method.steps),
         _schedule(cutting, method.steps // 2) if method.richardson else None,
     )
-    n = speeds.size
     depth = np.full(n, np.inf)
     kind = np.full(n, "", dtype="<U4")
     freq = np.full(n, np.nan)
     mult = np.full(n, complex(np.nan, np.nan))
+    lobes = np.zeros(n, dtype=bool)
     for i, omega in enumerate(speeds):
-        a_crit, mu, period = _critical(ss, schedules, float(omega), float(depth_max), method, rtol)
+        # Continuation: the neighbouring speed's depth is the closer guess, except where no
+        # limit was found there (then the ZOA limit at this speed).
+        g = float(depth[i - 1]) if i > 0 and np.isfinite(depth[i - 1]) else float(guess[i])
+        a_crit, mu, period, note = _critical(
+            ss, schedules, float(omega), float(depth_max), method, rtol, g
+        )
+        lobes[i] = note == "lobes"
         if np.isfinite(a_crit):
             depth[i] = a_crit
             kind[i] = _kind(mu)
             freq[i] = abs(np.angle(mu)) / period
             mult[i] = mu
-    return SdmBoundary(speeds, depth, kind, freq, mult, float(depth_max))
+    extrapolated = np.isfinite(depth) & ~lobes & method.richardson
+    warnings: tuple[str, ...] = ()
+    if lobes.any():
+        warnings = (
+            f"sdm: Richardson extrapolation not applied at {_rpm_list(speeds[lobes])}: the "
+            f"{method.steps}- and {method.steps // 2}-step maps reach different lobes there (a "
+            f"lobe crossing), so the depth is the {method.steps}-step value, second-order "
+            "accurate only; raise sweep.sdm_steps to check it",
+        )
+    return SdmBoundary(speeds, depth, kind, freq, mult, float(depth_max), extrapolated, warnings)
+
+
+def _rpm_list(speeds: NDArray[np.float64], most: int = 8) -> str:
+    rpm = speeds / (2 * np.pi / 60)  # rad/s per rpm (lobes.units.RPM once it exists)
+    names = ", ".join(f"{x:.0f}" for x in rpm[:most])
+    more = f" and {rpm.size - most} more" if rpm.size > most else ""
+    return f"{rpm.size} speed(s) ({names}{more} rpm)"
 
 
 def unfold_chatter_freq(

@@ -153,7 +153,16 @@ def _split(ss: StateSpace, n: int, near: float) -> list[_Task]:
 
 def _run_sdm(tasks: list[_Task], model: Model, method: SemiDiscretized) -> list[Any]:
     """sdm_boundary for every task, on a process pool when there is enough work: the speeds
-    are independent, and each process runs one BLAS thread."""
+    are independent, and each process runs one BLAS thread.
+
+    Ctrl-C (KeyboardInterrupt) stops the pool at once: queued tasks are cancelled and the
+    workers terminated (spawned workers would otherwise finish their tasks, ~40 s), then
+    the interrupt propagates. The workers ignore SIGINT themselves, so only this process
+    handles it.
+    """
+    import functools
+    import signal
+
     from lobes.stability.sdm import SemiDiscretization, sdm_boundary
 
     sdm = SemiDiscretization(method.steps)
@@ -165,9 +174,26 @@ def _run_sdm(tasks: list[_Task], model: Model, method: SemiDiscretized) -> list[
     if workers < 2 or n_speeds < _PARALLEL_MIN_SPEEDS:
         return [sdm_boundary(*a) for a in args]
     # spawn, not fork: forking a process that has BLAS threads can deadlock.
-    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+    pool = ProcessPoolExecutor(
+        workers,
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=functools.partial(signal.signal, signal.SIGINT, signal.SIG_IGN),
+    )
+    try:
         futures = [pool.submit(sdm_boundary, *a) for a in args]
-        return [f.result() for f in futures]
+        results = [f.result() for f in futures]
+    except BaseException:
+        # Interrupted (or a task failed): the processes are private to the executor, so
+        # take them before shutdown forgets them, then end them without waiting.
+        procs = list((getattr(pool, "_processes", None) or {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        for proc in procs:
+            proc.terminate()
+        for proc in procs:
+            proc.join(timeout=1.0)
+        raise
+    pool.shutdown()
+    return results
 
 
 def method_of(model: Model) -> ZeroOrder | SemiDiscretized:
