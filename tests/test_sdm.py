@@ -250,3 +250,114 @@ def test_unstable_structure_is_an_input_error() -> None:
     unstable = ModalStructure(modes_x=(Mode(WN, -0.01, K),)).state_space()
     with pytest.raises(InputError, match="structure"):
         sdm_boundary(unstable, bench_cut(1.0), np.array([rpm(10000)]), 0.01)
+
+
+def _amb_state_space() -> StateSpace:
+    # Qiao & Tang (2020) Table 1 spindle, decentralized PID (as configs/qiao2020_amb_spindle.yaml)
+    from lobes.amb.bearings import Bearings
+    from lobes.amb.controllers import DecentralizedPID
+    from lobes.amb.rotor import Rotor
+    from lobes.amb.spindle import AmbSpindle
+
+    rotor, bearings = Rotor(25.8, 0.2251, 0.3388), Bearings(-0.15, 0.15, 15.08e4, 37.7)
+    spindle = AmbSpindle.collocated(rotor, bearings, tool_position=0.30)
+    pid = DecentralizedPID.from_translation_target(rotor, bearings, 2 * np.pi * 150, 0.1)
+    return spindle.state_space(pid, rpm(6000))
+
+
+AMB_CUT = Cutting(teeth=4, kt=2173e6, kr=0.3, radial_immersion=0.6, milling="down")
+
+
+@pytest.mark.parametrize(
+    ("name", "cut", "speed_rpm", "depths_mm"),
+    [
+        ("modal-1dof", bench_cut(1.0), 9000.0, [0.1, 0.48, 2.0]),
+        ("modal-mixed", bench_cut(0.5), 17000.0, [0.2, 1.0, 4.0]),
+        ("modal-flip", bench_cut(0.05), 16000.0, [1.0, 5.5, 8.0]),
+        ("amb-pid", AMB_CUT, 5000.0, [0.2, 1.0, 3.0]),
+    ],
+)
+@pytest.mark.parametrize("steps", [40, 160])
+def test_arnoldi_and_dense_routes_give_the_same_leading_multiplier(
+    name: str, cut: Cutting, speed_rpm: float, depths_mm: list[float], steps: int
+) -> None:
+    # Independent routes to one number: dense eigvals of the formed one-period map, and
+    # ARPACK on the matrix-free product of sparse step maps (a different construction).
+    ss = {
+        "modal-1dof": BENCH,
+        "modal-mixed": random_stable_state_space(6, seed=3),
+        "modal-flip": BENCH,
+        "amb-pid": _amb_state_space(),
+    }[name]
+    method = SemiDiscretization(steps)
+    for depth in np.array(depths_mm) * 1e-3:
+        rho_d, mu_d = spectral_radius(ss, cut, rpm(speed_rpm), depth, method, route="dense")
+        rho_a, mu_a = spectral_radius(ss, cut, rpm(speed_rpm), depth, method, route="arnoldi")
+        assert rho_a == pytest.approx(rho_d, rel=1e-9)
+        # μ and μ̄ are both multipliers: compare the pair.
+        assert min(abs(mu_a - mu_d), abs(mu_a - np.conj(mu_d))) <= 1e-8 * rho_d
+
+
+def test_characteristic_function_vanishes_at_the_multipliers() -> None:
+    # The n×n reduction det(μI − Ψ(a(1 − 1/μ))) that refines the roots must vanish at every
+    # nonzero multiplier of the full (n + rM)-sized map, and nowhere near them otherwise.
+    from lobes.stability import sdm
+
+    ss = random_stable_state_space(6, seed=4)
+    per = sdm._period(ss, sdm._schedule(bench_cut(0.5), 40), rpm(11000))
+    depth = 1.5e-3
+    mu = np.linalg.eigvals(sdm._monodromy(per, np.array([depth]))[0])
+    lead = mu[np.argsort(-np.abs(mu))[:6]]
+    theta = -1j * np.log(lead)  # μ = e^{iθ}, θ complex off the unit circle
+    at_mu = np.abs(sdm._characteristic(per, np.full(6, depth), theta))
+    off = np.abs(sdm._characteristic(per, np.full(6, depth), theta + 0.05))
+    assert np.all(at_mu <= 1e-8 * off)
+
+
+@pytest.mark.parametrize(
+    ("ae", "speeds_rpm"),
+    [(1.0, [5400.0, 6600.0, 9000.0, 12000.0, 21000.0]), (0.05, [15000.0, 16000.0, 21000.0])],
+)
+def test_zoa_started_search_gives_the_scan_depth(ae: float, speeds_rpm: list[float]) -> None:
+    # The ZOA/neighbour start only changes where the search begins: every search ends in the
+    # same fixed depth cell, so the depth must be the full scan's (hopf and flip lobes).
+    cut, speeds = bench_cut(ae), rpm(1.0) * np.array(speeds_rpm)
+    scan = sdm_boundary(BENCH, cut, speeds, 0.02, SemiDiscretization(40, start="scan"))
+    zoa = sdm_boundary(BENCH, cut, speeds, 0.02, SemiDiscretization(40, start="zoa"))
+    np.testing.assert_allclose(zoa.depth_limit, scan.depth_limit, rtol=1e-12)
+    assert list(zoa.kind) == list(scan.kind)
+    ss = _amb_state_space()
+    amb = rpm(1.0) * np.array([2500.0, 7000.0, 12000.0])
+    scan = sdm_boundary(ss, AMB_CUT, amb, 0.01, SemiDiscretization(40, start="scan"))
+    zoa = sdm_boundary(ss, AMB_CUT, amb, 0.01, SemiDiscretization(40, start="zoa"))
+    np.testing.assert_allclose(zoa.depth_limit, scan.depth_limit, rtol=1e-12)
+
+
+def test_a_guess_above_an_unstable_island_does_not_skip_it() -> None:
+    # a_e/D = 0.1 at 18000 rpm: unstable from 0.81 mm (flip) to 3.11 mm, stable again up to
+    # 3.78 mm (measured on a 300-depth grid). A guess in that stable window would bracket the
+    # 3.78 mm crossing; the island check evaluates the scan depths below and finds 0.81 mm.
+    cut, speed = bench_cut(0.1), np.array([rpm(18000)])
+    guess = np.array([3.45e-3])
+    scan = sdm_boundary(BENCH, cut, speed, 0.02, SemiDiscretization(40, start="scan"))
+    kept = sdm_boundary(BENCH, cut, speed, 0.02, SemiDiscretization(40), zoa_depth=guess)
+    skipped = sdm_boundary(
+        BENCH, cut, speed, 0.02, SemiDiscretization(40, islands=False), zoa_depth=guess
+    )
+    assert scan.depth_limit[0] == pytest.approx(0.81e-3, rel=0.02)
+    assert scan.kind[0] == "flip"
+    assert kept.depth_limit[0] == pytest.approx(scan.depth_limit[0], rel=1e-12)
+    assert skipped.depth_limit[0] > 3.5e-3  # what the check is for
+
+
+def test_richardson_fallback_names_the_speeds() -> None:
+    # Slotting below 7000 rpm at 10 steps: the 10- and 5-step maps land on different lobes
+    # at some lobe crossings; those speeds must be named, and only those.
+    speeds = rpm(1.0) * np.linspace(5000, 7000, 21)
+    b = sdm_boundary(BENCH, bench_cut(1.0), speeds, 0.01, SemiDiscretization(10))
+    fell_back = np.isfinite(b.depth_limit) & ~b.extrapolated
+    assert fell_back.any()
+    assert len(b.warnings) == 1
+    for s in speeds[fell_back][:8]:
+        assert f"{s / rpm(1.0):.0f}" in b.warnings[0]
+    assert f"{fell_back.sum()} speed(s)" in b.warnings[0]

@@ -88,8 +88,10 @@ _DENSE_MAX_DIM = 120
 _ARNOLDI_K = 6
 _ARNOLDI_TOL = 1e-10
 # Fine depth cells per scan ratio: the searches end in a cell of ratio (1/scan_low)^(1/
-# (scan−1)/_SUBDIV) (1.019 for the defaults), where brentq needs 2–4 evaluations.
-_SUBDIV = 16
+# (scan−1)/_SUBDIV) (1.039 for the defaults), refined on the characteristic function.
+_SUBDIV = 8
+# Newton iterations for a Hopf root of the characteristic function (quadratic: 3–5 used).
+_NEWTON_MAX = 12
 
 
 @dataclass(frozen=True)
@@ -240,6 +242,10 @@ class _Period:
     phi : (M, n, n)   e^{A h_i}
     g0 : (M, n, 2)    ∫₀^h e^{A(h−s)} (1 − s/h) ds B   weight of the force at the step start
     g1 : (M, n, 2)    ∫₀^h e^{A(h−s)} (s/h) ds B       weight of the force at the step end
+    c : (r, n)        the displacement in r = rank(C) coordinates, ``C = U c`` (``U``: 2×r,
+                      orthonormal columns): a direction that never moves (a 1-DOF tool) is
+                      dropped from the delayed history, which halves the map
+    g0k, g1k : (M, n, r)   ``g0 K⁺ U`` and ``g1 K⁻ U``, the delayed terms' weights
     """
 
     schedule: _Schedule
@@ -248,6 +254,8 @@ class _Period:
     g0: NDArray[np.float64]
     g1: NDArray[np.float64]
     period: float
+    g0k: NDArray[np.float64]
+    g1k: NDArray[np.float64]
 
 
 def _period(ss: StateSpace, schedule: _Schedule, spindle_speed: float) -> _Period:
@@ -264,54 +272,54 @@ def _period(ss: StateSpace, schedule: _Schedule, spindle_speed: float) -> _Perio
     phi = e[:, :n, :n]
     gamma0 = e[:, :n, n : n + 2]  # ∫ e^{A(h−s)} ds B
     gamma1 = e[:, :n, n + 2 :]  # ∫ e^{A(h−s)} (s/h) ds B
+    g0, g1 = (gamma0 - gamma1)[inverse], gamma1[inverse]
+    u, sv, vt = np.linalg.svd(np.asarray(ss.c, float))
+    r = max(1, int(np.sum(sv > 1e-12 * sv[0]))) if sv[0] > 0 else 1
     return _Period(
         schedule,
-        np.asarray(ss.c, float),
+        sv[:r, None] * vt[:r],
         phi[inverse],
-        (gamma0 - gamma1)[inverse],
-        gamma1[inverse],
+        g0,
+        g1,
         float(schedule.dtheta.sum() / spindle_speed),
+        g0 @ schedule.k_start @ u[:, :r],
+        g1 @ schedule.k_end @ u[:, :r],
     )
 
 
 def _monodromy(per: _Period, depth: NDArray[np.float64]) -> NDArray[np.float64]:
-    """One-period maps for every depth, shape (n_depth, n + 2M, n + 2M).
+    """One-period maps for every depth, shape (n_depth, n + rM, n + rM).
 
-    Columns (and rows) of the map: x at the period start (n), then u at nodes 0..M−1 of the
-    previous period (2 each). ``x`` carries the state at the current node as a linear
-    function of those unknowns; ``w`` carries ``u(t) − u(t − T)`` there.
+    Columns (and rows) of the map: x at the period start (n), then the displacement (r
+    coordinates, ``per.c``) at nodes 0..M−1 of the previous period. ``x`` carries the state
+    at the current node as a linear function of those unknowns; ``w`` carries
+    ``u(t) − u(t − T)`` there.
     """
     sch, c = per.schedule, per.c
-    n = c.shape[1]
+    r_, n = c.shape
     n_nodes = sch.cut.size
-    dim = n + 2 * n_nodes
+    dim = n + r_ * n_nodes
     nd = depth.size
     aa = depth[:, None, None]
-    g0k = per.g0 @ sch.k_start  # (M, n, 2)
-    g1k = per.g1 @ sch.k_end  # (M, n, 2)
-    # x' = Φx + a G0 K⁺ w + a G1 K⁻ w' with w' = C x' − h': the implicit part has rank 2,
-    # so w' = S (C r − h') with the 2×2 S = (I − a C G1 K⁻)⁻¹, in closed form for all steps.
-    m = np.eye(2) - depth[None, :, None, None] * (c @ g1k)[:, None]  # (M, nd, 2, 2)
-    det = m[..., 0, 0] * m[..., 1, 1] - m[..., 0, 1] * m[..., 1, 0]
-    s_all = np.empty_like(m)
-    s_all[..., 0, 0] = m[..., 1, 1]
-    s_all[..., 1, 1] = m[..., 0, 0]
-    s_all[..., 0, 1] = -m[..., 0, 1]
-    s_all[..., 1, 0] = -m[..., 1, 0]
-    s_all /= det[..., None, None]
+    g0k, g1k = per.g0k, per.g1k  # (M, n, r)
+    eye = np.eye(r_)
+    # x' = Φx + a G0 K⁺ w + a G1 K⁻ w' with w' = C x' − h': the implicit part has rank r,
+    # so w' = S (C r − h') with the r×r S = (I − a C G1 K⁻)⁻¹, for all steps at once.
+    s_all = np.linalg.inv(eye - depth[None, :, None, None] * (c @ g1k)[:, None])  # (M, nd, r, r)
     x = np.zeros((nd, n, dim))
     x[:, :, :n] = np.eye(n)
     rows = np.empty((nd, dim, dim))
-    y = np.broadcast_to(c @ x[0], (nd, 2, dim))
+    y = np.broadcast_to(c @ x[0], (nd, r_, dim))
     w = y.copy()
-    w[:, :, n : n + 2] -= np.eye(2)
+    w[:, :, n : n + r_] -= eye
     for i in range(n_nodes):
-        rows[:, n + 2 * i : n + 2 * i + 2] = y
+        j = n + r_ * i
+        rows[:, j : j + r_] = y
         if sch.cut[i]:
             r = per.phi[i] @ x + g0k[i] @ (aa * w)
             w = c @ r
             if i + 1 < n_nodes:
-                w[:, :, n + 2 * i + 2 : n + 2 * i + 4] -= np.eye(2)
+                w[:, :, j + r_ : j + 2 * r_] -= eye
             else:  # node M is node 0 of the next period: its delayed value is u(0) now
                 w[:, :, :n] -= c
             w = s_all[i] @ w
@@ -322,7 +330,7 @@ def _monodromy(per: _Period, depth: NDArray[np.float64]) -> NDArray[np.float64]:
             y = c @ x
             w = y.copy()
             if i + 1 < n_nodes:
-                w[:, :, n + 2 * i + 2 : n + 2 * i + 4] -= np.eye(2)
+                w[:, :, j + r_ : j + 2 * r_] -= eye
             else:
                 w[:, :, :n] -= c
     rows[:, :n] = x
@@ -377,10 +385,11 @@ def _ordered(
 
 @functools.lru_cache(maxsize=32)
 def _pattern(n: int, m: int, c_bytes: bytes) -> _Pattern:
-    c = np.frombuffer(c_bytes).reshape(2, n)
-    nm, dim = n * m, n + 2 * m
+    c = np.frombuffer(c_bytes).reshape(-1, n)
+    r = c.shape[0]
+    nm, dim = n * m, n + r * m
     ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
-    i2, j2 = np.meshgrid(np.arange(n), np.arange(2), indexing="ij")
+    i2, j2 = np.meshgrid(np.arange(n), np.arange(r), indexing="ij")
     blk = np.arange(m)[:, None, None]
     # L = I − subdiag(T_1 … T_{M−1}); entry order: diagonal, then T_i blocks.
     l_rows = np.concatenate([np.arange(nm), ((blk[1:]) * n + ii).ravel()])
@@ -396,13 +405,13 @@ def _pattern(n: int, m: int, c_bytes: bytes) -> _Pattern:
         ]
     )
     b_cols = np.concatenate(
-        [jj.ravel(), (n + blk * 2 + j2).ravel(), (n + (blk[1:]) * 2 + j2).ravel(), jj.ravel()]
+        [jj.ravel(), (n + blk * r + j2).ravel(), (n + (blk[1:]) * r + j2).ravel(), jj.ravel()]
     )
     b_ind, b_ptr, b_perm = _ordered(b_rows, b_cols, (nm, dim), "csr")
-    i3, j3 = np.meshgrid(np.arange(2), np.arange(n), indexing="ij")
-    o_rows = np.concatenate([np.arange(n), (n + 2 * blk[1:, :2] + i3).ravel()])
-    o_cols = np.concatenate([(m - 1) * n + np.arange(n), ((blk[:-1, :2]) * n + j3).ravel()])
-    o_data = np.concatenate([np.ones(n), np.broadcast_to(c, (m - 1, 2, n)).ravel()])
+    i3, j3 = np.meshgrid(np.arange(r), np.arange(n), indexing="ij")
+    o_rows = np.concatenate([np.arange(n), (n + r * blk[1:] + i3).ravel()])
+    o_cols = np.concatenate([(m - 1) * n + np.arange(n), (blk[:-1] * n + j3).ravel()])
+    o_data = np.concatenate([np.ones(n), np.broadcast_to(c, (m - 1, r, n)).ravel()])
     out = scipy.sparse.csr_matrix((o_data, (o_rows, o_cols)), shape=(dim, nm))
     h_rows = (n + i3).ravel()
     head = scipy.sparse.csr_matrix((c.ravel(), (h_rows, j3.ravel())), shape=(dim, dim))
@@ -418,15 +427,15 @@ def _operator(per: _Period, depth: float) -> scipy.sparse.linalg.LinearOperator:
     triangular with a unit diagonal, so the factorization is a copy).
     """
     sch, c = per.schedule, per.c
-    n, m = c.shape[1], sch.cut.size
-    g0k = per.g0 @ sch.k_start  # (M, n, 2)
-    g1k = per.g1 @ sch.k_end
+    r, n = c.shape
+    m = sch.cut.size
+    g0k, g1k = per.g0k, per.g1k  # (M, n, r)
     d_inv = np.linalg.inv(np.eye(n) - depth * (g1k @ c))
     t = d_inv @ (per.phi + depth * (g0k @ c))
     f0 = -depth * (d_inv @ g0k)
     f1 = -depth * (d_inv @ g1k)
     pat = _pattern(n, m, np.ascontiguousarray(c, dtype=float).tobytes())
-    nm, dim = n * m, n + 2 * m
+    nm, dim = n * m, n + r * m
     l_data = np.concatenate([np.ones(nm), -t[1:].ravel()])[pat.l_perm]
     lower = scipy.sparse.csc_matrix((l_data, pat.l_indices, pat.l_indptr), shape=(nm, nm))
     b_data = np.concatenate([t[0].ravel(), f0.ravel(), f1[:-1].ravel(), (f1[-1] @ c).ravel()])
@@ -469,7 +478,7 @@ def _radii(
     route : 'dense' (the formed map, batched over depths; faster for small maps),
             'arnoldi' (matrix-free), or 'auto' (by the map's size, ``_DENSE_MAX_DIM``)
     """
-    dim = per.c.shape[1] + 2 * per.schedule.cut.size
+    dim = per.c.shape[1] + per.c.shape[0] * per.schedule.cut.size
     if route == "dense" or (route == "auto" and dim <= _DENSE_MAX_DIM):
         return _radii_dense(per, depth)
     mu = np.array([_leading_arnoldi(per, float(a)) for a in depth], dtype=complex)
@@ -483,10 +492,10 @@ def monodromy(
     depth: float,
     method: SemiDiscretization | None = None,
 ) -> NDArray[np.float64]:
-    """One-period map at ``spindle_speed`` [rad/s] and ``depth`` [m], shape (n+2M, n+2M).
+    """One-period map at ``spindle_speed`` [rad/s] and ``depth`` [m], shape (n+rM, n+rM).
 
     ``M`` is the number of nodes in a tooth period (``method.steps``, plus one per
-    free-flight segment).
+    free-flight segment), ``r`` the rank of ``C`` (1 for a tool flexible in one direction).
     """
     method = method or SemiDiscretization()
     _check(spindle_speed, depth)
@@ -520,6 +529,83 @@ def spectral_radius(
 
 def _kind(mu: complex) -> str:
     return "flip" if mu.real < 0 and abs(mu.imag) <= _FLIP_TOL * abs(mu) else "hopf"
+
+
+def _characteristic(
+    per: _Period, depth: NDArray[np.float64], theta: NDArray[np.float64]
+) -> NDArray[np.complex128]:
+    """``det(μI − Ψ(a(1 − 1/μ)))`` with ``μ = e^{iθ}``, for each (depth [m], θ [rad]) pair.
+
+    A Floquet multiplier μ ≠ 0 of the one-period map has an eigenvector whose history is
+    the current period's displacement divided by μ; substituting ``v_i = u_i/μ`` in the
+    step maps leaves an n×n period map ``Ψ(α)`` (the steps with ``a`` replaced by
+    ``α = a(1 − 1/μ)``), and μ is a multiplier iff ``det(μI − Ψ) = 0``. So a crossing of
+    the unit circle is a root of this n×n determinant: no (n + 2M)-sized eigenproblem.
+    """
+    c = per.c
+    n = c.shape[1]
+    mu = np.exp(1j * theta)
+    alpha = (depth * (1 - 1 / mu))[:, None, None, None]  # (P, 1, 1, 1)
+    g0kc = (per.g0k @ c)[None]  # (1, M, n, n)
+    g1kc = (per.g1k @ c)[None]
+    t = np.linalg.solve(np.eye(n) - alpha * g1kc, per.phi[None] + alpha * g0kc)  # (P, M, n, n)
+    # Ψ = T_{M−1} ⋯ T_0 by pairwise products (later @ earlier), log₂M batched matmuls.
+    while t.shape[1] > 1:
+        odd = t[:, -1:] if t.shape[1] % 2 else None
+        t = t[:, 1 : 2 * (t.shape[1] // 2) : 2] @ t[:, 0 : 2 * (t.shape[1] // 2) : 2]
+        if odd is not None:
+            t = np.concatenate([t, odd], axis=1)
+    return np.linalg.det(mu[:, None, None] * np.eye(n) - t[:, 0])
+
+
+def _char_root(
+    per: _Period,
+    lo: float,
+    hi: float,
+    at_hi: tuple[float, complex],
+    at_lo: tuple[float, complex] | None,
+    rtol: float,
+) -> tuple[float, complex] | None:
+    """Root of the characteristic function in the depth cell [lo, hi] [m] for the critical
+    multiplier found at ``hi``; None if it is not found there (the caller falls back)."""
+    rho_hi, mu_hi = at_hi
+    if not np.isfinite(rho_hi) or lo <= 0 or at_lo is None:
+        return None
+    if _kind(mu_hi) == "flip":
+        pi = np.array([np.pi])
+
+        def f(a: float) -> float:
+            return float(_characteristic(per, np.array([a]), pi)[0].real)
+
+        f_lo, f_hi = f(lo), f(hi)
+        if not np.isfinite(f_lo * f_hi) or f_lo * f_hi > 0:
+            return None
+        root = float(brentq(f, lo, hi, xtol=1e-12 * hi, rtol=min(rtol, 1e-10)))
+        return root, complex(-1.0, 0.0)
+    rho_lo = at_lo[0]
+    a = lo + (hi - lo) * (0.0 - np.log(rho_lo)) / (np.log(rho_hi) - np.log(rho_lo))
+    th = abs(float(np.angle(mu_hi)))
+    th0 = th
+    for _ in range(_NEWTON_MAX):
+        da, dt = 1e-7 * a, 1e-7
+        f0, fa, ft = _characteristic(per, np.array([a, a + da, a]), np.array([th, th, th + dt]))
+        jac = np.array([[(fa - f0).real / da, (ft - f0).real / dt],
+                        [(fa - f0).imag / da, (ft - f0).imag / dt]])  # fmt: skip
+        try:
+            step = np.linalg.solve(jac, -np.array([f0.real, f0.imag]))
+        except np.linalg.LinAlgError:
+            return None
+        a, th = a + float(step[0]), th + float(step[1])
+        if not (np.isfinite(a) and np.isfinite(th)) or a <= 0:
+            return None
+        if abs(step[0]) <= 1e-10 * a and abs(step[1]) <= 1e-10:
+            break
+    else:
+        return None
+    # The same multiplier (near its phase at hi), crossing inside the cell.
+    if not (lo * (1 - 1e-9) <= a <= hi * (1 + 1e-9)) or abs(th - th0) > 0.2 or th < 0:
+        return None
+    return a, complex(np.exp(1j * th))
 
 
 class _Search:
@@ -565,9 +651,18 @@ class _Search:
         return int(np.clip(np.round(k), 0, top))
 
     def refine(self, k: int) -> tuple[float, complex]:
-        """brentq on ρ − 1 in the cell ``[fine[k], fine[k+1]]`` (k = −1: ``[0, fine[0]]``)."""
+        """The crossing in the cell ``[fine[k], fine[k+1]]`` (k = −1: ``[0, fine[0]]``).
+
+        First on the n×n characteristic function (:func:`_characteristic`, no eigenvalue
+        solve): a flip root by ``brentq``, a Hopf root by Newton in (depth, θ), from the
+        critical multiplier at the top of the cell; accepted only inside the cell and near
+        that multiplier. Otherwise ``brentq`` on ρ − 1.
+        """
         lo = float(self.fine[k]) if k >= 0 else 0.0
         hi = float(self.fine[k + 1])
+        found = _char_root(self.per, lo, hi, self.cache[k + 1], self.cache.get(k), self.rtol)
+        if found is not None:
+            return found
 
         def excess(a: float) -> float:
             if a == hi:
