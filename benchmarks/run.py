@@ -38,10 +38,12 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 
+import sdm_before  # noqa: E402
 from baselines import classic_sdm_critical_depth, zoa_per_point  # noqa: E402
 
 import lobes  # noqa: E402
 from lobes.config.build import build_model  # noqa: E402
+from lobes.stability import sdm as sdm_module  # noqa: E402
 from lobes.stability.sdm import SemiDiscretization, sdm_boundary  # noqa: E402
 from lobes.stability.zoa import lobe_boundary, speed_consistent_boundary, zoa_lobes  # noqa: E402
 
@@ -55,6 +57,9 @@ TARGETS: dict[str, tuple[float, str]] = {
     "zoa": (50.0, "ratio"),
     "sdm": (20.0, "ratio"),
     "consistent_2000": (1.0, "max"),
+    "sdm_1dof_200": (2.0, "max"),
+    "sdm_amb_200": (20.0, "max"),
+    "sdm_consistent_200": (60.0, "max"),
     "end_to_end": (2.0, "max"),
     "memory_1e8": (1024.0, "max"),
 }
@@ -282,6 +287,107 @@ def bench_sdm(repeats: int, speeds_rpm: list[float], equal_accuracy: bool) -> di
     return out
 
 
+# SOSD.jl (bachrathyd/SOSD.jl, benchmark/results/classic_sd_vs_mfsd.csv), delayed Mathieu
+# equation, one BLAS thread: one spectral radius at p = 100 steps [s], as given in issue 12.
+SOSD_MFSD_P100 = 1.1e-3
+SOSD_CLASSIC_P100 = 7.4e-3
+
+
+def _sdm_model(path: Path, points: int, rotor: list[Any] | None = None) -> Any:
+    """``path`` with ``method: sdm`` on ``points`` speeds (and ``rotor_speeds_rpm``)."""
+    cfg, folder = lobes.load_config(path)
+    grid = cfg.sweep.spindle_speed_rpm.model_copy(update={"points": points})
+    update: dict[str, Any] = {"method": "sdm", "spindle_speed_rpm": grid}
+    if rotor is not None:
+        update["rotor_speeds_rpm"] = rotor
+    return build_model(
+        cfg.model_copy(update={"sweep": cfg.sweep.model_copy(update=update)}), folder
+    )
+
+
+def bench_sdm_sweeps(repeats: int) -> dict[str, Any]:
+    """Issue 12 targets: whole SDM sweeps at the default steps (160, Richardson), pool on.
+
+    - 1-DOF slotting, 200 speeds; Qiao AMB, 200 speeds, both controllers, rotor at rest;
+      the speed-consistent boundary on the same grid (wall time of ``run_sweep``);
+    - the same 1-DOF speeds in one process against the SDM before this change
+      (``benchmarks/sdm_before.py``) on every 20th speed, per speed, with the agreement;
+    - the same without the island check (``islands=False``), to show what it costs.
+    """
+    from lobes.stability.sweep import run_sweep
+
+    out: dict[str, Any] = {}
+    one_dof = _sdm_model(ONE_DOF, 200)
+    amb = _sdm_model(QIAO, 200, [0.0])
+    consistent = _sdm_model(QIAO, 200, ["spindle"])
+    for key, model in (("1dof", one_dof), ("amb", amb), ("consistent", consistent)):
+        runs = [time.perf_counter()]
+        result = None
+        for _ in range(1 if key == "consistent" else repeats):
+            result = run_sweep(model)
+            runs.append(time.perf_counter())
+        assert result is not None
+        out[key] = statistics.median(np.diff(runs))
+        out[key + "_speeds"] = sum(c.boundary.depth_limit.size for c in result.cases)
+    # Per speed, serial, on the same speeds (every 20th): now against before.
+    ss, cut = one_dof.structure.state_space(), one_dof.cutting
+    speeds = one_dof.spindle_speed[::20]
+
+    def now(grid: np.ndarray, islands: bool = True) -> Any:
+        return sdm_boundary(ss, cut, grid, 10e-3, SemiDiscretization(160, islands=islands))
+
+    t0 = time.perf_counter()
+    before = sdm_before.sdm_boundary(ss, cut, speeds, 10e-3, sdm_before.SemiDiscretization(160))
+    t_before = (time.perf_counter() - t0) / speeds.size
+    ours = now(speeds)
+    n_all = one_dof.spindle_speed.size
+    fin = np.isfinite(before.depth_limit)
+    out.update(
+        per_speed_same=median_time(lambda: now(speeds), max(1, repeats // 3)) / speeds.size,
+        per_speed=median_time(lambda: now(one_dof.spindle_speed), 1) / n_all,
+        per_speed_no_islands=median_time(lambda: now(one_dof.spindle_speed, False), 1) / n_all,
+        before_per_speed=t_before,
+        agreement_before=float(np.max(np.abs(ours.depth_limit[fin] / before.depth_limit[fin] - 1))),
+        kinds_equal=bool(np.array_equal(ours.kind, before.kind)),
+    )
+    out["ratio_before"] = t_before / out["per_speed_same"]
+    return out
+
+
+def bench_sdm_routes(repeats: int) -> dict[str, Any]:
+    """One spectral radius, dense ``eigvals`` of the formed map against Arnoldi on the step
+    maps, per map size: the crossover behind ``sdm._DENSE_MAX_DIM``; and p = 100 beside
+    SOSD.jl."""
+    cfg, folder = lobes.load_config(ONE_DOF)
+    one = build_model(cfg, folder)
+    amb = qiao_model()
+    from lobes.config.build import state_space_of
+
+    cases = [
+        ("1dof", one.structure.state_space(), one.cutting, 9000 * RPM, 4.8e-4),
+        ("amb", state_space_of(amb, amb.controllers[0][1], 0.0), amb.cutting, 5000 * RPM, 1e-3),
+    ]
+    rows = []
+    for name, ss, cut, speed, depth in cases:
+        for steps in (20, 40, 60, 100, 160, 320):
+            per = sdm_module._period(ss, sdm_module._schedule(cut, steps), speed)
+            dim = per.c.shape[1] + per.c.shape[0] * per.schedule.cut.size
+            d = np.array([depth])
+            dense = median_time(lambda per=per, d=d: sdm_module._radii(per, d, "dense"), repeats)
+            batch = np.full(8, depth)
+            dense8 = median_time(
+                lambda per=per, b=batch: sdm_module._radii(per, b, "dense"), repeats
+            )
+            arnoldi = median_time(
+                lambda per=per, d=d: sdm_module._radii(per, d, "arnoldi"), repeats
+            )
+            rows.append(
+                {"case": name, "steps": steps, "dim": dim, "dense": dense,
+                 "dense_batched8": dense8 / 8, "arnoldi": arnoldi}
+            )  # fmt: skip
+    return {"rows": rows, "dense_max_dim": sdm_module._DENSE_MAX_DIM}
+
+
 # ---------------------------------------------------------------- report
 
 
@@ -349,6 +455,38 @@ def table(r: dict[str, Any]) -> list[str]:
             f"| … with OPENBLAS_NUM_THREADS=1 | {e['wall_1thread']:.2f} s, "
             f"{e['rss_mb_1thread']:.0f} MB | | | | |"
         )
+    if "sdm_sweeps" in r:
+        q = r["sdm_sweeps"]
+        for key, label, target in (
+            ("1dof", "SDM sweep (`run_sweep`, pool): 1-DOF slotting, 200 speeds, 160 steps", 2.0),
+            ("amb", "SDM sweep: Qiao AMB, 200 speeds × 2 controllers, rotor at rest", 20.0),
+            ("consistent", "SDM sweep: Qiao speed-consistent, 200 speeds × 2 controllers", 60.0),
+        ):
+            rows.append(
+                f"| {label} | {q[key]:.2f} s | | | < {target:g} s "
+                f"| {'yes' if q[key] < target else 'no'} |"
+            )
+        rows.append(
+            f"| SDM per speed, 1-DOF, 160 steps, every 20th speed, one process: now vs "
+            f"before (agree to {q['agreement_before']:.1e}, kinds equal: {q['kinds_equal']}) "
+            f"| {ms(q['per_speed_same'])} | {ms(q['before_per_speed'])} "
+            f"| {q['ratio_before']:.1f}× | | |"
+        )
+        rows.append(
+            f"| … all 200 speeds (neighbour-continued), per speed; without the island check "
+            f"| {ms(q['per_speed'])}; {ms(q['per_speed_no_islands'])} | | | | |"
+        )
+    if "sdm_routes" in r:
+        p100 = [x for x in r["sdm_routes"]["rows"] if x["case"] == "1dof" and x["steps"] == 100]
+        if p100:
+            x = p100[0]
+            best = min(x["dense"], x["arnoldi"])
+            rows.append(
+                f"| one spectral radius, 1-DOF map at p = 100 ({x['dim']} unknowns; dense "
+                f"{ms(x['dense'])}, Arnoldi {ms(x['arnoldi'])}) | {ms(best)} "
+                f"| SOSD.jl: MFSD {ms(SOSD_MFSD_P100)}, classic {ms(SOSD_CLASSIC_P100)} "
+                f"| {SOSD_MFSD_P100 / best:.2f}× / {SOSD_CLASSIC_P100 / best:.1f}× | | |"
+            )
     if "memory" in r:
         m = r["memory"]
         rows.append(
@@ -378,11 +516,22 @@ def main() -> int:
     )
     r["consistent"] = bench_consistent(rep if quick else 5, [2000] if quick else [200, 2000, 20000])
     if not quick:
+        r["sdm_sweeps"] = bench_sdm_sweeps(3)
+        r["sdm_routes"] = bench_sdm_routes(5)
         r["end_to_end"] = bench_end_to_end(5)
         r["memory"] = bench_memory(1e8)
     r["total_wall"] = time.perf_counter() - t0
 
     rows = table(r)
+    if "sdm_routes" in r:
+        rows += ["", "SDM, one spectral radius: dense eigvals against Arnoldi (ms)", ""]
+        rows += ["| case | steps | unknowns | dense | dense, 8 depths batched (each) | Arnoldi |"]
+        rows += ["|---|---|---|---|---|---|"]
+        rows += [
+            f"| {x['case']} | {x['steps']} | {x['dim']} | {x['dense'] * 1e3:.2f} "
+            f"| {x['dense_batched8'] * 1e3:.2f} | {x['arnoldi'] * 1e3:.2f} |"
+            for x in r["sdm_routes"]["rows"]
+        ]
     print(f"machine: {r['machine']}")
     print("\n".join(rows))
     print(

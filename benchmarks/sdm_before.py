@@ -1,3 +1,5 @@
+# Verbatim copy of src/lobes/stability/sdm.py at commit a493888, before the fast SDM of
+# issue 12: the "before" baseline of benchmarks/run.py (bench_sdm_sweeps). Not used by lobes.
 """Discretized one-period map of the milling delay equation: the accuracy reference.
 
 The structure ``ẋ = A x + B f``, ``u = C x`` (any size: a modal model or an AMB closed loop)

@@ -23,15 +23,27 @@ the scheme stays second order and fast:
   coupling has rank 2, so it is solved with 2×2 systems, never with n×n ones.
 
 The discrete state is ``[x at the period start (n), u at every node of the previous period
-(2 per node)]``: only the tool displacement is delayed, so an AMB loop with 40 states costs
-``40 + 2M`` unknowns, not ``40·M``. Expected convergence of the critical depth: second order
-in the step (local error O(h³) of the linear force interpolation); ``tests/test_sdm.py``
-measures it.
+(r = rank C per node)]``: only the tool displacement is delayed, so an AMB loop with 8
+states costs ``8 + 2M`` unknowns, not ``8·M``, and a tool flexible in one direction
+``2 + M``. Expected convergence of the critical depth: second order in the step (local
+error O(h³) of the linear force interpolation); ``tests/test_sdm.py`` measures it.
 
-Stability: the spectral radius ``ρ`` of the one-period (monodromy) map is below 1. The
-critical depth per speed is bracketed by a geometric scan of depths and refined with
-``brentq`` on ``ρ(a) − 1``. A real negative critical multiplier is a flip (period-doubling)
-lobe, a complex one a Hopf lobe.
+Stability: the spectral radius ``ρ`` of the one-period (monodromy) map is below 1. Small
+maps (up to ``_DENSE_MAX_DIM`` unknowns) are formed and solved with dense ``eigvals``,
+batched over depths; larger ones are never formed: the period is a product of sparse step
+maps applied as a ``LinearOperator`` (one sparse triangular solve), and ARPACK's Arnoldi
+iteration finds the few largest multipliers (benchmarks/README.md gives the measured
+crossover). The critical depth per speed is searched on a fixed geometric grid of depth
+cells, starting from the ZOA limit at the first speed and from the neighbouring speed's
+depth after it; every scan depth below the bracket is checked too (an unstable island below
+the start), so the depth found is never above the first unstable scan depth: the guarantee
+of the plain scan from the bottom, which misses an island narrower than one scan ratio. The
+crossing in its cell is then solved on the n×n characteristic function
+``det(μI − Ψ(a(1 − 1/μ)))`` (for an eigenvector the history is the present divided by μ):
+``brentq`` at μ = −1 for a flip, Newton in (depth, arg μ) for a Hopf crossing, with
+``brentq`` on ρ − 1 as the fallback.
+A real negative critical multiplier is a flip (period-doubling) lobe, a complex one a Hopf
+lobe.
 
 Chatter frequency: the multiplier ``μ = e^{iωc T}`` fixes ``ωc`` only modulo the tooth-passing
 frequency ``ωT = 2π/T`` and in sign (``μ`` and ``μ̄`` are both multipliers), so the reported
@@ -67,6 +79,7 @@ __all__ = [
     "SdmBoundary",
     "SemiDiscretization",
     "critical_depth",
+    "fallback_warning",
     "monodromy",
     "sdm_boundary",
     "spectral_radius",
@@ -82,7 +95,7 @@ _FLIP_TOL = 1e-7
 # Maps up to this size (n + 2M unknowns) are formed and solved by dense ``eigvals``, batched
 # over depths; larger ones by Arnoldi on the matrix-free step maps. Measured crossover
 # (benchmarks/README.md, "SDM: dense or Arnoldi"): see there.
-_DENSE_MAX_DIM = 120
+_DENSE_MAX_DIM = 64
 # Arnoldi: multipliers sought per call, and ARPACK's relative tolerance (ρ to ~1e-10, far
 # below the 1e-4 of the depth root).
 _ARNOLDI_K = 6
@@ -111,6 +124,8 @@ class SemiDiscretization:
     islands : bool     with a guessed start, also evaluate every scan depth below the
                        bracket, so that the guess never skips a crossing that the scan
                        finds (an unstable island below the guess)
+    island_steps : int steps of the map on which the island check runs; 0: the map that
+                       brackets (with Richardson the ``steps // 2`` one, as the scan did)
     route : str        'auto' | 'dense' | 'arnoldi': how multipliers are found (dense
                        ``eigvals`` of the formed map, or Arnoldi on the step maps)
 
@@ -124,6 +139,7 @@ class SemiDiscretization:
     scan_low: float = 1e-3
     start: str = "zoa"
     islands: bool = True
+    island_steps: int = 0
     route: str = "auto"
 
     def __post_init__(self) -> None:
@@ -135,6 +151,10 @@ class SemiDiscretization:
             raise ValueError(f"scan must be an integer ≥ 2, got {self.scan}")
         if not 0.0 < self.scan_low < 1.0:
             raise ValueError(f"scan_low must lie in (0, 1), got {self.scan_low}")
+        if int(self.island_steps) != self.island_steps or not (
+            self.island_steps == 0 or self.island_steps >= 2
+        ):
+            raise ValueError(f"island_steps must be 0 or an integer ≥ 2, got {self.island_steps}")
         if self.start not in ("zoa", "scan"):
             raise ValueError(f"start must be zoa or scan, got {self.start!r}")
         if self.route not in ("auto", "dense", "arnoldi"):
@@ -353,78 +373,35 @@ def _radii_dense(
     return np.abs(crit).astype(float), crit
 
 
-@dataclass(frozen=True)
-class _Pattern:
-    """Sparsity of the step maps of a period with ``m`` nodes and ``n`` states (depth-free).
-
-    The states x_1..x_M at the nodes solve the block lower-bidiagonal system
-    ``x_{i+1} − T_i x_i = F0_i v_i + F1_i v_{i+1}`` (v: delayed displacement at the node,
-    v_M = u_0 = C x_0), so one period is ``z ↦ [x_M; C x_0; C x_1 … C x_{M−1}]`` with
-    ``z = [x_0; v_0 … v_{M−1}]``. ``*_perm`` map the natural order of the block entries to
-    CSC/CSR order, so each depth only fills ``data``.
-    """
-
-    l_indices: NDArray[np.int32]
-    l_indptr: NDArray[np.int32]
-    l_perm: NDArray[np.int_]
-    b_indices: NDArray[np.int32]
-    b_indptr: NDArray[np.int32]
-    b_perm: NDArray[np.int_]
-    out: scipy.sparse.csr_matrix  # (dim, nM) picks x_M and C x_i out of the node states
-    head: scipy.sparse.csr_matrix  # (dim, dim): C x_0 into the rows of u_0
-
-
 def _ordered(
-    rows: NDArray[np.int_], cols: NDArray[np.int_], shape: tuple[int, int], fmt: str
+    rows: NDArray[np.int_], cols: NDArray[np.int_], shape: tuple[int, int]
 ) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int_]]:
-    """Indices, pointers and the permutation from entry order to ``fmt`` (csr/csc) order."""
+    """CSC indices, pointers and the permutation from entry order to CSC order."""
     tag = np.arange(1, rows.size + 1, dtype=float)
-    mat = scipy.sparse.coo_matrix((tag, (rows, cols)), shape=shape).asformat(fmt)
+    mat = scipy.sparse.coo_matrix((tag, (rows, cols)), shape=shape).tocsc()
     return mat.indices, mat.indptr, mat.data.astype(int) - 1
 
 
 @functools.lru_cache(maxsize=32)
-def _pattern(n: int, m: int, c_bytes: bytes) -> _Pattern:
-    c = np.frombuffer(c_bytes).reshape(-1, n)
-    r = c.shape[0]
-    nm, dim = n * m, n + r * m
+def _pattern(n: int, m: int) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int_]]:
+    """Sparsity of ``L = I − subdiag(T_1 … T_{M−1})`` (n×n blocks; entry order: the
+    diagonal, then the T_i blocks), depth-free: each depth only fills ``data``."""
     ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
-    i2, j2 = np.meshgrid(np.arange(n), np.arange(r), indexing="ij")
-    blk = np.arange(m)[:, None, None]
-    # L = I − subdiag(T_1 … T_{M−1}); entry order: diagonal, then T_i blocks.
-    l_rows = np.concatenate([np.arange(nm), ((blk[1:]) * n + ii).ravel()])
-    l_cols = np.concatenate([np.arange(nm), ((blk[1:] - 1) * n + jj).ravel()])
-    l_ind, l_ptr, l_perm = _ordered(l_rows, l_cols, (nm, nm), "csc")
-    # B: T_0 on x_0, F0_i on v_i, F1_i on v_{i+1} (i < M−1), F1_{M−1} C on x_0.
-    b_rows = np.concatenate(
-        [
-            ii.ravel(),
-            (blk * n + i2).ravel(),
-            (blk[:-1] * n + i2).ravel(),
-            ((m - 1) * n + ii).ravel(),
-        ]
-    )
-    b_cols = np.concatenate(
-        [jj.ravel(), (n + blk * r + j2).ravel(), (n + (blk[1:]) * r + j2).ravel(), jj.ravel()]
-    )
-    b_ind, b_ptr, b_perm = _ordered(b_rows, b_cols, (nm, dim), "csr")
-    i3, j3 = np.meshgrid(np.arange(r), np.arange(n), indexing="ij")
-    o_rows = np.concatenate([np.arange(n), (n + r * blk[1:] + i3).ravel()])
-    o_cols = np.concatenate([(m - 1) * n + np.arange(n), (blk[:-1] * n + j3).ravel()])
-    o_data = np.concatenate([np.ones(n), np.broadcast_to(c, (m - 1, r, n)).ravel()])
-    out = scipy.sparse.csr_matrix((o_data, (o_rows, o_cols)), shape=(dim, nm))
-    h_rows = (n + i3).ravel()
-    head = scipy.sparse.csr_matrix((c.ravel(), (h_rows, j3.ravel())), shape=(dim, dim))
-    return _Pattern(l_ind, l_ptr, l_perm, b_ind, b_ptr, b_perm, out, head)
+    blk = np.arange(1, m)[:, None, None]
+    rows = np.concatenate([np.arange(n * m), (blk * n + ii).ravel()])
+    cols = np.concatenate([np.arange(n * m), ((blk - 1) * n + jj).ravel()])
+    return _ordered(rows, cols, (n * m, n * m))
 
 
 def _operator(per: _Period, depth: float) -> scipy.sparse.linalg.LinearOperator:
     """The one-period map at ``depth`` [m] as a product of sparse step maps, never formed.
 
-    Same scheme as :func:`_monodromy`; each step is solved for x_{i+1} in closed form
-    (``D_i x_{i+1} = E_i x_i + …`` with the n×n ``D_i = I − a G1 K⁻ C``), and the
-    period is one sparse triangular solve (SuperLU, natural order: L is already lower
-    triangular with a unit diagonal, so the factorization is a copy).
+    Same scheme as :func:`_monodromy`, with ``z = [x_0; v_0 … v_{M−1}]`` (v: the delayed
+    displacement at each node, r coordinates; v_M = C x_0). Each step solved for x_{i+1}
+    (the n×n ``D_i = I − a G1 K⁻ C``) is ``x_{i+1} − T_i x_i = F0_i v_i + F1_i v_{i+1}``: the
+    node states of a period solve one block lower-bidiagonal sparse system (SuperLU in
+    natural order: L is already triangular with a unit diagonal, the factorization is a
+    copy), and the map is ``z ↦ [x_M; C x_0; C x_1 … C x_{M−1}]``.
     """
     sch, c = per.schedule, per.c
     r, n = c.shape
@@ -432,21 +409,31 @@ def _operator(per: _Period, depth: float) -> scipy.sparse.linalg.LinearOperator:
     g0k, g1k = per.g0k, per.g1k  # (M, n, r)
     d_inv = np.linalg.inv(np.eye(n) - depth * (g1k @ c))
     t = d_inv @ (per.phi + depth * (g0k @ c))
-    f0 = -depth * (d_inv @ g0k)
-    f1 = -depth * (d_inv @ g1k)
-    pat = _pattern(n, m, np.ascontiguousarray(c, dtype=float).tobytes())
-    nm, dim = n * m, n + r * m
-    l_data = np.concatenate([np.ones(nm), -t[1:].ravel()])[pat.l_perm]
-    lower = scipy.sparse.csc_matrix((l_data, pat.l_indices, pat.l_indptr), shape=(nm, nm))
-    b_data = np.concatenate([t[0].ravel(), f0.ravel(), f1[:-1].ravel(), (f1[-1] @ c).ravel()])
-    rhs = scipy.sparse.csr_matrix((b_data[pat.b_perm], pat.b_indices, pat.b_indptr), (nm, dim))
+    weights = -depth * np.concatenate([d_inv @ g0k, d_inv @ g1k], axis=2)  # (M, n, 2r)
+    indices, indptr, perm = _pattern(n, m)
+    data = np.concatenate([np.ones(n * m), -t[1:].ravel()])[perm]
+    lower = scipy.sparse.csc_matrix((data, indices, indptr), shape=(n * m, n * m))
     lu = scipy.sparse.linalg.splu(lower, permc_spec="NATURAL", diag_pivot_thresh=0.0)
-    out, head = pat.out, pat.head
+    t0, dim = t[0], n + r * m
 
     def apply(z: NDArray[np.float64]) -> NDArray[np.float64]:
-        return head @ z + out @ lu.solve(rhs @ z)
+        z = np.ravel(z)
+        x0 = z[:n]
+        u0 = c @ x0
+        vv = np.empty((m, 2 * r))
+        vv[:, :r] = z[n:].reshape(m, r)
+        vv[:-1, r:] = vv[1:, :r]
+        vv[-1, r:] = u0  # node M is node 0 of the next period: its delayed value is u(0)
+        f = np.matmul(weights, vv[:, :, None])[:, :, 0]
+        f[0] += t0 @ x0
+        xs = lu.solve(f.ravel()).reshape(m, n)
+        out = np.empty(dim)
+        out[:n] = xs[-1]
+        out[n : n + r] = u0
+        out[n + r :] = (xs[:-1] @ c.T).ravel()
+        return out
 
-    return scipy.sparse.linalg.LinearOperator((dim, dim), matvec=apply, matmat=apply, dtype=float)
+    return scipy.sparse.linalg.LinearOperator((dim, dim), matvec=apply, dtype=float)
 
 
 def _leading_arnoldi(per: _Period, depth: float) -> complex:
@@ -731,7 +718,9 @@ class _Search:
         j = int(unstable[0])
         return -1 if j == 0 else self._narrow(int(idx[j - 1]), int(idx[j]))
 
-    def first_crossing(self, guess: float | None, islands: bool) -> tuple[float, complex]:
+    def first_crossing(
+        self, guess: float | None, islands: bool, check: _Search | None = None
+    ) -> tuple[float, complex]:
         """Lowest crossing of ρ = 1 (ρ < 1 at 0), or (inf, nan) if ρ < 1 on the scan grid.
 
         Without ``guess``: the scan grid from the bottom, as before. With a guess [m] (ZOA
@@ -746,9 +735,13 @@ class _Search:
             if k is None:
                 k = self.scan()
             elif islands:
-                lower = self.scan(below=k + 1)
+                probe = check or self
+                lower = probe.scan(below=k + 1)
                 if lower is not None and lower < k:
-                    k = lower
+                    # An island below: on this map, from the check map's cell.
+                    k = lower if probe is self else self.bracket(float(self.fine[lower + 1]))
+                    if k is None:
+                        k = self.scan()
         if k is None:
             return np.inf, complex(np.nan, np.nan)
         return self.refine(k)
@@ -756,7 +749,7 @@ class _Search:
 
 def _critical(
     ss: StateSpace,
-    schedules: tuple[_Schedule, _Schedule | None],
+    schedules: tuple[_Schedule, _Schedule | None, _Schedule | None],
     spindle_speed: float,
     depth_max: float,
     method: SemiDiscretization,
@@ -772,14 +765,24 @@ def _critical(
     the bracket (a near-tangency of ρ = 1) would be missed. ``note`` is '' or 'lobes'
     (the two maps found different lobes: no extrapolation, the fine map's depth).
     """
-    fine_sch, coarse_sch = schedules
+    fine_sch, coarse_sch, island_sch = schedules
     fine = _Search(_period(ss, fine_sch, spindle_speed), depth_max, method, rtol)
     period = fine.per.period
     if coarse_sch is None:
-        root, mu = fine.first_crossing(guess, method.islands)
+        check = (
+            None
+            if island_sch is None
+            else _Search(_period(ss, island_sch, spindle_speed), depth_max, method, rtol)
+        )
+        root, mu = fine.first_crossing(guess, method.islands, check)
         return root, mu, period, ""
     coarse = _Search(_period(ss, coarse_sch, spindle_speed), depth_max, method, rtol)
-    a_c, mu_c = coarse.first_crossing(guess, method.islands)
+    check = (
+        None
+        if island_sch is None
+        else _Search(_period(ss, island_sch, spindle_speed), depth_max, method, rtol)
+    )
+    a_c, mu_c = coarse.first_crossing(guess, method.islands, check)
     if not np.isfinite(a_c):
         if fine.rho(fine.fine.size - 1)[0] < 1.0:
             return np.inf, complex(np.nan, np.nan), period, ""
@@ -888,6 +891,7 @@ def sdm_boundary(
     schedules = (
         _schedule(cutting, method.steps),
         _schedule(cutting, method.steps // 2) if method.richardson else None,
+        _schedule(cutting, method.island_steps) if method.island_steps else None,
     )
     depth = np.full(n, np.inf)
     kind = np.full(n, "", dtype="<U4")
@@ -910,20 +914,25 @@ def sdm_boundary(
     extrapolated = np.isfinite(depth) & ~lobes & method.richardson
     warnings: tuple[str, ...] = ()
     if lobes.any():
-        warnings = (
-            f"sdm: Richardson extrapolation not applied at {_rpm_list(speeds[lobes])}: the "
-            f"{method.steps}- and {method.steps // 2}-step maps reach different lobes there (a "
-            f"lobe crossing), so the depth is the {method.steps}-step value, second-order "
-            "accurate only; raise sweep.sdm_steps to check it",
-        )
+        warnings = (fallback_warning(speeds[lobes], method.steps),)
     return SdmBoundary(speeds, depth, kind, freq, mult, float(depth_max), extrapolated, warnings)
 
 
-def _rpm_list(speeds: NDArray[np.float64], most: int = 8) -> str:
-    rpm = speeds / (2 * np.pi / 60)  # rad/s per rpm (lobes.units.RPM once it exists)
+def fallback_warning(speeds: NDArray[np.float64], steps: int, most: int = 8) -> str:
+    """The warning for spindle speeds [rad/s] where Richardson extrapolation fell back.
+
+    For a sweep that splits one boundary into several ``sdm_boundary`` calls: collect
+    ``np.isfinite(b.depth_limit) & ~b.extrapolated`` over the calls, then one message.
+    """
+    rpm = np.asarray(speeds, dtype=float) / (2 * np.pi / 60)  # rad/s per rpm
     names = ", ".join(f"{x:.0f}" for x in rpm[:most])
     more = f" and {rpm.size - most} more" if rpm.size > most else ""
-    return f"{rpm.size} speed(s) ({names}{more} rpm)"
+    return (
+        f"sdm: Richardson extrapolation not applied at {rpm.size} speed(s) ({names}{more} rpm): "
+        f"the {steps}- and {steps // 2}-step maps reach different lobes there (a lobe "
+        f"crossing), so the depth is the {steps}-step value, second-order accurate only; "
+        "raise sweep.sdm_steps to check it"
+    )
 
 
 def unfold_chatter_freq(

@@ -145,10 +145,12 @@ def _workers() -> int:
 
 
 def _split(ss: StateSpace, n: int, near: float) -> list[_Task]:
-    """Interleaved chunks of one structure's speeds, so that every worker gets low and high
-    speeds alike (low speeds cost more: more lobes, smaller depths)."""
+    """Contiguous chunks of one structure's speeds, a few per worker: the search continues
+    each speed from its neighbour's depth, which a contiguous chunk keeps (interleaved
+    chunks needed 40 % more evaluations), and several chunks per worker even out the
+    costlier low speeds."""
     parts = max(1, 3 * _workers()) if n >= _PARALLEL_MIN_SPEEDS else 1
-    return [_Task(ss, np.arange(i, n, parts), near) for i in range(min(parts, n))]
+    return [_Task(ss, idx, near) for idx in np.array_split(np.arange(n), min(parts, n))]
 
 
 def _run_sdm(tasks: list[_Task], model: Model, method: SemiDiscretized) -> list[Any]:
