@@ -103,6 +103,8 @@ _ARNOLDI_TOL = 1e-10
 # Fine depth cells per scan ratio: the searches end in a cell of ratio (1/scan_low)^(1/
 # (scan−1)/_SUBDIV) (1.039 for the defaults), refined on the characteristic function.
 _SUBDIV = 8
+# Dense route: fine-grid neighbours evaluated with each single request (same call).
+_SPECULATE = 2
 # Newton iterations for a Hopf root of the characteristic function (quadratic: 3–5 used).
 _NEWTON_MAX = 12
 
@@ -614,11 +616,19 @@ class _Search:
         size = self.sub * (method.scan - 1) + 1
         self.fine = depth_max * np.geomspace(method.scan_low, 1.0, size)
         self.cache: dict[int, tuple[float, complex]] = {}
+        dim = per.c.shape[1] + per.c.shape[0] * per.schedule.cut.size
+        self.dense = method.route == "dense" or (method.route == "auto" and dim <= _DENSE_MAX_DIM)
         self.extra: dict[float, tuple[float, complex]] = {}
 
     def rho(self, index: ArrayLike) -> NDArray[np.float64]:
         k = np.atleast_1d(np.asarray(index, dtype=int))
         todo = np.array([i for i in dict.fromkeys(k.tolist()) if i not in self.cache], dtype=int)
+        if todo.size == 1 and self.dense:
+            # A formed map costs mostly the per-call work: its neighbours come almost free,
+            # and the bracket and cell searches ask for them next.
+            near = todo[0] + np.arange(-_SPECULATE, _SPECULATE + 1)
+            near = near[(near >= 0) & (near < self.fine.size)]
+            todo = np.array([i for i in near.tolist() if i not in self.cache], dtype=int)
         if todo.size:
             r, mu = _radii(self.per, self.fine[todo], self.route)
             self.cache.update(
@@ -826,7 +836,7 @@ def zoa_estimate(
 ) -> NDArray[np.float64]:
     """ZOA limit [m] of the state space at each spindle speed [rad/s] (inf: no lobe there).
 
-    The bracket's starting point only: its chatter grid spans the structure's modes (4,000
+    The bracket's starting point only: its chatter grid spans the structure's modes (1,500
     points from 0.2× the lowest to 2× the highest modal frequency), coarse for a boundary
     but within a few per cent of it, far closer than the SDM search needs.
     """
@@ -835,7 +845,7 @@ def zoa_estimate(
     lam = np.linalg.eigvals(np.asarray(ss.a, float))
     wd = np.abs(lam.imag[lam.imag > 0])
     wn = np.abs(lam[lam.imag > 0]) if wd.size else np.abs(lam)
-    w = np.linspace(0.2 * wn.min(), 2.0 * wn.max(), 4000)
+    w = np.linspace(0.2 * wn.min(), 2.0 * wn.max(), 1500)
     lobes = int(np.ceil(w[-1] / (cutting.teeth * spindle_speed.min()))) + 2
     return lobe_boundary(zoa_lobes(ss.frf(w), w, cutting, lobes), spindle_speed).depth_limit
 

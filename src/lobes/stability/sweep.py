@@ -133,8 +133,10 @@ class _Task:
     near: float
 
 
-# Below this many spindle speeds a process pool costs more (≈1 s to start) than it saves.
-_PARALLEL_MIN_SPEEDS = 16
+# Below this many spindle speeds a process pool costs more than it saves: it takes ≈1 s to
+# start on an idle 2-core machine (3–4 s on a loaded one), while one speed now costs
+# 10–80 ms (benchmarks/README.md, "Fast SDM").
+_PARALLEL_MIN_SPEEDS = 48
 
 
 def _workers() -> int:
