@@ -457,11 +457,12 @@ def table(r: dict[str, Any]) -> list[str]:
         )
     if "sdm_sweeps" in r:
         q = r["sdm_sweeps"]
-        for key, label, target in (
-            ("1dof", "SDM sweep (`run_sweep`, pool): 1-DOF slotting, 200 speeds, 160 steps", 2.0),
-            ("amb", "SDM sweep: Qiao AMB, 200 speeds × 2 controllers, rotor at rest", 20.0),
-            ("consistent", "SDM sweep: Qiao speed-consistent, 200 speeds × 2 controllers", 60.0),
+        for key, label in (
+            ("1dof", "SDM sweep (`run_sweep`, pool): 1-DOF slotting, 200 speeds, 160 steps"),
+            ("amb", "SDM sweep: Qiao AMB, 200 speeds × 2 controllers, rotor at rest"),
+            ("consistent", "SDM sweep: Qiao speed-consistent, 200 speeds × 2 controllers"),
         ):
+            target = TARGETS[f"sdm_{key}_200"][0]
             rows.append(
                 f"| {label} | {q[key]:.2f} s | | | < {target:g} s "
                 f"| {'yes' if q[key] < target else 'no'} |"
