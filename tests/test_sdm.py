@@ -236,6 +236,12 @@ def test_bad_input_raises() -> None:
     cut = bench_cut(1.0)
     with pytest.raises(ValueError, match="steps"):
         SemiDiscretization(1)
+    with pytest.raises(ValueError, match="island_steps"):
+        SemiDiscretization(40, island_steps=1)
+    with pytest.raises(ValueError, match="start"):
+        SemiDiscretization(40, start="middle")
+    with pytest.raises(ValueError, match="route"):
+        SemiDiscretization(40, route="qr")
     with pytest.raises(ValueError, match="spindle_speed"):
         sdm_boundary(BENCH, cut, np.array([100.0, 0.0]), 0.01)
     with pytest.raises(ValueError, match="spindle_speed"):
@@ -348,6 +354,10 @@ def test_a_guess_above_an_unstable_island_does_not_skip_it() -> None:
     assert scan.kind[0] == "flip"
     assert kept.depth_limit[0] == pytest.approx(scan.depth_limit[0], rel=1e-12)
     assert skipped.depth_limit[0] > 3.5e-3  # what the check is for
+    # The check on a coarser map finds the island too; the depth is still this map's.
+    coarse = SemiDiscretization(40, island_steps=10)
+    on_coarse = sdm_boundary(BENCH, cut, speed, 0.02, coarse, zoa_depth=guess)
+    assert on_coarse.depth_limit[0] == pytest.approx(scan.depth_limit[0], rel=1e-12)
 
 
 def test_richardson_fallback_names_the_speeds() -> None:
