@@ -37,7 +37,7 @@ import lobes
 from lobes.cutting import Cutting
 from lobes.problem import Problem
 from lobes.sim.milling import simulate_milling
-from lobes.stability.sdm import SemiDiscretization, sdm_boundary
+from lobes.stability.sdm import Discretization, sdm_boundary
 from lobes.structures import StateSpace
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -48,7 +48,7 @@ REL_TOL = 0.005  # allowed drift of a converged value, and the 200-speed accurac
 # The converged value: Richardson on 320/160 steps. At the worst speeds of the 1-DOF slotting
 # boundary (lobe crossings below 7000 rpm) 640/320 moves it by < 2e-4 relative, far below
 # REL_TOL; 160/80 was off by 0.3 % there, too close to the tolerance to judge others by.
-CONVERGED = SemiDiscretization(320, richardson=True)
+CONVERGED = Discretization(320, richardson=True)
 ROOT_RTOL = 1e-7  # brentq tolerance, so the root finder adds nothing to the step error
 USER_RTOL = 1e-4  # sdm_boundary's default: what the timed 200-speed run uses
 TIME_TARGET_S = 20.0
@@ -128,13 +128,13 @@ class Converged:
         return depth, [self._cache[(case.key, r)][1] for r in rpm]
 
 
-def solve(case: Case, rpm: list[float] | NDArray[np.float64], method: SemiDiscretization):
+def solve(case: Case, rpm: list[float] | NDArray[np.float64], method: Discretization):
     speeds = np.asarray(rpm, dtype=float) * RPM
     return sdm_boundary(case.ss, case.model.cutting, speeds, case.depth_max_m, method, ROOT_RTOL)
 
 
-def plain(steps: int) -> SemiDiscretization:
-    return SemiDiscretization(steps, richardson=False)
+def plain(steps: int) -> Discretization:
+    return Discretization(steps, richardson=False)
 
 
 def rel(a: float | NDArray[np.float64], ref: float | NDArray[np.float64]):
@@ -200,7 +200,7 @@ def convergence(cases: list[Case], conv: Converged, quick: bool, report: Report)
         "tooth period. *order (3-pt)*: log2 of the ratio of the last two differences; *slope*: "
         "least-squares slope of log|a_n − a_conv| against log n (all n); *Richardson*: "
         "a_n + (a_n − a_n/2)/3 from the two finest; *converged*: "
-        f"`SemiDiscretization({CONVERGED.steps}, richardson=True)`, the value checked "
+        f"`Discretization({CONVERGED.steps}, richardson=True)`, the value checked "
         "against the reference.\n\n" + table(header, rows)
     )
 
@@ -325,7 +325,7 @@ def timed(fn: Callable[[], object]) -> tuple[object, float]:
     return out, time.perf_counter() - t0
 
 
-Chunk = tuple[StateSpace, Cutting, NDArray[np.float64], float, SemiDiscretization, float]
+Chunk = tuple[StateSpace, Cutting, NDArray[np.float64], float, Discretization, float]
 
 
 def _solve_chunk(args: Chunk) -> NDArray[np.float64]:
@@ -336,7 +336,7 @@ def _solve_chunk(args: Chunk) -> NDArray[np.float64]:
 def solve_parallel(
     case: Case,
     rpm: NDArray[np.float64],
-    method: SemiDiscretization,
+    method: Discretization,
     workers: int,
     rtol: float = ROOT_RTOL,
 ) -> NDArray[np.float64]:
@@ -357,11 +357,11 @@ def solve_parallel(
 
 def choose_steps(
     case: Case, check: NDArray[np.float64], ref: NDArray[np.float64]
-) -> tuple[SemiDiscretization | None, list[list[str]]]:
+) -> tuple[Discretization | None, list[list[str]]]:
     """Smallest Richardson step count within REL_TOL of ``ref`` at every ``check`` speed."""
     rows = []
     for steps in (80, 120, 160, 200, 240):
-        method = SemiDiscretization(steps, richardson=True)
+        method = Discretization(steps, richardson=True)
         err = rel(solve_parallel(case, check, method, WORKERS, USER_RTOL), ref)
         worst = int(np.argmax(err))
         rows.append([str(steps), f"{100 * err.max():.3f}", f"{check[worst]:.0f}"])
@@ -380,7 +380,7 @@ def boundary_200(case: Case, quick: bool, report: Report) -> None:
     chosen, rows = choose_steps(case, check, ref)
     intro = (
         "## 4. 200-speed SDM boundary (1-DOF slotting, 5000–25000 rpm)\n\n"
-        f"Largest error of `SemiDiscretization(n, richardson=True)` against the converged value "
+        f"Largest error of `Discretization(n, richardson=True)` against the converged value "
         f"at {check.size} of the 200 grid speeds (reference: {t_ref:.1f} s on {WORKERS} "
         "processes); the smallest n within 0.5 % is used.\n\n"
         + table(["n", "max error %", "at rpm"], rows)

@@ -202,7 +202,7 @@ def test_design_is_verified_by_sdm_and_time_domain(result: design_run.DesignResu
     speeds including the critical one; time-domain milling stable at 0.85× and chattering
     at 1.15× of the limit at the critical speed."""
     from lobes.sim.milling import simulate_milling
-    from lobes.stability.sdm import SemiDiscretization, sdm_boundary
+    from lobes.stability.sdm import Discretization, sdm_boundary
 
     model = build_problem(parse_config(yaml.safe_dump(result.config)), ROOT)
     ctrl = dict(model.controllers)["designed"]
@@ -216,7 +216,7 @@ def test_design_is_verified_by_sdm_and_time_domain(result: design_run.DesignResu
     for i in picks:
         s = float(b.spindle_speed[i])
         ss = model.spindle.state_space(ctrl, s)  # type: ignore[union-attr]
-        sdm = sdm_boundary(ss, model.cutting, np.array([s]), 5e-3, SemiDiscretization(80))
+        sdm = sdm_boundary(ss, model.cutting, np.array([s]), 5e-3, Discretization(80))
         assert sdm.depth_limit[0] == pytest.approx(b.depth_limit[i], rel=0.02)
     s = float(b.spindle_speed[k])
     ss = model.spindle.state_space(ctrl, s)  # type: ignore[union-attr]

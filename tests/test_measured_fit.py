@@ -15,7 +15,7 @@ from lobes.cli import app
 from lobes.cutting import Cutting
 from lobes.errors import InputError
 from lobes.fit import fit_structure, vector_fit
-from lobes.stability.sdm import SemiDiscretization, sdm_boundary
+from lobes.stability.sdm import Discretization, sdm_boundary
 from lobes.structures import MeasuredFRF, ModalStructure, Mode, StateSpace
 from lobes.units import HZ, RPM
 
@@ -78,7 +78,7 @@ def test_fit_of_noisy_tap_test_gives_the_true_sdm_boundary() -> None:
         assert 0.005 < t.misfit_band < 0.03
     cut = Cutting(teeth=3, kt=796e6, kr=0.212, radial_immersion=0.5, milling="down")
     speeds = np.linspace(9000, 27000, 7) * RPM
-    sdm = SemiDiscretization(steps=30)
+    sdm = Discretization(steps=30)
     true = sdm_boundary(_true_state_space(), cut, speeds, 30e-3, sdm).depth_limit
     fit = sdm_boundary(fitted.state_space(), cut, speeds, 30e-3, sdm).depth_limit
     assert np.isfinite(true).all()

@@ -11,7 +11,7 @@ from conftest import KR, KT, STIFFNESS, WN, ZETA
 
 from lobes.cutting import Cutting
 from lobes.sim.milling import simulate_milling
-from lobes.stability.sdm import SemiDiscretization, sdm_boundary
+from lobes.stability.sdm import Discretization, sdm_boundary
 from lobes.structures import ModalStructure, Mode
 
 K = STIFFNESS
@@ -36,7 +36,7 @@ def test_verdict_brackets_sdm_boundary(ae: float, n: float, kind: str) -> None:
     # settle at 0.85× and chatter at 1.15× it, at the multiplier's frequency.
     cut = Cutting(2, KT, KR, ae, "down")
     omega = rpm(n)
-    b = sdm_boundary(BENCH, cut, np.array([omega]), 0.02, SemiDiscretization(60))
+    b = sdm_boundary(BENCH, cut, np.array([omega]), 0.02, Discretization(60))
     assert b.kind[0] == kind
     limit = b.depth_limit[0]
     stable = simulate_milling(BENCH, cut, omega, 0.85 * limit)

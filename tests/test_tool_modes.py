@@ -17,7 +17,7 @@ from lobes.amb.spindle import AmbSpindle
 from lobes.config.build import build_problem
 from lobes.config.schema import parse_config
 from lobes.cutting import Cutting
-from lobes.stability.sdm import SemiDiscretization, sdm_boundary
+from lobes.stability.sdm import Discretization, sdm_boundary
 from lobes.stability.zoa import lobe_boundary, zoa_lobes
 from lobes.structures import ModalStructure, Mode
 
@@ -82,7 +82,7 @@ def test_sdm_on_stiff_spindle_equals_sdm_on_the_tool() -> None:
     """SDM on the augmented AMB state space (stiff spindle) against SDM on the tool's own
     modal state space, and both near ZOA's speeds of the lobe minima."""
     speeds = np.array([6000.0, 9000.0, 14000.0]) * RPM
-    sdm = SemiDiscretization(40)
+    sdm = Discretization(40)
     amb = sdm_boundary(_spindle().state_space(STIFF, 0.0), CUT, speeds, 0.05, sdm)
     ref = sdm_boundary(TOOL.state_space(), CUT, speeds, 0.05, sdm)
     assert np.all(np.isfinite(ref.depth_limit))

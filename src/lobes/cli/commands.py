@@ -120,6 +120,8 @@ def sweep(
         None if cap is None else cap * MM,
         other,
     )
+    for w in result.warnings[len(problem.warnings) :]:  # found while solving
+        typer.echo(f"warning: {w}", err=True)
     for line in result.summary():
         typer.echo(line)
     _wrote(out_dir, paths)

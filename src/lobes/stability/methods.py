@@ -107,7 +107,7 @@ class SemiDiscretization:
 
     def solve(self, problem: Problem, progress: Progress | None = None) -> list[CaseResult]:
         from lobes.stability.pool import _run_sdm, _split, _Task
-        from lobes.stability.sdm import unfold_chatter_freq
+        from lobes.stability.sdm import fallback_warning, unfold_chatter_freq
 
         grid, w = problem.spindle_speed, problem.chatter_freq
         # Per case: a list of (state space, grid indices, dominant frequency) tasks.
@@ -134,19 +134,27 @@ class SemiDiscretization:
             kind = np.full(grid.size, "", dtype="<U4")
             freq = np.full(grid.size, np.nan)
             mult = np.full(grid.size, complex(np.nan, np.nan))
+            second_order = np.zeros(grid.size, dtype=bool)  # Richardson fell back there
             for task in tasks:
                 b = next(results)
                 depth[task.index], kind[task.index] = b.depth_limit, b.kind
                 mult[task.index] = b.multiplier
+                second_order[task.index] = np.isfinite(b.depth_limit) & ~b.extrapolated
                 unfolded = unfold_chatter_freq(
                     b.chatter_freq, grid[task.index], problem.cutting.teeth, task.near
                 )
                 freq[task.index] = np.where(b.kind != "", unfolded, np.nan)
             lobe = np.full(grid.size, -1, dtype=int)
             boundary = Boundary(grid, depth, freq, lobe, kind=kind, multiplier=mult)
+            warn: tuple[str, ...] = ()
+            if second_order.any():
+                warn = (f"{_title(case)}: {fallback_warning(grid[second_order], self.steps)}",)
             out.append(
-                CaseResult(case.controller, case.rotor_speed, case.rotor_speed_label, boundary)
-            )
+                CaseResult(
+                    case.controller, case.rotor_speed, case.rotor_speed_label, boundary,
+                    warnings=warn,
+                )
+            )  # fmt: skip
         return out
 
 

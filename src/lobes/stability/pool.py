@@ -30,8 +30,10 @@ class _Task:
     near: float
 
 
-# Below this many spindle speeds a process pool costs more (≈1 s to start) than it saves.
-_PARALLEL_MIN_SPEEDS = 16
+# Below this many spindle speeds a process pool costs more than it saves: it takes ≈1 s to
+# start on an idle 2-core machine (3–4 s on a loaded one), while one speed now costs
+# 10–80 ms (benchmarks/README.md, "Fast SDM").
+_PARALLEL_MIN_SPEEDS = 48
 
 
 def _workers() -> int:
@@ -42,18 +44,29 @@ def _workers() -> int:
 
 
 def _split(ss: StateSpace, n: int, near: float) -> list[_Task]:
-    """Interleaved chunks of one structure's speeds, so that every worker gets low and high
-    speeds alike (low speeds cost more: more lobes, smaller depths)."""
+    """Contiguous chunks of one structure's speeds, a few per worker: the search continues
+    each speed from its neighbour's depth, which a contiguous chunk keeps (interleaved
+    chunks needed 40 % more evaluations), and several chunks per worker even out the
+    costlier low speeds."""
     parts = max(1, 3 * _workers()) if n >= _PARALLEL_MIN_SPEEDS else 1
-    return [_Task(ss, np.arange(i, n, parts), near) for i in range(min(parts, n))]
+    return [_Task(ss, idx, near) for idx in np.array_split(np.arange(n), min(parts, n))]
 
 
 def _run_sdm(tasks: list[_Task], model: Problem, method: SemiDiscretizationMethod) -> list[Any]:
     """sdm_boundary for every task, on a process pool when there is enough work: the speeds
-    are independent, and each process runs one BLAS thread."""
-    from lobes.stability.sdm import SemiDiscretization, sdm_boundary
+    are independent, and each process runs one BLAS thread.
 
-    sdm = SemiDiscretization(method.steps)
+    Ctrl-C (KeyboardInterrupt) stops the pool at once: queued tasks are cancelled and the
+    workers terminated (spawned workers would otherwise finish their tasks, ~40 s), then
+    the interrupt propagates. The workers ignore SIGINT themselves, so only this process
+    handles it.
+    """
+    import functools
+    import signal
+
+    from lobes.stability.sdm import Discretization, sdm_boundary
+
+    sdm = Discretization(method.steps)
     args = [
         (t.ss, model.cutting, model.spindle_speed[t.index], method.depth_max, sdm) for t in tasks
     ]
@@ -62,6 +75,23 @@ def _run_sdm(tasks: list[_Task], model: Problem, method: SemiDiscretizationMetho
     if workers < 2 or n_speeds < _PARALLEL_MIN_SPEEDS:
         return [sdm_boundary(*a) for a in args]
     # spawn, not fork: forking a process that has BLAS threads can deadlock.
-    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+    pool = ProcessPoolExecutor(
+        workers,
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=functools.partial(signal.signal, signal.SIGINT, signal.SIG_IGN),
+    )
+    try:
         futures = [pool.submit(sdm_boundary, *a) for a in args]
-        return [f.result() for f in futures]
+        results = [f.result() for f in futures]
+    except BaseException:
+        # Interrupted (or a task failed): the processes are private to the executor, so
+        # take them before shutdown forgets them, then end them without waiting.
+        procs = list((getattr(pool, "_processes", None) or {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        for proc in procs:
+            proc.terminate()
+        for proc in procs:
+            proc.join(timeout=1.0)
+        raise
+    pool.shutdown()
+    return results

@@ -93,6 +93,7 @@ class CaseResult:
     rotor_speed_label : str           '' (non-AMB), a number in rpm, or 'spindle'
     boundary : Boundary               on the sweep's spindle-speed grid
     lobes : LobeSet | None            ZOA lobes (fixed rotor speed only)
+    warnings : tuple of str           what the method could not do as asked for this case
     """
 
     controller: str
@@ -100,6 +101,7 @@ class CaseResult:
     rotor_speed_label: str
     boundary: Boundary
     lobes: LobeSet | None = None
+    warnings: tuple[str, ...] = ()
 
     @property
     def title(self) -> str:

@@ -23,15 +23,27 @@ the scheme stays second order and fast:
   coupling has rank 2, so it is solved with 2×2 systems, never with n×n ones.
 
 The discrete state is ``[x at the period start (n), u at every node of the previous period
-(2 per node)]``: only the tool displacement is delayed, so an AMB loop with 40 states costs
-``40 + 2M`` unknowns, not ``40·M``. Expected convergence of the critical depth: second order
-in the step (local error O(h³) of the linear force interpolation); ``tests/test_sdm.py``
-measures it.
+(r = rank C per node)]``: only the tool displacement is delayed, so an AMB loop with 8
+states costs ``8 + 2M`` unknowns, not ``8·M``, and a tool flexible in one direction
+``2 + M``. Expected convergence of the critical depth: second order in the step (local
+error O(h³) of the linear force interpolation); ``tests/test_sdm.py`` measures it.
 
-Stability: the spectral radius ``ρ`` of the one-period (monodromy) map is below 1. The
-critical depth per speed is bracketed by a geometric scan of depths and refined with
-``brentq`` on ``ρ(a) − 1``. A real negative critical multiplier is a flip (period-doubling)
-lobe, a complex one a Hopf lobe.
+Stability: the spectral radius ``ρ`` of the one-period (monodromy) map is below 1. Small
+maps (up to ``_DENSE_MAX_DIM`` unknowns) are formed and solved with dense ``eigvals``,
+batched over depths; larger ones are never formed: the period is a product of sparse step
+maps applied as a ``LinearOperator`` (one sparse triangular solve), and ARPACK's Arnoldi
+iteration finds the few largest multipliers (benchmarks/README.md gives the measured
+crossover). The critical depth per speed is searched on a fixed geometric grid of depth
+cells, starting from the ZOA limit at the first speed and from the neighbouring speed's
+depth after it; every scan depth below the bracket is checked too (an unstable island below
+the start), so the depth found is never above the first unstable scan depth: the guarantee
+of the plain scan from the bottom, which misses an island narrower than one scan ratio. The
+crossing in its cell is then solved on the n×n characteristic function
+``det(μI − Ψ(a(1 − 1/μ)))`` (for an eigenvector the history is the present divided by μ):
+``brentq`` at μ = −1 for a flip, Newton in (depth, arg μ) for a Hopf crossing, with
+``brentq`` on ρ − 1 as the fallback.
+A real negative critical multiplier is a flip (period-doubling) lobe, a complex one a Hopf
+lobe.
 
 Chatter frequency: the multiplier ``μ = e^{iωc T}`` fixes ``ωc`` only modulo the tooth-passing
 frequency ``ωT = 2π/T`` and in sign (``μ`` and ``μ̄`` are both multipliers), so the reported
@@ -47,11 +59,14 @@ X. Zhang, H. Ding, A full-discretization method for prediction of milling stabil
 
 from __future__ import annotations
 
+import functools
 import itertools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
+import scipy.sparse
+import scipy.sparse.linalg
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
@@ -61,13 +76,15 @@ from lobes.errors import InputError
 from lobes.structures import StateSpace
 
 __all__ = [
+    "Discretization",
     "SdmBoundary",
-    "SemiDiscretization",
     "critical_depth",
+    "fallback_warning",
     "monodromy",
     "sdm_boundary",
     "spectral_radius",
     "unfold_chatter_freq",
+    "zoa_estimate",
 ]
 
 # A multiplier this close to the negative real axis (relative imaginary part) is a flip.
@@ -75,9 +92,25 @@ __all__ = [
 # tolerance only absorbs a pair that is about to split off the axis.
 _FLIP_TOL = 1e-7
 
+# Maps up to this size (n + 2M unknowns) are formed and solved by dense ``eigvals``, batched
+# over depths; larger ones by Arnoldi on the matrix-free step maps. Measured crossover
+# (benchmarks/README.md, "SDM: dense or Arnoldi"): see there.
+_DENSE_MAX_DIM = 64
+# Arnoldi: multipliers sought per call, and ARPACK's relative tolerance (ρ to ~1e-10, far
+# below the 1e-4 of the depth root).
+_ARNOLDI_K = 6
+_ARNOLDI_TOL = 1e-10
+# Fine depth cells per scan ratio: the searches end in a cell of ratio (1/scan_low)^(1/
+# (scan−1)/_SUBDIV) (1.039 for the defaults), refined on the characteristic function.
+_SUBDIV = 8
+# Dense route: fine-grid neighbours evaluated with each single request (same call).
+_SPECULATE = 2
+# Newton iterations for a Hopf root of the characteristic function (quadratic: 3–5 used).
+_NEWTON_MAX = 12
+
 
 @dataclass(frozen=True)
-class SemiDiscretization:
+class Discretization:
     """Discretized one-period map (full discretization, see the module docstring).
 
     steps : int        steps across the cutting part of each tooth period (≥ 2)
@@ -87,6 +120,16 @@ class SemiDiscretization:
     scan : int         depths scanned, geometrically from ``depth_max·scan_low`` to
                        ``depth_max``, to bracket the first crossing of ``ρ = 1`` (≥ 2)
     scan_low : float   lowest scanned depth as a fraction of ``depth_max``, in (0, 1)
+    start : str        'zoa': the bracket starts at the ZOA limit of the speed (the first
+                       speed) or at the neighbouring speed's depth; 'scan': the scan from
+                       the bottom at every speed (the search before the guessed start)
+    islands : bool     with a guessed start, also evaluate every scan depth below the
+                       bracket, so that the guess never skips a crossing that the scan
+                       finds (an unstable island below the guess)
+    island_steps : int steps of the map on which the island check runs; 0: the map that
+                       brackets (with Richardson the ``steps // 2`` one, as the scan did)
+    route : str        'auto' | 'dense' | 'arnoldi': how multipliers are found (dense
+                       ``eigvals`` of the formed map, or Arnoldi on the step maps)
 
     A crossing pair closer together than one scan ratio ``(1/scan_low)^(1/(scan−1))``
     (a narrow unstable island in depth) can be missed; raise ``scan`` to resolve it.
@@ -96,6 +139,10 @@ class SemiDiscretization:
     richardson: bool = True
     scan: int = 24
     scan_low: float = 1e-3
+    start: str = "zoa"
+    islands: bool = True
+    island_steps: int = 0
+    route: str = "auto"
 
     def __post_init__(self) -> None:
         if int(self.steps) != self.steps or self.steps < 2:
@@ -106,6 +153,14 @@ class SemiDiscretization:
             raise ValueError(f"scan must be an integer ≥ 2, got {self.scan}")
         if not 0.0 < self.scan_low < 1.0:
             raise ValueError(f"scan_low must lie in (0, 1), got {self.scan_low}")
+        if int(self.island_steps) != self.island_steps or not (
+            self.island_steps == 0 or self.island_steps >= 2
+        ):
+            raise ValueError(f"island_steps must be 0 or an integer ≥ 2, got {self.island_steps}")
+        if self.start not in ("zoa", "scan"):
+            raise ValueError(f"start must be zoa or scan, got {self.start!r}")
+        if self.route not in ("auto", "dense", "arnoldi"):
+            raise ValueError(f"route must be auto, dense or arnoldi, got {self.route!r}")
 
 
 @dataclass(frozen=True)
@@ -120,6 +175,11 @@ class SdmBoundary:
     multiplier    : ndarray complex, shape (n,)   critical multiplier μ at the limit
                                                   (|μ| ≈ 1); nan where no limit
     depth_max     : float                         [m], the searched range
+    extrapolated  : ndarray of bool, shape (n,)   Richardson applied at that speed (False
+                                                  where it is off, no limit was found, or
+                                                  the two step counts found different lobes)
+    warnings      : tuple of str                  speeds whose depth may miss the accuracy
+                                                  that ``steps`` promises, named in rpm
     """
 
     spindle_speed: NDArray[np.float64]
@@ -128,6 +188,8 @@ class SdmBoundary:
     chatter_freq: NDArray[np.float64]
     multiplier: NDArray[np.complex128]
     depth_max: float
+    extrapolated: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    warnings: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -202,6 +264,10 @@ class _Period:
     phi : (M, n, n)   e^{A h_i}
     g0 : (M, n, 2)    ∫₀^h e^{A(h−s)} (1 − s/h) ds B   weight of the force at the step start
     g1 : (M, n, 2)    ∫₀^h e^{A(h−s)} (s/h) ds B       weight of the force at the step end
+    c : (r, n)        the displacement in r = rank(C) coordinates, ``C = U c`` (``U``: 2×r,
+                      orthonormal columns): a direction that never moves (a 1-DOF tool) is
+                      dropped from the delayed history, which halves the map
+    g0k, g1k : (M, n, r)   ``g0 K⁺ U`` and ``g1 K⁻ U``, the delayed terms' weights
     """
 
     schedule: _Schedule
@@ -210,6 +276,8 @@ class _Period:
     g0: NDArray[np.float64]
     g1: NDArray[np.float64]
     period: float
+    g0k: NDArray[np.float64]
+    g1k: NDArray[np.float64]
 
 
 def _period(ss: StateSpace, schedule: _Schedule, spindle_speed: float) -> _Period:
@@ -226,54 +294,54 @@ def _period(ss: StateSpace, schedule: _Schedule, spindle_speed: float) -> _Perio
     phi = e[:, :n, :n]
     gamma0 = e[:, :n, n : n + 2]  # ∫ e^{A(h−s)} ds B
     gamma1 = e[:, :n, n + 2 :]  # ∫ e^{A(h−s)} (s/h) ds B
+    g0, g1 = (gamma0 - gamma1)[inverse], gamma1[inverse]
+    u, sv, vt = np.linalg.svd(np.asarray(ss.c, float))
+    r = max(1, int(np.sum(sv > 1e-12 * sv[0]))) if sv[0] > 0 else 1
     return _Period(
         schedule,
-        np.asarray(ss.c, float),
+        sv[:r, None] * vt[:r],
         phi[inverse],
-        (gamma0 - gamma1)[inverse],
-        gamma1[inverse],
+        g0,
+        g1,
         float(schedule.dtheta.sum() / spindle_speed),
+        g0 @ schedule.k_start @ u[:, :r],
+        g1 @ schedule.k_end @ u[:, :r],
     )
 
 
 def _monodromy(per: _Period, depth: NDArray[np.float64]) -> NDArray[np.float64]:
-    """One-period maps for every depth, shape (n_depth, n + 2M, n + 2M).
+    """One-period maps for every depth, shape (n_depth, n + rM, n + rM).
 
-    Columns (and rows) of the map: x at the period start (n), then u at nodes 0..M−1 of the
-    previous period (2 each). ``x`` carries the state at the current node as a linear
-    function of those unknowns; ``w`` carries ``u(t) − u(t − T)`` there.
+    Columns (and rows) of the map: x at the period start (n), then the displacement (r
+    coordinates, ``per.c``) at nodes 0..M−1 of the previous period. ``x`` carries the state
+    at the current node as a linear function of those unknowns; ``w`` carries
+    ``u(t) − u(t − T)`` there.
     """
     sch, c = per.schedule, per.c
-    n = c.shape[1]
+    r_, n = c.shape
     n_nodes = sch.cut.size
-    dim = n + 2 * n_nodes
+    dim = n + r_ * n_nodes
     nd = depth.size
     aa = depth[:, None, None]
-    g0k = per.g0 @ sch.k_start  # (M, n, 2)
-    g1k = per.g1 @ sch.k_end  # (M, n, 2)
-    # x' = Φx + a G0 K⁺ w + a G1 K⁻ w' with w' = C x' − h': the implicit part has rank 2,
-    # so w' = S (C r − h') with the 2×2 S = (I − a C G1 K⁻)⁻¹, in closed form for all steps.
-    m = np.eye(2) - depth[None, :, None, None] * (c @ g1k)[:, None]  # (M, nd, 2, 2)
-    det = m[..., 0, 0] * m[..., 1, 1] - m[..., 0, 1] * m[..., 1, 0]
-    s_all = np.empty_like(m)
-    s_all[..., 0, 0] = m[..., 1, 1]
-    s_all[..., 1, 1] = m[..., 0, 0]
-    s_all[..., 0, 1] = -m[..., 0, 1]
-    s_all[..., 1, 0] = -m[..., 1, 0]
-    s_all /= det[..., None, None]
+    g0k, g1k = per.g0k, per.g1k  # (M, n, r)
+    eye = np.eye(r_)
+    # x' = Φx + a G0 K⁺ w + a G1 K⁻ w' with w' = C x' − h': the implicit part has rank r,
+    # so w' = S (C r − h') with the r×r S = (I − a C G1 K⁻)⁻¹, for all steps at once.
+    s_all = np.linalg.inv(eye - depth[None, :, None, None] * (c @ g1k)[:, None])  # (M, nd, r, r)
     x = np.zeros((nd, n, dim))
     x[:, :, :n] = np.eye(n)
     rows = np.empty((nd, dim, dim))
-    y = np.broadcast_to(c @ x[0], (nd, 2, dim))
+    y = np.broadcast_to(c @ x[0], (nd, r_, dim))
     w = y.copy()
-    w[:, :, n : n + 2] -= np.eye(2)
+    w[:, :, n : n + r_] -= eye
     for i in range(n_nodes):
-        rows[:, n + 2 * i : n + 2 * i + 2] = y
+        j = n + r_ * i
+        rows[:, j : j + r_] = y
         if sch.cut[i]:
             r = per.phi[i] @ x + g0k[i] @ (aa * w)
             w = c @ r
             if i + 1 < n_nodes:
-                w[:, :, n + 2 * i + 2 : n + 2 * i + 4] -= np.eye(2)
+                w[:, :, j + r_ : j + 2 * r_] -= eye
             else:  # node M is node 0 of the next period: its delayed value is u(0) now
                 w[:, :, :n] -= c
             w = s_all[i] @ w
@@ -284,7 +352,7 @@ def _monodromy(per: _Period, depth: NDArray[np.float64]) -> NDArray[np.float64]:
             y = c @ x
             w = y.copy()
             if i + 1 < n_nodes:
-                w[:, :, n + 2 * i + 2 : n + 2 * i + 4] -= np.eye(2)
+                w[:, :, j + r_ : j + 2 * r_] -= eye
             else:
                 w[:, :, :n] -= c
     rows[:, :n] = x
@@ -298,7 +366,7 @@ def _check(spindle_speed: float, depth: float) -> None:
         raise ValueError(f"depth must be ≥ 0 [m], got {depth}")
 
 
-def _radii(
+def _radii_dense(
     per: _Period, depth: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
     mu = np.linalg.eigvals(_monodromy(per, depth))
@@ -307,19 +375,118 @@ def _radii(
     return np.abs(crit).astype(float), crit
 
 
+def _ordered(
+    rows: NDArray[np.int_], cols: NDArray[np.int_], shape: tuple[int, int]
+) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int_]]:
+    """CSC indices, pointers and the permutation from entry order to CSC order."""
+    tag = np.arange(1, rows.size + 1, dtype=float)
+    mat = scipy.sparse.coo_matrix((tag, (rows, cols)), shape=shape).tocsc()
+    return mat.indices, mat.indptr, mat.data.astype(int) - 1
+
+
+@functools.lru_cache(maxsize=32)
+def _pattern(n: int, m: int) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int_]]:
+    """Sparsity of ``L = I − subdiag(T_1 … T_{M−1})`` (n×n blocks; entry order: the
+    diagonal, then the T_i blocks), depth-free: each depth only fills ``data``."""
+    ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    blk = np.arange(1, m)[:, None, None]
+    rows = np.concatenate([np.arange(n * m), (blk * n + ii).ravel()])
+    cols = np.concatenate([np.arange(n * m), ((blk - 1) * n + jj).ravel()])
+    return _ordered(rows, cols, (n * m, n * m))
+
+
+def _operator(per: _Period, depth: float) -> scipy.sparse.linalg.LinearOperator:
+    """The one-period map at ``depth`` [m] as a product of sparse step maps, never formed.
+
+    Same scheme as :func:`_monodromy`, with ``z = [x_0; v_0 … v_{M−1}]`` (v: the delayed
+    displacement at each node, r coordinates; v_M = C x_0). Each step solved for x_{i+1}
+    (the n×n ``D_i = I − a G1 K⁻ C``) is ``x_{i+1} − T_i x_i = F0_i v_i + F1_i v_{i+1}``: the
+    node states of a period solve one block lower-bidiagonal sparse system (SuperLU in
+    natural order: L is already triangular with a unit diagonal, the factorization is a
+    copy), and the map is ``z ↦ [x_M; C x_0; C x_1 … C x_{M−1}]``.
+    """
+    sch, c = per.schedule, per.c
+    r, n = c.shape
+    m = sch.cut.size
+    g0k, g1k = per.g0k, per.g1k  # (M, n, r)
+    d_inv = np.linalg.inv(np.eye(n) - depth * (g1k @ c))
+    t = d_inv @ (per.phi + depth * (g0k @ c))
+    weights = -depth * np.concatenate([d_inv @ g0k, d_inv @ g1k], axis=2)  # (M, n, 2r)
+    indices, indptr, perm = _pattern(n, m)
+    data = np.concatenate([np.ones(n * m), -t[1:].ravel()])[perm]
+    lower = scipy.sparse.csc_matrix((data, indices, indptr), shape=(n * m, n * m))
+    lu = scipy.sparse.linalg.splu(lower, permc_spec="NATURAL", diag_pivot_thresh=0.0)
+    t0, dim = t[0], n + r * m
+
+    def apply(z: NDArray[np.float64]) -> NDArray[np.float64]:
+        z = np.ravel(z)
+        x0 = z[:n]
+        u0 = c @ x0
+        vv = np.empty((m, 2 * r))
+        vv[:, :r] = z[n:].reshape(m, r)
+        vv[:-1, r:] = vv[1:, :r]
+        vv[-1, r:] = u0  # node M is node 0 of the next period: its delayed value is u(0)
+        f = np.matmul(weights, vv[:, :, None])[:, :, 0]
+        f[0] += t0 @ x0
+        xs = lu.solve(f.ravel()).reshape(m, n)
+        out = np.empty(dim)
+        out[:n] = xs[-1]
+        out[n : n + r] = u0
+        out[n + r :] = (xs[:-1] @ c.T).ravel()
+        return out
+
+    return scipy.sparse.linalg.LinearOperator((dim, dim), matvec=apply, dtype=float)
+
+
+def _leading_arnoldi(per: _Period, depth: float) -> complex:
+    """Largest-modulus multiplier at ``depth`` [m] by implicitly restarted Arnoldi (ARPACK).
+
+    The start vector is fixed (seeded), so a speed gives the same multiplier whatever else
+    the process computed before: serial and parallel sweeps agree bit for bit.
+    """
+    op = _operator(per, depth)
+    dim = op.shape[0]
+    # A few multipliers, not one: a conjugate pair and a real multiplier of nearly the same
+    # modulus (a Hopf and a flip lobe crossing) must both be resolved to rank them.
+    k = min(_ARNOLDI_K, dim - 2)
+    v0 = np.random.default_rng(dim).standard_normal(dim)
+    try:
+        mu = scipy.sparse.linalg.eigs(
+            op, k=k, which="LM", tol=_ARNOLDI_TOL, v0=v0, return_eigenvectors=False
+        )
+    except scipy.sparse.linalg.ArpackNoConvergence:
+        return complex(_radii_dense(per, np.array([depth]))[1][0])
+    return complex(mu[np.argmax(np.abs(mu))])
+
+
+def _radii(
+    per: _Period, depth: NDArray[np.float64], route: str = "auto"
+) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
+    """Spectral radius and critical multiplier of the one-period map at each depth [m].
+
+    route : 'dense' (the formed map, batched over depths; faster for small maps),
+            'arnoldi' (matrix-free), or 'auto' (by the map's size, ``_DENSE_MAX_DIM``)
+    """
+    dim = per.c.shape[1] + per.c.shape[0] * per.schedule.cut.size
+    if route == "dense" or (route == "auto" and dim <= _DENSE_MAX_DIM):
+        return _radii_dense(per, depth)
+    mu = np.array([_leading_arnoldi(per, float(a)) for a in depth], dtype=complex)
+    return np.abs(mu), mu
+
+
 def monodromy(
     ss: StateSpace,
     cutting: Cutting,
     spindle_speed: float,
     depth: float,
-    method: SemiDiscretization | None = None,
+    method: Discretization | None = None,
 ) -> NDArray[np.float64]:
-    """One-period map at ``spindle_speed`` [rad/s] and ``depth`` [m], shape (n+2M, n+2M).
+    """One-period map at ``spindle_speed`` [rad/s] and ``depth`` [m], shape (n+rM, n+rM).
 
     ``M`` is the number of nodes in a tooth period (``method.steps``, plus one per
-    free-flight segment).
+    free-flight segment), ``r`` the rank of ``C`` (1 for a tool flexible in one direction).
     """
-    method = method or SemiDiscretization()
+    method = method or Discretization()
     _check(spindle_speed, depth)
     per = _period(ss, _schedule(cutting, method.steps), spindle_speed)
     return np.asarray(_monodromy(per, np.array([float(depth)]))[0], dtype=float)
@@ -331,17 +498,21 @@ def spectral_radius(
     cutting: Cutting,
     spindle_speed: float,
     depth: float,
-    method: SemiDiscretization | None = None,
+    method: Discretization | None = None,
+    route: str = "auto",
 ) -> tuple[float, complex]:
     """Spectral radius ``ρ`` [-] of the one-period map and its critical multiplier ``μ``.
 
     spindle_speed [rad/s] > 0, depth [m] ≥ 0. Stable iff ``ρ < 1``. At zero depth
     ``ρ = exp(σ_max T)`` with ``σ_max`` the largest real part of the eigenvalues of ``A``.
+    route : 'auto' | 'dense' | 'arnoldi' (see the module docstring).
     """
-    method = method or SemiDiscretization()
+    method = method or Discretization()
     _check(spindle_speed, depth)
+    if route not in ("auto", "dense", "arnoldi"):
+        raise ValueError(f"route must be auto, dense or arnoldi, got {route!r}")
     per = _period(ss, _schedule(cutting, method.steps), spindle_speed)
-    rho, mu = _radii(per, np.array([float(depth)]))
+    rho, mu = _radii(per, np.array([float(depth)]), route)
     return float(rho[0]), complex(mu[0])
 
 
@@ -349,75 +520,296 @@ def _kind(mu: complex) -> str:
     return "flip" if mu.real < 0 and abs(mu.imag) <= _FLIP_TOL * abs(mu) else "hopf"
 
 
-def _first_crossing(per: _Period, scan: NDArray[np.float64], rtol: float) -> tuple[float, complex]:
-    """First crossing of ρ = 1 bracketed by the ascending depths ``scan`` [m] (ρ < 1 at 0).
+def _characteristic(
+    per: _Period, depth: NDArray[np.float64], theta: NDArray[np.float64]
+) -> NDArray[np.complex128]:
+    """``det(μI − Ψ(a(1 − 1/μ)))`` with ``μ = e^{iθ}``, for each (depth [m], θ [rad]) pair.
 
-    Returns (depth [m], μ), or (inf, nan) if ρ < 1 at every scanned depth.
+    A Floquet multiplier μ ≠ 0 of the one-period map has an eigenvector whose history is
+    the current period's displacement divided by μ; substituting ``v_i = u_i/μ`` in the
+    step maps leaves an n×n period map ``Ψ(α)`` (the steps with ``a`` replaced by
+    ``α = a(1 − 1/μ)``), and μ is a multiplier iff ``det(μI − Ψ) = 0``. So a crossing of
+    the unit circle is a root of this n×n determinant: no (n + 2M)-sized eigenproblem.
     """
-    rho, _ = _radii(per, scan)
-    above = np.flatnonzero(rho >= 1.0)
-    if above.size == 0:
-        return np.inf, complex(np.nan, np.nan)
-    j = int(above[0])
-    lo = float(scan[j - 1]) if j > 0 else 0.0
-    hi = float(scan[j])
+    c = per.c
+    n = c.shape[1]
+    mu = np.exp(1j * theta)
+    alpha = (depth * (1 - 1 / mu))[:, None, None, None]  # (P, 1, 1, 1)
+    g0kc = (per.g0k @ c)[None]  # (1, M, n, n)
+    g1kc = (per.g1k @ c)[None]
+    t = np.linalg.solve(np.eye(n) - alpha * g1kc, per.phi[None] + alpha * g0kc)  # (P, M, n, n)
+    # Ψ = T_{M−1} ⋯ T_0 by pairwise products (later @ earlier), log₂M batched matmuls.
+    while t.shape[1] > 1:
+        odd = t[:, -1:] if t.shape[1] % 2 else None
+        t = t[:, 1 : 2 * (t.shape[1] // 2) : 2] @ t[:, 0 : 2 * (t.shape[1] // 2) : 2]
+        if odd is not None:
+            t = np.concatenate([t, odd], axis=1)
+    return np.asarray(np.linalg.det(mu[:, None, None] * np.eye(n) - t[:, 0]), dtype=complex)
 
-    def excess(a: float) -> float:
-        return float(_radii(per, np.array([a]))[0][0]) - 1.0
 
-    root = float(brentq(excess, lo, hi, xtol=1e-9 * hi, rtol=rtol))
-    # The multiplier just beyond the root is the one that has crossed the unit circle.
-    _, mu = _radii(per, np.array([min(root * (1 + rtol), hi)]))
-    return root, complex(mu[0])
+def _char_root(
+    per: _Period,
+    lo: float,
+    hi: float,
+    at_hi: tuple[float, complex],
+    at_lo: tuple[float, complex] | None,
+    rtol: float,
+) -> tuple[float, complex] | None:
+    """Root of the characteristic function in the depth cell [lo, hi] [m] for the critical
+    multiplier found at ``hi``; None if it is not found there (the caller falls back)."""
+    rho_hi, mu_hi = at_hi
+    if not np.isfinite(rho_hi) or lo <= 0 or at_lo is None:
+        return None
+    if _kind(mu_hi) == "flip":
+        pi = np.array([np.pi])
+
+        def f(a: float) -> float:
+            return float(_characteristic(per, np.array([a]), pi)[0].real)
+
+        f_lo, f_hi = f(lo), f(hi)
+        if not np.isfinite(f_lo * f_hi) or f_lo * f_hi > 0:
+            return None
+        root = float(brentq(f, lo, hi, xtol=1e-12 * hi, rtol=min(rtol, 1e-10)))
+        return root, complex(-1.0, 0.0)
+    rho_lo = at_lo[0]
+    a = lo + (hi - lo) * (0.0 - np.log(rho_lo)) / (np.log(rho_hi) - np.log(rho_lo))
+    th = abs(float(np.angle(mu_hi)))
+    th0 = th
+    for _ in range(_NEWTON_MAX):
+        da, dt = 1e-7 * a, 1e-7
+        f0, fa, ft = _characteristic(per, np.array([a, a + da, a]), np.array([th, th, th + dt]))
+        jac = np.array([[(fa - f0).real / da, (ft - f0).real / dt],
+                        [(fa - f0).imag / da, (ft - f0).imag / dt]])  # fmt: skip
+        try:
+            step = np.linalg.solve(jac, -np.array([f0.real, f0.imag]))
+        except np.linalg.LinAlgError:
+            return None
+        a, th = a + float(step[0]), th + float(step[1])
+        if not (np.isfinite(a) and np.isfinite(th)) or a <= 0:
+            return None
+        if abs(step[0]) <= 1e-10 * a and abs(step[1]) <= 1e-10:
+            break
+    else:
+        return None
+    # The same multiplier (near its phase at hi), crossing inside the cell.
+    if not (lo * (1 - 1e-9) <= a <= hi * (1 + 1e-9)) or abs(th - th0) > 0.2 or th < 0:
+        return None
+    return a, complex(np.exp(1j * th))
+
+
+class _Search:
+    """Critical-depth search on one map, on a fixed fine geometric grid of depths.
+
+    ``fine[k] = depth_max·q^(k − K)``, with the scan grid's ratio an integer power of q
+    (``_SUBDIV``), so every scan depth is a fine depth. Any search (from the bottom of the
+    scan, from a ZOA or neighbouring-speed guess) ends in the fine cell ``[fine[k],
+    fine[k+1]]`` with ρ < 1 ≤ ρ at its ends and runs ``brentq`` there: the root depends on
+    the cell only, not on the guess, so serial and parallel sweeps agree bit for bit and a
+    guessed start gives the scan's depth. Evaluations are cached by index.
+    """
+
+    def __init__(self, per: _Period, depth_max: float, method: Discretization, rtol: float) -> None:
+        self.per, self.rtol, self.route = per, rtol, method.route
+        self.sub = _SUBDIV
+        size = self.sub * (method.scan - 1) + 1
+        self.fine = depth_max * np.geomspace(method.scan_low, 1.0, size)
+        self.cache: dict[int, tuple[float, complex]] = {}
+        dim = per.c.shape[1] + per.c.shape[0] * per.schedule.cut.size
+        self.dense = method.route == "dense" or (method.route == "auto" and dim <= _DENSE_MAX_DIM)
+        self.extra: dict[float, tuple[float, complex]] = {}
+
+    def rho(self, index: ArrayLike) -> NDArray[np.float64]:
+        k = np.atleast_1d(np.asarray(index, dtype=int))
+        todo = np.array([i for i in dict.fromkeys(k.tolist()) if i not in self.cache], dtype=int)
+        if todo.size == 1 and self.dense:
+            # A formed map costs mostly the per-call work: its neighbours come almost free,
+            # and the bracket and cell searches ask for them next.
+            near = todo[0] + np.arange(-_SPECULATE, _SPECULATE + 1)
+            near = near[(near >= 0) & (near < self.fine.size)]
+            todo = np.array([i for i in near.tolist() if i not in self.cache], dtype=int)
+        if todo.size:
+            r, mu = _radii(self.per, self.fine[todo], self.route)
+            self.cache.update(
+                zip(todo.tolist(), zip(r.tolist(), mu.tolist(), strict=True), strict=True)
+            )
+        return np.array([self.cache[i][0] for i in k.tolist()])
+
+    def _at(self, depth: float) -> tuple[float, complex]:
+        if depth not in self.extra:
+            r, mu = _radii(self.per, np.array([depth]), self.route)
+            self.extra[depth] = (float(r[0]), complex(mu[0]))
+        return self.extra[depth]
+
+    def index_of(self, depth: float) -> int:
+        top = self.fine.size - 1
+        k = top + np.log(depth / self.fine[-1]) / np.log(self.fine[1] / self.fine[0])
+        return int(np.clip(np.round(k), 0, top))
+
+    def refine(self, k: int) -> tuple[float, complex]:
+        """The crossing in the cell ``[fine[k], fine[k+1]]`` (k = −1: ``[0, fine[0]]``).
+
+        First on the n×n characteristic function (:func:`_characteristic`, no eigenvalue
+        solve): a flip root by ``brentq``, a Hopf root by Newton in (depth, θ), from the
+        critical multiplier at the top of the cell; accepted only inside the cell and near
+        that multiplier. Otherwise ``brentq`` on ρ − 1.
+        """
+        lo = float(self.fine[k]) if k >= 0 else 0.0
+        hi = float(self.fine[k + 1])
+        found = _char_root(self.per, lo, hi, self.cache[k + 1], self.cache.get(k), self.rtol)
+        if found is not None:
+            return found
+
+        def excess(a: float) -> float:
+            if a == hi:
+                return float(self.rho(k + 1)[0]) - 1.0
+            if k >= 0 and a == lo:
+                return float(self.rho(k)[0]) - 1.0
+            return self._at(a)[0] - 1.0
+
+        root = float(brentq(excess, lo, hi, xtol=1e-9 * hi, rtol=self.rtol))
+        # The multiplier just beyond the root is the one that has crossed the unit circle.
+        probe = min(root * (1 + self.rtol), hi)
+        mu = self.cache[k + 1][1] if probe == hi else self._at(probe)[1]
+        return root, complex(mu)
+
+    def _narrow(self, lo: int, hi: int) -> int:
+        """From ρ(lo) < 1 ≤ ρ(hi) to adjacent indices (secant on log ρ, kept inside)."""
+        while hi - lo > 1:
+            r_lo, r_hi = np.log(self.rho([lo, hi]))
+            t = -r_lo / (r_hi - r_lo) if r_hi > r_lo else 0.5
+            k = int(np.clip(round(lo + t * (hi - lo)), lo + 1, hi - 1))
+            if self.rho(k)[0] >= 1.0:
+                hi = k
+            else:
+                lo = k
+        return lo
+
+    def bracket(self, guess: float, limit: int | None = None) -> int | None:
+        """Lower index of a cell with a crossing, searched from ``guess`` [m]; None if none
+        within ``limit`` indices of it (or, without a limit, in the whole fine grid above
+        ``fine[0]``)."""
+        top = self.fine.size - 1
+        k0 = self.index_of(guess)
+        lo_bound = 0 if limit is None else max(0, k0 - limit)
+        hi_bound = top if limit is None else min(top, k0 + limit)
+        up = self.rho(k0)[0] < 1.0
+        prev, step = k0, 1
+        while True:
+            k = int(np.clip(prev + (step if up else -step), lo_bound, hi_bound))
+            if k == prev:
+                return None
+            below = self.rho(k)[0] < 1.0
+            if below != up:  # the crossing lies between prev and k
+                lo, hi = (prev, k) if up else (k, prev)
+                return self._narrow(lo, hi)
+            r_prev, r_k = np.log(self.rho([prev, k]))
+            slope = (r_k - r_prev) / (k - prev)
+            jump = -r_k / slope if slope != 0 else np.inf
+            if np.isfinite(jump) and (jump > 0) == up:
+                step = int(np.clip(np.ceil(abs(jump) * 1.25), 1, 4 * step))
+            else:
+                step *= 2
+            prev = k
+
+    def scan(self, below: int | None = None) -> int | None:
+        """The scan grid (every ``sub``-th fine depth) from the bottom, below fine index
+        ``below`` if given: the lower index of the cell of the first crossing, −1 if ρ ≥ 1
+        already at the lowest scan depth, None if ρ < 1 at every scanned depth."""
+        idx = np.arange(0, self.fine.size, self.sub)
+        if below is not None:
+            idx = idx[idx < below]
+        if idx.size == 0:
+            return None
+        unstable = np.flatnonzero(self.rho(idx) >= 1.0)
+        if unstable.size == 0:
+            return None
+        j = int(unstable[0])
+        return -1 if j == 0 else self._narrow(int(idx[j - 1]), int(idx[j]))
+
+    def first_crossing(
+        self, guess: float | None, islands: bool, check: _Search | None = None
+    ) -> tuple[float, complex]:
+        """Lowest crossing of ρ = 1 (ρ < 1 at 0), or (inf, nan) if ρ < 1 on the scan grid.
+
+        Without ``guess``: the scan grid from the bottom, as before. With a guess [m] (ZOA
+        limit, the neighbouring speed's depth): a bracket searched from the guess; then, if
+        ``islands``, every scan depth below that bracket is evaluated too, and the lowest
+        unstable one wins, so no crossing that the scan finds is skipped.
+        """
+        if guess is None or not np.isfinite(guess) or guess <= 0:
+            k = self.scan()
+        else:
+            k = self.bracket(guess)
+            if k is None:
+                k = self.scan()
+            elif islands:
+                probe = check or self
+                lower = probe.scan(below=k + 1)
+                if lower is not None and lower < k:
+                    # An island below: on this map, from the check map's cell.
+                    k = lower if probe is self else self.bracket(float(self.fine[lower + 1]))
+                    if k is None:
+                        k = self.scan()
+        if k is None:
+            return np.inf, complex(np.nan, np.nan)
+        return self.refine(k)
 
 
 def _critical(
     ss: StateSpace,
-    schedules: tuple[_Schedule, _Schedule | None],
+    schedules: tuple[_Schedule, _Schedule | None, _Schedule | None],
     spindle_speed: float,
     depth_max: float,
-    method: SemiDiscretization,
+    method: Discretization,
     rtol: float,
-) -> tuple[float, complex, float]:
-    """Critical depth [m] at one speed, its multiplier and the tooth period [s].
+    guess: float | None,
+) -> tuple[float, complex, float, str]:
+    """Critical depth [m] at one speed, its multiplier, the tooth period [s] and a note.
 
-    With Richardson extrapolation the scan and a first root use the coarse map (half the
+    With Richardson extrapolation the bracket and a first root use the coarse map (half the
     steps, cheap), the fine map is solved in a narrow bracket around it, and the two roots
     are combined as ``a_f + (a_f − a_c)/(r² − 1)`` (second-order error, step ratio ``r``).
     So the first crossing is the coarse map's: a crossing that only the fine map has below
-    the bracket (a near-tangency of ρ = 1) would be missed.
+    the bracket (a near-tangency of ρ = 1) would be missed. ``note`` is '' or 'lobes'
+    (the two maps found different lobes: no extrapolation, the fine map's depth).
     """
-    fine_sch, coarse_sch = schedules
-    fine = _period(ss, fine_sch, spindle_speed)
-    scan = depth_max * np.geomspace(method.scan_low, 1.0, method.scan)
+    fine_sch, coarse_sch, island_sch = schedules
+    fine = _Search(_period(ss, fine_sch, spindle_speed), depth_max, method, rtol)
+    period = fine.per.period
     if coarse_sch is None:
-        root, mu = _first_crossing(fine, scan, rtol)
-        return root, mu, fine.period
-    coarse = _period(ss, coarse_sch, spindle_speed)
-    a_c, mu_c = _first_crossing(coarse, scan, rtol)
+        check = (
+            None
+            if island_sch is None
+            else _Search(_period(ss, island_sch, spindle_speed), depth_max, method, rtol)
+        )
+        root, mu = fine.first_crossing(guess, method.islands, check)
+        return root, mu, period, ""
+    coarse = _Search(_period(ss, coarse_sch, spindle_speed), depth_max, method, rtol)
+    check = (
+        None
+        if island_sch is None
+        else _Search(_period(ss, island_sch, spindle_speed), depth_max, method, rtol)
+    )
+    a_c, mu_c = coarse.first_crossing(guess, method.islands, check)
     if not np.isfinite(a_c):
-        if _radii(fine, np.array([depth_max]))[0][0] < 1.0:
-            return np.inf, complex(np.nan, np.nan), fine.period
-        root, mu = _first_crossing(fine, scan, rtol)
-        return root, mu, fine.period
-    # The two maps differ by O(h²), so the fine root lies close to the coarse one: widen a
-    # bracket around it until it holds (cheaper than a second full scan).
-    for widen in (1.05, 1.3, 2.0):
-        lo, hi = a_c / widen, min(a_c * widen, depth_max)
-        rho_lo, rho_hi = _radii(fine, np.array([lo, hi]))[0]
-        if rho_lo < 1.0 <= rho_hi:
-            break
-    else:
+        if fine.rho(fine.fine.size - 1)[0] < 1.0:
+            return np.inf, complex(np.nan, np.nan), period, ""
+        root, mu = fine.first_crossing(None, method.islands)
+        return root, mu, period, "lobes"
+    # The two maps differ by O(h²), so the fine root lies close to the coarse one: search
+    # within a factor 2 of it (cheaper than a second full scan).
+    k = fine.bracket(a_c, limit=int(np.ceil(np.log(2.0) / np.log(fine.fine[1] / fine.fine[0]))))
+    if k is None:
         # Resolutions disagree (a lobe crossing or far too few steps): fine map alone.
-        root, mu = _first_crossing(fine, scan, rtol)
-        return root, mu, fine.period
-    a_f, mu_f = _first_crossing(fine, np.array([lo, hi]), rtol)
+        root, mu = fine.first_crossing(a_c, method.islands)
+        return root, mu, period, "lobes"
+    a_f, mu_f = fine.refine(k)
     if _kind(mu_f) != _kind(mu_c) or abs(mu_f - mu_c) > 0.1:
         # Different branches at the two resolutions (a lobe intersection): no extrapolation.
-        return a_f, mu_f, fine.period
+        return a_f, mu_f, period, "lobes"
     r = fine_sch.cut.sum() / coarse_sch.cut.sum()
     a = a_f + (a_f - a_c) / (r**2 - 1.0)
-    return (a if a <= depth_max else np.inf), mu_f, fine.period
+    return (a if a <= depth_max else np.inf), mu_f, period, ""
 
 
 def critical_depth(
@@ -425,7 +817,7 @@ def critical_depth(
     cutting: Cutting,
     spindle_speed: float,
     depth_max: float,
-    method: SemiDiscretization | None = None,
+    method: Discretization | None = None,
     rtol: float = 1e-4,
 ) -> tuple[float, complex]:
     """Lowest depth [m] in (0, depth_max] with ρ = 1 at one speed [rad/s], and its μ.
@@ -437,14 +829,34 @@ def critical_depth(
     return float(b.depth_limit[0]), complex(b.multiplier[0])
 
 
+def zoa_estimate(
+    ss: StateSpace, cutting: Cutting, spindle_speed: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """ZOA limit [m] of the state space at each spindle speed [rad/s] (inf: no lobe there).
+
+    The bracket's starting point only: its chatter grid spans the structure's modes (1,500
+    points from 0.2× the lowest to 2× the highest modal frequency), coarse for a boundary
+    but within a few per cent of it, far closer than the SDM search needs.
+    """
+    from lobes.stability.zoa import lobe_boundary, zoa_lobes
+
+    lam = np.linalg.eigvals(np.asarray(ss.a, float))
+    wd = np.abs(lam.imag[lam.imag > 0])
+    wn = np.abs(lam[lam.imag > 0]) if wd.size else np.abs(lam)
+    w = np.linspace(0.2 * wn.min(), 2.0 * wn.max(), 1500)
+    lobes = int(np.ceil(w[-1] / (cutting.teeth * spindle_speed.min()))) + 2
+    return lobe_boundary(zoa_lobes(ss.frf(w), w, cutting, lobes), spindle_speed).depth_limit
+
+
 @single_blas_thread
 def sdm_boundary(
     ss: StateSpace,
     cutting: Cutting,
     spindle_speed: ArrayLike,
     depth_max: float,
-    method: SemiDiscretization | None = None,
+    method: Discretization | None = None,
     rtol: float = 1e-4,
+    zoa_depth: ArrayLike | None = None,
 ) -> SdmBoundary:
     """Stability boundary on a spindle-speed grid.
 
@@ -453,11 +865,13 @@ def sdm_boundary(
     depth_max : [m] > 0, upper end of the depth search
     rtol : relative tolerance of the critical depth from ``brentq`` (the discretization
            error is set by ``method.steps``, not by this)
+    zoa_depth : shape (n,) [m], the ZOA limit at each speed, the search's first guess
+                (``method.start == 'zoa'``); computed from ``ss.frf`` when not given
 
     Raises ``InputError`` ('structure') if the structure itself is unstable (ρ ≥ 1 at zero
     depth): lobes of an unstable structure mean nothing.
     """
-    method = method or SemiDiscretization()
+    method = method or Discretization()
     speeds = np.atleast_1d(np.asarray(spindle_speed, dtype=float))
     if speeds.ndim != 1 or speeds.size == 0:
         raise ValueError("spindle_speed must be a non-empty 1-D array [rad/s]")
@@ -473,23 +887,60 @@ def sdm_boundary(
             "structure",
             f"unstable or marginal: an eigenvalue of A has real part {eig_a.real.max():.3g} 1/s",
         )
+    n = speeds.size
+    if method.start == "zoa":
+        guess = (
+            zoa_estimate(ss, cutting, speeds)
+            if zoa_depth is None
+            else np.broadcast_to(np.asarray(zoa_depth, dtype=float), (n,))
+        )
+    else:
+        guess = np.full(n, np.nan)
     schedules = (
         _schedule(cutting, method.steps),
         _schedule(cutting, method.steps // 2) if method.richardson else None,
+        _schedule(cutting, method.island_steps) if method.island_steps else None,
     )
-    n = speeds.size
     depth = np.full(n, np.inf)
     kind = np.full(n, "", dtype="<U4")
     freq = np.full(n, np.nan)
     mult = np.full(n, complex(np.nan, np.nan))
+    lobes = np.zeros(n, dtype=bool)
     for i, omega in enumerate(speeds):
-        a_crit, mu, period = _critical(ss, schedules, float(omega), float(depth_max), method, rtol)
+        # Continuation: the neighbouring speed's depth is the closer guess, except where no
+        # limit was found there (then the ZOA limit at this speed).
+        g = float(depth[i - 1]) if i > 0 and np.isfinite(depth[i - 1]) else float(guess[i])
+        a_crit, mu, period, note = _critical(
+            ss, schedules, float(omega), float(depth_max), method, rtol, g
+        )
+        lobes[i] = note == "lobes"
         if np.isfinite(a_crit):
             depth[i] = a_crit
             kind[i] = _kind(mu)
             freq[i] = abs(np.angle(mu)) / period
             mult[i] = mu
-    return SdmBoundary(speeds, depth, kind, freq, mult, float(depth_max))
+    extrapolated = np.isfinite(depth) & ~lobes & method.richardson
+    warnings: tuple[str, ...] = ()
+    if lobes.any():
+        warnings = (fallback_warning(speeds[lobes], method.steps),)
+    return SdmBoundary(speeds, depth, kind, freq, mult, float(depth_max), extrapolated, warnings)
+
+
+def fallback_warning(speeds: NDArray[np.float64], steps: int, most: int = 8) -> str:
+    """The warning for spindle speeds [rad/s] where Richardson extrapolation fell back.
+
+    For a sweep that splits one boundary into several ``sdm_boundary`` calls: collect
+    ``np.isfinite(b.depth_limit) & ~b.extrapolated`` over the calls, then one message.
+    """
+    rpm = np.asarray(speeds, dtype=float) / (2 * np.pi / 60)  # rad/s per rpm
+    names = ", ".join(f"{x:.0f}" for x in rpm[:most])
+    more = f" and {rpm.size - most} more" if rpm.size > most else ""
+    return (
+        f"sdm: Richardson extrapolation not applied at {rpm.size} speed(s) ({names}{more} rpm): "
+        f"the {steps}- and {steps // 2}-step maps reach different lobes there (a lobe "
+        f"crossing), so the depth is the {steps}-step value, second-order accurate only; "
+        "raise sweep.sdm_steps to check it"
+    )
 
 
 def unfold_chatter_freq(

@@ -31,6 +31,6 @@ def run_sweep(
         name=problem.name,
         method=method.name,
         cases=tuple(cases),
-        warnings=problem.warnings,
+        warnings=problem.warnings + tuple(w for c in cases for w in c.warnings),
         timings={"solve": time.perf_counter() - t0},
     )
