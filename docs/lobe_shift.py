@@ -9,7 +9,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from scipy.signal import find_peaks
 
 import lobes
 
@@ -24,8 +23,7 @@ def main() -> None:
         b = case.boundary
         rpm = b.spindle_speed * 60 / (2 * np.pi)
         depth_mm = b.depth_limit * 1e3
-        peaks, _ = find_peaks(depth_mm)
-        top = peaks[np.argmax(depth_mm[peaks])] if peaks.size else None
+        top = b.pocket()  # the highest interior local maximum, as `lobes sweep` prints
         pocket = f"{rpm[top]:.0f}, {depth_mm[top]:.3f}" if top is not None else "none"
         i = int(np.argmin(depth_mm))
         print(

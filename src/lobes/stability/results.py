@@ -18,6 +18,7 @@ __all__ = [
     "MethodName",
     "ModeReport",
     "SweepResult",
+    "interior_maxima",
 ]
 
 MethodName = Literal["zoa", "sdm"]
@@ -54,6 +55,27 @@ class LobeSet:
         return 2 * np.pi / (self.teeth * period)
 
 
+def interior_maxima(values: NDArray[np.float64]) -> NDArray[np.int_]:
+    """Indices of the interior local maxima of ``values`` (n,): runs of equal finite values
+    with a strictly lower finite neighbour on both sides; the middle index of each run.
+
+    A maximum at either end of the array is not interior (the range cuts it off); a run next
+    to a non-finite value (no limit there) is not a maximum either.
+    """
+    v = np.where(np.isfinite(values), values, np.inf)
+    if v.size < 3:
+        return np.empty(0, dtype=int)
+    # Runs of equal values: starts and (inclusive) ends.
+    change = np.flatnonzero(v[1:] != v[:-1]) + 1
+    starts = np.concatenate(([0], change))
+    ends = np.concatenate((change - 1, [v.size - 1]))
+    inner = (starts > 0) & (ends < v.size - 1)
+    starts, ends = starts[inner], ends[inner]
+    run = v[starts]
+    peak = np.isfinite(run) & (v[starts - 1] < run) & (v[ends + 1] < run)
+    return np.asarray((starts[peak] + ends[peak]) // 2, dtype=int)
+
+
 @dataclass(frozen=True)
 class Boundary:
     """Stability boundary on a spindle-speed grid: the lowest limit over lobes and branches.
@@ -75,6 +97,14 @@ class Boundary:
     lobe: NDArray[np.int_]
     kind: NDArray[np.str_] | None = None
     multiplier: NDArray[np.complex128] | None = None
+
+    def pocket(self) -> int | None:
+        """Grid index of the best pocket: the highest interior local maximum of the depth
+        limit (see :func:`interior_maxima`); None where the boundary has none."""
+        peaks = interior_maxima(self.depth_limit)
+        if not peaks.size:
+            return None
+        return int(peaks[np.argmax(self.depth_limit[peaks])])
 
     def label(self) -> NDArray[np.str_]:
         """Per spindle speed: 'hopf' | 'flip' (SDM), the lobe number (ZOA), or ''."""
@@ -129,7 +159,8 @@ class SweepResult:
     timings: dict[str, float] = field(default_factory=dict)
 
     def summary(self) -> list[str]:
-        """Per case: the absolute limit and the best pocket, as lines of text."""
+        """Per case: the absolute limit and the best pocket (the highest interior local
+        maximum of the boundary, :meth:`Boundary.pocket`), as lines of text."""
         lines = []
         for case in self.cases:
             b = case.boundary
@@ -140,11 +171,15 @@ class SweepResult:
                 lines.append(f"{head}no stability limit in the searched range")
                 continue
             i_min = int(np.argmin(np.where(finite, b.depth_limit, np.inf)))
-            i_max = int(np.argmax(np.where(finite, b.depth_limit, -np.inf)))
+            i_top = b.pocket()
+            pocket = (
+                "no pocket inside the speed range"
+                if i_top is None
+                else f"best pocket {b.depth_limit[i_top] / MM:.4g} mm at {rpm[i_top]:.0f} rpm"
+            )
             lines.append(
                 f"{head}absolute limit {b.depth_limit[i_min] / MM:.4g} mm at "
-                f"{rpm[i_min]:.0f} rpm; best pocket {b.depth_limit[i_max] / MM:.4g} mm at "
-                f"{rpm[i_max]:.0f} rpm"
+                f"{rpm[i_min]:.0f} rpm; {pocket}"
             )
         return lines
 
