@@ -97,3 +97,66 @@ def test_base_config_pocket_is_interior(tmp_path: Path) -> None:
     peaks = interior_maxima(depth)
     top = peaks[np.argmax(depth[peaks])]
     assert f"best pocket {depth[top]:.4g} mm at {rpm[top]:.0f} rpm" in r.stdout
+
+
+# --- item 4: every --out is checked before computing; OSError at write time is exit 2 --------
+
+OUT_COMMANDS = {
+    "sweep": ["sweep", str(CONFIGS / "benchmark_1dof_slot.yaml")],
+    "frf": ["frf", str(CONFIGS / "benchmark_1dof_slot.yaml")],
+    "campbell": ["campbell", str(CONFIGS / "qiao2020_amb_spindle.yaml")],
+    "verify": [
+        "verify",
+        str(CONFIGS / "benchmark_1dof_slot.yaml"),
+        "--spindle-speed-rpm",
+        "10000",
+        "--depth-mm",
+        "0.1",
+    ],
+    "simulate": ["simulate", str(CONFIGS / "qiao2020_startup.yaml")],
+}
+
+
+@pytest.mark.parametrize("command", sorted(OUT_COMMANDS))
+def test_unwritable_out_is_refused_before_computing(command: str) -> None:
+    # /proc is a folder that even root cannot make a folder in; os.access says it can.
+    r = _run(*OUT_COMMANDS[command], "--out", "/proc/lobes_out")
+    assert r.exit_code == 2, r.output
+    assert r.stdout == ""  # nothing computed, nothing printed
+    assert r.stderr.startswith("error: --out: cannot write to /proc/lobes_out")
+    assert len(r.stderr.splitlines()) == 1
+
+
+@pytest.mark.skipif(not Path("/sys/kernel").is_dir(), reason="needs a Linux /sys")
+def test_sys_is_refused_before_computing() -> None:
+    r = _run("sweep", str(CONFIGS / "benchmark_1dof_slot.yaml"), "--out", "/sys/lobes_out")
+    assert r.exit_code == 2, r.output
+    assert r.stderr.startswith("error: --out: cannot write to /sys/lobes_out")
+    assert len(r.stderr.splitlines()) == 1
+
+
+def test_oserror_at_write_time_is_one_line_naming_the_file(tmp_path: Path) -> None:
+    out = tmp_path / "o"
+    (out / "boundary.csv").mkdir(parents=True)  # a folder where a file must go
+    r = _run("sweep", str(_write(tmp_path, BASE_CONFIG)), "--out", str(out), "-q")
+    assert r.exit_code == 2, r.output
+    assert r.exception is None or isinstance(r.exception, SystemExit)
+    assert r.stderr.splitlines() == [f"error: {out / 'boundary.csv'}: cannot write: Is a directory"]
+
+
+def test_disk_full_while_writing_is_exit_2(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import errno
+
+    import lobes.io.files as files
+
+    def full(*_args: object, **_kw: object) -> None:
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(files, "write_json", full)
+    out = tmp_path / "o"
+    r = _run("sweep", str(_write(tmp_path, BASE_CONFIG)), "--out", str(out), "-q")
+    assert r.exit_code == 2, r.output
+    assert r.stderr.splitlines() == [
+        f"error: {out / 'run.json'}: cannot write: No space left on device"
+    ]
+    assert not (out / "boundary.csv").exists()

@@ -38,8 +38,9 @@ QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="no progress messa
 
 
 def _input_errors(func: F) -> F:
-    """Turn bad input (and domain errors that are the input's fault) into one line on
-    stderr and exit code 2; nothing else is caught."""
+    """Turn bad input (and domain errors that are the input's fault), and every OSError
+    (the environment: disk full, read-only folder), into one line on stderr and exit
+    code 2; nothing else is caught."""
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
@@ -53,6 +54,11 @@ def _input_errors(func: F) -> F:
             err = InputError("structure", str(exc))
         except InputError as exc:
             err = exc
+        except OSError as exc:
+            # The environment (a full disk, a read-only or vanished folder): one line naming
+            # the path, never a traceback.
+            path = exc.filename if exc.filename is not None else "output"
+            err = InputError(str(path), f"cannot write: {exc.strerror or exc}")
         typer.echo(f"error: {err}", err=True)
         raise typer.Exit(2) from None
 

@@ -209,17 +209,22 @@ LOBES_COLUMNS = (
 
 
 def check_writable(out_dir: Path, where: str) -> None:
-    """Fail early, before anything is computed or created, if ``out_dir`` cannot be written.
+    """Fail early, before anything is computed, if ``out_dir`` cannot be written.
 
-    Creates nothing: the nearest existing ancestor must be a writable folder.
+    Leaves nothing behind: the nearest existing ancestor must be a folder in which a probe
+    folder can really be made (and is removed at once). ``os.access`` alone is not enough:
+    root passes it on read-only file systems such as /sys and /proc.
     """
     probe = out_dir.absolute()
     while not probe.exists():
         probe = probe.parent
     if not probe.is_dir():
         raise InputError(where, f"cannot write to {out_dir}: {probe} is not a folder")
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise InputError(where, f"cannot write to {out_dir}: {probe} is not writable")
+    try:
+        os.rmdir(tempfile.mkdtemp(dir=probe, prefix=".lobes-probe-"))
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise InputError(where, f"cannot write to {out_dir}: {reason} in {probe}") from None
 
 
 def _write_boundary(path: Path, result: SweepResult) -> None:
@@ -333,15 +338,27 @@ CAMPBELL_COLUMNS = (
 )  # fmt: skip
 
 
+@contextlib.contextmanager
+def _naming(path: Path) -> Iterator[None]:
+    """Re-raise an OSError as one about ``path``, the file the user asked for (not the
+    hidden staging copy)."""
+    try:
+        yield
+    except OSError as exc:
+        raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
+
+
 def _stage_and_move(out_dir: Path, writers: dict[str, Any]) -> list[Path]:
     """Run ``writers[name](staged_path)`` for each file, then rename all into ``out_dir``."""
     out_dir.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(dir=out_dir, prefix=".lobes-"))
     try:
         for name, write in writers.items():
-            write(stage / name)
+            with _naming(out_dir / name):
+                write(stage / name)
         for name in writers:
-            os.replace(stage / name, out_dir / name)
+            with _naming(out_dir / name):
+                os.replace(stage / name, out_dir / name)
     finally:
         for leftover in stage.iterdir():
             leftover.unlink()
