@@ -237,8 +237,9 @@ def verify(
     ] = 60,
     out: OutOpt = None,
 ) -> None:
-    """Time-domain milling simulation at one point: prints `verdict: stable` or
-    `verdict: chatter` (and the chatter frequency); writes verify.csv, verify.png."""
+    """Time-domain milling simulation at one point: prints `verdict: stable`, `verdict:
+    chatter at F Hz` or `verdict: not settled`, the rotor speed and the predicted boundary;
+    writes verify.csv, verify.png."""
     from lobes.io.files import write_verify
     from lobes.sim.verify import verify_point
 
@@ -260,8 +261,15 @@ def verify(
     sim = res.simulation
     if sim.verdict == "chatter":
         typer.echo(f"verdict: chatter at {sim.chatter_freq / HZ:.1f} Hz")
+    elif sim.verdict == "not settled":
+        typer.echo(
+            f"verdict: not settled (the mean deflection still moves {100 * sim.drift:.2g}% "
+            "over the last quarter of the run; more --revolutions may settle it)"
+        )
     else:
         typer.echo("verdict: stable")
+    for w in res.warnings:
+        typer.echo(f"warning: {w}", err=True)
     if res.rotor_speed is not None:
         typer.echo(f"rotor speed {res.rotor_speed / RPM:g} rpm (the rotor turns with the cutter)")
     typer.echo(

@@ -24,7 +24,14 @@ their mean) in the last quarter of the run over that in the third quarter. In th
 regime the ratio is ``ρ^(n/4)`` (``ρ`` the per-tooth spectral radius, ``n`` tooth passes);
 saturated chatter (teeth leaving the cut) keeps it near 1. The cut is 'chatter' when the ratio
 exceeds ``growth_threshold`` (default 0.9), unless the spread is negligible (below 1e-9 of
-the mean deflection, fully settled). Cuts too close to the boundary need more revolutions.
+the mean deflection, fully settled). A cut that does not grow is 'stable' only when it has also
+settled: it is 'not settled' when the mean of the once-per-tooth samples moves by more than
+``settle_tolerance`` (default 1 %) of the mean deflection between the third and the last
+quarter of the run, and by more than those samples spread about their straight-line trend
+in the last quarter (a drift, not a decaying oscillation, whose decay the spread ratio
+judges). A slow structure (an AMB loop of a few Hz bandwidth) can still be drifting to its static
+deflection when the run ends; such a run needs more revolutions. Cuts
+too close to the boundary need more revolutions too.
 
 Chatter frequency: from the last half of the run (a whole number of tooth periods), subtract
 the tooth-periodic part (the mean over periods at each phase, which holds every tooth-passing
@@ -47,7 +54,7 @@ from lobes.structures import StateSpace
 
 __all__ = ["MillingSimulation", "simulate_milling"]
 
-Verdict = Literal["stable", "chatter"]
+Verdict = Literal["stable", "chatter", "not settled"]
 
 
 @dataclass(frozen=True)
@@ -59,11 +66,16 @@ class MillingSimulation:
     force : ndarray, shape (n, 2)             cutting force on the tool, held over
                                               [time[k], time[k+1]) [N]
     tooth_pass_index : ndarray of int, shape (n_pass,)   indices of t = i·T (once per tooth)
-    verdict : 'stable' | 'chatter'
+    verdict : 'stable' | 'chatter' | 'not settled' (no growth, but the mean still moves)
     chatter_freq : float                      [rad/s], dominant non-tooth-passing frequency
                                               of the displacement; nan when stable
     spread_ratio : float                      spread of the once-per-tooth samples, last
                                               quarter over third quarter [-]
+    drift : float                             change of the mean of the once-per-tooth
+                                              samples from the third to the last quarter,
+                                              over the last quarter's mean deflection [-]
+    probe : ndarray, shape (n, n_probe) or None   ``probe @ state`` per sample (the
+                                              ``probe`` argument), e.g. rotor displacements
     """
 
     time: NDArray[np.float64]
@@ -73,10 +85,32 @@ class MillingSimulation:
     verdict: Verdict
     chatter_freq: float
     spread_ratio: float
+    drift: float = 0.0
+    probe: NDArray[np.float64] | None = None
 
 
 def _spread(samples: NDArray[np.float64]) -> float:
     return float(np.sqrt(np.mean(np.sum((samples - samples.mean(axis=0)) ** 2, axis=1))))
+
+
+def _drift(samples: NDArray[np.float64], quarter: int) -> tuple[float, float]:
+    """How far the once-per-tooth samples still move: (the change of their mean from the
+    third to the last quarter over the last quarter's mean deflection [-], that change over
+    the spread of the last quarter about its straight-line trend [-]).
+
+    A decaying oscillation moves the quarter means by less than it spreads about its trend
+    (its decay is judged by the spread ratio); a slow drift moves them by more.
+    """
+    late, mid = samples[-quarter:], samples[-2 * quarter : -quarter]
+    scale = float(np.linalg.norm(late.mean(axis=0)))
+    moved = float(np.linalg.norm(late.mean(axis=0) - mid.mean(axis=0)))
+    t = np.arange(quarter) - (quarter - 1) / 2
+    centred = late - late.mean(axis=0)
+    slope = (t @ centred) / float(t @ t)
+    about_trend = _spread(centred - t[:, None] * slope[None, :])
+    drift = moved / scale if scale > 0 else 0.0
+    trend = moved / about_trend if about_trend > 0 else (np.inf if moved > 0 else 0.0)
+    return drift, float(trend)
 
 
 def _chatter_freq(u: NDArray[np.float64], per_tooth: int, dt: float) -> float:
@@ -107,6 +141,8 @@ def simulate_milling(
     steps_per_tooth: int = 64,
     feed_per_tooth: float = 1e-4,
     growth_threshold: float = 0.9,
+    settle_tolerance: float = 0.01,
+    probe: NDArray[np.float64] | None = None,
 ) -> MillingSimulation:
     """Simulate milling at ``spindle_speed`` [rad/s] and axial ``depth`` [m].
 
@@ -114,6 +150,9 @@ def simulate_milling(
     steps_per_tooth : steps m per tooth period (≥ 8)
     feed_per_tooth : f_t [m] > 0
     growth_threshold : spread ratio above which the cut is judged 'chatter', in (0, 1]
+    settle_tolerance : largest drift of the mean (see :class:`MillingSimulation`) of a
+        'stable' cut [-] > 0; above it the cut is 'not settled'
+    probe : optional (n_probe, n_state) map; its outputs are recorded per sample
     """
     if not np.isfinite(spindle_speed) or spindle_speed <= 0:
         raise ValueError(f"spindle_speed must be positive [rad/s], got {spindle_speed}")
@@ -127,6 +166,8 @@ def simulate_milling(
         raise ValueError(f"feed_per_tooth must be positive [m], got {feed_per_tooth}")
     if not 0 < growth_threshold <= 1:
         raise ValueError(f"growth_threshold must lie in (0, 1], got {growth_threshold}")
+    if not np.isfinite(settle_tolerance) or settle_tolerance <= 0:
+        raise ValueError(f"settle_tolerance must be positive, got {settle_tolerance}")
 
     a_mat, b_mat, c_mat = (np.asarray(m, dtype=float) for m in (ss.a, ss.b, ss.c))
     n = a_mat.shape[0]
@@ -157,11 +198,15 @@ def simulate_milling(
 
     n_steps = int(revolutions) * per_rev
     disp = np.empty((n_steps + 1, 2))
+    probe_map = None if probe is None else np.asarray(probe, dtype=float)
+    probed = None if probe_map is None else np.empty((n_steps + 1, probe_map.shape[0]))
     force = np.zeros((n_steps + 1, 2))
     x = np.zeros(n)
     held = np.zeros(2)
     for k in range(n_steps + 1):
         disp[k] = c_mat @ x
+        if probed is not None:
+            probed[k] = probe_map @ x
         u = c_mat @ (phi_half @ x + gamma_half @ held)
         px = ft_per_step * (k + 0.5) + u[0]
         slots = (k + tooth_offset) % per_rev
@@ -188,6 +233,9 @@ def simulate_milling(
     ratio = late / mid if mid > 0 else 0.0
     settled = late <= 1e-9 * max(scale, 1e-300)
     verdict: Verdict = "chatter" if ratio > growth_threshold and not settled else "stable"
+    drift, trend = _drift(samples, quarter)
+    if verdict == "stable" and drift > settle_tolerance and trend > 1.0:
+        verdict = "not settled"
     freq = _chatter_freq(disp[n_steps // 2 :], m, dt) if verdict == "chatter" else np.nan
     return MillingSimulation(
         time=np.arange(n_steps + 1, dtype=float) * dt,
@@ -197,4 +245,6 @@ def simulate_milling(
         verdict=verdict,
         chatter_freq=freq,
         spread_ratio=ratio,
+        drift=drift,
+        probe=probed,
     )

@@ -5,14 +5,23 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from lobes.amb.tool_point import ControlledSpindle
 from lobes.problem import Problem
 from lobes.sim.milling import MillingSimulation, simulate_milling
 from lobes.stability.zoa import lobe_boundary, zoa_lobes
-from lobes.structures import Structure
+from lobes.structures import StateSpace, Structure
+from lobes.units import MM
 
-__all__ = ["VerifyResult", "verify_point"]
+__all__ = ["PLAUSIBLE_DEFLECTION", "VerifyResult", "verify_point"]
+
+PLAUSIBLE_DEFLECTION = 1e-3
+"""Largest displacement [m] a run is taken at face value for, where no air gap is known: a
+tool deflection, or a rotor displacement at a magnetic bearing, beyond 1 mm is outside any
+milling tool's elastic range and beyond the air gap of radial AMBs (typically 0.2–1 mm)."""
+
+_AXES = ("xA", "xB", "yA", "yB")
 
 
 @dataclass(frozen=True)
@@ -25,6 +34,9 @@ class VerifyResult:
     controller : str                    '' unless an AMB spindle
     rotor_speed : float | None          [rad/s]; the rotor turns with the cutter (AMB only)
     predicted_depth : float             ZOA boundary at this spindle speed [m] (inf: none)
+    warnings : tuple of str             the run is implausible for the structure (the rotor
+                                        beyond a bearing's air gap, a deflection beyond
+                                        :data:`PLAUSIBLE_DEFLECTION`)
     """
 
     simulation: MillingSimulation
@@ -33,11 +45,48 @@ class VerifyResult:
     controller: str
     rotor_speed: float | None
     predicted_depth: float
+    warnings: tuple[str, ...] = ()
 
     @property
     def depth_ratio(self) -> float:
         """Asked depth over the predicted boundary depth [-]."""
         return self.depth / self.predicted_depth
+
+
+def _bearing_probe(problem: Problem, ss: StateSpace) -> NDArray[np.float64]:
+    """Rotor displacements at the bearings ``[xA, xB, yA, yB]`` (rotor frame) from the
+    closed-loop state, whose first four entries are the rotor coordinates ``q``
+    (:meth:`lobes.amb.spindle.AmbSpindle.state_space`)."""
+    assert problem.spindle is not None
+    probe = np.zeros((4, ss.a.shape[0]))
+    probe[:, :4] = problem.spindle.bearings.station_map()
+    return probe
+
+
+def _plausibility(problem: Problem, sim: MillingSimulation) -> tuple[str, ...]:
+    out = []
+    tool = float(np.max(np.linalg.norm(sim.displacement, axis=1)))
+    if tool > PLAUSIBLE_DEFLECTION:
+        out.append(
+            f"the tool deflection reaches {tool / MM:.3g} mm, beyond the "
+            f"{PLAUSIBLE_DEFLECTION / MM:g} mm taken as plausible: the linear structure has "
+            "no such range, so the run says little about the real cut"
+        )
+    if problem.spindle is not None and sim.probe is not None:
+        peak = np.max(np.abs(sim.probe), axis=0)
+        k = int(np.argmax(peak))
+        magnet = problem.spindle.bearings.magnet
+        gap, what = (
+            (magnet.air_gap, "the air gap")
+            if magnet is not None
+            else (PLAUSIBLE_DEFLECTION, "the plausibility limit (no air gap given)")
+        )
+        if peak[k] >= gap:
+            out.append(
+                f"the rotor moves {peak[k] / MM:.3g} mm at bearing axis {_AXES[k]}, beyond "
+                f"{what} of {gap / MM:g} mm: the rotor would touch down"
+            )
+    return tuple(out)
 
 
 def verify_point(
@@ -66,10 +115,14 @@ def verify_point(
         if controller is not None:
             raise KeyError("only an amb_spindle structure has controllers")
         tool = problem.cases[0].at(0.0)
+    ss = tool.state_space()
+    probe = None if problem.spindle is None else _bearing_probe(problem, ss)
     sim = simulate_milling(
-        tool.state_space(), problem.cutting, spindle_speed, depth, revolutions=revolutions
+        ss, problem.cutting, spindle_speed, depth, revolutions=revolutions, probe=probe
     )
     w = problem.chatter_freq
     lobes = zoa_lobes(tool.frf(w), w, problem.cutting, problem.settings.lobes)
     predicted = float(lobe_boundary(lobes, np.array([spindle_speed])).depth_limit[0])
-    return VerifyResult(sim, spindle_speed, depth, name, rotor_speed, predicted)
+    return VerifyResult(
+        sim, spindle_speed, depth, name, rotor_speed, predicted, _plausibility(problem, sim)
+    )
