@@ -198,14 +198,14 @@ def simulate_milling(
 
     n_steps = int(revolutions) * per_rev
     disp = np.empty((n_steps + 1, 2))
-    probe_map = None if probe is None else np.asarray(probe, dtype=float)
-    probed = None if probe_map is None else np.empty((n_steps + 1, probe_map.shape[0]))
+    probe_map = np.zeros((0, n)) if probe is None else np.asarray(probe, dtype=float)
+    probed = np.empty((n_steps + 1, probe_map.shape[0]))
     force = np.zeros((n_steps + 1, 2))
     x = np.zeros(n)
     held = np.zeros(2)
     for k in range(n_steps + 1):
         disp[k] = c_mat @ x
-        if probed is not None:
+        if probe is not None:
             probed[k] = probe_map @ x
         u = c_mat @ (phi_half @ x + gamma_half @ held)
         px = ft_per_step * (k + 0.5) + u[0]
@@ -246,5 +246,5 @@ def simulate_milling(
         chatter_freq=freq,
         spread_ratio=ratio,
         drift=drift,
-        probe=probed,
+        probe=None if probe is None else probed,
     )
