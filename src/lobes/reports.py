@@ -10,9 +10,23 @@ from lobes.amb.spindle import AmbSpindle
 from lobes.amb.tool_point import ControlledSpindle
 from lobes.problem import Problem
 from lobes.stability.results import FrfResult, ModeReport
-from lobes.units import RPM
+from lobes.units import HZ, RPM
 
-__all__ = ["NoSpindleError", "campbell_data", "check_report", "frf_data", "report_speeds"]
+__all__ = [
+    "MIN_DAMPING",
+    "NoSpindleError",
+    "campbell_data",
+    "check_report",
+    "frf_data",
+    "loop_bandwidth",
+    "loop_warnings",
+    "report_speeds",
+]
+
+MIN_DAMPING = 0.02
+"""Damping ratio [-] below which a closed-loop mode is reported as barely stable: ISO
+14839-3's zone A/B sensitivity limit of 3 corresponds to ζ ≈ 0.17 for a lone mode; 0.02 is
+far below any design target and leaves little margin for an unmodelled phase lag."""
 
 
 class NoSpindleError(ValueError):
@@ -68,17 +82,25 @@ def campbell_data(
 def check_report(
     problem: Problem, limits: tuple[float, float, float] = ISO_14839_LIMITS
 ) -> list[ModeReport]:
-    """Modes and sensitivity peaks per controller and reported rotor speed (AMB only).
+    """Modes, poles and sensitivity peaks per controller and reported rotor speed (AMB only).
 
-    The sensitivity is evaluated on 4000 log-spaced frequencies from 1 Hz to 10 kHz.
+    The sensitivity is evaluated on 6001 log-spaced frequencies from 0.01 Hz to 10 kHz: a
+    loop whose bandwidth lies below the open-loop unstable pole of the bearings has its
+    peak at the lowest frequencies (its static sensitivity), which a grid from 1 Hz misses.
     """
     spindle = _spindle(problem)
-    w = 2 * np.pi * np.logspace(0, 4, 4000)
+    w = 2 * np.pi * np.logspace(-2, 4, 6001)
+    tb = spindle.bearings.station_map()
+    stiff = np.linalg.eigvals(
+        np.linalg.solve(spindle.rotor.mass_matrix(), spindle.bearings.ks * tb.T @ tb)
+    )
+    open_loop = np.sort(np.sqrt(np.abs(stiff.real)))
     out = []
     for name, ctrl in problem.controllers:
         for _, speed in report_speeds(problem):
             modes = spindle.closed_loop_modes(ctrl, speed)
             peaks = np.asarray(spindle.sensitivity_peaks(ctrl, speed, w))
+            poles = np.linalg.eigvals(spindle.state_space(ctrl, speed).a).astype(complex)
             out.append(
                 ModeReport(
                     name,
@@ -89,8 +111,66 @@ def check_report(
                     modes.whirl,
                     peaks,
                     tuple(iso_zone(float(p), limits) for p in peaks),
+                    poles[np.argsort(np.abs(poles), kind="stable")],
+                    open_loop,
                 )
             )
+    return out
+
+
+def loop_bandwidth(report: ModeReport) -> float:
+    """A measure of the loop's bandwidth [rad/s]: the geometric mean magnitude of the
+    slowest 8 closed-loop roots (the rigid rotor's 4 degrees of freedom; for a decoupled
+    PD loop this is ``sqrt(kp)``)."""
+    mag = np.abs(report.poles[:8])
+    mag = mag[mag > 0]
+    return float(np.exp(np.mean(np.log(mag)))) if mag.size else 0.0
+
+
+def loop_warnings(
+    reports: list[ModeReport],
+    limits: tuple[float, float, float] = ISO_14839_LIMITS,
+    min_damping: float = MIN_DAMPING,
+) -> list[str]:
+    """What a user of a stable loop should still know: modes damped below ``min_damping``
+    and sensitivity peaks in ISO 14839-3 zone D (``≥ limits[2]``), with, where the loop's
+    bandwidth lies below the open-loop unstable pole ``p``, the estimate ``(p/ωc)²`` that
+    shows such a peak is physical (the loop must first cancel the negative stiffness)."""
+    out = []
+    names = list(dict.fromkeys(rep.controller for rep in reports))
+    for name in names:
+        reps = [rep for rep in reports if rep.controller == name]
+        low = list(
+            dict.fromkeys(
+                f"{rep.natural_frequency[k] / HZ:.1f} Hz (ζ {rep.damping_ratio[k]:.4f}) at "
+                f"{rep.rotor_speed / RPM:g} rpm"
+                for rep in reps
+                for k in np.flatnonzero(rep.damping_ratio < min_damping)
+            )
+        )
+        if low:
+            out.append(
+                f"{name}: barely stable, damping ratio below {min_damping:g}: " + ", ".join(low)
+            )
+        worst = max(reps, key=lambda rep: float(np.max(rep.sensitivity_peak)))
+        peak = float(np.max(worst.sensitivity_peak))
+        if peak < limits[2]:
+            continue
+        text = (
+            f"{name}: peak sensitivity {peak:.4g} at {worst.rotor_speed / RPM:g} rpm is in "
+            f"ISO 14839-3 zone D (≥ {limits[2]:g}): the loop has no robustness margin"
+        )
+        wc = loop_bandwidth(worst)
+        p = worst.open_loop_poles
+        if p.size and wc > 0 and p[0] > wc:
+            lo, hi = float(p[0] / wc) ** 2, float(p[-1] / wc) ** 2
+            text += (
+                f"; this is physical: the loop's bandwidth (about {wc / HZ:.3g} Hz) lies below "
+                f"the open-loop unstable poles of the negative bearing stiffness "
+                f"({p[0] / HZ:.3g}–{p[-1] / HZ:.3g} Hz, sqrt(ks/m)), which forces a static "
+                f"sensitivity of about (p/ωc)² = {lo:.3g}–{hi:.3g}"
+            )
+        out.append(text)
     return out
 
 

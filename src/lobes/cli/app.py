@@ -5,6 +5,7 @@ Each command is thin; errors become one line and exit code 2 in :func:`_input_er
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import sys
 import time
@@ -80,6 +81,19 @@ def _load(config: Path, warn: bool = False) -> tuple[Config, Problem]:
     return cfg, problem
 
 
+def _loop_warnings(problem: Problem, cfg: Config) -> tuple[str, ...]:
+    """Warnings on a stable but barely damped or non-robust AMB loop, printed on stderr."""
+    if problem.spindle is None:
+        return ()
+    from lobes.reports import check_report, loop_warnings
+
+    limits = cfg.check.sensitivity_zone_limits
+    out = tuple(loop_warnings(check_report(problem, limits), limits))
+    for w in out:
+        typer.echo(f"warning: {w}", err=True)
+    return out
+
+
 def _out_dir(out: Path | None, cfg: Config) -> Path:
     out_dir, where = (out, "--out") if out is not None else (Path(cfg.output.dir), "output.dir")
     check_writable(out_dir, where)
@@ -113,7 +127,10 @@ def sweep(
     t0 = time.perf_counter()
     cfg, problem = _load(config, warn=True)
     out_dir = _out_dir(out, cfg)
+    loop = _loop_warnings(problem, cfg)
     result = run_sweep(problem, progress=_progress(quiet))
+    if loop:
+        result = dataclasses.replace(result, warnings=(*result.warnings, *loop))
     other = None
     if overlay is not None and overlay != result.method:
         other = run_sweep(problem, method=overlay, progress=_progress(quiet))
@@ -140,7 +157,7 @@ def sweep(
 def check(config: ConfigArg) -> None:
     """Validate the config; for an AMB spindle report the closed-loop modes and the
     sensitivity peaks (ISO 14839-3 zones) per controller and rotor speed."""
-    from lobes.reports import check_report
+    from lobes.reports import check_report, loop_warnings
 
     cfg, problem = _load(config, warn=True)
     hz = problem.chatter_freq / HZ
@@ -158,9 +175,16 @@ def check(config: ConfigArg) -> None:
         f"({used[0]:g}–{used[-1]:g} rpm)"
     )
     limits = cfg.check.sensitivity_zone_limits
-    for rep in check_report(problem, limits):
+    reports = check_report(problem, limits)
+    for rep in reports:
         typer.echo(f"\n{rep.controller} at {rep.rotor_speed / RPM:g} rpm")
-        typer.echo("  mode  frequency_hz  damping_ratio  whirl")
+        if rep.damped_frequency.size:
+            typer.echo("  mode  frequency_hz  damping_ratio  whirl")
+        else:
+            typer.echo(
+                "  no oscillatory modes: the linearized loop has only real poles, "
+                + _real_poles(rep.poles)
+            )
         for k in range(rep.damped_frequency.size):
             typer.echo(
                 f"  {k:4d}  {rep.damped_frequency[k] / HZ:12.2f}  "
@@ -173,6 +197,19 @@ def check(config: ConfigArg) -> None:
             )
         )
         typer.echo(f"  sensitivity peak |S| (ISO 14839-3 zone, limits {limits}): {peaks}")
+    for w in loop_warnings(reports, limits):
+        typer.echo(f"warning: {w}", err=True)
+
+
+def _real_poles(poles: Any) -> str:
+    """'s = −4.19 1/s (×4), −35.8 1/s (×4)': real roots with their multiplicity."""
+    import numpy as np
+
+    values, counts = np.unique(np.round(poles.real, 6), return_counts=True)
+    values, counts = values[::-1], counts[::-1]  # the slowest first
+    return "s = " + ", ".join(
+        f"{v:.4g} 1/s" + (f" (×{c})" if c > 1 else "") for v, c in zip(values, counts, strict=True)
+    )
 
 
 @app.command()

@@ -209,6 +209,10 @@ class ModeReport:
     whirl : tuple of 'forward' | 'backward'
     sensitivity_peak : ndarray (4,) [-], peak |S| per bearing axis [xA, xB, yA, yB]
     zone : tuple of str, ISO 14839-3 zone per axis
+    poles : ndarray (n_state,) complex [rad/s], every closed-loop root (filters, delay and
+        over-damped roots included), sorted by magnitude; shows a loop with only real poles
+    open_loop_poles : ndarray (n,) [rad/s], the unstable open-loop poles of the negative
+        bearing stiffness, ``sqrt`` of the eigenvalues of ``M⁻¹ ks T_bᵀ T_b``, sorted
     """
 
     controller: str
@@ -219,3 +223,5 @@ class ModeReport:
     whirl: tuple[str, ...]
     sensitivity_peak: NDArray[np.float64]
     zone: tuple[str, ...]
+    poles: NDArray[np.complex128] = field(default_factory=lambda: np.empty(0, dtype=complex))
+    open_loop_poles: NDArray[np.float64] = field(default_factory=lambda: np.empty(0))
