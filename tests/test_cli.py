@@ -226,7 +226,8 @@ def test_bad_frf_file(tmp_path: Path, case: str) -> None:
     r = _run("sweep", str(_write(tmp_path, _frf_config())), "--out", str(out))
     assert r.exit_code == 2, r.output
     assert len(r.stderr.strip().splitlines()) == 1
-    assert f"error: {where}" in r.stderr
+    # The data file as a user in the working directory would type it (here: absolute).
+    assert f"error: {tmp_path / where}" in r.stderr
     assert what in r.stderr
     assert not out.exists()
 

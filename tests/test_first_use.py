@@ -340,3 +340,64 @@ def test_barely_stable_loop_is_warned_in_check_and_sweep(tmp_path: Path) -> None
     r = _run("check", str(CONFIGS / "qiao2020_amb_spindle.yaml"))
     assert "barely stable" not in r.stderr
     assert "zone D" not in r.stderr
+
+
+# --- item 10: CLI polish -------------------------------------------------------------------
+
+
+def test_version() -> None:
+    from lobes import __version__
+
+    r = _run("--version")
+    assert r.exit_code == 0
+    assert r.stdout.strip() == f"lobes {__version__}"
+
+
+@pytest.mark.parametrize("command", ["sweep", "check", "frf", "campbell", "verify", "simulate"])
+def test_help_shows_no_bool_metavars_and_whole_sentences(command: str) -> None:
+    r = runner.invoke(app, [command, "--help"], terminal_width=100)
+    assert r.exit_code == 0
+    assert "<bool>" not in r.stdout
+    assert "╭" not in r.stdout  # plain click help: paragraphs are rewrapped, never cut
+    # The first paragraph of the docstring comes out as one rewrapped paragraph.
+    para = r.stdout.split("\n\n")[1]
+    assert all(line.startswith("  ") for line in para.splitlines())
+
+
+def test_top_level_help_lists_every_command_without_truncation() -> None:
+    r = runner.invoke(app, ["--help"], terminal_width=100)
+    assert "..." not in r.stdout.split("Commands:")[1]
+    for c in ("sweep", "check", "frf", "campbell", "verify", "simulate"):
+        assert f"  {c} " in r.stdout
+
+
+def test_simulate_prints_metrics_in_readme_units(tmp_path: Path) -> None:
+    # README: "Under the disturbance sliding mode deviates 2 µm against PD's 129 µm".
+    r = _run("simulate", str(CONFIGS / "li2023_disturbance.yaml"), "--out", str(tmp_path / "s"))
+    assert r.exit_code == 0, r.output
+    rows = {line.split(" [")[0]: line for line in r.stdout.splitlines() if " [" in line}
+    run = json.loads((tmp_path / "s" / "run.json").read_text())
+    pd = run["metrics"]["PD"]["peak_deviation_m"]
+    assert rows["peak_deviation"].startswith("peak_deviation [µm]")
+    assert f"{pd * 1e6:.4g}" in rows["peak_deviation"]
+    assert f"{pd * 1e6:.4g}" == "129"
+    assert rows["recovery_time"].startswith("recovery_time [s]")
+
+
+def test_data_file_error_names_the_path_from_the_working_directory(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    sub = tmp_path / "sub"
+    sub.mkdir()
+    (sub / "tap.csv").write_text(
+        "frequency_hz,xx_re,xx_im,yy_re,yy_im\n500,1e-7,abc,1e-7,1e-8\n900,1,1,1,1\n"
+    )
+    text = BASE_CONFIG.split("structure:\n")[0] + "structure:\n  frf_file: tap.csv\ncutting:"
+    text += BASE_CONFIG.split("\ncutting:")[1].replace(
+        "  chatter_freq_hz: {min: 600, max: 1600, points: 4000}\n", ""
+    )
+    _write(sub, text)
+    monkeypatch.chdir(tmp_path)
+    r = _run("sweep", "sub/c.yaml", "--out", "o")
+    assert r.exit_code == 2
+    assert r.stderr.startswith("error: sub/tap.csv:2: xx_im is not a number")

@@ -41,7 +41,7 @@ def test_simulate_writes_contract_columns_and_metrics(tmp_path: Path) -> None:
     run = json.loads((out / "run.json").read_text())
     assert set(run["metrics"]) == {"PD", "fuzzy PD", "SMC"}
     assert run["metrics"]["SMC"]["settling_time_s"] < 0.1
-    assert "settling_time_s" in r.stdout
+    assert "settling_time [s]" in r.stdout  # stdout in the README units
     assert (out / "simulation.png").stat().st_size > 0
 
 

@@ -26,10 +26,32 @@ from lobes.units import HZ, MM, RPM
 app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
+    rich_markup_mode=None,
     help="Milling stability lobes for AMB spindles, modal models and measured FRFs.",
 )
 
 F = TypeVar("F", bound=Callable[..., Any])
+
+
+def _version(value: bool) -> None:
+    if value:
+        from lobes import __version__
+
+        typer.echo(f"lobes {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", callback=_version, is_eager=True, help="print the version and exit"
+        ),
+    ] = False,
+) -> None:
+    """Milling stability lobes for AMB spindles, modal models and measured FRFs."""
+
 
 ConfigArg = Annotated[Path, typer.Argument(help="YAML config file", show_default=False)]
 OutOpt = Annotated[
@@ -104,7 +126,7 @@ def _wrote(out_dir: Path, paths: list[Path]) -> None:
     typer.echo(f"wrote {out_dir}/: {', '.join(p.name for p in paths)}")
 
 
-@app.command()
+@app.command(short_help="stability lobes and boundary")
 @_input_errors
 def sweep(
     config: ConfigArg,
@@ -152,7 +174,7 @@ def sweep(
             typer.echo(f"  {line}")
 
 
-@app.command()
+@app.command(short_help="validate a config; AMB: loop modes and sensitivity")
 @_input_errors
 def check(config: ConfigArg) -> None:
     """Validate the config; for an AMB spindle report the closed-loop modes and the
@@ -212,7 +234,7 @@ def _real_poles(poles: Any) -> str:
     )
 
 
-@app.command()
+@app.command(short_help="tool-point FRF in the milling frame")
 @_input_errors
 def frf(
     config: ConfigArg,
@@ -238,7 +260,7 @@ def frf(
     _wrote(out_dir, paths)
 
 
-@app.command()
+@app.command(short_help="closed-loop whirl modes against rotor speed")
 @_input_errors
 def campbell(config: ConfigArg, out: OutOpt = None) -> None:
     """Closed-loop whirl frequencies and damping against rotor speed: campbell.csv,
@@ -255,7 +277,7 @@ def campbell(config: ConfigArg, out: OutOpt = None) -> None:
     _wrote(out_dir, write_campbell(data, out_dir))
 
 
-@app.command()
+@app.command(short_help="time-domain milling check of one cutting point")
 @_input_errors
 def verify(
     config: ConfigArg,
@@ -320,7 +342,7 @@ def verify(
     _wrote(out_dir, paths)
 
 
-@app.command()
+@app.command(short_help="time-domain AMB simulation of the config's scenario")
 @_input_errors
 def simulate(config: ConfigArg, out: OutOpt = None) -> None:
     """Time-domain AMB simulation of the config's `simulation` scenario for every controller:
@@ -347,13 +369,29 @@ def simulate(config: ConfigArg, out: OutOpt = None) -> None:
         {"simulate": time.perf_counter() - t0},
         name=cfg.name,
     )
-    names = sorted({k for m in result.metrics.values() for k in m})
-    width = max(len(n) for n in result.metrics) if result.metrics else 10
-    typer.echo(f"{'metric':<34} " + " ".join(f"{n:>{max(width, 12)}}" for n in result.metrics))
-    for key in names:
-        vals = " ".join(
-            f"{result.metrics[n].get(key, float('nan')):>{max(width, 12)}.4g}"
-            for n in result.metrics
-        )
-        typer.echo(f"{key:<34} {vals}")
+    for line in _metric_table(result.metrics):
+        typer.echo(line)
     _wrote(out_dir, paths)
+
+
+# SI metric keys end in their unit; print them in the units of the README.
+_METRIC_UNITS = {"_m": ("µm", 1e6), "_s": ("s", 1.0), "_pct": ("%", 1.0), "_ratio": ("-", 1.0)}
+
+
+def _metric_table(metrics: dict[str, dict[str, float]]) -> list[str]:
+    """Rows ``name [unit]  value per controller``, lengths in µm, times in s."""
+    keys = sorted({k for m in metrics.values() for k in m})
+    width = max([12, *(len(n) for n in metrics)])
+    lines = [f"{'metric':<34} " + " ".join(f"{n:>{width}}" for n in metrics)]
+    for key in keys:
+        stem, unit, scale = key, "", 1.0
+        for suffix, (u, f) in _METRIC_UNITS.items():
+            if key.endswith(suffix):
+                stem, unit, scale = key[: -len(suffix)], u, f
+                if suffix == "_ratio":
+                    stem = key
+                break
+        label = f"{stem} [{unit}]" if unit and unit != "-" else stem
+        vals = " ".join(f"{metrics[n].get(key, float('nan')) * scale:>{width}.4g}" for n in metrics)
+        lines.append(f"{label:<34} {vals}")
+    return lines

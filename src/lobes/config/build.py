@@ -225,7 +225,7 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
         cases = (Case("", "", None, structure=modal),)
         band = _default_band([modal])
     elif cfg.structure.frf_file is not None:
-        measured = read_frf_csv(base_dir / cfg.structure.frf_file, label=cfg.structure.frf_file)
+        measured = read_frf_csv(base_dir / cfg.structure.frf_file)
         cases = (Case("", "", None, structure=measured),)
         band = (float(measured.freq[0]), float(measured.freq[-1]))
     else:  # pragma: no cover - the config validator admits exactly one structure

@@ -43,9 +43,16 @@ _FRF_REQUIRED = ("frequency_hz", "xx_re", "xx_im", "yy_re", "yy_im")
 _FRF_CROSS = ("xy_re", "xy_im", "yx_re", "yx_im")
 
 
+def _shown(path: Path) -> str:
+    """``path`` relative to the working directory when it lies below it, else absolute."""
+    rel = os.path.relpath(path)
+    return str(path) if rel.startswith("..") else rel
+
+
 def read_frf_csv(path: Path, label: str | None = None) -> MeasuredFRF:
-    """Read a tap-test FRF [m/N] with the columns the README lists; errors name ``file:line``."""
-    name = label or str(path)
+    """Read a tap-test FRF [m/N] with the columns the README lists; errors name ``file:line``
+    (``label``, or the path as a user in the working directory would type it)."""
+    name = label or _shown(path)
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
