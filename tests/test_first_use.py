@@ -401,3 +401,20 @@ def test_data_file_error_names_the_path_from_the_working_directory(
     r = _run("sweep", "sub/c.yaml", "--out", "o")
     assert r.exit_code == 2
     assert r.stderr.startswith("error: sub/tap.csv:2: xx_im is not a number")
+
+
+# --- item 7: the "wrote" line lists every file written ---------------------------------------
+
+
+@pytest.mark.parametrize("command", sorted(OUT_COMMANDS))
+def test_wrote_line_lists_every_file(tmp_path: Path, command: str) -> None:
+    out = tmp_path / "o"
+    r = _run(*OUT_COMMANDS[command], "--out", str(out))
+    assert r.exit_code == 0, r.output
+    wrote = next(x for x in r.stdout.splitlines() if x.startswith("wrote "))
+    assert wrote.startswith(f"wrote {out}/: ")
+    listed = wrote.split(": ", 1)[1].split(", ")
+    written = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
+    assert sorted(listed) == written
+    if command == "sweep":
+        assert "lobes.csv" in listed
