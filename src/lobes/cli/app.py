@@ -151,6 +151,8 @@ def sweep(
     out_dir = _out_dir(out, cfg)
     loop = _loop_warnings(problem, cfg)
     result = run_sweep(problem, progress=_progress(quiet))
+    for w in result.warnings[len(problem.warnings) :]:  # the post-solve checks
+        typer.echo(f"warning: {w}", err=True)
     if loop:
         result = dataclasses.replace(result, warnings=(*result.warnings, *loop))
     other = None

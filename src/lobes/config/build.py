@@ -32,7 +32,7 @@ from lobes.errors import InputError, UnstableLoopError
 from lobes.io.files import read_frf_csv
 from lobes.problem import Case, Problem, SweepSettings
 from lobes.sim.settings import SimulationSettings
-from lobes.structures import MeasuredFRF, ModalStructure, Mode, Structure
+from lobes.structures import MeasuredFRF, ModalStructure, Mode, NoStateSpaceError, Structure
 from lobes.units import HZ, MM, RPM
 
 __all__ = [
@@ -194,6 +194,64 @@ def _default_band(structures: list[Structure]) -> tuple[float, float]:
     return 0.5 * float(fn.min()), 2.0 * float(fn.max())
 
 
+# Chatter-grid refinement around lightly damped modes (docs/theory.md §5): the ZOA limit
+# is set within a half-power bandwidth 2ζωn of a mode, which a uniform grid misses when
+# it spans only a few steps (ζ = 1e-6 on the 1-DOF benchmark: 25× the closed form).
+_RESOLVE_STEPS = 10  # a peak narrower than this many grid steps is refined
+_PER_DECADE = 40  # refinement points per decade of relative offset from the mode
+
+
+def _known_structures(
+    cases: tuple[Case, ...], nodes: NDArray[np.float64] | None
+) -> list[Structure]:
+    """The structures whose modes the chatter grid must resolve: every fixed case, and the
+    speed-consistent family at each node."""
+    out = [c.structure for c in cases if c.structure is not None]
+    for c in cases:
+        if c.family is not None and nodes is not None:
+            out += [c.family.at(float(w)) for w in nodes]
+    return out
+
+
+def _modes(structure: Structure) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(natural frequency [rad/s], damping ratio [-]) of the oscillatory poles of a
+    structure with a state space; empty where it has none (a measured FRF)."""
+    try:
+        lam = np.linalg.eigvals(structure.state_space().a)
+    except NoStateSpaceError:
+        return np.empty(0), np.empty(0)
+    lam = lam[lam.imag > 0]
+    wn = np.abs(lam)
+    return wn, -lam.real / wn
+
+
+def refine_near_modes(
+    chatter: NDArray[np.float64], structures: list[Structure]
+) -> NDArray[np.float64]:
+    """``chatter`` [rad/s] with points added around each mode inside it whose half-power
+    bandwidth ``2ζωn`` spans fewer than ``_RESOLVE_STEPS`` grid steps: ``ωn(1 ± x)`` for
+    log-spaced relative offsets x from ζ/30 up to a few grid steps, so the peak is resolved
+    for any ζ > 0. Sorted and unique; unchanged where every peak is resolved."""
+    extra = []
+    lo, hi = float(chatter[0]), float(chatter[-1])
+    for s in structures:
+        for wn, zeta in zip(*_modes(s), strict=True):
+            if not (lo < wn < hi) or not 0 < zeta < 1:
+                continue
+            i = int(np.clip(np.searchsorted(chatter, wn), 1, chatter.size - 1))
+            step = float(chatter[i] - chatter[i - 1])
+            if 2 * zeta * wn >= _RESOLVE_STEPS * step:
+                continue
+            a = np.log10(zeta / 30)
+            b = max(np.log10(30 * zeta), np.log10(3 * step / wn))
+            x = np.logspace(a, b, int(np.ceil((b - a) * _PER_DECADE)) + 1)
+            extra.append(wn * np.concatenate((1 - x, 1 + x)))
+    if not extra:
+        return chatter
+    merged = np.concatenate((chatter, *extra))
+    return np.unique(merged[(merged >= lo) & (merged <= hi)])
+
+
 def build_problem(cfg: Config, base_dir: Path) -> Problem:
     """Resolve files, grids and defaults; raise InputError naming the field on bad values."""
     warnings: list[str] = []
@@ -248,6 +306,8 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
         chatter = np.linspace(band[0], band[1], 20_000)
     if measured is not None:
         chatter = np.clip(chatter, measured.freq[0], measured.freq[-1])
+    else:
+        chatter = refine_near_modes(chatter, _known_structures(cases, nodes))
 
     # Lobe k reaches down to about Ω = ωc_max / (N (k + 1)); fewer lobes leave a gap at low speed.
     needed = int(np.ceil(chatter[-1] / (cutting.teeth * speed[0]))) if sweep.method == "zoa" else 0

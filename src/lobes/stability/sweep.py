@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
+
 from lobes.problem import Problem
 from lobes.stability.methods import Method, Progress, method_named
-from lobes.stability.results import SweepResult
+from lobes.stability.results import CaseResult, SweepResult
+from lobes.units import HZ, RPM
 
 __all__ = ["run_sweep"]
 
@@ -31,6 +34,54 @@ def run_sweep(
         name=problem.name,
         method=method.name,
         cases=tuple(cases),
-        warnings=problem.warnings,
+        warnings=(*problem.warnings, *coverage_warnings(problem, cases, method.name)),
         timings={"solve": time.perf_counter() - t0},
     )
+
+
+def _ranges(mask: np.ndarray, rpm: np.ndarray, most: int = 3) -> str:
+    """'a–b rpm, c rpm, …' for the runs of True in ``mask``."""
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], mask.astype(int), [0]))))
+    runs = [(rpm[i], rpm[j - 1]) for i, j in zip(edges[::2], edges[1::2], strict=True)]
+    text = [f"{a:.0f}–{b:.0f} rpm" if a != b else f"{a:.0f} rpm" for a, b in runs[:most]]
+    return ", ".join(text) + (f" and {len(runs) - most} more range(s)" if len(runs) > most else "")
+
+
+def coverage_warnings(problem: Problem, cases: list[CaseResult], method: str) -> list[str]:
+    """Post-solve check of a zero-order sweep: spindle speeds that no lobe reaches.
+
+    Lobe k of chatter frequency ωc sits at ``Ω = 2π ωc/(N(ε + 2kπ))`` with the phase ε in
+    (π, 2π) where a limit is positive (docs/theory.md §5), so speeds above ``2 ωc_max/N``
+    need a higher chatter-frequency grid and speeds below about ``ωc_min/(N·lobes)`` more
+    lobes; an empty boundary there is the grid's, not the structure's. (SDM's empty points
+    mean no limit up to ``depth_max`` and are not warned about.)
+    """
+    if method != "zoa":
+        return []
+    out = []
+    w, n_teeth = problem.chatter_freq, problem.cutting.teeth
+    grid = f"{w[0] / HZ:.4g}–{w[-1] / HZ:.4g} Hz ({w.size} points), {problem.settings.lobes} lobes"
+    for case in cases:
+        b = case.boundary
+        empty = ~np.isfinite(b.depth_limit)
+        if not empty.any():
+            continue
+        rpm = b.spindle_speed / RPM
+        title = case_title(case)
+        high = empty & (b.spindle_speed > w[-1] / n_teeth)
+        hint = []
+        if high.any():
+            need = n_teeth * float(b.spindle_speed[high].max()) / 2
+            hint.append(f"raise sweep.chatter_freq_hz.max to about {need / HZ:.4g} Hz")
+        if (empty & ~high).any():
+            hint.append("raise sweep.lobes or widen sweep.chatter_freq_hz")
+        out.append(
+            f"{title}no lobe reaches {int(empty.sum())} of {empty.size} spindle speeds "
+            f"({_ranges(empty, rpm)}) with the chatter grid {grid}: the boundary is empty "
+            f"there; {' and '.join(hint)}"
+        )
+    return out
+
+
+def case_title(case: CaseResult) -> str:
+    return f"{case.title}: " if case.title else ""
