@@ -9,6 +9,7 @@ from lobes.amb.modes import ISO_14839_LIMITS, Campbell, iso_zone
 from lobes.amb.spindle import AmbSpindle
 from lobes.amb.tool_point import ControlledSpindle
 from lobes.problem import Problem
+from lobes.progress import Progress, report
 from lobes.stability.results import FrfResult, ModeReport
 from lobes.units import HZ, RPM
 
@@ -49,9 +50,12 @@ def report_speeds(problem: Problem, rotor_speed: float | None = None) -> list[tu
     return [(unique[s], s) for s in sorted(unique)]
 
 
-def frf_data(problem: Problem, rotor_speed: float | None = None) -> FrfResult:
+def frf_data(
+    problem: Problem, rotor_speed: float | None = None, progress: Progress | None = None
+) -> FrfResult:
     """The tool FRF on the problem's chatter-frequency grid, per controller and rotor speed
-    (``rotor_speed`` [rad/s]: that one only; AMB spindles only)."""
+    (``rotor_speed`` [rad/s]: that one only; AMB spindles only); ``progress`` per
+    controller (:mod:`lobes.progress`)."""
     w = problem.chatter_freq
     if problem.spindle is None:
         if rotor_speed is not None:
@@ -63,10 +67,11 @@ def frf_data(problem: Problem, rotor_speed: float | None = None) -> FrfResult:
         for name, ctrl in problem.controllers:
             problem.spindle.check_stable(ctrl, np.array([rotor_speed]), name)
     blocks, cases = [], []
-    for name, ctrl in problem.controllers:
+    for k, (name, ctrl) in enumerate(problem.controllers, start=1):
         family = ControlledSpindle(problem.spindle, ctrl)
         blocks.append(family.frf_over(w, np.array([s for _, s in speeds])))
         cases += [(name, label) for label, _ in speeds]
+        report(progress, k, len(problem.controllers), "tool FRF: controllers")
     return FrfResult(problem.name, w, np.concatenate(blocks), tuple(cases))
 
 

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -15,6 +14,7 @@ from typing import Annotated, Any, TypeVar
 
 import typer
 
+from lobes.cli.progress import progress_bar
 from lobes.config.build import build_problem, unstable_loop_input_error
 from lobes.config.schema import Config, load_config
 from lobes.errors import InputError, UnstableLoopError, UnstableStructureError
@@ -57,7 +57,7 @@ ConfigArg = Annotated[Path, typer.Argument(help="YAML config file", show_default
 OutOpt = Annotated[
     Path | None, typer.Option("--out", help="output folder (default: the config's output.dir)")
 ]
-QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="no progress messages")]
+QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="no progress bar")]
 
 
 def _input_errors(func: F) -> F:
@@ -86,12 +86,6 @@ def _input_errors(func: F) -> F:
         raise typer.Exit(2) from None
 
     return wrapper  # type: ignore[return-value]
-
-
-def _progress(quiet: bool) -> Callable[[str], None] | None:
-    if quiet or not sys.stderr.isatty():
-        return None
-    return lambda stage: typer.echo(f"… {stage}", err=True)
 
 
 def _load(config: Path, warn: bool = False) -> tuple[Config, Problem]:
@@ -150,14 +144,16 @@ def sweep(
     cfg, problem = _load(config, warn=True)
     out_dir = _out_dir(out, cfg)
     loop = _loop_warnings(problem, cfg)
-    result = run_sweep(problem, progress=_progress(quiet))
+    with progress_bar(quiet) as progress:
+        result = run_sweep(problem, progress=progress)
     for w in result.warnings[len(problem.warnings) :]:  # the post-solve checks
         typer.echo(f"warning: {w}", err=True)
     if loop:
         result = dataclasses.replace(result, warnings=(*result.warnings, *loop))
     other = None
     if overlay is not None and overlay != result.method:
-        other = run_sweep(problem, method=overlay, progress=_progress(quiet))
+        with progress_bar(quiet) as progress:
+            other = run_sweep(problem, method=overlay, progress=progress)
     cap = cfg.output.lobes_depth_max_mm
     paths = write_sweep(
         result,
@@ -245,6 +241,7 @@ def frf(
         typer.Option("--rotor-speed-rpm", help="one rotor speed instead of the config's [rpm]"),
     ] = None,
     out: OutOpt = None,
+    quiet: QuietOpt = False,
 ) -> None:
     """Tool-point FRF in the milling frame: frf.csv, frf.png."""
     from lobes.io.files import write_frf
@@ -255,7 +252,9 @@ def frf(
     cfg, problem = _load(config)
     out_dir = _out_dir(out, cfg)
     try:
-        data = frf_data(problem, None if rotor_speed_rpm is None else rotor_speed_rpm * RPM)
+        with progress_bar(quiet) as progress:
+            speed = None if rotor_speed_rpm is None else rotor_speed_rpm * RPM
+            data = frf_data(problem, speed, progress)
     except NoSpindleError as exc:
         raise InputError("--rotor-speed-rpm", str(exc)) from None
     paths = write_frf(data, out_dir)
@@ -297,6 +296,7 @@ def verify(
         int, typer.Option("--revolutions", help="spindle revolutions to simulate")
     ] = 60,
     out: OutOpt = None,
+    quiet: QuietOpt = False,
 ) -> None:
     """Time-domain milling simulation at one point: prints `verdict: stable`, `verdict:
     chatter at F Hz` or `verdict: not settled`, the rotor speed and the predicted boundary;
@@ -313,7 +313,10 @@ def verify(
     cfg, problem = _load(config)
     out_dir = _out_dir(out, cfg)
     try:
-        res = verify_point(problem, spindle_speed_rpm * RPM, depth_mm * MM, controller, revolutions)
+        with progress_bar(quiet) as progress:
+            res = verify_point(
+                problem, spindle_speed_rpm * RPM, depth_mm * MM, controller, revolutions, progress
+            )
     except KeyError as exc:
         raise InputError("--controller", str(exc.args[0])) from None
     title = f"{cfg.name} — {res.controller}" if res.controller else cfg.name
@@ -346,7 +349,7 @@ def verify(
 
 @app.command(short_help="time-domain AMB simulation of the config's scenario")
 @_input_errors
-def simulate(config: ConfigArg, out: OutOpt = None) -> None:
+def simulate(config: ConfigArg, out: OutOpt = None, quiet: QuietOpt = False) -> None:
     """Time-domain AMB simulation of the config's `simulation` scenario for every controller:
     simulation.csv, simulation.png, run.json; metrics on stdout."""
     from lobes.config.build import settings_from_config
@@ -361,7 +364,8 @@ def simulate(config: ConfigArg, out: OutOpt = None) -> None:
         raise InputError("structure", "`lobes simulate` needs an amb_spindle structure")
     out_dir = _out_dir(out, cfg)
     settings = settings_from_config(cfg.simulation)
-    result = run_simulation(problem.spindle, dict(problem.controllers), settings)
+    with progress_bar(quiet) as progress:
+        result = run_simulation(problem.spindle, dict(problem.controllers), settings, progress)
     paths = write_simulation(
         result,
         f"{cfg.name}: {cfg.simulation.scenario}",

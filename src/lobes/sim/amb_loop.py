@@ -44,6 +44,7 @@ from lobes.amb.decoupling import OutputFeedbackController
 from lobes.amb.rotor import ROTOR_TO_MILLING, point_map
 from lobes.amb.spindle import AmbSpindle
 from lobes.errors import InputError
+from lobes.progress import Progress, report
 from lobes.sim.metrics import scenario_metrics, settling_time
 from lobes.sim.settings import SCENARIOS, SimulationSettings
 
@@ -443,6 +444,7 @@ def run_simulation(
     spindle: AmbSpindle,
     controllers: dict[str, Controller],
     sim: SimulationSettings,
+    progress: Progress | None = None,
 ) -> SimulationResult:
     """Simulate every controller on ``sim``'s scenario; see the module docstring.
 
@@ -451,6 +453,7 @@ def run_simulation(
                   OutputFeedbackController, or any object with ``law``)
     sim : SimulationSettings (SI; :func:`lobes.config.build.settings_from_config` makes
           one from a config)
+    progress : optional ``progress(done, total, label)`` per controller (:mod:`lobes.progress`)
     Raises :class:`~lobes.errors.InputError` for a bad setting, a sample rate below ten
     samples per period of the fastest loop pole, a nonlinear run without magnet data, a
     touchdown or a diverging loop.
@@ -478,6 +481,7 @@ def run_simulation(
         cur.append(currents[:, :4])
         axc.append(currents[:, 4])
         tool.append(states[:, 0:4] @ t_tool.T)
+        report(progress, len(tool), len(controllers), "AMB simulation: controllers")
     names = tuple(controllers)
     result = SimulationResult(
         scenario=sim.scenario,

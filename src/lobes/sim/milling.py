@@ -41,6 +41,7 @@ harmonic), then take the peak of the Hann-windowed power spectrum of the rest, s
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
@@ -143,6 +144,7 @@ def simulate_milling(
     growth_threshold: float = 0.9,
     settle_tolerance: float = 0.01,
     probe: NDArray[np.float64] | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> MillingSimulation:
     """Simulate milling at ``spindle_speed`` [rad/s] and axial ``depth`` [m].
 
@@ -153,6 +155,7 @@ def simulate_milling(
     settle_tolerance : largest drift of the mean (see :class:`MillingSimulation`) of a
         'stable' cut [-] > 0; above it the cut is 'not settled'
     probe : optional (n_probe, n_state) map; its outputs are recorded per sample
+    progress : optional ``progress(done, total)``, called on every revolution's steps
     """
     if not np.isfinite(spindle_speed) or spindle_speed <= 0:
         raise ValueError(f"spindle_speed must be positive [rad/s], got {spindle_speed}")
@@ -204,6 +207,8 @@ def simulate_milling(
     x = np.zeros(n)
     held = np.zeros(2)
     for k in range(n_steps + 1):
+        if progress is not None and k % per_rev == 0:
+            progress(k, n_steps)
         disp[k] = c_mat @ x
         if probe is not None:
             probed[k] = probe_map @ x
@@ -225,6 +230,8 @@ def simulate_milling(
         force[k] = held
         x = phi_step @ x + gamma @ held
 
+    if progress is not None:
+        progress(n_steps, n_steps)
     passes = np.arange(0, n_steps + 1, m)
     samples = disp[passes]
     quarter = max(2, samples.shape[0] // 4)

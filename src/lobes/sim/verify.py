@@ -9,6 +9,7 @@ from numpy.typing import NDArray
 
 from lobes.amb.tool_point import ControlledSpindle
 from lobes.problem import Problem
+from lobes.progress import Progress
 from lobes.sim.milling import MillingSimulation, simulate_milling
 from lobes.stability.zoa import lobe_boundary, zoa_lobes
 from lobes.structures import StateSpace, Structure
@@ -95,6 +96,7 @@ def verify_point(
     depth: float,
     controller: str | None = None,
     revolutions: int = 60,
+    progress: Progress | None = None,
 ) -> VerifyResult:
     """Simulate the cut at ``spindle_speed`` [rad/s] and ``depth`` [m].
 
@@ -103,6 +105,7 @@ def verify_point(
     for stability there. Raises KeyError for an unknown controller name,
     :class:`~lobes.errors.UnstableLoopError` for an unstable loop,
     :class:`~lobes.structures.NoStateSpaceError` for a measured structure.
+    ``progress`` receives the simulation's steps (:mod:`lobes.progress`).
     """
     name = ""
     rotor_speed: float | None = None
@@ -118,7 +121,15 @@ def verify_point(
     ss = tool.state_space()
     probe = None if problem.spindle is None else _bearing_probe(problem, ss)
     sim = simulate_milling(
-        ss, problem.cutting, spindle_speed, depth, revolutions=revolutions, probe=probe
+        ss,
+        problem.cutting,
+        spindle_speed,
+        depth,
+        revolutions=revolutions,
+        probe=probe,
+        progress=None
+        if progress is None
+        else lambda done, total: progress(done, total, "milling simulation: steps"),
     )
     w = problem.chatter_freq
     lobes = zoa_lobes(tool.frf(w), w, problem.cutting, problem.settings.lobes)

@@ -16,12 +16,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from lobes.problem import Case, Problem, SweepSettings
+from lobes.progress import Progress, report
 from lobes.stability.results import Boundary, CaseResult, MethodName
 from lobes.stability.zoa import lobe_boundary, speed_consistent_boundary, zoa_lobes
 
 __all__ = ["METHOD_NAMES", "Method", "SemiDiscretization", "ZeroOrder", "method_named"]
-
-Progress = Callable[[str], None]
 
 METHOD_NAMES: tuple[MethodName, ...] = ("zoa", "sdm")
 
@@ -57,9 +56,8 @@ class ZeroOrder:
     def solve(self, problem: Problem, progress: Progress | None = None) -> list[CaseResult]:
         w, cut, grid = problem.chatter_freq, problem.cutting, problem.spindle_speed
         out = []
+        fixed = [c for c in problem.cases if c.family is None]
         for case in problem.cases:
-            if progress:
-                progress(_title(case))
             if case.family is not None:
                 assert problem.consistent_nodes is not None
                 family = case.family
@@ -70,6 +68,7 @@ class ZeroOrder:
                     cut,
                     self.lobes,
                     grid,
+                    progress=_stage(progress, f"zero-order nodes: {case.controller}".rstrip(": ")),
                 )
                 out.append(CaseResult(case.controller, None, case.rotor_speed_label, boundary))
                 continue
@@ -84,7 +83,15 @@ class ZeroOrder:
                     lobes,
                 )
             )
+            report(progress, fixed.index(case) + 1, len(fixed), "zero-order cases")
         return out
+
+
+def _stage(progress: Progress | None, label: str) -> Callable[[int, int], None] | None:
+    """``progress`` for one stage: a callable ``(done, total)``."""
+    if progress is None:
+        return None
+    return lambda done, total: progress(done, total, label)
 
 
 def dominant_frequency(chatter_freq: NDArray[np.float64], frf: NDArray[np.complex128]) -> float:
@@ -125,9 +132,14 @@ class SemiDiscretization:
                 near = dominant_frequency(w, tool.frf(w))
                 tasks.append(_Task(tool.state_space(), np.array([i]), near))
             plans.append((case, tasks))
-        if progress:
-            progress(f"sdm: {sum(len(p[1]) for p in plans)} task(s)")
-        results = iter(_run_sdm([t for p in plans for t in p[1]], problem, self))
+        results = iter(
+            _run_sdm(
+                [t for p in plans for t in p[1]],
+                problem,
+                self,
+                progress=_stage(progress, "semi-discretization tasks"),
+            )
+        )
         out = []
         for case, tasks in plans:
             depth = np.full(grid.size, np.inf)

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -48,9 +49,15 @@ def _split(ss: StateSpace, n: int, near: float) -> list[_Task]:
     return [_Task(ss, np.arange(i, n, parts), near) for i in range(min(parts, n))]
 
 
-def _run_sdm(tasks: list[_Task], model: Problem, method: SemiDiscretizationMethod) -> list[Any]:
+def _run_sdm(
+    tasks: list[_Task],
+    model: Problem,
+    method: SemiDiscretizationMethod,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[Any]:
     """sdm_boundary for every task, on a process pool when there is enough work: the speeds
-    are independent, and each process runs one BLAS thread."""
+    are independent, and each process runs one BLAS thread. ``progress(done, total)`` is
+    called as tasks complete."""
     from lobes.stability.sdm import SemiDiscretization, sdm_boundary
 
     sdm = SemiDiscretization(method.steps)
@@ -60,8 +67,16 @@ def _run_sdm(tasks: list[_Task], model: Problem, method: SemiDiscretizationMetho
     n_speeds = sum(t.index.size for t in tasks)
     workers = min(_workers(), len(tasks))
     if workers < 2 or n_speeds < _PARALLEL_MIN_SPEEDS:
-        return [sdm_boundary(*a) for a in args]
+        out = []
+        for a in args:
+            out.append(sdm_boundary(*a))
+            if progress is not None:
+                progress(len(out), len(args))
+        return out
     # spawn, not fork: forking a process that has BLAS threads can deadlock.
     with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
         futures = [pool.submit(sdm_boundary, *a) for a in args]
+        if progress is not None:
+            for done, _ in enumerate(as_completed(futures), start=1):
+                progress(done, len(futures))
         return [f.result() for f in futures]

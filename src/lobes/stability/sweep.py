@@ -7,7 +7,8 @@ import time
 import numpy as np
 
 from lobes.problem import Problem
-from lobes.stability.methods import Method, Progress, method_named
+from lobes.progress import Progress
+from lobes.stability.methods import Method, method_named
 from lobes.stability.results import CaseResult, SweepResult
 from lobes.units import HZ, RPM
 
@@ -24,7 +25,7 @@ def run_sweep(
     method : a method value (``ZeroOrder(lobes=30)``, ``SemiDiscretization(steps=160)``),
         a method name ('zoa' | 'sdm', with the problem's settings), or None for the
         problem's default method.
-    progress : receives a short label per stage.
+    progress : ``progress(done, total, label)`` per unit of work (:mod:`lobes.progress`).
     """
     t0 = time.perf_counter()
     if method is None or isinstance(method, str):

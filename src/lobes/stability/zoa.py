@@ -289,6 +289,7 @@ def speed_consistent_boundary(
     cutting: Cutting,
     n_lobes: int,
     spindle_speed: NDArray[np.float64],
+    progress: Callable[[int, int], None] | None = None,
 ) -> Boundary:
     """Boundary where the structure's rotor speed equals the spindle speed (docs/theory.md §5).
 
@@ -297,7 +298,7 @@ def speed_consistent_boundary(
     [rad/s] spanning ``spindle_speed``. At each node the fixed-speed boundary is found on
     the grid speeds next to it; between two nodes the limit is interpolated linearly in
     ``1/b`` against rotor speed, and the chatter frequency and lobe are those of the
-    nearer node.
+    nearer node. ``progress(done, total)`` is called after each batch of nodes.
     """
     grid = np.asarray(spindle_speed, dtype=float)
     nodes = np.asarray(nodes, dtype=float)
@@ -320,6 +321,8 @@ def speed_consistent_boundary(
                 at = np.flatnonzero(use)[own]
                 inv[side, at] = 1 / b.depth_limit[own]
                 freq[side, at], lobe[side, at] = b.chatter_freq[own], b.lobe[own]
+        if progress is not None:
+            progress(start + batch.size, needed.size)
     t = (grid - nodes[slot]) / (nodes[slot + 1] - nodes[slot])
     inv_b = (1 - t) * inv[0] + t * inv[1]
     with np.errstate(divide="ignore"):
