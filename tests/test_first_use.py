@@ -596,3 +596,111 @@ def test_progress_of_sdm_on_the_process_pool() -> None:
     lobes.run_sweep(problem, progress=rec)
     assert rec.check_monotone() == {"semi-discretization tasks"}
     assert len(rec.calls) == rec.calls[-1][1] > 1  # one call per completed task
+
+
+# --- item 17: staging left by killed runs; the whole set switches in one step --------------
+
+
+def _bytes(out: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(out.iterdir()) if not p.name.startswith(".")}
+
+
+def _store(out: Path) -> list[str]:
+    return sorted(p.name for p in (out / ".lobes").iterdir())
+
+
+def test_failed_run_leaves_previous_outputs_byte_identical(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import lobes.io.files as files
+
+    cfg = _write(tmp_path, BASE_CONFIG)
+    out = tmp_path / "o"
+    assert _run("sweep", str(cfg), "--out", str(out), "-q").exit_code == 0
+    before, store = _bytes(out), _store(out)
+    other = _write(tmp_path, BASE_CONFIG.replace("teeth: 2", "teeth: 3"), "b.yaml")
+
+    def broken(path: Path, data: object) -> None:  # run.json is written last
+        raise RuntimeError("killed")
+
+    monkeypatch.setattr(files, "write_json", broken)
+    r = _run("sweep", str(other), "--out", str(out), "-q")
+    assert isinstance(r.exception, RuntimeError)
+    assert _bytes(out) == before
+    assert _store(out) == store  # the new run's folder is gone
+
+
+def test_the_set_switches_as_one(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    # A kill after the switch, while the per-name links are being made, leaves B's files
+    # under every name: the names already pointed through the set's one link.
+    import lobes.io.staging as staging
+
+    a, b = tmp_path / "a.yaml", tmp_path / "b.yaml"
+    a.write_text(BASE_CONFIG)
+    b.write_text(BASE_CONFIG.replace("teeth: 2", "teeth: 3"))
+    out, ref = tmp_path / "o", tmp_path / "ref"
+    assert _run("sweep", str(a), "--out", str(out), "-q").exit_code == 0
+    assert _run("sweep", str(b), "--out", str(ref), "-q").exit_code == 0
+    real_point = staging._point
+    calls = []
+
+    def killed_after_switch(link: Path, target: str, tag: str) -> None:
+        calls.append(link)
+        if link.parent == out:  # the per-name links come after the set's switch
+            raise KeyboardInterrupt
+        real_point(link, target, tag)
+
+    monkeypatch.setattr(staging, "_point", killed_after_switch)
+    _run("sweep", str(b), "--out", str(out), "-q")
+    assert calls[0] == out / ".lobes" / "boundary"
+    got, want = _bytes(out), _bytes(ref)
+    assert set(got) == set(want)
+    for name in ("boundary.csv", "lobes.csv", "lobes.png"):
+        assert got[name] == want[name], name
+    # run.json differs only by wall times; its config is B's.
+    assert json.loads(got["run.json"])["config"]["cutting"]["teeth"] == 3
+
+
+def test_stale_staging_is_removed_at_the_next_write(tmp_path: Path) -> None:
+    import os
+    import subprocess
+    import sys
+
+    out = tmp_path / "o"
+    (out / ".lobes").mkdir(parents=True)
+    # A pid that has ended: a child process that has been waited for.
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True)  # fmt: skip
+    dead_pid = int(dead.stdout)
+    stale = out / ".lobes" / f"boundary-{dead_pid}-deadbeef"
+    stale.mkdir()
+    (stale / "boundary.csv").write_text("half")
+    live = out / ".lobes" / f"frf-{os.getppid()}-cafecafe"  # a process that is running
+    live.mkdir()
+    legacy = out / ".lobes-k3j4h5g6"  # an earlier version's staging folder
+    legacy.mkdir()
+    (legacy / "lobes.png").write_bytes(b"x" * 1000)
+    old = os.stat(legacy).st_mtime - 3600
+    os.utime(legacy, (old, old))
+    r = _run("sweep", str(_write(tmp_path, BASE_CONFIG)), "--out", str(out), "-q")
+    assert r.exit_code == 0
+    assert not stale.exists()
+    assert not legacy.exists()
+    assert live.exists()
+    assert (out / "boundary.csv").read_text().startswith("controller,")
+
+
+def test_outputs_of_other_commands_and_methods_in_one_folder(tmp_path: Path) -> None:
+    out = tmp_path / "o"
+    slot = CONFIGS / "benchmark_1dof_slot.yaml"
+    assert _run("sweep", str(slot), "--out", str(out), "-q").exit_code == 0
+    assert _run("frf", str(slot), "--out", str(out), "-q").exit_code == 0
+    names = set(_bytes(out))
+    assert {"boundary.csv", "lobes.csv", "frf.csv", "frf.png"} <= names
+    # An SDM sweep has no lobes.csv: the ZOA one goes, no dangling name is left.
+    sdm = SLOT.replace("method: zoa", "method: sdm").replace("points: 2000}", "points: 4}")
+    assert _run("sweep", str(_write(tmp_path, sdm)), "--out", str(out), "-q").exit_code == 0
+    assert not (out / "lobes.csv").exists()
+    assert not (out / "lobes.csv").is_symlink()
+    assert (out / "frf.csv").exists()
+    assert len(_store(out)) == 4  # two sets, each a link and a folder

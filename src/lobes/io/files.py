@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from lobes.errors import InputError
+from lobes.io.staging import stage_and_switch
 from lobes.structures import MeasuredFRF
 from lobes.units import HZ, MM, RPM
 
@@ -313,8 +314,9 @@ def write_sweep(
 
     ``config`` is the resolved config, recorded in run.json as provenance.
     ``lobes_depth_max`` [m] caps the depth of the points in lobes.csv (default: 3× the
-    highest boundary value). All files are staged in a hidden folder and renamed into
-    place at the end, so a failure leaves the previous outputs untouched. ``overlay``, a
+    highest boundary value). The files are written into a hidden folder and switched into
+    place as one set at the end (:mod:`lobes.io.staging`), so a failure leaves the previous
+    outputs untouched. ``overlay``, a
     second method's result, adds its boundaries to lobes.png (dashed).
     """
     from lobes.plot.figures import lobes_figure
@@ -345,32 +347,10 @@ CAMPBELL_COLUMNS = (
 )  # fmt: skip
 
 
-@contextlib.contextmanager
-def _naming(path: Path) -> Iterator[None]:
-    """Re-raise an OSError as one about ``path``, the file the user asked for (not the
-    hidden staging copy)."""
-    try:
-        yield
-    except OSError as exc:
-        raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
-
-
 def _stage_and_move(out_dir: Path, writers: dict[str, Any]) -> list[Path]:
-    """Run ``writers[name](staged_path)`` for each file, then rename all into ``out_dir``."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(dir=out_dir, prefix=".lobes-"))
-    try:
-        for name, write in writers.items():
-            with _naming(out_dir / name):
-                write(stage / name)
-        for name in writers:
-            with _naming(out_dir / name):
-                os.replace(stage / name, out_dir / name)
-    finally:
-        for leftover in stage.iterdir():
-            leftover.unlink()
-        stage.rmdir()
-    return [out_dir / n for n in writers]
+    """Write one command's set of files and switch it into ``out_dir`` in one atomic step
+    (:func:`lobes.io.staging.stage_and_switch`)."""
+    return stage_and_switch(out_dir, writers)
 
 
 def write_frf(frf: FrfResult, out_dir: Path) -> list[Path]:
