@@ -704,3 +704,64 @@ def test_outputs_of_other_commands_and_methods_in_one_folder(tmp_path: Path) -> 
     assert not (out / "lobes.csv").is_symlink()
     assert (out / "frf.csv").exists()
     assert len(_store(out)) == 4  # two sets, each a link and a folder
+
+
+# --- item 17 (last bullet): Ctrl-C anywhere, even during the imports -----------------------
+
+_CHILD = """
+import builtins, os, signal, sys
+from lobes.__main__ import main
+real = builtins.__import__
+def interrupting(name, *args, **kwargs):
+    if name.split(".")[0] == {module!r}:
+        builtins.__import__ = real
+        os.kill(os.getpid(), signal.SIGINT)
+    return real(name, *args, **kwargs)
+builtins.__import__ = interrupting
+sys.argv = ["lobes", *{argv!r}]
+main()
+"""
+
+
+@pytest.mark.parametrize("module", ["numpy", "pydantic", "typer"])
+def test_sigint_during_import_is_one_line_and_exit_130(tmp_path: Path, module: str) -> None:
+    import os
+    import subprocess
+    import sys
+
+    argv = ["sweep", str(CONFIGS / "benchmark_1dof_slot.yaml"), "--out", str(tmp_path / "o")]
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    r = subprocess.run(
+        [sys.executable, "-c", _CHILD.format(module=module, argv=argv)],
+        capture_output=True, text=True, env=env, timeout=120,
+    )  # fmt: skip
+    assert r.returncode == 130, r.stderr
+    assert r.stderr == "interrupted\n"
+    assert not (tmp_path / "o").exists()
+
+
+def test_ctrl_c_during_the_computation_is_exit_130(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import lobes.stability.sweep as sweep_module
+
+    cfg = _write(tmp_path, BASE_CONFIG)
+    out = tmp_path / "o"
+    assert _run("sweep", str(cfg), "--out", str(out), "-q").exit_code == 0
+    before = _bytes(out)
+
+    def interrupted(*_args: object, **_kwargs: object) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(sweep_module, "run_sweep", interrupted)
+    r = _run("sweep", str(cfg), "--out", str(out), "-q")
+    assert r.exit_code == 130
+    assert r.stderr == "interrupted\n"
+    assert _bytes(out) == before
+
+
+def test_entry_point_is_main() -> None:
+    import tomllib
+
+    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
+    assert scripts == {"lobes": "lobes.__main__:main"}

@@ -1,4 +1,5 @@
-"""The ``lobes`` command line (typer), a thin layer over the library."""
+"""The ``lobes`` command line (typer), a thin layer over the library. The console entry
+point is :func:`lobes.__main__.main`, which takes over Ctrl-C before this loads."""
 
 from lobes.cli.app import app
 

@@ -14,6 +14,7 @@ from typing import Annotated, Any, TypeVar
 
 import typer
 
+from lobes.__main__ import INTERRUPTED
 from lobes.cli.progress import progress_bar
 from lobes.config.build import build_problem, unstable_loop_input_error
 from lobes.config.schema import Config, load_config
@@ -63,12 +64,17 @@ QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="no progress bar")
 def _input_errors(func: F) -> F:
     """Turn bad input (and domain errors that are the input's fault), and every OSError
     (the environment: disk full, read-only folder), into one line on stderr and exit
-    code 2; nothing else is caught."""
+    code 2, and Ctrl-C into one line and exit code 130; nothing else is caught."""
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
             return func(*args, **kwargs)
+        except KeyboardInterrupt:
+            # Ctrl-C: one line and 128 + SIGINT; the outputs are switched as one set at the
+            # very end (lobes.io.staging), so the previous ones are as they were.
+            typer.echo("interrupted", err=True)
+            raise typer.Exit(INTERRUPTED) from None
         except UnstableLoopError as exc:
             err = unstable_loop_input_error(exc)
         except NoStateSpaceError as exc:
