@@ -765,3 +765,44 @@ def test_entry_point_is_main() -> None:
 
     scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
     assert scripts == {"lobes": "lobes.__main__:main"}
+
+
+# --- item 11: the Python API and the notebook example -------------------------------------
+
+
+def test_run_sweep_takes_the_method_by_name() -> None:
+    import lobes
+
+    text = SLOT.replace("points: 2000}", "points: 5}")
+    problem = lobes.build_problem(lobes.parse_config(text), CONFIGS)
+    sdm = lobes.run_sweep(problem, method="sdm")
+    zoa = lobes.run_sweep(problem, method="zoa")
+    assert sdm.method == "sdm"
+    assert zoa.method == "zoa"
+    b = sdm.cases[0].boundary
+    assert b.kind is not None
+    assert set(b.kind.tolist()) <= {"hopf", "flip", ""}
+    # SDM and ZOA agree roughly on the slotting benchmark (SDM is the reference).
+    finite = np.isfinite(b.depth_limit)
+    ratio = zoa.cases[0].boundary.depth_limit[finite] / b.depth_limit[finite]
+    assert np.all((ratio > 0.5) & (ratio < 2.0))
+    with pytest.raises(ValueError, match="unknown method"):
+        lobes.run_sweep(problem, method="fdm")
+
+
+def test_notebook_example_runs(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import re
+
+    text = (ROOT / "docs" / "notebook.md").read_text()
+    (code,) = re.findall(r"```python\n(.*?)```", text, re.S)
+    monkeypatch.chdir(ROOT)
+    namespace: dict[str, object] = {}
+    exec(compile(code, "docs/notebook.md", "exec"), namespace)
+    out = capsys.readouterr().out
+    # The zero-order limit scales exactly as 1/Kt (docs/theory.md §5).
+    assert "(ratio 0.8333)" in out
+    assert "the same from the config: True" in out
+    assert namespace["sdm"].method == "sdm"  # type: ignore[attr-defined]
+    assert out.count("zeta 0.") == 2
