@@ -387,23 +387,20 @@ def simulate(config: ConfigArg, out: OutOpt = None, quiet: QuietOpt = False) -> 
 
 
 # SI metric keys end in their unit; print them in the units of the README.
-_METRIC_UNITS = {"_m": ("µm", 1e6), "_s": ("s", 1.0), "_pct": ("%", 1.0), "_ratio": ("-", 1.0)}
+_METRIC_UNITS = {"_m": ("µm", 1e6), "_s": ("s", 1.0), "_pct": ("%", 1.0)}
 
 
 def _metric_table(metrics: dict[str, dict[str, float]]) -> list[str]:
-    """Rows ``name [unit]  value per controller``, lengths in µm, times in s."""
+    """Rows ``name [unit]  value per controller``: lengths in µm, times in s."""
     keys = sorted({k for m in metrics.values() for k in m})
     width = max([12, *(len(n) for n in metrics)])
     lines = [f"{'metric':<34} " + " ".join(f"{n:>{width}}" for n in metrics)]
     for key in keys:
-        stem, unit, scale = key, "", 1.0
-        for suffix, (u, f) in _METRIC_UNITS.items():
+        label, scale = key, 1.0  # ratios and anything unitless as they are
+        for suffix, (unit, factor) in _METRIC_UNITS.items():
             if key.endswith(suffix):
-                stem, unit, scale = key[: -len(suffix)], u, f
-                if suffix == "_ratio":
-                    stem = key
+                label, scale = f"{key[: -len(suffix)]} [{unit}]", factor
                 break
-        label = f"{stem} [{unit}]" if unit and unit != "-" else stem
         vals = " ".join(f"{metrics[n].get(key, float('nan')) * scale:>{width}.4g}" for n in metrics)
         lines.append(f"{label:<34} {vals}")
     return lines

@@ -24,14 +24,14 @@ their mean) in the last quarter of the run over that in the third quarter. In th
 regime the ratio is ``ρ^(n/4)`` (``ρ`` the per-tooth spectral radius, ``n`` tooth passes);
 saturated chatter (teeth leaving the cut) keeps it near 1. The cut is 'chatter' when the ratio
 exceeds ``growth_threshold`` (default 0.9), unless the spread is negligible (below 1e-9 of
-the mean deflection, fully settled). A cut that does not grow is 'stable' only when it has also
-settled: it is 'not settled' when the mean of the once-per-tooth samples moves by more than
-``settle_tolerance`` (default 1 %) of the mean deflection between the third and the last
-quarter of the run, and by more than those samples spread about their straight-line trend
-in the last quarter (a drift, not a decaying oscillation, whose decay the spread ratio
-judges). A slow structure (an AMB loop of a few Hz bandwidth) can still be drifting to its static
-deflection when the run ends; such a run needs more revolutions. Cuts
-too close to the boundary need more revolutions too.
+the mean deflection, fully settled). A cut that does not grow is 'stable' only when it
+has also settled: it is 'not settled' when the mean of the once-per-tooth samples moves by
+more than ``settle_tolerance`` (default 1 %) of the mean deflection between the third and
+the last quarter of the run, and by more than those samples spread about their
+straight-line trend in the last quarter (a drift, not a decaying oscillation, whose decay
+the spread ratio judges). A slow structure (an AMB loop of a few Hz bandwidth) can still be
+drifting to its static deflection when the run ends; such a run, like a cut close to the
+boundary, needs more revolutions.
 
 Chatter frequency: from the last half of the run (a whole number of tooth periods), subtract
 the tooth-periodic part (the mean over periods at each phase, which holds every tooth-passing
