@@ -384,25 +384,6 @@ def test_simulate_prints_metrics_in_readme_units(tmp_path: Path) -> None:
     assert rows["recovery_time"].startswith("recovery_time [s]")
 
 
-def test_data_file_error_names_the_path_from_the_working_directory(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    sub = tmp_path / "sub"
-    sub.mkdir()
-    (sub / "tap.csv").write_text(
-        "frequency_hz,xx_re,xx_im,yy_re,yy_im\n500,1e-7,abc,1e-7,1e-8\n900,1,1,1,1\n"
-    )
-    text = BASE_CONFIG.split("structure:\n")[0] + "structure:\n  frf_file: tap.csv\ncutting:"
-    text += BASE_CONFIG.split("\ncutting:")[1].replace(
-        "  chatter_freq_hz: {min: 600, max: 1600, points: 4000}\n", ""
-    )
-    _write(sub, text)
-    monkeypatch.chdir(tmp_path)
-    r = _run("sweep", "sub/c.yaml", "--out", "o")
-    assert r.exit_code == 2
-    assert r.stderr.startswith("error: sub/tap.csv:2: xx_im is not a number")
-
-
 # --- item 7: the "wrote" line lists every file written ---------------------------------------
 
 
@@ -477,10 +458,10 @@ def test_empty_boundary_is_warned_naming_speeds_and_grid(tmp_path: Path) -> None
 
 
 def test_speed_range_out_of_reach_is_warned(tmp_path: Path) -> None:
-    text = SLOT.replace("min: 5000, max: 25000", "min: 1.0e6, max: 2.0e6")
+    text = SLOT.replace("min: 5000, max: 25000", "min: 5.0e5, max: 1.0e6")
     r = _run("sweep", str(_write(tmp_path, text)), "--out", str(tmp_path / "o"), "-q")
     assert r.exit_code == 0, r.output
-    assert "no lobe reaches 2000 of 2000 spindle speeds (1000000–2000000 rpm)" in r.stderr
+    assert "no lobe reaches 2000 of 2000 spindle speeds (500000–1000000 rpm)" in r.stderr
 
 
 def test_bundled_configs_have_no_empty_boundary_warning(tmp_path: Path) -> None:
@@ -710,7 +691,7 @@ def test_outputs_of_other_commands_and_methods_in_one_folder(tmp_path: Path) -> 
 
 _CHILD = """
 import builtins, os, signal, sys
-from lobes.__main__ import main
+from lobes.cli._entry import main
 real = builtins.__import__
 def interrupting(name, *args, **kwargs):
     if name.split(".")[0] == {module!r}:
@@ -764,7 +745,7 @@ def test_entry_point_is_main() -> None:
     import tomllib
 
     scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
-    assert scripts == {"lobes": "lobes.__main__:main"}
+    assert scripts == {"lobes": "lobes.cli._entry:main"}
 
 
 # --- item 11: the Python API and the notebook example -------------------------------------

@@ -10,11 +10,12 @@ The public API, in the order of a calculation::
 
 from __future__ import annotations
 
-from importlib import import_module
-from typing import TYPE_CHECKING, Any
-
+# No import runs here (not even typing): the console entry (lobes.cli._entry) turns a Ctrl-C
+# during start-up into one line, and it can only do so once this package has been imported.
+TYPE_CHECKING = False
 if TYPE_CHECKING:
-    __version__: str
+    from typing import Any
+
     from lobes.amb.bearings import Bearings
     from lobes.amb.controllers import DecentralizedPID, ModalDecoupling
     from lobes.amb.rotor import Rotor
@@ -40,20 +41,17 @@ if TYPE_CHECKING:
         Structure,
     )
 
-
-def _version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("lobes")
-    except PackageNotFoundError:  # pragma: no cover - a source tree, not installed
-        return "0+unknown"
-
-
-# The public names are imported on first use (PEP 562): `import lobes` stays instant, so
-# the command line can take over Ctrl-C before numpy and scipy load. lobes.stability.sdm,
-# lobes.sim.milling and lobes.sim.amb_loop are imported on use as well.
-_WHERE = {
+# The public API is imported on first use (PEP 562): `import lobes` stays light, so a
+# console command that is interrupted while starting up, or needs only a part of the
+# package, does not pay for all of it. Name → module that defines it.
+_EXPORTS: dict[str, str] = {
+    "MeasuredFRF": "lobes.structures",
+    "ModalStructure": "lobes.structures",
+    "Mode": "lobes.structures",
+    "NoStateSpaceError": "lobes.structures",
+    "SpeedDependent": "lobes.structures",
+    "StateSpace": "lobes.structures",
+    "Structure": "lobes.structures",
     "Bearings": "lobes.amb.bearings",
     "DecentralizedPID": "lobes.amb.controllers",
     "ModalDecoupling": "lobes.amb.controllers",
@@ -86,33 +84,11 @@ _WHERE = {
     "run_sweep": "lobes.stability.sweep",
     "lobe_boundary": "lobes.stability.zoa",
     "zoa_lobes": "lobes.stability.zoa",
-    "MeasuredFRF": "lobes.structures",
-    "ModalStructure": "lobes.structures",
-    "Mode": "lobes.structures",
-    "NoStateSpaceError": "lobes.structures",
-    "SpeedDependent": "lobes.structures",
-    "StateSpace": "lobes.structures",
-    "Structure": "lobes.structures",
 }
-
-
-def __getattr__(name: str) -> Any:
-    if name == "__version__":
-        globals()[name] = _version()
-        return globals()[name]
-    if name in _WHERE:
-        value = getattr(import_module(_WHERE[name]), name)
-        globals()[name] = value
-        return value
-    try:
-        return import_module(f"lobes.{name}")  # a subpackage, as `lobes.amb`
-    except ModuleNotFoundError:
-        raise AttributeError(f"module 'lobes' has no attribute {name!r}") from None
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_WHERE, "__version__"})
-
+_SUBPACKAGES = frozenset(
+    {"amb", "cli", "config", "io", "plot", "sim", "stability", "cutting", "errors",
+     "problem", "reports", "structures", "units"}
+)  # fmt: skip
 
 __all__ = [
     "AmbSpindle",
@@ -156,3 +132,25 @@ __all__ = [
     "write_sweep",
     "zoa_lobes",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        value = getattr(__import__(_EXPORTS[name], fromlist=[name]), name)
+        globals()[name] = value
+        return value
+    if name == "__version__":
+        # The version is written once, in pyproject.toml; importlib.metadata costs ~50 ms.
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            return version("lobes")
+        except PackageNotFoundError:  # pragma: no cover - a source tree, not installed
+            return "0+unknown"
+    if name in _SUBPACKAGES:
+        return __import__(f"lobes.{name}", fromlist=["_"])
+    raise AttributeError(f"module 'lobes' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

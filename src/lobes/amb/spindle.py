@@ -330,7 +330,7 @@ class AmbSpindle:
         """
         s = self.output_sensitivity(controller, omega, rotor_speed)
         peaks = np.abs(np.diagonal(s, axis1=-2, axis2=-1)).max(axis=1)
-        return peaks[0] if np.ndim(rotor_speed) == 0 else peaks
+        return np.asarray(peaks[0] if np.ndim(rotor_speed) == 0 else peaks, dtype=float)
 
     # ------------------------------------------------------------------ state space
 
@@ -489,6 +489,16 @@ class AmbSpindle:
             whirl_sense=sense,
             shape=(q / np.linalg.norm(q, axis=0)).T,
         )
+
+    def natural_frequencies(
+        self, controller: Controller, rotor_speed: float, pade_order: int = 6
+    ) -> NDArray[np.float64]:
+        """Natural frequencies |λ| [rad/s] of the oscillatory closed-loop modes at
+        ``rotor_speed`` [rad/s], ascending: :meth:`closed_loop_modes` without the whirl
+        analysis (which costs a scipy import and a basis rotation for repeated roots)."""
+        _, lam, _ = self._eig(controller, rotor_speed, pade_order)
+        lam = lam[0][lam[0].imag > _OSCILLATORY * np.abs(lam[0])]
+        return np.sort(np.abs(lam))
 
     def closed_loop_modes(
         self, controller: Controller, rotor_speed: float, pade_order: int = 6

@@ -47,7 +47,7 @@ class SpindleAtSpeed:
 
     def frf(self, omega: NDArray[np.float64]) -> NDArray[np.complex128]:
         """Tool FRF, shape (n_freq, 2, 2) [m/N], at ``omega`` [rad/s]."""
-        return self.spindle.tool_frf(self.controller, omega, self.rotor_speed)[0]
+        return np.asarray(self.spindle.tool_frf(self.controller, omega, self.rotor_speed)[0])
 
     def state_space(self) -> StateSpace:
         """Closed loop with the loop delay as a Padé approximant (milling frame)."""
@@ -55,5 +55,4 @@ class SpindleAtSpeed:
 
     def natural_freqs(self) -> NDArray[np.float64]:
         """Natural frequencies of the oscillatory closed-loop modes [rad/s]."""
-        modes = self.spindle.closed_loop_modes(self.controller, self.rotor_speed)
-        return np.asarray(modes.natural_frequency, dtype=float)
+        return self.spindle.natural_frequencies(self.controller, self.rotor_speed)

@@ -1,12 +1,9 @@
-"""All file input and output: measured-FRF CSV in, result CSV/JSON/PNG out, atomically."""
+"""All file output: result CSV/JSON/PNG, atomically (the FRF reader is io/frf.py)."""
 
 from __future__ import annotations
 
 import contextlib
-import csv
-import io
 import json
-import math
 import os
 import tempfile
 from collections.abc import Iterator, Sequence
@@ -16,8 +13,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from lobes.errors import InputError
+from lobes.io.frf import read_frf_csv  # re-exported: the reader moved to io/frf.py
 from lobes.io.staging import stage_and_switch
-from lobes.structures import MeasuredFRF
 from lobes.units import HZ, MM, RPM
 
 if TYPE_CHECKING:
@@ -39,71 +36,6 @@ __all__ = [
     "write_table",
     "write_verify",
 ]
-
-_FRF_REQUIRED = ("frequency_hz", "xx_re", "xx_im", "yy_re", "yy_im")
-_FRF_CROSS = ("xy_re", "xy_im", "yx_re", "yx_im")
-
-
-def _shown(path: Path) -> str:
-    """``path`` relative to the working directory when it lies below it, else absolute."""
-    rel = os.path.relpath(path)
-    return str(path) if rel.startswith("..") else rel
-
-
-def read_frf_csv(path: Path, label: str | None = None) -> MeasuredFRF:
-    """Read a tap-test FRF [m/N] with the columns the README lists; errors name ``file:line``
-    (``label``, or the path as a user in the working directory would type it)."""
-    name = label or _shown(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(name, "FRF file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(name, f"cannot read the FRF file: {exc}") from None
-    reader = csv.reader(io.StringIO(text))
-    header = next(reader, None)
-    if header is None:
-        raise InputError(f"{name}:1", "empty FRF file")
-    header = [h.strip() for h in header]
-    missing = [c for c in _FRF_REQUIRED if c not in header]
-    if missing:
-        raise InputError(f"{name}:1", f"missing column(s) {', '.join(missing)}")
-    cross = [c in header for c in _FRF_CROSS]
-    if any(cross) and not all(cross):
-        raise InputError(f"{name}:1", "give all of xy_re, xy_im, yx_re, yx_im or none")
-    cols = [header.index(c) for c in _FRF_REQUIRED + (_FRF_CROSS if all(cross) else ())]
-    rows: list[list[float]] = []
-    for line_no, row in enumerate(reader, start=2):
-        if not row or all(not cell.strip() for cell in row):
-            continue
-        if len(row) != len(header):
-            raise InputError(f"{name}:{line_no}", f"expected {len(header)} values, got {len(row)}")
-        values = []
-        for c in cols:
-            try:
-                v = float(row[c])
-            except ValueError:
-                raise InputError(
-                    f"{name}:{line_no}", f"{header[c]} is not a number ({row[c].strip()!r})"
-                ) from None
-            if not math.isfinite(v):
-                raise InputError(f"{name}:{line_no}", f"{header[c]} is not finite ({v})")
-            values.append(v)
-        if values[0] <= 0:
-            raise InputError(f"{name}:{line_no}", "frequency_hz must be positive")
-        if rows and values[0] <= rows[-1][0]:
-            raise InputError(f"{name}:{line_no}", "frequency_hz must be strictly increasing")
-        rows.append(values)
-    if len(rows) < 2:
-        raise InputError(name, "an FRF file needs at least two rows of data")
-    a = np.array(rows)
-    h = np.zeros((a.shape[0], 2, 2), dtype=complex)
-    h[:, 0, 0] = a[:, 1] + 1j * a[:, 2]
-    h[:, 1, 1] = a[:, 3] + 1j * a[:, 4]
-    if all(cross):
-        h[:, 0, 1] = a[:, 5] + 1j * a[:, 6]
-        h[:, 1, 0] = a[:, 7] + 1j * a[:, 8]
-    return MeasuredFRF(2 * np.pi * a[:, 0], h)
 
 
 @contextlib.contextmanager
@@ -274,20 +206,24 @@ def _write_lobes(path: Path, result: SweepResult, ceiling: float) -> None:
         if lobes is None:
             continue
         grid = case.boundary.spindle_speed
-        speed = lobes.spindle_speed()  # (n_lobe, n_freq, 2)
-        depth = np.broadcast_to(lobes.depth_limit, speed.shape)
-        # Only points on the chart: inside the swept speeds and below the ceiling.
-        keep = np.isfinite(depth) & (depth <= ceiling) & (speed >= grid[0]) & (speed <= grid[-1])
-        k, i, br = np.nonzero(keep)
-        n = k.size
+        # Only points on the chart: below the ceiling (a property of the frequency and
+        # branch alone, so tested first, on (n_freq, 2)) and inside the swept speeds.
+        low = np.isfinite(lobes.depth_limit) & (lobes.depth_limit <= ceiling)
+        i, br = np.nonzero(low)
+        k = np.arange(lobes.n_lobes)[:, None]
+        period = (lobes.phase[i, br] + 2 * np.pi * k) / lobes.chatter_freq[i]
+        speed = 2 * np.pi / (lobes.teeth * period)  # (n_lobe, n_low), as LobeSet.spindle_speed
+        keep = (speed >= grid[0]) & (speed <= grid[-1])
+        kk, j = np.nonzero(keep)
+        n = kk.size
         parts = (
             np.full(n, case.controller, dtype=object),
             np.full(n, case.rotor_speed_label, dtype=object),
-            k,
-            br,
-            lobes.chatter_freq[i] * _RAD_S_TO_HZ,
+            kk,
+            br[j],
+            lobes.chatter_freq[i[j]] * _RAD_S_TO_HZ,
             speed[keep] * _RAD_S_TO_RPM,
-            depth[keep] / MM,
+            lobes.depth_limit[i[j], br[j]] / MM,
         )
         for c, p in zip(cols, parts, strict=True):
             c.append(p)
@@ -298,8 +234,17 @@ def _write_lobes(path: Path, result: SweepResult, ceiling: float) -> None:
 
 
 def _save_figure(fig: Any, path: Path) -> None:
-    with atomic_write(path, "wb") as fh:
-        fig.savefig(fh, format="png", dpi=130)
+    """Save a figure made for this file, then close it (saved or not)."""
+    try:
+        with atomic_write(path, "wb") as fh:
+            fig.savefig(fh, format="png", dpi=130)
+    finally:
+        # lobes.plot makes bare Figures, which nothing else holds; one that pyplot
+        # registered is released from pyplot too.
+        if getattr(fig.canvas, "manager", None) is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(fig)
 
 
 def write_sweep(
@@ -319,7 +264,7 @@ def write_sweep(
     outputs untouched. ``overlay``, a
     second method's result, adds its boundaries to lobes.png (dashed).
     """
-    from lobes.plot.figures import lobes_figure
+    from lobes.plot import lobes_figure
 
     ceiling = lobes_ceiling(result, lobes_depth_max)
     run = run_record(
@@ -355,7 +300,7 @@ def _stage_and_move(out_dir: Path, writers: dict[str, Any]) -> list[Path]:
 
 def write_frf(frf: FrfResult, out_dir: Path) -> list[Path]:
     """frf.csv and frf.png of a :class:`~lobes.stability.results.FrfResult`."""
-    from lobes.plot.figures import frf_figure
+    from lobes.plot import frf_figure
 
     def csv_(path: Path) -> None:
         cols: list[list[Any]] = [[] for _ in FRF_COLUMNS]
@@ -381,7 +326,7 @@ def write_frf(frf: FrfResult, out_dir: Path) -> list[Path]:
 
 def write_campbell(campbells: list[tuple[str, Campbell]], out_dir: Path) -> list[Path]:
     """campbell.csv and campbell.png of ``[(controller, lobes.amb.spindle.Campbell), ...]``."""
-    from lobes.plot.figures import campbell_figure
+    from lobes.plot import campbell_figure
 
     def csv_(path: Path) -> None:
         cols: list[list[Any]] = [[] for _ in CAMPBELL_COLUMNS]
@@ -419,7 +364,7 @@ def write_verify(
 ) -> list[Path]:
     """verify.csv (columns VERIFY_COLUMNS; ``tooth_pass`` is 1 on the once-per-tooth
     samples) and verify.png of a :class:`lobes.sim.milling.MillingSimulation`."""
-    from lobes.plot.figures import verify_figure
+    from lobes.plot import verify_figure
 
     mark = np.zeros(sim.time.size, dtype=int)
     mark[sim.tooth_pass_index] = 1
@@ -453,7 +398,7 @@ def write_simulation(
 ) -> list[Path]:
     """simulation.csv (the README columns, then the extra ones of ``result.table()``),
     simulation.png and run.json of a :class:`lobes.sim.amb_loop.SimulationResult`."""
-    from lobes.plot.simulation import plot_simulation
+    from lobes.plot import plot_simulation
 
     header, columns = result.table()
     run = run_record(name or title, config or {}, warnings, wall_time or {}, metrics=result.metrics)

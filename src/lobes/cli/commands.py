@@ -14,7 +14,6 @@ from typing import Annotated, Any, TypeVar
 
 import typer
 
-from lobes.__main__ import INTERRUPTED
 from lobes.cli.progress import progress_bar
 from lobes.config.build import build_problem, unstable_loop_input_error
 from lobes.config.schema import Config, load_config
@@ -32,6 +31,8 @@ app = typer.Typer(
 )
 
 F = TypeVar("F", bound=Callable[..., Any])
+
+INTERRUPTED = 130  # 128 + SIGINT, what a shell reports for Ctrl-C (as lobes.cli._entry)
 
 
 def _version(value: bool) -> None:
