@@ -787,3 +787,18 @@ def test_notebook_example_runs(
     assert "the same from the config: True" in out
     assert namespace["sdm"].method == "sdm"  # type: ignore[attr-defined]
     assert out.count("zeta 0.") == 2
+
+
+def test_progress_of_writing_the_files(tmp_path: Path) -> None:
+    import lobes
+    from lobes.io.files import write_frf
+    from lobes.reports import frf_data
+
+    problem = lobes.build_problem(lobes.parse_config(BASE_CONFIG), tmp_path)
+    rec = _Recorder()
+    lobes.write_sweep(lobes.run_sweep(problem), tmp_path / "s", progress=rec)
+    assert rec.check_monotone() == {"writing files"}
+    assert [d for d, _, _ in rec.calls] == [0, 1, 2, 3, 4]  # boundary, lobes.csv, png, json
+    rec = _Recorder()
+    write_frf(frf_data(problem), tmp_path / "f", rec)
+    assert [(d, t) for d, t, _ in rec.calls] == [(0, 2), (1, 2), (2, 2)]

@@ -162,14 +162,16 @@ def sweep(
         with progress_bar(quiet) as progress:
             other = run_sweep(problem, method=overlay, progress=progress)
     cap = cfg.output.lobes_depth_max_mm
-    paths = write_sweep(
-        result,
-        out_dir,
-        cfg.model_dump(mode="json"),
-        {"load_and_solve": time.perf_counter() - t0},
-        None if cap is None else cap * MM,
-        other,
-    )
+    with progress_bar(quiet) as progress:
+        paths = write_sweep(
+            result,
+            out_dir,
+            cfg.model_dump(mode="json"),
+            {"load_and_solve": time.perf_counter() - t0},
+            None if cap is None else cap * MM,
+            other,
+            progress,
+        )
     for line in result.summary():
         typer.echo(line)
     _wrote(out_dir, paths)
@@ -264,13 +266,14 @@ def frf(
             data = frf_data(problem, speed, progress)
     except NoSpindleError as exc:
         raise InputError("--rotor-speed-rpm", str(exc)) from None
-    paths = write_frf(data, out_dir)
+    with progress_bar(quiet) as progress:
+        paths = write_frf(data, out_dir, progress)
     _wrote(out_dir, paths)
 
 
 @app.command(short_help="closed-loop whirl modes against rotor speed")
 @_input_errors
-def campbell(config: ConfigArg, out: OutOpt = None) -> None:
+def campbell(config: ConfigArg, out: OutOpt = None, quiet: QuietOpt = False) -> None:
     """Closed-loop whirl frequencies and damping against rotor speed: campbell.csv,
     campbell.png."""
     from lobes.io.files import write_campbell
@@ -282,7 +285,9 @@ def campbell(config: ConfigArg, out: OutOpt = None) -> None:
         data = campbell_data(problem)
     except NoSpindleError:
         raise InputError("structure", "`lobes campbell` needs an amb_spindle structure") from None
-    _wrote(out_dir, write_campbell(data, out_dir))
+    with progress_bar(quiet) as progress:
+        paths = write_campbell(data, out_dir, progress)
+    _wrote(out_dir, paths)
 
 
 @app.command(short_help="time-domain milling check of one cutting point")
@@ -328,7 +333,10 @@ def verify(
         raise InputError("--controller", str(exc.args[0])) from None
     title = f"{cfg.name} — {res.controller}" if res.controller else cfg.name
     title += f", {spindle_speed_rpm:g} rpm, {depth_mm:g} mm"
-    paths = write_verify(res.simulation, problem.cutting.teeth, res.spindle_speed, title, out_dir)
+    with progress_bar(quiet) as progress:
+        paths = write_verify(
+            res.simulation, problem.cutting.teeth, res.spindle_speed, title, out_dir, progress
+        )
     sim = res.simulation
     if sim.verdict == "chatter":
         typer.echo(f"verdict: chatter at {sim.chatter_freq / HZ:.1f} Hz")
@@ -373,15 +381,17 @@ def simulate(config: ConfigArg, out: OutOpt = None, quiet: QuietOpt = False) -> 
     settings = settings_from_config(cfg.simulation)
     with progress_bar(quiet) as progress:
         result = run_simulation(problem.spindle, dict(problem.controllers), settings, progress)
-    paths = write_simulation(
-        result,
-        f"{cfg.name}: {cfg.simulation.scenario}",
-        out_dir,
-        cfg.model_dump(mode="json"),
-        problem.warnings,
-        {"simulate": time.perf_counter() - t0},
-        name=cfg.name,
-    )
+    with progress_bar(quiet) as progress:
+        paths = write_simulation(
+            result,
+            f"{cfg.name}: {cfg.simulation.scenario}",
+            out_dir,
+            cfg.model_dump(mode="json"),
+            problem.warnings,
+            {"simulate": time.perf_counter() - t0},
+            name=cfg.name,
+            progress=progress,
+        )
     for line in _metric_table(result.metrics):
         typer.echo(line)
     _wrote(out_dir, paths)

@@ -15,6 +15,7 @@ import numpy as np
 from lobes.errors import InputError
 from lobes.io.frf import read_frf_csv  # re-exported: the reader moved to io/frf.py
 from lobes.io.staging import stage_and_switch
+from lobes.progress import Progress
 from lobes.units import HZ, MM, RPM
 
 if TYPE_CHECKING:
@@ -254,6 +255,7 @@ def write_sweep(
     wall_time: dict[str, float] | None = None,
     lobes_depth_max: float | None = None,
     overlay: SweepResult | None = None,
+    progress: Progress | None = None,
 ) -> list[Path]:
     """Write boundary.csv, lobes.csv (ZOA), lobes.png and run.json; returns the paths.
 
@@ -280,7 +282,7 @@ def write_sweep(
         writers["lobes.csv"] = lambda p: _write_lobes(p, result, ceiling)
     writers["lobes.png"] = lambda p: _save_figure(lobes_figure(result, overlay, ceiling), p)
     writers["run.json"] = lambda p: write_json(p, run)
-    return _stage_and_move(out_dir, writers)
+    return _stage_and_move(out_dir, writers, progress)
 
 
 FRF_COLUMNS = (
@@ -292,13 +294,15 @@ CAMPBELL_COLUMNS = (
 )  # fmt: skip
 
 
-def _stage_and_move(out_dir: Path, writers: dict[str, Any]) -> list[Path]:
+def _stage_and_move(
+    out_dir: Path, writers: dict[str, Any], progress: Progress | None = None
+) -> list[Path]:
     """Write one command's set of files and switch it into ``out_dir`` in one atomic step
-    (:func:`lobes.io.staging.stage_and_switch`)."""
-    return stage_and_switch(out_dir, writers)
+    (:func:`lobes.io.staging.stage_and_switch`); ``progress`` per file written."""
+    return stage_and_switch(out_dir, writers, progress)
 
 
-def write_frf(frf: FrfResult, out_dir: Path) -> list[Path]:
+def write_frf(frf: FrfResult, out_dir: Path, progress: Progress | None = None) -> list[Path]:
     """frf.csv and frf.png of a :class:`~lobes.stability.results.FrfResult`."""
     from lobes.plot import frf_figure
 
@@ -319,12 +323,13 @@ def write_frf(frf: FrfResult, out_dir: Path) -> list[Path]:
         write_table(path, FRF_COLUMNS, [np.concatenate(c) for c in cols])
 
     return _stage_and_move(
-        out_dir,
-        {"frf.csv": csv_, "frf.png": lambda p: _save_figure(frf_figure(frf), p)},
+        out_dir, {"frf.csv": csv_, "frf.png": lambda p: _save_figure(frf_figure(frf), p)}, progress
     )
 
 
-def write_campbell(campbells: list[tuple[str, Campbell]], out_dir: Path) -> list[Path]:
+def write_campbell(
+    campbells: list[tuple[str, Campbell]], out_dir: Path, progress: Progress | None = None
+) -> list[Path]:
     """campbell.csv and campbell.png of ``[(controller, lobes.amb.spindle.Campbell), ...]``."""
     from lobes.plot import campbell_figure
 
@@ -353,6 +358,7 @@ def write_campbell(campbells: list[tuple[str, Campbell]], out_dir: Path) -> list
             "campbell.csv": csv_,
             "campbell.png": lambda p: _save_figure(campbell_figure(campbells), p),
         },
+        progress,
     )
 
 
@@ -360,7 +366,12 @@ VERIFY_COLUMNS = ("time_s", "x_mm", "y_mm", "fx_n", "fy_n", "tooth_pass")
 
 
 def write_verify(
-    sim: MillingSimulation, teeth: int, spindle_speed: float, title: str, out_dir: Path
+    sim: MillingSimulation,
+    teeth: int,
+    spindle_speed: float,
+    title: str,
+    out_dir: Path,
+    progress: Progress | None = None,
 ) -> list[Path]:
     """verify.csv (columns VERIFY_COLUMNS; ``tooth_pass`` is 1 on the once-per-tooth
     samples) and verify.png of a :class:`lobes.sim.milling.MillingSimulation`."""
@@ -384,6 +395,7 @@ def write_verify(
                 verify_figure(sim, teeth, spindle_speed, title), p
             ),
         },
+        progress,
     )
 
 
@@ -395,6 +407,7 @@ def write_simulation(
     warnings: tuple[str, ...] = (),
     wall_time: dict[str, float] | None = None,
     name: str = "",
+    progress: Progress | None = None,
 ) -> list[Path]:
     """simulation.csv (the README columns, then the extra ones of ``result.table()``),
     simulation.png and run.json of a :class:`lobes.sim.amb_loop.SimulationResult`."""
@@ -409,4 +422,5 @@ def write_simulation(
             "simulation.png": lambda p: _save_figure(plot_simulation(result, title), p),
             "run.json": lambda p: write_json(p, run),
         },
+        progress,
     )

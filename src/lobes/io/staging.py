@@ -32,6 +32,8 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
+from lobes.progress import Progress, report
+
 __all__ = ["STORE", "clean_stale", "stage_and_switch"]
 
 STORE = ".lobes"
@@ -128,13 +130,17 @@ def _point(link: Path, target: str, tag: str) -> None:
         raise
 
 
-def stage_and_switch(out_dir: Path, writers: dict[str, Callable[[Path], Any]]) -> list[Path]:
+def stage_and_switch(
+    out_dir: Path,
+    writers: dict[str, Callable[[Path], Any]],
+    progress: Progress | None = None,
+) -> list[Path]:
     """Run ``writers[name](path)`` for each file of one set, then make the set current in
     ``out_dir`` in one atomic step; returns the user-facing paths ``out_dir / name``.
 
     The set is named after its first file (``boundary``, ``frf``, ``campbell``, ``verify``,
     ``simulation``). On any failure the previous outputs are left as they were and the new
-    folder is removed.
+    folder is removed. ``progress`` receives the files written (:mod:`lobes.progress`).
     """
     out_dir.mkdir(parents=True, exist_ok=True)
     clean_stale(out_dir)
@@ -145,9 +151,11 @@ def stage_and_switch(out_dir: Path, writers: dict[str, Callable[[Path], Any]]) -
     stage = store / f"{kind}-{tag}"
     stage.mkdir()
     try:
-        for name, write in writers.items():
+        report(progress, 0, len(writers), "writing files")
+        for k, (name, write) in enumerate(writers.items(), start=1):
             with _naming(out_dir / name):
                 write(stage / name)
+            report(progress, k, len(writers), "writing files")
         if not _can_link(store):
             _move_each(stage, out_dir, writers)
             shutil.rmtree(stage, ignore_errors=True)
