@@ -181,7 +181,7 @@ def test_cli_writes_the_four_outputs(tmp_path: Path, monkeypatch: pytest.MonkeyP
     out = tmp_path / "out"
     res = runner.invoke(app, ["design", str(cfg), "--out", str(out), "--seed", "1", "--quiet"])
     assert res.exit_code == 0, res.output
-    assert sorted(p.name for p in out.iterdir()) == [
+    assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == [
         "design.csv",
         "design.png",
         "design.yaml",

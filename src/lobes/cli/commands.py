@@ -5,8 +5,8 @@ Each command is thin; errors become one line and exit code 2 in :func:`_input_er
 
 from __future__ import annotations
 
+import dataclasses
 import functools
-import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -14,6 +14,7 @@ from typing import Annotated, Any, TypeVar
 
 import typer
 
+from lobes.cli.progress import progress_bar
 from lobes.config.build import build_problem, unstable_loop_input_error
 from lobes.config.schema import Config, load_config
 from lobes.errors import InputError, UnstableLoopError, UnstableStructureError
@@ -25,26 +26,56 @@ from lobes.units import HZ, MM, RPM
 app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
+    rich_markup_mode=None,
     help="Milling stability lobes for AMB spindles, modal models and measured FRFs.",
 )
 
 F = TypeVar("F", bound=Callable[..., Any])
 
+INTERRUPTED = 130  # 128 + SIGINT, what a shell reports for Ctrl-C (as lobes.cli._entry)
+
+
+def _version(value: bool) -> None:
+    if value:
+        from lobes import __version__
+
+        typer.echo(f"lobes {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", callback=_version, is_eager=True, help="print the version and exit"
+        ),
+    ] = False,
+) -> None:
+    """Milling stability lobes for AMB spindles, modal models and measured FRFs."""
+
+
 ConfigArg = Annotated[Path, typer.Argument(help="YAML config file", show_default=False)]
 OutOpt = Annotated[
     Path | None, typer.Option("--out", help="output folder (default: the config's output.dir)")
 ]
-QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="no progress messages")]
+QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="no progress bar")]
 
 
 def _input_errors(func: F) -> F:
-    """Turn bad input (and domain errors that are the input's fault) into one line on
-    stderr and exit code 2; nothing else is caught."""
+    """Turn bad input (and domain errors that are the input's fault), and every OSError
+    (the environment: disk full, read-only folder), into one line on stderr and exit
+    code 2, and Ctrl-C into one line and exit code 130; nothing else is caught."""
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
             return func(*args, **kwargs)
+        except KeyboardInterrupt:
+            # Ctrl-C: one line and 128 + SIGINT; the outputs are switched as one set at the
+            # very end (lobes.io.staging), so the previous ones are as they were.
+            typer.echo("interrupted", err=True)
+            raise typer.Exit(INTERRUPTED) from None
         except UnstableLoopError as exc:
             err = unstable_loop_input_error(exc)
         except NoStateSpaceError as exc:
@@ -53,16 +84,15 @@ def _input_errors(func: F) -> F:
             err = InputError("structure", str(exc))
         except InputError as exc:
             err = exc
+        except OSError as exc:
+            # The environment (a full disk, a read-only or vanished folder): one line naming
+            # the path, never a traceback.
+            path = exc.filename if exc.filename is not None else "output"
+            err = InputError(str(path), f"cannot write: {exc.strerror or exc}")
         typer.echo(f"error: {err}", err=True)
         raise typer.Exit(2) from None
 
     return wrapper  # type: ignore[return-value]
-
-
-def _progress(quiet: bool) -> Callable[[str], None] | None:
-    if quiet or not sys.stderr.isatty():
-        return None
-    return lambda stage: typer.echo(f"… {stage}", err=True)
 
 
 def _load(config: Path, warn: bool = False) -> tuple[Config, Problem]:
@@ -72,6 +102,19 @@ def _load(config: Path, warn: bool = False) -> tuple[Config, Problem]:
     for w in problem.warnings if warn else ():
         typer.echo(f"warning: {w}", err=True)
     return cfg, problem
+
+
+def _loop_warnings(problem: Problem, cfg: Config) -> tuple[str, ...]:
+    """Warnings on a stable but barely damped or non-robust AMB loop, printed on stderr."""
+    if problem.spindle is None:
+        return ()
+    from lobes.reports import check_report, loop_warnings
+
+    limits = cfg.check.sensitivity_zone_limits
+    out = tuple(loop_warnings(check_report(problem, limits), limits))
+    for w in out:
+        typer.echo(f"warning: {w}", err=True)
+    return out
 
 
 def _out_dir(out: Path | None, cfg: Config) -> Path:
@@ -84,7 +127,7 @@ def _wrote(out_dir: Path, paths: list[Path]) -> None:
     typer.echo(f"wrote {out_dir}/: {', '.join(p.name for p in paths)}")
 
 
-@app.command()
+@app.command(short_help="stability lobes and boundary")
 @_input_errors
 def sweep(
     config: ConfigArg,
@@ -107,21 +150,28 @@ def sweep(
     t0 = time.perf_counter()
     cfg, problem = _load(config, warn=True)
     out_dir = _out_dir(out, cfg)
-    result = run_sweep(problem, progress=_progress(quiet))
+    loop = _loop_warnings(problem, cfg)
+    with progress_bar(quiet) as progress:
+        result = run_sweep(problem, progress=progress)
+    for w in result.warnings[len(problem.warnings) :]:  # the post-solve checks
+        typer.echo(f"warning: {w}", err=True)
+    if loop:
+        result = dataclasses.replace(result, warnings=(*result.warnings, *loop))
     other = None
     if overlay is not None and overlay != result.method:
-        other = run_sweep(problem, method=overlay, progress=_progress(quiet))
+        with progress_bar(quiet) as progress:
+            other = run_sweep(problem, method=overlay, progress=progress)
     cap = cfg.output.lobes_depth_max_mm
-    paths = write_sweep(
-        result,
-        out_dir,
-        cfg.model_dump(mode="json"),
-        {"load_and_solve": time.perf_counter() - t0},
-        None if cap is None else cap * MM,
-        other,
-    )
-    for w in result.warnings[len(problem.warnings) :]:  # found while solving
-        typer.echo(f"warning: {w}", err=True)
+    with progress_bar(quiet) as progress:
+        paths = write_sweep(
+            result,
+            out_dir,
+            cfg.model_dump(mode="json"),
+            {"load_and_solve": time.perf_counter() - t0},
+            None if cap is None else cap * MM,
+            other,
+            progress,
+        )
     for line in result.summary():
         typer.echo(line)
     _wrote(out_dir, paths)
@@ -131,12 +181,12 @@ def sweep(
             typer.echo(f"  {line}")
 
 
-@app.command()
+@app.command(short_help="validate a config; AMB: loop modes and sensitivity")
 @_input_errors
 def check(config: ConfigArg) -> None:
     """Validate the config; for an AMB spindle report the closed-loop modes and the
     sensitivity peaks (ISO 14839-3 zones) per controller and rotor speed."""
-    from lobes.reports import check_report
+    from lobes.reports import check_report, loop_warnings
 
     cfg, problem = _load(config, warn=True)
     hz = problem.chatter_freq / HZ
@@ -154,9 +204,16 @@ def check(config: ConfigArg) -> None:
         f"({used[0]:g}–{used[-1]:g} rpm)"
     )
     limits = cfg.check.sensitivity_zone_limits
-    for rep in check_report(problem, limits):
+    reports = check_report(problem, limits)
+    for rep in reports:
         typer.echo(f"\n{rep.controller} at {rep.rotor_speed / RPM:g} rpm")
-        typer.echo("  mode  frequency_hz  damping_ratio  whirl")
+        if rep.damped_frequency.size:
+            typer.echo("  mode  frequency_hz  damping_ratio  whirl")
+        else:
+            typer.echo(
+                "  no oscillatory modes: the linearized loop has only real poles, "
+                + _real_poles(rep.poles)
+            )
         for k in range(rep.damped_frequency.size):
             typer.echo(
                 f"  {k:4d}  {rep.damped_frequency[k] / HZ:12.2f}  "
@@ -169,9 +226,22 @@ def check(config: ConfigArg) -> None:
             )
         )
         typer.echo(f"  sensitivity peak |S| (ISO 14839-3 zone, limits {limits}): {peaks}")
+    for w in loop_warnings(reports, limits):
+        typer.echo(f"warning: {w}", err=True)
 
 
-@app.command()
+def _real_poles(poles: Any) -> str:
+    """'s = −4.19 1/s (×4), −35.8 1/s (×4)': real roots with their multiplicity."""
+    import numpy as np
+
+    values, counts = np.unique(np.round(poles.real, 6), return_counts=True)
+    values, counts = values[::-1], counts[::-1]  # the slowest first
+    return "s = " + ", ".join(
+        f"{v:.4g} 1/s" + (f" (×{c})" if c > 1 else "") for v, c in zip(values, counts, strict=True)
+    )
+
+
+@app.command(short_help="tool-point FRF in the milling frame")
 @_input_errors
 def frf(
     config: ConfigArg,
@@ -180,6 +250,7 @@ def frf(
         typer.Option("--rotor-speed-rpm", help="one rotor speed instead of the config's [rpm]"),
     ] = None,
     out: OutOpt = None,
+    quiet: QuietOpt = False,
 ) -> None:
     """Tool-point FRF in the milling frame: frf.csv, frf.png."""
     from lobes.io.files import write_frf
@@ -190,16 +261,19 @@ def frf(
     cfg, problem = _load(config)
     out_dir = _out_dir(out, cfg)
     try:
-        data = frf_data(problem, None if rotor_speed_rpm is None else rotor_speed_rpm * RPM)
+        with progress_bar(quiet) as progress:
+            speed = None if rotor_speed_rpm is None else rotor_speed_rpm * RPM
+            data = frf_data(problem, speed, progress)
     except NoSpindleError as exc:
         raise InputError("--rotor-speed-rpm", str(exc)) from None
-    paths = write_frf(data, out_dir)
+    with progress_bar(quiet) as progress:
+        paths = write_frf(data, out_dir, progress)
     _wrote(out_dir, paths)
 
 
-@app.command()
+@app.command(short_help="closed-loop whirl modes against rotor speed")
 @_input_errors
-def campbell(config: ConfigArg, out: OutOpt = None) -> None:
+def campbell(config: ConfigArg, out: OutOpt = None, quiet: QuietOpt = False) -> None:
     """Closed-loop whirl frequencies and damping against rotor speed: campbell.csv,
     campbell.png."""
     from lobes.io.files import write_campbell
@@ -211,10 +285,12 @@ def campbell(config: ConfigArg, out: OutOpt = None) -> None:
         data = campbell_data(problem)
     except NoSpindleError:
         raise InputError("structure", "`lobes campbell` needs an amb_spindle structure") from None
-    _wrote(out_dir, write_campbell(data, out_dir))
+    with progress_bar(quiet) as progress:
+        paths = write_campbell(data, out_dir, progress)
+    _wrote(out_dir, paths)
 
 
-@app.command()
+@app.command(short_help="time-domain milling check of one cutting point")
 @_input_errors
 def verify(
     config: ConfigArg,
@@ -232,9 +308,11 @@ def verify(
         int, typer.Option("--revolutions", help="spindle revolutions to simulate")
     ] = 60,
     out: OutOpt = None,
+    quiet: QuietOpt = False,
 ) -> None:
-    """Time-domain milling simulation at one point: prints `verdict: stable` or
-    `verdict: chatter` (and the chatter frequency); writes verify.csv, verify.png."""
+    """Time-domain milling simulation at one point: prints `verdict: stable`, `verdict:
+    chatter at F Hz` or `verdict: not settled`, the rotor speed and the predicted boundary;
+    writes verify.csv, verify.png."""
     from lobes.io.files import write_verify
     from lobes.sim.verify import verify_point
 
@@ -247,17 +325,30 @@ def verify(
     cfg, problem = _load(config)
     out_dir = _out_dir(out, cfg)
     try:
-        res = verify_point(problem, spindle_speed_rpm * RPM, depth_mm * MM, controller, revolutions)
+        with progress_bar(quiet) as progress:
+            res = verify_point(
+                problem, spindle_speed_rpm * RPM, depth_mm * MM, controller, revolutions, progress
+            )
     except KeyError as exc:
         raise InputError("--controller", str(exc.args[0])) from None
     title = f"{cfg.name} — {res.controller}" if res.controller else cfg.name
     title += f", {spindle_speed_rpm:g} rpm, {depth_mm:g} mm"
-    paths = write_verify(res.simulation, problem.cutting.teeth, res.spindle_speed, title, out_dir)
+    with progress_bar(quiet) as progress:
+        paths = write_verify(
+            res.simulation, problem.cutting.teeth, res.spindle_speed, title, out_dir, progress
+        )
     sim = res.simulation
     if sim.verdict == "chatter":
         typer.echo(f"verdict: chatter at {sim.chatter_freq / HZ:.1f} Hz")
+    elif sim.verdict == "not settled":
+        typer.echo(
+            f"verdict: not settled (the mean deflection still moves {100 * sim.drift:.2g}% "
+            "over the last quarter of the run; more --revolutions may settle it)"
+        )
     else:
         typer.echo("verdict: stable")
+    for w in res.warnings:
+        typer.echo(f"warning: {w}", err=True)
     if res.rotor_speed is not None:
         typer.echo(f"rotor speed {res.rotor_speed / RPM:g} rpm (the rotor turns with the cutter)")
     typer.echo(
@@ -271,9 +362,9 @@ def verify(
     _wrote(out_dir, paths)
 
 
-@app.command()
+@app.command(short_help="time-domain AMB simulation of the config's scenario")
 @_input_errors
-def simulate(config: ConfigArg, out: OutOpt = None) -> None:
+def simulate(config: ConfigArg, out: OutOpt = None, quiet: QuietOpt = False) -> None:
     """Time-domain AMB simulation of the config's `simulation` scenario for every controller:
     simulation.csv, simulation.png, run.json; metrics on stdout."""
     from lobes.config.build import settings_from_config
@@ -288,26 +379,42 @@ def simulate(config: ConfigArg, out: OutOpt = None) -> None:
         raise InputError("structure", "`lobes simulate` needs an amb_spindle structure")
     out_dir = _out_dir(out, cfg)
     settings = settings_from_config(cfg.simulation)
-    result = run_simulation(problem.spindle, dict(problem.controllers), settings)
-    paths = write_simulation(
-        result,
-        f"{cfg.name}: {cfg.simulation.scenario}",
-        out_dir,
-        cfg.model_dump(mode="json"),
-        problem.warnings,
-        {"simulate": time.perf_counter() - t0},
-        name=cfg.name,
-    )
-    names = sorted({k for m in result.metrics.values() for k in m})
-    width = max(len(n) for n in result.metrics) if result.metrics else 10
-    typer.echo(f"{'metric':<34} " + " ".join(f"{n:>{max(width, 12)}}" for n in result.metrics))
-    for key in names:
-        vals = " ".join(
-            f"{result.metrics[n].get(key, float('nan')):>{max(width, 12)}.4g}"
-            for n in result.metrics
+    with progress_bar(quiet) as progress:
+        result = run_simulation(problem.spindle, dict(problem.controllers), settings, progress)
+    with progress_bar(quiet) as progress:
+        paths = write_simulation(
+            result,
+            f"{cfg.name}: {cfg.simulation.scenario}",
+            out_dir,
+            cfg.model_dump(mode="json"),
+            problem.warnings,
+            {"simulate": time.perf_counter() - t0},
+            name=cfg.name,
+            progress=progress,
         )
-        typer.echo(f"{key:<34} {vals}")
+    for line in _metric_table(result.metrics):
+        typer.echo(line)
     _wrote(out_dir, paths)
+
+
+# SI metric keys end in their unit; print them in the units of the README.
+_METRIC_UNITS = {"_m": ("µm", 1e6), "_s": ("s", 1.0), "_pct": ("%", 1.0)}
+
+
+def _metric_table(metrics: dict[str, dict[str, float]]) -> list[str]:
+    """Rows ``name [unit]  value per controller``: lengths in µm, times in s."""
+    keys = sorted({k for m in metrics.values() for k in m})
+    width = max([12, *(len(n) for n in metrics)])
+    lines = [f"{'metric':<34} " + " ".join(f"{n:>{width}}" for n in metrics)]
+    for key in keys:
+        label, scale = key, 1.0  # ratios and anything unitless as they are
+        for suffix, (unit, factor) in _METRIC_UNITS.items():
+            if key.endswith(suffix):
+                label, scale = f"{key[: -len(suffix)]} [{unit}]", factor
+                break
+        vals = " ".join(f"{metrics[n].get(key, float('nan')) * scale:>{width}.4g}" for n in metrics)
+        lines.append(f"{label:<34} {vals}")
+    return lines
 
 
 from lobes.cli import design as _design  # noqa: E402, F401  (registers `lobes design`)

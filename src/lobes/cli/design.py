@@ -31,7 +31,7 @@ def _bar(quiet: bool) -> Any:
     return show
 
 
-@app.command()
+@app.command(short_help="search the AMB controller that cuts deepest without chatter")
 @_input_errors
 def design(
     config: ConfigArg,

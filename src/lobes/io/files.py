@@ -14,6 +14,8 @@ import numpy as np
 
 from lobes.errors import InputError
 from lobes.io.frf import read_frf_csv  # re-exported: the reader moved to io/frf.py
+from lobes.io.staging import stage_and_switch
+from lobes.progress import Progress
 from lobes.units import HZ, MM, RPM
 
 if TYPE_CHECKING:
@@ -148,17 +150,22 @@ LOBES_COLUMNS = (
 
 
 def check_writable(out_dir: Path, where: str) -> None:
-    """Fail early, before anything is computed or created, if ``out_dir`` cannot be written.
+    """Fail early, before anything is computed, if ``out_dir`` cannot be written.
 
-    Creates nothing: the nearest existing ancestor must be a writable folder.
+    Leaves nothing behind: the nearest existing ancestor must be a folder in which a probe
+    folder can really be made (and is removed at once). ``os.access`` alone is not enough:
+    root passes it on read-only file systems such as /sys and /proc.
     """
     probe = out_dir.absolute()
     while not probe.exists():
         probe = probe.parent
     if not probe.is_dir():
         raise InputError(where, f"cannot write to {out_dir}: {probe} is not a folder")
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise InputError(where, f"cannot write to {out_dir}: {probe} is not writable")
+    try:
+        os.rmdir(tempfile.mkdtemp(dir=probe, prefix=".lobes-probe-"))
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise InputError(where, f"cannot write to {out_dir}: {reason} in {probe}") from None
 
 
 def _write_boundary(path: Path, result: SweepResult) -> None:
@@ -248,13 +255,15 @@ def write_sweep(
     wall_time: dict[str, float] | None = None,
     lobes_depth_max: float | None = None,
     overlay: SweepResult | None = None,
+    progress: Progress | None = None,
 ) -> list[Path]:
     """Write boundary.csv, lobes.csv (ZOA), lobes.png and run.json; returns the paths.
 
     ``config`` is the resolved config, recorded in run.json as provenance.
     ``lobes_depth_max`` [m] caps the depth of the points in lobes.csv (default: 3× the
-    highest boundary value). All files are staged in a hidden folder and renamed into
-    place at the end, so a failure leaves the previous outputs untouched. ``overlay``, a
+    highest boundary value). The files are written into a hidden folder and switched into
+    place as one set at the end (:mod:`lobes.io.staging`), so a failure leaves the previous
+    outputs untouched. ``overlay``, a
     second method's result, adds its boundaries to lobes.png (dashed).
     """
     from lobes.plot import lobes_figure
@@ -273,7 +282,7 @@ def write_sweep(
         writers["lobes.csv"] = lambda p: _write_lobes(p, result, ceiling)
     writers["lobes.png"] = lambda p: _save_figure(lobes_figure(result, overlay, ceiling), p)
     writers["run.json"] = lambda p: write_json(p, run)
-    return _stage_and_move(out_dir, writers)
+    return _stage_and_move(out_dir, writers, progress)
 
 
 FRF_COLUMNS = (
@@ -285,23 +294,15 @@ CAMPBELL_COLUMNS = (
 )  # fmt: skip
 
 
-def _stage_and_move(out_dir: Path, writers: dict[str, Any]) -> list[Path]:
-    """Run ``writers[name](staged_path)`` for each file, then rename all into ``out_dir``."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(dir=out_dir, prefix=".lobes-"))
-    try:
-        for name, write in writers.items():
-            write(stage / name)
-        for name in writers:
-            os.replace(stage / name, out_dir / name)
-    finally:
-        for leftover in stage.iterdir():
-            leftover.unlink()
-        stage.rmdir()
-    return [out_dir / n for n in writers]
+def _stage_and_move(
+    out_dir: Path, writers: dict[str, Any], progress: Progress | None = None
+) -> list[Path]:
+    """Write one command's set of files and switch it into ``out_dir`` in one atomic step
+    (:func:`lobes.io.staging.stage_and_switch`); ``progress`` per file written."""
+    return stage_and_switch(out_dir, writers, progress)
 
 
-def write_frf(frf: FrfResult, out_dir: Path) -> list[Path]:
+def write_frf(frf: FrfResult, out_dir: Path, progress: Progress | None = None) -> list[Path]:
     """frf.csv and frf.png of a :class:`~lobes.stability.results.FrfResult`."""
     from lobes.plot import frf_figure
 
@@ -322,12 +323,13 @@ def write_frf(frf: FrfResult, out_dir: Path) -> list[Path]:
         write_table(path, FRF_COLUMNS, [np.concatenate(c) for c in cols])
 
     return _stage_and_move(
-        out_dir,
-        {"frf.csv": csv_, "frf.png": lambda p: _save_figure(frf_figure(frf), p)},
+        out_dir, {"frf.csv": csv_, "frf.png": lambda p: _save_figure(frf_figure(frf), p)}, progress
     )
 
 
-def write_campbell(campbells: list[tuple[str, Campbell]], out_dir: Path) -> list[Path]:
+def write_campbell(
+    campbells: list[tuple[str, Campbell]], out_dir: Path, progress: Progress | None = None
+) -> list[Path]:
     """campbell.csv and campbell.png of ``[(controller, lobes.amb.spindle.Campbell), ...]``."""
     from lobes.plot import campbell_figure
 
@@ -356,6 +358,7 @@ def write_campbell(campbells: list[tuple[str, Campbell]], out_dir: Path) -> list
             "campbell.csv": csv_,
             "campbell.png": lambda p: _save_figure(campbell_figure(campbells), p),
         },
+        progress,
     )
 
 
@@ -363,7 +366,12 @@ VERIFY_COLUMNS = ("time_s", "x_mm", "y_mm", "fx_n", "fy_n", "tooth_pass")
 
 
 def write_verify(
-    sim: MillingSimulation, teeth: int, spindle_speed: float, title: str, out_dir: Path
+    sim: MillingSimulation,
+    teeth: int,
+    spindle_speed: float,
+    title: str,
+    out_dir: Path,
+    progress: Progress | None = None,
 ) -> list[Path]:
     """verify.csv (columns VERIFY_COLUMNS; ``tooth_pass`` is 1 on the once-per-tooth
     samples) and verify.png of a :class:`lobes.sim.milling.MillingSimulation`."""
@@ -387,6 +395,7 @@ def write_verify(
                 verify_figure(sim, teeth, spindle_speed, title), p
             ),
         },
+        progress,
     )
 
 
@@ -398,6 +407,7 @@ def write_simulation(
     warnings: tuple[str, ...] = (),
     wall_time: dict[str, float] | None = None,
     name: str = "",
+    progress: Progress | None = None,
 ) -> list[Path]:
     """simulation.csv (the README columns, then the extra ones of ``result.table()``),
     simulation.png and run.json of a :class:`lobes.sim.amb_loop.SimulationResult`."""
@@ -412,4 +422,5 @@ def write_simulation(
             "simulation.png": lambda p: _save_figure(plot_simulation(result, title), p),
             "run.json": lambda p: write_json(p, run),
         },
+        progress,
     )

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -52,9 +53,15 @@ def _split(ss: StateSpace, n: int, near: float) -> list[_Task]:
     return [_Task(ss, idx, near) for idx in np.array_split(np.arange(n), min(parts, n))]
 
 
-def _run_sdm(tasks: list[_Task], model: Problem, method: SemiDiscretizationMethod) -> list[Any]:
+def _run_sdm(
+    tasks: list[_Task],
+    model: Problem,
+    method: SemiDiscretizationMethod,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[Any]:
     """sdm_boundary for every task, on a process pool when there is enough work: the speeds
-    are independent, and each process runs one BLAS thread.
+    are independent, and each process runs one BLAS thread. ``progress(done, total)`` is
+    called as tasks complete.
 
     Ctrl-C (KeyboardInterrupt) stops the pool at once: queued tasks are cancelled and the
     workers terminated (spawned workers would otherwise finish their tasks, ~40 s), then
@@ -73,7 +80,12 @@ def _run_sdm(tasks: list[_Task], model: Problem, method: SemiDiscretizationMetho
     n_speeds = sum(t.index.size for t in tasks)
     workers = min(_workers(), len(tasks))
     if workers < 2 or n_speeds < _PARALLEL_MIN_SPEEDS:
-        return [sdm_boundary(*a) for a in args]
+        out = []
+        for a in args:
+            out.append(sdm_boundary(*a))
+            if progress is not None:
+                progress(len(out), len(args))
+        return out
     # spawn, not fork: forking a process that has BLAS threads can deadlock.
     pool = ProcessPoolExecutor(
         workers,
@@ -82,6 +94,9 @@ def _run_sdm(tasks: list[_Task], model: Problem, method: SemiDiscretizationMetho
     )
     try:
         futures = [pool.submit(sdm_boundary, *a) for a in args]
+        if progress is not None:
+            for done, _ in enumerate(as_completed(futures), start=1):
+                progress(done, len(futures))
         results = [f.result() for f in futures]
     except BaseException:
         # Interrupted (or a task failed): the processes are private to the executor, so
