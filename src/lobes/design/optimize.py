@@ -72,7 +72,8 @@ class PopulationEvaluator:
             from distributed import Client  # optional extra `dask`
 
             try:
-                self._client = Client(self.scheduler, timeout=5)  # type: ignore[no-untyped-call]
+                # untyped where dask is installed, Any where it is not (CI)
+                self._client = Client(self.scheduler, timeout=5)  # type: ignore[no-untyped-call,unused-ignore]
             except (OSError, TimeoutError, ValueError) as exc:
                 raise InputError("--scheduler", f"cannot reach {self.scheduler}: {exc}") from None
             self.workers = max(1, sum(self._client.nthreads().values()))
