@@ -10,7 +10,7 @@ import functools
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, Any, TypeVar
+from typing import TYPE_CHECKING, Annotated, Any, TypeVar
 
 import typer
 
@@ -22,6 +22,9 @@ from lobes.io.files import check_writable
 from lobes.problem import Problem
 from lobes.structures import NoStateSpaceError
 from lobes.units import HZ, MM, RPM
+
+if TYPE_CHECKING:
+    from lobes.sim.verify import VerifyResult
 
 app = typer.Typer(
     add_completion=False,
@@ -290,6 +293,30 @@ def campbell(config: ConfigArg, out: OutOpt = None, quiet: QuietOpt = False) -> 
     _wrote(out_dir, paths)
 
 
+def _verify_lines(res: VerifyResult, spindle_speed_rpm: float) -> list[str]:
+    """stdout of `lobes verify`: the verdict line first (the README's contract), then the
+    rotor speed and the zero-order prediction with the ratio of the asked depth to it."""
+    sim = res.simulation
+    if sim.verdict == "chatter":
+        lines = [f"verdict: chatter at {sim.chatter_freq / HZ:.1f} Hz"]
+    elif sim.verdict == "not settled":
+        lines = [
+            f"verdict: not settled (the mean deflection still moves {100 * sim.drift:.2g}% "
+            "over the last quarter of the run; more --revolutions may settle it)"
+        ]
+    else:
+        lines = ["verdict: stable"]
+    if res.rotor_speed is not None:
+        lines.append(f"rotor speed {res.rotor_speed / RPM:g} rpm (the rotor turns with the cutter)")
+    predicted = (
+        f"{res.predicted_depth / MM:.4g} mm; asked depth is {res.depth_ratio:.3g}× that"
+        if res.predicted_depth < float("inf")
+        else "no limit in the searched range"
+    )
+    lines.append(f"predicted boundary (zero-order) at {spindle_speed_rpm:g} rpm: {predicted}")
+    return lines
+
+
 @app.command(short_help="time-domain milling check of one cutting point")
 @_input_errors
 def verify(
@@ -337,28 +364,10 @@ def verify(
         paths = write_verify(
             res.simulation, problem.cutting.teeth, res.spindle_speed, title, out_dir, progress
         )
-    sim = res.simulation
-    if sim.verdict == "chatter":
-        typer.echo(f"verdict: chatter at {sim.chatter_freq / HZ:.1f} Hz")
-    elif sim.verdict == "not settled":
-        typer.echo(
-            f"verdict: not settled (the mean deflection still moves {100 * sim.drift:.2g}% "
-            "over the last quarter of the run; more --revolutions may settle it)"
-        )
-    else:
-        typer.echo("verdict: stable")
+    for line in _verify_lines(res, spindle_speed_rpm):
+        typer.echo(line)
     for w in res.warnings:
         typer.echo(f"warning: {w}", err=True)
-    if res.rotor_speed is not None:
-        typer.echo(f"rotor speed {res.rotor_speed / RPM:g} rpm (the rotor turns with the cutter)")
-    typer.echo(
-        f"predicted boundary (zero-order) at {spindle_speed_rpm:g} rpm: "
-        + (
-            f"{res.predicted_depth / MM:.4g} mm; asked depth is {res.depth_ratio:.3g}× that"
-            if res.predicted_depth < float("inf")
-            else "no limit in the searched range"
-        )
-    )
     _wrote(out_dir, paths)
 
 

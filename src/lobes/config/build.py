@@ -258,63 +258,89 @@ def refine_near_modes(
     return np.unique(merged[(merged >= lo) & (merged <= hi)])
 
 
+def _cutting(cfg: Config) -> Cutting:
+    c = cfg.cutting
+    return Cutting(c.teeth, c.kt_n_per_mm2 * 1e6, c.kr, c.radial_immersion, c.milling)
+
+
+def _amb_band(
+    spindle: AmbSpindle,
+    cases: tuple[Case, ...],
+    controllers: tuple[tuple[str, Controller], ...],
+    nodes: NDArray[np.float64] | None,
+) -> tuple[float, float]:
+    """Default chatter band [rad/s]: the closed-loop modes at the lowest and highest rotor
+    speed used, and the tool's own modes (which the closed-loop modes of the rotor leave
+    out), from ¼× the lowest to 2× the highest."""
+    used = [w for c in cases if (w := c.rotor_speed) is not None]
+    used += [] if nodes is None else [float(nodes[0]), float(nodes[-1])]
+    lo, hi = min(used), max(used)
+    tools = [ControlledSpindle(spindle, c).at(w) for _, c in controllers for w in (lo, hi)]
+    freqs = [t.natural_freqs() for t in tools]
+    if spindle.tool_modes is not None:
+        freqs.append(spindle.tool_modes.natural_freqs())
+    fn = np.concatenate(freqs)
+    fn = fn[fn > 0]
+    return 0.25 * float(fn.min()), 2.0 * float(fn.max())
+
+
+def _chatter_grid(
+    cfg: Config,
+    band: tuple[float, float],
+    measured: bool,
+    cases: tuple[Case, ...],
+    nodes: NDArray[np.float64] | None,
+) -> NDArray[np.float64]:
+    """The chatter-frequency grid [rad/s]: the config's, else 20,000 points over ``band``;
+    clipped to a measured range, else refined around modes it cannot resolve."""
+    sweep = cfg.sweep
+    if sweep.chatter_freq_hz is not None:
+        chatter = _grid(sweep.chatter_freq_hz, HZ)
+    else:
+        chatter = np.linspace(band[0], band[1], 20_000)
+    if measured:
+        return np.clip(chatter, *band)
+    return refine_near_modes(chatter, _known_structures(cases, nodes))
+
+
+def _lobes_warning(cfg: Config, chatter: NDArray[np.float64], teeth: int) -> list[str]:
+    # Lobe k reaches down to about Ω = ωc_max / (N (k + 1)); fewer lobes leave a gap at low speed.
+    sweep = cfg.sweep
+    lowest = sweep.spindle_speed_rpm.min * RPM
+    needed = int(np.ceil(chatter[-1] / (teeth * lowest))) if sweep.method == "zoa" else 0
+    if needed <= sweep.lobes:
+        return []
+    return [
+        f"sweep.lobes: {sweep.lobes} lobes may not reach down to "
+        f"{sweep.spindle_speed_rpm.min:g} rpm; about {needed} are needed"
+    ]
+
+
 @located
 def build_problem(cfg: Config, base_dir: Path) -> Problem:
     """Resolve files, grids and defaults; raise InputError naming the field on bad values."""
     warnings: list[str] = cfg.size_warnings()
-    cutting = Cutting(
-        teeth=cfg.cutting.teeth,
-        kt=cfg.cutting.kt_n_per_mm2 * 1e6,
-        kr=cfg.cutting.kr,
-        radial_immersion=cfg.cutting.radial_immersion,
-        milling=cfg.cutting.milling,
-    )
+    cutting = _cutting(cfg)
     speed = _grid(cfg.sweep.spindle_speed_rpm, RPM)
     spindle: AmbSpindle | None = None
     controllers: tuple[tuple[str, Controller], ...] = ()
     nodes = None
-    measured: tuple[float, float] | None = None  # the measured range [rad/s]
+    measured = False
     if cfg.structure.amb_spindle is not None:
         spindle = build_spindle(cfg.structure.amb_spindle)
         cases, controllers, nodes = _amb_cases(cfg, spindle, speed)
-        # The band follows the closed-loop modes at the lowest and highest rotor speed used,
-        # and the tool's own modes (which the closed-loop modes of the rotor leave out).
-        used = [w for c in cases if (w := c.rotor_speed) is not None]
-        used += [] if nodes is None else [float(nodes[0]), float(nodes[-1])]
-        lo, hi = min(used), max(used)
-        tools = [ControlledSpindle(spindle, c).at(w) for _, c in controllers for w in (lo, hi)]
-        freqs = [t.natural_freqs() for t in tools]
-        if spindle.tool_modes is not None:
-            freqs.append(spindle.tool_modes.natural_freqs())
-        fn = np.concatenate(freqs)
-        fn = fn[fn > 0]
-        band = (0.25 * float(fn.min()), 2.0 * float(fn.max()))
+        band = _amb_band(spindle, cases, controllers, nodes)
     elif cfg.structure.modes is not None:
         modal = _modal(cfg)
         cases = (Case("", "", None, structure=modal),)
         band = _default_band([modal])
     else:  # measured: frf_file, frf_files or frf_by_spindle_speed (range checked there)
         cases, band, nodes, notes = build_measured(cfg.structure, cfg.sweep, base_dir)
-        measured = band
+        measured = True  # band is the measured range
         warnings.extend(notes)
-
+    chatter = _chatter_grid(cfg, band, measured, cases, nodes)
+    warnings += _lobes_warning(cfg, chatter, cutting.teeth)
     sweep = cfg.sweep
-    if sweep.chatter_freq_hz is not None:
-        chatter = _grid(sweep.chatter_freq_hz, HZ)
-    else:
-        chatter = np.linspace(band[0], band[1], 20_000)
-    if measured is not None:
-        chatter = np.clip(chatter, *measured)
-    else:
-        chatter = refine_near_modes(chatter, _known_structures(cases, nodes))
-
-    # Lobe k reaches down to about Ω = ωc_max / (N (k + 1)); fewer lobes leave a gap at low speed.
-    needed = int(np.ceil(chatter[-1] / (cutting.teeth * speed[0]))) if sweep.method == "zoa" else 0
-    if needed > sweep.lobes:
-        warnings.append(
-            f"sweep.lobes: {sweep.lobes} lobes may not reach down to "
-            f"{sweep.spindle_speed_rpm.min:g} rpm; about {needed} are needed"
-        )
     settings = SweepSettings(sweep.method, sweep.lobes, sweep.sdm_steps, sweep.depth_max_mm * MM)
     return Problem(
         cases=cases,
