@@ -126,3 +126,19 @@ def test_frf_command_overlays_measured_and_fitted(tmp_path: Path) -> None:
     a = np.array([[float(v) for v in row.split(",")[3:]] for row in rows])
     half = len(rows) // 2
     np.testing.assert_allclose(a[half:], a[:half], rtol=0, atol=3e-3 * np.abs(a).max())
+
+
+def test_fit_error_per_term_goes_to_stdout_and_run_json(tmp_path: Path) -> None:
+    # Issue 13: "Report the fit error per term on stdout and in run.json".
+    import json
+
+    r = CliRunner().invoke(
+        app, ["sweep", str(MEASURED / "fit_tap_test.yaml"), "--out", str(tmp_path), "--quiet"]
+    )
+    assert r.exit_code == 0, r.output
+    for term in ("xx", "yy", "xy", "yx"):
+        assert f"structure.fit: {term}: " in r.stdout
+        assert f"structure.fit: {term}: " not in r.stderr
+    notes = json.loads((tmp_path / "run.json").read_text())["notes"]
+    assert [n.split(":")[1].strip() for n in notes] == ["xx", "yy", "xy", "yx"]
+    assert all("misfit" in n for n in notes)

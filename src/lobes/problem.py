@@ -89,6 +89,8 @@ class Problem:
     settings : SweepSettings
     name : str, used in titles
     warnings : tuple of str, things the user should know (also written to run.json)
+    notes : tuple of str, information for the user, such as the fit error per term of a
+        fitted measured FRF (printed on stdout, written to run.json)
     spindle : AmbSpindle | None, the AMB spindle behind the cases (check, Campbell, verify)
     controllers : tuple of (name, Controller), AMB only
     """
@@ -101,6 +103,7 @@ class Problem:
     settings: SweepSettings = field(default_factory=SweepSettings)
     name: str = ""
     warnings: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
     spindle: AmbSpindle | None = None
     controllers: tuple[tuple[str, Controller], ...] = ()
 

@@ -104,6 +104,8 @@ def _load(config: Path, warn: bool = False) -> tuple[Config, Problem]:
     problem = build_problem(cfg, base)
     for w in problem.warnings if warn else ():
         typer.echo(f"warning: {w}", err=True)
+    for note in problem.notes if warn else ():  # e.g. the fit error per term, on stdout
+        typer.echo(note)
     return cfg, problem
 
 

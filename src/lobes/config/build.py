@@ -326,6 +326,7 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
     controllers: tuple[tuple[str, Controller], ...] = ()
     nodes = None
     measured = False
+    notes: tuple[str, ...] = ()
     if cfg.structure.amb_spindle is not None:
         spindle = build_spindle(cfg.structure.amb_spindle)
         cases, controllers, nodes = _amb_cases(cfg, spindle, speed)
@@ -337,7 +338,6 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
     else:  # measured: frf_file, frf_files or frf_by_spindle_speed (range checked there)
         cases, band, nodes, notes = build_measured(cfg.structure, cfg.sweep, base_dir)
         measured = True  # band is the measured range
-        warnings.extend(notes)
     chatter = _chatter_grid(cfg, band, measured, cases, nodes)
     warnings += _lobes_warning(cfg, chatter, cutting.teeth)
     sweep = cfg.sweep
@@ -351,6 +351,7 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
         settings=settings,
         name=cfg.name,
         warnings=tuple(warnings),
+        notes=tuple(notes),
         spindle=spindle,
         controllers=controllers,
     )

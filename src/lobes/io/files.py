@@ -276,6 +276,7 @@ def write_sweep(
         {**result.timings, **(wall_time or {})},
         method=result.method,
         summary=result.summary(),
+        notes=list(result.notes),
     )
     writers: dict[str, Any] = {"boundary.csv": lambda p: _write_boundary(p, result)}
     if result.method == "zoa":

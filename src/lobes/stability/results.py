@@ -152,6 +152,7 @@ class SweepResult:
     cases : tuple of CaseResult
     warnings : tuple of str
     timings : dict of stage → wall time [s]
+    notes : tuple of str, the problem's information lines (e.g. the fit error per term)
     """
 
     name: str
@@ -159,6 +160,7 @@ class SweepResult:
     cases: tuple[CaseResult, ...]
     warnings: tuple[str, ...] = ()
     timings: dict[str, float] = field(default_factory=dict)
+    notes: tuple[str, ...] = ()
 
     def summary(self) -> list[str]:
         """Per case: the absolute limit and the best pocket (the highest interior local

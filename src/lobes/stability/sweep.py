@@ -41,6 +41,7 @@ def run_sweep(
             *coverage_warnings(problem, cases, method.name),
         ),
         timings={"solve": time.perf_counter() - t0},
+        notes=problem.notes,
     )
 
 
