@@ -87,9 +87,13 @@ def campbell_data(
 
 
 def check_report(
-    problem: Problem, limits: tuple[float, float, float] = ISO_14839_LIMITS
+    problem: Problem,
+    limits: tuple[float, float, float] = ISO_14839_LIMITS,
+    whirl: bool = True,
 ) -> list[ModeReport]:
     """Modes, poles and sensitivity peaks per controller and reported rotor speed (AMB only).
+    ``whirl=False`` leaves the whirl sense out (``''`` per mode): what the loop warnings of a
+    sweep need, at a fraction of the cost.
 
     The sensitivity is evaluated on 6001 log-spaced frequencies from 0.01 Hz to 10 kHz: a
     loop whose bandwidth lies below the open-loop unstable pole of the bearings has its
@@ -105,17 +109,23 @@ def check_report(
     out = []
     for name, ctrl in problem.controllers:
         for _, speed in report_speeds(problem):
-            modes = spindle.closed_loop_modes(ctrl, speed)
+            if whirl:
+                modes = spindle.closed_loop_modes(ctrl, speed)
+                lam = modes.eigenvalue
+                sense = modes.whirl
+            else:
+                lam = spindle.oscillatory_roots(ctrl, speed)
+                sense = ("",) * lam.size
             peaks = np.asarray(spindle.sensitivity_peaks(ctrl, speed, w))
             poles = np.linalg.eigvals(spindle.state_space(ctrl, speed).a).astype(complex)
             out.append(
                 ModeReport(
                     name,
                     speed,
-                    modes.natural_frequency,
-                    modes.damped_frequency,
-                    modes.damping_ratio,
-                    modes.whirl,
+                    np.abs(lam),
+                    lam.imag,
+                    -lam.real / np.abs(lam),
+                    sense,
                     peaks,
                     tuple(iso_zone(float(p), limits) for p in peaks),
                     poles[np.argsort(np.abs(poles), kind="stable")],

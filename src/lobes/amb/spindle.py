@@ -557,15 +557,21 @@ class AmbSpindle:
             shape=(q / np.linalg.norm(q, axis=0)).T,
         )
 
-    def natural_frequencies(
+    def oscillatory_roots(
         self, controller: Controller, rotor_speed: float, pade_order: int = 6
-    ) -> NDArray[np.float64]:
-        """Natural frequencies |λ| [rad/s] of the oscillatory closed-loop modes at
-        ``rotor_speed`` [rad/s], ascending: :meth:`closed_loop_modes` without the whirl
+    ) -> NDArray[np.complex128]:
+        """Roots λ [rad/s] of the oscillatory closed-loop modes at ``rotor_speed`` [rad/s]
+        (upper half plane), by ascending |λ|: :meth:`closed_loop_modes` without the whirl
         analysis (which costs a scipy import and a basis rotation for repeated roots)."""
         _, lam, _ = self._eig(controller, rotor_speed, pade_order)
         lam = lam[0][lam[0].imag > _OSCILLATORY * np.abs(lam[0])]
-        return np.sort(np.abs(lam))
+        return np.asarray(lam[np.argsort(np.abs(lam), kind="stable")])
+
+    def natural_frequencies(
+        self, controller: Controller, rotor_speed: float, pade_order: int = 6
+    ) -> NDArray[np.float64]:
+        """Natural frequencies |λ| [rad/s] of the oscillatory closed-loop modes, ascending."""
+        return np.abs(self.oscillatory_roots(controller, rotor_speed, pade_order))
 
     def closed_loop_modes(
         self, controller: Controller, rotor_speed: float, pade_order: int = 6

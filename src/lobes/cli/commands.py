@@ -116,7 +116,7 @@ def _loop_warnings(problem: Problem, cfg: Config) -> tuple[str, ...]:
     from lobes.reports import check_report, loop_warnings
 
     limits = cfg.check.sensitivity_zone_limits
-    out = tuple(loop_warnings(check_report(problem, limits), limits))
+    out = tuple(loop_warnings(check_report(problem, limits, whirl=False), limits))
     for w in out:
         typer.echo(f"warning: {w}", err=True)
     return out
