@@ -10,6 +10,7 @@ import numpy as np
 from lobes.design.results import DesignResult
 
 if TYPE_CHECKING:
+    from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
 __all__ = ["design_figure"]
@@ -27,40 +28,56 @@ def design_figure(result: DesignResult, title: str, max_sensitivity: float) -> F
     fig = Figure(figsize=(9, 12), layout="constrained")
     fig.suptitle(title)
     ax_b, ax_s, ax_c = (fig.add_subplot(3, 1, i + 1) for i in range(3))
+    _boundaries(ax_b, result)
+    _sensitivity(ax_s, result, max_sensitivity)
+    _convergence(ax_c, result)
+    return fig
+
+
+def _boundaries(ax: Axes, result: DesignResult) -> None:
+    """Speed-consistent boundaries [mm], the designed one bold."""
     for f in (*result.starting, result.designed):
         if f.boundary is None:
             continue
         rpm = f.boundary.spindle_speed * 60 / (2 * np.pi)
         bold = f is result.designed
-        ax_b.plot(
+        ax.plot(
             rpm,
             f.boundary.depth_limit * 1e3,
             lw=2.0 if bold else 1.0,
             color="black" if bold else None,
             label=f"{f.name}: limit {f.limit * 1e3:.3g} mm",
         )
-    ax_b.set(
+    ax.set(
         xlabel="spindle speed [rpm]",
         ylabel="limiting depth [mm]",
         title="speed-consistent boundary (rotor speed = spindle speed), ZOA",
     )
-    ax_b.set_ylim(bottom=0)
-    ax_b.legend(fontsize=8)
-    ax_b.grid(alpha=0.3)
+    ax.set_ylim(bottom=0)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+
+
+def _sensitivity(ax: Axes, result: DesignResult, maxensitivity: float) -> None:
+    """The designed peak |S_o| per bearing axis [-] with the limit."""
     hz = result.sensitivity_freq / (2 * np.pi)
     for j, axis in enumerate(("xA", "xB", "yA", "yB")):
-        ax_s.semilogx(hz, result.sensitivity_designed[:, j], label=axis)
-    ax_s.axhline(max_sensitivity, color="red", ls="--", label=f"limit {max_sensitivity:g}")
-    ax_s.set(
+        ax.semilogx(hz, result.sensitivity_designed[:, j], label=axis)
+    ax.axhline(maxensitivity, color="red", ls="--", label=f"limit {maxensitivity:g}")
+    ax.set(
         xlabel="frequency [Hz]",
         ylabel="|S_o| (peak over rotor speeds)",
         title="designed: output sensitivity per bearing axis (ISO 14839-3)",
     )
-    ax_s.legend(fontsize=8)
-    ax_s.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+
+
+def _convergence(ax: Axes, result: DesignResult) -> None:
+    """Feasible candidates' objective [mm] and the best after each generation."""
     h = result.history
     n = np.arange(h.objective.size)
-    ax_c.plot(
+    ax.plot(
         n[h.feasible],
         h.objective[h.feasible] * 1e3,
         ".",
@@ -68,14 +85,13 @@ def design_figure(result: DesignResult, title: str, max_sensitivity: float) -> F
         alpha=0.5,
         label="feasible candidates",
     )
-    ax_c.plot(
+    ax.plot(
         h.evaluated_after_generation,
         h.best_per_generation * 1e3,
         "k-",
         lw=2,
         label="best after each generation",
     )
-    ax_c.set(xlabel="candidates evaluated", ylabel="objective [mm]", title="convergence")
-    ax_c.legend(fontsize=8)
-    ax_c.grid(alpha=0.3)
-    return fig
+    ax.set(xlabel="candidates evaluated", ylabel="objective [mm]", title="convergence")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
