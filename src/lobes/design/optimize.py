@@ -14,7 +14,7 @@ import os
 import time
 from collections.abc import Callable
 from concurrent.futures import Executor, ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -137,6 +137,62 @@ Progress = Callable[[int, int, float, float], None]
 """progress(generation, of generations, best objective so far [m] or nan, ETA [s])."""
 
 
+@dataclass
+class _Recorder:
+    """One search's bookkeeping: every evaluation with its generation, the best objective
+    after each generation, and the progress report. Its methods are the search's cost
+    function, population cost function and per-generation callback."""
+
+    problem: DesignProblem
+    scale: _Scale
+    evaluator: Callable[[DesignProblem, NDArray[np.float64]], Evaluation]
+    settings: SearchSettings
+    progress: Progress | None
+    log: list[tuple[Evaluation, int]] = field(default_factory=list)
+    generations: int = 0  # generations completed
+    calls: int = 0  # population evaluations: 0 the initial one, g that of generation g
+    best_per_gen: list[float] = field(default_factory=list)
+    evaluated: list[int] = field(default_factory=list)
+    t0: float = field(default_factory=time.perf_counter)
+
+    def run(self, u: NDArray[np.float64], generation: int) -> NDArray[np.float64]:
+        ev = self.evaluator(self.problem, self.scale.params(np.atleast_2d(u)))
+        self.log.append((ev, generation))
+        return cost(self.problem, ev)
+
+    def population(self, u_t: NDArray[np.float64]) -> NDArray[np.float64]:
+        self.calls += 1
+        return self.run(u_t.T, self.calls - 1)
+
+    def best_so_far(self) -> float:
+        obj = np.concatenate([e.objective for e, _ in self.log])
+        return float(np.nanmax(obj)) if np.isfinite(obj).any() else float("nan")
+
+    # scipy passes the state by this parameter name
+    def callback(self, intermediate_result: Any) -> None:
+        self.generations += 1
+        self.best_per_gen.append(self.best_so_far())
+        self.evaluated.append(sum(len(e.objective) for e, _ in self.log))
+        if self.progress is not None:
+            gen, of = self.generations, self.settings.maxiter
+            per_gen = (time.perf_counter() - self.t0) / gen
+            self.progress(gen, of, self.best_per_gen[-1], per_gen * (of - gen))
+
+    def history(self, names: tuple[str, ...]) -> SearchHistory:
+        evs = [e for e, _ in self.log]
+        return SearchHistory(
+            names=names,
+            parameters=np.concatenate([e.parameters for e in evs]),
+            min_damping_ratio=np.concatenate([e.min_damping_ratio for e in evs]),
+            max_sensitivity=np.concatenate([e.max_sensitivity for e in evs]),
+            feasible=np.concatenate([e.feasible for e in evs]),
+            objective=np.concatenate([e.objective for e in evs]),
+            generation=np.concatenate([np.full(len(e.objective), g) for e, g in self.log]),
+            best_per_generation=np.array(self.best_per_gen),
+            evaluated_after_generation=np.array(self.evaluated, dtype=int),
+        )
+
+
 def search(
     problem: DesignProblem,
     bounds: NDArray[np.float64],
@@ -151,40 +207,10 @@ def search(
     from scipy.optimize import differential_evolution, minimize
 
     settings = settings or SearchSettings()
-    scale = _Scale(bounds[:, 0], bounds[:, 1])
     n_p = bounds.shape[0]
-    log: list[tuple[Evaluation, int]] = []
-    gen = [0]  # generations completed
-    calls = [0]  # population evaluations: 0 the initial one, g that of generation g
-    best_per_gen: list[float] = []
-    evaluated: list[int] = []
-    t0 = time.perf_counter()
-
-    def run(u: NDArray[np.float64], generation: int) -> NDArray[np.float64]:
-        ev = evaluator(problem, scale.params(np.atleast_2d(u)))
-        log.append((ev, generation))
-        return cost(problem, ev)
-
-    def population(u_t: NDArray[np.float64]) -> NDArray[np.float64]:
-        calls[0] += 1
-        return run(u_t.T, calls[0] - 1)
-
-    def best_so_far() -> float:
-        obj = np.concatenate([e.objective for e, _ in log])
-        return float(np.nanmax(obj)) if np.isfinite(obj).any() else float("nan")
-
-    def callback(intermediate_result: Any) -> None:
-        gen[0] += 1
-        best_per_gen.append(best_so_far())
-        evaluated.append(sum(len(e.objective) for e, _ in log))
-        if progress is not None:
-            per_gen = (time.perf_counter() - t0) / gen[0]
-            progress(
-                gen[0], settings.maxiter, best_per_gen[-1], per_gen * (settings.maxiter - gen[0])
-            )
-
+    rec = _Recorder(problem, _Scale(bounds[:, 0], bounds[:, 1]), evaluator, settings, progress)
     de = differential_evolution(
-        population,
+        rec.population,
         [(0.0, 1.0)] * n_p,
         popsize=settings.popsize,
         maxiter=settings.maxiter,
@@ -193,25 +219,14 @@ def search(
         polish=False,
         vectorized=True,
         updating="deferred",
-        callback=callback,
+        callback=rec.callback,
     )
     if settings.polish_evaluations > 0:
         minimize(
-            lambda u: float(run(u, -1)[0]),
+            lambda u: float(rec.run(u, -1)[0]),
             de.x,
             method="Nelder-Mead",
             bounds=[(0.0, 1.0)] * n_p,
             options={"maxfev": settings.polish_evaluations, "xatol": 1e-4, "fatol": 1e-5},
         )
-    evs = [e for e, _ in log]
-    return SearchHistory(
-        names=names,
-        parameters=np.concatenate([e.parameters for e in evs]),
-        min_damping_ratio=np.concatenate([e.min_damping_ratio for e in evs]),
-        max_sensitivity=np.concatenate([e.max_sensitivity for e in evs]),
-        feasible=np.concatenate([e.feasible for e in evs]),
-        objective=np.concatenate([e.objective for e in evs]),
-        generation=np.concatenate([np.full(len(e.objective), g) for e, g in log]),
-        best_per_generation=np.array(best_per_gen),
-        evaluated_after_generation=np.array(evaluated, dtype=int),
-    )
+    return rec.history(names)
