@@ -199,6 +199,96 @@ def _rounded(x: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.array([float(f"{v:.6g}") for v in x])
 
 
+def _searched(
+    problem: DesignProblem,
+    bounds: NDArray[np.float64],
+    family: Family,
+    seed: int,
+    scheduler: str | None,
+    settings: SearchSettings | None,
+    workers: int | None,
+    progress: Progress | None,
+) -> SearchHistory:
+    """The search, on a pool that lives only as long as it."""
+    kw: dict[str, Any] = {"scheduler": scheduler}
+    if workers is not None:
+        kw["workers"] = workers
+    with PopulationEvaluator(**kw) as evaluator:
+        return search(
+            problem, bounds, PARAMETERS[family], seed, evaluator, settings or SETTINGS, progress
+        )
+
+
+def _chosen(
+    problem: DesignProblem, history: SearchHistory, family: Family, spindle: AmbSpindle
+) -> tuple[NDArray[np.float64], float, NDArray[np.float64]]:
+    """The best rounded design that passes the fine check: its parameters, least damping
+    ratio and per-frequency peak |S_jj| (n_ws, 4)."""
+    top = float(problem.rotor_speeds[-1])
+    for i in _ranked(history)[:_TRIES]:
+        x = _rounded(history.parameters[i])
+        ctrl = controller_of(family, x, spindle.rotor)
+        stable, zeta, sens = _fine_figures(spindle, ctrl, top)
+        if stable and zeta >= problem.min_damping_ratio and sens.max() <= problem.max_sensitivity:
+            return x, zeta, sens
+    raise _infeasible(problem, history)
+
+
+def _starting(
+    cfg: Config, spindle: AmbSpindle, top: float, warnings: list[str]
+) -> tuple[list[tuple[str, bool, float, float]], list[int]]:
+    """The config's own controllers on the same hardware: (name, stable, least damping
+    ratio, peak sensitivity) each, and the indices of the stable ones, which stay in
+    design.yaml; a warning is appended for each unstable one."""
+    figures: list[tuple[str, bool, float, float]] = []
+    keep = []
+    for i, c in enumerate(cfg.controllers or []):
+        ctrl = build_controller(c, spindle, i)
+        stable, z, s = _fine_figures(spindle, ctrl, top)
+        figures.append((c.name, stable, z, float(s.max())))
+        if stable:
+            keep.append(i)
+        else:
+            warnings.append(
+                f"controllers[{i}] ({c.name}) is unstable on this hardware: left out of design.yaml"
+            )
+    return figures, keep
+
+
+def _verified(
+    cfg: Config,
+    base_dir: Path,
+    out: dict[str, Any],
+    window: tuple[float, float] | None,
+    rows: list[tuple[str, bool, float, float]],
+    warnings: list[str],
+) -> list[ControllerFigures]:
+    """The verification: design.yaml (``out``) through the `lobes sweep` route, ZOA. Each
+    row (name, stable, least damping ratio, peak sensitivity) gets its speed-consistent
+    boundary and its limit inside ``window`` [rad/s]; the model's warnings are appended."""
+    model = build_problem(
+        parse_config(yaml.safe_dump(out, sort_keys=False), "design.yaml"), base_dir
+    )
+    warnings.extend(model.warnings)
+    cases = {
+        c.controller: c for c in ZeroOrder(cfg.sweep.lobes).solve(model) if c.rotor_speed is None
+    }
+    grid = model.spindle_speed
+    use = np.ones(grid.size, dtype=bool)
+    if window is not None:
+        use = (grid >= window[0]) & (grid <= window[1])
+
+    def figures(name: str, stable: bool, z: float, s: float) -> ControllerFigures:
+        if not stable:
+            return ControllerFigures(name, False, z, float("inf"), float("nan"), float("nan"), None)
+        b = cases[name].boundary
+        depth = np.where(use, b.depth_limit, np.inf)
+        k = int(np.argmin(depth))
+        return ControllerFigures(name, True, z, s, float(depth[k]), float(grid[k]), b)
+
+    return [figures(*row) for row in rows]
+
+
 def run_design(
     cfg: Config,
     base_dir: Path,
@@ -217,73 +307,30 @@ def run_design(
     amb = cfg.structure.amb_spindle
     assert amb is not None
     spindle = build_spindle(amb)
-    cutting = _cutting(cfg)
-    problem, bounds = design_problem(cfg, spindle, cutting)
-    names = PARAMETERS[family]
-    kw: dict[str, Any] = {"scheduler": scheduler}
-    if workers is not None:
-        kw["workers"] = workers
-    with PopulationEvaluator(**kw) as evaluator:
-        history = search(problem, bounds, names, seed, evaluator, settings or SETTINGS, progress)
+    problem, bounds = design_problem(cfg, spindle, _cutting(cfg))
+    history = _searched(problem, bounds, family, seed, scheduler, settings, workers, progress)
     t_search = time.perf_counter() - t0
 
-    top = float(problem.rotor_speeds[-1])
-    chosen = None
-    for i in _ranked(history)[:_TRIES]:
-        x = _rounded(history.parameters[i])
-        ctrl = controller_of(family, x, spindle.rotor)
-        stable, zeta, sens = _fine_figures(spindle, ctrl, top)
-        if stable and zeta >= problem.min_damping_ratio and sens.max() <= problem.max_sensitivity:
-            chosen = (x, zeta, sens)
-            break
-    if chosen is None:
-        raise _infeasible(problem, history)
-    x, zeta, sens = chosen
-
-    # The config's own controllers on the same hardware; unstable ones leave design.yaml.
-    starting_stable: list[tuple[str, bool, float, float]] = []
-    keep = []
-    for i, c in enumerate(cfg.controllers or []):
-        ctrl = build_controller(c, spindle, i)
-        stable, z, s = _fine_figures(spindle, ctrl, top)
-        starting_stable.append((c.name, stable, z, float(s.max())))
-        if stable:
-            keep.append(i)
-        else:
-            warnings.append(
-                f"controllers[{i}] ({c.name}) is unstable on this hardware: left out of design.yaml"
-            )
+    x, zeta, sens = _chosen(problem, history, family, spindle)
+    # Unstable starting controllers leave design.yaml.
+    starting, keep = _starting(cfg, spindle, float(problem.rotor_speeds[-1]), warnings)
     out = copy.deepcopy(source)
     out["controllers"] = [source["controllers"][i] for i in keep] + [
         {"name": DESIGNED, **controller_config(family, x)}
     ]
-
-    # The verification: design.yaml through the `lobes sweep` route, ZOA.
-    model = build_problem(
-        parse_config(yaml.safe_dump(out, sort_keys=False), "design.yaml"), base_dir
+    designed, *others = _verified(
+        cfg,
+        base_dir,
+        out,
+        problem.window,
+        [(DESIGNED, True, zeta, float(sens.max())), *starting],
+        warnings,
     )
-    warnings.extend(model.warnings)
-    cases = {
-        c.controller: c for c in ZeroOrder(cfg.sweep.lobes).solve(model) if c.rotor_speed is None
-    }
-    grid = model.spindle_speed
-    use = np.ones(grid.size, dtype=bool)
-    if problem.window is not None:
-        use = (grid >= problem.window[0]) & (grid <= problem.window[1])
-
-    def figures(name: str, stable: bool, z: float, s: float) -> ControllerFigures:
-        if not stable:
-            return ControllerFigures(name, False, z, float("inf"), float("nan"), float("nan"), None)
-        b = cases[name].boundary
-        depth = np.where(use, b.depth_limit, np.inf)
-        k = int(np.argmin(depth))
-        return ControllerFigures(name, True, z, s, float(depth[k]), float(grid[k]), b)
-
     return DesignResult(
         family=family,
         best=x,
-        designed=figures(DESIGNED, True, zeta, float(sens.max())),
-        starting=tuple(figures(*f) for f in starting_stable),
+        designed=designed,
+        starting=tuple(others),
         history=history,
         config=out,
         sensitivity_freq=np.geomspace(*SENSITIVITY_BAND_HZ, FINE_SENSITIVITY_POINTS) * HZ,
