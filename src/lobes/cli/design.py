@@ -4,12 +4,17 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import Annotated, Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
 from lobes.cli.commands import ConfigArg, OutOpt, QuietOpt, _input_errors, _out_dir, app
 from lobes.errors import InputError
+
+if TYPE_CHECKING:
+    from lobes.config.schema import Config
+    from lobes.design.results import DesignResult, SearchHistory
 
 __all__ = ["design"]
 
@@ -45,26 +50,10 @@ def design(
 ) -> None:
     """Search the controller of the config's `design` section: design.yaml (the config plus
     the controller `designed`), design.csv, design.png, run.json."""
-    import yaml
-
     from lobes.config.load import load_config, read_mapping
-    from lobes.design.figure import design_figure
     from lobes.design.run import run_design
-    from lobes.io.files import (
-        _save_figure,
-        _stage_and_move,
-        run_record,
-        write_json,
-        write_table,
-    )
 
-    if scheduler is not None:
-        try:
-            import distributed  # noqa: F401
-        except ImportError:
-            raise InputError(
-                "--scheduler", "needs dask.distributed: pip install 'lobes[dask]'"
-            ) from None
+    _check_scheduler(scheduler)
     t0 = time.perf_counter()
     cfg, base = load_config(config)
     source = read_mapping(config)
@@ -74,8 +63,25 @@ def design(
         typer.echo("", err=True)
     for w in result.warnings:
         typer.echo(f"warning: {w}", err=True)
-    assert cfg.design is not None
-    h = result.history
+    _write(out_dir, cfg, result, _run_json(cfg, result, seed, t0))
+    for line in result.summary():
+        typer.echo(line)
+    typer.echo(f"wrote {out_dir}/design.yaml, design.csv, design.png, run.json")
+
+
+def _check_scheduler(scheduler: str | None) -> None:
+    """Fail before loading anything when --scheduler is given without its extra."""
+    if scheduler is not None:
+        try:
+            import distributed  # noqa: F401
+        except ImportError:
+            raise InputError(
+                "--scheduler", "needs dask.distributed: pip install 'lobes[dask]'"
+            ) from None
+
+
+def _table(h: SearchHistory) -> tuple[list[str], list[Any]]:
+    """design.csv's header and columns: one row per evaluated candidate."""
     columns = [
         *(h.parameters[:, j] for j in range(len(h.names))),
         h.min_damping_ratio,
@@ -84,7 +90,15 @@ def design(
         h.objective * 1e3,
     ]
     header = [*h.names, "min_damping_ratio", "max_sensitivity", "feasible", "objective_mm"]
-    run = run_record(
+    return header, columns
+
+
+def _run_json(cfg: Config, result: DesignResult, seed: int, t0: float) -> dict[str, Any]:
+    """run.json's content; ``t0`` [s, perf_counter] is when the command started."""
+    from lobes.io.files import run_record
+
+    h = result.history
+    return run_record(
         cfg.name,
         cfg.model_dump(mode="json"),
         result.warnings,
@@ -95,6 +109,17 @@ def design(
         generations=int(h.best_per_generation.size),
         summary=result.summary(),
     )
+
+
+def _write(out_dir: Path, cfg: Config, result: DesignResult, run: dict[str, Any]) -> None:
+    """design.yaml, design.csv, design.png and run.json, switched into ``out_dir`` at once."""
+    import yaml
+
+    from lobes.design.figure import design_figure
+    from lobes.io.files import _save_figure, _stage_and_move, write_json, write_table
+
+    assert cfg.design is not None
+    header, columns = _table(result.history)
     title = cfg.name
     limit = cfg.design.constraints.max_sensitivity
     _stage_and_move(
@@ -109,6 +134,3 @@ def design(
             "run.json": lambda p: write_json(p, run),
         },
     )
-    for line in result.summary():
-        typer.echo(line)
-    typer.echo(f"wrote {out_dir}/design.yaml, design.csv, design.png, run.json")
