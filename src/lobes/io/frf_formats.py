@@ -152,6 +152,29 @@ def read_frf_text(path: Path, label: str | None = None) -> FrfTerm:
     are honoured.
     """
     name = label or str(path)
+    lines = _text_lines(path, name)
+    head = lines[0].split()
+    n_lead = 0
+    while n_lead < len(head) and _NUMBER.match(head[n_lead]):
+        n_lead += 1
+    if n_lead not in (0, 3):
+        raise InputError(f"{name}:1", f"header: expected 3 numbers then labels, got {n_lead}")
+    freq_unit, quantity, factor = _header_units(head[n_lead:], name)
+    # CutPro's first data row shares the header line.
+    rows: list[tuple[int, list[str]]] = [(1, head[:3])] if n_lead == 3 else []
+    rows += _data_rows(lines, name)
+    values = _row_values(rows, name)
+    if not rows:
+        raise InputError(name, "no data rows")
+    points = np.array([f"{name}:{n}" for n, _ in rows])
+    freq = values[:, 0] * freq_unit
+    h: NDArray[np.complex128] = ((values[:, 1] + 1j * values[:, 2]) * factor).astype(complex)
+    _check_values(freq, h, points)
+    return FrfTerm(freq, h, quantity, name, points)
+
+
+def _text_lines(path: Path, name: str) -> list[str]:
+    """The file's lines; the first (the header) is not blank."""
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -161,13 +184,12 @@ def read_frf_text(path: Path, label: str | None = None) -> FrfTerm:
     lines = text.splitlines()
     if not lines or not lines[0].strip():
         raise InputError(f"{name}:1", "empty FRF file: want a header line, then rows of 3 values")
-    head = lines[0].split()
-    n_lead = 0
-    while n_lead < len(head) and _NUMBER.match(head[n_lead]):
-        n_lead += 1
-    if n_lead not in (0, 3):
-        raise InputError(f"{name}:1", f"header: expected 3 numbers then labels, got {n_lead}")
-    labels = head[n_lead:]
+    return lines
+
+
+def _header_units(labels: list[str], name: str) -> tuple[float, Quantity | None, float]:
+    """From the header's labels: rad/s per frequency unit, the quantity (None when no
+    response unit is named) and SI per unit of the values."""
     freq_unit = HZ
     quantity: Quantity | None = None
     factor = 1.0
@@ -179,7 +201,12 @@ def read_frf_text(path: Path, label: str | None = None) -> FrfTerm:
         freq_unit = _FREQ_UNITS[freq_labels[0].lower()]
     if resp_labels:
         quantity, factor = _response_unit(resp_labels[0], f"{name}:1")
-    rows: list[tuple[int, list[str]]] = [(1, head[:3])] if n_lead == 3 else []
+    return freq_unit, quantity, factor
+
+
+def _data_rows(lines: list[str], name: str) -> list[tuple[int, list[str]]]:
+    """(line number, its 3 cells) of every non-blank line after the header."""
+    rows: list[tuple[int, list[str]]] = []
     for line_no, line in enumerate(lines[1:], start=2):
         cells = line.replace(",", " , ").split()
         if not cells:
@@ -189,6 +216,11 @@ def read_frf_text(path: Path, label: str | None = None) -> FrfTerm:
         if len(cells) != 3:
             raise InputError(f"{name}:{line_no}", f"expected 3 values, got {len(cells)}")
         rows.append((line_no, cells))
+    return rows
+
+
+def _row_values(rows: list[tuple[int, list[str]]], name: str) -> NDArray[np.float64]:
+    """The rows' numbers (n, 3), Fortran ``D`` exponents read; the first bad cell named."""
     fields = ("frequency", "real part", "imaginary part")
     values = np.empty((len(rows), 3))
     for k, (line_no, cells) in enumerate(rows):
@@ -201,13 +233,7 @@ def read_frf_text(path: Path, label: str | None = None) -> FrfTerm:
                 ) from None
             if not math.isfinite(values[k, j]):
                 raise InputError(f"{name}:{line_no}", f"{fields[j]} is not finite ({cell})")
-    if not rows:
-        raise InputError(name, "no data rows")
-    points = np.array([f"{name}:{n}" for n, _ in rows])
-    freq = values[:, 0] * freq_unit
-    h: NDArray[np.complex128] = ((values[:, 1] + 1j * values[:, 2]) * factor).astype(complex)
-    _check_values(freq, h, points)
-    return FrfTerm(freq, h, quantity, name, points)
+    return values
 
 
 # --- UFF 58 / 58b -------------------------------------------------------------------------
