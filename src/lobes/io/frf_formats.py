@@ -266,15 +266,40 @@ def _uff_record(d: dict[str, Any], where: str, file_units: float = 1.0) -> UffRe
             where,
             f"function type {d.get('func_type')} is not a frequency response function (4)",
         )
-    # Abscissa: frequency in Hz (or rad/s when the label says so).
+    unit, freq_unit = _uff_abscissa(d, where)
+    quantity, factor, num_unit, den_unit = _uff_ordinate(d, where, file_units)
+    x = np.asarray(d["x"], dtype=float)
+    data = np.asarray(d["data"])
+    if not np.iscomplexobj(data):
+        raise InputError(where, "ordinate data are real; an FRF needs complex values (type 5/6)")
+    points = np.array([f"{where}, point {i + 1}" for i in range(x.size)])
+    freq = x * freq_unit
+    h: NDArray[np.complex128] = (data * factor).astype(complex)
+    if x.size == 0:
+        raise InputError(where, "no data values")
+    _check_values(freq, h, points)
+    term = FrfTerm(freq, h, quantity, where, points)
+    units = f"{unit or 'Hz'}; {num_unit or '-'}/{den_unit or '-'}"
+    return UffRecord(term, int(d.get("rsp_dir", 0)), int(d.get("ref_dir", 0)), units)
+
+
+def _uff_abscissa(d: dict[str, Any], where: str) -> tuple[str, float]:
+    """The abscissa's unit label as written and rad/s per unit: frequency in Hz (or rad/s
+    when the label says so)."""
     spec = int(d.get("abscissa_spec_data_type", 0))
     if spec not in (*_UFF_UNKNOWN, 18):
         raise InputError(where, f"abscissa specific data type {spec} is not frequency (18)")
     unit = _label(d.get("abscissa_axis_units_lab", ""))
     if unit and unit.lower() not in _FREQ_UNITS:
         raise InputError(where, f"abscissa units {unit!r}: want Hz or rad/s")
-    freq_unit = _FREQ_UNITS.get(unit.lower(), HZ)
-    # Ordinate: response over force; the quantity from the specific data type and the labels.
+    return unit, _FREQ_UNITS.get(unit.lower(), HZ)
+
+
+def _uff_ordinate(
+    d: dict[str, Any], where: str, file_units: float
+) -> tuple[Quantity | None, float, str, str]:
+    """The ordinate, response over force: the quantity (from the specific data type and the
+    labels), SI per unit, and the numerator and denominator unit labels as written."""
     num_spec = int(d.get("ordinate_spec_data_type", 0))
     den_spec = int(d.get("orddenom_spec_data_type", 0))
     if num_spec not in (*_UFF_UNKNOWN, *_UFF_RESPONSE_TYPES):
@@ -310,19 +335,7 @@ def _uff_record(d: dict[str, Any], where: str, file_units: float = 1.0) -> UffRe
         factor = 1.0 / _FORCE_UNITS[den_unit.lower()]
     else:
         factor = file_units
-    x = np.asarray(d["x"], dtype=float)
-    data = np.asarray(d["data"])
-    if not np.iscomplexobj(data):
-        raise InputError(where, "ordinate data are real; an FRF needs complex values (type 5/6)")
-    points = np.array([f"{where}, point {i + 1}" for i in range(x.size)])
-    freq = x * freq_unit
-    h: NDArray[np.complex128] = (data * factor).astype(complex)
-    if x.size == 0:
-        raise InputError(where, "no data values")
-    _check_values(freq, h, points)
-    term = FrfTerm(freq, h, quantity, where, points)
-    units = f"{unit or 'Hz'}; {num_unit or '-'}/{den_unit or '-'}"
-    return UffRecord(term, int(d.get("rsp_dir", 0)), int(d.get("ref_dir", 0)), units)
+    return quantity, factor, num_unit, den_unit
 
 
 def read_uff(path: Path, label: str | None = None) -> list[UffRecord]:
