@@ -43,7 +43,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -132,69 +132,75 @@ def _chatter_freq(u: NDArray[np.float64], per_tooth: int, dt: float) -> float:
     return float(2 * np.pi * (k + shift) / (rest.shape[0] * dt))
 
 
-@single_blas_thread
-def simulate_milling(
-    ss: StateSpace,
-    cutting: Cutting,
-    spindle_speed: float,
-    depth: float,
-    revolutions: int = 60,
-    steps_per_tooth: int = 64,
-    feed_per_tooth: float = 1e-4,
-    growth_threshold: float = 0.9,
-    settle_tolerance: float = 0.01,
-    probe: NDArray[np.float64] | None = None,
-    progress: Callable[[int, int], None] | None = None,
-) -> MillingSimulation:
-    """Simulate milling at ``spindle_speed`` [rad/s] and axial ``depth`` [m].
+class _Hold(NamedTuple):
+    """The structure advanced over a step ``dt`` and half a step with the force held
+    (zero-order hold): ``x⁺ = phi x + gamma f``; ``phi`` (n, n), ``gamma`` (n, 2) [SI]."""
 
-    revolutions : spindle revolutions simulated (≥ 4)
-    steps_per_tooth : steps m per tooth period (≥ 8)
-    feed_per_tooth : f_t [m] > 0
-    growth_threshold : spread ratio above which the cut is judged 'chatter', in (0, 1]
-    settle_tolerance : largest drift of the mean (see :class:`MillingSimulation`) of a
-        'stable' cut [-] > 0; above it the cut is 'not settled'
-    probe : optional (n_probe, n_state) map; its outputs are recorded per sample
-    progress : optional ``progress(done, total)``, called on every revolution's steps
-    """
-    if not np.isfinite(spindle_speed) or spindle_speed <= 0:
-        raise ValueError(f"spindle_speed must be positive [rad/s], got {spindle_speed}")
-    if not np.isfinite(depth) or depth < 0:
-        raise ValueError(f"depth must be ≥ 0 [m], got {depth}")
-    if int(revolutions) != revolutions or revolutions < 4:
-        raise ValueError(f"revolutions must be an integer ≥ 4, got {revolutions}")
-    if int(steps_per_tooth) != steps_per_tooth or steps_per_tooth < 8:
-        raise ValueError(f"steps_per_tooth must be an integer ≥ 8, got {steps_per_tooth}")
-    if not np.isfinite(feed_per_tooth) or feed_per_tooth <= 0:
-        raise ValueError(f"feed_per_tooth must be positive [m], got {feed_per_tooth}")
-    if not 0 < growth_threshold <= 1:
-        raise ValueError(f"growth_threshold must lie in (0, 1], got {growth_threshold}")
-    if not np.isfinite(settle_tolerance) or settle_tolerance <= 0:
-        raise ValueError(f"settle_tolerance must be positive, got {settle_tolerance}")
+    c: NDArray[np.float64]  # (2, n) displacement output
+    phi: NDArray[np.float64]
+    gamma: NDArray[np.float64]
+    phi_half: NDArray[np.float64]
+    gamma_half: NDArray[np.float64]
 
+
+def _hold(ss: StateSpace, dt: float) -> _Hold:
+    """The hold maps of ``ss`` over a step ``dt`` [s] and over half of it."""
     a_mat, b_mat, c_mat = (np.asarray(m, dtype=float) for m in (ss.a, ss.b, ss.c))
-    n = a_mat.shape[0]
-    n_teeth, m = cutting.teeth, int(steps_per_tooth)
-    period = 2 * np.pi / (n_teeth * spindle_speed)
-    dt = period / m
     phi_step, gamma = hold_integrals(a_mat, b_mat, dt)
     phi_half, gamma_half = hold_integrals(a_mat, b_mat, 0.5 * dt)
+    return _Hold(c_mat, phi_step, gamma, phi_half, gamma_half)
 
-    # Cutter angle is tabulated per step of a revolution; tooth j sits m·j slots ahead.
-    per_rev = n_teeth * m
+
+class _Cut(NamedTuple):
+    """The cutter tabulated per step of a revolution: slot q (of N·m) is the step's
+    midpoint angle; tooth j sits ``tooth_offset[j] = m·j`` slots ahead of tooth 0."""
+
+    sin: NDArray[np.float64]  # (N·m,) sin of the slot angle [-]
+    cos: NDArray[np.float64]  # (N·m,)
+    engaged: NDArray[np.bool_]  # (N·m,) slot angle inside [φst, φex]
+    tooth_offset: NDArray[np.int_]  # (N,)
+    surface: NDArray[np.float64]  # (N·m,) surface n·p at the start [m]
+    feed_step: float  # feed per step [m]
+    kt_a: float  # Kt times the axial depth [N/m]
+    kr: float  # Kr [-]
+
+
+def _cut(cutting: Cutting, m: int, feed_per_tooth: float, depth: float) -> _Cut:
+    """The tables for ``m`` steps per tooth, feed [m] per tooth and axial depth [m]."""
+    per_rev = cutting.teeth * m
     theta = 2 * np.pi * (np.arange(per_rev) + 0.5) / per_rev  # midpoints of the steps
     sin_t, cos_t = np.sin(theta), np.cos(theta)
     phi_st, phi_ex = cutting.angles
     engaged = (theta >= phi_st) & (theta <= phi_ex)
-    tooth_offset = m * np.arange(n_teeth)
+    tooth_offset = m * np.arange(cutting.teeth)
     # Surface slot per cutter angle: n·p at the last cut there. Slot q is first reached in
     # step q mod m; before that, the ideal surface left one tooth period (one feed) earlier.
     surface = feed_per_tooth * sin_t * ((np.arange(per_rev) % m + 0.5) / m - 1.0)
-    ft_per_step = feed_per_tooth / m
-    kt_a = cutting.kt * depth
-    kr = cutting.kr
+    return _Cut(
+        sin_t,
+        cos_t,
+        engaged,
+        tooth_offset,
+        surface,
+        feed_per_tooth / m,
+        cutting.kt * depth,
+        cutting.kr,
+    )
 
-    n_steps = int(revolutions) * per_rev
+
+def _march(
+    hold: _Hold,
+    cut: _Cut,
+    n_steps: int,
+    probe: NDArray[np.float64] | None,
+    progress: Callable[[int, int], None] | None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Displacement (n_steps + 1, 2) [m], held force (n_steps + 1, 2) [N] and probe
+    outputs (n_steps + 1, n_probe) of the run from rest (explicit midpoint force)."""
+    c_mat, phi_step, gamma, phi_half, gamma_half = hold
+    sin_t, cos_t, engaged, tooth_offset, surface, ft_per_step, kt_a, kr = cut
+    surface = surface.copy()  # the teeth cut it
+    n, per_rev = phi_step.shape[0], sin_t.size
     disp = np.empty((n_steps + 1, 2))
     probe_map = np.zeros((0, n)) if probe is None else np.asarray(probe, dtype=float)
     probed = np.empty((n_steps + 1, probe_map.shape[0]))
@@ -224,11 +230,15 @@ def simulate_milling(
         held = np.array([fx, fy])
         force[k] = held
         x = phi_step @ x + gamma @ held
-
     if progress is not None:
         progress(n_steps, n_steps)
-    passes = np.arange(0, n_steps + 1, m)
-    samples = disp[passes]
+    return disp, force, probed
+
+
+def _judge(
+    samples: NDArray[np.float64], growth_threshold: float, settle_tolerance: float
+) -> tuple[Verdict, float, float]:
+    """Verdict, spread ratio and drift [-] from the once-per-tooth samples (n_pass, 2)."""
     quarter = max(2, samples.shape[0] // 4)
     late, mid = _spread(samples[-quarter:]), _spread(samples[-2 * quarter : -quarter])
     scale = float(np.linalg.norm(samples[-quarter:].mean(axis=0)))
@@ -238,6 +248,77 @@ def simulate_milling(
     drift, trend = _drift(samples, quarter)
     if verdict == "stable" and drift > settle_tolerance and trend > 1.0:
         verdict = "not settled"
+    return verdict, ratio, drift
+
+
+def _check_inputs(
+    spindle_speed: float,
+    depth: float,
+    revolutions: int,
+    steps_per_tooth: int,
+    feed_per_tooth: float,
+    growth_threshold: float,
+    settle_tolerance: float,
+) -> None:
+    """Raise ``ValueError`` naming the first argument of :func:`simulate_milling` out of range."""
+    if not np.isfinite(spindle_speed) or spindle_speed <= 0:
+        raise ValueError(f"spindle_speed must be positive [rad/s], got {spindle_speed}")
+    if not np.isfinite(depth) or depth < 0:
+        raise ValueError(f"depth must be ≥ 0 [m], got {depth}")
+    if int(revolutions) != revolutions or revolutions < 4:
+        raise ValueError(f"revolutions must be an integer ≥ 4, got {revolutions}")
+    if int(steps_per_tooth) != steps_per_tooth or steps_per_tooth < 8:
+        raise ValueError(f"steps_per_tooth must be an integer ≥ 8, got {steps_per_tooth}")
+    if not np.isfinite(feed_per_tooth) or feed_per_tooth <= 0:
+        raise ValueError(f"feed_per_tooth must be positive [m], got {feed_per_tooth}")
+    if not 0 < growth_threshold <= 1:
+        raise ValueError(f"growth_threshold must lie in (0, 1], got {growth_threshold}")
+    if not np.isfinite(settle_tolerance) or settle_tolerance <= 0:
+        raise ValueError(f"settle_tolerance must be positive, got {settle_tolerance}")
+
+
+@single_blas_thread
+def simulate_milling(
+    ss: StateSpace,
+    cutting: Cutting,
+    spindle_speed: float,
+    depth: float,
+    revolutions: int = 60,
+    steps_per_tooth: int = 64,
+    feed_per_tooth: float = 1e-4,
+    growth_threshold: float = 0.9,
+    settle_tolerance: float = 0.01,
+    probe: NDArray[np.float64] | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> MillingSimulation:
+    """Simulate milling at ``spindle_speed`` [rad/s] and axial ``depth`` [m].
+
+    revolutions : spindle revolutions simulated (≥ 4)
+    steps_per_tooth : steps m per tooth period (≥ 8)
+    feed_per_tooth : f_t [m] > 0
+    growth_threshold : spread ratio above which the cut is judged 'chatter', in (0, 1]
+    settle_tolerance : largest drift of the mean (see :class:`MillingSimulation`) of a
+        'stable' cut [-] > 0; above it the cut is 'not settled'
+    probe : optional (n_probe, n_state) map; its outputs are recorded per sample
+    progress : optional ``progress(done, total)``, called on every revolution's steps
+    """
+    _check_inputs(
+        spindle_speed,
+        depth,
+        revolutions,
+        steps_per_tooth,
+        feed_per_tooth,
+        growth_threshold,
+        settle_tolerance,
+    )
+    m = int(steps_per_tooth)
+    period = 2 * np.pi / (cutting.teeth * spindle_speed)
+    dt = period / m
+    cut = _cut(cutting, m, feed_per_tooth, depth)
+    n_steps = int(revolutions) * cut.sin.size
+    disp, force, probed = _march(_hold(ss, dt), cut, n_steps, probe, progress)
+    passes = np.arange(0, n_steps + 1, m)
+    verdict, ratio, drift = _judge(disp[passes], growth_threshold, settle_tolerance)
     freq = _chatter_freq(disp[n_steps // 2 :], m, dt) if verdict == "chatter" else np.nan
     return MillingSimulation(
         time=np.arange(n_steps + 1, dtype=float) * dt,
