@@ -848,6 +848,46 @@ def zoa_estimate(
     return lobe_boundary(zoa_lobes(ss.frf(w), w, cutting, lobes), spindle_speed).depth_limit
 
 
+def _checked_speeds(
+    ss: StateSpace, spindle_speed: ArrayLike, depth_max: float, rtol: float
+) -> NDArray[np.float64]:
+    """The speeds [rad/s] as a 1-D array, after checking the arguments of
+    :func:`sdm_boundary` (``ValueError``) and the structure's stability (``InputError``)."""
+    speeds = np.atleast_1d(np.asarray(spindle_speed, dtype=float))
+    if speeds.ndim != 1 or speeds.size == 0:
+        raise ValueError("spindle_speed must be a non-empty 1-D array [rad/s]")
+    if not np.all(np.isfinite(speeds)) or np.any(speeds <= 0):
+        raise ValueError("spindle_speed must be positive [rad/s]")
+    if not np.isfinite(depth_max) or depth_max <= 0:
+        raise ValueError(f"depth_max must be positive [m], got {depth_max}")
+    if not 0 < rtol < 0.1:
+        raise ValueError(f"rtol must lie in (0, 0.1), got {rtol}")
+    eig_a = np.linalg.eigvals(np.asarray(ss.a, float))
+    if eig_a.size and eig_a.real.max() >= 0:
+        raise InputError(
+            "structure",
+            f"unstable or marginal: an eigenvalue of A has real part {eig_a.real.max():.3g} 1/s",
+        )
+    return speeds
+
+
+def _first_guesses(
+    ss: StateSpace,
+    cutting: Cutting,
+    speeds: NDArray[np.float64],
+    method: Discretization,
+    zoa_depth: ArrayLike | None,
+) -> NDArray[np.float64]:
+    """The search's first guess [m] per speed, shape (n,): the ZOA limit (given, or from
+    ``ss.frf``) with ``method.start == 'zoa'``, else nan (scan from the bottom)."""
+    n = speeds.size
+    if method.start != "zoa":
+        return np.full(n, np.nan)
+    if zoa_depth is None:
+        return zoa_estimate(ss, cutting, speeds)
+    return np.broadcast_to(np.asarray(zoa_depth, dtype=float), (n,))
+
+
 @single_blas_thread
 def sdm_boundary(
     ss: StateSpace,
@@ -872,30 +912,9 @@ def sdm_boundary(
     depth): lobes of an unstable structure mean nothing.
     """
     method = method or Discretization()
-    speeds = np.atleast_1d(np.asarray(spindle_speed, dtype=float))
-    if speeds.ndim != 1 or speeds.size == 0:
-        raise ValueError("spindle_speed must be a non-empty 1-D array [rad/s]")
-    if not np.all(np.isfinite(speeds)) or np.any(speeds <= 0):
-        raise ValueError("spindle_speed must be positive [rad/s]")
-    if not np.isfinite(depth_max) or depth_max <= 0:
-        raise ValueError(f"depth_max must be positive [m], got {depth_max}")
-    if not 0 < rtol < 0.1:
-        raise ValueError(f"rtol must lie in (0, 0.1), got {rtol}")
-    eig_a = np.linalg.eigvals(np.asarray(ss.a, float))
-    if eig_a.size and eig_a.real.max() >= 0:
-        raise InputError(
-            "structure",
-            f"unstable or marginal: an eigenvalue of A has real part {eig_a.real.max():.3g} 1/s",
-        )
+    speeds = _checked_speeds(ss, spindle_speed, depth_max, rtol)
     n = speeds.size
-    if method.start == "zoa":
-        guess = (
-            zoa_estimate(ss, cutting, speeds)
-            if zoa_depth is None
-            else np.broadcast_to(np.asarray(zoa_depth, dtype=float), (n,))
-        )
-    else:
-        guess = np.full(n, np.nan)
+    guess = _first_guesses(ss, cutting, speeds, method, zoa_depth)
     schedules = (
         _schedule(cutting, method.steps),
         _schedule(cutting, method.steps // 2) if method.richardson else None,
