@@ -20,12 +20,13 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from lobes.amb.bearings import Bearings
-from lobes.amb.controllers import ControlLaw, Controller
+from lobes.amb.controllers import ControlLaw, Controller, ControllerRealization
 from lobes.amb.modes import ISO_14839_LIMITS, Campbell, ClosedLoopModes, iso_zone
 from lobes.amb.rotor import ROTOR_TO_MILLING, Rotor, point_map, station_map, to_milling_frame
 from lobes.errors import UnstableLoopError
@@ -139,6 +140,26 @@ _Ports = tuple[
     NDArray[np.float64],
     NDArray[np.float64],
 ]
+
+
+class _StateLayout:
+    """Contiguous blocks of a state vector, in the order given: ``idx[key]`` the slice of
+    block ``key``, ``n`` the total size."""
+
+    def __init__(self, sizes: dict[str, int]) -> None:
+        self.sizes = sizes
+        self.idx: dict[str, slice] = {}
+        start = 0
+        for key, size in sizes.items():
+            self.idx[key] = slice(start, start + size)
+            start += size
+        self.n = start
+
+    def sel(self, key: str) -> NDArray[np.float64]:
+        """The (size, n) 0/1 map picking block ``key`` out of the state."""
+        s = np.zeros((self.sizes[key], self.n))
+        s[:, self.idx[key]] = np.eye(self.sizes[key])
+        return s
 
 
 @dataclass(frozen=True)
@@ -392,61 +413,28 @@ class AmbSpindle:
         ``d``. States as in ``_closed_loop``.
         """
         m_inv = np.linalg.inv(self.rotor.mass_matrix())
-        tb, ts = self.bearings.station_map(), self.sensor_map()
+        tb = self.bearings.station_map()
         ks, ki = self.bearings.ks, self.bearings.ki
         real = self.law(controller).realization()
-        eye = np.eye(4)
-
         pade = _pade_realization(self.loop_delay, pade_order) if self.loop_delay > 0 else None
-        n_pade = 0 if pade is None else 4 * pade[0].shape[0]
-        sizes = {
-            "q": 4,
-            "v": 4,
-            "sens": 0 if self.sensor_bandwidth is None else 4,
-            "pade": n_pade,
-            "ctrl": real.a.shape[0],
-            "amp": 0 if self.amplifier_bandwidth is None else 4,
-        }
-        idx: dict[str, slice] = {}
-        start = 0
-        for key, size in sizes.items():
-            idx[key] = slice(start, start + size)
-            start += size
-        n = start
-
-        def sel(key: str) -> NDArray[np.float64]:
-            s = np.zeros((sizes[key], n))
-            s[:, idx[key]] = np.eye(sizes[key])
-            return s
-
+        lay = _StateLayout(
+            {
+                "q": 4,
+                "v": 4,
+                "sens": 0 if self.sensor_bandwidth is None else 4,
+                "pade": 0 if pade is None else 4 * pade[0].shape[0],
+                "ctrl": real.a.shape[0],
+                "amp": 0 if self.amplifier_bandwidth is None else 4,
+            }
+        )
+        n, idx, sel = lay.n, lay.idx, lay.sel
         a0 = np.zeros((n, n))
         a0[idx["q"]] = sel("v")
-        # sensed signal y_s (sensor output) and controller input y (after the delay),
-        # both as maps from the state
-        if self.sensor_bandwidth is None:
-            y_s = ts @ sel("q")
-        else:
-            ws = self.sensor_bandwidth
-            a0[idx["sens"]] = ws * (ts @ sel("q") - sel("sens"))
-            y_s = sel("sens")
-        if pade is None:
-            y = y_s
-        else:
-            pa, pb, pc, pd = pade
-            a0[idx["pade"]] = np.kron(eye, pa) @ sel("pade") + np.kron(eye, pb) @ y_s
-            y = np.kron(eye, pc) @ sel("pade") + np.kron(eye, pd) @ y_s
+        y = self._controller_input(a0, lay, pade)
         # ẏ = y·Ẋ uses only the rows of q, sensor and Padé states, filled above, which do
         # not depend on the current: a pure derivative is a state feedback here.
         y_dot = y @ a0
-        if real.a.shape[0]:
-            a0[idx["ctrl"]] = real.a @ sel("ctrl") + real.b @ y
-        i_cmd = -(real.c @ sel("ctrl") + real.d @ y + real.e @ y_dot)
-        if self.amplifier_bandwidth is None:
-            current = i_cmd
-        else:
-            wa = self.amplifier_bandwidth
-            a0[idx["amp"]] = wa * (i_cmd - sel("amp"))
-            current = sel("amp")
+        current = self._coil_current(a0, lay, real, y, y_dot)
         a0[idx["v"]] = m_inv @ (ks * tb.T @ tb @ sel("q") + ki * tb.T @ current)
         a1 = np.zeros((n, n))
         a1[idx["v"]] = -m_inv @ self.rotor.gyroscopic(1.0) @ sel("v")
@@ -454,16 +442,68 @@ class AmbSpindle:
         b = np.zeros((n, 2))
         b[idx["v"]] = m_inv @ t_tool.T @ ROTOR_TO_MILLING.T
         c = ROTOR_TO_MILLING @ t_tool @ sel("q")
-        # d enters like y: the controller states through real.b, the command through real.d
-        bs = np.zeros((n, 4))
-        bs[idx["ctrl"]] = real.b
-        if self.amplifier_bandwidth is None:
-            bs[idx["v"]] = -m_inv @ (ki * tb.T @ real.d)
+        return a0, a1, b, c, self._disturbance_input(lay, real, m_inv), y
+
+    def _controller_input(
+        self,
+        a0: NDArray[np.float64],
+        lay: _StateLayout,
+        pade: tuple[NDArray[np.float64], ...] | None,
+    ) -> NDArray[np.float64]:
+        """The controller input ``y`` (after sensor filter and delay) as a map from the
+        state, (4, n) [m per state unit]; fills the sensor and Padé rows of ``a0``."""
+        idx, sel = lay.idx, lay.sel
+        ts = self.sensor_map()
+        if self.sensor_bandwidth is None:
+            y_s = ts @ sel("q")
         else:
-            bs[idx["amp"]] = -self.amplifier_bandwidth * real.d
+            ws = self.sensor_bandwidth
+            a0[idx["sens"]] = ws * (ts @ sel("q") - sel("sens"))
+            y_s = sel("sens")
+        if pade is None:
+            return y_s
+        eye = np.eye(4)
+        pa, pb, pc, pd = pade
+        a0[idx["pade"]] = np.kron(eye, pa) @ sel("pade") + np.kron(eye, pb) @ y_s
+        return np.kron(eye, pc) @ sel("pade") + np.kron(eye, pd) @ y_s
+
+    def _coil_current(
+        self,
+        a0: NDArray[np.float64],
+        lay: _StateLayout,
+        real: ControllerRealization,
+        y: NDArray[np.float64],
+        y_dot: NDArray[np.float64],
+    ) -> NDArray[np.float64]:
+        """The coil current as a map from the state, (4, n) [A per state unit], from the
+        controller input ``y`` and its rate ``y_dot``; fills the controller and amplifier
+        rows of ``a0``."""
+        idx, sel = lay.idx, lay.sel
+        if real.a.shape[0]:
+            a0[idx["ctrl"]] = real.a @ sel("ctrl") + real.b @ y
+        i_cmd = -(real.c @ sel("ctrl") + real.d @ y + real.e @ y_dot)
+        if self.amplifier_bandwidth is None:
+            return i_cmd
+        wa = self.amplifier_bandwidth
+        a0[idx["amp"]] = wa * (i_cmd - sel("amp"))
+        return sel("amp")
+
+    def _disturbance_input(
+        self, lay: _StateLayout, real: ControllerRealization, m_inv: NDArray[np.floating[Any]]
+    ) -> NDArray[np.float64]:
+        """``Bs`` (n, 4): a disturbance added to the controller input enters like ``y``,
+        the controller states through ``real.b``, the command through ``real.d``; all nan
+        with a pure derivative (no finite sensitivity port, see
+        :meth:`closed_loop_ports`)."""
+        bs = np.zeros((lay.n, 4))
+        bs[lay.idx["ctrl"]] = real.b
+        if self.amplifier_bandwidth is None:
+            bs[lay.idx["v"]] = -m_inv @ (self.bearings.ki * self.bearings.station_map().T @ real.d)
+        else:
+            bs[lay.idx["amp"]] = -self.amplifier_bandwidth * real.d
         if np.any(real.e):
-            bs = np.full((n, 4), np.nan)  # no finite sensitivity port (docstring)
-        return a0, a1, b, c, bs, y
+            bs = np.full((lay.n, 4), np.nan)
+        return bs
 
     def state_space(
         self, controller: Controller, rotor_speed: float, pade_order: int = 6
