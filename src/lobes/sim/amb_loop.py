@@ -435,6 +435,22 @@ def _simulate_one(
     return states, currents, ts
 
 
+def _check_run(
+    spindle: AmbSpindle, controllers: dict[str, Controller], sim: SimulationSettings
+) -> None:
+    """Raise ``InputError`` for no controller, a nonlinear run without magnet data or a
+    sample rate too low for a controller's loop (see :func:`run_simulation`)."""
+    if not controllers:
+        raise InputError("controllers", "give at least one controller to simulate")
+    if sim.nonlinear_bearing and spindle.bearings.magnet is None:
+        raise InputError(
+            "simulation.nonlinear_bearing",
+            "the exact bearing force needs the magnet design (air gap, bias current, ...)",
+        )
+    for name, ctrl in controllers.items():
+        _check_sample_rate(name, _fastest_pole(spindle, ctrl, sim), sim)
+
+
 @single_blas_thread
 def run_simulation(
     spindle: AmbSpindle,
@@ -454,15 +470,7 @@ def run_simulation(
     samples per period of the fastest loop pole, a nonlinear run without magnet data, a
     touchdown or a diverging loop.
     """
-    if not controllers:
-        raise InputError("controllers", "give at least one controller to simulate")
-    if sim.nonlinear_bearing and spindle.bearings.magnet is None:
-        raise InputError(
-            "simulation.nonlinear_bearing",
-            "the exact bearing force needs the magnet design (air gap, bias current, ...)",
-        )
-    for name, ctrl in controllers.items():
-        _check_sample_rate(name, _fastest_pole(spindle, ctrl, sim), sim)
+    _check_run(spindle, controllers, sim)
     n = round(sim.duration * sim.sample_rate) + 1
     time = np.arange(n) / sim.sample_rate
     ref, force, y0 = _references(spindle, sim, time)
