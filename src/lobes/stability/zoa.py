@@ -124,28 +124,12 @@ def lobe_boundary(lobes: LobeSet, spindle_speed: NDArray[np.float64]) -> Boundar
     best = np.full(grid.size, np.inf)
     best_freq = np.full(grid.size, np.nan)
     best_lobe = np.full(grid.size, -1, dtype=int)
-    b, w, ph = lobes.depth_limit, lobes.chatter_freq, lobes.phase
-    if w.size < 2 or grid.size == 0:
+    if lobes.chatter_freq.size < 2 or grid.size == 0:
         return Boundary(grid, best, best_freq, best_lobe)
-
-    # Segment slot q = 2i + br joins points i and i + 1 of branch br: with the (n_freq, 2)
-    # arrays flattened, its ends are entries q and q + 2, so every array below is a view.
-    # Slots without a limit at both ends stay in (1/b is nan there) and are dropped in
-    # _scatter_min once a slot spans a grid speed: cheaper than compressing all slots.
-    w_slot = np.repeat(w, 2)
-    ph_flat, inv_flat = ph.ravel(), 1 / b.ravel()
-    seg = _Segments(w_slot[:-2], w_slot[2:], ph_flat[:-2], ph_flat[2:], inv_flat[:-2], inv_flat[2:])
-
-    # Lobe k maps a frequency ω to a speed in (ω/(N(k+1)), ω/(N k)) since 0 < ε < 2π, so
-    # only the segments with N·k·Ω_min ≤ ω1 and ω0 ≤ N(k+1)·Ω_max can reach the grid. The
-    # segments are ordered by frequency: that is one contiguous run [lo, lo + size) per lobe.
-    # (Widened by 1e-9 so that rounding never drops a segment ending on a grid speed.)
+    seg = _segments(lobes)
     uniform = _uniform_step(grid)
     n = lobes.teeth
-    k_all = np.arange(lobes.n_lobes)
-    lo = np.searchsorted(seg.w1, n * k_all * grid[0] * (1 - 1e-9), side="left")
-    hi = np.searchsorted(seg.w0, n * (k_all + 1) * grid[-1] * (1 + 1e-9), side="right")
-    size = np.maximum(hi - lo, 0)
+    lo, size = _lobe_runs(seg, n, lobes.n_lobes, grid)
     used = np.flatnonzero(size > 0)
     # The pairs of all lobes laid end to end, cut into chunks of _CHUNK_POINTS (a chunk may
     # end inside a lobe's run). Pairs keep their order, so ties between equal depths go
@@ -171,6 +155,38 @@ def lobe_boundary(lobes: LobeSet, spindle_speed: NDArray[np.float64]) -> Boundar
             best_lobe,
         )
     return Boundary(grid, best, best_freq, best_lobe)
+
+
+def _segments(lobes: LobeSet) -> _Segments:
+    """The segment slots of the lobe curves, in the order of their frequencies.
+
+    Segment slot q = 2i + br joins points i and i + 1 of branch br: with the (n_freq, 2)
+    arrays flattened, its ends are entries q and q + 2, so every array is a view. Slots
+    without a limit at both ends stay in (1/b is nan there) and are dropped in
+    _scatter_min once a slot spans a grid speed: cheaper than compressing all slots.
+    """
+    w_slot = np.repeat(lobes.chatter_freq, 2)
+    ph_flat, inv_flat = lobes.phase.ravel(), 1 / lobes.depth_limit.ravel()
+    return _Segments(
+        w_slot[:-2], w_slot[2:], ph_flat[:-2], ph_flat[2:], inv_flat[:-2], inv_flat[2:]
+    )
+
+
+def _lobe_runs(
+    seg: _Segments, teeth: int, n_lobes: int, grid: NDArray[np.float64]
+) -> tuple[NDArray[np.int_], NDArray[np.int_]]:
+    """``(lo, size)``, shape (n_lobes,) each: lobe k can reach the speed ``grid`` only
+    along the segments ``[lo[k], lo[k] + size[k])``.
+
+    Lobe k maps a frequency ω to a speed in (ω/(N(k+1)), ω/(N k)) since 0 < ε < 2π, so
+    only the segments with N·k·Ω_min ≤ ω1 and ω0 ≤ N(k+1)·Ω_max can reach the grid. The
+    segments are ordered by frequency: that is one contiguous run per lobe. (Widened by
+    1e-9 so that rounding never drops a segment ending on a grid speed.)
+    """
+    k_all = np.arange(n_lobes)
+    lo = np.searchsorted(seg.w1, teeth * k_all * grid[0] * (1 - 1e-9), side="left")
+    hi = np.searchsorted(seg.w0, teeth * (k_all + 1) * grid[-1] * (1 + 1e-9), side="right")
+    return lo, np.maximum(hi - lo, 0)
 
 
 def _uniform_step(grid: NDArray[np.float64]) -> tuple[float, float] | None:
