@@ -501,10 +501,14 @@ def test_progress_receives_monotone_counts_for_the_consistent_boundary() -> None
     lobes.run_sweep(problem, progress=rec)
     labels = rec.check_monotone()
     assert "zero-order cases" in labels
-    assert "zero-order nodes: decentralized PID" in labels
-    nodes = [t for _, t, lab in rec.calls if lab == "zero-order nodes: decentralized PID"]
-    assert nodes[0] == c.sweep.speed_consistent_nodes  # every node is needed here
-    assert len(nodes) > 1  # updated per batch, not once
+    assert "zero-order nodes" in labels
+    # The two controllers' consistent boundaries run together (threads): one stage, whose
+    # total counts every node of both.
+    nodes = [t for _, t, lab in rec.calls if lab == "zero-order nodes"]
+    assert nodes[0] == 2 * c.sweep.speed_consistent_nodes  # every node is needed here
+    assert len(nodes) > 2  # updated per batch, not once per case
+    done = [d for d, _, lab in rec.calls if lab == "zero-order nodes"]
+    assert done[-1] == nodes[-1]
 
 
 def test_progress_of_sdm_verify_frf_and_simulate() -> None:
