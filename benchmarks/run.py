@@ -40,6 +40,7 @@ sys.path.insert(0, str(HERE))
 
 import sdm_before  # noqa: E402
 from baselines import classic_sdm_critical_depth, zoa_per_point  # noqa: E402
+from whole_process import bench_whole_process  # noqa: E402
 
 import lobes  # noqa: E402
 from lobes.config.build import build_problem  # noqa: E402
@@ -518,6 +519,14 @@ def table(r: dict[str, Any]) -> list[str]:
             f"| … with OPENBLAS_NUM_THREADS=1 | {e['wall_1thread']:.2f} s, "
             f"{e['rss_mb_1thread']:.0f} MB | | | | |"
         )
+    if "whole_process" in r:
+        e = r["whole_process"]
+        rows.append(
+            f"| whole process, AMB workload (4 cases, 20,001 freq, 661 speeds): `lobes sweep` "
+            f"against the per-point job (`whole_process.py`) | {e['ours']:.2f} s "
+            f"| {e['baseline']:.2f} s | {e['ratio']:.1f}× | ≥ 10× "
+            f"| {'yes' if e['ratio'] >= 10 else 'no'} |"
+        )
     if "sdm_sweeps" in r:
         q = r["sdm_sweeps"]
         for key, label in (
@@ -585,6 +594,7 @@ def main() -> int:
         r["sdm_sweeps"] = bench_sdm_sweeps(3)
         r["sdm_routes"] = bench_sdm_routes(5)
         r["end_to_end"] = bench_end_to_end(5)
+        r["whole_process"] = bench_whole_process(3)
         r["memory"] = bench_memory(1e8)
     r["total_wall"] = time.perf_counter() - t0
 
