@@ -179,7 +179,7 @@ class MeasuredFRF:
     def state_space(self) -> StateSpace:
         raise NoStateSpaceError(
             "a measured FRF has no state-space model, so it cannot be semi-discretized or "
-            "simulated: use the zero-order method, or fit modes and give them as modes"
+            "simulated: use the zero-order method, or add structure.fit to fit a modal model"
         )
 
     def natural_freqs(self) -> NDArray[np.float64]:
