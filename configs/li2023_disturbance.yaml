@@ -48,7 +48,7 @@ sweep:
   method: zoa
   spindle_speed_rpm: {min: 5000, max: 20000, points: 100}
   chatter_freq_hz: {min: 5, max: 2000, points: 4000}
-  lobes: 10
+  lobes: 12   # lobe k reaches down to about f_max/(N(k+1)): enough for the lowest speed
   rotor_speeds_rpm: [0]
 simulation:
   scenario: disturbance
