@@ -64,16 +64,18 @@ class Case:
 class SweepSettings:
     """Method settings a sweep can take by name.
 
-    method : 'zoa' | 'sdm'             the default method
+    method : 'zoa' | 'sdm' | 'multi_frequency'   the default method
     lobes : int                        ZOA lobe numbers k = 0 .. lobes − 1
     sdm_steps : int                    SDM steps per tooth period
     depth_max : float                  SDM search range for the critical depth [m]
+    harmonics : int                    multi-frequency: harmonics −H .. H of A(t)
     """
 
     method: str = "zoa"
     lobes: int = 30
     sdm_steps: int = 160
     depth_max: float = 10e-3
+    harmonics: int = 10
 
 
 @dataclass(frozen=True)

@@ -141,7 +141,8 @@ def sweep(
     overlay: Annotated[
         str | None,
         typer.Option(
-            "--overlay", help="also draw the other method's boundary in lobes.png: zoa | sdm"
+            "--overlay",
+            help="also draw another method's boundary in lobes.png: zoa | sdm | multi_frequency",
         ),
     ] = None,
 ) -> None:

@@ -341,7 +341,9 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
     chatter = _chatter_grid(cfg, band, measured, cases, nodes)
     warnings += _lobes_warning(cfg, chatter, cutting.teeth)
     sweep = cfg.sweep
-    settings = SweepSettings(sweep.method, sweep.lobes, sweep.sdm_steps, sweep.depth_max_mm * MM)
+    settings = SweepSettings(
+        sweep.method, sweep.lobes, sweep.sdm_steps, sweep.depth_max_mm * MM, sweep.harmonics
+    )
     return Problem(
         cases=cases,
         cutting=cutting,

@@ -25,6 +25,7 @@ __all__ = [
     "MAX_CONFIG_BYTES",
     "MAX_CONSISTENT_NODES",
     "MAX_GRID_POINTS",
+    "MAX_HARMONICS",
     "MAX_LOBES",
     "MAX_SDM_STEPS",
     "MAX_SIM_SAMPLES",
@@ -33,6 +34,7 @@ __all__ = [
     "SDM_WARN_HOURS",
     "check_consistent_nodes",
     "check_grid_points",
+    "check_harmonics",
     "check_lobes",
     "check_sdm_steps",
     "check_simulation_memory",
@@ -63,6 +65,11 @@ controller on the Qiao & Tang (2020) spindle); 81 is the default."""
 
 MAX_SDM_STEPS = 1000
 """SDM steps per tooth period; 160 is within 0.5% of the converged 1-DOF boundary."""
+
+MAX_HARMONICS = 40
+"""Multi-frequency harmonics H: the Hill matrices are 2(2H + 1) square, 162 at the cap
+(0.4 MB each, eig time ∝ H³); 10 keeps the 1-DOF benchmark at a_e/D = 0.05 within 1% of
+the converged SDM."""
 
 MAX_SIM_SAMPLES = 2_000_000
 """``simulation.sample_rate_hz × duration_s``: about 2.6 GB and 80 s per controller."""
@@ -136,6 +143,18 @@ def check_sdm_steps(steps: int, points: int) -> None:
             "sdm_steps",
             f"at most {MAX_SDM_STEPS} (got {steps:g}: about {_duration(hours * 3600)} for "
             f"{points} spindle speeds per case); 160 is within 0.5% of the converged boundary",
+        )
+
+
+def check_harmonics(harmonics: int) -> None:
+    """Refuse more than :data:`MAX_HARMONICS` multi-frequency harmonics."""
+    if harmonics > MAX_HARMONICS:
+        size = 2 * (2 * harmonics + 1)
+        raise FieldError(
+            "harmonics",
+            f"at most {MAX_HARMONICS} (got {harmonics:g}: {size}×{size} complex matrices per "
+            "chatter frequency and spindle speed, eig time ∝ size³); 10 is within 1% of the "
+            "converged SDM on the 1-DOF benchmark at a_e/D = 0.05",
         )
 
 

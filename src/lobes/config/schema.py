@@ -273,7 +273,10 @@ RotorSpeed = Annotated[Real, Field(ge=0, le=RPM_MAX)] | Literal["spindle"]
 
 
 class SweepConfig(ConfigModel):
-    method: Literal["zoa", "sdm"] = Field(default="zoa", description="zoa | sdm")
+    method: Literal["zoa", "sdm", "multi_frequency"] = Field(
+        default="zoa",
+        description="zoa | sdm | multi_frequency (Budak & Altintas 1998; Merdol & Altintas 2004)",
+    )
     spindle_speed_rpm: RangeConfig = Field(description="spindle-speed grid [rpm]")
     chatter_freq_hz: RangeConfig | None = Field(
         default=None, description="chatter-frequency grid [Hz] (zoa); default follows the structure"
@@ -305,6 +308,14 @@ class SweepConfig(ConfigModel):
         f"{limits.MAX_SDM_STEPS}",
     )
 
+    harmonics: Count = Field(
+        default=10,
+        ge=1,
+        description="multi_frequency: harmonics -H .. H of the time-varying directional "
+        "matrix; 10 keeps the 1-DOF benchmark at a_e/D = 0.05 within 1% of the converged "
+        f"SDM [-]; 1 to {limits.MAX_HARMONICS}",
+    )
+
     @property
     def chatter_points(self) -> int:
         """Points of the chatter grid, given or default."""
@@ -324,6 +335,7 @@ class SweepConfig(ConfigModel):
         limits.check_lobes(self.lobes, self.chatter_points)
         limits.check_consistent_nodes(self.speed_consistent_nodes)
         limits.check_sdm_steps(self.sdm_steps, self.spindle_speed_rpm.points)
+        limits.check_harmonics(self.harmonics)
         return self
 
 

@@ -13,7 +13,7 @@ import threading
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -23,9 +23,20 @@ from lobes.progress import Progress, report
 from lobes.stability.results import Boundary, CaseResult, MethodName
 from lobes.stability.zoa import lobe_boundary, speed_consistent_boundary, zoa_lobes
 
-__all__ = ["METHOD_NAMES", "Method", "SemiDiscretization", "ZeroOrder", "method_named"]
+if TYPE_CHECKING:
+    from lobes.stability.multi_frequency import FrfTable
+    from lobes.structures import Structure
 
-METHOD_NAMES: tuple[MethodName, ...] = ("zoa", "sdm")
+__all__ = [
+    "METHOD_NAMES",
+    "Method",
+    "MultiFrequency",
+    "SemiDiscretization",
+    "ZeroOrder",
+    "method_named",
+]
+
+METHOD_NAMES: tuple[MethodName, ...] = ("zoa", "sdm", "multi_frequency")
 
 
 class Method(Protocol):
@@ -206,11 +217,81 @@ class SemiDiscretization:
         return out
 
 
+@dataclass(frozen=True)
+class MultiFrequency:
+    """Multi-frequency solution (Budak & Altintas 1998; Merdol & Altintas 2004): harmonics
+    ``−harmonics .. harmonics`` of the directional matrix, Hopf and flip limits per spindle
+    speed (:mod:`lobes.stability.multi_frequency`). Works on any structure with an FRF."""
+
+    harmonics: int = 10
+
+    @property
+    def name(self) -> MethodName:
+        return "multi_frequency"
+
+    def solve(self, problem: Problem, progress: Progress | None = None) -> list[CaseResult]:
+        from lobes.stability.multi_frequency import (
+            multi_frequency_boundary,
+            speed_consistent_multi_frequency,
+        )
+
+        w, cut, grid = problem.chatter_freq, problem.cutting, problem.spindle_speed
+        span = (float(w[0]), float(w[-1]))
+        # The harmonics ω + s·ωT reach H tooth frequencies beyond the chatter grid.
+        top = float(w[-1] + self.harmonics * cut.teeth * grid.max()) * 1.01
+        out = []
+        for j, case in enumerate(problem.cases):
+            stage = _stage(progress, f"multi-frequency case {j + 1} of {len(problem.cases)}")
+            if case.family is None:
+                assert case.structure is not None
+                table = _table(case.structure, w, top)
+                boundary = multi_frequency_boundary(
+                    table, cut, grid, span, self.harmonics, progress=stage
+                )
+                out.append(
+                    CaseResult(case.controller, case.rotor_speed, case.rotor_speed_label, boundary)
+                )
+                continue
+            assert problem.consistent_nodes is not None
+            boundary = speed_consistent_multi_frequency(
+                functools.partial(_tables, case, w, top),
+                problem.consistent_nodes,
+                cut,
+                grid,
+                span,
+                self.harmonics,
+                progress=stage,
+            )
+            out.append(CaseResult(case.controller, None, case.rotor_speed_label, boundary))
+        return out
+
+
+def _tables(
+    case: Case, chatter_freq: NDArray[np.float64], top: float, speeds: NDArray[np.float64]
+) -> list[FrfTable]:
+    """The FRF tables of ``case`` at rotor speeds ``speeds`` (n,) [rad/s]."""
+    return [_table(case.at(float(v)), chatter_freq, top) for v in speeds]
+
+
+def _table(structure: Structure, chatter_freq: NDArray[np.float64], top: float) -> FrfTable:
+    """The FRF table of ``structure``: a measured FRF as measured (zero outside the
+    measured range, where nothing is known to respond), else tabulated up to ``top``."""
+    from lobes.stability.multi_frequency import FrfTable
+    from lobes.structures import MeasuredFRF
+
+    if isinstance(structure, MeasuredFRF):
+        return FrfTable(structure.freq, structure.h)
+    return FrfTable.of(structure.frf, chatter_freq, top)
+
+
 def method_named(
     name: str, settings: SweepSettings | None = None
-) -> ZeroOrder | SemiDiscretization:
-    """The method called ``name`` ('zoa' | 'sdm') with ``settings`` (default settings if None)."""
+) -> ZeroOrder | SemiDiscretization | MultiFrequency:
+    """The method called ``name`` ('zoa' | 'sdm' | 'multi_frequency') with ``settings``
+    (default settings if None)."""
     s = settings or SweepSettings()
+    if name == "multi_frequency":
+        return MultiFrequency(s.harmonics)
     if name == "zoa":
         return ZeroOrder(s.lobes)
     if name == "sdm":

@@ -21,7 +21,7 @@ __all__ = [
     "interior_maxima",
 ]
 
-MethodName = Literal["zoa", "sdm"]
+MethodName = Literal["zoa", "sdm", "multi_frequency"]
 
 
 @dataclass(frozen=True)
@@ -85,8 +85,8 @@ class Boundary:
     chatter_freq  : ndarray, shape (n_speed,)   [rad/s], nan where no lobe reaches
     lobe          : ndarray of int, shape (n_speed,), ZOA lobe number k; −1 where no lobe
                     reaches, and for SDM
-    kind          : ndarray of str, shape (n_speed,) or None; SDM: 'hopf' | 'flip' | ''
-                    (no limit found); None for ZOA
+    kind          : ndarray of str, shape (n_speed,) or None; SDM and multi-frequency:
+                    'hopf' | 'flip' | '' (no limit found); None for ZOA
     multiplier    : ndarray complex, shape (n_speed,) or None; SDM: the critical Floquet
                     multiplier μ (|μ| ≈ 1), nan where no limit; None for ZOA
     """

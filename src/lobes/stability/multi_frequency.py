@@ -1,0 +1,410 @@
+"""Multi-frequency stability solution (Budak & Altintas 1998; Merdol & Altintas 2004).
+
+The delay equation of docs/theory.md §6, ``f(t) = ½·a·Kt·A(t)·(u(t) − u(t − T))`` with the
+tool FRF ``u = G f``, is solved with a Floquet ansatz ``u(t) = Σ_s U_s e^{i(ω + s ωT) t}``
+(``ωT = 2π/T`` the tooth frequency). Since ``e^{−i s ωT T} = 1`` every harmonic sees the same
+delay factor ``z = 1 − e^{−iωT}``, and with ``A(t) = Σ_r A_r e^{i r ωT t}``
+
+    F_p = ½·a·Kt·z·Σ_s A_{p−s} U_s,    U_s = G(ω + s ωT) F_s
+
+so ``1/(½ a Kt z)`` is an eigenvalue ``μ`` of the block matrix ``M = [A_{p−s} G(ω + s ωT)]``
+(``p, s = −H .. H``, size ``2(2H+1)``). The depth ``a = 2/(Kt z μ)`` is real and positive
+where ``z μ`` is: with ``θ = ωT`` that is the phase condition ``θ ≡ π + 2 arg μ (mod 2π)``,
+``Re μ > 0``, and then ``a = 1/(Kt Re μ)`` (``|z| = 2 cos arg μ``). With ``H = 0``,
+``M = (N/2π)[α]G`` and this is the zero-order solution of docs/theory.md §5 exactly.
+
+Per spindle speed the chatter frequency is scanned over the chatter grid's range, on a grid
+of ``band_points`` points per tooth-frequency band; the sign changes of the phase residual
+along each eigenvalue branch are refined by regula falsi. Flip (period-doubling) limits,
+``ω = ωT/2`` and ``z = 2``, are found separately with the harmonics ``(m + ½)ωT`` taken
+symmetrically about zero, so that the matrix is similar to its complex conjugate and a flip
+multiplier is exactly real: ``a = 1/(Kt μ)`` for each real ``μ > 0``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from lobes.cutting import Cutting
+from lobes.stability.results import Boundary
+
+__all__ = [
+    "FrfTable",
+    "directional_harmonics",
+    "multi_frequency_boundary",
+    "speed_consistent_multi_frequency",
+]
+
+# Matrices per batched eig call: keeps the (n, m, m) complex temporaries near 10 MB.
+_CHUNK_BYTES = 32_000_000
+# A flip multiplier is taken as real when |Im μ| ≤ this × |μ| (the symmetric window makes
+# it exactly real; this only absorbs rounding in eig).
+_REAL_TOL = 1e-7
+# Regula-falsi (Illinois) steps refining each phase root in the chatter frequency.
+_REFINE_STEPS = 6
+
+
+def directional_harmonics(cutting: Cutting, harmonics: int) -> NDArray[np.complex128]:
+    """Fourier coefficients ``A_r`` of the summed directional matrix over a tooth period,
+    ``r = −harmonics .. harmonics`` (index ``r + harmonics``), shape (2H+1, 2, 2) [-].
+
+    ``A(t) = Σ_r A_r e^{i r ωT t}``. With ``φ = Ωt`` and every tooth sweeping one pitch per
+    tooth period, ``A_r = (N/2π) ∫_{φst}^{φex} a(φ) e^{−i r N φ} dφ`` in closed form
+    (``a(φ)`` the per-tooth matrix of docs/theory.md §5); ``A_0 = (N/2π)[α]``.
+    """
+    n = cutting.teeth
+    p0, p1 = cutting.angles
+    kr = cutting.kr
+    r = np.arange(-harmonics, harmonics + 1)
+
+    def integral(q: NDArray[np.float64]) -> NDArray[np.complex128]:
+        """``∫_{φst}^{φex} e^{i q φ} dφ`` for integer ``q``."""
+        with np.errstate(divide="ignore", invalid="ignore"):
+            val = (np.exp(1j * q * p1) - np.exp(1j * q * p0)) / (1j * q)
+        return np.where(q == 0, p1 - p0, val)
+
+    q = -(r * n).astype(float)
+    i0 = integral(q)
+    ip, im = integral(q + 2), integral(q - 2)
+    ic = 0.5 * (ip + im)  # ∫ cos2φ e^{iqφ}
+    is_ = (ip - im) / 2j  # ∫ sin2φ e^{iqφ}
+    a = np.empty((r.size, 2, 2), dtype=complex)
+    a[:, 0, 0] = -(is_ + kr * (i0 - ic))
+    a[:, 0, 1] = -((i0 + ic) + kr * is_)
+    a[:, 1, 0] = (i0 - ic) - kr * is_
+    a[:, 1, 1] = is_ - kr * (i0 + ic)
+    return np.asarray(a * (n / (2 * np.pi)), dtype=complex)
+
+
+@dataclass(frozen=True)
+class FrfTable:
+    """A tool FRF tabulated at non-negative frequencies, interpolated linearly in real and
+    imaginary parts; ``G(−ω) = conj G(ω)``, zero above the table.
+
+    freq : ndarray, shape (n,), increasing, from 0 or above [rad/s]
+    h : ndarray, shape (n, 2, 2) complex [m/N]
+    """
+
+    freq: NDArray[np.float64]
+    h: NDArray[np.complex128]
+
+    @classmethod
+    def of(
+        cls,
+        frf: Callable[[NDArray[np.float64]], NDArray[np.complex128]],
+        chatter_freq: NDArray[np.float64],
+        top: float,
+        extra_points: int = 8192,
+    ) -> FrfTable:
+        """Tabulate ``frf`` on ``chatter_freq`` [rad/s] plus ``extra_points`` evenly from 0 to
+        ``top`` [rad/s] (the harmonics reach beyond the chatter grid)."""
+        w = np.union1d(chatter_freq, np.linspace(0.0, top, extra_points))
+        return cls(w, frf(w))
+
+    def __call__(self, omega: NDArray[np.float64]) -> NDArray[np.complex128]:
+        """FRF at ``omega`` [rad/s] of any sign and shape, shape ``omega.shape + (2, 2)``."""
+        w = np.abs(omega).ravel()
+        g = np.empty((w.size, 2, 2), dtype=complex)
+        for i in range(2):
+            for j in range(2):
+                col = self.h[:, i, j]
+                g[:, i, j] = np.interp(w, self.freq, col.real, 0.0, 0.0) + 1j * np.interp(
+                    w, self.freq, col.imag, 0.0, 0.0
+                )
+        g = np.where((np.ravel(omega) < 0)[:, None, None], g.conj(), g)
+        return g.reshape((*np.shape(omega), 2, 2))
+
+
+def _block_eigs(
+    a_hat: NDArray[np.complex128],
+    g: NDArray[np.complex128],
+) -> NDArray[np.complex128]:
+    """Eigenvalues of ``[A_{p−s} G_s]`` for each of n samples, shape (n, 2m).
+
+    a_hat : shape (m, m, 2, 2), ``A_{p−s}`` at [p, s]; g : shape (n, m, 2, 2), ``G_s``.
+    """
+    n, m = g.shape[0], g.shape[1]
+    out = np.empty((n, 2 * m), dtype=complex)
+    per = max(1, _CHUNK_BYTES // (16 * 4 * m * m))
+    for c in range(0, n, per):
+        blk = np.einsum("psik,nskj->npisj", a_hat, g[c : c + per], optimize=True)
+        out[c : c + per] = np.linalg.eigvals(blk.reshape(-1, 2 * m, 2 * m))
+    return out
+
+
+def _centred(
+    a_hat: NDArray[np.complex128], g: NDArray[np.complex128], mu: NDArray[np.complex128]
+) -> NDArray[np.bool_]:
+    """Per root (n,): True where the displacement of the eigenvector of ``mu`` is largest in
+    the window's centre harmonic ``s = 0``. A root whose vibration sits in another harmonic
+    ``s`` is the same chatter seen from a window off its centre, truncated unevenly; the scan
+    also holds it at ``ω + s ωT``, centred, so only centred roots are kept."""
+    n, m = g.shape[0], g.shape[1]
+    blk = np.einsum("psik,nskj->npisj", a_hat, g, optimize=True).reshape(n, 2 * m, 2 * m)
+    val, vec = np.linalg.eig(blk)
+    pick = np.argmin(np.abs(val - mu[:, None]), axis=1)
+    force = vec[np.arange(n), :, pick].reshape(n, m, 2)
+    disp = np.einsum("nsij,nsj->nsi", g, force)
+    size = np.linalg.norm(disp, axis=2)
+    return np.asarray(np.argmax(size, axis=1) == m // 2)
+
+
+def _toeplitz(a_r: NDArray[np.complex128], m: int) -> NDArray[np.complex128]:
+    """``A_{p−s}`` for ``p, s = 0 .. m−1``, shape (m, m, 2, 2), from ``a_r`` of
+    ``r = −(m−1) .. m−1`` (index ``r + m − 1``)."""
+    p = np.arange(m)
+    return np.asarray(a_r[p[:, None] - p[None, :] + m - 1], dtype=complex)
+
+
+def _residual(theta: NDArray[np.float64], mu: NDArray[np.complex128]) -> NDArray[np.float64]:
+    """Phase residual ``θ − π − 2 arg μ`` wrapped to (−π, π] [rad]."""
+    return np.asarray(np.angle(-np.exp(1j * theta[..., None]) * np.conj(mu) ** 2), dtype=float)
+
+
+def _scan_points(
+    table: FrfTable,
+    wt: NDArray[np.float64],
+    w_lo: float,
+    w_hi: float,
+    band_points: int,
+) -> tuple[NDArray[np.float64], NDArray[np.int_]]:
+    """Chatter-frequency samples [rad/s] and their speed index, flat and sorted by (speed,
+    frequency): ``band_points`` per tooth-frequency band ``wt`` [rad/s] (the delay phase
+    turns by 2π per band) merged with a speed-independent set spaced evenly in the FRF's
+    relative variation, so a resonance, where ``arg μ`` turns fast, is sampled as finely
+    as a band."""
+    inside = (table.freq >= w_lo) & (table.freq <= w_hi)
+    f, h = table.freq[inside], table.h[inside]
+    size = np.abs(h).sum(axis=(1, 2))
+    step = np.abs(np.diff(h, axis=0)).sum(axis=(1, 2)) / np.maximum(
+        0.5 * (size[1:] + size[:-1]), 1e-300
+    )
+    var = np.concatenate(([0.0], np.cumsum(step)))
+    n_var = int(np.ceil(var[-1] / (2 * np.pi / band_points)))
+    fixed = np.interp(np.linspace(0, var[-1], max(n_var, 2)), var, f)
+    count = np.ceil((w_hi - w_lo) / (wt / band_points)).astype(int) + 1
+    owner = np.repeat(np.arange(wt.size), count)
+    start = np.repeat(np.cumsum(count) - count, count)
+    frac = (np.arange(owner.size) - start) / np.repeat(count - 1, count)
+    w = np.concatenate([w_lo + frac * (w_hi - w_lo), np.tile(fixed, wt.size)])
+    owner = np.concatenate([owner, np.repeat(np.arange(wt.size), fixed.size)])
+    order = np.lexsort((w, owner))
+    return w[order], owner[order]
+
+
+def _hopf(
+    table: FrfTable,
+    a_r: NDArray[np.complex128],
+    harmonics: int,
+    cutting: Cutting,
+    speeds: NDArray[np.float64],
+    w_lo: float,
+    w_hi: float,
+    band_points: int,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Lowest phase-condition depth [m] and its chatter frequency [rad/s] per speed,
+    shape (n_speed,) each (inf / nan where none)."""
+    h = harmonics
+    m = 2 * h + 1
+    a_hat = _toeplitz(a_r, m)
+    s = np.arange(-h, h + 1)
+    wt = cutting.teeth * speeds
+    w, owner = _scan_points(table, wt, w_lo, w_hi, band_points)
+    wt_o = wt[owner]
+
+    def eigs(freq: NDArray[np.float64], tooth: NDArray[np.float64]) -> NDArray[np.complex128]:
+        g = table(freq[:, None] + s[None, :] * tooth[:, None])
+        return _block_eigs(a_hat, g)
+
+    mu = eigs(w, wt_o)
+    res = _residual(2 * np.pi * w / wt_o, mu)
+    # Pair each eigenvalue with the nearest one at the next sample of the same speed.
+    same = owner[1:] == owner[:-1]
+    j = np.flatnonzero(same)
+    dist = np.abs(mu[j][:, :, None] - mu[j + 1][:, None, :])
+    nxt = np.argmin(dist, axis=2)
+    r0 = res[j]
+    r1 = np.take_along_axis(res[j + 1], nxt, axis=1)
+    m1 = np.take_along_axis(mu[j + 1], nxt, axis=1)
+    scale = np.max(np.abs(mu), axis=1)
+    relevant = (mu[j].real > 0) & (np.abs(mu[j]) > 1e-6 * scale[j][:, None])
+    cross = relevant & (r0 * r1 <= 0) & (np.abs(r0 - r1) < np.pi / 2)
+    ci, cb = np.nonzero(cross)
+    depth = np.full(speeds.size, np.inf)
+    freq = np.full(speeds.size, np.nan)
+    if ci.size == 0:
+        return depth, freq
+    k = j[ci]
+    lo, hi = w[k], w[k + 1]
+    rl, rh = r0[ci, cb], r1[ci, cb]
+    ml, mh = mu[j][ci, cb], m1[ci, cb]
+    tooth = wt_o[k]
+    mu_at = ml
+    x = lo
+    for _ in range(_REFINE_STEPS):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where(rh != rl, rl / (rl - rh), 0.5)
+        t = np.clip(t, 0.0, 1.0)
+        x = lo + t * (hi - lo)
+        guess = ml + t * (mh - ml)
+        cand = eigs(x, tooth)
+        pick = np.argmin(np.abs(cand - guess[:, None]), axis=1)
+        mu_at = cand[np.arange(cand.shape[0]), pick]
+        rx = _residual(2 * np.pi * x / tooth, mu_at[:, None])[:, 0]
+        left = rx * rl > 0  # the root lies in [x, hi]
+        # Illinois: halve the stale end's residual so the bracket shrinks from both sides.
+        rh = np.where(left, rh * 0.5, rx)
+        rl = np.where(left, rx, rl * 0.5)
+        hi = np.where(left, hi, x)
+        lo = np.where(left, x, lo)
+        mh = np.where(left, mh, mu_at)
+        ml = np.where(left, mu_at, ml)
+    ok = (mu_at.real > 0) & _centred(a_hat, table(x[:, None] + s[None, :] * tooth[:, None]), mu_at)
+    a = np.where(ok, 1 / (cutting.kt * np.where(ok, mu_at.real, 1.0)), np.inf)
+    owner_c = owner[k]
+    order = np.lexsort((a, owner_c))
+    owner_c, a, x = owner_c[order], a[order], x[order]
+    head = np.ones(owner_c.size, dtype=bool)
+    head[1:] = owner_c[1:] != owner_c[:-1]
+    depth[owner_c[head]] = a[head]
+    freq[owner_c[head]] = np.where(np.isfinite(a[head]), x[head], np.nan)
+    return depth, freq
+
+
+def _flip(
+    table: FrfTable,
+    cutting: Cutting,
+    speeds: NDArray[np.float64],
+    w_lo: float,
+    w_hi: float,
+    harmonics: int,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Lowest flip depth [m] and its chatter frequency (the half-integer harmonic of the
+    largest |G| on the chatter grid's range) [rad/s] per speed, shape (n_speed,) each.
+
+    The harmonics ``±(m + ½)ωT`` cover ``[w_lo − HωT, w_hi + HωT]`` (and everything below
+    when that reaches zero), symmetric about zero, so the spectrum is closed under complex
+    conjugation and a period-doubling multiplier is exactly real.
+    """
+    n = cutting.teeth
+    depth = np.full(speeds.size, np.inf)
+    freq = np.full(speeds.size, np.nan)
+    wt = n * speeds
+    top = np.floor((w_hi + harmonics * wt) / wt - 0.5).astype(int)  # largest m
+    bottom = np.maximum(np.ceil((w_lo - harmonics * wt) / wt - 0.5), 0).astype(int)
+    # Group speeds by their window (m = bottom .. top) so each group is one batched eig.
+    keys = np.stack([bottom, top], axis=1)
+    uniq, inverse = np.unique(keys, axis=0, return_inverse=True)
+    for g, (b, t) in enumerate(uniq):
+        if t < b:
+            continue
+        idx = np.flatnonzero(inverse.ravel() == g)
+        half = np.arange(b, t + 1) + 0.5
+        orders = np.concatenate([-half[::-1], half])  # harmonic numbers (m + ½), symmetric
+        rr = orders[:, None] - orders[None, :]  # integer differences p − s
+        r_max = int(np.max(np.abs(rr)))
+        a_r = directional_harmonics(cutting, r_max)
+        a_hat = a_r[np.rint(rr).astype(int) + r_max]
+        gs = table(orders[None, :] * wt[idx][:, None])
+        mu = _block_eigs(a_hat, gs)
+        real = (np.abs(mu.imag) <= _REAL_TOL * np.abs(mu)) & (mu.real > 0)
+        best = np.max(np.where(real, mu.real, 0.0), axis=1)
+        found = best > 0
+        depth[idx[found]] = 1 / (cutting.kt * best[found])
+        # Report the half-integer harmonic nearest the chatter range's largest response.
+        mag = np.abs(gs[..., 0, 0]) + np.abs(gs[..., 1, 1])
+        pick = orders[np.argmax(np.where(orders[None, :] > 0, mag, -1.0), axis=1)]
+        freq[idx[found]] = (pick * wt[idx])[found]
+    return depth, freq
+
+
+def multi_frequency_boundary(
+    table: FrfTable,
+    cutting: Cutting,
+    spindle_speed: NDArray[np.float64],
+    chatter_range: tuple[float, float],
+    harmonics: int,
+    band_points: int = 24,
+    progress: Callable[[int, int], None] | None = None,
+) -> Boundary:
+    """Multi-frequency boundary on ``spindle_speed`` [rad/s], shape (n_speed,).
+
+    table : the tool FRF (milling frame); chatter_range : ``(w_lo, w_hi)`` [rad/s], the range
+    scanned for the chatter frequency; harmonics : H, the harmonics ``−H .. H`` of ``A(t)``
+    kept (0 gives the zero-order solution, with no flip limits); band_points : samples of the
+    chatter frequency per tooth-frequency band before refinement; ``progress(done, total)``
+    is called after each chunk of speeds.
+    Returns a Boundary with ``kind`` 'hopf' | 'flip' | '' and ``lobe`` −1.
+    """
+    grid = np.asarray(spindle_speed, dtype=float)
+    w_lo, w_hi = chatter_range
+    a_r = directional_harmonics(cutting, 2 * harmonics)
+    depth = np.full(grid.size, np.inf)
+    freq = np.full(grid.size, np.nan)
+    # Speeds per chunk: the scan's pairing array holds (2m)² complex per sample.
+    m2 = (2 * (2 * harmonics + 1)) ** 2
+    per_speed = band_points * (w_hi - w_lo) / (cutting.teeth * max(grid.min(), 1e-9)) + 400
+    step = max(1, int(_CHUNK_BYTES * 4 // (16 * m2 * per_speed)))
+    for c in range(0, grid.size, step):
+        part = slice(c, c + step)
+        depth[part], freq[part] = _hopf(
+            table, a_r, harmonics, cutting, grid[part], w_lo, w_hi, band_points
+        )
+        if progress is not None:
+            progress(min(c + step, grid.size), grid.size)
+    kind = np.where(np.isfinite(depth), "hopf", "").astype("<U4")
+    if harmonics > 0:
+        d_flip, f_flip = _flip(table, cutting, grid, w_lo, w_hi, harmonics)
+        flip = d_flip < depth
+        depth = np.where(flip, d_flip, depth)
+        freq = np.where(flip, f_flip, freq)
+        kind[flip] = "flip"
+    lobe = np.full(grid.size, -1, dtype=int)
+    return Boundary(grid, depth, freq, lobe, kind=kind)
+
+
+def speed_consistent_multi_frequency(
+    table_at: Callable[[NDArray[np.float64]], list[FrfTable]],
+    nodes: NDArray[np.float64],
+    cutting: Cutting,
+    spindle_speed: NDArray[np.float64],
+    chatter_range: tuple[float, float],
+    harmonics: int,
+    progress: Callable[[int, int], None] | None = None,
+) -> Boundary:
+    """Boundary where the rotor speed equals the spindle speed, as the zero-order
+    :func:`lobes.stability.zoa.speed_consistent_boundary` does it: at each rotor-speed node
+    (shape (n_node,), increasing, spanning ``spindle_speed`` [rad/s]) the fixed-speed
+    boundary on the grid speeds next to it, ``1/b`` interpolated linearly in rotor speed
+    between nodes; chatter frequency and kind from the nearer node. ``table_at(Ω)`` gives
+    the FRF tables at rotor speeds ``Ω`` (n,) [rad/s]."""
+    grid = np.asarray(spindle_speed, dtype=float)
+    slot = np.clip(np.searchsorted(nodes, grid, side="right") - 1, 0, nodes.size - 2)
+    inv = np.zeros((2, grid.size))
+    freq = np.full((2, grid.size), np.nan)
+    kind = np.full((2, grid.size), "", dtype="<U4")
+    needed = [j for j in range(nodes.size) if ((slot == j) | (slot == j - 1)).any()]
+    for done, j in enumerate(needed):
+        use = (slot == j) | (slot == j - 1)
+        (table,) = table_at(nodes[j : j + 1])
+        b = multi_frequency_boundary(table, cutting, grid[use], chatter_range, harmonics)
+        assert b.kind is not None
+        for side, own in ((0, slot[use] == j), (1, slot[use] == j - 1)):
+            at = np.flatnonzero(use)[own]
+            inv[side, at] = 1 / b.depth_limit[own]
+            freq[side, at], kind[side, at] = b.chatter_freq[own], b.kind[own]
+        if progress is not None:
+            progress(done + 1, len(needed))
+    t = (grid - nodes[slot]) / (nodes[slot + 1] - nodes[slot])
+    inv_b = (1 - t) * inv[0] + t * inv[1]
+    with np.errstate(divide="ignore"):
+        depth = np.where(inv_b > 0, 1 / inv_b, np.inf)
+    near = (t > 0.5).astype(int)
+    cols = np.arange(grid.size)
+    k = np.where(np.isfinite(depth), kind[near, cols], "")
+    lobe = np.full(grid.size, -1, dtype=int)
+    return Boundary(grid, depth, freq[near, cols], lobe, kind=k.astype("<U4"))
