@@ -44,6 +44,10 @@ _CHUNK_BYTES = 32_000_000
 # A flip multiplier is taken as real when |Im μ| ≤ this × |μ| (the symmetric window makes
 # it exactly real; this only absorbs rounding in eig).
 _REAL_TOL = 1e-7
+# A Hopf root within this many tooth frequencies of (k + ½)ωT whose depth the flip limit
+# matches to _SAME_FLIP is that flip limit (see multi_frequency_boundary).
+_HALF_TOL = 1e-3
+_SAME_FLIP = 0.02
 # Regula-falsi (Illinois) steps refining each phase root in the chatter frequency.
 _REFINE_STEPS = 6
 
@@ -359,7 +363,14 @@ def multi_frequency_boundary(
     kind = np.where(np.isfinite(depth), "hopf", "").astype("<U4")
     if harmonics > 0:
         d_flip, f_flip = _flip(table, cutting, grid, w_lo, w_hi, harmonics)
-        flip = d_flip < depth
+        # A Hopf root at a half-integer harmonic is the flip seen through the window centred
+        # on it, which is not symmetric: it lands a hair off (k + ½)ωT (2e-6 ωT at H = 10 on
+        # the 1-DOF benchmark at a_e/D = 0.05) with a slightly different depth (0.1%). The
+        # symmetric window is the exact form of that limit, so it is taken there.
+        frac = np.mod(freq / (cutting.teeth * grid), 1.0)
+        at_half = np.abs(frac - 0.5) < _HALF_TOL
+        same = at_half & (d_flip <= depth * (1 + _SAME_FLIP))
+        flip = (d_flip < depth) | same
         depth = np.where(flip, d_flip, depth)
         freq = np.where(flip, f_flip, freq)
         kind[flip] = "flip"

@@ -1,0 +1,172 @@
+"""Multi-frequency lobes (Budak & Altintas 1998; Merdol & Altintas 2004), docs/theory.md §5–§6.
+
+References: the converged SDM depths of ``benchmarks/results/accuracy_reference.json``
+(written by ``benchmarks/accuracy.py --update-reference``: SemiDiscretization(320) with
+Richardson, brentq 1e-7), and SDM computed here with :func:`lobes.stability.sdm.sdm_boundary`.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import BASE_CONFIG
+from typer.testing import CliRunner
+
+import lobes
+from lobes.cli import app
+from lobes.cutting import Cutting, time_varying_directional_matrix
+from lobes.stability.methods import MultiFrequency, ZeroOrder, method_named
+from lobes.stability.multi_frequency import (
+    FrfTable,
+    directional_harmonics,
+    multi_frequency_boundary,
+)
+from lobes.stability.sdm import Discretization, sdm_boundary
+from lobes.stability.zoa import lobe_boundary, zoa_lobes
+from lobes.structures import ModalStructure
+from lobes.units import HZ, RPM
+
+ROOT = Path(__file__).resolve().parents[1]
+REFERENCE = json.loads((ROOT / "benchmarks/results/accuracy_reference.json").read_text())
+
+
+@pytest.mark.parametrize(
+    ("teeth", "immersion", "kr", "milling"),
+    [(2, 0.05, 1 / 3, "down"), (3, 0.5, 0.3, "up"), (4, 1.0, 0.212, "down"), (5, 0.23, 0.6, "up")],
+)
+def test_harmonics_are_the_fourier_coefficients_of_a_t(
+    teeth: int, immersion: float, kr: float, milling: str
+) -> None:
+    cut = Cutting(teeth, 6e8, kr, immersion, milling)  # type: ignore[arg-type]
+    a = directional_harmonics(cut, 4)
+    # A_0 is the Altintas–Budak average (N/2π)[α].
+    np.testing.assert_allclose(a[4], teeth / (2 * np.pi) * cut.alpha, atol=1e-14)
+    # Every harmonic against the FFT of the summed A(t) over one tooth period (midpoint
+    # samples: the jumps at entry and exit cost O(1/M) in the FFT's coefficients).
+    m = 1 << 15
+    psi = (np.arange(m) + 0.5) / m * 2 * np.pi / teeth
+    phi = psi[:, None] + 2 * np.pi * np.arange(teeth) / teeth
+    a_t = time_varying_directional_matrix(phi, *cut.angles, cut.kr).sum(axis=1)
+    fft = np.fft.fft(a_t, axis=0) / m
+    for r in range(-4, 5):
+        shift = np.exp(-1j * np.pi * r / m)  # the half-sample offset
+        np.testing.assert_allclose(a[r + 4], fft[r % m] * shift, atol=2e-4)
+    # A(t) is real: A_{−r} = conj(A_r).
+    np.testing.assert_allclose(a[::-1], a.conj(), atol=1e-14)
+
+
+def test_no_harmonics_is_the_zero_order_solution(one_dof: ModalStructure) -> None:
+    """H = 0 leaves M = (N/2π)[α]G: ZOA's roots, found per speed instead of per lobe."""
+    cut = Cutting(2, 6e8, 1 / 3, 0.05, "down")
+    w = np.linspace(600, 1600, 20000) * HZ
+    speeds = np.linspace(5000, 25000, 41) * RPM
+    zoa = lobe_boundary(zoa_lobes(one_dof.frf(w), w, cut, 30), speeds)
+    mf = multi_frequency_boundary(FrfTable.of(one_dof.frf, w, w[-1]), cut, speeds, (w[0], w[-1]), 0)
+    assert mf.kind is not None
+    assert set(mf.kind) == {"hopf"}
+    # ZOA interpolates 1/b along each lobe between grid frequencies; that is the difference.
+    np.testing.assert_allclose(mf.depth_limit, zoa.depth_limit, rtol=1e-3)
+    np.testing.assert_allclose(mf.chatter_freq, zoa.chatter_freq, rtol=1e-4)
+
+
+@pytest.mark.parametrize(
+    ("rpm", "kind"),
+    [(6000, "hopf"), (9000, "hopf"), (12000, "hopf"), (15000, "flip"), (18000, "flip"),
+     (21000, "hopf"), (24000, "hopf")],
+)  # fmt: skip
+def test_low_immersion_within_3_percent_of_converged_sdm(rpm: int, kind: str) -> None:
+    """benchmarks/ACCURACY.md's a_e/D = 0.05 points, where ZOA is off by 1.4–283%."""
+    cfg, folder = lobes.load_config(ROOT / "configs/benchmark_1dof_ae005.yaml")
+    problem = lobes.build_problem(cfg, folder)
+    problem = problem.with_(spindle_speed=np.array([rpm * RPM]))
+    (case,) = MultiFrequency().solve(problem)
+    b = case.boundary
+    ref = REFERENCE["depth_m"][f"1dof_ae005@{rpm}rpm"]
+    assert abs(b.depth_limit[0] / ref - 1) < 0.03
+    assert b.kind is not None
+    assert b.kind[0] == kind
+    if kind == "flip":  # period doubling: chatter at half a tooth frequency (mod ωT)
+        wt = 2 * rpm * RPM
+        assert (b.chatter_freq[0] / wt) % 1 == pytest.approx(0.5, abs=1e-9)
+
+
+def test_amb_spindle_within_1_percent_of_sdm() -> None:
+    """Qiao & Tang (2020) spindle, rotor at rest: the config's slotting (where A(t) of four
+    teeth is constant, so every harmonic but A_0 vanishes) against the converged SDM of
+    accuracy_reference.json, and 30% immersion against SDM computed here."""
+    cfg, folder = lobes.load_config(ROOT / "configs/qiao2020_amb_spindle.yaml")
+    problem = lobes.build_problem(cfg, folder)
+    spindle = problem.spindle
+    assert spindle is not None
+    w = problem.chatter_freq
+    speeds = np.array([2000.0, 6000.0, 12000.0])
+    for name, ctrl in problem.controllers:
+        table = FrfTable.of(
+            lambda om, c=ctrl: spindle.tool_frf(c, om, 0.0)[0], w, w[-1] + 3 * 4 * 12000 * RPM
+        )
+        slot = multi_frequency_boundary(table, problem.cutting, speeds * RPM, (w[0], w[-1]), 2)
+        key = "amb_" + name.replace(" ", "_")
+        ref = [REFERENCE["depth_m"][f"{key}@{s:g}rpm"] for s in speeds]
+        np.testing.assert_allclose(slot.depth_limit, ref, rtol=0.01)
+        cut = Cutting(4, problem.cutting.kt, problem.cutting.kr, 0.3, "down")
+        part = multi_frequency_boundary(table, cut, speeds * RPM, (w[0], w[-1]), 3)
+        sdm = sdm_boundary(spindle.state_space(ctrl, 0.0), cut, speeds * RPM, 20e-3,
+                           Discretization(160))  # fmt: skip
+        np.testing.assert_allclose(part.depth_limit, sdm.depth_limit, rtol=0.01)
+        assert part.kind is not None
+        assert list(part.kind) == list(sdm.kind)
+
+
+def test_measured_frf_runs_where_sdm_cannot() -> None:
+    cfg, folder = lobes.load_config(ROOT / "configs/two_direction_frf.yaml")
+    problem = lobes.build_problem(cfg, folder)
+    problem = problem.with_(spindle_speed=np.linspace(8000, 30000, 12) * RPM)
+    result = lobes.run_sweep(problem, method=MultiFrequency(harmonics=2))
+    b = result.cases[0].boundary
+    assert result.method == "multi_frequency"
+    assert np.isfinite(b.depth_limit).all()
+    assert (b.depth_limit > 0).all()
+    assert b.kind is not None
+    assert set(b.kind) <= {"hopf", "flip"}
+    # Half immersion, three teeth: the harmonics move the limit, but not far from ZOA's.
+    zoa = lobes.run_sweep(problem, method=ZeroOrder(40)).cases[0].boundary
+    assert np.all(np.abs(b.depth_limit / zoa.depth_limit - 1) < 0.5)
+
+
+def test_method_named_and_settings() -> None:
+    m = method_named("multi_frequency", lobes.SweepSettings(harmonics=7))
+    assert isinstance(m, MultiFrequency)
+    assert m.harmonics == 7
+    assert m.name == "multi_frequency"
+
+
+def _config(tmp_path: Path, extra: str) -> Path:
+    text = BASE_CONFIG.replace("  lobes: 12\n", "  lobes: 12\n" + extra)
+    text = text.replace("points: 400}", "points: 40}")
+    path = tmp_path / "c.yaml"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("harmonics", ["0", "-1", "41", "1000000", "2.5"])
+def test_bad_harmonics_exit_2_one_line(tmp_path: Path, harmonics: str) -> None:
+    cfg = _config(tmp_path, f"  method: multi_frequency\n  harmonics: {harmonics}\n")
+    r = CliRunner().invoke(app, ["sweep", str(cfg), "--out", str(tmp_path / "o"), "-q"])
+    assert r.exit_code == 2, r.output
+    lines = r.output.strip().splitlines()
+    assert len(lines) == 1
+    assert "harmonics" in lines[0], r.output
+    assert not (tmp_path / "o").exists()
+
+
+def test_sweep_writes_hopf_flip_labels(tmp_path: Path) -> None:
+    cfg = _config(tmp_path, "  method: multi_frequency\n  harmonics: 3\n")
+    r = CliRunner().invoke(app, ["sweep", str(cfg), "--out", str(tmp_path / "o"), "-q"])
+    assert r.exit_code == 0, r.output
+    rows = (tmp_path / "o" / "boundary.csv").read_text().splitlines()
+    labels = {row.rsplit(",", 1)[1] for row in rows[1:]}
+    assert labels <= {"hopf", "flip", ""}
+    assert "hopf" in labels
