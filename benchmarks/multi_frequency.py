@@ -1,0 +1,84 @@
+"""Multi-frequency lobes against ZOA (time) and the converged SDM (accuracy), issue 12.
+
+    python benchmarks/multi_frequency.py            # 200 speeds, harmonics 10 (the default)
+    python benchmarks/multi_frequency.py --speeds 2000 --harmonics 6
+
+Workload: the 1-DOF benchmark at a_e/D = 0.05 (``configs/benchmark_1dof_ae005.yaml``: 20,000
+chatter frequencies, 600–1600 Hz) on ``--speeds`` spindle speeds from 5000 to 25000 rpm. Both
+methods start from the same FRF callable; ZOA is ``zoa_lobes`` + ``lobe_boundary`` (the
+config's 30 lobes), the multi-frequency method ``MultiFrequency(harmonics).solve`` on the same
+problem. Times are medians of ``--repeats`` runs after one warm-up, in this process, one BLAS
+thread. Accuracy: the relative error against ``benchmarks/results/accuracy_reference.json``
+(converged SDM) at its seven a_e/D = 0.05 speeds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import time
+from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np
+
+import lobes
+from lobes.stability.methods import MultiFrequency
+from lobes.stability.zoa import lobe_boundary, zoa_lobes
+from lobes.units import RPM
+
+ROOT = Path(__file__).resolve().parents[1]
+REF_SPEEDS = (6000, 9000, 12000, 15000, 18000, 21000, 24000)
+
+
+def median_time(fn: object, repeats: int) -> float:
+    assert callable(fn)
+    fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--speeds", type=int, default=200)
+    parser.add_argument("--harmonics", type=int, default=10)
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    cfg, folder = lobes.load_config(ROOT / "configs/benchmark_1dof_ae005.yaml")
+    problem = lobes.build_problem(cfg, folder)
+    grid = np.linspace(5000, 25000, args.speeds) * RPM
+    problem = problem.with_(spindle_speed=grid)
+    tool = problem.cases[0].at(0.0)
+    w, cut = problem.chatter_freq, problem.cutting
+    method = MultiFrequency(args.harmonics)
+
+    t_zoa = median_time(
+        lambda: lobe_boundary(zoa_lobes(tool.frf(w), w, cut, 30), grid), args.repeats
+    )
+    t_mf = median_time(lambda: method.solve(problem), args.repeats)
+    print(f"{args.speeds} speeds × {w.size} chatter frequencies, harmonics {args.harmonics}")
+    print(f"ZOA {t_zoa * 1e3:.1f} ms, multi-frequency {t_mf * 1e3:.0f} ms: {t_mf / t_zoa:.0f}× ZOA")
+
+    ref = json.loads((ROOT / "benchmarks/results/accuracy_reference.json").read_text())["depth_m"]
+    at = problem.with_(spindle_speed=np.array(REF_SPEEDS, dtype=float) * RPM)
+    (case,) = method.solve(at)
+    b = case.boundary
+    assert b.kind is not None
+    for i, rpm in enumerate(REF_SPEEDS):
+        sdm = ref[f"1dof_ae005@{rpm}rpm"]
+        err = b.depth_limit[i] / sdm - 1
+        print(
+            f"  {rpm} rpm: {b.kind[i]:4s} {b.depth_limit[i] * 1e3:.4f} mm, "
+            f"SDM {sdm * 1e3:.4f} mm, {err:+.2%}"
+        )
+
+
+if __name__ == "__main__":
+    main()
