@@ -2,6 +2,7 @@
 
     python benchmarks/multi_frequency.py            # 200 speeds, harmonics 10 (the default)
     python benchmarks/multi_frequency.py --speeds 2000 --harmonics 6
+    python benchmarks/multi_frequency.py --against-sdm 101   # also SDM(320) on 101 speeds
 
 Workload: the 1-DOF benchmark at a_e/D = 0.05 (``configs/benchmark_1dof_ae005.yaml``: 20,000
 chatter frequencies, 600–1600 Hz) on ``--speeds`` spindle speeds from 5000 to 25000 rpm. Both
@@ -26,7 +27,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np
 
 import lobes
-from lobes.stability.methods import MultiFrequency
+from lobes.stability.methods import MultiFrequency, SemiDiscretization
 from lobes.stability.zoa import lobe_boundary, zoa_lobes
 from lobes.units import RPM
 
@@ -50,7 +51,11 @@ def main() -> None:
     parser.add_argument("--speeds", type=int, default=200)
     parser.add_argument("--harmonics", type=int, default=10)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--against-sdm", type=int, default=0, metavar="N")
     args = parser.parse_args()
+    if args.against_sdm:
+        against_sdm(args.against_sdm, args.harmonics)
+        return
     cfg, folder = lobes.load_config(ROOT / "configs/benchmark_1dof_ae005.yaml")
     problem = lobes.build_problem(cfg, folder)
     grid = np.linspace(5000, 25000, args.speeds) * RPM
@@ -78,6 +83,31 @@ def main() -> None:
             f"  {rpm} rpm: {b.kind[i]:4s} {b.depth_limit[i] * 1e3:.4f} mm, "
             f"SDM {sdm * 1e3:.4f} mm, {err:+.2%}"
         )
+
+
+def against_sdm(n: int, harmonics: int) -> None:
+    """Both methods on n speeds, 5000–25000 rpm; SDM(320 steps, Richardson) as reference,
+    searched up to its default 10 mm (where it finds none, the multi-frequency depth is
+    printed: it should lie above 10 mm)."""
+    cfg, folder = lobes.load_config(ROOT / "configs/benchmark_1dof_ae005.yaml")
+    problem = lobes.build_problem(cfg, folder)
+    problem = problem.with_(spindle_speed=np.linspace(5000, 25000, n) * RPM)
+    t0 = time.perf_counter()
+    (mf,) = MultiFrequency(harmonics).solve(problem)
+    t1 = time.perf_counter()
+    (sdm,) = SemiDiscretization(320).solve(problem)
+    t2 = time.perf_counter()
+    a, b = mf.boundary, sdm.boundary
+    both = np.isfinite(b.depth_limit)
+    err = np.abs(a.depth_limit[both] / b.depth_limit[both] - 1)
+    rpm = problem.spindle_speed / RPM
+    print(f"{n} speeds: multi-frequency {t1 - t0:.1f} s, SDM(320) {t2 - t1:.1f} s")
+    print(f"  |error| median {np.median(err):.3%}, max {err.max():.2%}; kind agrees at "
+          f"{np.mean(a.kind[both] == b.kind[both]):.0%} of {both.sum()} speeds")  # fmt: skip
+    for i in np.flatnonzero(both)[err > 0.01]:
+        print(f"  > 1%: {rpm[i]:.0f} rpm {a.depth_limit[i] / b.depth_limit[i] - 1:+.2%}")
+    print(f"  SDM none up to 10 mm at {rpm[~both].round()} rpm; multi-frequency there "
+          f"{(a.depth_limit[~both] * 1e3).round(2)} mm")  # fmt: skip
 
 
 if __name__ == "__main__":
