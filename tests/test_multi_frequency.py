@@ -136,6 +136,19 @@ def test_measured_frf_runs_where_sdm_cannot() -> None:
     assert np.all(np.abs(b.depth_limit / zoa.depth_limit - 1) < 0.5)
 
 
+def test_warns_where_the_harmonics_miss_the_mirror_frequency() -> None:
+    """At 5000 rpm the ten harmonics of the default fall short of −ωc (2·922 Hz/167 Hz ≈ 11):
+    there the limit is 4% off the converged SDM (benchmarks/README.md), so the user is told."""
+    cfg, folder = lobes.load_config(ROOT / "configs/benchmark_1dof_ae005.yaml")
+    problem = lobes.build_problem(cfg, folder)
+    low = problem.with_(spindle_speed=np.array([5000.0, 6000.0]) * RPM)
+    (case,) = MultiFrequency().solve(low)
+    assert len(case.warnings) == 1
+    assert "harmonics: 12 reaches it at 5000 rpm" in case.warnings[0]
+    (case,) = MultiFrequency(12).solve(low)
+    assert case.warnings == ()
+
+
 def test_method_named_and_settings() -> None:
     m = method_named("multi_frequency", lobes.SweepSettings(harmonics=7))
     assert isinstance(m, MultiFrequency)

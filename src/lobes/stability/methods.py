@@ -22,6 +22,7 @@ from lobes.problem import Case, Problem, SweepSettings
 from lobes.progress import Progress, report
 from lobes.stability.results import Boundary, CaseResult, MethodName
 from lobes.stability.zoa import lobe_boundary, speed_consistent_boundary, zoa_lobes
+from lobes.units import HZ, RPM
 
 if TYPE_CHECKING:
     from lobes.stability.multi_frequency import FrfTable
@@ -248,9 +249,13 @@ class MultiFrequency:
                 boundary = multi_frequency_boundary(
                     table, cut, grid, span, self.harmonics, progress=stage
                 )
+                warn = self._reach_warning(case, w, table(w), grid, cut.teeth)
                 out.append(
-                    CaseResult(case.controller, case.rotor_speed, case.rotor_speed_label, boundary)
-                )
+                    CaseResult(
+                        case.controller, case.rotor_speed, case.rotor_speed_label, boundary,
+                        warnings=warn,
+                    )
+                )  # fmt: skip
                 continue
             assert problem.consistent_nodes is not None
             boundary = speed_consistent_multi_frequency(
@@ -262,8 +267,38 @@ class MultiFrequency:
                 self.harmonics,
                 progress=stage,
             )
-            out.append(CaseResult(case.controller, None, case.rotor_speed_label, boundary))
+            first = case.at(float(problem.consistent_nodes[0])).frf(w)
+            warn = self._reach_warning(case, w, first, grid, cut.teeth)
+            out.append(
+                CaseResult(case.controller, None, case.rotor_speed_label, boundary, warnings=warn)
+            )
         return out
+
+    def _reach_warning(
+        self,
+        case: Case,
+        chatter_freq: NDArray[np.float64],
+        frf: NDArray[np.complex128],
+        grid: NDArray[np.float64],
+        teeth: int,
+    ) -> tuple[str, ...]:
+        """A warning where the harmonics ``ω + sωT``, ``|s| ≤ H``, do not reach the mirror
+        ``−ωd`` of the dominant frequency ``ωd``: below ``Ω = 2ωd/(H·N)`` the window around
+        the chatter misses the negative-frequency image of the mode, which the Hopf limit at
+        low immersion depends on (docs/theory.md §6: at a_e/D = 0.05 the 1-DOF benchmark is
+        4% off the converged SDM at 5000 rpm with H = 10, 0.9% at 6000 rpm)."""
+        near = dominant_frequency(chatter_freq, frf)
+        need = 2 * near / (self.harmonics * teeth)  # [rad/s]
+        low = grid[grid < need]
+        if not low.size:
+            return ()
+        h_min = int(np.ceil(2 * near / (teeth * grid[0])))
+        return (
+            f"{_title(case)}: multi_frequency: below {need / RPM:.0f} rpm the {self.harmonics} "
+            f"harmonics do not reach the mirror of the dominant frequency "
+            f"{near / HZ:.0f} Hz, {low.size} of the speeds); sweep.harmonics: {h_min} reaches it at "
+            f"{grid[0] / RPM:.0f} rpm",
+        )
 
 
 def _tables(
