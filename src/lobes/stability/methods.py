@@ -296,8 +296,8 @@ class MultiFrequency:
         return (
             f"{_title(case)}: multi_frequency: below {need / RPM:.0f} rpm the {self.harmonics} "
             f"harmonics do not reach the mirror of the dominant frequency "
-            f"{near / HZ:.0f} Hz, {low.size} of the speeds); sweep.harmonics: {h_min} reaches it at "
-            f"{grid[0] / RPM:.0f} rpm",
+            f"{near / HZ:.0f} Hz ({low.size} of the speeds); sweep.harmonics: {h_min} "
+            f"reaches it at {grid[0] / RPM:.0f} rpm",
         )
 
 
