@@ -13,7 +13,7 @@ import threading
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,10 +22,22 @@ from lobes.problem import Case, Problem, SweepSettings
 from lobes.progress import Progress, report
 from lobes.stability.results import Boundary, CaseResult, MethodName
 from lobes.stability.zoa import lobe_boundary, speed_consistent_boundary, zoa_lobes
+from lobes.units import HZ, RPM
 
-__all__ = ["METHOD_NAMES", "Method", "SemiDiscretization", "ZeroOrder", "method_named"]
+if TYPE_CHECKING:
+    from lobes.stability.multi_frequency import FrfTable
+    from lobes.structures import Structure
 
-METHOD_NAMES: tuple[MethodName, ...] = ("zoa", "sdm")
+__all__ = [
+    "METHOD_NAMES",
+    "Method",
+    "MultiFrequency",
+    "SemiDiscretization",
+    "ZeroOrder",
+    "method_named",
+]
+
+METHOD_NAMES: tuple[MethodName, ...] = ("zoa", "sdm", "multi_frequency")
 
 
 class Method(Protocol):
@@ -206,11 +218,115 @@ class SemiDiscretization:
         return out
 
 
+@dataclass(frozen=True)
+class MultiFrequency:
+    """Multi-frequency solution (Budak & Altintas 1998; Merdol & Altintas 2004): harmonics
+    ``−harmonics .. harmonics`` of the directional matrix, Hopf and flip limits per spindle
+    speed (:mod:`lobes.stability.multi_frequency`). Works on any structure with an FRF."""
+
+    harmonics: int = 10
+
+    @property
+    def name(self) -> MethodName:
+        return "multi_frequency"
+
+    def solve(self, problem: Problem, progress: Progress | None = None) -> list[CaseResult]:
+        from lobes.stability.multi_frequency import (
+            multi_frequency_boundary,
+            speed_consistent_multi_frequency,
+        )
+
+        w, cut, grid = problem.chatter_freq, problem.cutting, problem.spindle_speed
+        span = (float(w[0]), float(w[-1]))
+        # The harmonics ω + s·ωT reach H tooth frequencies beyond the chatter grid.
+        top = float(w[-1] + self.harmonics * cut.teeth * grid.max()) * 1.01
+        out = []
+        for j, case in enumerate(problem.cases):
+            stage = _stage(progress, f"multi-frequency case {j + 1} of {len(problem.cases)}")
+            if case.family is None:
+                assert case.structure is not None
+                table = _table(case.structure, w, top)
+                boundary = multi_frequency_boundary(
+                    table, cut, grid, span, self.harmonics, progress=stage
+                )
+                warn = self._reach_warning(case, w, table(w), grid, cut.teeth)
+                out.append(
+                    CaseResult(
+                        case.controller, case.rotor_speed, case.rotor_speed_label, boundary,
+                        warnings=warn,
+                    )
+                )  # fmt: skip
+                continue
+            assert problem.consistent_nodes is not None
+            boundary = speed_consistent_multi_frequency(
+                functools.partial(_tables, case, w, top),
+                problem.consistent_nodes,
+                cut,
+                grid,
+                span,
+                self.harmonics,
+                progress=stage,
+            )
+            first = case.at(float(problem.consistent_nodes[0])).frf(w)
+            warn = self._reach_warning(case, w, first, grid, cut.teeth)
+            out.append(
+                CaseResult(case.controller, None, case.rotor_speed_label, boundary, warnings=warn)
+            )
+        return out
+
+    def _reach_warning(
+        self,
+        case: Case,
+        chatter_freq: NDArray[np.float64],
+        frf: NDArray[np.complex128],
+        grid: NDArray[np.float64],
+        teeth: int,
+    ) -> tuple[str, ...]:
+        """A warning where the harmonics ``ω + sωT``, ``|s| ≤ H``, do not reach the mirror
+        ``−ωd`` of the dominant frequency ``ωd``: below ``Ω = 2ωd/(H·N)`` the window around
+        the chatter misses the negative-frequency image of the mode, which the Hopf limit at
+        low immersion depends on (docs/theory.md §6: at a_e/D = 0.05 the 1-DOF benchmark is
+        4% off the converged SDM at 5000 rpm with H = 10, 0.9% at 6000 rpm)."""
+        near = dominant_frequency(chatter_freq, frf)
+        need = 2 * near / (self.harmonics * teeth)  # [rad/s]
+        low = grid[grid < need]
+        if not low.size:
+            return ()
+        h_min = int(np.ceil(2 * near / (teeth * grid[0])))
+        return (
+            f"{_title(case)}: multi_frequency: below {need / RPM:.0f} rpm the {self.harmonics} "
+            f"harmonics do not reach the mirror of the dominant frequency "
+            f"{near / HZ:.0f} Hz ({low.size} of the speeds); sweep.harmonics: {h_min} "
+            f"reaches it at {grid[0] / RPM:.0f} rpm",
+        )
+
+
+def _tables(
+    case: Case, chatter_freq: NDArray[np.float64], top: float, speeds: NDArray[np.float64]
+) -> list[FrfTable]:
+    """The FRF tables of ``case`` at rotor speeds ``speeds`` (n,) [rad/s]."""
+    return [_table(case.at(float(v)), chatter_freq, top) for v in speeds]
+
+
+def _table(structure: Structure, chatter_freq: NDArray[np.float64], top: float) -> FrfTable:
+    """The FRF table of ``structure``: a measured FRF as measured (zero outside the
+    measured range, where nothing is known to respond), else tabulated up to ``top``."""
+    from lobes.stability.multi_frequency import FrfTable
+    from lobes.structures import MeasuredFRF
+
+    if isinstance(structure, MeasuredFRF):
+        return FrfTable(structure.freq, structure.h)
+    return FrfTable.of(structure.frf, chatter_freq, top)
+
+
 def method_named(
     name: str, settings: SweepSettings | None = None
-) -> ZeroOrder | SemiDiscretization:
-    """The method called ``name`` ('zoa' | 'sdm') with ``settings`` (default settings if None)."""
+) -> ZeroOrder | SemiDiscretization | MultiFrequency:
+    """The method called ``name`` ('zoa' | 'sdm' | 'multi_frequency') with ``settings``
+    (default settings if None)."""
     s = settings or SweepSettings()
+    if name == "multi_frequency":
+        return MultiFrequency(s.harmonics)
     if name == "zoa":
         return ZeroOrder(s.lobes)
     if name == "sdm":
