@@ -25,6 +25,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -213,8 +214,7 @@ def _hopf(
     """Lowest phase-condition depth [m] and its chatter frequency [rad/s] per speed,
     shape (n_speed,) each (inf / nan where none)."""
     h = harmonics
-    m = 2 * h + 1
-    a_hat = _toeplitz(a_r, m)
+    a_hat = _toeplitz(a_r, 2 * h + 1)
     s = np.arange(-h, h + 1)
     wt = cutting.teeth * speeds
     w, owner = _scan_points(table, wt, w_lo, w_hi, band_points)
@@ -225,8 +225,30 @@ def _hopf(
         return _block_eigs(a_hat, g)
 
     mu = eigs(w, wt_o)
+    found = _crossings(w, owner, wt_o, mu)
+    depth = np.full(speeds.size, np.inf)
+    freq = np.full(speeds.size, np.nan)
+    if found is None:
+        return depth, freq
+    k, bracket = found
+    tooth = wt_o[k]
+    x, mu_at = _refine(eigs, tooth, *bracket)
+    ok = (mu_at.real > 0) & _centred(a_hat, table(x[:, None] + s[None, :] * tooth[:, None]), mu_at)
+    a = np.where(ok, 1 / (cutting.kt * np.where(ok, mu_at.real, 1.0)), np.inf)
+    _lowest_per_speed(owner[k], a, x, depth, freq)
+    return depth, freq
+
+
+def _crossings(
+    w: NDArray[np.float64],
+    owner: NDArray[np.int_],
+    wt_o: NDArray[np.float64],
+    mu: NDArray[np.complex128],
+) -> tuple[NDArray[np.int_], tuple[NDArray[Any], ...]] | None:
+    """Sign changes of the phase residual between neighbouring scan points of one speed,
+    each eigenvalue paired with the nearest one at the next point: the scan index of each
+    and its bracket (lo, hi, residuals, eigenvalues at both ends); None if there are none."""
     res = _residual(2 * np.pi * w / wt_o, mu)
-    # Pair each eigenvalue with the nearest one at the next sample of the same speed.
     same = owner[1:] == owner[:-1]
     j = np.flatnonzero(same)
     dist = np.abs(mu[j][:, :, None] - mu[j + 1][:, None, :])
@@ -238,15 +260,24 @@ def _hopf(
     relevant = (mu[j].real > 0) & (np.abs(mu[j]) > 1e-6 * scale[j][:, None])
     cross = relevant & (r0 * r1 <= 0) & (np.abs(r0 - r1) < np.pi / 2)
     ci, cb = np.nonzero(cross)
-    depth = np.full(speeds.size, np.inf)
-    freq = np.full(speeds.size, np.nan)
     if ci.size == 0:
-        return depth, freq
+        return None
     k = j[ci]
-    lo, hi = w[k], w[k + 1]
-    rl, rh = r0[ci, cb], r1[ci, cb]
-    ml, mh = mu[j][ci, cb], m1[ci, cb]
-    tooth = wt_o[k]
+    return k, (w[k], w[k + 1], r0[ci, cb], r1[ci, cb], mu[j][ci, cb], m1[ci, cb])
+
+
+def _refine(
+    eigs: Any,
+    tooth: NDArray[np.float64],
+    lo: NDArray[np.float64],
+    hi: NDArray[np.float64],
+    rl: NDArray[np.float64],
+    rh: NDArray[np.float64],
+    ml: NDArray[np.complex128],
+    mh: NDArray[np.complex128],
+) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
+    """The root of the phase residual inside each bracket, by regula falsi (Illinois), the
+    eigenvalue followed by continuity: the chatter frequency [rad/s] and its eigenvalue."""
     mu_at = ml
     x = lo
     for _ in range(_REFINE_STEPS):
@@ -267,16 +298,24 @@ def _hopf(
         lo = np.where(left, x, lo)
         mh = np.where(left, mh, mu_at)
         ml = np.where(left, mu_at, ml)
-    ok = (mu_at.real > 0) & _centred(a_hat, table(x[:, None] + s[None, :] * tooth[:, None]), mu_at)
-    a = np.where(ok, 1 / (cutting.kt * np.where(ok, mu_at.real, 1.0)), np.inf)
-    owner_c = owner[k]
+    return x, mu_at
+
+
+def _lowest_per_speed(
+    owner_c: NDArray[np.int_],
+    a: NDArray[np.float64],
+    x: NDArray[np.float64],
+    depth: NDArray[np.float64],
+    freq: NDArray[np.float64],
+) -> None:
+    """Per speed, the lowest depth ``a`` [m] of its roots and their chatter frequency ``x``
+    [rad/s], into ``depth`` and ``freq`` (updated in place)."""
     order = np.lexsort((a, owner_c))
     owner_c, a, x = owner_c[order], a[order], x[order]
     head = np.ones(owner_c.size, dtype=bool)
     head[1:] = owner_c[1:] != owner_c[:-1]
     depth[owner_c[head]] = a[head]
     freq[owner_c[head]] = np.where(np.isfinite(a[head]), x[head], np.nan)
-    return depth, freq
 
 
 def _flip(
