@@ -149,6 +149,7 @@ def sweep(
     """Stability lobes and boundary: boundary.csv, lobes.csv, lobes.png, run.json."""
     from lobes.io.files import write_sweep
     from lobes.stability.methods import METHOD_NAMES
+    from lobes.stability.results import METHOD_TITLES
     from lobes.stability.sweep import run_sweep
 
     if overlay not in (None, *METHOD_NAMES):
@@ -182,7 +183,7 @@ def sweep(
         typer.echo(line)
     _wrote(out_dir, paths)
     if other is not None:
-        typer.echo(f"{other.method.upper()} overlay in lobes.png:")
+        typer.echo(f"{METHOD_TITLES[other.method]} overlay in lobes.png:")
         for line in other.summary():
             typer.echo(f"  {line}")
 

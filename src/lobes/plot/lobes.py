@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from lobes.plot._style import RAD_S_TO_HZ, RAD_S_TO_RPM, figure_axes, note
+from lobes.stability.results import METHOD_TITLES
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -94,12 +95,16 @@ def _lobe_polyline(
     return x, y
 
 
+def _label_of(method: str) -> str:
+    return METHOD_TITLES.get(method, method)
+
+
 def _label(case: CaseResult, method: str) -> str:
     if case.rotor_speed_label == "spindle":
         return "rotor speed = spindle speed"
     if case.rotor_speed_label:
         return f"rotor speed {case.rotor_speed_label} rpm"
-    return f"{method.upper()} boundary"
+    return f"{_label_of(method)} boundary"
 
 
 def _draw_cases(ax: Axes, cases: list[CaseResult], method: str, ceiling: float | None) -> None:
@@ -144,7 +149,7 @@ def _draw_overlay(ax: Axes, cases: list[CaseResult], method: str, single: bool) 
             color="black" if case.rotor_speed_label == "spindle" else f"C{color_index}",
             lw=1.6,
             ls="--",
-            label=f"{case.title + ', ' if case.title else ''}{method.upper()} boundary",
+            label=f"{case.title + ', ' if case.title else ''}{_label_of(method)} boundary",
             zorder=4,
         )
 

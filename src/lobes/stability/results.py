@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 from lobes.units import MM, RPM
 
 __all__ = [
+    "METHOD_TITLES",
     "Boundary",
     "CaseResult",
     "FrfResult",
@@ -22,6 +23,9 @@ __all__ = [
 ]
 
 MethodName = Literal["zoa", "sdm", "multi_frequency"]
+
+METHOD_TITLES: dict[str, str] = {"zoa": "ZOA", "sdm": "SDM", "multi_frequency": "multi-frequency"}
+"""How each method is named in plots and messages."""
 
 
 @dataclass(frozen=True)
