@@ -183,3 +183,19 @@ def test_sweep_writes_hopf_flip_labels(tmp_path: Path) -> None:
     labels = {row.rsplit(",", 1)[1] for row in rows[1:]}
     assert labels <= {"hopf", "flip", ""}
     assert "hopf" in labels
+
+
+def test_a_long_multi_frequency_sweep_is_announced() -> None:
+    # The cost per speed is measured (config/limits.py MF_SECONDS); a sweep that may run
+    # past ten minutes says so before it starts, a small one does not.
+    from lobes.config.schema import parse_config
+
+    root = Path(__file__).resolve().parents[1]
+    text = (root / "configs" / "qiao2020_amb_spindle.yaml").read_text()
+    text = text.replace("method: zoa", "method: multi_frequency")
+    big = parse_config(text).size_warnings()
+    assert len(big) == 1
+    assert "may take" in big[0]
+    assert "min" in big[0]
+    small = parse_config(text.replace("points: 2000}", "points: 20}")).size_warnings()
+    assert small == []

@@ -40,6 +40,7 @@ __all__ = [
     "check_simulation_memory",
     "check_simulation_samples",
     "check_sweep_memory",
+    "multi_frequency_minutes",
     "sdm_hours",
     "sweep_bytes",
 ]
@@ -89,6 +90,12 @@ FRF_BYTES = 64.0  # per chatter frequency and case: one 2×2 complex128 FRF
 SIM_BYTES = 1300.0  # per sample and controller
 SIM_SECONDS = 40e-6  # per sample and controller
 SDM_SECONDS = 0.135  # per spindle speed and case at 160 steps; ∝ steps²
+# multi-frequency: per spindle speed and case at 10 harmonics, ∝ harmonics³. It depends on
+# the structure and on the chatter band over the tooth frequency, so a range: 0.021 s on the
+# 1-DOF benchmark (python benchmarks/multi_frequency.py: 4.18 s for 200 speeds), 1.3 s on
+# the Qiao & Tang (2020) spindle at 1500–16000 rpm (53.6 s for 20 speeds × 2 controllers).
+MF_SECONDS = (0.021, 1.3)
+MF_WARN_MINUTES = 10.0
 
 
 def _size(n_bytes: float) -> str:
@@ -128,6 +135,13 @@ def check_lobes(lobes: int, chatter_points: int) -> None:
             "60·f/(N·(k+1)) rpm, so lobes below the speed range change nothing; 30 lobes give "
             "the whole boundary of the bundled benchmarks",
         )
+
+
+def multi_frequency_minutes(points: int, harmonics: int, cases: int) -> tuple[float, float]:
+    """Estimated multi-frequency wall time [min] of ``points`` speeds × ``cases``: the range
+    of the measured structures (:data:`MF_SECONDS`)."""
+    scale = (harmonics / 10) ** 3 * points * cases / 60
+    return MF_SECONDS[0] * scale, MF_SECONDS[1] * scale
 
 
 def sdm_hours(points: int, steps: int, cases: int) -> float:

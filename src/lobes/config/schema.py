@@ -417,11 +417,23 @@ class Config(ConfigModel):
         return self
 
     def size_warnings(self) -> list[str]:
-        """Things that fit but take long: an SDM sweep of more than an hour."""
+        """Things that fit but take long: an SDM sweep of more than an hour, a
+        multi-frequency sweep of more than ten minutes."""
         sw = self.sweep
+        cases = (len(self.controllers or []) or 1) * len(sw.rotor_speeds_rpm)
+        if sw.method == "multi_frequency":
+            points = sw.spindle_speed_rpm.points
+            low, high = limits.multi_frequency_minutes(points, sw.harmonics, cases)
+            if high <= limits.MF_WARN_MINUTES:
+                return []
+            return [
+                f"sweep.method: multi_frequency with {sw.harmonics} harmonics × {points} "
+                f"speeds × {cases} case(s) may take {low:.2g}–{high:.3g} min (the cost per "
+                "speed depends on the structure); fewer spindle speeds, or sweep.method: zoa "
+                "for a first look"
+            ]
         if sw.method != "sdm":
             return []
-        cases = (len(self.controllers or []) or 1) * len(sw.rotor_speeds_rpm)
         hours = limits.sdm_hours(sw.spindle_speed_rpm.points, sw.sdm_steps, cases)
         if hours <= limits.SDM_WARN_HOURS:
             return []
