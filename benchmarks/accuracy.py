@@ -238,6 +238,62 @@ def zoa_vs_sdm(cases: list[Case], conv: Converged, quick: bool, report: Report) 
     )
 
 
+def multi_frequency_vs_sdm(cases: list[Case], conv: Converged, quick: bool, report: Report) -> None:
+    """The multi-frequency method (issue 12) against the converged SDM: within 3 % at every
+    Hopf and flip point of the 1-DOF benchmark at a_e/D = 0.05, within 1 % on the AMB spindle
+    at rest."""
+    from lobes.stability.methods import MultiFrequency
+
+    rows = []
+    for case in cases:
+        amb = case.key.startswith("amb")
+        if not amb and case.key != "1dof_ae005":
+            continue
+        rpm = (
+            [4000.0, 9000.0]
+            if amb
+            else [6000.0, 9000.0, 12000.0, 15000.0, 18000.0, 21000.0, 24000.0]
+        )
+        if amb and not quick:
+            rpm = [2000.0, 4000.0, 6000.0, 9000.0, 12000.0, 15000.0]
+        if amb:
+            name = case.label.split(", ")[1]
+            tool = next(
+                c.structure
+                for c in case.model.cases
+                if c.controller == name and c.rotor_speed == 0.0
+            )
+        else:
+            tool = case.model.cases[0].structure
+        assert tool is not None
+        speeds = np.array(rpm) * RPM
+        problem = lobes.Problem.single(tool, case.model.cutting, speeds, case.model.chatter_freq)
+        b = MultiFrequency().solve(problem)[0].boundary
+        sdm, kinds = conv.get(case, rpm)
+        tol = 1.0 if amb else 3.0
+        for j, r in enumerate(rpm):
+            diff = 100 * (b.depth_limit[j] - sdm[j]) / sdm[j]
+            kind = "" if b.kind is None else str(b.kind[j])
+            ok = abs(diff) <= tol and kind == kinds[j]
+            if not ok:
+                report.failures.append(
+                    f"multi-frequency {case.key} at {r:g} rpm: {diff:+.2f}% ({kind}) against "
+                    f"SDM ({kinds[j]}), tolerance {tol:g}%"
+                )
+            rows.append(
+                [case.key, f"{r:g}", mm(b.depth_limit[j]), mm(sdm[j]), f"{diff:+.2f}",
+                 kind, kinds[j], "yes" if ok else "no"]
+            )  # fmt: skip
+    report.sections.append(
+        "## 2b. Multi-frequency against SDM\n\n"
+        "Critical depth [mm] of `method: multi_frequency` (10 harmonics) against the converged "
+        "SDM; it must agree within 3 % on the 1-DOF benchmark at a_e/D = 0.05 (where ZOA is "
+        "off by up to 283 %) and within 1 % on the AMB spindle at rotor speed 0, with the same "
+        "Hopf/flip type.\n\n"
+        + table(["case", "rpm", "MF", "SDM", "diff %", "MF type", "SDM type", "ok"], rows)
+    )
+
+
 # ---------------------------------------------------------------- 3. time domain
 
 
@@ -488,6 +544,10 @@ def main(argv: list[str] | None = None) -> int:
     steps: list[tuple[str, Callable[[], None]]] = [
         ("convergence", lambda: convergence(one_dof, conv, args.quick, report)),
         ("zoa_vs_sdm", lambda: zoa_vs_sdm(one_dof + amb, conv, args.quick, report)),
+        (
+            "multi_frequency",
+            lambda: multi_frequency_vs_sdm(one_dof + amb, conv, args.quick, report),
+        ),
         ("verdicts", lambda: verdicts(one_dof, conv, args.quick, report)),
         ("boundary_200_total", lambda: boundary_200(one_dof[0], args.quick, report)),
     ]
