@@ -115,8 +115,8 @@ def _write(out_dir: Path, cfg: Config, result: DesignResult, run: dict[str, Any]
     """design.yaml, design.csv, design.png and run.json, switched into ``out_dir`` at once."""
     import yaml
 
-    from lobes.design.figure import design_figure
     from lobes.io.files import _save_figure, _stage_and_move, write_json, write_table
+    from lobes.plot import design_figure
 
     assert cfg.design is not None
     header, columns = _table(result.history)

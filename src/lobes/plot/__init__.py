@@ -7,9 +7,17 @@ the caller's backend stays as it was. matplotlib is imported only when a figure 
 """
 
 from lobes.plot.campbell import campbell_figure
+from lobes.plot.design import design_figure
 from lobes.plot.frf import frf_figure
 from lobes.plot.lobes import lobes_figure
 from lobes.plot.simulation import plot_simulation
 from lobes.plot.verify import verify_figure
 
-__all__ = ["campbell_figure", "frf_figure", "lobes_figure", "plot_simulation", "verify_figure"]
+__all__ = [
+    "campbell_figure",
+    "design_figure",
+    "frf_figure",
+    "lobes_figure",
+    "plot_simulation",
+    "verify_figure",
+]

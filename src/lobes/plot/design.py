@@ -1,13 +1,16 @@
 """design.png: the designed boundary against the config's controllers, its sensitivity,
-and the search's convergence. Nothing here computes; matplotlib is imported lazily."""
+and the search's convergence. Nothing here computes; matplotlib is imported lazily and the
+backend is never changed."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from lobes.design.results import DesignResult
+from lobes.plot._style import figure_axes
+from lobes.units import HZ, MM, RPM
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -16,18 +19,16 @@ if TYPE_CHECKING:
 __all__ = ["design_figure"]
 
 
-def design_figure(result: DesignResult, title: str, max_sensitivity: float) -> Figure:
+def design_figure(
+    result: DesignResult, title: str, max_sensitivity: float, *, axes: Any = None
+) -> Figure:
     """Three panels: speed-consistent boundaries [mm] against spindle speed [rpm]; peak
     |S_o| per bearing axis against frequency [Hz] with the limit; best objective [mm]
-    per generation with every feasible candidate."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(9, 12), layout="constrained")
-    fig.suptitle(title)
-    ax_b, ax_s, ax_c = (fig.add_subplot(3, 1, i + 1) for i in range(3))
+    per generation with every feasible candidate. ``axes``: three Axes to draw on."""
+    fig, grid, own = figure_axes(axes, (3, 1), (9, 12), "design_figure")
+    if own:
+        fig.suptitle(title)
+    ax_b, ax_s, ax_c = grid[:, 0]
     _boundaries(ax_b, result)
     _sensitivity(ax_s, result, max_sensitivity)
     _convergence(ax_c, result)
@@ -39,14 +40,14 @@ def _boundaries(ax: Axes, result: DesignResult) -> None:
     for f in (*result.starting, result.designed):
         if f.boundary is None:
             continue
-        rpm = f.boundary.spindle_speed * 60 / (2 * np.pi)
+        rpm = f.boundary.spindle_speed / RPM
         bold = f is result.designed
         ax.plot(
             rpm,
-            f.boundary.depth_limit * 1e3,
+            f.boundary.depth_limit / MM,
             lw=2.0 if bold else 1.0,
             color="black" if bold else None,
-            label=f"{f.name}: limit {f.limit * 1e3:.3g} mm",
+            label=f"{f.name}: limit {f.limit / MM:.3g} mm",
         )
     ax.set(
         xlabel="spindle speed [rpm]",
@@ -60,7 +61,7 @@ def _boundaries(ax: Axes, result: DesignResult) -> None:
 
 def _sensitivity(ax: Axes, result: DesignResult, maxensitivity: float) -> None:
     """The designed peak |S_o| per bearing axis [-] with the limit."""
-    hz = result.sensitivity_freq / (2 * np.pi)
+    hz = result.sensitivity_freq / HZ
     for j, axis in enumerate(("xA", "xB", "yA", "yB")):
         ax.semilogx(hz, result.sensitivity_designed[:, j], label=axis)
     ax.axhline(maxensitivity, color="red", ls="--", label=f"limit {maxensitivity:g}")
@@ -79,7 +80,7 @@ def _convergence(ax: Axes, result: DesignResult) -> None:
     n = np.arange(h.objective.size)
     ax.plot(
         n[h.feasible],
-        h.objective[h.feasible] * 1e3,
+        h.objective[h.feasible] / MM,
         ".",
         ms=3,
         alpha=0.5,
@@ -87,7 +88,7 @@ def _convergence(ax: Axes, result: DesignResult) -> None:
     )
     ax.plot(
         h.evaluated_after_generation,
-        h.best_per_generation * 1e3,
+        h.best_per_generation / MM,
         "k-",
         lw=2,
         label="best after each generation",
