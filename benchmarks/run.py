@@ -44,7 +44,7 @@ from whole_process import bench_whole_process  # noqa: E402
 
 import lobes  # noqa: E402
 from lobes.config.build import build_problem  # noqa: E402
-from lobes.stability import sdm as sdm_module  # noqa: E402
+from lobes.stability import sdm_map as sdm_module  # noqa: E402
 from lobes.stability.sdm import Discretization, sdm_boundary  # noqa: E402
 from lobes.stability.zoa import lobe_boundary, speed_consistent_boundary, zoa_lobes  # noqa: E402
 
@@ -407,7 +407,7 @@ def bench_sdm_sweeps(repeats: int) -> dict[str, Any]:
 
 def bench_sdm_routes(repeats: int) -> dict[str, Any]:
     """One spectral radius, dense ``eigvals`` of the formed map against Arnoldi on the step
-    maps, per map size: the crossover behind ``sdm._DENSE_MAX_DIM``; and p = 100 beside
+    maps, per map size: the crossover behind ``sdm_map._DENSE_MAX_DIM``; and p = 100 beside
     SOSD.jl."""
     cfg, folder = lobes.load_config(ONE_DOF)
     one = build_problem(cfg, folder)

@@ -12,7 +12,7 @@ from conftest import KR, KT, STIFFNESS, WN, ZETA
 from scipy.optimize import brentq
 
 from lobes.cutting import Cutting, time_varying_directional_matrix
-from lobes.errors import InputError
+from lobes.errors import UnstableStructureError
 from lobes.stability.sdm import (
     Discretization,
     critical_depth,
@@ -249,9 +249,10 @@ def test_bad_input_raises() -> None:
         spectral_radius(BENCH, cut, 100.0, -1e-3)
 
 
-def test_unstable_structure_is_an_input_error() -> None:
+def test_unstable_structure_is_refused() -> None:
+    # The core raises a domain error; the CLI maps it to `error: structure: ...` (exit 2).
     unstable = ModalStructure(modes_x=(Mode(WN, -0.01, K),)).state_space()
-    with pytest.raises(InputError, match="structure"):
+    with pytest.raises(UnstableStructureError, match="unstable or marginal"):
         sdm_boundary(unstable, bench_cut(1.0), np.array([rpm(10000)]), 0.01)
 
 
@@ -304,16 +305,16 @@ def test_arnoldi_and_dense_routes_give_the_same_leading_multiplier(
 def test_characteristic_function_vanishes_at_the_multipliers() -> None:
     # The n×n reduction det(μI − Ψ(a(1 − 1/μ))) that refines the roots must vanish at every
     # nonzero multiplier of the full (n + rM)-sized map, and nowhere near them otherwise.
-    from lobes.stability import sdm
+    from lobes.stability import sdm_map
 
     ss = random_stable_state_space(6, seed=4)
-    per = sdm._period(ss, sdm._schedule(bench_cut(0.5), 40), rpm(11000))
+    per = sdm_map._period(ss, sdm_map._schedule(bench_cut(0.5), 40), rpm(11000))
     depth = 1.5e-3
-    mu = np.linalg.eigvals(sdm._monodromy(per, np.array([depth]))[0])
+    mu = np.linalg.eigvals(sdm_map._monodromy(per, np.array([depth]))[0])
     lead = mu[np.argsort(-np.abs(mu))[:6]]
     theta = -1j * np.log(lead)  # μ = e^{iθ}, θ complex off the unit circle
-    at_mu = np.abs(sdm._characteristic(per, np.full(6, depth), theta))
-    off = np.abs(sdm._characteristic(per, np.full(6, depth), theta + 0.05))
+    at_mu = np.abs(sdm_map._characteristic(per, np.full(6, depth), theta))
+    off = np.abs(sdm_map._characteristic(per, np.full(6, depth), theta + 0.05))
     assert np.all(at_mu <= 1e-8 * off)
 
 

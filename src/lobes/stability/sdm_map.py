@@ -1,0 +1,338 @@
+"""The discretized one-period map of the milling delay equation (docs/theory.md §6).
+
+Full discretization after Ding et al. (2010): the tooth period's schedule (steps aligned on
+tooth entry and exit), the exact step maps of the structure (one augmented ``expm`` per
+distinct step length), and the map itself, formed densely for small state spaces or applied
+matrix-free (a banded triangular solve per application) with ARPACK finding its leading
+multipliers; and the structure-sized characteristic function ``det(μI − Ψ(a(1 − 1/μ)))``
+whose roots are the multipliers on the unit circle. :mod:`lobes.stability.sdm` searches the
+critical depth on these maps.
+"""
+
+from __future__ import annotations
+
+import functools
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse
+import scipy.sparse.linalg
+from numpy.typing import NDArray
+
+from lobes.cutting import Cutting, time_varying_directional_matrix
+from lobes.structures import StateSpace
+
+__all__: list[str] = []  # internal to lobes.stability
+
+# Maps up to this size (n + 2M unknowns) are formed and solved by dense ``eigvals``, batched
+# over depths; larger ones by Arnoldi on the matrix-free step maps. Measured crossover
+# (benchmarks/README.md, "SDM: dense or Arnoldi"): see there.
+_DENSE_MAX_DIM = 64
+# Arnoldi: multipliers sought per call, and ARPACK's relative tolerance (ρ to ~1e-10, far
+# below the 1e-4 of the depth root).
+_ARNOLDI_K = 6
+_ARNOLDI_TOL = 1e-10
+
+
+@dataclass(frozen=True)
+class _Schedule:
+    """One tooth period in cutter angle, independent of the spindle speed.
+
+    The period is a cycle of M transitions node i → node i+1 (node M is node 0 of the next
+    period). ``dtheta[i]`` is the transition's angle [rad]; ``cut[i]`` says whether it is a
+    cutting step (force interpolated) or free flight (no tooth in cut); ``k_start[i]`` and
+    ``k_end[i]`` are ``½·Kt·A`` just after node i and just before node i+1 (one-sided values:
+    the directional matrix may jump at a node), shape (M, 2, 2) [N/m² per m of depth].
+    """
+
+    dtheta: NDArray[np.float64]
+    cut: NDArray[np.bool_]
+    k_start: NDArray[np.float64]
+    k_end: NDArray[np.float64]
+
+
+def _in_cut(phi: NDArray[np.float64], cutting: Cutting) -> NDArray[np.bool_]:
+    # Same membership rule as lobes.cutting.time_varying_directional_matrix.
+    phi_st, phi_ex = cutting.angles
+    wrapped = np.mod(phi, 2 * np.pi)
+    return (wrapped >= phi_st) & (wrapped <= phi_ex)
+
+
+def _schedule(cutting: Cutting, steps: int) -> _Schedule:
+    n_teeth = cutting.teeth
+    pitch = 2 * np.pi / n_teeth
+    phi_st, phi_ex = cutting.angles
+    # The summed directional matrix is smooth except where a tooth enters or leaves, i.e. at
+    # phi_st and phi_ex modulo the pitch: those are the only breakpoints in a period.
+    start = np.mod(phi_st, pitch)
+    d = np.mod(phi_ex - phi_st, pitch)
+    eps = 1e-12 * pitch
+    cuts = [0.0, pitch] if d < eps or d > pitch - eps else [0.0, d, pitch]
+    teeth = 2 * np.pi * np.arange(n_teeth) / n_teeth
+    segments = []
+    for lo, hi in itertools.pairwise(cuts):
+        mask = _in_cut(start + 0.5 * (lo + hi) + teeth, cutting)
+        segments.append((lo, hi, mask))
+    cut_length = sum(hi - lo for lo, hi, mask in segments if mask.any())
+    dtheta: list[float] = []
+    cut: list[bool] = []
+    k_start: list[NDArray[np.float64]] = []
+    k_end: list[NDArray[np.float64]] = []
+    zero = np.zeros((2, 2))
+    for lo, hi, mask in segments:
+        if not mask.any():
+            dtheta.append(hi - lo)
+            cut.append(False)
+            k_start.append(zero)
+            k_end.append(zero)
+            continue
+        m = max(1, round(steps * (hi - lo) / cut_length))
+        nodes = start + np.linspace(lo, hi, m + 1)
+        # Unmasked matrices of the teeth that cut in this segment, at every node.
+        phi = nodes[:, None] + teeth[mask]
+        a = time_varying_directional_matrix(phi, 0.0, 2 * np.pi, cutting.kr)
+        k = 0.5 * cutting.kt * a.sum(axis=1)
+        dtheta.extend([(hi - lo) / m] * m)
+        cut.extend([True] * m)
+        k_start.extend(k[:-1])
+        k_end.extend(k[1:])
+    return _Schedule(np.asarray(dtheta), np.asarray(cut), np.asarray(k_start), np.asarray(k_end))
+
+
+@dataclass(frozen=True)
+class _Period:
+    """Per-speed exponentials of one tooth period, reused for every depth.
+
+    phi : (M, n, n)   e^{A h_i}
+    g0 : (M, n, 2)    ∫₀^h e^{A(h−s)} (1 − s/h) ds B   weight of the force at the step start
+    g1 : (M, n, 2)    ∫₀^h e^{A(h−s)} (s/h) ds B       weight of the force at the step end
+    c : (r, n)        the displacement in r = rank(C) coordinates, ``C = U c`` (``U``: 2×r,
+                      orthonormal columns): a direction that never moves (a 1-DOF tool) is
+                      dropped from the delayed history, which halves the map
+    g0k, g1k : (M, n, r)   ``g0 K⁺ U`` and ``g1 K⁻ U``, the delayed terms' weights
+    """
+
+    schedule: _Schedule
+    c: NDArray[np.float64]
+    phi: NDArray[np.float64]
+    g0: NDArray[np.float64]
+    g1: NDArray[np.float64]
+    period: float
+    g0k: NDArray[np.float64]
+    g1k: NDArray[np.float64]
+
+
+def _period(ss: StateSpace, schedule: _Schedule, spindle_speed: float) -> _Period:
+    a, b = np.asarray(ss.a, float), np.asarray(ss.b, float)
+    n = a.shape[0]
+    h_all = schedule.dtheta / spindle_speed
+    # Only a handful of distinct step lengths exist (one per segment): one expm each.
+    h_unique, inverse = np.unique(np.round(h_all, 15), return_inverse=True)
+    big = np.zeros((h_unique.size, n + 4, n + 4))
+    big[:, :n, :n] = a * h_unique[:, None, None]
+    big[:, :n, n : n + 2] = b * h_unique[:, None, None]
+    big[:, n : n + 2, n + 2 :] = np.eye(2)
+    e = scipy.linalg.expm(big)
+    phi = e[:, :n, :n]
+    gamma0 = e[:, :n, n : n + 2]  # ∫ e^{A(h−s)} ds B
+    gamma1 = e[:, :n, n + 2 :]  # ∫ e^{A(h−s)} (s/h) ds B
+    g0, g1 = (gamma0 - gamma1)[inverse], gamma1[inverse]
+    u, sv, vt = np.linalg.svd(np.asarray(ss.c, float))
+    r = max(1, int(np.sum(sv > 1e-12 * sv[0]))) if sv[0] > 0 else 1
+    return _Period(
+        schedule,
+        sv[:r, None] * vt[:r],
+        phi[inverse],
+        g0,
+        g1,
+        float(schedule.dtheta.sum() / spindle_speed),
+        g0 @ schedule.k_start @ u[:, :r],
+        g1 @ schedule.k_end @ u[:, :r],
+    )
+
+
+def _monodromy(per: _Period, depth: NDArray[np.float64]) -> NDArray[np.float64]:
+    """One-period maps for every depth, shape (n_depth, n + rM, n + rM).
+
+    Columns (and rows) of the map: x at the period start (n), then the displacement (r
+    coordinates, ``per.c``) at nodes 0..M−1 of the previous period. ``x`` carries the state
+    at the current node as a linear function of those unknowns; ``w`` carries
+    ``u(t) − u(t − T)`` there.
+    """
+    sch, c = per.schedule, per.c
+    r_, n = c.shape
+    n_nodes = sch.cut.size
+    dim = n + r_ * n_nodes
+    nd = depth.size
+    aa = depth[:, None, None]
+    g0k, g1k = per.g0k, per.g1k  # (M, n, r)
+    eye = np.eye(r_)
+    # x' = Φx + a G0 K⁺ w + a G1 K⁻ w' with w' = C x' − h': the implicit part has rank r,
+    # so w' = S (C r − h') with the r×r S = (I − a C G1 K⁻)⁻¹, for all steps at once.
+    s_all = np.linalg.inv(eye - depth[None, :, None, None] * (c @ g1k)[:, None])  # (M, nd, r, r)
+    x = np.zeros((nd, n, dim))
+    x[:, :, :n] = np.eye(n)
+    rows = np.empty((nd, dim, dim))
+    y = np.broadcast_to(c @ x[0], (nd, r_, dim))
+    w = y.copy()
+    w[:, :, n : n + r_] -= eye
+    for i in range(n_nodes):
+        j = n + r_ * i
+        rows[:, j : j + r_] = y
+        if sch.cut[i]:
+            r = per.phi[i] @ x + g0k[i] @ (aa * w)
+            w = c @ r
+            if i + 1 < n_nodes:
+                w[:, :, j + r_ : j + 2 * r_] -= eye
+            else:  # node M is node 0 of the next period: its delayed value is u(0) now
+                w[:, :, :n] -= c
+            w = s_all[i] @ w
+            x = r + (aa * g1k[i]) @ w
+            y = c @ x
+        else:
+            x = per.phi[i] @ x
+            y = c @ x
+            w = y.copy()
+            if i + 1 < n_nodes:
+                w[:, :, j + r_ : j + 2 * r_] -= eye
+            else:
+                w[:, :, :n] -= c
+    rows[:, :n] = x
+    return rows
+
+
+def _radii_dense(
+    per: _Period, depth: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
+    mu = np.linalg.eigvals(_monodromy(per, depth))
+    j = np.argmax(np.abs(mu), axis=-1)
+    crit = np.take_along_axis(mu, j[:, None], axis=-1)[:, 0].astype(complex)
+    return np.abs(crit).astype(float), crit
+
+
+def _ordered(
+    rows: NDArray[np.int_], cols: NDArray[np.int_], shape: tuple[int, int]
+) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int_]]:
+    """CSC indices, pointers and the permutation from entry order to CSC order."""
+    tag = np.arange(1, rows.size + 1, dtype=float)
+    mat = scipy.sparse.coo_matrix((tag, (rows, cols)), shape=shape).tocsc()
+    return mat.indices, mat.indptr, mat.data.astype(int) - 1
+
+
+@functools.lru_cache(maxsize=32)
+def _pattern(n: int, m: int) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.int_]]:
+    """Sparsity of ``L = I − subdiag(T_1 … T_{M−1})`` (n×n blocks; entry order: the
+    diagonal, then the T_i blocks), depth-free: each depth only fills ``data``."""
+    ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    blk = np.arange(1, m)[:, None, None]
+    rows = np.concatenate([np.arange(n * m), (blk * n + ii).ravel()])
+    cols = np.concatenate([np.arange(n * m), ((blk - 1) * n + jj).ravel()])
+    return _ordered(rows, cols, (n * m, n * m))
+
+
+def _operator(per: _Period, depth: float) -> scipy.sparse.linalg.LinearOperator:
+    """The one-period map at ``depth`` [m] as a product of sparse step maps, never formed.
+
+    Same scheme as :func:`_monodromy`, with ``z = [x_0; v_0 … v_{M−1}]`` (v: the delayed
+    displacement at each node, r coordinates; v_M = C x_0). Each step solved for x_{i+1}
+    (the n×n ``D_i = I − a G1 K⁻ C``) is ``x_{i+1} − T_i x_i = F0_i v_i + F1_i v_{i+1}``: the
+    node states of a period solve one block lower-bidiagonal sparse system (SuperLU in
+    natural order: L is already triangular with a unit diagonal, the factorization is a
+    copy), and the map is ``z ↦ [x_M; C x_0; C x_1 … C x_{M−1}]``.
+    """
+    sch, c = per.schedule, per.c
+    r, n = c.shape
+    m = sch.cut.size
+    g0k, g1k = per.g0k, per.g1k  # (M, n, r)
+    d_inv = np.linalg.inv(np.eye(n) - depth * (g1k @ c))
+    t = d_inv @ (per.phi + depth * (g0k @ c))
+    weights = -depth * np.concatenate([d_inv @ g0k, d_inv @ g1k], axis=2)  # (M, n, 2r)
+    indices, indptr, perm = _pattern(n, m)
+    data = np.concatenate([np.ones(n * m), -t[1:].ravel()])[perm]
+    lower = scipy.sparse.csc_matrix((data, indices, indptr), shape=(n * m, n * m))
+    lu = scipy.sparse.linalg.splu(lower, permc_spec="NATURAL", diag_pivot_thresh=0.0)
+    t0, dim = t[0], n + r * m
+
+    def apply(z: NDArray[np.float64]) -> NDArray[np.float64]:
+        z = np.ravel(z)
+        x0 = z[:n]
+        u0 = c @ x0
+        vv = np.empty((m, 2 * r))
+        vv[:, :r] = z[n:].reshape(m, r)
+        vv[:-1, r:] = vv[1:, :r]
+        vv[-1, r:] = u0  # node M is node 0 of the next period: its delayed value is u(0)
+        f = np.matmul(weights, vv[:, :, None])[:, :, 0]
+        f[0] += t0 @ x0
+        xs = lu.solve(f.ravel()).reshape(m, n)
+        out = np.empty(dim)
+        out[:n] = xs[-1]
+        out[n : n + r] = u0
+        out[n + r :] = (xs[:-1] @ c.T).ravel()
+        return out
+
+    return scipy.sparse.linalg.LinearOperator((dim, dim), matvec=apply, dtype=float)
+
+
+def _leading_arnoldi(per: _Period, depth: float) -> complex:
+    """Largest-modulus multiplier at ``depth`` [m] by implicitly restarted Arnoldi (ARPACK).
+
+    The start vector is fixed (seeded), so a speed gives the same multiplier whatever else
+    the process computed before: serial and parallel sweeps agree bit for bit.
+    """
+    op = _operator(per, depth)
+    dim = op.shape[0]
+    # A few multipliers, not one: a conjugate pair and a real multiplier of nearly the same
+    # modulus (a Hopf and a flip lobe crossing) must both be resolved to rank them.
+    k = min(_ARNOLDI_K, dim - 2)
+    v0 = np.random.default_rng(dim).standard_normal(dim)
+    try:
+        mu = scipy.sparse.linalg.eigs(
+            op, k=k, which="LM", tol=_ARNOLDI_TOL, v0=v0, return_eigenvectors=False
+        )
+    except scipy.sparse.linalg.ArpackNoConvergence:
+        return complex(_radii_dense(per, np.array([depth]))[1][0])
+    return complex(mu[np.argmax(np.abs(mu))])
+
+
+def _radii(
+    per: _Period, depth: NDArray[np.float64], route: str = "auto"
+) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
+    """Spectral radius and critical multiplier of the one-period map at each depth [m].
+
+    route : 'dense' (the formed map, batched over depths; faster for small maps),
+            'arnoldi' (matrix-free), or 'auto' (by the map's size, ``_DENSE_MAX_DIM``)
+    """
+    dim = per.c.shape[1] + per.c.shape[0] * per.schedule.cut.size
+    if route == "dense" or (route == "auto" and dim <= _DENSE_MAX_DIM):
+        return _radii_dense(per, depth)
+    mu = np.array([_leading_arnoldi(per, float(a)) for a in depth], dtype=complex)
+    return np.abs(mu), mu
+
+
+def _characteristic(
+    per: _Period, depth: NDArray[np.float64], theta: NDArray[np.float64]
+) -> NDArray[np.complex128]:
+    """``det(μI − Ψ(a(1 − 1/μ)))`` with ``μ = e^{iθ}``, for each (depth [m], θ [rad]) pair.
+
+    A Floquet multiplier μ ≠ 0 of the one-period map has an eigenvector whose history is
+    the current period's displacement divided by μ; substituting ``v_i = u_i/μ`` in the
+    step maps leaves an n×n period map ``Ψ(α)`` (the steps with ``a`` replaced by
+    ``α = a(1 − 1/μ)``), and μ is a multiplier iff ``det(μI − Ψ) = 0``. So a crossing of
+    the unit circle is a root of this n×n determinant: no (n + 2M)-sized eigenproblem.
+    """
+    c = per.c
+    n = c.shape[1]
+    mu = np.exp(1j * theta)
+    alpha = (depth * (1 - 1 / mu))[:, None, None, None]  # (P, 1, 1, 1)
+    g0kc = (per.g0k @ c)[None]  # (1, M, n, n)
+    g1kc = (per.g1k @ c)[None]
+    t = np.linalg.solve(np.eye(n) - alpha * g1kc, per.phi[None] + alpha * g0kc)  # (P, M, n, n)
+    # Ψ = T_{M−1} ⋯ T_0 by pairwise products (later @ earlier), log₂M batched matmuls.
+    while t.shape[1] > 1:
+        odd = t[:, -1:] if t.shape[1] % 2 else None
+        t = t[:, 1 : 2 * (t.shape[1] // 2) : 2] @ t[:, 0 : 2 * (t.shape[1] // 2) : 2]
+        if odd is not None:
+            t = np.concatenate([t, odd], axis=1)
+    return np.asarray(np.linalg.det(mu[:, None, None] * np.eye(n) - t[:, 0]), dtype=complex)
