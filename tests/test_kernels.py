@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import lobes.amb.pole_residue
 import lobes.amb.spindle
 from lobes.amb.bearings import Bearings
 from lobes.amb.controllers import DecentralizedPID, ModalDecoupling
@@ -50,13 +51,13 @@ def test_pole_residue_tool_frf_equals_4x4_solves(ctrl, amp, sens) -> None:
 def test_pole_block_size_does_not_change_the_frf(monkeypatch) -> None:
     sp = AmbSpindle.collocated(ROTOR, BEARINGS, 0.30)
     full = sp.tool_frf(MODAL, W, SPEEDS)
-    monkeypatch.setattr(lobes.amb.spindle, "POLE_BLOCK", 7)
+    monkeypatch.setattr(lobes.amb.pole_residue, "POLE_BLOCK", 7)
     assert rel_err(sp.tool_frf(MODAL, W, SPEEDS), full) < 1e-14
 
 
 def test_ill_conditioned_eigenvectors_fall_back_to_solves(monkeypatch) -> None:
     sp = AmbSpindle.collocated(ROTOR, BEARINGS, 0.30)
-    monkeypatch.setattr(lobes.amb.spindle, "_MAX_EIGVEC_COND", 0.0)  # every speed falls back
+    monkeypatch.setattr(lobes.amb.pole_residue, "_MAX_EIGVEC_COND", 0.0)  # every speed falls back
     np.testing.assert_array_equal(
         sp.tool_frf(PID, W, SPEEDS), sp.point_frf(PID, W, SPEEDS, 0.30, 0.30)
     )

@@ -7,7 +7,22 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["ISO_14839_LIMITS", "Campbell", "ClosedLoopModes", "iso_zone"]
+from lobes.amb.rotor import Rotor
+
+__all__ = [
+    "ISO_14839_LIMITS",
+    "OSCILLATORY",
+    "Campbell",
+    "ClosedLoopModes",
+    "iso_zone",
+    "oscillatory_modes",
+    "whirl_sense",
+]
+
+# A root counts as a mode when its damping ratio is below 0.99 (Im λ > 0.141 |λ|): the
+# amplifier and sensor poles, which gyroscopic coupling turns slightly complex
+# (ζ ≈ 0.99999 at a few Hz of damped frequency), are not whirl modes.
+OSCILLATORY = float(np.sqrt(1.0 - 0.99**2))
 
 ISO_14839_LIMITS = (3.0, 4.0, 5.0)
 """Peak output sensitivity bounds of zones A/B, B/C, C/D (ISO 14839-3; 9.5, 12, 14 dB)."""
@@ -68,3 +83,68 @@ def iso_zone(peak: float, limits: tuple[float, float, float] = ISO_14839_LIMITS)
         if peak < bound:
             return zone
     return "D"
+
+
+def whirl_sense(
+    rotor: Rotor, lam: NDArray[np.complex128], vec: NDArray[np.complex128], speed: float
+) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
+    """Whirl sense of each root at one speed, in [−1, 1], positive with the spin, and
+    the rotor part ``q`` (4, n) of the eigenvectors, circularized for repeated roots.
+
+    The sense is the orbital angular momentum ``L = m Im(vx v̄y) + J Im(vθx v̄θy)`` of the
+    eigenvector's rotor part over its kinetic weight ``½ vᴴ M v``: ``x = Re(v e^{iωt})``
+    gives ``x ẏ − y ẋ`` averaging to ``ω Im(vx v̄y)``, positive for a turn from +x_r to
+    +y_r, which is the sense of a positive spin about +z_r; the tilt vector
+    ``(θx, θy)`` turns as the orbit ``(z θy, −z θx)`` of any axis point does. Multiplied
+    by the spin sign (+ at Ω = 0). Repeated roots (isotropic translation under modal
+    decoupling, any pair at Ω = 0) have no preferred basis: their eigenspace is
+    rotated to the extreme-sense (circular) whirls, one forward and one backward.
+    """
+    m, j = rotor.mass, rotor.transverse_inertia
+    ang = np.zeros((4, 4), dtype=complex)
+    ang[0, 1], ang[1, 0] = 0.5j * m, -0.5j * m
+    ang[2, 3], ang[3, 2] = 0.5j * j, -0.5j * j
+    kin = 0.5 * rotor.mass_matrix()
+    q = vec[:4].copy()
+    num = np.einsum("in,ij,jn->n", q.conj(), ang, q).real
+    den = np.einsum("in,ij,jn->n", q.conj(), kin, q).real
+    sense = np.divide(num, den, out=np.zeros_like(num), where=den > 0)
+    done = np.zeros(lam.size, dtype=bool)
+    for k in range(lam.size):
+        if done[k]:
+            continue
+        group = np.flatnonzero(np.abs(lam - lam[k]) <= 1e-6 * np.abs(lam[k]))
+        done[group] = True
+        if group.size < 2:
+            continue
+        qg = q[:, group]
+        wg = qg.conj().T @ kin @ qg
+        if np.linalg.cond(wg) > 1e8:
+            continue
+        from scipy.linalg import eigh  # only for repeated roots: keep start-up light
+
+        sense[group], rot = eigh(qg.conj().T @ ang @ qg, wg)
+        q[:, group] = qg @ rot
+    return sense * (-1.0 if speed < 0 else 1.0), q
+
+
+def oscillatory_modes(
+    rotor: Rotor, lam: NDArray[np.complex128], vec: NDArray[np.complex128], speed: float
+) -> ClosedLoopModes:
+    """The oscillatory roots (ζ < 0.99) of ``lam`` with eigenvectors ``vec`` (rotor states
+    first) at rotor speed ``speed`` [rad/s], by natural frequency, with their whirl."""
+    keep = lam.imag > OSCILLATORY * np.abs(lam)
+    lam, vec = lam[keep], vec[:, keep]
+    order = np.argsort(np.abs(lam), kind="stable")
+    lam, vec = lam[order], vec[:, order]
+    sense, q = whirl_sense(rotor, lam, vec, speed)
+    return ClosedLoopModes(
+        rotor_speed=speed,
+        eigenvalue=lam,
+        natural_frequency=np.abs(lam),
+        damped_frequency=lam.imag,
+        damping_ratio=-lam.real / np.abs(lam),
+        whirl=tuple("forward" if s >= 0 else "backward" for s in sense),
+        whirl_sense=sense,
+        shape=(q / np.linalg.norm(q, axis=0)).T,
+    )

@@ -18,7 +18,6 @@ spindle's (springs in series) and its modal states run beside the closed loop's.
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -27,7 +26,15 @@ from numpy.typing import ArrayLike, NDArray
 
 from lobes.amb.bearings import Bearings
 from lobes.amb.controllers import ControlLaw, Controller, ControllerRealization
-from lobes.amb.modes import ISO_14839_LIMITS, Campbell, ClosedLoopModes, iso_zone
+from lobes.amb.modes import (
+    ISO_14839_LIMITS,
+    OSCILLATORY,
+    Campbell,
+    ClosedLoopModes,
+    iso_zone,
+    oscillatory_modes,
+)
+from lobes.amb.pole_residue import _low_pass, _pade_realization, _pole_residue, _sum_of_poles
 from lobes.amb.rotor import ROTOR_TO_MILLING, Rotor, point_map, station_map, to_milling_frame
 from lobes.errors import UnstableLoopError
 from lobes.structures import ModalStructure, StateSpace
@@ -45,91 +52,9 @@ __all__ = [
 CHUNK = 100_000
 """Number of 4×4 complex solves per batch; bounds the memory of the FRF kernels (~50 MB)."""
 
-POLE_BLOCK = 8192
-"""Frequencies per block of the pole–residue sum (``POLE_BLOCK × n_state`` complex)."""
-
-# A root counts as a mode when its damping ratio is below 0.99 (Im λ > 0.141 |λ|): the
-# amplifier and sensor poles, which gyroscopic coupling turns slightly complex
-# (ζ ≈ 0.99999 at a few Hz of damped frequency), are not whirl modes.
-_OSCILLATORY = float(np.sqrt(1.0 - 0.99**2))
 # Closed-loop roots with damping ratio below this are reported unstable (marginal included:
 # an undamped mode makes the tool FRF infinite, so lobes are meaningless).
 _STABILITY_MARGIN = 1e-9
-
-
-def _low_pass(omega: NDArray[np.float64], corner: float | None) -> NDArray[np.complex128]:
-    if corner is None:
-        return np.ones(omega.shape, dtype=complex)
-    return np.asarray(corner / (1j * omega + corner), dtype=np.complex128)
-
-
-@functools.lru_cache(maxsize=32)
-def _pade_realization(
-    delay: float, order: int
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """SISO ``(A, B, C, D)`` of the Padé approximant of ``e^{−sτ}`` (``control.pade``).
-
-    Realized for ``τ = 1`` and balanced, then time-scaled (``A/τ``, ``B/τ``): the companion
-    form at ``τ = 50 µs`` has entries up to 1e31 and breaks linear solves.
-    """
-    if order < 1:
-        raise ValueError(f"Padé order must be at least 1, got {order}")
-    import control  # python-control imports matplotlib: keep `import lobes` light
-    from scipy.linalg import matrix_balance  # scipy.linalg costs ~0.2 s of start-up
-
-    num, den = control.pade(1.0, order)
-    sys = control.tf2ss(num, den)
-    a, b, c, d = (np.asarray(x, dtype=float) for x in (sys.A, sys.B, sys.C, sys.D))
-    _, (scale, _) = matrix_balance(a, permute=False, separate=True)
-    a = a * scale[None, :] / scale[:, None]
-    b = b / scale[:, None]
-    c = c * scale[None, :]
-    out = (a / delay, b / delay, c, d)
-    for m in out:
-        m.setflags(write=False)  # cached: shared by every caller
-    return out
-
-
-# Above this eigenvector condition number the pole–residue sum loses more than ~1e-8 of
-# relative accuracy to cancellation, and the tool FRF is taken by the 4×4 solves instead.
-_MAX_EIGVEC_COND = 1e8
-
-
-def _pole_residue(
-    a: NDArray[np.float64], b: NDArray[np.float64], c: NDArray[np.float64]
-) -> tuple[NDArray[np.complex128], NDArray[np.complex128]] | None:
-    """Poles ``λ`` (n,) [rad/s] and residues ``R`` (n, p, m) of ``C (sI − A)⁻¹ B``.
-
-    ``A = V Λ V⁻¹`` gives ``C (sI − A)⁻¹ B = Σ_k R_k / (s − λ_k)`` with
-    ``R_k = (C V)[:, k] (V⁻¹ B)[k, :]``: one eigen-decomposition per rotor speed replaces
-    a 4×4 solve per frequency. ``None`` when ``V`` is too ill-conditioned to trust.
-    """
-    lam, vec = np.linalg.eig(a)
-    if np.linalg.cond(vec) > _MAX_EIGVEC_COND:
-        return None
-    left = c @ vec  # (p, n)
-    right = np.linalg.solve(vec, b)  # (n, m)
-    return lam, np.einsum("pk,km->kpm", left, right)
-
-
-def _sum_of_poles(
-    lam: NDArray[np.complex128], res: NDArray[np.complex128], omega: NDArray[np.float64]
-) -> NDArray[np.complex128]:
-    """``Σ_k R_k / (iω − λ_k)``, shape (n_w, p, m); lam (n,), res (n, p, m), omega (n_w,).
-
-    One (rows × n) @ (n × p·m) product per block of :data:`POLE_BLOCK` frequencies, which
-    bounds the memory of ``1/(iω − λ)`` to ``POLE_BLOCK · n`` complex numbers.
-    """
-    flat = res.reshape(lam.size, -1)
-    out = np.empty((omega.size, flat.shape[1]), dtype=complex)
-    for start in range(0, omega.size, POLE_BLOCK):
-        rows = slice(start, start + POLE_BLOCK)
-        inv = np.subtract.outer(1j * omega[rows], lam)
-        np.reciprocal(inv, out=inv)
-        # einsum's own loop, not BLAS: a multithreaded zgemm with inner size n was measured
-        # ~10× slower than this on 2 busy cores (OpenBLAS thread hand-off dominates).
-        out[rows] = np.einsum("wk,kj->wj", inv, flat)
-    return out.reshape(omega.size, *res.shape[1:])
 
 
 _Ports = tuple[
@@ -536,67 +461,6 @@ class AmbSpindle:
         lam, vec = np.linalg.eig(a0 + speed[:, None, None] * a1)
         return speed, lam, vec
 
-    def _whirl_sense(
-        self, lam: NDArray[np.complex128], vec: NDArray[np.complex128], speed: float
-    ) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
-        """Whirl sense of each root at one speed, in [−1, 1], positive with the spin, and
-        the rotor part ``q`` (4, n) of the eigenvectors, circularized for repeated roots.
-
-        The sense is the orbital angular momentum ``L = m Im(vx v̄y) + J Im(vθx v̄θy)`` of the
-        eigenvector's rotor part over its kinetic weight ``½ vᴴ M v``: ``x = Re(v e^{iωt})``
-        gives ``x ẏ − y ẋ`` averaging to ``ω Im(vx v̄y)``, positive for a turn from +x_r to
-        +y_r, which is the sense of a positive spin about +z_r; the tilt vector
-        ``(θx, θy)`` turns as the orbit ``(z θy, −z θx)`` of any axis point does. Multiplied
-        by the spin sign (+ at Ω = 0). Repeated roots (isotropic translation under modal
-        decoupling, any pair at Ω = 0) have no preferred basis: their eigenspace is
-        rotated to the extreme-sense (circular) whirls, one forward and one backward.
-        """
-        m, j = self.rotor.mass, self.rotor.transverse_inertia
-        ang = np.zeros((4, 4), dtype=complex)
-        ang[0, 1], ang[1, 0] = 0.5j * m, -0.5j * m
-        ang[2, 3], ang[3, 2] = 0.5j * j, -0.5j * j
-        kin = 0.5 * self.rotor.mass_matrix()
-        q = vec[:4].copy()
-        num = np.einsum("in,ij,jn->n", q.conj(), ang, q).real
-        den = np.einsum("in,ij,jn->n", q.conj(), kin, q).real
-        sense = np.divide(num, den, out=np.zeros_like(num), where=den > 0)
-        done = np.zeros(lam.size, dtype=bool)
-        for k in range(lam.size):
-            if done[k]:
-                continue
-            group = np.flatnonzero(np.abs(lam - lam[k]) <= 1e-6 * np.abs(lam[k]))
-            done[group] = True
-            if group.size < 2:
-                continue
-            qg = q[:, group]
-            wg = qg.conj().T @ kin @ qg
-            if np.linalg.cond(wg) > 1e8:
-                continue
-            from scipy.linalg import eigh  # only for repeated roots: keep start-up light
-
-            sense[group], rot = eigh(qg.conj().T @ ang @ qg, wg)
-            q[:, group] = qg @ rot
-        return sense * (-1.0 if speed < 0 else 1.0), q
-
-    def _modes(
-        self, lam: NDArray[np.complex128], vec: NDArray[np.complex128], speed: float
-    ) -> ClosedLoopModes:
-        keep = lam.imag > _OSCILLATORY * np.abs(lam)
-        lam, vec = lam[keep], vec[:, keep]
-        order = np.argsort(np.abs(lam), kind="stable")
-        lam, vec = lam[order], vec[:, order]
-        sense, q = self._whirl_sense(lam, vec, speed)
-        return ClosedLoopModes(
-            rotor_speed=speed,
-            eigenvalue=lam,
-            natural_frequency=np.abs(lam),
-            damped_frequency=lam.imag,
-            damping_ratio=-lam.real / np.abs(lam),
-            whirl=tuple("forward" if s >= 0 else "backward" for s in sense),
-            whirl_sense=sense,
-            shape=(q / np.linalg.norm(q, axis=0)).T,
-        )
-
     def oscillatory_roots(
         self, controller: Controller, rotor_speed: float, pade_order: int = 6
     ) -> NDArray[np.complex128]:
@@ -604,7 +468,7 @@ class AmbSpindle:
         (upper half plane), by ascending |λ|: :meth:`closed_loop_modes` without the whirl
         analysis (which costs a scipy import and a basis rotation for repeated roots)."""
         _, lam, _ = self._eig(controller, rotor_speed, pade_order)
-        lam = lam[0][lam[0].imag > _OSCILLATORY * np.abs(lam[0])]
+        lam = lam[0][lam[0].imag > OSCILLATORY * np.abs(lam[0])]
         return np.asarray(lam[np.argsort(np.abs(lam), kind="stable")])
 
     def natural_frequencies(
@@ -624,7 +488,7 @@ class AmbSpindle:
         forward and one backward circular whirl.
         """
         speed, lam, vec = self._eig(controller, rotor_speed, pade_order)
-        return self._modes(lam[0], vec[0], float(speed[0]))
+        return oscillatory_modes(self.rotor, lam[0], vec[0], float(speed[0]))
 
     def campbell(
         self, controller: Controller, rotor_speeds: ArrayLike, pade_order: int = 6
@@ -632,7 +496,10 @@ class AmbSpindle:
         """Oscillatory closed-loop modes at each of ``rotor_speeds`` (n_speed,) [rad/s]."""
         speed, lam, vec = self._eig(controller, rotor_speeds, pade_order)
         # one small eigenproblem per speed (already batched above), not per frequency
-        modes = [self._modes(lam[k], vec[k], float(speed[k])) for k in range(speed.size)]
+        modes = [
+            oscillatory_modes(self.rotor, lam[k], vec[k], float(speed[k]))
+            for k in range(speed.size)
+        ]
         n_mode = max((md.eigenvalue.size for md in modes), default=0)
         shape = (speed.size, n_mode)
         freq, nat, zeta = np.full(shape, np.nan), np.full(shape, np.nan), np.full(shape, np.nan)

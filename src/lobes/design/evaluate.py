@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 from lobes.amb.controllers import ControlLaw, Controller
 from lobes.amb.rotor import ROTOR_TO_MILLING, point_map
-from lobes.amb.spindle import AmbSpindle
+from lobes.amb.spindle import _STABILITY_MARGIN, AmbSpindle
 from lobes.cutting import Cutting
 from lobes.design.boundary import consistent_boundaries
 from lobes.design.candidates import Family, controller_of
@@ -37,8 +37,6 @@ from lobes.stability.zoa import speed_consistent_boundary
 
 __all__ = ["DesignProblem", "Evaluation", "evaluate", "evaluate_serial"]
 
-# Roots with damping ratio at or below this count as unstable (as AmbSpindle.check_stable).
-_STABILITY_MARGIN = 1e-9
 # Candidates per block of the FRF and sensitivity batch: its largest arrays, Z₊ and its
 # inverse, are (2 × 2 × block × n_r × 2 n_w) complex, ~32 MB each at 13 rotor speeds and
 # 1200 frequencies.

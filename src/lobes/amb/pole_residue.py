@@ -1,0 +1,94 @@
+"""Numerical kernels of the AMB closed loop: first-order low passes, the Padé realization
+of the loop delay, and the pole–residue form of a state space's FRF (docs/theory.md §4).
+
+Without a delay the closed loop is a finite state space, so one eigen-decomposition per
+rotor speed gives ``G(iω) = Σ_k R_k/(iω − λ_k)``: a sum over poles instead of a 4×4 solve
+per frequency.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__: list[str] = []  # internal to lobes.amb
+
+POLE_BLOCK = 8192
+"""Frequencies per block of the pole–residue sum (``POLE_BLOCK × n_state`` complex)."""
+
+
+def _low_pass(omega: NDArray[np.float64], corner: float | None) -> NDArray[np.complex128]:
+    if corner is None:
+        return np.ones(omega.shape, dtype=complex)
+    return np.asarray(corner / (1j * omega + corner), dtype=np.complex128)
+
+
+@functools.lru_cache(maxsize=32)
+def _pade_realization(
+    delay: float, order: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """SISO ``(A, B, C, D)`` of the Padé approximant of ``e^{−sτ}`` (``control.pade``).
+
+    Realized for ``τ = 1`` and balanced, then time-scaled (``A/τ``, ``B/τ``): the companion
+    form at ``τ = 50 µs`` has entries up to 1e31 and breaks linear solves.
+    """
+    if order < 1:
+        raise ValueError(f"Padé order must be at least 1, got {order}")
+    import control  # python-control imports matplotlib: keep `import lobes` light
+    from scipy.linalg import matrix_balance  # scipy.linalg costs ~0.2 s of start-up
+
+    num, den = control.pade(1.0, order)
+    sys = control.tf2ss(num, den)
+    a, b, c, d = (np.asarray(x, dtype=float) for x in (sys.A, sys.B, sys.C, sys.D))
+    _, (scale, _) = matrix_balance(a, permute=False, separate=True)
+    a = a * scale[None, :] / scale[:, None]
+    b = b / scale[:, None]
+    c = c * scale[None, :]
+    out = (a / delay, b / delay, c, d)
+    for m in out:
+        m.setflags(write=False)  # cached: shared by every caller
+    return out
+
+
+# Above this eigenvector condition number the pole–residue sum loses more than ~1e-8 of
+# relative accuracy to cancellation, and the tool FRF is taken by the 4×4 solves instead.
+_MAX_EIGVEC_COND = 1e8
+
+
+def _pole_residue(
+    a: NDArray[np.float64], b: NDArray[np.float64], c: NDArray[np.float64]
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128]] | None:
+    """Poles ``λ`` (n,) [rad/s] and residues ``R`` (n, p, m) of ``C (sI − A)⁻¹ B``.
+
+    ``A = V Λ V⁻¹`` gives ``C (sI − A)⁻¹ B = Σ_k R_k / (s − λ_k)`` with
+    ``R_k = (C V)[:, k] (V⁻¹ B)[k, :]``: one eigen-decomposition per rotor speed replaces
+    a 4×4 solve per frequency. ``None`` when ``V`` is too ill-conditioned to trust.
+    """
+    lam, vec = np.linalg.eig(a)
+    if np.linalg.cond(vec) > _MAX_EIGVEC_COND:
+        return None
+    left = c @ vec  # (p, n)
+    right = np.linalg.solve(vec, b)  # (n, m)
+    return lam, np.einsum("pk,km->kpm", left, right)
+
+
+def _sum_of_poles(
+    lam: NDArray[np.complex128], res: NDArray[np.complex128], omega: NDArray[np.float64]
+) -> NDArray[np.complex128]:
+    """``Σ_k R_k / (iω − λ_k)``, shape (n_w, p, m); lam (n,), res (n, p, m), omega (n_w,).
+
+    One (rows × n) @ (n × p·m) product per block of :data:`POLE_BLOCK` frequencies, which
+    bounds the memory of ``1/(iω − λ)`` to ``POLE_BLOCK · n`` complex numbers.
+    """
+    flat = res.reshape(lam.size, -1)
+    out = np.empty((omega.size, flat.shape[1]), dtype=complex)
+    for start in range(0, omega.size, POLE_BLOCK):
+        rows = slice(start, start + POLE_BLOCK)
+        inv = np.subtract.outer(1j * omega[rows], lam)
+        np.reciprocal(inv, out=inv)
+        # einsum's own loop, not BLAS: a multithreaded zgemm with inner size n was measured
+        # ~10× slower than this on 2 busy cores (OpenBLAS thread hand-off dominates).
+        out[rows] = np.einsum("wk,kj->wj", inv, flat)
+    return out.reshape(omega.size, *res.shape[1:])
