@@ -18,13 +18,13 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import statistics
 import time
 from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np
+from timing import median_time  # benchmarks/ is on the path of a script run from it
 
 import lobes
 from lobes.stability.methods import MultiFrequency, SemiDiscretization
@@ -33,17 +33,6 @@ from lobes.units import RPM
 
 ROOT = Path(__file__).resolve().parents[1]
 REF_SPEEDS = (6000, 9000, 12000, 15000, 18000, 21000, 24000)
-
-
-def median_time(fn: object, repeats: int) -> float:
-    assert callable(fn)
-    fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def main() -> None:

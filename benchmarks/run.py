@@ -20,7 +20,6 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -40,6 +39,7 @@ sys.path.insert(0, str(HERE))
 
 import sdm_before  # noqa: E402
 from baselines import classic_sdm_critical_depth, zoa_per_point  # noqa: E402
+from timing import median_time  # noqa: E402
 from whole_process import bench_whole_process  # noqa: E402
 
 import lobes  # noqa: E402
@@ -73,17 +73,6 @@ TARGETS: dict[str, tuple[float, str]] = {
 # lower (benchmarks/README.md), so that only a large regression fails CI, never
 # machine-to-machine noise.
 FLOORS: dict[str, float] = {"frf": 5.0, "zoa": 20.0, "sdm": 1.0}
-
-
-def median_time(fn: Callable[[], object], repeats: int) -> float:
-    """Median wall time [s] of ``repeats`` calls after one warm-up call."""
-    fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
 
 
 def qiao_model() -> Any:
