@@ -1,4 +1,5 @@
-"""One BLAS thread for work on many small matrices.
+"""Threads and cores: one BLAS thread for work on many small matrices, and the number of
+cores this process may use (process pools, thread pools).
 
 SDM and the time-domain loops multiply and factor small matrices thousands of times; BLAS
 threads only add synchronisation there (measured 10–50× slower with two threads on a busy
@@ -9,6 +10,7 @@ for a call without touching the user's environment.
 from __future__ import annotations
 
 import functools
+import os
 from collections.abc import Callable
 from typing import Any, TypeVar
 
@@ -16,7 +18,7 @@ from threadpoolctl import threadpool_limits
 
 F = TypeVar("F", bound=Callable[..., Any])
 
-__all__ = ["single_blas_thread"]
+__all__ = ["single_blas_thread", "usable_cores"]
 
 
 def single_blas_thread(func: F) -> F:
@@ -28,3 +30,11 @@ def single_blas_thread(func: F) -> F:
             return func(*args, **kwargs)
 
     return wrapper  # type: ignore[return-value]
+
+
+def usable_cores() -> int:
+    """Cores this process may run on (its CPU affinity where the OS has one)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1

@@ -10,7 +10,6 @@ infeasible are ranked by how far they miss.
 from __future__ import annotations
 
 import multiprocessing
-import os
 import time
 from collections.abc import Callable
 from concurrent.futures import Executor, ProcessPoolExecutor
@@ -20,6 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from lobes._threads import usable_cores
 from lobes.design.evaluate import DesignProblem, Evaluation, evaluate
 from lobes.design.results import SearchHistory
 from lobes.errors import InputError
@@ -42,11 +42,7 @@ class SearchSettings:
     polish_evaluations: int = 80
 
 
-def _workers() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        return os.cpu_count() or 1
+_workers = usable_cores  # a module global, so that tests can set it
 
 
 def _concat(parts: list[Evaluation]) -> Evaluation:

@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from lobes.stability.results import Boundary
+from lobes.units import RPM
 
 __all__ = ["ControllerFigures", "DesignResult", "SearchHistory"]
 
@@ -105,7 +106,7 @@ class DesignResult:
                     f"{'':>7}"
                 )
                 continue
-            rpm = f.limit_speed * 60 / (2 * np.pi)
+            rpm = f.limit_speed / RPM
             lines.append(
                 f"{f.name:<{width}}  {f.limit * 1e3:>9.4g}  {rpm:>7.0f}"
                 f"  {f.min_damping_ratio:>11.4f}  {f.max_sensitivity:>7.3f}"

@@ -29,11 +29,12 @@ from lobes.design.optimize import PopulationEvaluator, Progress, SearchSettings,
 from lobes.design.results import ControllerFigures, DesignResult, SearchHistory
 from lobes.errors import InputError, UnstableLoopError
 from lobes.stability.methods import ZeroOrder
+from lobes.units import RPM
 
 __all__ = ["DESIGNED", "design_problem", "run_design"]
 
 DESIGNED = "designed"
-RPM = 2 * np.pi / 60  # rad/s per rpm
+
 HZ = 2 * np.pi  # rad/s per Hz
 
 # Grids of the search. The constraint grid is checked again, finer, on the design.

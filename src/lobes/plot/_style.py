@@ -8,6 +8,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from lobes.units import HZ, RPM
+
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
@@ -22,9 +24,9 @@ __all__ = [
     "runs",
 ]
 
-# lobes.units will hold these; until it lands they are written here once for the plots.
-RAD_S_TO_RPM = 60 / (2 * np.pi)
-RAD_S_TO_HZ = 1 / (2 * np.pi)
+# Label units: divide by the factors of lobes.units.
+RAD_S_TO_RPM = 1 / RPM
+RAD_S_TO_HZ = 1 / HZ
 
 
 def figure_axes(

@@ -8,7 +8,6 @@ also be named: :func:`method_named` builds it from a name and the problem's sett
 from __future__ import annotations
 
 import functools
-import os
 import threading
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
@@ -18,6 +17,7 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from lobes._threads import usable_cores
 from lobes.problem import Case, Problem, SweepSettings
 from lobes.progress import Progress, report
 from lobes.stability.results import Boundary, CaseResult, MethodName
@@ -122,17 +122,10 @@ class ZeroOrder:
             )
             return CaseResult(case.controller, None, case.rotor_speed_label, boundary)
 
-        if len(cases) == 1 or _cores() < 2:
+        if len(cases) == 1 or usable_cores() < 2:
             return [one(k) for k in range(len(cases))]
         with ThreadPoolExecutor(2) as pool:
             return list(pool.map(one, range(len(cases))))
-
-
-def _cores() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        return os.cpu_count() or 1
 
 
 def _stage(progress: Progress | None, label: str) -> Callable[[int, int], None] | None:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import multiprocessing
-import os
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -12,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from lobes._threads import usable_cores
 from lobes.structures import StateSpace
 
 if TYPE_CHECKING:
@@ -37,11 +37,7 @@ class _Task:
 _PARALLEL_MIN_SPEEDS = 48
 
 
-def _workers() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        return os.cpu_count() or 1
+_workers = usable_cores  # a module global, so that tests can set it
 
 
 def _split(ss: StateSpace, n: int, near: float) -> list[_Task]:

@@ -79,6 +79,7 @@ from lobes.stability.sdm_map import (  # the one-period map
     _schedule,
 )
 from lobes.structures import StateSpace
+from lobes.units import RPM
 
 __all__ = [
     "Discretization",
@@ -647,7 +648,7 @@ def fallback_warning(speeds: NDArray[np.float64], steps: int, most: int = 8) -> 
     For a sweep that splits one boundary into several ``sdm_boundary`` calls: collect
     ``np.isfinite(b.depth_limit) & ~b.extrapolated`` over the calls, then one message.
     """
-    rpm = np.asarray(speeds, dtype=float) / (2 * np.pi / 60)  # rad/s per rpm
+    rpm = np.asarray(speeds, dtype=float) / RPM
     names = ", ".join(f"{x:.0f}" for x in rpm[:most])
     more = f" and {rpm.size - most} more" if rpm.size > most else ""
     return (
