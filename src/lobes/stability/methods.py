@@ -37,6 +37,9 @@ __all__ = [
     "method_named",
 ]
 
+# Spindle speeds per batched FRF call when the SDM needs each speed's dominant frequency.
+_FRF_BATCH = 16
+
 METHOD_NAMES: tuple[MethodName, ...] = ("zoa", "sdm", "multi_frequency")
 
 
@@ -166,12 +169,19 @@ class SemiDiscretization:
                 near = dominant_frequency(w, tool.frf(w))
                 plans.append((case, _split(tool.state_space(), grid.size, near)))
                 continue
-            # Speed-consistent: the structure at each spindle speed is its own.
-            tasks = []
-            for i, s in enumerate(grid):
-                tool = case.at(float(s))
-                near = dominant_frequency(w, tool.frf(w))
-                tasks.append(_Task(tool.state_space(), np.array([i]), near))
+            # Speed-consistent: the structure at each spindle speed is its own. The FRFs for
+            # the dominant frequencies come in batches over speeds (one loop build each).
+            assert case.family is not None
+            nears = np.concatenate(
+                [
+                    [dominant_frequency(w, g) for g in case.family.frf_over(w, chunk)]
+                    for chunk in np.array_split(grid, max(1, grid.size // _FRF_BATCH))
+                ]
+            )
+            tasks = [
+                _Task(case.at(float(s)).state_space(), np.array([i]), float(nears[i]))
+                for i, s in enumerate(grid)
+            ]
             plans.append((case, tasks))
         results = iter(
             _run_sdm(
