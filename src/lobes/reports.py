@@ -100,15 +100,18 @@ def check_report(
     peak at the lowest frequencies (its static sensitivity), which a grid from 1 Hz misses.
     """
     spindle = _spindle(problem)
-    w = 2 * np.pi * np.logspace(-2, 4, 6001)
+    w = HZ * np.logspace(-2, 4, 6001)
     tb = spindle.bearings.station_map()
     stiff = np.linalg.eigvals(
         np.linalg.solve(spindle.rotor.mass_matrix(), spindle.bearings.ks * tb.T @ tb)
     )
     open_loop = np.sort(np.sqrt(np.abs(stiff.real)))
     out = []
+    speeds = [speed for _, speed in report_speeds(problem)]
     for name, ctrl in problem.controllers:
-        for _, speed in report_speeds(problem):
+        # One call over the speeds: the controller's frequency response is built once.
+        all_peaks = np.asarray(spindle.sensitivity_peaks(ctrl, np.array(speeds), w))
+        for speed, peaks in zip(speeds, all_peaks, strict=True):
             if whirl:
                 modes = spindle.closed_loop_modes(ctrl, speed)
                 lam = modes.eigenvalue
@@ -116,7 +119,6 @@ def check_report(
             else:
                 lam = spindle.oscillatory_roots(ctrl, speed)
                 sense = ("",) * lam.size
-            peaks = np.asarray(spindle.sensitivity_peaks(ctrl, speed, w))
             poles = np.linalg.eigvals(spindle.state_space(ctrl, speed).a).astype(complex)
             out.append(
                 ModeReport(
