@@ -5,9 +5,8 @@
 On `configs/qiao2020_design.yaml` (issue 11): `lobes design` with seeds 1 and 2 must reach
 limits within 2% of each other, and the search must beat the best of 2000 random feasible
 candidates drawn uniformly in the same (default) bounds, evaluated by the same batch kernel
-on the same grids; the returned design must lie within the 0.1 % tie band of the search's
-deepest candidate (inside it, the design with the most sensitivity margin is returned).
-Exits 1 if any fails.
+on the same grids: the returned design itself, evaluated on those search grids, must be at
+least as deep. Exits 1 if any fails.
 """
 
 from __future__ import annotations
@@ -60,16 +59,14 @@ def main() -> int:
     best_random = max(feasible[:2000])
     print(f"random: {drawn} drawn, {min(len(feasible), 2000)} feasible used, best "
           f"{best_random * 1e3:.6g} mm")  # fmt: skip
-    # The search's deepest feasible candidate must beat random search; the design returned
-    # is, among the candidates within 0.1 % of that depth (equals: the tool mode sets the
-    # limit), the one with the most sensitivity margin (lobes.design.run._ranked).
-    beats = min(deepest) >= best_random
-    tied = all(s >= (1 - 1e-3) * d for s, d in zip(searched, deepest, strict=True))
+    # The design returned (rounded, checked on finer grids) against random search, both on
+    # the search grids; also the search's own deepest candidate, for the record.
+    beats = min(searched) >= best_random
     depths = ", ".join(f"{d * 1e3:.6g}" for d in deepest)
-    print(f"seeds agree to {spread:.3%} (target ≤ 2%); deepest candidate of each search "
-          f"{depths} mm beats the best random: {beats}; the designs are within 0.1 % of "
-          f"it (kept for their sensitivity margin): {tied}")  # fmt: skip
-    return 0 if spread <= 0.02 and beats and tied else 1
+    print(f"seeds agree to {spread:.3%} (target ≤ 2%); the designs "
+          f"{', '.join(f'{v * 1e3:.6g}' for v in searched)} mm on the search grids beat the "
+          f"best random: {beats} (deepest candidates of the searches {depths} mm)")  # fmt: skip
+    return 0 if spread <= 0.02 and beats else 1
 
 
 if __name__ == "__main__":

@@ -19,6 +19,7 @@ from lobes.config.build import build_problem
 from lobes.config.load import _read_yaml
 from lobes.config.schema import parse_config
 from lobes.design.optimize import SearchSettings, search
+from lobes.design.results import SearchHistory
 from lobes.errors import InputError
 from lobes.stability.sweep import run_sweep
 
@@ -140,6 +141,10 @@ runner = CliRunner()
          "design.bounds.tilt_hz"),
         ("objective: absolute_limit", "objective: {window_rpm: [9000, 8000]}",
          "design.objective.window_rpm"),
+        ("  objective: absolute_limit", "  depth_tolerance: 0.5", "design.depth_tolerance"),
+        ("  objective: absolute_limit", "  depth_tolerance: true", "design.depth_tolerance"),
+        ("    max_sensitivity: 3.0", "    max_sensitivity: true",
+         "design.constraints.max_sensitivity"),
     ],
 )  # fmt: skip
 def test_bad_design_input_exits_2_naming_the_field(
@@ -238,3 +243,28 @@ def test_ideal_hardware_is_allowed_with_a_warning() -> None:
     assert len(warnings) == 1
     assert "ideal amplifier_bandwidth_hz, sensor_bandwidth_hz, loop_delay_s" in warnings[0]
     assert design_run._check(parse_config(_text()))[1] == []
+
+
+def _history(objective: list[float], sensitivity: list[float]) -> SearchHistory:
+    n = len(objective)
+    return SearchHistory(
+        names=("a",),
+        parameters=np.zeros((n, 1)),
+        min_damping_ratio=np.full(n, 0.1),
+        max_sensitivity=np.array(sensitivity),
+        feasible=np.isfinite(objective),
+        objective=np.array(objective),
+        generation=np.zeros(n, dtype=int),
+        best_per_generation=np.array([np.nanmax(objective)]),
+        evaluated_after_generation=np.array([n]),
+    )
+
+
+def test_designs_rank_by_depth_then_within_the_tolerance_by_sensitivity() -> None:
+    # Depths [m]: candidate 1 is 0.05 % shallower than 0 but has far more margin.
+    h = _history([1.0e-3, 0.9995e-3, np.nan, 0.9e-3], [2.9, 1.2, 1.0, 1.0])
+    assert design_run._ranked(h, 0.0).tolist() == [0, 1, 3]
+    assert design_run._ranked(h, 1e-3).tolist() == [1, 0, 3]
+    # Equal depths (to rounding) go by sensitivity even at tolerance 0.
+    h = _history([1.0e-3, 1.0e-3 * (1 - 1e-12)], [2.9, 1.2])
+    assert design_run._ranked(h, 0.0).tolist() == [1, 0]

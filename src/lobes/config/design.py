@@ -4,13 +4,11 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field
+from pydantic import AfterValidator, Field
+
+from lobes.config.base import ConfigModel, Real, bounded
 
 __all__ = ["BoundsConfig", "ConstraintsConfig", "DesignConfig", "WindowConfig"]
-
-
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
 
 def _ordered(pair: tuple[float, float]) -> tuple[float, float]:
@@ -19,10 +17,10 @@ def _ordered(pair: tuple[float, float]) -> tuple[float, float]:
     return pair
 
 
-Bound = Annotated[tuple[float, float], AfterValidator(_ordered)]
+Bound = Annotated[tuple[Real, Real], AfterValidator(_ordered)]
 
 
-class BoundsConfig(_Model):
+class BoundsConfig(ConfigModel):
     """Search range ``[min, max]`` of each parameter; unset: a default that covers any
     sensible design (``lobes.design.candidates.DEFAULT_BOUNDS``)."""
 
@@ -52,28 +50,31 @@ class BoundsConfig(_Model):
     )
 
 
-class ConstraintsConfig(_Model):
-    min_damping_ratio: float = Field(
+class ConstraintsConfig(ConfigModel):
+    min_damping_ratio: Real = bounded(
+        0,
+        1,
+        "least damping ratio of every closed-loop mode at every rotor speed from 0 to the "
+        "top speed [-]",
         default=0.05,
-        ge=0,
-        lt=1,
-        description="least damping ratio of every closed-loop mode at every rotor speed from "
-        "0 to the top speed [-]",
+        open_hi=True,
     )
-    max_sensitivity: float = Field(
+    max_sensitivity: Real = bounded(
+        1,
+        None,
+        "largest peak |S_o| per bearing axis [-] (ISO 14839-3 zone A: 3)",
         default=3.0,
-        gt=1,
-        description="largest peak |S_o| per bearing axis [-] (ISO 14839-3 zone A: 3)",
+        open_lo=True,
     )
 
 
-class WindowConfig(_Model):
+class WindowConfig(ConfigModel):
     window_rpm: Bound = Field(
         description="spindle-speed window [rpm]: maximize the lowest limit inside it"
     )
 
 
-class DesignConfig(_Model):
+class DesignConfig(ConfigModel):
     controller: Literal["modal", "decentralized"] = Field(
         description="controller family to design: modal | decentralized"
     )
@@ -87,4 +88,12 @@ class DesignConfig(_Model):
         default="absolute_limit",
         description="absolute_limit (the lowest speed-consistent limit over the sweep's "
         "spindle-speed range) or {window_rpm: [min, max]}; maximized [mm]",
+    )
+    depth_tolerance: Real = bounded(
+        0,
+        0.05,
+        "relative depth [-] within which designs count as equally deep; among those the one "
+        "with the lowest peak sensitivity is returned (0: the deepest design; 0.001 trades up "
+        "to 0.1 % of depth for sensitivity margin)",
+        default=0.0,
     )

@@ -14,12 +14,11 @@ from numpy.typing import NDArray
 
 from lobes.amb.controllers import Controller, DecentralizedPID, ModalDecoupling
 from lobes.amb.rotor import Rotor
+from lobes.units import HZ
 
 __all__ = ["DEFAULT_BOUNDS", "PARAMETERS", "Family", "controller_config", "controller_of"]
 
 Family = Literal["modal", "decentralized"]
-
-HZ = 2 * np.pi  # rad/s per Hz
 
 PARAMETERS: dict[str, tuple[str, ...]] = {
     "modal": (

@@ -29,13 +29,11 @@ from lobes.design.optimize import PopulationEvaluator, Progress, SearchSettings,
 from lobes.design.results import ControllerFigures, DesignResult, SearchHistory
 from lobes.errors import InputError, UnstableLoopError
 from lobes.stability.methods import ZeroOrder
-from lobes.units import RPM
+from lobes.units import HZ, RPM
 
 __all__ = ["DESIGNED", "design_problem", "run_design"]
 
 DESIGNED = "designed"
-
-HZ = 2 * np.pi  # rad/s per Hz
 
 # Grids of the search. The constraint grid is checked again, finer, on the design.
 ROTOR_SPEEDS = 13  # 0 .. top speed: constraint grid and speed-consistent nodes
@@ -47,6 +45,8 @@ SENSITIVITY_BAND_HZ = (5.0, 10_000.0)
 MAX_SPINDLE_POINTS = 300
 # Designs tried, best first, until one passes the fine check.
 _TRIES = 30
+# Relative objective difference below which two designs are equally deep (rounding).
+_TIE = 1e-9
 SETTINGS = SearchSettings()
 """The search settings `lobes design` uses (population, generations, polish)."""
 
@@ -183,15 +183,16 @@ def _infeasible(problem: DesignProblem, h: SearchHistory) -> InputError:
     )
 
 
-def _ranked(h: SearchHistory) -> NDArray[np.int_]:
-    """Feasible candidates, best first. Designs within 0.1 % of the best objective are
-    equals (the limit is often the tool's, whatever the controller): among them the one
-    with the lowest sensitivity comes first, the one with most margin on the fine check."""
+def _ranked(h: SearchHistory, tolerance: float) -> NDArray[np.int_]:
+    """Feasible candidates, deepest first. Those within ``tolerance`` (relative [-]) of the
+    deepest count as equals and come first by lowest peak sensitivity: by default
+    (``design.depth_tolerance: 0``) only designs equal to rounding, so the depth alone
+    decides; a user may trade a little depth for sensitivity margin."""
     feas = np.flatnonzero(h.feasible)
     if not feas.size:
         return feas
     obj = h.objective[feas]
-    tied = obj >= (1 - 1e-3) * obj.max()
+    tied = obj >= (1 - max(tolerance, _TIE)) * obj.max()
     order = np.lexsort((h.max_sensitivity[feas], -np.where(tied, obj.max(), obj)))
     return feas[order]
 
@@ -221,12 +222,16 @@ def _searched(
 
 
 def _chosen(
-    problem: DesignProblem, history: SearchHistory, family: Family, spindle: AmbSpindle
+    problem: DesignProblem,
+    history: SearchHistory,
+    family: Family,
+    spindle: AmbSpindle,
+    tolerance: float,
 ) -> tuple[NDArray[np.float64], float, NDArray[np.float64]]:
     """The best rounded design that passes the fine check: its parameters, least damping
     ratio and per-frequency peak |S_jj| (n_ws, 4)."""
     top = float(problem.rotor_speeds[-1])
-    for i in _ranked(history)[:_TRIES]:
+    for i in _ranked(history, tolerance)[:_TRIES]:
         x = _rounded(history.parameters[i])
         ctrl = controller_of(family, x, spindle.rotor)
         stable, zeta, sens = _fine_figures(spindle, ctrl, top)
@@ -312,7 +317,8 @@ def run_design(
     history = _searched(problem, bounds, family, seed, scheduler, settings, workers, progress)
     t_search = time.perf_counter() - t0
 
-    x, zeta, sens = _chosen(problem, history, family, spindle)
+    assert cfg.design is not None
+    x, zeta, sens = _chosen(problem, history, family, spindle, cfg.design.depth_tolerance)
     # Unstable starting controllers leave design.yaml.
     starting, keep = _starting(cfg, spindle, float(problem.rotor_speeds[-1]), warnings)
     out = copy.deepcopy(source)

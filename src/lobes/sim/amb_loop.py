@@ -47,6 +47,7 @@ from lobes.errors import InputError
 from lobes.progress import Progress, report
 from lobes.sim.metrics import scenario_metrics, settling_time
 from lobes.sim.settings import SCENARIOS, SimulationSettings
+from lobes.units import HZ
 
 __all__ = [
     "SCENARIOS",
@@ -326,12 +327,12 @@ def _fastest_pole(spindle: AmbSpindle, ctrl: Controller, sim: SimulationSettings
 
 
 def _check_sample_rate(name: str, fast: float, sim: SimulationSettings) -> None:
-    need = _SAMPLES_PER_PERIOD * fast / (2 * np.pi)
+    need = _SAMPLES_PER_PERIOD * fast / HZ
     if sim.sample_rate < need:
         raise InputError(
             "simulation.sample_rate_hz",
             f"{sim.sample_rate:g} Hz is too low for controller {name!r}: its fastest loop "
-            f"pole is {fast / (2 * np.pi):.1f} Hz, sample at {need:.0f} Hz or more",
+            f"pole is {fast / HZ:.1f} Hz, sample at {need:.0f} Hz or more",
         )
 
 

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lobes.amb.axial import AxialBearing
+from lobes.units import HZ
 
 __all__ = ["SCENARIOS", "SimulationSettings"]
 
@@ -49,7 +50,7 @@ class SimulationSettings:
     nonlinear_bearing: bool = False
     current_limit: float | None = None
     axial_bearing: AxialBearing | None = None
-    axial_target: tuple[float, float] = (2 * np.pi * 100.0, 0.7)
+    axial_target: tuple[float, float] = (HZ * 100.0, 0.7)
     step_size: float = 1.25e-4
     axial_step: float = 0.0
     level: float = 1.25e-4
