@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from lobes._threads import usable_cores
+from lobes._threads import single_blas_thread, usable_cores
 from lobes.problem import Case, Problem, SweepSettings
 from lobes.progress import Progress, report
 from lobes.stability.results import Boundary, CaseResult, MethodName
@@ -71,6 +71,9 @@ class ZeroOrder:
     def name(self) -> MethodName:
         return "zoa"
 
+    # One BLAS thread: the FRFs' small products gain nothing from threads, and two cases
+    # on two threads each waking BLAS threads ran 2–4× slower on 2 cores (measured).
+    @single_blas_thread
     def solve(self, problem: Problem, progress: Progress | None = None) -> list[CaseResult]:
         w, cut, grid = problem.chatter_freq, problem.cutting, problem.spindle_speed
         fixed = [c for c in problem.cases if c.family is None]
