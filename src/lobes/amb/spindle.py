@@ -269,15 +269,18 @@ class AmbSpindle:
         # The static point ω = 0 stays with the solves: they keep its structural zeros
         # exact (the pole sum leaves ~1e-15 of round-off) and an integrator's K_c(0) = ∞.
         static = w == 0
+        has_static = bool(static.any())
+        moving = w[~static] if has_static else w
         a0, a1, b, c = self._closed_loop(controller, pade_order=1)
         for k, spin in enumerate(speed):
             modal = _pole_residue(a0 + spin * a1, b, c)
             if modal is None:  # nearly defective: fall back to the exact solves
                 out[k] = self.point_frf(controller, w, spin, z, z)[0]
-                continue
-            out[k, ~static] = _sum_of_poles(*modal, w[~static])
-            if static.any():
+            elif has_static:
+                out[k, ~static] = _sum_of_poles(*modal, moving)
                 out[k, static] = self.point_frf(controller, w[static], spin, z, z)[0]
+            else:  # no masked copy of the (n_w, 2, 2) result
+                out[k] = _sum_of_poles(*modal, moving)
         return out
 
     def output_sensitivity(
