@@ -45,8 +45,9 @@ from whole_process import bench_whole_process  # noqa: E402
 import lobes  # noqa: E402
 from lobes.config.build import build_problem  # noqa: E402
 from lobes.stability import sdm_map as sdm_module  # noqa: E402
+from lobes.stability.consistent import speed_consistent_boundary  # noqa: E402
 from lobes.stability.sdm import Discretization, sdm_boundary  # noqa: E402
-from lobes.stability.zoa import lobe_boundary, speed_consistent_boundary, zoa_lobes  # noqa: E402
+from lobes.stability.zoa import lobe_boundary, zoa_lobes  # noqa: E402
 
 QIAO = ROOT / "configs" / "qiao2020_amb_spindle.yaml"
 QIAO_DESIGN = ROOT / "configs" / "qiao2020_design.yaml"

@@ -21,7 +21,9 @@ from lobes.amb.rotor import Rotor
 from lobes.amb.spindle import AmbSpindle
 from lobes.cli import app
 from lobes.cutting import Cutting
-from lobes.stability.zoa import lobe_boundary, speed_consistent_boundary, zoa_lobes
+from lobes.stability.consistent import speed_consistent_boundary
+from lobes.stability.methods import CONSISTENT_REFINE
+from lobes.stability.zoa import lobe_boundary, zoa_lobes
 from lobes.units import RPM
 
 TWO_PI = 2 * np.pi
@@ -92,6 +94,34 @@ def test_speed_consistent_boundary_matches_exact_per_speed_solution() -> None:
         i = int(np.argmin(np.abs(GRID - n)))
         # 41 nodes over 1500–16000 rpm: interpolation between them costs well under 1%.
         assert consistent.depth_limit[i] == pytest.approx(exact.depth_limit[0], rel=5e-3)
+
+
+def test_refined_nodes_match_every_node_where_it_matters() -> None:
+    """The refined boundary: with tolerance 0 every interval with a grid speed is halved
+    down to the given nodes, so it is the all-node boundary exactly; with the sweep's
+    tolerance it solves fewer nodes and stays within 1% of the exact per-speed limit at
+    every grid speed checked (docs/theory.md §5)."""
+    nodes = np.linspace(GRID[0], GRID[-1], 81)
+    solved: list[int] = []
+
+    def frf_over(s: np.ndarray) -> np.ndarray:
+        solved.append(s.size)
+        return SPINDLE.tool_frf(PID, W, s)
+
+    every = speed_consistent_boundary(frf_over, nodes, W, CUT, 30, GRID)
+    assert sum(solved) == 81
+    solved.clear()
+    zero = speed_consistent_boundary(frf_over, nodes, W, CUT, 30, GRID, refine=0.0)
+    np.testing.assert_array_equal(zero.depth_limit, every.depth_limit)
+    np.testing.assert_array_equal(zero.lobe, every.lobe)
+    solved.clear()
+    refined = speed_consistent_boundary(frf_over, nodes, W, CUT, 30, GRID, refine=CONSISTENT_REFINE)
+    assert sum(solved) < 81
+    for i in (3, 77, 150, 211, 333, 398):
+        exact = lobe_boundary(
+            zoa_lobes(SPINDLE.tool_frf(PID, W, GRID[i])[0], W, CUT, 30), GRID[i : i + 1]
+        )
+        assert refined.depth_limit[i] == pytest.approx(exact.depth_limit[0], rel=1e-2)
 
 
 def _fixed_speed_sweep() -> lobes.SweepResult:

@@ -503,9 +503,11 @@ def test_progress_receives_monotone_counts_for_the_consistent_boundary() -> None
     assert "zero-order cases" in labels
     assert "zero-order nodes" in labels
     # The two controllers' consistent boundaries run together (threads): one stage, whose
-    # total counts every node of both.
+    # total counts the nodes of both solved so far and still to solve (it changes while
+    # refinement adds nodes), never more than every node of both.
     nodes = [t for _, t, lab in rec.calls if lab == "zero-order nodes"]
-    assert nodes[0] == 2 * c.sweep.speed_consistent_nodes  # every node is needed here
+    assert max(nodes) <= 2 * c.sweep.speed_consistent_nodes
+    assert nodes[-1] < 2 * c.sweep.speed_consistent_nodes  # refinement solved fewer
     assert len(nodes) > 2  # updated per batch, not once per case
     done = [d for d, _, lab in rec.calls if lab == "zero-order nodes"]
     assert done[-1] == nodes[-1]

@@ -14,8 +14,8 @@ from test_measured_formats import EX
 from lobes.config.build import build_problem
 from lobes.config.schema import load_config
 from lobes.cutting import Cutting
+from lobes.stability.consistent import speed_consistent_boundary
 from lobes.stability.sweep import run_sweep
-from lobes.stability.zoa import speed_consistent_boundary
 from lobes.structures_speed import SpeedDependentFRF
 from lobes.units import HZ, RPM
 

@@ -1,6 +1,6 @@
 """Speed-consistent ZOA boundaries of many candidates in one pass (docs/theory.md §5).
 
-The same solution as :func:`lobes.stability.zoa.speed_consistent_boundary` (Altintas–Budak
+The same solution as :func:`lobes.stability.consistent.speed_consistent_boundary` (Altintas–Budak
 roots paired by continuity, every lobe segment interpolated in ``1/b`` at the grid speeds
 it spans, nodes interpolated in ``1/b`` against rotor speed), vectorized over candidates:
 per node, the (lobe, segment) pairs that can reach the node's grid speeds are the same for
@@ -102,7 +102,7 @@ def consistent_boundaries(
 ) -> NDArray[np.float64]:
     """Speed-consistent boundaries (n_c, n_s) [m] on ``grid`` (n_s,) [rad/s] of tool FRFs
     (n_c, n_node, n_w, 2, 2) [m/N] at rotor speeds ``nodes`` (n_node,) [rad/s], which span
-    the grid; as :func:`lobes.stability.zoa.speed_consistent_boundary` per candidate."""
+    the grid; as :func:`lobes.stability.consistent.speed_consistent_boundary` per candidate."""
     slot = np.clip(np.searchsorted(nodes, grid, side="right") - 1, 0, nodes.size - 2)
     n_c = frf.shape[0]
     inv = np.zeros((2, n_c, grid.size))

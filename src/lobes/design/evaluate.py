@@ -33,7 +33,7 @@ from lobes.cutting import Cutting
 from lobes.design.boundary import consistent_boundaries
 from lobes.design.candidates import Family, controller_of
 from lobes.errors import InputError, UnstableLoopError
-from lobes.stability.zoa import speed_consistent_boundary
+from lobes.stability.consistent import speed_consistent_boundary
 
 __all__ = ["DesignProblem", "Evaluation", "evaluate", "evaluate_serial"]
 
@@ -345,7 +345,7 @@ def _evaluation(
 def evaluate_serial(problem: DesignProblem, x: NDArray[np.float64]) -> Evaluation:
     """:func:`evaluate` one candidate at a time through the public AmbSpindle methods
     (``campbell``, ``check_stable``, ``sensitivity_peaks``, ``tool_frf``, exact delay) and
-    :func:`~lobes.stability.zoa.speed_consistent_boundary`: the reference route."""
+    :func:`~lobes.stability.consistent.speed_consistent_boundary`: the reference route."""
     x = np.atleast_2d(np.asarray(x, dtype=float))
     sp, w, speeds = problem.spindle, problem.chatter_freq, problem.rotor_speeds
     zeta = np.empty(x.shape[0])

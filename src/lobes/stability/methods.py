@@ -20,8 +20,9 @@ from numpy.typing import NDArray
 from lobes._threads import single_blas_thread, usable_cores
 from lobes.problem import Case, Problem, SweepSettings
 from lobes.progress import Progress, report
+from lobes.stability.consistent import speed_consistent_boundary
 from lobes.stability.results import Boundary, CaseResult, MethodName
-from lobes.stability.zoa import lobe_boundary, speed_consistent_boundary, zoa_lobes
+from lobes.stability.zoa import lobe_boundary, zoa_lobes
 from lobes.units import HZ, RPM
 
 if TYPE_CHECKING:
@@ -59,6 +60,12 @@ def _title(case: Case) -> str:
     elif case.rotor_speed_label:
         parts.append(f"rotor speed {case.rotor_speed_label} rpm")
     return ", ".join(parts) or "structure"
+
+
+CONSISTENT_REFINE = 0.02
+"""Relative ``1/b`` difference [-] between an interval's end nodes above which the
+speed-consistent boundary halves it (:func:`~lobes.stability.consistent.speed_consistent_boundary`);
+set by ``benchmarks/consistent_nodes.py``."""
 
 
 @dataclass(frozen=True)
@@ -125,6 +132,7 @@ class ZeroOrder:
                 self.lobes,
                 problem.spindle_speed,
                 progress=tick if progress is not None else None,
+                refine=CONSISTENT_REFINE,
             )
             return CaseResult(case.controller, None, case.rotor_speed_label, boundary)
 

@@ -427,7 +427,7 @@ def speed_consistent_multi_frequency(
     progress: Callable[[int, int], None] | None = None,
 ) -> Boundary:
     """Boundary where the rotor speed equals the spindle speed, as the zero-order
-    :func:`lobes.stability.zoa.speed_consistent_boundary` does it: at each rotor-speed node
+    :func:`lobes.stability.consistent.speed_consistent_boundary` does it: at each rotor-speed node
     (shape (n_node,), increasing, spanning ``spindle_speed`` [rad/s]) the fixed-speed
     boundary on the grid speeds next to it, ``1/b`` interpolated linearly in rotor speed
     between nodes; chatter frequency and kind from the nearer node. ``table_at(Ω)`` gives

@@ -8,7 +8,6 @@ Branches are the two roots of the closed-form quadratic, never sorted or tracked
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,7 +19,6 @@ from lobes.stability.results import Boundary, LobeSet
 __all__ = [
     "eig2x2",
     "lobe_boundary",
-    "speed_consistent_boundary",
     "zoa_lobes",
 ]
 
@@ -316,58 +314,3 @@ def _scatter_min(
     best[idx] = depth[better]
     best_freq[idx] = freq[better]
     best_lobe[idx] = lobe[better]
-
-
-_NODE_BATCH = 8
-"""Rotor-speed nodes per batched FRF call of the speed-consistent boundary (memory:
-``_NODE_BATCH × n_freq × 4`` complex)."""
-
-
-def speed_consistent_boundary(
-    frf_over: Callable[[NDArray[np.float64]], NDArray[np.complex128]],
-    nodes: NDArray[np.float64],
-    chatter_freq: NDArray[np.float64],
-    cutting: Cutting,
-    n_lobes: int,
-    spindle_speed: NDArray[np.float64],
-    progress: Callable[[int, int], None] | None = None,
-) -> Boundary:
-    """Boundary where the structure's rotor speed equals the spindle speed (docs/theory.md §5).
-
-    frf_over(Ω) gives the tool FRF, shape (n, n_freq, 2, 2) [m/N], at rotor speeds Ω (n,)
-    [rad/s] (called on batches of nodes); nodes : shape (n_node,), increasing rotor speeds
-    [rad/s] spanning ``spindle_speed``. At each node the fixed-speed boundary is found on
-    the grid speeds next to it; between two nodes the limit is interpolated linearly in
-    ``1/b`` against rotor speed, and the chatter frequency and lobe are those of the
-    nearer node. ``progress(done, total)`` is called after each batch of nodes.
-    """
-    grid = np.asarray(spindle_speed, dtype=float)
-    nodes = np.asarray(nodes, dtype=float)
-    if nodes[0] > grid[0] or nodes[-1] < grid[-1] or np.any(np.diff(nodes) <= 0):
-        raise ValueError("nodes must increase and span the spindle-speed grid")
-    # Node j serves the grid speeds between its neighbours.
-    slot = np.clip(np.searchsorted(nodes, grid, side="right") - 1, 0, nodes.size - 2)
-    inv = np.zeros((2, grid.size))
-    freq = np.full((2, grid.size), np.nan)
-    lobe = np.full((2, grid.size), -1, dtype=int)
-    needed = np.flatnonzero([((slot == j) | (slot == j - 1)).any() for j in range(nodes.size)])
-    for start in range(0, needed.size, _NODE_BATCH):
-        batch = needed[start : start + _NODE_BATCH]
-        frfs = frf_over(nodes[batch])
-        for j, g in zip(batch, frfs, strict=True):
-            use = (slot == j) | (slot == j - 1)
-            lobes = zoa_lobes(g, chatter_freq, cutting, n_lobes)
-            b = lobe_boundary(lobes, grid[use])
-            for side, own in ((0, slot[use] == j), (1, slot[use] == j - 1)):
-                at = np.flatnonzero(use)[own]
-                inv[side, at] = 1 / b.depth_limit[own]
-                freq[side, at], lobe[side, at] = b.chatter_freq[own], b.lobe[own]
-        if progress is not None:
-            progress(start + batch.size, needed.size)
-    t = (grid - nodes[slot]) / (nodes[slot + 1] - nodes[slot])
-    inv_b = (1 - t) * inv[0] + t * inv[1]
-    with np.errstate(divide="ignore"):
-        depth = np.where(inv_b > 0, 1 / inv_b, np.inf)
-    near = (t > 0.5).astype(int)
-    cols = np.arange(grid.size)
-    return Boundary(grid, depth, freq[near, cols], lobe[near, cols])
