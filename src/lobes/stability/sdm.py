@@ -70,11 +70,15 @@ from lobes.cutting import Cutting
 from lobes.errors import UnstableStructureError
 from lobes.stability.sdm_map import (  # the one-period map
     _DENSE_MAX_DIM,
+    _FORMED_MIN_BATCH,
+    _certified_stable,
     _characteristic,
     _monodromy,
     _Period,
     _period,
     _radii,
+    _radii_dense,
+    _radii_formed,
     _Schedule,
     _schedule,
 )
@@ -422,6 +426,26 @@ class _Search:
         j = int(unstable[0])
         return -1 if j == 0 else self._narrow(int(idx[j - 1]), int(idx[j]))
 
+    def stable_below(self, below: int) -> bool:
+        """Whether ρ < 1 at every scan depth below fine index ``below``, decided without
+        touching the cache: a norm bound certifies the lowest depths
+        (:func:`_certified_stable`), the rest are evaluated in one batch (formed maps with
+        ARPACK on the Arnoldi route, equal to its multipliers to ≈1e-14). False means
+        "possibly not": the caller then runs :meth:`scan` as before, so a boundary does not
+        depend on this shortcut."""
+        idx = np.arange(0, self.fine.size, self.sub)
+        depth = self.fine[idx[idx < below]]
+        depth = depth[~_certified_stable(self.per, depth)]
+        if depth.size == 0:
+            return True
+        if self.dense:
+            rho = _radii_dense(self.per, depth)[0]
+        elif depth.size >= _FORMED_MIN_BATCH:
+            rho = _radii_formed(self.per, depth)[0]
+        else:
+            rho = _radii(self.per, depth, self.route)[0]
+        return bool(np.all(rho < 1.0))
+
     def first_crossing(
         self, guess: float | None, islands: bool, check: _Search | None = None
     ) -> tuple[float, complex]:
@@ -438,7 +462,7 @@ class _Search:
             k = self.bracket(guess)
             if k is None:
                 k = self.scan()
-            elif islands:
+            elif islands and not (check or self).stable_below(k + 1):
                 probe = check or self
                 lower = probe.scan(below=k + 1)
                 if lower is not None and lower < k:

@@ -34,6 +34,14 @@ _DENSE_MAX_DIM = 64
 # below the 1e-4 of the depth root).
 _ARNOLDI_K = 6
 _ARNOLDI_TOL = 1e-10
+# Stability certificate (:func:`_certified_stable`): it proves ρ < _CERT_RADIUS, far enough
+# below 1 that no eigenvalue solver (relative error ~1e-10 here) would have reported ρ ≥ 1;
+# a modal basis worse conditioned than _CERT_COND is not trusted to that accuracy.
+_CERT_RADIUS = 1.0 - 1e-3
+_CERT_COND = 1e8
+# Formed maps + ARPACK (:func:`_radii_formed`) for a batch of at least this many depths:
+# forming costs a fixed loop over the nodes (≈1 ms for 80 steps) shared by the batch.
+_FORMED_MIN_BATCH = 4
 
 
 @dataclass(frozen=True)
@@ -112,6 +120,8 @@ class _Period:
                       orthonormal columns): a direction that never moves (a 1-DOF tool) is
                       dropped from the delayed history, which halves the map
     g0k, g1k : (M, n, r)   ``g0 K⁺ U`` and ``g1 K⁻ U``, the delayed terms' weights
+    modal : (V, V⁻¹), complex (n, n)   eigenvectors of A (V⁻¹ all nan if V is too badly
+                      conditioned to trust), the basis of :func:`_certified_stable`
     """
 
     schedule: _Schedule
@@ -122,6 +132,15 @@ class _Period:
     period: float
     g0k: NDArray[np.float64]
     g1k: NDArray[np.float64]
+    modal: tuple[NDArray[np.complex128], NDArray[np.complex128]]
+
+
+def _modal(a: NDArray[np.float64]) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    _, v = np.linalg.eig(a)
+    v = np.asarray(v, dtype=complex)
+    if not np.linalg.cond(v) < _CERT_COND:
+        return v, np.full(v.shape, np.nan, dtype=complex)
+    return v, np.asarray(np.linalg.inv(v), dtype=complex)
 
 
 def _period(ss: StateSpace, schedule: _Schedule, spindle_speed: float) -> _Period:
@@ -150,6 +169,7 @@ def _period(ss: StateSpace, schedule: _Schedule, spindle_speed: float) -> _Perio
         float(schedule.dtheta.sum() / spindle_speed),
         g0 @ schedule.k_start @ u[:, :r],
         g1 @ schedule.k_end @ u[:, :r],
+        _modal(a),
     )
 
 
@@ -210,6 +230,59 @@ def _radii_dense(
     j = np.argmax(np.abs(mu), axis=-1)
     crit = np.take_along_axis(mu, j[:, None], axis=-1)[:, 0].astype(complex)
     return np.abs(crit).astype(float), crit
+
+
+def _certified_stable(per: _Period, depth: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Where a cheap norm bound proves ρ < ``_CERT_RADIUS`` at each depth [m] (no solve).
+
+    A multiplier μ ≠ 0 of the map is an eigenvalue of the n×n period map Ψ(α), α = a(1 −
+    1/μ) (:func:`_characteristic`), so ``|μ| ≤ ‖Ψ(α)‖`` in any induced norm. For |μ| ≥ R,
+    ``|α| ≤ s = a(1 + 1/R)``, and each step ``T_i(α) = (I − α Q_i)⁻¹(Φ_i + α P_i)``
+    (``P_i = G0 K⁺ C``, ``Q_i = G1 K⁻ C``) has ``‖T_i‖ ≤ (‖Φ_i‖ + s‖P_i‖)/(1 − s‖Q_i‖)``
+    (Neumann series, valid while ``s‖Q_i‖ < 1``). If the product of those bounds is below
+    R, no multiplier has |μ| ≥ R. The norm is the 2-norm in the eigenbasis V of A, where
+    ``‖Φ_i‖ = e^{σ h_i}`` exactly (σ the largest real part): any invertible V gives a valid
+    bound, a good one a useful one. It ignores the phase of the cutting terms, so it only
+    certifies depths far below the lobes (measured on the 1-DOF benchmark: up to 1–10 %
+    of the critical depth, benchmarks/README.md, "Fast SDM").
+    """
+    v, v_inv = per.modal
+    if not np.isfinite(v_inv).all():
+        return np.zeros(depth.shape, dtype=bool)
+
+    def norms(x: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.asarray(np.linalg.norm(v_inv @ x @ v, ord=2, axis=(-2, -1)), dtype=float)
+
+    phi, p, q = norms(per.phi), norms(per.g0k @ per.c), norms(per.g1k @ per.c)
+    s = np.asarray(depth, dtype=float)[:, None] * (1.0 + 1.0 / _CERT_RADIUS)
+    den = 1.0 - s * q
+    with np.errstate(divide="ignore", invalid="ignore"):
+        log_b = np.where(den > 0, np.log(phi + s * p) - np.log(np.where(den > 0, den, 1.0)), np.inf)
+    return np.asarray(log_b.sum(axis=1) < np.log(_CERT_RADIUS), dtype=bool)
+
+
+def _radii_formed(
+    per: _Period, depth: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
+    """As :func:`_radii` with the Arnoldi route, for a batch of depths [m]: the maps formed
+    in one batched :func:`_monodromy` and ARPACK run on each dense matrix (a dense matvec
+    instead of a sparse solve: ≈2× faster per depth for batches, benchmarks/README.md).
+    Same start vector and tolerance as :func:`_leading_arnoldi`; the multipliers agree with
+    it to rounding (≈1e-14), not bit for bit."""
+    mats = _monodromy(per, depth)
+    dim = mats.shape[1]
+    k = min(_ARNOLDI_K, dim - 2)
+    v0 = np.random.default_rng(dim).standard_normal(dim)
+    out = np.empty(depth.size, dtype=complex)
+    for i, mat in enumerate(mats):
+        try:
+            mu = scipy.sparse.linalg.eigs(
+                mat, k=k, which="LM", tol=_ARNOLDI_TOL, v0=v0, return_eigenvectors=False
+            )
+        except scipy.sparse.linalg.ArpackNoConvergence:
+            mu = np.linalg.eigvals(mat)
+        out[i] = mu[np.argmax(np.abs(mu))]
+    return np.abs(out), out
 
 
 def _ordered(
