@@ -159,6 +159,9 @@ def test_ctrl_c_stops_the_sdm_pool_at_once(tmp_path: Path) -> None:
     text = (root / "configs" / "benchmark_1dof_slot.yaml").read_text()
     cfg = tmp_path / "c.yaml"
     cfg.write_text(text.replace("method: zoa", "method: sdm\n  sdm_steps: 320"))  # minutes
+    from lobes._threads import usable_cores
+
+    expected = max(1, usable_cores() - 1)  # the sweep's own process computes too
     env = dict(os.environ, PYTHONPATH=str(root / "src"))
     cmd = [sys.executable, "-c", "from lobes.cli import app; app()", "sweep", str(cfg)]
     proc = subprocess.Popen(
@@ -170,14 +173,14 @@ def test_ctrl_c_stops_the_sdm_pool_at_once(tmp_path: Path) -> None:
     try:
         workers: list[int] = []
         deadline = time.monotonic() + 60
-        while len(workers) < 2 and time.monotonic() < deadline and proc.poll() is None:
+        while len(workers) < expected and time.monotonic() < deadline and proc.poll() is None:
             time.sleep(0.05)
             workers = [
                 k
                 for k in _children(proc.pid)
                 if b"spawn_main" in Path(f"/proc/{k}/cmdline").read_bytes()
             ]
-        assert len(workers) >= 2, "the pool never started"
+        assert len(workers) >= expected, "the pool never started"
         time.sleep(1.0)  # the workers are computing now
         t0 = time.monotonic()
         proc.send_signal(signal.SIGINT)

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import collections
 import multiprocessing
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -82,18 +83,16 @@ def _run_sdm(
             if progress is not None:
                 progress(len(out), len(args))
         return out
-    # spawn, not fork: forking a process that has BLAS threads can deadlock.
+    # spawn, not fork: forking a process that has BLAS threads can deadlock. This process
+    # computes too, so cores − 1 workers: it works while they start (≈0.8 s each, mostly
+    # imports), instead of every core waiting for them.
     pool = ProcessPoolExecutor(
-        workers,
+        workers - 1,
         mp_context=multiprocessing.get_context("spawn"),
         initializer=functools.partial(signal.signal, signal.SIGINT, signal.SIG_IGN),
     )
     try:
-        futures = [pool.submit(sdm_boundary, *a) for a in args]
-        if progress is not None:
-            for done, _ in enumerate(as_completed(futures), start=1):
-                progress(done, len(futures))
-        results = [f.result() for f in futures]
+        results = _share(pool, workers - 1, args, sdm_boundary, progress)
     except BaseException:
         # Interrupted (or a task failed): the processes are private to the executor, so
         # take them before shutdown forgets them, then end them without waiting.
@@ -105,4 +104,44 @@ def _run_sdm(
             proc.join(timeout=1.0)
         raise
     pool.shutdown()
+    return results
+
+
+def _share(
+    pool: ProcessPoolExecutor,
+    workers: int,
+    args: list[tuple[Any, ...]],
+    func: Callable[..., Any],
+    progress: Callable[[int, int], None] | None,
+) -> list[Any]:
+    """``func(*a)`` for every ``a`` in ``args``, shared between ``pool`` and this process.
+
+    Each worker holds one task at a time, taken from the front; this process takes tasks
+    from the back whenever no worker has finished, so it never waits while work is left
+    and a worker waits at most for the end of the task this process is running. Every
+    task's result is its own (independent speeds), so the split changes nothing in it.
+    """
+    results: list[Any] = [None] * len(args)
+    pending = collections.deque(range(len(args)))
+    running: dict[Future[Any], int] = {}
+    done = 0
+    while pending or running:
+        while pending and len(running) < workers:
+            i = pending.popleft()
+            running[pool.submit(func, *args[i])] = i
+        finished = [f for f in running if f.done()]
+        if not finished and pending:
+            i = pending.pop()
+            results[i] = func(*args[i])
+            finished_here = 1
+        else:
+            if not finished:
+                finished = list(wait(running, return_when=FIRST_COMPLETED)[0])
+            for f in finished:
+                results[running.pop(f)] = f.result()
+            finished_here = len(finished)
+        for _ in range(finished_here):
+            done += 1
+            if progress is not None:
+                progress(done, len(args))
     return results
