@@ -318,6 +318,24 @@ def test_characteristic_function_vanishes_at_the_multipliers() -> None:
     assert np.all(at_mu <= 1e-8 * off)
 
 
+@pytest.mark.parametrize("seed", [1, 4, 7])
+def test_stability_certificate_never_certifies_an_unstable_map(seed: int) -> None:
+    # The norm bound that spares the island check its deepest solves must be a proof: every
+    # depth it certifies has ρ < _CERT_RADIUS on the formed map, and it certifies some.
+    from lobes.stability import sdm_map
+
+    ss = random_stable_state_space(6, seed=seed)
+    for speed in (6000.0, 15000.0):
+        per = sdm_map._period(ss, sdm_map._schedule(bench_cut(0.5), 30), rpm(speed))
+        depth = np.geomspace(1e-7, 1e-1, 40)
+        ok = sdm_map._certified_stable(per, depth)
+        rho = sdm_map._radii(per, depth, "dense")[0]
+        assert ok[0]
+        assert not ok[-1]
+        assert np.all(rho[ok] < sdm_map._CERT_RADIUS)
+        assert not ok[np.argmin(ok) :].any()  # a prefix: the bound grows with the depth
+
+
 @pytest.mark.parametrize(
     ("ae", "speeds_rpm"),
     [(1.0, [5400.0, 6600.0, 9000.0, 12000.0, 21000.0]), (0.05, [15000.0, 16000.0, 21000.0])],
