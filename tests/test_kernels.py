@@ -27,6 +27,9 @@ BEARINGS = Bearings(-0.15, 0.15, 15.08e4, 37.7)
 PID = DecentralizedPID.from_translation_target(ROTOR, BEARINGS, TWO_PI * 150, 0.1)
 PID_I = DecentralizedPID(3.08e5, 64.5, ki=2e6, derivative_filter=TWO_PI * 2500)
 MODAL = ModalDecoupling.from_targets(ROTOR, (TWO_PI * 150, 0.1), (TWO_PI * 400, 0.1))
+MODAL_F = ModalDecoupling.from_targets(
+    ROTOR, (TWO_PI * 150, 0.1), (TWO_PI * 400, 0.1), derivative_filter=TWO_PI * 2500
+)
 W = TWO_PI * np.linspace(1, 3000, 3001)
 SPEEDS = TWO_PI / 60 * np.array([0.0, 6000.0, 15000.0, -9000.0])
 
@@ -46,6 +49,19 @@ def test_pole_residue_tool_frf_equals_4x4_solves(ctrl, amp, sens) -> None:
     assert fast.shape == solved.shape == (SPEEDS.size, W.size, 2, 2)
     for k in range(SPEEDS.size):
         assert rel_err(fast[k], solved[k]) < 1e-10
+
+
+@pytest.mark.parametrize("ctrl", [PID_I, MODAL_F], ids=["pid-filtered", "modal-filtered"])
+@pytest.mark.parametrize(
+    ("amp", "sens"), [(None, None), (TWO_PI * 3000, TWO_PI * 10000)], ids=["ideal", "filters"]
+)
+def test_pole_residue_sensitivity_equals_4x4_solves(ctrl, amp, sens) -> None:
+    sp = AmbSpindle(ROTOR, BEARINGS, -0.16, 0.17, 0.30, amp, sens)
+    w = np.concatenate([TWO_PI * np.geomspace(0.01, 0.9, 50), W])  # the static end too
+    fast = sp.output_sensitivity(ctrl, w, SPEEDS)
+    solved = sp._sensitivity_solved(ctrl, w, SPEEDS)
+    assert fast.shape == solved.shape == (SPEEDS.size, w.size, 4, 4)
+    assert rel_err(fast, solved) < 1e-9
 
 
 def test_pole_block_size_does_not_change_the_frf(monkeypatch) -> None:

@@ -297,6 +297,25 @@ class AmbSpindle:
         """
         w = np.atleast_1d(np.asarray(omega, dtype=float))
         speed = np.atleast_1d(np.asarray(rotor_speed, dtype=float))
+        if self.loop_delay == 0:
+            # A finite state space (no delay): ``S_o = I + Cs (sI − A)⁻¹ Bs`` in pole–residue
+            # form, one eigen-decomposition per rotor speed instead of a solve per frequency.
+            a0, a1, _, _, bs, cs = self.closed_loop_ports(controller, pade_order=1)
+            if np.isfinite(bs).all():
+                out = np.empty((speed.size, w.size, 4, 4), dtype=complex)
+                for k, spin in enumerate(speed):
+                    modal = _pole_residue(a0 + spin * a1, bs, cs)
+                    if modal is None:
+                        out[k] = self._sensitivity_solved(controller, w, spin[None])[0]
+                    else:
+                        out[k] = np.eye(4) + _sum_of_poles(*modal, w)
+                return out
+        return self._sensitivity_solved(controller, w, speed)
+
+    def _sensitivity_solved(
+        self, controller: Controller, w: NDArray[np.float64], speed: NDArray[np.float64]
+    ) -> NDArray[np.complex128]:
+        """:meth:`output_sensitivity` by a 4×4 solve per frequency and rotor speed."""
         z0, g1, kc = self._stiffness_parts(controller, w)
         h = self.loop_filter(w)[:, None, None]
         left = h * self.sensor_map()
