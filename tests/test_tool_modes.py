@@ -78,6 +78,21 @@ def test_state_space_frf_equals_tool_frf(delay: float, ctrl: object) -> None:
     assert np.abs(g_ss - g).max() < 1e-7 * np.abs(g).max()
 
 
+@pytest.mark.parametrize("delay", [0.0, 50e-6])
+def test_batched_poles_are_the_state_space_eigenvalues(delay: float) -> None:
+    sp = _spindle(
+        amplifier_bandwidth=TWO_PI * 3000, sensor_bandwidth=TWO_PI * 1e4, loop_delay=delay
+    )
+    speeds = np.array([0.0, 6000 * RPM, 15000 * RPM])
+    poles = sp.poles(REAL, speeds)
+    for lam, speed in zip(poles, speeds, strict=True):
+        ref = np.linalg.eigvals(sp.state_space(REAL, speed).a)
+        assert lam.size == ref.size
+        # each pole of one list is a pole of the other, to rounding
+        gap = np.abs(lam[:, None] - ref[None, :]).min(axis=1)
+        assert gap.max() <= 1e-9 * np.abs(ref).max()
+
+
 def test_sdm_on_stiff_spindle_equals_sdm_on_the_tool() -> None:
     """SDM on the augmented AMB state space (stiff spindle) against SDM on the tool's own
     modal state space, and both near ZOA's speeds of the lobe minima."""

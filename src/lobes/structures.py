@@ -60,6 +60,11 @@ class SpeedDependent(Protocol):
         """Receptance, shape (n_speed, n_freq, 2, 2) [m/N], batched over rotor speeds."""
         ...
 
+    def poles_over(self, rotor_speeds: ArrayLike) -> NDArray[np.complex128]:
+        """Poles of the state space [rad/s], shape (n_speed, n_pole), batched over rotor
+        speeds [rad/s]; ``n_pole`` 0 where there is no state space (measured)."""
+        ...
+
 
 @dataclass(frozen=True)
 class Mode:

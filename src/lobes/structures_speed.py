@@ -56,3 +56,7 @@ class SpeedDependentFRF:
         """Measured receptance at measurement speeds, shape (n_speed, n_freq, 2, 2) [m/N]."""
         speeds = np.atleast_1d(np.asarray(rotor_speeds, dtype=float))
         return np.stack([self.at(float(s)).frf(omega) for s in speeds])
+
+    def poles_over(self, rotor_speeds: ArrayLike) -> NDArray[np.complex128]:
+        """No state space: shape (n_speed, 0)."""
+        return np.empty((np.atleast_1d(np.asarray(rotor_speeds)).size, 0), dtype=complex)

@@ -475,6 +475,19 @@ class AmbSpindle:
 
     # ------------------------------------------------------------------ modes
 
+    def poles(
+        self, controller: Controller, rotor_speed: ArrayLike, pade_order: int = 6
+    ) -> NDArray[np.complex128]:
+        """Poles of :meth:`state_space` [rad/s], shape (n_Ω, n), at each rotor speed
+        (n_Ω,) [rad/s]: the closed loop's, then the tool modes' (which do not move)."""
+        speed = np.atleast_1d(np.asarray(rotor_speed, dtype=float))
+        a0, a1, _, _ = self._closed_loop(controller, pade_order)
+        lam = np.linalg.eigvals(a0 + speed[:, None, None] * a1).astype(complex)
+        if self.tool_modes is None:
+            return lam
+        tool = np.linalg.eigvals(self.tool_modes.state_space().a).astype(complex)
+        return np.concatenate([lam, np.broadcast_to(tool, (speed.size, tool.size))], axis=1)
+
     def _eig(
         self, controller: Controller, rotor_speed: ArrayLike, pade_order: int
     ) -> tuple[NDArray[np.float64], NDArray[np.complex128], NDArray[np.complex128]]:

@@ -36,6 +36,11 @@ class ControlledSpindle:
         """Tool FRF, shape (n_speed, n_freq, 2, 2) [m/N]; ``rotor_speeds`` [rad/s]."""
         return self.spindle.tool_frf(self.controller, omega, rotor_speeds)
 
+    def poles_over(self, rotor_speeds: ArrayLike) -> NDArray[np.complex128]:
+        """Poles of :meth:`SpindleAtSpeed.state_space` at each rotor speed [rad/s], shape
+        (n_speed, n): the closed loop built once, its eigenvalues in one batched call."""
+        return self.spindle.poles(self.controller, rotor_speeds)
+
 
 @dataclass(frozen=True)
 class SpindleAtSpeed:

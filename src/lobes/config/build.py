@@ -207,41 +207,47 @@ _RESOLVE_STEPS = 10  # a peak narrower than this many grid steps is refined
 _PER_DECADE = 40  # refinement points per decade of relative offset from the mode
 
 
-def _known_structures(
+def _known_poles(
     cases: tuple[Case, ...], nodes: NDArray[np.float64] | None
-) -> list[Structure]:
-    """The structures whose modes the chatter grid must resolve: every fixed case, and the
-    speed-consistent family at each node."""
-    out = [c.structure for c in cases if c.structure is not None]
+) -> list[NDArray[np.complex128]]:
+    """The poles whose modes the chatter grid must resolve [rad/s]: every fixed case's, and
+    the speed-consistent family's at each node (one batched call per family)."""
+    out = [_poles(c.structure) for c in cases if c.structure is not None]
     for c in cases:
         if c.family is not None and nodes is not None:
-            out += [c.family.at(float(w)) for w in nodes]
+            out += list(c.family.poles_over(nodes))
     return out
 
 
-def _modes(structure: Structure) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """(natural frequency [rad/s], damping ratio [-]) of the oscillatory poles of a
-    structure with a state space; empty where it has none (a measured FRF)."""
+def _poles(structure: Structure) -> NDArray[np.complex128]:
+    """Poles of a structure's state space [rad/s]; empty where it has none (measured)."""
     try:
-        lam = np.linalg.eigvals(structure.state_space().a)
+        return np.asarray(np.linalg.eigvals(structure.state_space().a), dtype=complex)
     except NoStateSpaceError:
-        return np.empty(0), np.empty(0)
-    lam = lam[lam.imag > 0]
+        return np.empty(0, dtype=complex)
+
+
+def _modes(poles: NDArray[np.complex128]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(natural frequency [rad/s], damping ratio [-]) of the oscillatory poles."""
+    lam = poles[poles.imag > 0]
     wn = np.abs(lam)
     return wn, -lam.real / wn
 
 
 def refine_near_modes(
-    chatter: NDArray[np.float64], structures: list[Structure]
+    chatter: NDArray[np.float64],
+    structures: list[Structure],
+    poles: list[NDArray[np.complex128]] | None = None,
 ) -> NDArray[np.float64]:
     """``chatter`` [rad/s] with points added around each mode inside it whose half-power
     bandwidth ``2ζωn`` spans fewer than ``_RESOLVE_STEPS`` grid steps: ``ωn(1 ± x)`` for
     log-spaced relative offsets x from ζ/30 up to a few grid steps, so the peak is resolved
-    for any ζ > 0. Sorted and unique; unchanged where every peak is resolved."""
+    for any ζ > 0. Sorted and unique; unchanged where every peak is resolved. The modes are
+    those of ``structures`` and of ``poles`` (arrays of poles [rad/s]) given directly."""
     extra = []
     lo, hi = float(chatter[0]), float(chatter[-1])
-    for s in structures:
-        for wn, zeta in zip(*_modes(s), strict=True):
+    for lam in [_poles(s) for s in structures] + list(poles or []):
+        for wn, zeta in zip(*_modes(lam), strict=True):
             if not (lo < wn < hi) or not 0 < zeta < 1:
                 continue
             i = int(np.clip(np.searchsorted(chatter, wn), 1, chatter.size - 1))
@@ -300,7 +306,7 @@ def _chatter_grid(
         chatter = np.linspace(band[0], band[1], 20_000)
     if measured:
         return np.clip(chatter, *band)
-    return refine_near_modes(chatter, _known_structures(cases, nodes))
+    return refine_near_modes(chatter, [], _known_poles(cases, nodes))
 
 
 def _lobes_warning(cfg: Config, chatter: NDArray[np.float64], teeth: int) -> list[str]:
