@@ -72,6 +72,29 @@ def test_no_harmonics_is_the_zero_order_solution(one_dof: ModalStructure) -> Non
     np.testing.assert_allclose(mf.chatter_freq, zoa.chatter_freq, rtol=1e-4)
 
 
+def test_one_flexible_direction_gives_the_full_solution(
+    one_dof: ModalStructure, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A tool flexible in x only is solved on the x rows alone (half the matrix); forcing
+    both directions gives the same limits, kinds and chatter frequencies."""
+    import lobes.stability.multi_frequency as mf
+
+    cut = Cutting(2, 6e8, 1 / 3, 0.05, "down")
+    w = np.linspace(600, 1600, 4000) * HZ
+    speeds = np.linspace(5000, 25000, 23) * RPM
+    table = FrfTable.of(one_dof.frf, w, 3 * w[-1])
+    assert mf._flexible(table).tolist() == [0]
+    reduced = multi_frequency_boundary(table, cut, speeds, (w[0], w[-1]), 4)
+    monkeypatch.setattr(mf, "_flexible", lambda t: np.array([0, 1]))
+    full = multi_frequency_boundary(table, cut, speeds, (w[0], w[-1]), 4)
+    np.testing.assert_allclose(reduced.depth_limit, full.depth_limit, rtol=1e-9)
+    np.testing.assert_allclose(reduced.chatter_freq, full.chatter_freq, rtol=1e-9)
+    assert reduced.kind is not None
+    assert full.kind is not None
+    assert reduced.kind.tolist() == full.kind.tolist()
+    assert {"hopf", "flip"} <= set(full.kind.tolist())
+
+
 @pytest.mark.parametrize(
     ("rpm", "kind"),
     [(6000, "hopf"), (9000, "hopf"), (12000, "hopf"), (15000, "flip"), (18000, "flip"),

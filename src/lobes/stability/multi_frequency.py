@@ -91,7 +91,8 @@ class FrfTable:
     imaginary parts; ``G(−ω) = conj G(ω)``, zero above the table.
 
     freq : ndarray, shape (n,), increasing, from 0 or above [rad/s]
-    h : ndarray, shape (n, 2, 2) complex [m/N]
+    h : ndarray, shape (n, d, d) complex [m/N]; d = 2, or 1 for the one flexible direction
+        of a tool that has only one (see :func:`multi_frequency_boundary`)
     """
 
     freq: NDArray[np.float64]
@@ -111,17 +112,18 @@ class FrfTable:
         return cls(w, frf(w))
 
     def __call__(self, omega: NDArray[np.float64]) -> NDArray[np.complex128]:
-        """FRF at ``omega`` [rad/s] of any sign and shape, shape ``omega.shape + (2, 2)``."""
+        """FRF at ``omega`` [rad/s] of any sign and shape, shape ``omega.shape + (d, d)``."""
         w = np.abs(omega).ravel()
-        g = np.empty((w.size, 2, 2), dtype=complex)
-        for i in range(2):
-            for j in range(2):
+        d = self.h.shape[1]
+        g = np.empty((w.size, d, d), dtype=complex)
+        for i in range(d):
+            for j in range(d):
                 col = self.h[:, i, j]
                 g[:, i, j] = np.interp(w, self.freq, col.real, 0.0, 0.0) + 1j * np.interp(
                     w, self.freq, col.imag, 0.0, 0.0
                 )
         g = np.where((np.ravel(omega) < 0)[:, None, None], g.conj(), g)
-        return g.reshape((*np.shape(omega), 2, 2))
+        return g.reshape((*np.shape(omega), d, d))
 
 
 def _block_eigs(
@@ -130,14 +132,14 @@ def _block_eigs(
 ) -> NDArray[np.complex128]:
     """Eigenvalues of ``[A_{p−s} G_s]`` for each of n samples, shape (n, 2m).
 
-    a_hat : shape (m, m, 2, 2), ``A_{p−s}`` at [p, s]; g : shape (n, m, 2, 2), ``G_s``.
+    a_hat : shape (m, m, d, d), ``A_{p−s}`` at [p, s]; g : shape (n, m, d, d), ``G_s``.
     """
-    n, m = g.shape[0], g.shape[1]
-    out = np.empty((n, 2 * m), dtype=complex)
-    per = max(1, _CHUNK_BYTES // (16 * 4 * m * m))
+    n, m, d = g.shape[0], g.shape[1], g.shape[2]
+    out = np.empty((n, d * m), dtype=complex)
+    per = max(1, _CHUNK_BYTES // (16 * d * d * m * m))
     for c in range(0, n, per):
         blk = np.einsum("psik,nskj->npisj", a_hat, g[c : c + per], optimize=True)
-        out[c : c + per] = np.linalg.eigvals(blk.reshape(-1, 2 * m, 2 * m))
+        out[c : c + per] = np.linalg.eigvals(blk.reshape(-1, d * m, d * m))
     return out
 
 
@@ -148,18 +150,18 @@ def _centred(
     the window's centre harmonic ``s = 0``. A root whose vibration sits in another harmonic
     ``s`` is the same chatter seen from a window off its centre, truncated unevenly; the scan
     also holds it at ``ω + s ωT``, centred, so only centred roots are kept."""
-    n, m = g.shape[0], g.shape[1]
-    blk = np.einsum("psik,nskj->npisj", a_hat, g, optimize=True).reshape(n, 2 * m, 2 * m)
+    n, m, d = g.shape[0], g.shape[1], g.shape[2]
+    blk = np.einsum("psik,nskj->npisj", a_hat, g, optimize=True).reshape(n, d * m, d * m)
     val, vec = np.linalg.eig(blk)
     pick = np.argmin(np.abs(val - mu[:, None]), axis=1)
-    force = vec[np.arange(n), :, pick].reshape(n, m, 2)
+    force = vec[np.arange(n), :, pick].reshape(n, m, d)
     disp = np.einsum("nsij,nsj->nsi", g, force)
     size = np.linalg.norm(disp, axis=2)
     return np.asarray(np.argmax(size, axis=1) == m // 2)
 
 
 def _toeplitz(a_r: NDArray[np.complex128], m: int) -> NDArray[np.complex128]:
-    """``A_{p−s}`` for ``p, s = 0 .. m−1``, shape (m, m, 2, 2), from ``a_r`` of
+    """``A_{p−s}`` for ``p, s = 0 .. m−1``, shape (m, m, d, d), from ``a_r`` of
     ``r = −(m−1) .. m−1`` (index ``r + m − 1``)."""
     p = np.arange(m)
     return np.asarray(a_r[p[:, None] - p[None, :] + m - 1], dtype=complex)
@@ -325,6 +327,7 @@ def _flip(
     w_lo: float,
     w_hi: float,
     harmonics: int,
+    keep: NDArray[np.int_],
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Lowest flip depth [m] and its chatter frequency (the half-integer harmonic of the
     largest |G| on the chatter grid's range) [rad/s] per speed, shape (n_speed,) each.
@@ -350,7 +353,7 @@ def _flip(
         orders = np.concatenate([-half[::-1], half])  # harmonic numbers (m + ½), symmetric
         rr = orders[:, None] - orders[None, :]  # integer differences p − s
         r_max = int(np.max(np.abs(rr)))
-        a_r = directional_harmonics(cutting, r_max)
+        a_r = _kept(directional_harmonics(cutting, r_max), keep)
         a_hat = a_r[np.rint(rr).astype(int) + r_max]
         gs = table(orders[None, :] * wt[idx][:, None])
         mu = _block_eigs(a_hat, gs)
@@ -359,10 +362,22 @@ def _flip(
         found = best > 0
         depth[idx[found]] = 1 / (cutting.kt * best[found])
         # Report the half-integer harmonic nearest the chatter range's largest response.
-        mag = np.abs(gs[..., 0, 0]) + np.abs(gs[..., 1, 1])
+        mag = np.abs(np.diagonal(gs, axis1=-2, axis2=-1)).sum(axis=-1)
         pick = orders[np.argmax(np.where(orders[None, :] > 0, mag, -1.0), axis=1)]
         freq[idx[found]] = (pick * wt[idx])[found]
     return depth, freq
+
+
+def _flexible(table: FrfTable) -> NDArray[np.int_]:
+    """The directions (0 = x, 1 = y) in which the tool moves: both, unless the FRF's row
+    and column of one are zero at every frequency."""
+    moving = [i for i in range(2) if np.any(table.h[:, i, :]) or np.any(table.h[:, :, i])]
+    return np.array(moving or [0, 1])
+
+
+def _kept(a: NDArray[np.complex128], keep: NDArray[np.int_]) -> NDArray[np.complex128]:
+    """The rows and columns ``keep`` of the trailing 2×2 of ``a``."""
+    return np.asarray(a[..., keep, :][..., keep], dtype=complex)
 
 
 def multi_frequency_boundary(
@@ -385,7 +400,11 @@ def multi_frequency_boundary(
     """
     grid = np.asarray(spindle_speed, dtype=float)
     w_lo, w_hi = chatter_range
-    a_r = directional_harmonics(cutting, 2 * harmonics)
+    # A tool flexible in one direction only: G = g e eᵀ, and the nonzero eigenvalues of
+    # [A_{p−s} G_s] are those of [eᵀA_{p−s}e g_s], half the size (an eight of the eig).
+    keep = _flexible(table)
+    table = FrfTable(table.freq, _kept(table.h, keep))
+    a_r = _kept(directional_harmonics(cutting, 2 * harmonics), keep)
     depth = np.full(grid.size, np.inf)
     freq = np.full(grid.size, np.nan)
     # Speeds per chunk: the scan's pairing array holds (2m)² complex per sample.
@@ -401,7 +420,7 @@ def multi_frequency_boundary(
             progress(min(c + step, grid.size), grid.size)
     kind = np.where(np.isfinite(depth), "hopf", "").astype("<U4")
     if harmonics > 0:
-        d_flip, f_flip = _flip(table, cutting, grid, w_lo, w_hi, harmonics)
+        d_flip, f_flip = _flip(table, cutting, grid, w_lo, w_hi, harmonics, keep)
         # A Hopf root at a half-integer harmonic is the flip seen through the window centred
         # on it, which is not symmetric: it lands a hair off (k + ½)ωT (2e-6 ωT at H = 10 on
         # the 1-DOF benchmark at a_e/D = 0.05) with a slightly different depth (0.1%). The
