@@ -46,6 +46,7 @@ import lobes  # noqa: E402
 from lobes.config.build import build_problem  # noqa: E402
 from lobes.stability import sdm_map as sdm_module  # noqa: E402
 from lobes.stability.consistent import speed_consistent_boundary  # noqa: E402
+from lobes.stability.methods import CONSISTENT_REFINE  # noqa: E402
 from lobes.stability.sdm import Discretization, sdm_boundary  # noqa: E402
 from lobes.stability.zoa import lobe_boundary, zoa_lobes  # noqa: E402
 
@@ -140,7 +141,8 @@ def bench_zoa(repeats: int, cases: int) -> dict[str, Any]:
 
 
 def bench_consistent(repeats: int, sizes: list[int]) -> dict[str, Any]:
-    """Speed-consistent boundary, both controllers, config nodes and lobes, per grid size."""
+    """Speed-consistent boundary, both controllers, config nodes and lobes, per grid size,
+    refined as `lobes sweep` refines it (``CONSISTENT_REFINE``), one after the other."""
     model = qiao_model()
     sp, w, cut, nodes = model.spindle, model.chatter_freq, model.cutting, model.consistent_nodes
     assert sp is not None
@@ -156,7 +158,9 @@ def bench_consistent(repeats: int, sizes: list[int]) -> dict[str, Any]:
                 def frf_over(s: np.ndarray, ctrl: Any = ctrl) -> np.ndarray:
                     return sp.tool_frf(ctrl, w, s)
 
-                speed_consistent_boundary(frf_over, nodes, w, cut, n_lobes, grid)
+                speed_consistent_boundary(
+                    frf_over, nodes, w, cut, n_lobes, grid, refine=CONSISTENT_REFINE
+                )
 
         out[str(n)] = median_time(run, repeats)
     return out
@@ -476,7 +480,7 @@ def table(r: dict[str, Any]) -> list[str]:
         tgt = "< 1 s" if n == "2000" else ""
         met = ("yes" if c[n] < 1.0 else "no") if n == "2000" else ""
         rows.append(
-            f"| consistent boundary, {n} speeds ({c['nodes']} nodes × 2) "
+            f"| consistent boundary, {n} speeds (up to {c['nodes']} nodes × 2, refined) "
             f"| {ms(c[n])} | | | {tgt} | {met} |"
         )
     if len(sizes) > 1:
