@@ -12,6 +12,7 @@ from lobes.stability.results import METHOD_TITLES
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
+    from numpy.typing import NDArray
 
     from lobes.stability.results import CaseResult, LobeSet, SweepResult
 
@@ -75,11 +76,33 @@ def _lobe_polyline(
     rows = np.flatnonzero(low.any(axis=1))
     if rows.size == 0:
         return np.empty(0), np.empty(0)
-    # Curves laid end to end: (lobe, branch, frequency row), shape (n_lobe, 2, n_rows).
-    k = np.arange(lobes.n_lobes)[:, None, None]
-    period = (lobes.phase[rows].T[None] + 2 * np.pi * k) / lobes.chatter_freq[rows]
+    # Lobe k reaches [lo, hi] only from chatter frequencies N·k·lo .. N·(k+1)·hi (the phase
+    # ε lies in [0, 2π]): each lobe visits only its slice of the rows (sorted by frequency),
+    # widened a hair for rounding; the exact test on the speeds below decides.
+    w = lobes.chatter_freq[rows]
+    to_rad = 1 / RAD_S_TO_RPM
+    xs, ys = [], []
+    for k in range(lobes.n_lobes):
+        r0 = int(np.searchsorted(w, lobes.teeth * k * lo * to_rad * (1 - 1e-9), "left"))
+        r1 = int(np.searchsorted(w, lobes.teeth * (k + 1) * hi * to_rad * (1 + 1e-9), "right"))
+        if r1 > r0:
+            x, y = _lobe_runs(lobes, k, rows[r0:r1], low, lo, hi)
+            xs.append(x)
+            ys.append(y)
+    if not xs:
+        return np.empty(0), np.empty(0)
+    return np.concatenate(xs), np.concatenate(ys)
+
+
+def _lobe_runs(
+    lobes: LobeSet, k: int, rows: NDArray[np.int_], low: NDArray[np.bool_], lo: float, hi: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Lobe ``k``'s two branches on frequency ``rows`` as runs of (speed [rpm], depth [mm])
+    points inside [lo, hi] [rpm] and ``low``, a NaN before each run."""
+    # Curves laid end to end: (branch, frequency row), shape (2, n_rows).
+    period = (lobes.phase[rows].T + 2 * np.pi * k) / lobes.chatter_freq[rows]
     speed = (2 * np.pi * RAD_S_TO_RPM / lobes.teeth) / period
-    drawn = low[rows].T[None] & (speed >= lo) & (speed <= hi)
+    drawn = low[rows].T & (speed >= lo) & (speed <= hi)
     # A point starts a new run after a gap, at a break in the frequency rows, or where a
     # curve begins; a NaN goes before each run start.
     begins = np.ones(drawn.shape, dtype=bool)
@@ -90,8 +113,8 @@ def _lobe_polyline(
     x = np.full(at.size + (runs[-1] if at.size else 0), np.nan)
     y = x.copy()
     x[pos] = speed.ravel()[at]
-    depth_mm = (depth[rows] * 1e3).T.ravel()  # (branch, row): the same for every lobe
-    y[pos] = depth_mm[at % depth_mm.size]
+    depth_mm = (lobes.depth_limit[rows] * 1e3).T.ravel()  # (branch, row)
+    y[pos] = depth_mm[at]
     return x, y
 
 
