@@ -502,7 +502,7 @@ def test_progress_receives_monotone_counts_for_the_consistent_boundary() -> None
     labels = rec.check_monotone()
     assert "zero-order cases" in labels
     assert "zero-order nodes" in labels
-    # The two controllers' consistent boundaries run together (threads): one stage, whose
+    # The two controllers' consistent boundaries are one stage, whose
     # total counts the nodes of both solved so far and still to solve (it changes while
     # refinement adds nodes), never more than every node of both.
     nodes = [t for _, t, lab in rec.calls if lab == "zero-order nodes"]

@@ -8,16 +8,14 @@ also be named: :func:`method_named` builds it from a name and the problem's sett
 from __future__ import annotations
 
 import functools
-import threading
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
-from lobes._threads import single_blas_thread, usable_cores
+from lobes._threads import single_blas_thread
 from lobes.problem import Case, Problem, SweepSettings
 from lobes.progress import Progress, report
 from lobes.stability.consistent import speed_consistent_boundary
@@ -78,8 +76,8 @@ class ZeroOrder:
     def name(self) -> MethodName:
         return "zoa"
 
-    # One BLAS thread: the FRFs' small products gain nothing from threads, and two cases
-    # on two threads each waking BLAS threads ran 2–4× slower on 2 cores (measured).
+    # One BLAS thread: the FRFs' small products gain nothing from BLAS threads, which,
+    # woken per product, made the sweep 2–4× slower on a busy 2-core machine (measured).
     @single_blas_thread
     def solve(self, problem: Problem, progress: Progress | None = None) -> list[CaseResult]:
         w, cut, grid = problem.chatter_freq, problem.cutting, problem.spindle_speed
@@ -103,26 +101,25 @@ class ZeroOrder:
     def _consistent(
         self, problem: Problem, cases: list[Case], progress: Progress | None
     ) -> list[CaseResult]:
-        """The speed-consistent cases, two at a time on threads: their work is numpy on
-        large arrays, which releases the GIL (measured 1.3× on the bundled Qiao & Tang
-        spindle's two controllers on 2 cores); results are the serial ones exactly."""
+        """The speed-consistent cases, one after the other. (Two threads gained nothing
+        once the nodes were refined: the per-node work is many small numpy calls, held
+        together by the GIL; measured 0.59–0.62 s against 0.51–0.62 s serial on the
+        bundled Qiao & Tang spindle's two controllers.)"""
         if not cases:
             return []
         assert problem.consistent_nodes is not None
         nodes, w = problem.consistent_nodes, problem.chatter_freq
-        counts: dict[int, tuple[int, int]] = {}
-        lock = threading.Lock()
-
-        def one(k: int) -> CaseResult:
-            case = cases[k]
+        solved = [0] * len(cases)  # nodes each case has solved and has still to solve
+        out = []
+        for k, case in enumerate(cases):
             assert case.family is not None
 
-            def tick(n_done: int, total: int) -> None:  # one stage for all cases together
-                with lock:
-                    counts[k] = (n_done, total)
-                    a = sum(d for d, _ in counts.values())
-                    b = sum(t for _, t in counts.values()) * len(cases) // len(counts)
-                    report(progress, a, b, "zero-order nodes")
+            def tick(n_done: int, total: int, k: int = k) -> None:
+                # One stage for all cases: the later ones are guessed to need as many.
+                solved[k] = total
+                before = sum(solved[:k])
+                guess = total * (len(cases) - k - 1)
+                report(progress, before + n_done, before + total + guess, "zero-order nodes")
 
             boundary = speed_consistent_boundary(
                 functools.partial(case.family.frf_over, w),
@@ -134,12 +131,8 @@ class ZeroOrder:
                 progress=tick if progress is not None else None,
                 refine=CONSISTENT_REFINE,
             )
-            return CaseResult(case.controller, None, case.rotor_speed_label, boundary)
-
-        if len(cases) == 1 or usable_cores() < 2:
-            return [one(k) for k in range(len(cases))]
-        with ThreadPoolExecutor(2) as pool:
-            return list(pool.map(one, range(len(cases))))
+            out.append(CaseResult(case.controller, None, case.rotor_speed_label, boundary))
+        return out
 
 
 def _stage(progress: Progress | None, label: str) -> Callable[[int, int], None] | None:
