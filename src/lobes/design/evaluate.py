@@ -32,6 +32,7 @@ from lobes.amb.spindle import _STABILITY_MARGIN, AmbSpindle
 from lobes.cutting import Cutting
 from lobes.design.boundary import consistent_boundaries
 from lobes.design.candidates import Family, controller_of
+from lobes.design.roots import closed_loop_roots
 from lobes.errors import InputError, UnstableLoopError
 from lobes.stability.zoa import speed_consistent_boundary
 
@@ -312,7 +313,7 @@ def evaluate(problem: DesignProblem, x: NDArray[np.float64]) -> Evaluation:
         a1 = ports[idx[0]][1]  # gyroscopics: the same for every candidate
         basis = _checked_half_basis(sp, a0, a1, problem.pade_order)
         bh = basis.conj().T
-        lam = np.linalg.eigvals(bh @ (a0[:, None] + speeds[None, :, None, None] * a1) @ basis)
+        lam = closed_loop_roots(bh @ a0 @ basis, bh @ a1 @ basis, speeds)
         zeta[idx] = _damping(lam).min(axis=(1, 2))
     stable = np.flatnonzero(zeta > _STABILITY_MARGIN)
     for c0 in range(0, stable.size, _CANDIDATES_PER_BLOCK):

@@ -1,0 +1,124 @@
+"""Closed-loop roots of many candidates at many rotor speeds, from one eigenproblem each.
+
+The gyroscopic term of the loop ``A(Ω) = A0 + Ω A1`` acts on the tilt velocities only, so
+in the complex (x + iy) half of an isotropic loop it is of rank one, ``A1 = u vᴴ``. With
+``A0 = V diag(λ) V⁻¹`` (once per candidate), the roots at a rotor speed Ω are the zeros of
+the secular function ``f(s) = 1 − Ω Σ_i r_i/(s − λ_i)``, ``r_i = (vᴴV)_i (V⁻¹u)_i``
+(``det(sI − A0 − Ω u vᴴ) = det(sI − A0) f(s)``). They are found by Aberth–Ehrlich
+iterations on every candidate at once, continued from one rotor speed to the next: a
+few elementwise passes over (candidate × root × root) arrays instead of one dense
+eigenproblem per (candidate, rotor speed), which cost ~30 % of the batch before.
+
+Roots with ``|Ω_max r_i|`` below 1e-13 ``|λ_i|`` do not move (the translation modes of a
+spindle with symmetric bearings): they are kept as ``λ_i``. Where the iteration does not
+converge, or the roots do not sum to the trace of ``A(Ω)``, that (candidate, speed) falls
+back to ``numpy.linalg.eigvals``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["closed_loop_roots"]
+
+_MAX_ITERATIONS = 40
+_STEP_TOL = 1e-12
+"""A root is converged once its Aberth correction is below this fraction of it: the
+iteration converges (at least) quadratically, so the root is then good to ~1e-24, below
+the rounding of the residues and poles it is computed from."""
+_FIXED = 1e-13
+_TRACE_TOL = 1e-10
+
+
+def closed_loop_roots(
+    a0: NDArray[np.complex128], a1: NDArray[np.complex128], speeds: NDArray[np.float64]
+) -> NDArray[np.complex128]:
+    """Eigenvalues (n_c, n_r, n) [rad/s] of ``a0[c] + speeds[r] a1``; ``a0`` (n_c, n, n),
+    ``a1`` (n, n) [SI], ``speeds`` (n_r,) [rad/s], increasing. In no particular order."""
+    _, sv, vh = np.linalg.svd(a1)
+    if sv[0] == 0 or sv[1] > 1e-12 * sv[0]:  # not of rank one: one eigenproblem per speed
+        return np.asarray(np.linalg.eigvals(a0[:, None] + speeds[:, None, None] * a1))
+    v = vh[0].conj()
+    u = a1 @ v  # a1 = u vᴴ, as vᴴv = 1
+    lam, vec = np.linalg.eig(a0)
+    r = (v.conj() @ vec) * np.linalg.solve(vec, np.broadcast_to(u, lam.shape)[..., None])[..., 0]
+    top = np.abs(speeds).max()
+    moving = np.abs(top * r) > _FIXED * np.abs(lam)
+    out = np.empty((lam.shape[0], speeds.size, lam.shape[1]), dtype=complex)
+    count = moving.sum(axis=1)
+    for m in np.unique(count):
+        idx = np.flatnonzero(count == m)
+        order = np.argsort(~moving[idx], axis=1, kind="stable")  # moving roots first
+        lam_s = np.take_along_axis(lam[idx], order, 1)
+        out[idx] = lam_s[:, None, :]
+        if m:
+            out[idx, :, :m] = _continued(
+                lam_s[:, :m], np.take_along_axis(r[idx], order, 1)[:, :m], speeds
+            )
+    _check(out, a0, a1, speeds)
+    return out
+
+
+def _continued(
+    lam: NDArray[np.complex128], r: NDArray[np.complex128], speeds: NDArray[np.float64]
+) -> NDArray[np.complex128]:
+    """Zeros (n_c, n_r, m) of the secular functions of poles ``lam`` and residues ``r``
+    (n_c, m) at every speed, each speed's iteration started from the previous roots
+    (the first from the first-order shift ``λ + Ω r``); nan where one did not converge."""
+    out = np.empty((lam.shape[0], speeds.size, lam.shape[1]), dtype=complex)
+    z = None
+    for j, c in enumerate(speeds):
+        if c == 0:
+            out[:, j], z = lam, None
+            continue
+        # from λ the secular function has a pole: start off it, at the first-order shift
+        guess = lam + c * r if z is None else z
+        z, done = _aberth(lam, r, float(c), guess)
+        out[:, j] = np.where(done, z, np.nan)
+        z = np.where(done, z, lam + c * r)
+    return out
+
+
+def _aberth(
+    lam: NDArray[np.complex128], r: NDArray[np.complex128], c: float, z: NDArray[np.complex128]
+) -> tuple[NDArray[np.complex128], NDArray[np.bool_]]:
+    """Aberth–Ehrlich iterations on ``p(s) = Π(s − λ_i) f(s)`` from guesses ``z`` (n_c, m):
+    ``z_k −= 1/(p'/p(z_k) − Σ_{j≠k} 1/(z_k − z_j))``, with
+    ``p'/p = Σ_i 1/(s − λ_i) + c Σ_i r_i/(s − λ_i)² / f(s)``. Returns roots and converged."""
+    off = ~np.eye(lam.shape[1], dtype=bool)
+    done = np.zeros(z.shape, dtype=bool)
+    for _ in range(_MAX_ITERATIONS):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            d = 1.0 / (z[:, :, None] - lam[:, None, :])
+            rd = d * r[:, None, :]
+            f = 1 - c * rd.sum(axis=-1)
+            log_der = d.sum(axis=-1) + c * (rd * d).sum(axis=-1) / f
+            dz = z[:, :, None] - z[:, None, :]
+            repel = np.where(off, 1 / np.where(off, dz, 1), 0).sum(axis=-1)
+            step = 1 / (log_der - repel)
+        # a non-finite step is no step: on a root hit exactly (f = 0) it is converged, on a
+        # pole it stays unconverged and falls back to eigvals
+        ok = np.isfinite(step)
+        z = np.where(done | ~ok, z, z - step)
+        done |= np.where(ok, np.abs(step) <= _STEP_TOL * np.abs(z), f == 0)
+        if done.all():
+            break
+    return z, done
+
+
+def _check(
+    out: NDArray[np.complex128],
+    a0: NDArray[np.complex128],
+    a1: NDArray[np.complex128],
+    speeds: NDArray[np.float64],
+) -> None:
+    """Replace, in place, the roots of every (candidate, speed) that did not converge or
+    do not sum to ``tr A(Ω)`` (a root found twice, one missed) by ``eigvals``."""
+    trace = np.trace(a0, axis1=1, axis2=2)[:, None] + speeds[None, :] * np.trace(a1)
+    with np.errstate(invalid="ignore"):
+        err = np.abs(out.sum(axis=-1) - trace)
+        bad = ~(err <= _TRACE_TOL * np.abs(out).sum(axis=-1))
+    c_bad, r_bad = np.nonzero(bad)
+    if c_bad.size:
+        out[c_bad, r_bad] = np.linalg.eigvals(a0[c_bad] + speeds[r_bad, None, None] * a1)
