@@ -127,7 +127,9 @@ def _half(j: NDArray[np.float64]) -> NDArray[np.complex128]:
     return np.asarray(vec[:, val < 0])
 
 
-_PQ = _half(_JQ)
+_PQ = np.array([[1, 0], [-1j, 0], [0, 1], [0, -1j]]) / np.sqrt(2)
+"""Orthonormal basis of the ``+i`` eigenspace of :data:`_JQ`: translation ``x + iy`` and
+tilt ``θx + iθy`` apart, so that the gyroscopic matrix (tilt only) is one entry of it."""
 
 
 def _half_basis(spindle: AmbSpindle, n: int, pade_order: int) -> NDArray[np.complex128]:
@@ -171,55 +173,98 @@ def _law_terms(
     return gains, factors
 
 
-def _z_half_inverse(
+@dataclass(frozen=True)
+class _ZHalf:
+    """``Z₊(ω, Ω) = Z⁰(ω) + s G₊``, ``s = iωΩ``, as the pieces of its inverse:
+    ``Z₊⁻¹ = (adj Z⁰ + s adj G₊) / det``, ``det = d0 + s d1 + s² d2``.
+
+    adj0 : (2, 2, n_c, n_w) [N/m]   adjugate of Z⁰ at the frequencies
+    adj_g : (2, 2) [N s/m]          adjugate of G₊ (linear in its entries, as 2×2)
+    d0, d1 : (n_c, n_w)             d2 : complex, the determinant of G₊
+    """
+
+    adj0: NDArray[np.complex128]
+    adj_g: NDArray[np.complex128]
+    d0: NDArray[np.complex128]
+    d1: NDArray[np.complex128]
+    d2: complex
+
+    def inv_det(self, spin: NDArray[np.complex128]) -> NDArray[np.complex128]:
+        """``1/det`` (n_c, n_r, n_w) at ``spin = iωΩ`` (n_r, n_w) [rad²/s²]."""
+        det = self.d0[:, None, :] + self.d1[:, None, :] * spin[None]
+        if self.d2 != 0:
+            det += self.d2 * spin**2
+        return np.asarray(1 / det)
+
+
+def _z_half(
     problem: DesignProblem,
     gains: list[NDArray[np.float64]],
     factors: list[NDArray[np.complex128]],
     omega: NDArray[np.float64],
-) -> NDArray[np.complex128]:
-    """Entries ``[a, b]`` of ``Z₊(ω)⁻¹`` (2, 2, n_c, n_r, n_w) [m/N] at ``omega`` (n_w,).
+) -> _ZHalf:
+    """``Z₊`` at ``omega`` (n_w,) [rad/s] (:class:`_ZHalf`).
 
-    ``Z₊ = Pᴴ(−ω²M − ks T_bᵀT_b)P + iωΩ PᴴG(1)P + ki H (Pᴴ T_bᵀ) K_c (T_s P)``. The 2×2
-    matrices are held as their four entries, each an array over (candidate, rotor speed,
-    frequency): elementwise products run ~10× faster than matmul or einsum on millions
-    of 2×2 stacks.
+    ``Z⁰ = Pᴴ(−ω²M − ks T_bᵀT_b)P + ki H (Pᴴ T_bᵀ) K_c (T_s P)``, ``G₊ = PᴴG(1)P``. The
+    2×2 matrices are held as their four entries, each an array over (candidate,
+    frequency): elementwise products run ~10× faster than matmul or einsum on millions of
+    2×2 stacks. The rotor speed enters only through ``G₊``, in the tilt entry alone with
+    :data:`_PQ`, so nothing here is repeated per rotor speed.
     """
-    sp, speeds = problem.spindle, problem.rotor_speeds
+    sp = problem.spindle
     tb, ts = sp.bearings.station_map(), sp.sensor_map()
     ks, ki = sp.bearings.ks, sp.bearings.ki
     ph = _PQ.conj().T
     left, right = ts @ _PQ, ph @ tb.T
     h = sp.loop_filter(omega)
     z_fixed = ph @ (-(omega**2)[:, None, None] * sp.rotor.mass_matrix() - ks * tb.T @ tb) @ _PQ
-    g1 = ph @ sp.rotor.gyroscopic(1.0) @ _PQ
-    spin = 1j * speeds[:, None] * omega[None, :]  # (n_r, n_w)
-    z = np.empty((2, 2, gains[0].shape[0], speeds.size, omega.size), dtype=complex)
+    g = ph @ sp.rotor.gyroscopic(1.0) @ _PQ
+    z = np.empty((2, 2, gains[0].shape[0], omega.size), dtype=complex)
     for ia in range(2):
         for ib in range(2):
             loop = sum(
                 (ki * right[ia] @ k @ left[:, ib])[:, None] * f
                 for k, f in zip(gains, factors, strict=True)
             )
-            z[ia, ib] = (h * loop + z_fixed[:, ia, ib])[:, None] + spin * g1[ia, ib]
-    det = z[0, 0] * z[1, 1] - z[0, 1] * z[1, 0]
-    return np.asarray(np.array([[z[1, 1], -z[0, 1]], [-z[1, 0], z[0, 0]]]) / det)
+            z[ia, ib] = h * loop + z_fixed[:, ia, ib]
+    adj0 = np.array([[z[1, 1], -z[0, 1]], [-z[1, 0], z[0, 0]]])
+    adj_g = np.array([[g[1, 1], -g[0, 1]], [-g[1, 0], g[0, 0]]])
+    d1 = z[0, 0] * g[1, 1] + g[0, 0] * z[1, 1] - z[0, 1] * g[1, 0] - g[0, 1] * z[1, 0]
+    d2 = complex(g[0, 0] * g[1, 1] - g[0, 1] * g[1, 0])
+    return _ZHalf(adj0, adj_g, z[0, 0] * z[1, 1] - z[0, 1] * z[1, 0], d1, d2)
+
+
+def _spin(problem: DesignProblem, omega: NDArray[np.float64]) -> NDArray[np.complex128]:
+    """``iωΩ`` (n_r, n_w) [rad²/s²] at the rotor speeds and ``omega`` (n_w,) [rad/s]."""
+    return np.asarray(1j * problem.rotor_speeds[:, None] * omega[None, :])
 
 
 def _tool_frf(problem: DesignProblem, laws: list[ControlLaw]) -> NDArray[np.complex128]:
     """Tool FRF (n_c, n_r, n_w, 2, 2) [m/N], milling frame, tool modes included, on the
-    chatter grid: ``T Z⁻¹ Tᵀ = F(ω) + conj(F(−ω))``, ``F = (TP) Z₊⁻¹ (TP)ᴴ``."""
+    chatter grid: ``T Z⁻¹ Tᵀ = F(ω) + conj(F(−ω))``, ``F = (TP) Z₊⁻¹ (TP)ᴴ``, each entry
+    ``F_pq = (C_pq + s E_pq)/det`` with ``C = (TP) adj Z⁰ (TP)ᴴ``, ``E = (TP) adj G₊ (TP)ᴴ``.
+
+    The tool point of an isotropic spindle turns with it, ``(TP)_y = i (TP)_x``, so
+    ``F_yy = F_xx`` and ``F_xy = −F_yx = −i F_xx``: one entry gives all four.
+    """
     sp, w = problem.spindle, problem.chatter_freq
     n_w = w.size
     both = np.concatenate([w, -w])
-    inv = _z_half_inverse(problem, *_law_terms(laws, both), both)
+    zh = _z_half(problem, *_law_terms(laws, both), both)
+    spin = _spin(problem, both)
+    inv_det = zh.inv_det(spin)
     tp = ROTOR_TO_MILLING @ point_map(sp.tool_position) @ _PQ  # (2, 2)
+    turns = np.abs(tp[1] - 1j * tp[0]).max() <= 1e-15 * np.abs(tp).max()
     frf = np.empty((len(laws), problem.rotor_speeds.size, n_w, 2, 2), dtype=complex)
-    for p in range(2):
-        for q in range(2):
-            f = sum(
-                tp[p, ia] * np.conj(tp[q, ib]) * inv[ia, ib] for ia in range(2) for ib in range(2)
-            )
-            frf[..., p, q] = f[..., :n_w] + np.conj(f[..., n_w:])
+    for p, q in ((0, 0), (0, 1)) if turns else ((0, 0), (0, 1), (1, 0), (1, 1)):
+        weight = tp[p][:, None] * np.conj(tp[q])[None, :]  # (a, b)
+        c_pq = np.einsum("ab,abcw->cw", weight, zh.adj0)
+        e_pq = complex(np.sum(weight * zh.adj_g))
+        f = (c_pq[:, None, :] + (e_pq * spin)[None]) * inv_det
+        frf[..., p, q] = f[..., :n_w] + np.conj(f[..., n_w:])
+    if turns:
+        frf[..., 1, 1] = frf[..., 0, 0]
+        frf[..., 1, 0] = -frf[..., 0, 1]
     if sp.tool_modes is not None:
         frf += sp.tool_modes.frf(w)
     return frf
@@ -230,33 +275,42 @@ def _sensitivity_peaks(problem: DesignProblem, laws: list[ControlLaw]) -> NDArra
 
     ``S_o = I − H T_s Z⁻¹ T_bᵀ ki K_c``, so with ``L = T_s P``, ``R = Pᴴ T_bᵀ``:
     ``S_jj(ω) = 1 − Σ_ab [Z₊⁻¹(ω)_ab Q_abj + conj(Z₊⁻¹(−ω))_ab Q̄_abj]``,
-    ``Q_abj = L_ja (R ki H K_c)_bj``, ``Q̄`` the same with ``L``, ``R`` conjugated.
+    ``Q_abj = L_ja (R ki H K_c)_bj``, ``Q̄`` the same with ``L``, ``R`` conjugated; with
+    ``Z₊⁻¹ = (adj Z⁰ + s adj G₊)/det`` each sum is ``(U + s V)/det``, ``U``, ``V`` over
+    (candidate, frequency) only.
     """
     sp, w = problem.spindle, problem.sensitivity_freq
     n_w = w.size
     both = np.concatenate([w, -w])
     gains, factors = _law_terms(laws, both)
-    inv = _z_half_inverse(problem, gains, factors, both)
-    plus, minus = inv[..., :n_w], np.conj(inv[..., n_w:])
+    zh = _z_half(problem, gains, factors, both)
+    spin = _spin(problem, w)  # s(−ω) = −s(ω)
+    inv_det = zh.inv_det(np.concatenate([spin, -spin], axis=1))
+    det_p, det_m = inv_det[..., :n_w], inv_det[..., n_w:]
+    adj_p, adj_m = zh.adj0[..., :n_w], zh.adj0[..., n_w:]
     left, right = sp.sensor_map() @ _PQ, _PQ.conj().T @ sp.bearings.station_map().T
     hk = sp.bearings.ki * sp.loop_filter(w)
     peaks = np.empty((len(laws), 4))
-    for j in range(4):
-        sj = np.ones(plus.shape[2:], dtype=complex)
-        for ib in range(2):
-            # (R ki K_c)_bj over (candidate, frequency), and with R conjugated
-            rk = sum(
-                (k[:, :, j] @ right[ib])[:, None] * f[:, :n_w]
+    # S_o commutes with the quarter turn of the channels: S[yA, yA] = S[xA, xA], and B
+    for j in range(2):
+        # (R ki K_c)_bj over (b, candidate, frequency), and with R conjugated
+        rk = [
+            sum(
+                (k[:, :, j] @ rb.T).T[:, :, None] * f[None, :, :n_w]
                 for k, f in zip(gains, factors, strict=True)
             )
-            rk_bar = sum(
-                (k[:, :, j] @ right[ib].conj())[:, None] * f[:, :n_w]
-                for k, f in zip(gains, factors, strict=True)
-            )
-            for ia in range(2):
-                sj -= plus[ia, ib] * (hk * left[j, ia] * rk)[:, None]
-                sj -= minus[ia, ib] * (hk * np.conj(left[j, ia]) * rk_bar)[:, None]
-        peaks[:, j] = np.abs(sj).max(axis=(1, 2))
+            for rb in (right, right.conj())
+        ]
+        q = left[j][:, None, None, None] * (hk * rk[0])[None]  # Q_abj (a, b, c, w)
+        q_bar = np.conj(left[j])[:, None, None, None] * (hk * rk[1])[None]
+        u_p = np.sum(adj_p * q, axis=(0, 1))
+        u_m = np.sum(adj_m * np.conj(q_bar), axis=(0, 1))
+        v_p = np.einsum("ab,abcw->cw", zh.adj_g, q)
+        v_m = np.einsum("ab,abcw->cw", zh.adj_g, np.conj(q_bar))
+        plus = (u_p[:, None] + v_p[:, None] * spin[None]) * det_p
+        minus = (u_m[:, None] - v_m[:, None] * spin[None]) * det_m
+        peaks[:, j] = np.abs(1 - plus - np.conj(minus)).max(axis=(1, 2))
+    peaks[:, 2:] = peaks[:, :2]
     return peaks
 
 
