@@ -13,9 +13,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from lobes.cutting import Cutting
-from lobes.stability.zoa import _eig2x2
+from lobes.stability.zoa import _UNIFORM_SLACK, _eig2x2, _uniform_step
 
 __all__ = ["consistent_boundaries", "zoa_roots"]
+
+_CANDIDATES_PER_CHUNK = 4
 
 
 def zoa_roots(
@@ -66,30 +68,74 @@ def _node_boundary(
         return best
     lobe = np.repeat(k_all, size)
     seg = np.arange(size.sum()) + np.repeat(lo - (np.cumsum(size) - size), size)
-    two_pi_k = (2 * np.pi * lobe)[None, :, None]
-    w0, w1 = w[seg][None, :, None], w[seg + 1][None, :, None]
-    s0 = 2 * np.pi * w0 / (teeth * (phase[:, seg] + two_pi_k))  # (n_c, n_pair, 2)
-    s1 = 2 * np.pi * w1 / (teeth * (phase[:, seg + 1] + two_pi_k))
-    inv0, inv1 = 1 / depth[:, seg], 1 / depth[:, seg + 1]
-    first = np.searchsorted(grid, np.minimum(s0, s1), side="left")
-    count = np.searchsorted(grid, np.maximum(s0, s1), side="right") - first
-    count = np.where(np.isnan(inv0 + inv1), 0, count).ravel()
-    hit = np.flatnonzero(count > 0)
+    # (pair, candidate, branch) in memory: gathers of whole rows, and every temporary
+    # C-contiguous (indexing (n_c, n_w, 2) by segments along axis 1 lays the result out
+    # pair-major anyway, and each ravel of it was a copy)
+    ph = np.ascontiguousarray(phase.transpose(1, 0, 2))[seg]
+    ph += (2 * np.pi * lobe)[:, None, None]
+    s0 = (2 * np.pi * w[seg])[:, None, None] / (teeth * ph)
+    ph = np.ascontiguousarray(phase.transpose(1, 0, 2))[seg + 1]
+    ph += (2 * np.pi * lobe)[:, None, None]
+    s1 = (2 * np.pi * w[seg + 1])[:, None, None] / (teeth * ph)
+    s0, s1 = s0.ravel(), s1.ravel()
+    hit, first, count = _spanning(grid, s0, s1)
+    # flat index → (pair, candidate, branch); slots without a limit at an end are no
+    # segments
+    pair, rest = np.divmod(hit, n_c * 2)
+    case, branch = np.divmod(rest, 2)
+    inv0, inv1 = 1 / depth[case, seg[pair], branch], 1 / depth[case, seg[pair] + 1, branch]
+    keep = ~np.isnan(inv0 + inv1)
+    if not keep.all():
+        hit, first, count, case = hit[keep], first[keep], count[keep], case[keep]
+        inv0, inv1 = inv0[keep], inv1[keep]
     if hit.size == 0:
         return best
-    rep = np.repeat(hit, count[hit])
-    g = first.ravel()[rep] + (
-        np.arange(rep.size) - np.repeat(np.cumsum(count[hit]) - count[hit], count[hit])
-    )
-    x0, x1 = s0.ravel()[rep], s1.ravel()[rep]
+    rep = np.repeat(np.arange(hit.size), count)  # ragged → flat: one row per grid speed
+    g = first[rep] + (np.arange(rep.size) - np.repeat(np.cumsum(count) - count, count))
+    x0, x1 = s0[hit][rep], s1[hit][rep]
     span = x1 - x0
     with np.errstate(divide="ignore", invalid="ignore"):
         t = np.where(span != 0, (grid[g] - x0) / span, 0.5)
-    a0, a1 = inv0.ravel()[rep], inv1.ravel()[rep]
-    value = 1 / (a0 + t * (a1 - a0))
-    case = rep // (seg.size * 2)
-    np.minimum.at(best, (case, g), value)
+    a0, a1 = inv0[rep], inv1[rep]
+    np.minimum.at(best, (case[rep], g), 1 / (a0 + t * (a1 - a0)))
     return best
+
+
+def _spanning(
+    grid: NDArray[np.float64], s0: NDArray[np.float64], s1: NDArray[np.float64]
+) -> tuple[NDArray[np.int_], NDArray[np.int_], NDArray[np.int_]]:
+    """The segments from ``s0`` to ``s1`` (flat) [rad/s] that span a speed of ``grid``:
+    their indices, the first grid index and the count of grid speeds each spans (the
+    ``searchsorted`` left of the low end and right of the high end, exactly)."""
+    s_lo, s_hi = np.minimum(s0, s1), np.maximum(s0, s1)
+    uniform = _uniform_step(grid)
+    if uniform is None:
+        first = np.searchsorted(grid, s_lo, side="left")
+        count = np.searchsorted(grid, s_hi, side="right") - first
+        hit = np.flatnonzero(count > 0)
+        return hit, first[hit], count[hit]
+    # On a uniform grid (within _UNIFORM_TOL of a step, far less than _UNIFORM_SLACK), a
+    # speed u steps above grid[0] has between ⌊u − slack⌋ + 1 and ⌊u + slack⌋ + 1 grid
+    # speeds below it: a segment can only span one if ⌊u_hi + slack⌋ > ⌊u_lo − slack⌋
+    # (~40 % of them here), and one comparison with the grid settles either end.
+    g0, inv_step = uniform
+    top = s_hi - g0
+    top *= inv_step
+    top += _UNIFORM_SLACK
+    bottom = s_lo - g0
+    bottom *= inv_step
+    bottom -= _UNIFORM_SLACK
+    np.floor(top, out=top)
+    np.floor(bottom, out=bottom)
+    cand = np.flatnonzero(top > bottom)
+    n = grid.size
+    first = np.clip(bottom[cand].astype(np.int_) + 1, 0, n)
+    first += (first < n) & (grid[np.minimum(first, n - 1)] < s_lo[cand])
+    end = np.clip(top[cand].astype(np.int_) + 1, 0, n)
+    end -= (end > 0) & (grid[np.maximum(end - 1, 0)] > s_hi[cand])
+    count = end - first
+    spans = count > 0
+    return cand[spans], first[spans], count[spans]
 
 
 def consistent_boundaries(
@@ -110,10 +156,12 @@ def consistent_boundaries(
         use = np.flatnonzero((slot == j) | (slot == j - 1))
         if not use.size:
             continue
-        depth, phase = zoa_roots(frf[:, j], cutting)
-        b = _node_boundary(depth, phase, w, cutting.teeth, n_lobes, grid[use])
-        for side, own in ((0, slot[use] == j), (1, slot[use] == j - 1)):
-            inv[side][:, use[own]] = 1 / b[:, own]
+        for c0 in range(0, n_c, _CANDIDATES_PER_CHUNK):
+            cs = slice(c0, c0 + _CANDIDATES_PER_CHUNK)
+            depth, phase = zoa_roots(frf[cs, j], cutting)
+            b = _node_boundary(depth, phase, w, cutting.teeth, n_lobes, grid[use])
+            for side, own in ((0, slot[use] == j), (1, slot[use] == j - 1)):
+                inv[side][cs, use[own]] = 1 / b[:, own]
     t = (grid - nodes[slot]) / (nodes[slot + 1] - nodes[slot])
     inv_b = (1 - t) * inv[0] + t * inv[1]
     with np.errstate(divide="ignore"):
