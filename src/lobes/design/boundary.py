@@ -21,13 +21,14 @@ _CANDIDATES_PER_CHUNK = 4
 
 
 def zoa_roots(
-    frf: NDArray[np.complex128], cutting: Cutting
+    frf: NDArray[np.complex128], cutting: Cutting, alpha: NDArray[np.float64] | None = None
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Limit ``b`` [m] (nan where not positive) and phase ``ε`` [rad] of both branches,
-    shape (..., n_w, 2), of FRFs (..., n_w, 2, 2) [m/N]: ``zoa_lobes`` along the last
-    frequency axis of every leading index."""
-    al = cutting.alpha
-    g00, g01, g10, g11 = frf[..., 0, 0], frf[..., 0, 1], frf[..., 1, 0], frf[..., 1, 1]
+    shape (..., n_w, 2), of FRF entries (2, 2, ..., n_w) [m/N]: ``zoa_lobes`` along the
+    last frequency axis of every leading index. ``alpha``: ``cutting.alpha`` [-], if known
+    (the property integrates the directional matrix at every call)."""
+    al = cutting.alpha if alpha is None else alpha
+    g00, g01, g10, g11 = frf[0, 0], frf[0, 1], frf[1, 0], frf[1, 1]
     big, small = _eig2x2(
         al[0, 0] * g00 + al[0, 1] * g10,
         al[0, 0] * g01 + al[0, 1] * g11,
@@ -146,11 +147,13 @@ def consistent_boundaries(
     n_lobes: int,
     grid: NDArray[np.float64],
 ) -> NDArray[np.float64]:
-    """Speed-consistent boundaries (n_c, n_s) [m] on ``grid`` (n_s,) [rad/s] of tool FRFs
-    (n_c, n_node, n_w, 2, 2) [m/N] at rotor speeds ``nodes`` (n_node,) [rad/s], which span
-    the grid; as :func:`lobes.stability.zoa.speed_consistent_boundary` per candidate."""
+    """Speed-consistent boundaries (n_c, n_s) [m] on ``grid`` (n_s,) [rad/s] of tool FRF
+    entries (2, 2, n_c, n_node, n_w) [m/N] at rotor speeds ``nodes`` (n_node,) [rad/s],
+    which span the grid; as :func:`lobes.stability.zoa.speed_consistent_boundary` per
+    candidate."""
     slot = np.clip(np.searchsorted(nodes, grid, side="right") - 1, 0, nodes.size - 2)
-    n_c = frf.shape[0]
+    n_c = frf.shape[2]
+    alpha = cutting.alpha
     inv = np.zeros((2, n_c, grid.size))
     for j in range(nodes.size):
         use = np.flatnonzero((slot == j) | (slot == j - 1))
@@ -158,7 +161,7 @@ def consistent_boundaries(
             continue
         for c0 in range(0, n_c, _CANDIDATES_PER_CHUNK):
             cs = slice(c0, c0 + _CANDIDATES_PER_CHUNK)
-            depth, phase = zoa_roots(frf[cs, j], cutting)
+            depth, phase = zoa_roots(frf[:, :, cs, j], cutting, alpha)
             b = _node_boundary(depth, phase, w, cutting.teeth, n_lobes, grid[use])
             for side, own in ((0, slot[use] == j), (1, slot[use] == j - 1)):
                 inv[side][cs, use[own]] = 1 / b[:, own]

@@ -240,8 +240,9 @@ def _spin(problem: DesignProblem, omega: NDArray[np.float64]) -> NDArray[np.comp
 
 
 def _tool_frf(problem: DesignProblem, laws: list[ControlLaw]) -> NDArray[np.complex128]:
-    """Tool FRF (n_c, n_r, n_w, 2, 2) [m/N], milling frame, tool modes included, on the
-    chatter grid: ``T Z⁻¹ Tᵀ = F(ω) + conj(F(−ω))``, ``F = (TP) Z₊⁻¹ (TP)ᴴ``, each entry
+    """Tool FRF entries (2, 2, n_c, n_r, n_w) [m/N] (entry first: each one contiguous over
+    frequency), milling frame, tool modes included, on the chatter grid:
+    ``T Z⁻¹ Tᵀ = F(ω) + conj(F(−ω))``, ``F = (TP) Z₊⁻¹ (TP)ᴴ``, each entry
     ``F_pq = (C_pq + s E_pq)/det`` with ``C = (TP) adj Z⁰ (TP)ᴴ``, ``E = (TP) adj G₊ (TP)ᴴ``.
 
     The tool point of an isotropic spindle turns with it, ``(TP)_y = i (TP)_x``, so
@@ -255,18 +256,23 @@ def _tool_frf(problem: DesignProblem, laws: list[ControlLaw]) -> NDArray[np.comp
     inv_det = zh.inv_det(spin)
     tp = ROTOR_TO_MILLING @ point_map(sp.tool_position) @ _PQ  # (2, 2)
     turns = np.abs(tp[1] - 1j * tp[0]).max() <= 1e-15 * np.abs(tp).max()
-    frf = np.empty((len(laws), problem.rotor_speeds.size, n_w, 2, 2), dtype=complex)
+    frf = np.empty((2, 2, len(laws), problem.rotor_speeds.size, n_w), dtype=complex)
     for p, q in ((0, 0), (0, 1)) if turns else ((0, 0), (0, 1), (1, 0), (1, 1)):
         weight = tp[p][:, None] * np.conj(tp[q])[None, :]  # (a, b)
         c_pq = np.einsum("ab,abcw->cw", weight, zh.adj0)
         e_pq = complex(np.sum(weight * zh.adj_g))
-        f = (c_pq[:, None, :] + (e_pq * spin)[None]) * inv_det
-        frf[..., p, q] = f[..., :n_w] + np.conj(f[..., n_w:])
+        f = c_pq[:, None, :] + (e_pq * spin)[None]
+        f *= inv_det
+        np.add(f[..., :n_w], np.conj(f[..., n_w:]), out=frf[p, q])
     if turns:
-        frf[..., 1, 1] = frf[..., 0, 0]
-        frf[..., 1, 0] = -frf[..., 0, 1]
+        frf[1, 1] = frf[0, 0]
+        np.negative(frf[0, 1], out=frf[1, 0])
     if sp.tool_modes is not None:
-        frf += sp.tool_modes.frf(w)
+        tool = sp.tool_modes.frf(w)
+        for p in range(2):
+            for q in range(2):
+                if np.any(tool[:, p, q]):
+                    frf[p, q] += tool[:, p, q]
     return frf
 
 
@@ -327,7 +333,7 @@ def _checked_half_basis(
 
 
 def _boundaries(problem: DesignProblem, frf: NDArray[np.complex128]) -> NDArray[np.float64]:
-    """Speed-consistent boundary (n_c, n_s) [m] of tool FRFs (n_c, n_r, n_w, 2, 2)."""
+    """Speed-consistent boundary (n_c, n_s) [m] of tool FRFs (2, 2, n_c, n_r, n_w)."""
     return consistent_boundaries(
         frf,
         problem.rotor_speeds,
