@@ -56,6 +56,8 @@ def _candidates(family: str, n: int, seed: int) -> np.ndarray:
         ("modal", SPINDLE),
         ("decentralized", SPINDLE),
         ("modal", dataclasses.replace(SPINDLE, loop_delay=0.0, amplifier_bandwidth=None)),
+        # bearings off centre: no translation/tilt split of the loop
+        ("modal", dataclasses.replace(SPINDLE, bearings=Bearings(-0.13, 0.17, 15.08e4, 37.7))),
     ],
 )
 def test_batch_equals_one_at_a_time(family: str, spindle: AmbSpindle) -> None:

@@ -32,6 +32,7 @@ from lobes.amb.spindle import _STABILITY_MARGIN, AmbSpindle
 from lobes.cutting import Cutting
 from lobes.design.boundary import consistent_boundaries
 from lobes.design.candidates import Family, controller_of
+from lobes.design.loop_basis import loop_blocks
 from lobes.design.roots import closed_loop_roots
 from lobes.errors import InputError, UnstableLoopError
 from lobes.stability.zoa import speed_consistent_boundary
@@ -115,41 +116,9 @@ def _damping(lam: NDArray[np.complex128]) -> NDArray[np.float64]:
     return np.where(mag > 0, -lam.real / np.where(mag > 0, mag, 1.0), 0.0)
 
 
-_J4 = np.array([[0, 0, -1, 0], [0, 0, 0, -1], [1, 0, 0, 0], [0, 1, 0, 0]], dtype=float)
-"""Quarter turn of the four axis channels [xA, xB, yA, yB]: (x, y) → (−y, x)."""
-_JQ = np.array([[0, -1, 0, 0], [1, 0, 0, 0], [0, 0, 0, -1], [0, 0, 1, 0]], dtype=float)
-"""Quarter turn of ``q = [x, y, θx, θy]``: (x, y) → (−y, x), (θx, θy) → (−θy, θx)."""
-
-
-def _half(j: NDArray[np.float64]) -> NDArray[np.complex128]:
-    """Orthonormal basis (n, n/2) of the ``+i`` eigenspace of a quarter turn ``j``."""
-    val, vec = np.linalg.eigh(1j * j)  # Hermitian; J v = i v ⇔ (iJ) v = −v
-    return np.asarray(vec[:, val < 0])
-
-
 _PQ = np.array([[1, 0], [-1j, 0], [0, 1], [0, -1j]]) / np.sqrt(2)
 """Orthonormal basis of the ``+i`` eigenspace of :data:`_JQ`: translation ``x + iy`` and
 tilt ``θx + iθy`` apart, so that the gyroscopic matrix (tilt only) is one entry of it."""
-
-
-def _half_basis(spindle: AmbSpindle, n: int, pade_order: int) -> NDArray[np.complex128]:
-    """Orthonormal basis ``P`` (n, n/2) of the ``+i`` eigenspace of the quarter turn ``J``
-    of the closed-loop states (order of ``AmbSpindle.closed_loop_ports``)."""
-    from scipy.linalg import block_diag
-
-    n_sens = 4 if spindle.sensor_bandwidth is not None else 0
-    n_amp = 4 if spindle.amplifier_bandwidth is not None else 0
-    blocks = [_JQ, _JQ]
-    if n_sens:
-        blocks.append(_J4)
-    if spindle.loop_delay > 0:
-        blocks.append(np.kron(_J4, np.eye(pade_order)))  # Padé states axis by axis
-    n_ctrl = n - 8 - n_sens - n_amp - (4 * pade_order if spindle.loop_delay > 0 else 0)
-    if n_ctrl:
-        blocks.append(np.kron(np.eye(n_ctrl // 4), _J4))  # blocks of four channels
-    if n_amp:
-        blocks.append(_J4)
-    return _half(block_diag(*blocks))
 
 
 def _law_terms(
@@ -320,18 +289,6 @@ def _sensitivity_peaks(problem: DesignProblem, laws: list[ControlLaw]) -> NDArra
     return peaks
 
 
-def _checked_half_basis(
-    spindle: AmbSpindle, a0: NDArray[np.float64], a1: NDArray[np.float64], pade_order: int
-) -> NDArray[np.complex128]:
-    """:func:`_half_basis`, after checking that the loop is isotropic (it commutes)."""
-    basis = _half_basis(spindle, a0.shape[-1], pade_order)
-    j = np.real(1j * basis @ basis.conj().T - 1j * basis.conj() @ basis.T)  # iPPᴴ − iP̄Pᵀ
-    for a in (a0, a1):
-        if np.abs(j @ a - a @ j).max() > 1e-9 * max(np.abs(a).max(), 1.0):
-            raise ValueError("the closed loop is not isotropic in x and y")
-    return basis
-
-
 def _boundaries(problem: DesignProblem, frf: NDArray[np.complex128]) -> NDArray[np.float64]:
     """Speed-consistent boundary (n_c, n_s) [m] of tool FRFs (2, 2, n_c, n_r, n_w)."""
     return consistent_boundaries(
@@ -371,10 +328,11 @@ def evaluate(problem: DesignProblem, x: NDArray[np.float64]) -> Evaluation:
         idx = np.flatnonzero(n_state == n)
         a0 = np.stack([ports[i][0] for i in idx])
         a1 = ports[idx[0]][1]  # gyroscopics: the same for every candidate
-        basis = _checked_half_basis(sp, a0, a1, problem.pade_order)
-        bh = basis.conj().T
-        lam = closed_loop_roots(bh @ a0 @ basis, bh @ a1 @ basis, speeds)
-        zeta[idx] = _damping(lam).min(axis=(1, 2))
+        zeta[idx] = np.inf
+        for basis in loop_blocks(sp, a0, a1, problem.pade_order):
+            bh = basis.conj().T
+            lam = closed_loop_roots(bh @ a0 @ basis, bh @ a1 @ basis, speeds)
+            zeta[idx] = np.minimum(zeta[idx], _damping(lam).min(axis=(1, 2)))
     stable = np.flatnonzero(zeta > _STABILITY_MARGIN)
     for c0 in range(0, stable.size, _CANDIDATES_PER_BLOCK):
         sel = stable[c0 : c0 + _CANDIDATES_PER_BLOCK]

@@ -23,10 +23,10 @@ from numpy.typing import NDArray
 __all__ = ["closed_loop_roots"]
 
 _MAX_ITERATIONS = 40
-_STEP_TOL = 1e-12
+_STEP_TOL = 1e-10
 """A root is converged once its Aberth correction is below this fraction of it: the
-iteration converges (at least) quadratically, so the root is then good to ~1e-24, below
-the rounding of the residues and poles it is computed from."""
+iteration converges (at least) quadratically, so after that correction the root is good to
+~1e-20, below the rounding of the residues and poles it is computed from."""
 _FIXED = 1e-13
 _TRACE_TOL = 1e-10
 
@@ -37,13 +37,16 @@ def closed_loop_roots(
     """Eigenvalues (n_c, n_r, n) [rad/s] of ``a0[c] + speeds[r] a1``; ``a0`` (n_c, n, n),
     ``a1`` (n, n) [SI], ``speeds`` (n_r,) [rad/s], increasing. In no particular order."""
     _, sv, vh = np.linalg.svd(a1)
-    if sv[0] == 0 or sv[1] > 1e-12 * sv[0]:  # not of rank one: one eigenproblem per speed
+    top = np.abs(speeds).max()
+    # a block the rotor speed does not reach (shifts below the rounding of a0's entries)
+    if top * sv[0] <= 1e-13 * max(np.abs(a0).max(), 1.0):
+        return np.repeat(np.linalg.eigvals(a0)[:, None, :], speeds.size, axis=1)
+    if sv[1] > 1e-12 * sv[0]:  # not of rank one: one eigenproblem per speed
         return np.asarray(np.linalg.eigvals(a0[:, None] + speeds[:, None, None] * a1))
     v = vh[0].conj()
     u = a1 @ v  # a1 = u vᴴ, as vᴴv = 1
     lam, vec = np.linalg.eig(a0)
     r = (v.conj() @ vec) * np.linalg.solve(vec, np.broadcast_to(u, lam.shape)[..., None])[..., 0]
-    top = np.abs(speeds).max()
     moving = np.abs(top * r) > _FIXED * np.abs(lam)
     out = np.empty((lam.shape[0], speeds.size, lam.shape[1]), dtype=complex)
     count = moving.sum(axis=1)
@@ -64,19 +67,23 @@ def _continued(
     lam: NDArray[np.complex128], r: NDArray[np.complex128], speeds: NDArray[np.float64]
 ) -> NDArray[np.complex128]:
     """Zeros (n_c, n_r, m) of the secular functions of poles ``lam`` and residues ``r``
-    (n_c, m) at every speed, each speed's iteration started from the previous roots
-    (the first from the first-order shift ``λ + Ω r``); nan where one did not converge."""
+    (n_c, m) at every speed; nan where one did not converge. Each speed's iteration
+    starts from the roots extrapolated along the speeds so far, from ``(0, λ)`` with
+    slope ``r`` (the first-order shift): two iterations instead of four from the last
+    roots alone."""
     out = np.empty((lam.shape[0], speeds.size, lam.shape[1]), dtype=complex)
-    z = None
+    c_prev, z_prev, slope = 0.0, lam, r  # the last known roots and their rate [rad/s per rad/s]
     for j, c in enumerate(speeds):
         if c == 0:
-            out[:, j], z = lam, None
+            out[:, j] = lam
+            c_prev, z_prev, slope = 0.0, lam, r
             continue
-        # from λ the secular function has a pole: start off it, at the first-order shift
-        guess = lam + c * r if z is None else z
-        z, done = _aberth(lam, r, float(c), guess)
+        z, done = _aberth(lam, r, float(c), z_prev + (c - c_prev) * slope)
         out[:, j] = np.where(done, z, np.nan)
-        z = np.where(done, z, lam + c * r)
+        # a root that did not converge restarts from the first order in Ω
+        slope = np.where(done, (z - z_prev) / (c - c_prev), r)
+        z_prev = np.where(done, z, lam + c * r)
+        c_prev = float(c)
     return out
 
 
