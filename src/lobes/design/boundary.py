@@ -17,7 +17,7 @@ from lobes.stability.zoa import _UNIFORM_SLACK, _eig2x2, _uniform_step
 
 __all__ = ["consistent_boundaries", "zoa_roots"]
 
-_CANDIDATES_PER_CHUNK = 4
+_CANDIDATES_PER_CHUNK = 16
 
 
 def zoa_roots(
@@ -72,25 +72,25 @@ def _node_boundary(
     # (pair, candidate, branch) in memory: gathers of whole rows, and every temporary
     # C-contiguous (indexing (n_c, n_w, 2) by segments along axis 1 lays the result out
     # pair-major anyway, and each ravel of it was a copy)
-    ph = np.ascontiguousarray(phase.transpose(1, 0, 2))[seg]
+    by_freq = np.ascontiguousarray(phase.transpose(1, 0, 2))
+    ph = by_freq[seg]
     ph += (2 * np.pi * lobe)[:, None, None]
     s0 = (2 * np.pi * w[seg])[:, None, None] / (teeth * ph)
-    ph = np.ascontiguousarray(phase.transpose(1, 0, 2))[seg + 1]
+    ph = by_freq[seg + 1]
     ph += (2 * np.pi * lobe)[:, None, None]
     s1 = (2 * np.pi * w[seg + 1])[:, None, None] / (teeth * ph)
-    s0, s1 = s0.ravel(), s1.ravel()
+    # slots without a limit at an end (~60 % of them: one ZOA root is usually stable)
+    # are no segments: drop them before the search
+    ok = np.isfinite(depth).transpose(1, 0, 2).copy()  # C order: row gathers below
+    live = np.flatnonzero((ok[:-1] & ok[1:])[seg])
+    s0, s1 = s0.ravel()[live], s1.ravel()[live]
     hit, first, count = _spanning(grid, s0, s1)
-    # flat index → (pair, candidate, branch); slots without a limit at an end are no
-    # segments
-    pair, rest = np.divmod(hit, n_c * 2)
-    case, branch = np.divmod(rest, 2)
-    inv0, inv1 = 1 / depth[case, seg[pair], branch], 1 / depth[case, seg[pair] + 1, branch]
-    keep = ~np.isnan(inv0 + inv1)
-    if not keep.all():
-        hit, first, count, case = hit[keep], first[keep], count[keep], case[keep]
-        inv0, inv1 = inv0[keep], inv1[keep]
     if hit.size == 0:
         return best
+    # flat index → (pair, candidate, branch)
+    pair, rest = np.divmod(live[hit], n_c * 2)
+    case, branch = np.divmod(rest, 2)
+    inv0, inv1 = 1 / depth[case, seg[pair], branch], 1 / depth[case, seg[pair] + 1, branch]
     rep = np.repeat(np.arange(hit.size), count)  # ragged → flat: one row per grid speed
     g = first[rep] + (np.arange(rep.size) - np.repeat(np.cumsum(count) - count, count))
     x0, x1 = s0[hit][rep], s1[hit][rep]
