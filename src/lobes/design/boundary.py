@@ -24,9 +24,10 @@ def zoa_roots(
     frf: NDArray[np.complex128], cutting: Cutting, alpha: NDArray[np.float64] | None = None
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Limit ``b`` [m] (nan where not positive) and phase ``ε`` [rad] of both branches,
-    shape (..., n_w, 2), of FRF entries (2, 2, ..., n_w) [m/N]: ``zoa_lobes`` along the
-    last frequency axis of every leading index. ``alpha``: ``cutting.alpha`` [-], if known
-    (the property integrates the directional matrix at every call)."""
+    shape (n_w, n_c, 2) (frequency first, as :func:`_node_boundary` gathers them), of FRF
+    entries (2, 2, n_c, n_w) [m/N]: ``zoa_lobes`` along frequency for every candidate.
+    ``alpha``: ``cutting.alpha`` [-], if known (the property integrates the directional
+    matrix at every call)."""
     al = cutting.alpha if alpha is None else alpha
     g00, g01, g10, g11 = frf[0, 0], frf[0, 1], frf[1, 0], frf[1, 1]
     big, small = _eig2x2(
@@ -40,12 +41,24 @@ def zoa_roots(
         same = np.abs(big[..., 1:] - big[..., :-1]) + np.abs(small[..., 1:] - small[..., :-1])
         cross = np.abs(big[..., 1:] - small[..., :-1]) + np.abs(small[..., 1:] - big[..., :-1])
         flipped[..., 1:] = np.cumsum(cross < same, axis=-1) % 2 == 1
-    lam = np.stack([np.where(flipped, small, big), np.where(flipped, big, small)], axis=-1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        kappa = -lam.imag / lam.real
-        depth = (2 * np.pi / (cutting.teeth * cutting.kt)) / lam.real
-    valid = np.isfinite(depth) & (depth > 0)
-    return np.where(valid, depth, np.nan), np.pi - 2 * np.arctan(np.where(valid, kappa, 0.0))
+    # limits and phases of each root apart (real arrays), then paired into branches:
+    # the same numbers as pairing the complex roots first, without complex temporaries
+    depth = np.empty((big.shape[1], big.shape[0], 2))
+    phase = np.empty_like(depth)
+    flip = flipped.T
+    for root, br, other in ((big, 0, 1), (small, 1, 0)):
+        re = root.real
+        with np.errstate(divide="ignore", invalid="ignore"):
+            b = (2 * np.pi / (cutting.teeth * cutting.kt)) / re
+            kappa = -root.imag / re
+        valid = np.isfinite(b) & (b > 0)
+        b = np.where(valid, b, np.nan).T
+        eps = (np.pi - 2 * np.arctan(np.where(valid, kappa, 0.0))).T
+        np.copyto(depth[..., br], b, where=~flip)
+        np.copyto(depth[..., other], b, where=flip)
+        np.copyto(phase[..., br], eps, where=~flip)
+        np.copyto(phase[..., other], eps, where=flip)
+    return depth, phase
 
 
 def _node_boundary(
@@ -56,8 +69,8 @@ def _node_boundary(
     n_lobes: int,
     grid: NDArray[np.float64],
 ) -> NDArray[np.float64]:
-    """Fixed-speed boundary (n_c, n_g) [m] on ``grid`` (n_g,) of roots (n_c, n_w, 2)."""
-    n_c = depth.shape[0]
+    """Fixed-speed boundary (n_c, n_g) [m] on ``grid`` (n_g,) of roots (n_w, n_c, 2)."""
+    n_c = depth.shape[1]
     best = np.full((n_c, grid.size), np.inf)
     k_all = np.arange(n_lobes)
     # Lobe k reaches speeds in (ω/(N(k+1)), ω/(N k)): segments [i, i + 1] with
@@ -69,19 +82,17 @@ def _node_boundary(
         return best
     lobe = np.repeat(k_all, size)
     seg = np.arange(size.sum()) + np.repeat(lo - (np.cumsum(size) - size), size)
-    # (pair, candidate, branch) in memory: gathers of whole rows, and every temporary
-    # C-contiguous (indexing (n_c, n_w, 2) by segments along axis 1 lays the result out
-    # pair-major anyway, and each ravel of it was a copy)
-    by_freq = np.ascontiguousarray(phase.transpose(1, 0, 2))
-    ph = by_freq[seg]
+    # roots frequency first: a segment's ends are whole rows, every temporary is
+    # (pair, candidate, branch) and C-contiguous, so ravel is a view, never a copy
+    ph = phase[seg]
     ph += (2 * np.pi * lobe)[:, None, None]
     s0 = (2 * np.pi * w[seg])[:, None, None] / (teeth * ph)
-    ph = by_freq[seg + 1]
+    ph = phase[seg + 1]
     ph += (2 * np.pi * lobe)[:, None, None]
     s1 = (2 * np.pi * w[seg + 1])[:, None, None] / (teeth * ph)
     # slots without a limit at an end (~60 % of them: one ZOA root is usually stable)
     # are no segments: drop them before the search
-    ok = np.isfinite(depth).transpose(1, 0, 2).copy()  # C order: row gathers below
+    ok = np.isfinite(depth)
     live = np.flatnonzero((ok[:-1] & ok[1:])[seg])
     s0, s1 = s0.ravel()[live], s1.ravel()[live]
     hit, first, count = _spanning(grid, s0, s1)
@@ -90,7 +101,7 @@ def _node_boundary(
     # flat index → (pair, candidate, branch)
     pair, rest = np.divmod(live[hit], n_c * 2)
     case, branch = np.divmod(rest, 2)
-    inv0, inv1 = 1 / depth[case, seg[pair], branch], 1 / depth[case, seg[pair] + 1, branch]
+    inv0, inv1 = 1 / depth[seg[pair], case, branch], 1 / depth[seg[pair] + 1, case, branch]
     rep = np.repeat(np.arange(hit.size), count)  # ragged → flat: one row per grid speed
     g = first[rep] + (np.arange(rep.size) - np.repeat(np.cumsum(count) - count, count))
     x0, x1 = s0[hit][rep], s1[hit][rep]
