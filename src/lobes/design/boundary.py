@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 from lobes.cutting import Cutting
 from lobes.stability.zoa import _UNIFORM_SLACK, _eig2x2, _uniform_step
 
-__all__ = ["consistent_boundaries", "zoa_roots"]
+__all__ = ["consistent_boundaries", "needed_nodes", "zoa_roots"]
 
 _CANDIDATES_PER_CHUNK = 16
 
@@ -150,6 +150,20 @@ def _spanning(
     return cand[spans], first[spans], count[spans]
 
 
+def _slots(nodes: NDArray[np.float64], grid: NDArray[np.float64]) -> NDArray[np.int_]:
+    """The node interval (n_s,) of every grid speed: node j serves the speeds between its
+    neighbours."""
+    return np.clip(np.searchsorted(nodes, grid, side="right") - 1, 0, nodes.size - 2)
+
+
+def needed_nodes(nodes: NDArray[np.float64], grid: NDArray[np.float64]) -> NDArray[np.int_]:
+    """Indices of the ``nodes`` [rad/s] whose FRF the boundary on ``grid`` [rad/s] uses
+    (a node below the lowest grid speed's interval is not)."""
+    slot = _slots(nodes, grid)
+    j = np.arange(nodes.size)
+    return np.flatnonzero(np.isin(j, slot) | np.isin(j - 1, slot))
+
+
 def consistent_boundaries(
     frf: NDArray[np.complex128],
     nodes: NDArray[np.float64],
@@ -159,20 +173,21 @@ def consistent_boundaries(
     grid: NDArray[np.float64],
 ) -> NDArray[np.float64]:
     """Speed-consistent boundaries (n_c, n_s) [m] on ``grid`` (n_s,) [rad/s] of tool FRF
-    entries (2, 2, n_c, n_node, n_w) [m/N] at rotor speeds ``nodes`` (n_node,) [rad/s],
-    which span the grid; as :func:`lobes.stability.zoa.speed_consistent_boundary` per
-    candidate."""
-    slot = np.clip(np.searchsorted(nodes, grid, side="right") - 1, 0, nodes.size - 2)
+    entries (2, 2, n_c, n_need, n_w) [m/N] at the :func:`needed_nodes` of the rotor speeds
+    ``nodes`` (n_node,) [rad/s], which span the grid; as
+    :func:`lobes.stability.zoa.speed_consistent_boundary` per candidate."""
+    slot = _slots(nodes, grid)
+    need = needed_nodes(nodes, grid)
+    if frf.shape[3] != need.size:
+        raise ValueError(f"FRFs at {frf.shape[3]} nodes, the grid needs {need.size}")
     n_c = frf.shape[2]
     alpha = cutting.alpha
     inv = np.zeros((2, n_c, grid.size))
-    for j in range(nodes.size):
+    for k, j in enumerate(need):
         use = np.flatnonzero((slot == j) | (slot == j - 1))
-        if not use.size:
-            continue
         for c0 in range(0, n_c, _CANDIDATES_PER_CHUNK):
             cs = slice(c0, c0 + _CANDIDATES_PER_CHUNK)
-            depth, phase = zoa_roots(frf[:, :, cs, j], cutting, alpha)
+            depth, phase = zoa_roots(frf[:, :, cs, k], cutting, alpha)
             b = _node_boundary(depth, phase, w, cutting.teeth, n_lobes, grid[use])
             for side, own in ((0, slot[use] == j), (1, slot[use] == j - 1)):
                 inv[side][cs, use[own]] = 1 / b[:, own]

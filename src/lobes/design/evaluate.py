@@ -30,7 +30,7 @@ from lobes.amb.controllers import ControlLaw, Controller
 from lobes.amb.rotor import ROTOR_TO_MILLING, point_map
 from lobes.amb.spindle import _STABILITY_MARGIN, AmbSpindle
 from lobes.cutting import Cutting
-from lobes.design.boundary import consistent_boundaries
+from lobes.design.boundary import consistent_boundaries, needed_nodes
 from lobes.design.candidates import Family, controller_of
 from lobes.design.loop_basis import loop_blocks
 from lobes.design.roots import closed_loop_roots
@@ -160,10 +160,11 @@ class _ZHalf:
 
     def inv_det(self, spin: NDArray[np.complex128]) -> NDArray[np.complex128]:
         """``1/det`` (n_c, n_r, n_w) at ``spin = iωΩ`` (n_r, n_w) [rad²/s²]."""
-        det = self.d0[:, None, :] + self.d1[:, None, :] * spin[None]
+        det = self.d1[:, None, :] * spin[None]  # in place from here: no fresh temporaries
+        det += self.d0[:, None, :]
         if self.d2 != 0:
             det += self.d2 * spin**2
-        return np.asarray(1 / det)
+        return np.asarray(np.reciprocal(det, out=det))
 
 
 def _z_half(
@@ -203,16 +204,19 @@ def _z_half(
     return _ZHalf(adj0, adj_g, z[0, 0] * z[1, 1] - z[0, 1] * z[1, 0], d1, d2)
 
 
-def _spin(problem: DesignProblem, omega: NDArray[np.float64]) -> NDArray[np.complex128]:
-    """``iωΩ`` (n_r, n_w) [rad²/s²] at the rotor speeds and ``omega`` (n_w,) [rad/s]."""
-    return np.asarray(1j * problem.rotor_speeds[:, None] * omega[None, :])
+def _spin(speeds: NDArray[np.float64], omega: NDArray[np.float64]) -> NDArray[np.complex128]:
+    """``iωΩ`` (n_r, n_w) [rad²/s²] at rotor speeds (n_r,) and ``omega`` (n_w,) [rad/s]."""
+    return np.asarray(1j * speeds[:, None] * omega[None, :])
 
 
-def _tool_frf(problem: DesignProblem, laws: list[ControlLaw]) -> NDArray[np.complex128]:
-    """Tool FRF entries (2, 2, n_c, n_r, n_w) [m/N] (entry first: each one contiguous over
-    frequency), milling frame, tool modes included, on the chatter grid:
-    ``T Z⁻¹ Tᵀ = F(ω) + conj(F(−ω))``, ``F = (TP) Z₊⁻¹ (TP)ᴴ``, each entry
-    ``F_pq = (C_pq + s E_pq)/det`` with ``C = (TP) adj Z⁰ (TP)ᴴ``, ``E = (TP) adj G₊ (TP)ᴴ``.
+def _tool_frf(
+    problem: DesignProblem, laws: list[ControlLaw], speeds: NDArray[np.float64]
+) -> NDArray[np.complex128]:
+    """Tool FRF entries (2, 2, n_c, n_r, n_w) [m/N] at rotor ``speeds`` (n_r,) [rad/s]
+    (entry first: each one contiguous over frequency), milling frame, tool modes
+    included, on the chatter grid: ``T Z⁻¹ Tᵀ = F(ω) + conj(F(−ω))``,
+    ``F = (TP) Z₊⁻¹ (TP)ᴴ``, each entry ``F_pq = (C_pq + s E_pq)/det`` with
+    ``C = (TP) adj Z⁰ (TP)ᴴ``, ``E = (TP) adj G₊ (TP)ᴴ``.
 
     The tool point of an isotropic spindle turns with it, ``(TP)_y = i (TP)_x``, so
     ``F_yy = F_xx`` and ``F_xy = −F_yx = −i F_xx``: one entry gives all four.
@@ -221,21 +225,32 @@ def _tool_frf(problem: DesignProblem, laws: list[ControlLaw]) -> NDArray[np.comp
     n_w = w.size
     both = np.concatenate([w, -w])
     zh = _z_half(problem, *_law_terms(laws, both), both)
-    spin = _spin(problem, both)
+    spin = _spin(speeds, both)
     inv_det = zh.inv_det(spin)
     tp = ROTOR_TO_MILLING @ point_map(sp.tool_position) @ _PQ  # (2, 2)
-    turns = np.abs(tp[1] - 1j * tp[0]).max() <= 1e-15 * np.abs(tp).max()
-    frf = np.empty((2, 2, len(laws), problem.rotor_speeds.size, n_w), dtype=complex)
-    for p, q in ((0, 0), (0, 1)) if turns else ((0, 0), (0, 1), (1, 0), (1, 1)):
+
+    def half(p: int, q: int) -> NDArray[np.complex128]:  # F_pq (n_c, n_r, 2 n_w) at ±ω
         weight = tp[p][:, None] * np.conj(tp[q])[None, :]  # (a, b)
-        c_pq = np.einsum("ab,abcw->cw", weight, zh.adj0)
-        e_pq = complex(np.sum(weight * zh.adj_g))
-        f = c_pq[:, None, :] + (e_pq * spin)[None]
+        f = (complex(np.sum(weight * zh.adj_g)) * spin)[None] + np.einsum(
+            "ab,abcw->cw", weight, zh.adj0
+        )[:, None, :]
         f *= inv_det
-        np.add(f[..., :n_w], np.conj(f[..., n_w:]), out=frf[p, q])
-    if turns:
+        np.conjugate(f[..., n_w:], out=f[..., n_w:])  # conj(F(−ω))
+        return np.asarray(f)
+
+    frf = np.empty((2, 2, len(laws), speeds.size, n_w), dtype=complex)
+    if np.abs(tp[1] - 1j * tp[0]).max() <= 1e-15 * np.abs(tp).max():
+        f = half(0, 0)
+        np.add(f[..., :n_w], f[..., n_w:], out=frf[0, 0])
+        np.subtract(f[..., :n_w], f[..., n_w:], out=frf[0, 1])
+        frf[0, 1] *= -1j
         frf[1, 1] = frf[0, 0]
         np.negative(frf[0, 1], out=frf[1, 0])
+    else:
+        for p in range(2):
+            for q in range(2):
+                f = half(p, q)
+                np.add(f[..., :n_w], f[..., n_w:], out=frf[p, q])
     if sp.tool_modes is not None:
         tool = sp.tool_modes.frf(w)
         for p in range(2):
@@ -259,7 +274,7 @@ def _sensitivity_peaks(problem: DesignProblem, laws: list[ControlLaw]) -> NDArra
     both = np.concatenate([w, -w])
     gains, factors = _law_terms(laws, both)
     zh = _z_half(problem, gains, factors, both)
-    spin = _spin(problem, w)  # s(−ω) = −s(ω)
+    spin = _spin(problem.rotor_speeds, w)  # s(−ω) = −s(ω)
     inv_det = zh.inv_det(np.concatenate([spin, -spin], axis=1))
     det_p, det_m = inv_det[..., :n_w], inv_det[..., n_w:]
     adj_p, adj_m = zh.adj0[..., :n_w], zh.adj0[..., n_w:]
@@ -282,18 +297,27 @@ def _sensitivity_peaks(problem: DesignProblem, laws: list[ControlLaw]) -> NDArra
         u_m = np.sum(adj_m * np.conj(q_bar), axis=(0, 1))
         v_p = np.einsum("ab,abcw->cw", zh.adj_g, q)
         v_m = np.einsum("ab,abcw->cw", zh.adj_g, np.conj(q_bar))
-        plus = (u_p[:, None] + v_p[:, None] * spin[None]) * det_p
-        minus = (u_m[:, None] - v_m[:, None] * spin[None]) * det_m
-        peaks[:, j] = np.abs(1 - plus - np.conj(minus)).max(axis=(1, 2))
+        plus = v_p[:, None] * spin[None]  # (U + sV)/det at ω, then S in place
+        plus += u_p[:, None]
+        plus *= det_p
+        minus = v_m[:, None] * spin[None]  # (U' − sV')/det at −ω
+        np.subtract(u_m[:, None], minus, out=minus)
+        minus *= det_m
+        np.subtract(1, plus, out=plus)
+        plus -= np.conjugate(minus, out=minus)
+        peaks[:, j] = np.abs(plus).max(axis=(1, 2))
     peaks[:, 2:] = peaks[:, :2]
     return peaks
 
 
-def _boundaries(problem: DesignProblem, frf: NDArray[np.complex128]) -> NDArray[np.float64]:
-    """Speed-consistent boundary (n_c, n_s) [m] of tool FRFs (2, 2, n_c, n_r, n_w)."""
+def _boundaries(problem: DesignProblem, laws: list[ControlLaw]) -> NDArray[np.float64]:
+    """Speed-consistent boundary (n_c, n_s) [m] of candidates' ``laws``, from the tool
+    FRF at the rotor speeds it needs."""
+    speeds = problem.rotor_speeds
+    frf = _tool_frf(problem, laws, speeds[needed_nodes(speeds, problem.spindle_speed)])
     return consistent_boundaries(
         frf,
-        problem.rotor_speeds,
+        speeds,
         problem.chatter_freq,
         problem.cutting,
         problem.lobes,
@@ -342,7 +366,7 @@ def evaluate(problem: DesignProblem, x: NDArray[np.float64]) -> Evaluation:
             (zeta[sel] >= problem.min_damping_ratio) & (pk.max(axis=1) <= problem.max_sensitivity)
         ]
         if good.size:
-            depth[good] = _boundaries(problem, _tool_frf(problem, [laws[i] for i in good]))
+            depth[good] = _boundaries(problem, [laws[i] for i in good])
     return _evaluation(problem, x, zeta, peaks, depth)
 
 
