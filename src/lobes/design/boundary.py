@@ -128,23 +128,26 @@ def _spanning(
         return hit, first[hit], count[hit]
     # On a uniform grid (within _UNIFORM_TOL of a step, far less than _UNIFORM_SLACK), a
     # speed u steps above grid[0] has between ⌊u − slack⌋ + 1 and ⌊u + slack⌋ + 1 grid
-    # speeds below it: a segment can only span one if ⌊u_hi + slack⌋ > ⌊u_lo − slack⌋
-    # (~40 % of them here), and one comparison with the grid settles either end.
+    # speeds below it: with both floors clipped to the grid (−1 … n − 1), a segment can
+    # only span one if ⌊u_hi + slack⌋ > ⌊u_lo − slack⌋ (~20 % of them here), and one
+    # comparison with the grid settles either end.
     g0, inv_step = uniform
+    n = grid.size
     top = s_hi - g0
     top *= inv_step
     top += _UNIFORM_SLACK
+    np.floor(top, out=top)
+    np.minimum(top, n - 1, out=top)
     bottom = s_lo - g0
     bottom *= inv_step
     bottom -= _UNIFORM_SLACK
-    np.floor(top, out=top)
     np.floor(bottom, out=bottom)
+    np.maximum(bottom, -1, out=bottom)
     cand = np.flatnonzero(top > bottom)
-    n = grid.size
-    first = np.clip(bottom[cand].astype(np.int_) + 1, 0, n)
-    first += (first < n) & (grid[np.minimum(first, n - 1)] < s_lo[cand])
-    end = np.clip(top[cand].astype(np.int_) + 1, 0, n)
-    end -= (end > 0) & (grid[np.maximum(end - 1, 0)] > s_hi[cand])
+    first = bottom[cand].astype(np.int_) + 1  # in 0 … n − 1
+    first += grid[first] < s_lo[cand]
+    end = top[cand].astype(np.int_) + 1  # in 1 … n
+    end -= grid[end - 1] > s_hi[cand]
     count = end - first
     spans = count > 0
     return cand[spans], first[spans], count[spans]

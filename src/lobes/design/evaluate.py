@@ -334,14 +334,13 @@ def evaluate(problem: DesignProblem, x: NDArray[np.float64]) -> Evaluation:
     x = np.atleast_2d(np.asarray(x, dtype=float))
     n_c = x.shape[0]
     sp = problem.spindle
-    ports = []
-    laws: list[ControlLaw] = []
+    ctrls, ports = [], []
     for row in x:
         try:
             ctrl = controller_of(problem.family, row, sp.rotor)
         except ValueError as exc:
             raise InputError("design.bounds", str(exc)) from None
-        laws.append(sp.law(ctrl))
+        ctrls.append(ctrl)
         ports.append(sp.closed_loop_ports(ctrl, problem.pade_order))
     zeta = np.empty(n_c)
     peaks = np.full((n_c, 4), np.inf)
@@ -358,6 +357,7 @@ def evaluate(problem: DesignProblem, x: NDArray[np.float64]) -> Evaluation:
             lam = closed_loop_roots(bh @ a0 @ basis, bh @ a1 @ basis, speeds)
             zeta[idx] = np.minimum(zeta[idx], _damping(lam).min(axis=(1, 2)))
     stable = np.flatnonzero(zeta > _STABILITY_MARGIN)
+    laws = {int(i): sp.law(ctrls[i]) for i in stable}  # the unstable need none
     for c0 in range(0, stable.size, _CANDIDATES_PER_BLOCK):
         sel = stable[c0 : c0 + _CANDIDATES_PER_BLOCK]
         pk = _sensitivity_peaks(problem, [laws[i] for i in sel])
