@@ -92,24 +92,33 @@ def _aberth(
 ) -> tuple[NDArray[np.complex128], NDArray[np.bool_]]:
     """Aberth–Ehrlich iterations on ``p(s) = Π(s − λ_i) f(s)`` from guesses ``z`` (n_c, m):
     ``z_k −= 1/(p'/p(z_k) − Σ_{j≠k} 1/(z_k − z_j))``, with
-    ``p'/p = Σ_i 1/(s − λ_i) + c Σ_i r_i/(s − λ_i)² / f(s)``. Returns roots and converged."""
-    off = ~np.eye(lam.shape[1], dtype=bool)
+    ``p'/p = Σ_i 1/(s − λ_i) + c Σ_i r_i/(s − λ_i)² / f(s)``. Returns roots and converged.
+
+    Only the candidates with a root still unconverged iterate; the sums over poles are
+    stacked matrix–vector products (~4× faster than a product and a sum on these small
+    stacks)."""
+    z = z.copy()
     done = np.zeros(z.shape, dtype=bool)
+    act = np.arange(z.shape[0])
+    diag = np.arange(z.shape[1])
+    ones = np.ones((z.shape[1], 1))
     for _ in range(_MAX_ITERATIONS):
+        za, ra, dn = z[act], r[act][:, :, None], done[act]
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            d = 1.0 / (z[:, :, None] - lam[:, None, :])
-            rd = d * r[:, None, :]
-            f = 1 - c * rd.sum(axis=-1)
-            log_der = d.sum(axis=-1) + c * (rd * d).sum(axis=-1) / f
-            dz = z[:, :, None] - z[:, None, :]
-            repel = np.where(off, 1 / np.where(off, dz, 1), 0).sum(axis=-1)
-            step = 1 / (log_der - repel)
+            d = np.reciprocal(za[:, :, None] - lam[act][:, None, :])
+            f = 1 - c * (d @ ra)[..., 0]
+            log_der = (d @ ones)[..., 0] + c * ((d * d) @ ra)[..., 0] / f
+            dz = za[:, :, None] - za[:, None, :]
+            dz[:, diag, diag] = np.inf  # no self-repulsion: 1/∞ = 0
+            step = 1 / (log_der - (np.reciprocal(dz, out=dz) @ ones)[..., 0])
         # a non-finite step is no step: on a root hit exactly (f = 0) it is converged, on a
         # pole it stays unconverged and falls back to eigvals
         ok = np.isfinite(step)
-        z = np.where(done | ~ok, z, z - step)
-        done |= np.where(ok, np.abs(step) <= _STEP_TOL * np.abs(z), f == 0)
-        if done.all():
+        za = np.where(dn | ~ok, za, za - step)
+        dn |= np.where(ok, np.abs(step) <= _STEP_TOL * np.abs(za), f == 0)
+        z[act], done[act] = za, dn
+        act = act[~dn.all(axis=1)]
+        if not act.size:
             break
     return z, done
 
