@@ -52,6 +52,19 @@ def _pade_realization(
     return out
 
 
+@functools.lru_cache(maxsize=32)
+def _pade_channels(
+    delay: float, order: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`_pade_realization` of four channels at once (``I₄ ⊗ A`` …, the states axis by
+    axis), cached with it: the Kronecker products were ~60 % of building a closed loop."""
+    eye = np.eye(4)
+    out = tuple(np.asarray(np.kron(eye, m), dtype=float) for m in _pade_realization(delay, order))
+    for m in out:
+        m.setflags(write=False)  # cached: shared by every caller
+    return out[0], out[1], out[2], out[3]
+
+
 # Above this eigenvector condition number the pole–residue sum loses more than ~1e-8 of
 # relative accuracy to cancellation, and the tool FRF is taken by the 4×4 solves instead.
 _MAX_EIGVEC_COND = 1e8

@@ -34,7 +34,7 @@ from lobes.amb.modes import (
     iso_zone,
     oscillatory_modes,
 )
-from lobes.amb.pole_residue import _low_pass, _pade_realization, _pole_residue, _sum_of_poles
+from lobes.amb.pole_residue import _low_pass, _pade_channels, _pole_residue, _sum_of_poles
 from lobes.amb.rotor import ROTOR_TO_MILLING, Rotor, point_map, station_map, to_milling_frame
 from lobes.errors import UnstableLoopError
 from lobes.structures import ModalStructure, StateSpace
@@ -341,13 +341,13 @@ class AmbSpindle:
         tb = self.bearings.station_map()
         ks, ki = self.bearings.ks, self.bearings.ki
         real = self.law(controller).realization()
-        pade = _pade_realization(self.loop_delay, pade_order) if self.loop_delay > 0 else None
+        pade = _pade_channels(self.loop_delay, pade_order) if self.loop_delay > 0 else None
         lay = _StateLayout(
             {
                 "q": 4,
                 "v": 4,
                 "sens": 0 if self.sensor_bandwidth is None else 4,
-                "pade": 0 if pade is None else 4 * pade[0].shape[0],
+                "pade": 0 if pade is None else pade[0].shape[0],
                 "ctrl": real.a.shape[0],
                 "amp": 0 if self.amplifier_bandwidth is None else 4,
             }
@@ -376,7 +376,8 @@ class AmbSpindle:
         pade: tuple[NDArray[np.float64], ...] | None,
     ) -> NDArray[np.float64]:
         """The controller input ``y`` (after sensor filter and delay) as a map from the
-        state, (4, n) [m per state unit]; fills the sensor and Padé rows of ``a0``."""
+        state, (4, n) [m per state unit]; fills the sensor and Padé rows of ``a0``.
+        ``pade``: :func:`_pade_channels` (A, B, C, D of the four channels), None: no delay."""
         idx, sel = lay.idx, lay.sel
         ts = self.sensor_map()
         if self.sensor_bandwidth is None:
@@ -387,10 +388,9 @@ class AmbSpindle:
             y_s = sel("sens")
         if pade is None:
             return y_s
-        eye = np.eye(4)
-        pa, pb, pc, pd = pade
-        a0[idx["pade"]] = np.kron(eye, pa) @ sel("pade") + np.kron(eye, pb) @ y_s
-        return np.kron(eye, pc) @ sel("pade") + np.kron(eye, pd) @ y_s
+        pa, pb, pc, pd = pade  # the four channels' Padé realizations, block by block
+        a0[idx["pade"]] = pa @ sel("pade") + pb @ y_s
+        return pc @ sel("pade") + pd @ y_s
 
     def _coil_current(
         self,
