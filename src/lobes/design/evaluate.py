@@ -39,10 +39,12 @@ from lobes.stability.zoa import speed_consistent_boundary
 
 __all__ = ["DesignProblem", "Evaluation", "evaluate", "evaluate_serial"]
 
-# Candidates per block of the FRF and sensitivity batch: its largest arrays, Z₊ and its
-# inverse, are (2 × 2 × block × n_r × 2 n_w) complex, ~32 MB each at 13 rotor speeds and
-# 1200 frequencies.
+# Stable candidates per block of the sensitivity batch: its largest arrays are
+# (block × n_r × 2 n_w) complex, ~2.5 MB each at 13 rotor speeds and 600 frequencies.
 _CANDIDATES_PER_BLOCK = 16
+# Feasible candidates per block of the tool FRF and boundary (FRF entries 2 × 2 × block ×
+# 12 nodes × 1200 frequencies complex: ~18 MB at 24).
+_FEASIBLE_PER_BLOCK = 24
 
 
 @dataclass(frozen=True)
@@ -360,13 +362,16 @@ def evaluate(problem: DesignProblem, x: NDArray[np.float64]) -> Evaluation:
     laws = {int(i): sp.law(ctrls[i]) for i in stable}  # the unstable need none
     for c0 in range(0, stable.size, _CANDIDATES_PER_BLOCK):
         sel = stable[c0 : c0 + _CANDIDATES_PER_BLOCK]
-        pk = _sensitivity_peaks(problem, [laws[i] for i in sel])
-        peaks[sel] = pk
-        good = sel[
-            (zeta[sel] >= problem.min_damping_ratio) & (pk.max(axis=1) <= problem.max_sensitivity)
-        ]
-        if good.size:
-            depth[good] = _boundaries(problem, [laws[i] for i in good])
+        peaks[sel] = _sensitivity_peaks(problem, [laws[i] for i in sel])
+    good = stable[
+        (zeta[stable] >= problem.min_damping_ratio)
+        & (peaks[stable].max(axis=1) <= problem.max_sensitivity)
+    ]
+    # the feasible of all blocks together: a block of a few costs the per-node overhead
+    # of a full one
+    for c0 in range(0, good.size, _FEASIBLE_PER_BLOCK):
+        sel = good[c0 : c0 + _FEASIBLE_PER_BLOCK]
+        depth[sel] = _boundaries(problem, [laws[i] for i in sel])
     return _evaluation(problem, x, zeta, peaks, depth)
 
 
