@@ -98,10 +98,14 @@ def _node_boundary(
     hit, first, count = _spanning(grid, s0, s1)
     if hit.size == 0:
         return best
-    # flat index → (pair, candidate, branch)
-    pair, rest = np.divmod(live[hit], n_c * 2)
-    case, branch = np.divmod(rest, 2)
-    inv0, inv1 = 1 / depth[seg[pair], case, branch], 1 / depth[seg[pair] + 1, case, branch]
+    # flat index (pair, candidate, branch) → the same (candidate, branch) at the segment's
+    # first frequency, in the flat (n_w, n_c, 2) roots
+    flat = live[hit]
+    pair = flat // (2 * n_c)
+    at0 = flat + (seg[pair] - pair) * (2 * n_c)
+    inv_depth = 1 / depth.ravel()
+    inv0, inv1 = inv_depth[at0], inv_depth[at0 + 2 * n_c]
+    case = (flat - pair * (2 * n_c)) // 2
     rep = np.repeat(np.arange(hit.size), count)  # ragged → flat: one row per grid speed
     g = first[rep] + (np.arange(rep.size) - np.repeat(np.cumsum(count) - count, count))
     x0, x1 = s0[hit][rep], s1[hit][rep]
@@ -109,7 +113,8 @@ def _node_boundary(
     with np.errstate(divide="ignore", invalid="ignore"):
         t = np.where(span != 0, (grid[g] - x0) / span, 0.5)
     a0, a1 = inv0[rep], inv1[rep]
-    np.minimum.at(best, (case[rep], g), 1 / (a0 + t * (a1 - a0)))
+    # one flat index: ufunc.at's fast path
+    np.minimum.at(best.ravel(), case[rep] * grid.size + g, 1 / (a0 + t * (a1 - a0)))
     return best
 
 
