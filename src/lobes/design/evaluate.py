@@ -127,7 +127,8 @@ def _law_terms(
     laws: list[ControlLaw], omega: NDArray[np.float64]
 ) -> tuple[list[NDArray[np.float64]], list[NDArray[np.complex128]]]:
     """Stacked gains ``[Kp, Kd, KI]`` (n_c, 4, 4) each and their frequency factors
-    ``[1, s/(1 + s/ωd), 1/s]`` (n_c, n_w) at ``s = iω``: ``K_c = Σ gain · factor``."""
+    ``[1, s/(1 + s/ωd), 1/s]`` (n_c, n_w) at ``s = iω``: ``K_c = Σ gain · factor``; a
+    term zero for every candidate (KI of a modal law) is left out, Kp never."""
     s = 1j * omega
     gains = [
         np.stack([lw.proportional for lw in laws]),
@@ -141,7 +142,8 @@ def _law_terms(
         s / (1 + s / wd[:, None]),
         np.broadcast_to(1 / s, (n_c, omega.size)),
     ]
-    return gains, factors
+    keep = [k for k, g in enumerate(gains) if k == 0 or np.any(g)]
+    return [gains[k] for k in keep], [factors[k] for k in keep]
 
 
 @dataclass(frozen=True)
