@@ -264,8 +264,12 @@ def _tool_frf(
     return frf
 
 
-def _sensitivity_peaks(problem: DesignProblem, laws: list[ControlLaw]) -> NDArray[np.float64]:
-    """Peak ``|S_o[j, j]|`` (n_c, 4) over rotor speeds and the sensitivity grid.
+def _sensitivity_peaks(
+    problem: DesignProblem, laws: list[ControlLaw], parity: bool = False
+) -> NDArray[np.float64]:
+    """Peak ``|S_o[j, j]|`` (n_c, 4) over rotor speeds and the sensitivity grid; with
+    ``parity`` (the loop commutes with the bearing swap A ↔ B, :func:`loop_blocks`), the
+    bearings' peaks are equal and computed once.
 
     ``S_o = I − H T_s Z⁻¹ T_bᵀ ki K_c``, so with ``L = T_s P``, ``R = Pᴴ T_bᵀ``:
     ``S_jj(ω) = 1 − Σ_ab [Z₊⁻¹(ω)_ab Q_abj + conj(Z₊⁻¹(−ω))_ab Q̄_abj]``,
@@ -286,7 +290,8 @@ def _sensitivity_peaks(problem: DesignProblem, laws: list[ControlLaw]) -> NDArra
     hk = sp.bearings.ki * sp.loop_filter(w)
     peaks = np.empty((len(laws), 4))
     # S_o commutes with the quarter turn of the channels: S[yA, yA] = S[xA, xA], and B
-    for j in range(2):
+    channels = 1 if parity else 2
+    for j in range(channels):
         # (R ki K_c)_bj over (b, candidate, frequency), and with R conjugated
         rk = [
             sum(
@@ -310,6 +315,7 @@ def _sensitivity_peaks(problem: DesignProblem, laws: list[ControlLaw]) -> NDArra
         np.subtract(1, plus, out=plus)
         plus -= np.conjugate(minus, out=minus)
         peaks[:, j] = np.abs(plus).max(axis=(1, 2))
+    peaks[:, channels:2] = peaks[:, :1]  # with parity S[xB, xB] = S[xA, xA]
     peaks[:, 2:] = peaks[:, :2]
     return peaks
 
@@ -350,13 +356,16 @@ def evaluate(problem: DesignProblem, x: NDArray[np.float64]) -> Evaluation:
     peaks = np.full((n_c, 4), np.inf)
     depth = np.full((n_c, problem.spindle_speed.size), np.nan)
     n_state = np.array([p[0].shape[0] for p in ports])
+    parity = True
     speeds = problem.rotor_speeds
     for n in np.unique(n_state):
         idx = np.flatnonzero(n_state == n)
         a0 = np.stack([ports[i][0] for i in idx])
         a1 = ports[idx[0]][1]  # gyroscopics: the same for every candidate
         zeta[idx] = np.inf
-        for basis in loop_blocks(sp, a0, a1, problem.pade_order):
+        blocks = loop_blocks(sp, a0, a1, problem.pade_order)
+        parity &= len(blocks) == 2
+        for basis in blocks:
             bh = basis.conj().T
             lam = closed_loop_roots(bh @ a0 @ basis, bh @ a1 @ basis, speeds)
             zeta[idx] = np.minimum(zeta[idx], _damping(lam).min(axis=(1, 2)))
@@ -364,7 +373,7 @@ def evaluate(problem: DesignProblem, x: NDArray[np.float64]) -> Evaluation:
     laws = {int(i): sp.law(ctrls[i]) for i in stable}  # the unstable need none
     for c0 in range(0, stable.size, _CANDIDATES_PER_BLOCK):
         sel = stable[c0 : c0 + _CANDIDATES_PER_BLOCK]
-        peaks[sel] = _sensitivity_peaks(problem, [laws[i] for i in sel])
+        peaks[sel] = _sensitivity_peaks(problem, [laws[i] for i in sel], parity)
     good = stable[
         (zeta[stable] >= problem.min_damping_ratio)
         & (peaks[stable].max(axis=1) <= problem.max_sensitivity)
