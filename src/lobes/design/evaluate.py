@@ -191,7 +191,7 @@ def _z_half(
     ph = _PQ.conj().T
     left, right = ts @ _PQ, ph @ tb.T
     h = sp.loop_filter(omega)
-    z_fixed = ph @ (-(omega**2)[:, None, None] * sp.rotor.mass_matrix() - ks * tb.T @ tb) @ _PQ
+    m_half, k_half = ph @ sp.rotor.mass_matrix() @ _PQ, ks * ph @ tb.T @ tb @ _PQ  # (2, 2)
     g = ph @ sp.rotor.gyroscopic(1.0) @ _PQ
     z = np.empty((2, 2, gains[0].shape[0], omega.size), dtype=complex)
     for ia in range(2):
@@ -200,7 +200,7 @@ def _z_half(
                 (ki * right[ia] @ k @ left[:, ib])[:, None] * f
                 for k, f in zip(gains, factors, strict=True)
             )
-            z[ia, ib] = h * loop + z_fixed[:, ia, ib]
+            z[ia, ib] = h * loop - (omega**2 * m_half[ia, ib] + k_half[ia, ib])
     adj0 = np.array([[z[1, 1], -z[0, 1]], [-z[1, 0], z[0, 0]]])
     adj_g = np.array([[g[1, 1], -g[0, 1]], [-g[1, 0], g[0, 0]]])
     d1 = z[0, 0] * g[1, 1] + g[0, 0] * z[1, 1] - z[0, 1] * g[1, 0] - g[0, 1] * z[1, 0]
