@@ -15,8 +15,12 @@ The spindle is isotropic (the same loop in the x and y planes), so every one of 
 matrices commutes with the quarter turn ``J`` of the x/y pairs and splits on the ``±i``
 eigenspaces of ``J``: ``Z₊ = Pᴴ Z P`` is 2×2 (inverted in closed form) and
 ``Z⁻¹(iω) = P Z₊(ω)⁻¹ Pᴴ + conj(P Z₊(−ω)⁻¹ Pᴴ)``; the closed loop's roots are those of
-``Pᴴ A P`` (half the states) and their conjugates. :func:`evaluate_serial` is the same
-evaluation through the one-at-a-time :class:`~lobes.amb.spindle.AmbSpindle` methods.
+``Pᴴ A P`` (half the states) and their conjugates. With translation and tilt apart in
+``P``, the rotor speed enters ``Z₊`` in one entry, so ``Z₊⁻¹`` is an adjugate over
+(candidate, frequency) divided by a determinant linear in ``iωΩ``; the roots come from
+one eigenproblem per candidate and block (:mod:`lobes.design.loop_basis`,
+:mod:`lobes.design.roots`). :func:`evaluate_serial` is the same evaluation through the
+one-at-a-time :class:`~lobes.amb.spindle.AmbSpindle` methods.
 """
 
 from __future__ import annotations
@@ -151,9 +155,11 @@ class _ZHalf:
     """``Z₊(ω, Ω) = Z⁰(ω) + s G₊``, ``s = iωΩ``, as the pieces of its inverse:
     ``Z₊⁻¹ = (adj Z⁰ + s adj G₊) / det``, ``det = d0 + s d1 + s² d2``.
 
-    adj0 : (2, 2, n_c, n_w) [N/m]   adjugate of Z⁰ at the frequencies
-    adj_g : (2, 2) [N s/m]          adjugate of G₊ (linear in its entries, as 2×2)
-    d0, d1 : (n_c, n_w)             d2 : complex, the determinant of G₊
+    adj0 : (2, 2, n_c, n_w)   adjugate of Z⁰ at the frequencies
+    adj_g : (2, 2)            adjugate of G₊ (linear in its entries, as 2×2)
+    d0, d1 : (n_c, n_w)       d2 : complex, the determinant of G₊
+    Units: those of Z (N/m on translation, N m/rad on tilt) and of G(Ω)/Ω
+    (N m s²/rad² on tilt), multiplied as the products say.
     """
 
     adj0: NDArray[np.complex128]
