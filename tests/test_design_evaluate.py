@@ -112,3 +112,22 @@ def test_unstable_candidate_is_infeasible_and_named_by_its_damping() -> None:
         SPINDLE.check_stable(
             controller_of("modal", x[0], ROTOR), _problem("modal").rotor_speeds, "c"
         )
+
+
+@pytest.mark.parametrize("family", ["modal", "decentralized"])
+def test_a_candidates_figures_do_not_depend_on_its_batch(family: str) -> None:
+    """Bit for bit: the Dask route splits a population differently from the local one,
+    and the search must not see the difference."""
+    problem = _problem(family)
+    x = _candidates(family, 12, seed=5)
+    if family == "decentralized":  # PID gains that mostly work; some without integrator
+        x[:, 0] = np.geomspace(1.5e5, 6e5, 12)
+        x[:, 1] = np.geomspace(20, 200, 12)[::-1]
+        x[:, 2] = np.where(np.arange(12) % 3 == 0, 0.0, 1e6)
+    whole = evaluate(problem, x)
+    assert whole.feasible.any()
+    for step in (1, 5):
+        parts = [evaluate(problem, x[i : i + step]) for i in range(0, 12, step)]
+        for name in ("min_damping_ratio", "sensitivity_peak", "boundary", "objective"):
+            got = np.concatenate([getattr(p, name) for p in parts])
+            np.testing.assert_array_equal(got, getattr(whole, name), err_msg=f"{name}, {step}")

@@ -74,7 +74,10 @@ def test_loop_blocks_carry_every_root_once(offset: float, n_blocks: int) -> None
     x = np.array([[150.0, 0.3, 200.0, 0.3, 3000.0], [300.0, 0.5, 120.0, 0.2, 5000.0]])
     ports = [spindle.closed_loop_ports(controller_of("modal", row, spindle.rotor)) for row in x]
     a0, a1 = np.stack([p[0] for p in ports]), ports[0][1]
-    blocks = loop_blocks(spindle, a0, a1, 6)
+    groups = loop_blocks(spindle, a0, a1, 6)
+    assert len(groups) == 1
+    idx, blocks = groups[0]
+    np.testing.assert_array_equal(idx, [0, 1])
     assert len(blocks) == n_blocks
     speed = 1200.0
     half = np.concatenate(

@@ -203,7 +203,7 @@ def _z_half(
     for ia in range(2):
         for ib in range(2):
             loop = sum(
-                (ki * right[ia] @ k @ left[:, ib])[:, None] * f
+                (ki * _bilinear(right[ia], k, left[:, ib]))[:, None] * f
                 for k, f in zip(gains, factors, strict=True)
             )
             z[ia, ib] = h * loop - (omega**2 * m_half[ia, ib] + k_half[ia, ib])
@@ -212,6 +212,38 @@ def _z_half(
     d1 = z[0, 0] * g[1, 1] + g[0, 0] * z[1, 1] - z[0, 1] * g[1, 0] - g[0, 1] * z[1, 0]
     d2 = complex(g[0, 0] * g[1, 1] - g[0, 1] * g[1, 0])
     return _ZHalf(adj0, adj_g, z[0, 0] * z[1, 1] - z[0, 1] * z[1, 0], d1, d2)
+
+
+def _dot4(rows: NDArray[np.float64], vec: NDArray[np.complex128]) -> NDArray[np.complex128]:
+    """``rows @ vec`` for ``rows`` (n_c, 4), term by term in a fixed order: a BLAS product
+    rounds a row differently by how many rows the batch has, and a candidate's numbers
+    must not depend on its batch (the Dask route splits populations otherwise)."""
+    out = rows[:, 0] * vec[0]
+    for i in range(1, 4):
+        out = out + rows[:, i] * vec[i]
+    return np.asarray(out)
+
+
+def _bilinear(
+    u: NDArray[np.complex128], k: NDArray[np.float64], v: NDArray[np.complex128]
+) -> NDArray[np.complex128]:
+    """``u @ k[c] @ v`` (n_c,) for ``k`` (n_c, 4, 4), as :func:`_dot4`, in a fixed order."""
+    out = u[0] * _dot4(k[:, 0], v)
+    for i in range(1, 4):
+        out = out + u[i] * _dot4(k[:, i], v)
+    return np.asarray(out)
+
+
+def _pair_sum(
+    weight: NDArray[np.complex128], arrays: NDArray[np.complex128]
+) -> NDArray[np.complex128]:
+    """``Σ_ab weight[a, b] arrays[a, b]`` over 2 × 2 in a fixed order, so that every
+    candidate's numbers are the same whatever else is in its batch (an einsum or a sum
+    over two axes may order the terms by the array's shape)."""
+    out = weight[0, 0] * arrays[0, 0]
+    for a, b in ((0, 1), (1, 0), (1, 1)):
+        out = out + weight[a, b] * arrays[a, b]
+    return np.asarray(out)
 
 
 def _spin(speeds: NDArray[np.float64], omega: NDArray[np.float64]) -> NDArray[np.complex128]:
@@ -241,9 +273,9 @@ def _tool_frf(
 
     def half(p: int, q: int) -> NDArray[np.complex128]:  # F_pq (n_c, n_r, 2 n_w) at ±ω
         weight = tp[p][:, None] * np.conj(tp[q])[None, :]  # (a, b)
-        f = (complex(np.sum(weight * zh.adj_g)) * spin)[None] + np.einsum(
-            "ab,abcw->cw", weight, zh.adj0
-        )[:, None, :]
+        f = (complex(np.sum(weight * zh.adj_g)) * spin)[None] + _pair_sum(weight, zh.adj0)[
+            :, None, :
+        ]
         f *= inv_det
         np.conjugate(f[..., n_w:], out=f[..., n_w:])  # conj(F(−ω))
         return np.asarray(f)
@@ -287,6 +319,7 @@ def _sensitivity_peaks(
     n_w = w.size
     both = np.concatenate([w, -w])
     gains, factors = _law_terms(laws, both)
+    terms = list(zip(gains, factors, strict=True))
     zh = _z_half(problem, gains, factors, both)
     spin = _spin(problem.rotor_speeds, w)  # s(−ω) = −s(ω)
     inv_det = zh.inv_det(np.concatenate([spin, -spin], axis=1))
@@ -300,18 +333,18 @@ def _sensitivity_peaks(
     for j in range(channels):
         # (R ki K_c)_bj over (b, candidate, frequency), and with R conjugated
         rk = [
-            sum(
-                (k[:, :, j] @ rb.T).T[:, :, None] * f[None, :, :n_w]
-                for k, f in zip(gains, factors, strict=True)
+            np.array(
+                [
+                    sum(_dot4(k[:, :, j], rb[ib])[:, None] * f[:, :n_w] for k, f in terms)
+                    for ib in range(2)
+                ]
             )
             for rb in (right, right.conj())
         ]
         q = left[j][:, None, None, None] * (hk * rk[0])[None]  # Q_abj (a, b, c, w)
-        q_bar = np.conj(left[j])[:, None, None, None] * (hk * rk[1])[None]
-        u_p = np.sum(adj_p * q, axis=(0, 1))
-        u_m = np.sum(adj_m * np.conj(q_bar), axis=(0, 1))
-        v_p = np.einsum("ab,abcw->cw", zh.adj_g, q)
-        v_m = np.einsum("ab,abcw->cw", zh.adj_g, np.conj(q_bar))
+        q_bar = left[j][:, None, None, None] * np.conj(hk * rk[1])[None]  # conj(Q̄_abj)
+        u_p, u_m = _pair_sum(adj_p, q), _pair_sum(adj_m, q_bar)
+        v_p, v_m = _pair_sum(zh.adj_g, q), _pair_sum(zh.adj_g, q_bar)
         plus = v_p[:, None] * spin[None]  # (U + sV)/det at ω, then S in place
         plus += u_p[:, None]
         plus *= det_p
@@ -362,24 +395,21 @@ def evaluate(problem: DesignProblem, x: NDArray[np.float64]) -> Evaluation:
     peaks = np.full((n_c, 4), np.inf)
     depth = np.full((n_c, problem.spindle_speed.size), np.nan)
     n_state = np.array([p[0].shape[0] for p in ports])
-    parity = True
-    speeds = problem.rotor_speeds
+    parity = np.zeros(n_c, dtype=bool)
     for n in np.unique(n_state):
         idx = np.flatnonzero(n_state == n)
         a0 = np.stack([ports[i][0] for i in idx])
         a1 = ports[idx[0]][1]  # gyroscopics: the same for every candidate
-        zeta[idx] = np.inf
-        blocks = loop_blocks(sp, a0, a1, problem.pade_order)
-        parity &= len(blocks) == 2
-        for basis in blocks:
-            bh = basis.conj().T
-            lam = closed_loop_roots(bh @ a0 @ basis, bh @ a1 @ basis, speeds)
-            zeta[idx] = np.minimum(zeta[idx], _damping(lam).min(axis=(1, 2)))
+        for sub, blocks in loop_blocks(sp, a0, a1, problem.pade_order):
+            zeta[idx[sub]] = _least_damping(problem, a0[sub], a1, blocks)
+            parity[idx[sub]] = len(blocks) == 2
     stable = np.flatnonzero(zeta > _STABILITY_MARGIN)
     laws = {int(i): sp.law(ctrls[i]) for i in stable}  # the unstable need none
-    for c0 in range(0, stable.size, _CANDIDATES_PER_BLOCK):
-        sel = stable[c0 : c0 + _CANDIDATES_PER_BLOCK]
-        peaks[sel] = _sensitivity_peaks(problem, [laws[i] for i in sel], parity)
+    for flag in (True, False):
+        same = stable[parity[stable] == flag]
+        for c0 in range(0, same.size, _CANDIDATES_PER_BLOCK):
+            sel = same[c0 : c0 + _CANDIDATES_PER_BLOCK]
+            peaks[sel] = _sensitivity_peaks(problem, [laws[i] for i in sel], flag)
     good = stable[
         (zeta[stable] >= problem.min_damping_ratio)
         & (peaks[stable].max(axis=1) <= problem.max_sensitivity)
@@ -390,6 +420,22 @@ def evaluate(problem: DesignProblem, x: NDArray[np.float64]) -> Evaluation:
         sel = good[c0 : c0 + _FEASIBLE_PER_BLOCK]
         depth[sel] = _boundaries(problem, [laws[i] for i in sel])
     return _evaluation(problem, x, zeta, peaks, depth)
+
+
+def _least_damping(
+    problem: DesignProblem,
+    a0: NDArray[np.float64],
+    a1: NDArray[np.float64],
+    blocks: list[NDArray[np.complex128]],
+) -> NDArray[np.float64]:
+    """Least damping ratio (n_c,) [-] of any root of ``a0[c] + Ω a1`` at any of the
+    problem's rotor speeds, from the blocks of the loop's bases ``blocks``."""
+    zeta = np.full(a0.shape[0], np.inf)
+    for basis in blocks:
+        bh = basis.conj().T
+        lam = closed_loop_roots(bh @ a0 @ basis, bh @ a1 @ basis, problem.rotor_speeds)
+        zeta = np.minimum(zeta, _damping(lam).min(axis=(1, 2)))
+    return zeta
 
 
 def _evaluation(

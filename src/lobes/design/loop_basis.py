@@ -56,27 +56,36 @@ def _state_operator(
     return np.asarray(block_diag(*blocks))
 
 
-def _commutes(op: NDArray[np.float64], a: NDArray[np.float64]) -> bool:
-    return bool(np.abs(op @ a - a @ op).max() <= 1e-9 * max(np.abs(a).max(), 1.0))
+def _commutes(op: NDArray[np.float64], a: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """Whether ``op`` commutes with each matrix of ``a`` (..., n, n), to 1e-9 of its size."""
+    err = np.abs(op @ a - a @ op).max(axis=(-2, -1))
+    return np.asarray(err <= 1e-9 * np.maximum(np.abs(a).max(axis=(-2, -1)), 1.0))
 
 
 def loop_blocks(
     spindle: AmbSpindle, a0: NDArray[np.float64], a1: NDArray[np.float64], pade_order: int
-) -> list[NDArray[np.complex128]]:
-    """Orthonormal bases (n, m_k) whose blocks ``Pᴴ A(Ω) P`` carry every closed-loop root
-    of ``A(Ω) = a0[c] + Ω a1`` (a0 (n_c, n, n), a1 (n, n)) once, up to conjugation:
-    the ``+i`` half of ``J``, split by the parity when the loop commutes with it.
+) -> list[tuple[NDArray[np.int_], list[NDArray[np.complex128]]]]:
+    """Groups of the candidates of ``A(Ω) = a0[c] + Ω a1`` (a0 (n_c, n, n), a1 (n, n)):
+    each the candidates' indices and orthonormal bases (n, m_k) whose blocks
+    ``Pᴴ A(Ω) P`` carry every closed-loop root once, up to conjugation: the ``+i`` half
+    of ``J``, split by the parity for the candidates whose loop commutes with it. Each
+    candidate's bases depend on its own loop only, not on the others in the batch.
 
-    Raises ValueError if the loop is not isotropic.
+    Raises ValueError if a loop is not isotropic.
     """
     n = a0.shape[-1]
     j = _state_operator(spindle, n, pade_order, _JQ, _J4)
-    if not (_commutes(j, a0) and _commutes(j, a1)):
+    if not (_commutes(j, a0).all() and _commutes(j, a1)):
         raise ValueError("the closed loop is not isotropic in x and y")
     s = _state_operator(spindle, n, pade_order, _SQ, _S4)
-    # iJ has eigenvalue −1 on the +i half; iJ + 3S separates S = ±1 there (2 and −4)
-    if _commutes(s, a0) and _commutes(s, a1):
+    even = _commutes(s, a0) & _commutes(s, a1)
+    groups = []
+    if even.any():
+        # iJ has eigenvalue −1 on the +i half; iJ + 3S separates S = ±1 there (2 and −4)
         val, vec = np.linalg.eigh(1j * j + 3 * s)
-        return [np.asarray(vec[:, np.abs(val - v) < 0.5]) for v in (2.0, -4.0)]
-    val, vec = np.linalg.eigh(1j * j)  # Hermitian; J v = i v ⇔ (iJ) v = −v
-    return [np.asarray(vec[:, val < 0])]
+        bases = [np.asarray(vec[:, np.abs(val - v) < 0.5]) for v in (2.0, -4.0)]
+        groups.append((np.flatnonzero(even), bases))
+    if not even.all():
+        val, vec = np.linalg.eigh(1j * j)  # Hermitian; J v = i v ⇔ (iJ) v = −v
+        groups.append((np.flatnonzero(~even), [np.asarray(vec[:, val < 0])]))
+    return groups
