@@ -62,8 +62,12 @@ def station_map(z_a: float, z_b: float) -> NDArray[np.float64]:
         raise ValueError(f"station positions must be finite, got {z_a} and {z_b}")
     if z_a == z_b:
         raise ValueError(f"the two stations are at the same axial position {z_a} m")
-    ta, tb = point_map(z_a), point_map(z_b)
-    return np.stack([ta[0], tb[0], ta[1], tb[1]])
+    za, zb = float(z_a), float(z_b)
+    # the rows of point_map(z_a), point_map(z_b) interleaved, written out (built per
+    # closed loop, several times: np.stack of the two maps cost 4× this)
+    return np.array(
+        [[1.0, 0.0, 0.0, za], [1.0, 0.0, 0.0, zb], [0.0, 1.0, -za, 0.0], [0.0, 1.0, -zb, 0.0]]
+    )
 
 
 def _positive(name: str, value: float) -> None:

@@ -74,6 +74,7 @@ class _StateLayout:
     def __init__(self, sizes: dict[str, int]) -> None:
         self.sizes = sizes
         self.idx: dict[str, slice] = {}
+        self._sel: dict[str, NDArray[np.float64]] = {}
         start = 0
         for key, size in sizes.items():
             self.idx[key] = slice(start, start + size)
@@ -81,10 +82,14 @@ class _StateLayout:
         self.n = start
 
     def sel(self, key: str) -> NDArray[np.float64]:
-        """The (size, n) 0/1 map picking block ``key`` out of the state."""
-        s = np.zeros((self.sizes[key], self.n))
-        s[:, self.idx[key]] = np.eye(self.sizes[key])
-        return s
+        """The (size, n) 0/1 map picking block ``key`` out of the state (built once per
+        layout and read-only: a closed loop asks for each a few times)."""
+        if key not in self._sel:
+            s = np.zeros((self.sizes[key], self.n))
+            s[:, self.idx[key]] = np.eye(self.sizes[key])
+            s.setflags(write=False)
+            self._sel[key] = s
+        return self._sel[key]
 
 
 @dataclass(frozen=True)
