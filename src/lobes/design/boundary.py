@@ -51,10 +51,11 @@ def zoa_roots(
     frf: NDArray[np.complex128], cutting: Cutting, alpha: NDArray[np.float64] | None = None
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Limit ``b`` [m] (nan where not positive) and phase ``ε`` [rad] of both branches,
-    shape (n_w, n_c, 2) (frequency first, as :func:`_node_boundary` gathers them), of FRF
-    entries (2, 2, n_c, n_w) [m/N]: ``zoa_lobes`` along frequency for every candidate.
-    ``alpha``: ``cutting.alpha`` [-], if known (the property integrates the directional
-    matrix at every call)."""
+    shape (n_node, n_w, n_c, 2) (each node frequency first, as :func:`_node_boundary`
+    gathers them), of FRF entries (2, 2, n_c, n_node, n_w) [m/N]: ``zoa_lobes`` along
+    frequency for every candidate and node, all nodes in one pass. ``alpha``:
+    ``cutting.alpha`` [-], if known (the property integrates the directional matrix at
+    every call)."""
     al = cutting.alpha if alpha is None else alpha
     g00, g01, g10, g11 = frf[0, 0], frf[0, 1], frf[1, 0], frf[1, 1]
     big, small = _eig2x2_in_place(
@@ -71,17 +72,17 @@ def zoa_roots(
         np.logical_xor.accumulate(cross < same, axis=-1, out=flipped[..., 1:])
     # limits and phases of each root apart (real arrays), then paired into branches:
     # the same numbers as pairing the complex roots first, without complex temporaries
-    depth = np.empty((big.shape[1], big.shape[0], 2))
+    depth = np.empty((big.shape[1], big.shape[2], big.shape[0], 2))
     phase = np.empty_like(depth)
-    flip = flipped.T
+    flip = flipped.transpose(1, 2, 0)
     for root, br, other in ((big, 0, 1), (small, 1, 0)):
         re = root.real
         with np.errstate(divide="ignore", invalid="ignore"):
             b = (2 * np.pi / (cutting.teeth * cutting.kt)) / re
             kappa = -root.imag / re
         valid = np.isfinite(b) & (b > 0)
-        b = np.where(valid, b, np.nan).T
-        eps = (np.pi - 2 * np.arctan(np.where(valid, kappa, 0.0))).T
+        b = np.where(valid, b, np.nan).transpose(1, 2, 0)
+        eps = (np.pi - 2 * np.arctan(np.where(valid, kappa, 0.0))).transpose(1, 2, 0)
         np.copyto(depth[..., br], b, where=~flip)
         np.copyto(depth[..., other], b, where=flip)
         np.copyto(phase[..., br], eps, where=~flip)
@@ -251,12 +252,12 @@ def consistent_boundaries(
     n_c = frf.shape[2]
     alpha = cutting.alpha
     inv = np.zeros((2, n_c, grid.size))
-    for k, j in enumerate(need):
-        use = np.flatnonzero((slot == j) | (slot == j - 1))
-        for c0 in range(0, n_c, _CANDIDATES_PER_CHUNK):
-            cs = slice(c0, c0 + _CANDIDATES_PER_CHUNK)
-            depth, phase = zoa_roots(frf[:, :, cs, k], cutting, alpha)
-            b = _node_boundary(depth, phase, w, cutting.teeth, n_lobes, grid[use])
+    for c0 in range(0, n_c, _CANDIDATES_PER_CHUNK):
+        cs = slice(c0, c0 + _CANDIDATES_PER_CHUNK)
+        depth, phase = zoa_roots(frf[:, :, cs], cutting, alpha)
+        for k, j in enumerate(need):
+            use = np.flatnonzero((slot == j) | (slot == j - 1))
+            b = _node_boundary(depth[k], phase[k], w, cutting.teeth, n_lobes, grid[use])
             for side, own in ((0, slot[use] == j), (1, slot[use] == j - 1)):
                 inv[side][cs, use[own]] = 1 / b[:, own]
     t = (grid - nodes[slot]) / (nodes[slot + 1] - nodes[slot])
