@@ -13,20 +13,52 @@ import numpy as np
 from numpy.typing import NDArray
 
 from lobes.cutting import Cutting
-from lobes.stability.zoa import _eig2x2
+from lobes.stability.zoa import _UNIFORM_SLACK, _uniform_step
 
-__all__ = ["consistent_boundaries", "zoa_roots"]
+__all__ = ["consistent_boundaries", "needed_nodes", "zoa_roots"]
+
+_CANDIDATES_PER_CHUNK = 16
+_FIRST_PASS = 5  # the first pass takes the lowest fifth of the segments (by limit)
+
+
+def _eig2x2_in_place(
+    a: NDArray[np.complex128],
+    b: NDArray[np.complex128],
+    c: NDArray[np.complex128],
+    d: NDArray[np.complex128],
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """:func:`lobes.stability.zoa._eig2x2` (the same operations, so the same numbers),
+    reusing its fresh arguments ``a`` … ``d`` as scratch: (larger, smaller) root."""
+    tr = a + d
+    det = a * d
+    det -= b * c
+    root = np.subtract(a, d, out=a)
+    root *= root
+    b *= c
+    b *= 4
+    root += b
+    np.sqrt(root, out=root)
+    # the sign that adds magnitudes: root ← −root where Re(tr r̄) < 0
+    np.negative(root, out=root, where=(tr.real * root.real + tr.imag * root.imag) < 0)
+    big = np.add(tr, root, out=tr)
+    big *= 0.5
+    small = np.zeros_like(det)
+    np.divide(det, big, out=small, where=big != 0)
+    return big, small
 
 
 def zoa_roots(
-    frf: NDArray[np.complex128], cutting: Cutting
+    frf: NDArray[np.complex128], cutting: Cutting, alpha: NDArray[np.float64] | None = None
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Limit ``b`` [m] (nan where not positive) and phase ``ε`` [rad] of both branches,
-    shape (..., n_w, 2), of FRFs (..., n_w, 2, 2) [m/N]: ``zoa_lobes`` along the last
-    frequency axis of every leading index."""
-    al = cutting.alpha
-    g00, g01, g10, g11 = frf[..., 0, 0], frf[..., 0, 1], frf[..., 1, 0], frf[..., 1, 1]
-    big, small = _eig2x2(
+    shape (n_node, n_w, n_c, 2) (each node frequency first, as :func:`_node_boundary`
+    gathers them), of FRF entries (2, 2, n_c, n_node, n_w) [m/N]: ``zoa_lobes`` along
+    frequency for every candidate and node, all nodes in one pass. ``alpha``:
+    ``cutting.alpha`` [-], if known (the property integrates the directional matrix at
+    every call)."""
+    al = cutting.alpha if alpha is None else alpha
+    g00, g01, g10, g11 = frf[0, 0], frf[0, 1], frf[1, 0], frf[1, 1]
+    big, small = _eig2x2_in_place(
         al[0, 0] * g00 + al[0, 1] * g10,
         al[0, 0] * g01 + al[0, 1] * g11,
         al[1, 0] * g00 + al[1, 1] * g10,
@@ -36,13 +68,26 @@ def zoa_roots(
     if big.shape[-1] > 1:
         same = np.abs(big[..., 1:] - big[..., :-1]) + np.abs(small[..., 1:] - small[..., :-1])
         cross = np.abs(big[..., 1:] - small[..., :-1]) + np.abs(small[..., 1:] - big[..., :-1])
-        flipped[..., 1:] = np.cumsum(cross < same, axis=-1) % 2 == 1
-    lam = np.stack([np.where(flipped, small, big), np.where(flipped, big, small)], axis=-1)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        kappa = -lam.imag / lam.real
-        depth = (2 * np.pi / (cutting.teeth * cutting.kt)) / lam.real
-    valid = np.isfinite(depth) & (depth > 0)
-    return np.where(valid, depth, np.nan), np.pi - 2 * np.arctan(np.where(valid, kappa, 0.0))
+        # the parity of the swaps so far (cumsum % 2 == 1, in one pass)
+        np.logical_xor.accumulate(cross < same, axis=-1, out=flipped[..., 1:])
+    # limits and phases of each root apart (real arrays), then paired into branches:
+    # the same numbers as pairing the complex roots first, without complex temporaries
+    depth = np.empty((big.shape[1], big.shape[2], big.shape[0], 2))
+    phase = np.empty_like(depth)
+    flip = flipped.transpose(1, 2, 0)
+    for root, br, other in ((big, 0, 1), (small, 1, 0)):
+        re = root.real
+        with np.errstate(divide="ignore", invalid="ignore"):
+            b = (2 * np.pi / (cutting.teeth * cutting.kt)) / re
+            kappa = -root.imag / re
+        valid = np.isfinite(b) & (b > 0)
+        b = np.where(valid, b, np.nan).transpose(1, 2, 0)
+        eps = (np.pi - 2 * np.arctan(np.where(valid, kappa, 0.0))).transpose(1, 2, 0)
+        np.copyto(depth[..., br], b, where=~flip)
+        np.copyto(depth[..., other], b, where=flip)
+        np.copyto(phase[..., br], eps, where=~flip)
+        np.copyto(phase[..., other], eps, where=flip)
+    return depth, phase
 
 
 def _node_boundary(
@@ -53,8 +98,16 @@ def _node_boundary(
     n_lobes: int,
     grid: NDArray[np.float64],
 ) -> NDArray[np.float64]:
-    """Fixed-speed boundary (n_c, n_g) [m] on ``grid`` (n_g,) of roots (n_c, n_w, 2)."""
-    n_c = depth.shape[0]
+    """Fixed-speed boundary (n_c, n_g) [m] on ``grid`` (n_g,) of roots (n_w, n_c, 2).
+
+    In two passes, exactly as in one: a segment's interpolated limit is never below the
+    smaller limit at its ends (``1/b`` is interpolated), so once the segments with the
+    lowest limits (the lowest fifth, per candidate) give a boundary ``best₁`` on the grid,
+    a segment whose ends both lie above ``max best₁`` cannot lower the boundary anywhere;
+    the second pass skips those (on the Qiao design grids nearly all the rest: 0.17 M
+    (lobe, segment, branch) pairs in all instead of 0.62 M, the node boundary 2× faster).
+    """
+    n_c = depth.shape[1]
     best = np.full((n_c, grid.size), np.inf)
     k_all = np.arange(n_lobes)
     # Lobe k reaches speeds in (ω/(N(k+1)), ω/(N k)): segments [i, i + 1] with
@@ -66,30 +119,118 @@ def _node_boundary(
         return best
     lobe = np.repeat(k_all, size)
     seg = np.arange(size.sum()) + np.repeat(lo - (np.cumsum(size) - size), size)
-    two_pi_k = (2 * np.pi * lobe)[None, :, None]
-    w0, w1 = w[seg][None, :, None], w[seg + 1][None, :, None]
-    s0 = 2 * np.pi * w0 / (teeth * (phase[:, seg] + two_pi_k))  # (n_c, n_pair, 2)
-    s1 = 2 * np.pi * w1 / (teeth * (phase[:, seg + 1] + two_pi_k))
-    inv0, inv1 = 1 / depth[:, seg], 1 / depth[:, seg + 1]
-    first = np.searchsorted(grid, np.minimum(s0, s1), side="left")
-    count = np.searchsorted(grid, np.maximum(s0, s1), side="right") - first
-    count = np.where(np.isnan(inv0 + inv1), 0, count).ravel()
-    hit = np.flatnonzero(count > 0)
-    if hit.size == 0:
-        return best
-    rep = np.repeat(hit, count[hit])
-    g = first.ravel()[rep] + (
-        np.arange(rep.size) - np.repeat(np.cumsum(count[hit]) - count[hit], count[hit])
-    )
-    x0, x1 = s0.ravel()[rep], s1.ravel()[rep]
+    with np.errstate(invalid="ignore"):
+        low = np.minimum(depth[:-1], depth[1:])  # (n_w − 1, n_c, 2), nan: no segment
+    finite = np.isfinite(low)
+    by_case = np.where(finite, low, np.inf).transpose(1, 0, 2).reshape(n_c, -1)
+    kth = by_case.shape[1] // _FIRST_PASS
+    tenth = np.partition(by_case, kth, axis=1)[:, kth]
+    first = finite & (low <= tenth[None, :, None])
+    _scatter(depth, phase, w, teeth, lobe, seg, grid, first, best)
+    # the margin covers the rounding of the interpolation (a few ulp)
+    cut = best.max(axis=1) * (1 + 1e-12)
+    with np.errstate(invalid="ignore"):
+        rest = finite & ~first & (low <= cut[None, :, None])
+    _scatter(depth, phase, w, teeth, lobe, seg, grid, rest, best)
+    return best
+
+
+def _scatter(
+    depth: NDArray[np.float64],
+    phase: NDArray[np.float64],
+    w: NDArray[np.float64],
+    teeth: int,
+    lobe: NDArray[np.int_],
+    seg: NDArray[np.int_],
+    grid: NDArray[np.float64],
+    use: NDArray[np.bool_],
+    best: NDArray[np.float64],
+) -> None:
+    """Lower ``best`` (n_c, n_g) [m], in place, to the limits of the segments ``use``
+    (n_w − 1, n_c, 2) of every lobe's pairs (``lobe``, ``seg``: (n_pair,)) at the grid
+    speeds they span."""
+    n_c = depth.shape[1]
+    # flat (pair, candidate, branch) index of the live pairs, and of their first ends in
+    # the flat (n_w, n_c, 2) roots
+    live = np.flatnonzero(use[seg])
+    if not live.size:
+        return
+    pair = live // (2 * n_c)
+    at0 = live + (seg[pair] - pair) * (2 * n_c)
+    two_pi_k = 2 * np.pi * lobe[pair]
+    ph = phase.ravel()
+    s0 = 2 * np.pi * w[seg[pair]] / (teeth * (ph[at0] + two_pi_k))
+    s1 = 2 * np.pi * w[seg[pair] + 1] / (teeth * (ph[at0 + 2 * n_c] + two_pi_k))
+    hit, first, count = _spanning(grid, s0, s1)
+    if not hit.size:
+        return
+    at0 = at0[hit]
+    inv_depth = 1 / depth.ravel()
+    inv0, inv1 = inv_depth[at0], inv_depth[at0 + 2 * n_c]
+    case = (live[hit] % (2 * n_c)) // 2
+    rep = np.repeat(np.arange(hit.size), count)  # ragged → flat: one row per grid speed
+    g = first[rep] + (np.arange(rep.size) - np.repeat(np.cumsum(count) - count, count))
+    x0, x1 = s0[hit][rep], s1[hit][rep]
     span = x1 - x0
     with np.errstate(divide="ignore", invalid="ignore"):
         t = np.where(span != 0, (grid[g] - x0) / span, 0.5)
-    a0, a1 = inv0.ravel()[rep], inv1.ravel()[rep]
-    value = 1 / (a0 + t * (a1 - a0))
-    case = rep // (seg.size * 2)
-    np.minimum.at(best, (case, g), value)
-    return best
+    a0, a1 = inv0[rep], inv1[rep]
+    # one flat index: ufunc.at's fast path
+    np.minimum.at(best.ravel(), case[rep] * grid.size + g, 1 / (a0 + t * (a1 - a0)))
+
+
+def _spanning(
+    grid: NDArray[np.float64], s0: NDArray[np.float64], s1: NDArray[np.float64]
+) -> tuple[NDArray[np.int_], NDArray[np.int_], NDArray[np.int_]]:
+    """The segments from ``s0`` to ``s1`` (flat) [rad/s] that span a speed of ``grid``:
+    their indices, the first grid index and the count of grid speeds each spans (the
+    ``searchsorted`` left of the low end and right of the high end, exactly)."""
+    s_lo, s_hi = np.minimum(s0, s1), np.maximum(s0, s1)
+    uniform = _uniform_step(grid)
+    if uniform is None:
+        first = np.searchsorted(grid, s_lo, side="left")
+        count = np.searchsorted(grid, s_hi, side="right") - first
+        hit = np.flatnonzero(count > 0)
+        return hit, first[hit], count[hit]
+    # On a uniform grid (within _UNIFORM_TOL of a step, far less than _UNIFORM_SLACK), a
+    # speed u steps above grid[0] has between ⌊u − slack⌋ + 1 and ⌊u + slack⌋ + 1 grid
+    # speeds below it: with both floors clipped to the grid (−1 … n − 1), a segment can
+    # only span one if ⌊u_hi + slack⌋ > ⌊u_lo − slack⌋ (~20 % of them here), and one
+    # comparison with the grid settles either end.
+    g0, inv_step = uniform
+    n = grid.size
+    top = s_hi - g0
+    top *= inv_step
+    top += _UNIFORM_SLACK
+    np.floor(top, out=top)
+    np.minimum(top, n - 1, out=top)
+    bottom = s_lo - g0
+    bottom *= inv_step
+    bottom -= _UNIFORM_SLACK
+    np.floor(bottom, out=bottom)
+    np.maximum(bottom, -1, out=bottom)
+    cand = np.flatnonzero(top > bottom)
+    first = bottom[cand].astype(np.int_) + 1  # in 0 … n − 1
+    first += grid[first] < s_lo[cand]
+    end = top[cand].astype(np.int_) + 1  # in 1 … n
+    end -= grid[end - 1] > s_hi[cand]
+    count = end - first
+    spans = count > 0
+    return cand[spans], first[spans], count[spans]
+
+
+def _slots(nodes: NDArray[np.float64], grid: NDArray[np.float64]) -> NDArray[np.int_]:
+    """The node interval (n_s,) of every grid speed: node j serves the speeds between its
+    neighbours."""
+    return np.clip(np.searchsorted(nodes, grid, side="right") - 1, 0, nodes.size - 2)
+
+
+def needed_nodes(nodes: NDArray[np.float64], grid: NDArray[np.float64]) -> NDArray[np.int_]:
+    """Indices of the ``nodes`` [rad/s] whose FRF the boundary on ``grid`` [rad/s] uses
+    (a node below the lowest grid speed's interval is not)."""
+    slot = _slots(nodes, grid)
+    j = np.arange(nodes.size)
+    return np.flatnonzero(np.isin(j, slot) | np.isin(j - 1, slot))
 
 
 def consistent_boundaries(
@@ -100,20 +241,25 @@ def consistent_boundaries(
     n_lobes: int,
     grid: NDArray[np.float64],
 ) -> NDArray[np.float64]:
-    """Speed-consistent boundaries (n_c, n_s) [m] on ``grid`` (n_s,) [rad/s] of tool FRFs
-    (n_c, n_node, n_w, 2, 2) [m/N] at rotor speeds ``nodes`` (n_node,) [rad/s], which span
-    the grid; as :func:`lobes.stability.consistent.speed_consistent_boundary` per candidate."""
-    slot = np.clip(np.searchsorted(nodes, grid, side="right") - 1, 0, nodes.size - 2)
-    n_c = frf.shape[0]
+    """Speed-consistent boundaries (n_c, n_s) [m] on ``grid`` (n_s,) [rad/s] of tool FRF
+    entries (2, 2, n_c, n_need, n_w) [m/N] at the :func:`needed_nodes` of the rotor speeds
+    ``nodes`` (n_node,) [rad/s], which span the grid; as
+    :func:`lobes.stability.consistent.speed_consistent_boundary` per candidate."""
+    slot = _slots(nodes, grid)
+    need = needed_nodes(nodes, grid)
+    if frf.shape[3] != need.size:
+        raise ValueError(f"FRFs at {frf.shape[3]} nodes, the grid needs {need.size}")
+    n_c = frf.shape[2]
+    alpha = cutting.alpha
     inv = np.zeros((2, n_c, grid.size))
-    for j in range(nodes.size):
-        use = np.flatnonzero((slot == j) | (slot == j - 1))
-        if not use.size:
-            continue
-        depth, phase = zoa_roots(frf[:, j], cutting)
-        b = _node_boundary(depth, phase, w, cutting.teeth, n_lobes, grid[use])
-        for side, own in ((0, slot[use] == j), (1, slot[use] == j - 1)):
-            inv[side][:, use[own]] = 1 / b[:, own]
+    for c0 in range(0, n_c, _CANDIDATES_PER_CHUNK):
+        cs = slice(c0, c0 + _CANDIDATES_PER_CHUNK)
+        depth, phase = zoa_roots(frf[:, :, cs], cutting, alpha)
+        for k, j in enumerate(need):
+            use = np.flatnonzero((slot == j) | (slot == j - 1))
+            b = _node_boundary(depth[k], phase[k], w, cutting.teeth, n_lobes, grid[use])
+            for side, own in ((0, slot[use] == j), (1, slot[use] == j - 1)):
+                inv[side][cs, use[own]] = 1 / b[:, own]
     t = (grid - nodes[slot]) / (nodes[slot + 1] - nodes[slot])
     inv_b = (1 - t) * inv[0] + t * inv[1]
     with np.errstate(divide="ignore"):

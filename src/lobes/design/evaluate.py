@@ -15,8 +15,12 @@ The spindle is isotropic (the same loop in the x and y planes), so every one of 
 matrices commutes with the quarter turn ``J`` of the x/y pairs and splits on the ``±i``
 eigenspaces of ``J``: ``Z₊ = Pᴴ Z P`` is 2×2 (inverted in closed form) and
 ``Z⁻¹(iω) = P Z₊(ω)⁻¹ Pᴴ + conj(P Z₊(−ω)⁻¹ Pᴴ)``; the closed loop's roots are those of
-``Pᴴ A P`` (half the states) and their conjugates. :func:`evaluate_serial` is the same
-evaluation through the one-at-a-time :class:`~lobes.amb.spindle.AmbSpindle` methods.
+``Pᴴ A P`` (half the states) and their conjugates. With translation and tilt apart in
+``P``, the rotor speed enters ``Z₊`` in one entry, so ``Z₊⁻¹`` is an adjugate over
+(candidate, frequency) divided by a determinant linear in ``iωΩ``; the roots come from
+one eigenproblem per candidate and block (:mod:`lobes.design.loop_basis`,
+:mod:`lobes.design.roots`). :func:`evaluate_serial` is the same evaluation through the
+one-at-a-time :class:`~lobes.amb.spindle.AmbSpindle` methods.
 """
 
 from __future__ import annotations
@@ -30,17 +34,21 @@ from lobes.amb.controllers import ControlLaw, Controller
 from lobes.amb.rotor import ROTOR_TO_MILLING, point_map
 from lobes.amb.spindle import _STABILITY_MARGIN, AmbSpindle
 from lobes.cutting import Cutting
-from lobes.design.boundary import consistent_boundaries
+from lobes.design.boundary import consistent_boundaries, needed_nodes
 from lobes.design.candidates import Family, controller_of
+from lobes.design.loop_basis import loop_blocks
+from lobes.design.roots import closed_loop_roots
 from lobes.errors import InputError, UnstableLoopError
 from lobes.stability.consistent import speed_consistent_boundary
 
 __all__ = ["DesignProblem", "Evaluation", "evaluate", "evaluate_serial"]
 
-# Candidates per block of the FRF and sensitivity batch: its largest arrays, Z₊ and its
-# inverse, are (2 × 2 × block × n_r × 2 n_w) complex, ~32 MB each at 13 rotor speeds and
-# 1200 frequencies.
+# Stable candidates per block of the sensitivity batch: its largest arrays are
+# (block × n_r × 2 n_w) complex, ~2.5 MB each at 13 rotor speeds and 600 frequencies.
 _CANDIDATES_PER_BLOCK = 16
+# Feasible candidates per block of the tool FRF and boundary (FRF entries 2 × 2 × block ×
+# 12 nodes × 1200 frequencies complex: ~18 MB at 24).
+_FEASIBLE_PER_BLOCK = 24
 
 
 @dataclass(frozen=True)
@@ -114,46 +122,17 @@ def _damping(lam: NDArray[np.complex128]) -> NDArray[np.float64]:
     return np.where(mag > 0, -lam.real / np.where(mag > 0, mag, 1.0), 0.0)
 
 
-_J4 = np.array([[0, 0, -1, 0], [0, 0, 0, -1], [1, 0, 0, 0], [0, 1, 0, 0]], dtype=float)
-"""Quarter turn of the four axis channels [xA, xB, yA, yB]: (x, y) → (−y, x)."""
-_JQ = np.array([[0, -1, 0, 0], [1, 0, 0, 0], [0, 0, 0, -1], [0, 0, 1, 0]], dtype=float)
-"""Quarter turn of ``q = [x, y, θx, θy]``: (x, y) → (−y, x), (θx, θy) → (−θy, θx)."""
-
-
-def _half(j: NDArray[np.float64]) -> NDArray[np.complex128]:
-    """Orthonormal basis (n, n/2) of the ``+i`` eigenspace of a quarter turn ``j``."""
-    val, vec = np.linalg.eigh(1j * j)  # Hermitian; J v = i v ⇔ (iJ) v = −v
-    return np.asarray(vec[:, val < 0])
-
-
-_PQ = _half(_JQ)
-
-
-def _half_basis(spindle: AmbSpindle, n: int, pade_order: int) -> NDArray[np.complex128]:
-    """Orthonormal basis ``P`` (n, n/2) of the ``+i`` eigenspace of the quarter turn ``J``
-    of the closed-loop states (order of ``AmbSpindle.closed_loop_ports``)."""
-    from scipy.linalg import block_diag
-
-    n_sens = 4 if spindle.sensor_bandwidth is not None else 0
-    n_amp = 4 if spindle.amplifier_bandwidth is not None else 0
-    blocks = [_JQ, _JQ]
-    if n_sens:
-        blocks.append(_J4)
-    if spindle.loop_delay > 0:
-        blocks.append(np.kron(_J4, np.eye(pade_order)))  # Padé states axis by axis
-    n_ctrl = n - 8 - n_sens - n_amp - (4 * pade_order if spindle.loop_delay > 0 else 0)
-    if n_ctrl:
-        blocks.append(np.kron(np.eye(n_ctrl // 4), _J4))  # blocks of four channels
-    if n_amp:
-        blocks.append(_J4)
-    return _half(block_diag(*blocks))
+_PQ = np.array([[1, 0], [-1j, 0], [0, 1], [0, -1j]]) / np.sqrt(2)
+"""Orthonormal basis of the ``+i`` eigenspace of :data:`_JQ`: translation ``x + iy`` and
+tilt ``θx + iθy`` apart, so that the gyroscopic matrix (tilt only) is one entry of it."""
 
 
 def _law_terms(
     laws: list[ControlLaw], omega: NDArray[np.float64]
 ) -> tuple[list[NDArray[np.float64]], list[NDArray[np.complex128]]]:
     """Stacked gains ``[Kp, Kd, KI]`` (n_c, 4, 4) each and their frequency factors
-    ``[1, s/(1 + s/ωd), 1/s]`` (n_c, n_w) at ``s = iω``: ``K_c = Σ gain · factor``."""
+    ``[1, s/(1 + s/ωd), 1/s]`` (n_c, n_w) at ``s = iω``: ``K_c = Σ gain · factor``; a
+    term zero for every candidate (KI of a modal law) is left out, Kp never."""
     s = 1j * omega
     gains = [
         np.stack([lw.proportional for lw in laws]),
@@ -167,115 +146,227 @@ def _law_terms(
         s / (1 + s / wd[:, None]),
         np.broadcast_to(1 / s, (n_c, omega.size)),
     ]
-    return gains, factors
+    keep = [k for k, g in enumerate(gains) if k == 0 or np.any(g)]
+    return [gains[k] for k in keep], [factors[k] for k in keep]
 
 
-def _z_half_inverse(
+@dataclass(frozen=True)
+class _ZHalf:
+    """``Z₊(ω, Ω) = Z⁰(ω) + s G₊``, ``s = iωΩ``, as the pieces of its inverse:
+    ``Z₊⁻¹ = (adj Z⁰ + s adj G₊) / det``, ``det = d0 + s d1 + s² d2``.
+
+    adj0 : (2, 2, n_c, n_w)   adjugate of Z⁰ at the frequencies
+    adj_g : (2, 2)            adjugate of G₊ (linear in its entries, as 2×2)
+    d0, d1 : (n_c, n_w)       d2 : complex, the determinant of G₊
+    Units: those of Z (N/m on translation, N m/rad on tilt) and of G(Ω)/Ω
+    (N m s²/rad² on tilt), multiplied as the products say.
+    """
+
+    adj0: NDArray[np.complex128]
+    adj_g: NDArray[np.complex128]
+    d0: NDArray[np.complex128]
+    d1: NDArray[np.complex128]
+    d2: complex
+
+    def inv_det(self, spin: NDArray[np.complex128]) -> NDArray[np.complex128]:
+        """``1/det`` (n_c, n_r, n_w) at ``spin = iωΩ`` (n_r, n_w) [rad²/s²]."""
+        det = self.d1[:, None, :] * spin[None]  # in place from here: no fresh temporaries
+        det += self.d0[:, None, :]
+        if self.d2 != 0:
+            det += self.d2 * spin**2
+        return np.asarray(np.reciprocal(det, out=det))
+
+
+def _z_half(
     problem: DesignProblem,
     gains: list[NDArray[np.float64]],
     factors: list[NDArray[np.complex128]],
     omega: NDArray[np.float64],
-) -> NDArray[np.complex128]:
-    """Entries ``[a, b]`` of ``Z₊(ω)⁻¹`` (2, 2, n_c, n_r, n_w) [m/N] at ``omega`` (n_w,).
+) -> _ZHalf:
+    """``Z₊`` at ``omega`` (n_w,) [rad/s] (:class:`_ZHalf`).
 
-    ``Z₊ = Pᴴ(−ω²M − ks T_bᵀT_b)P + iωΩ PᴴG(1)P + ki H (Pᴴ T_bᵀ) K_c (T_s P)``. The 2×2
-    matrices are held as their four entries, each an array over (candidate, rotor speed,
-    frequency): elementwise products run ~10× faster than matmul or einsum on millions
-    of 2×2 stacks.
+    ``Z⁰ = Pᴴ(−ω²M − ks T_bᵀT_b)P + ki H (Pᴴ T_bᵀ) K_c (T_s P)``, ``G₊ = PᴴG(1)P``. The
+    2×2 matrices are held as their four entries, each an array over (candidate,
+    frequency): elementwise products run ~10× faster than matmul or einsum on millions of
+    2×2 stacks. The rotor speed enters only through ``G₊``, in the tilt entry alone with
+    :data:`_PQ`, so nothing here is repeated per rotor speed.
     """
-    sp, speeds = problem.spindle, problem.rotor_speeds
+    sp = problem.spindle
     tb, ts = sp.bearings.station_map(), sp.sensor_map()
     ks, ki = sp.bearings.ks, sp.bearings.ki
     ph = _PQ.conj().T
     left, right = ts @ _PQ, ph @ tb.T
     h = sp.loop_filter(omega)
-    z_fixed = ph @ (-(omega**2)[:, None, None] * sp.rotor.mass_matrix() - ks * tb.T @ tb) @ _PQ
-    g1 = ph @ sp.rotor.gyroscopic(1.0) @ _PQ
-    spin = 1j * speeds[:, None] * omega[None, :]  # (n_r, n_w)
-    z = np.empty((2, 2, gains[0].shape[0], speeds.size, omega.size), dtype=complex)
+    m_half, k_half = ph @ sp.rotor.mass_matrix() @ _PQ, ks * ph @ tb.T @ tb @ _PQ  # (2, 2)
+    g = ph @ sp.rotor.gyroscopic(1.0) @ _PQ
+    z = np.empty((2, 2, gains[0].shape[0], omega.size), dtype=complex)
     for ia in range(2):
         for ib in range(2):
             loop = sum(
-                (ki * right[ia] @ k @ left[:, ib])[:, None] * f
+                (ki * _bilinear(right[ia], k, left[:, ib]))[:, None] * f
                 for k, f in zip(gains, factors, strict=True)
             )
-            z[ia, ib] = (h * loop + z_fixed[:, ia, ib])[:, None] + spin * g1[ia, ib]
-    det = z[0, 0] * z[1, 1] - z[0, 1] * z[1, 0]
-    return np.asarray(np.array([[z[1, 1], -z[0, 1]], [-z[1, 0], z[0, 0]]]) / det)
+            z[ia, ib] = h * loop - (omega**2 * m_half[ia, ib] + k_half[ia, ib])
+    adj0 = np.array([[z[1, 1], -z[0, 1]], [-z[1, 0], z[0, 0]]])
+    adj_g = np.array([[g[1, 1], -g[0, 1]], [-g[1, 0], g[0, 0]]])
+    d1 = z[0, 0] * g[1, 1] + g[0, 0] * z[1, 1] - z[0, 1] * g[1, 0] - g[0, 1] * z[1, 0]
+    d2 = complex(g[0, 0] * g[1, 1] - g[0, 1] * g[1, 0])
+    return _ZHalf(adj0, adj_g, z[0, 0] * z[1, 1] - z[0, 1] * z[1, 0], d1, d2)
 
 
-def _tool_frf(problem: DesignProblem, laws: list[ControlLaw]) -> NDArray[np.complex128]:
-    """Tool FRF (n_c, n_r, n_w, 2, 2) [m/N], milling frame, tool modes included, on the
-    chatter grid: ``T Z⁻¹ Tᵀ = F(ω) + conj(F(−ω))``, ``F = (TP) Z₊⁻¹ (TP)ᴴ``."""
+def _dot4(rows: NDArray[np.float64], vec: NDArray[np.complex128]) -> NDArray[np.complex128]:
+    """``rows @ vec`` for ``rows`` (n_c, 4), term by term in a fixed order: a BLAS product
+    rounds a row differently by how many rows the batch has, and a candidate's numbers
+    must not depend on its batch (the Dask route splits populations otherwise)."""
+    out = rows[:, 0] * vec[0]
+    for i in range(1, 4):
+        out = out + rows[:, i] * vec[i]
+    return np.asarray(out)
+
+
+def _bilinear(
+    u: NDArray[np.complex128], k: NDArray[np.float64], v: NDArray[np.complex128]
+) -> NDArray[np.complex128]:
+    """``u @ k[c] @ v`` (n_c,) for ``k`` (n_c, 4, 4), as :func:`_dot4`, in a fixed order."""
+    out = u[0] * _dot4(k[:, 0], v)
+    for i in range(1, 4):
+        out = out + u[i] * _dot4(k[:, i], v)
+    return np.asarray(out)
+
+
+def _pair_sum(
+    weight: NDArray[np.complex128], arrays: NDArray[np.complex128]
+) -> NDArray[np.complex128]:
+    """``Σ_ab weight[a, b] arrays[a, b]`` over 2 × 2 in a fixed order, so that every
+    candidate's numbers are the same whatever else is in its batch (an einsum or a sum
+    over two axes may order the terms by the array's shape)."""
+    out = weight[0, 0] * arrays[0, 0]
+    for a, b in ((0, 1), (1, 0), (1, 1)):
+        out = out + weight[a, b] * arrays[a, b]
+    return np.asarray(out)
+
+
+def _spin(speeds: NDArray[np.float64], omega: NDArray[np.float64]) -> NDArray[np.complex128]:
+    """``iωΩ`` (n_r, n_w) [rad²/s²] at rotor speeds (n_r,) and ``omega`` (n_w,) [rad/s]."""
+    return np.asarray(1j * speeds[:, None] * omega[None, :])
+
+
+def _tool_frf(
+    problem: DesignProblem, laws: list[ControlLaw], speeds: NDArray[np.float64]
+) -> NDArray[np.complex128]:
+    """Tool FRF entries (2, 2, n_c, n_r, n_w) [m/N] at rotor ``speeds`` (n_r,) [rad/s]
+    (entry first: each one contiguous over frequency), milling frame, tool modes
+    included, on the chatter grid: ``T Z⁻¹ Tᵀ = F(ω) + conj(F(−ω))``,
+    ``F = (TP) Z₊⁻¹ (TP)ᴴ``, each entry ``F_pq = (C_pq + s E_pq)/det`` with
+    ``C = (TP) adj Z⁰ (TP)ᴴ``, ``E = (TP) adj G₊ (TP)ᴴ``.
+
+    The tool point of an isotropic spindle turns with it, ``(TP)_y = i (TP)_x``, so
+    ``F_yy = F_xx`` and ``F_xy = −F_yx = −i F_xx``: one entry gives all four.
+    """
     sp, w = problem.spindle, problem.chatter_freq
     n_w = w.size
     both = np.concatenate([w, -w])
-    inv = _z_half_inverse(problem, *_law_terms(laws, both), both)
+    zh = _z_half(problem, *_law_terms(laws, both), both)
+    spin = _spin(speeds, both)
+    inv_det = zh.inv_det(spin)
     tp = ROTOR_TO_MILLING @ point_map(sp.tool_position) @ _PQ  # (2, 2)
-    frf = np.empty((len(laws), problem.rotor_speeds.size, n_w, 2, 2), dtype=complex)
-    for p in range(2):
-        for q in range(2):
-            f = sum(
-                tp[p, ia] * np.conj(tp[q, ib]) * inv[ia, ib] for ia in range(2) for ib in range(2)
-            )
-            frf[..., p, q] = f[..., :n_w] + np.conj(f[..., n_w:])
+
+    def half(p: int, q: int) -> NDArray[np.complex128]:  # F_pq (n_c, n_r, 2 n_w) at ±ω
+        weight = tp[p][:, None] * np.conj(tp[q])[None, :]  # (a, b)
+        f = (complex(np.sum(weight * zh.adj_g)) * spin)[None] + _pair_sum(weight, zh.adj0)[
+            :, None, :
+        ]
+        f *= inv_det
+        np.conjugate(f[..., n_w:], out=f[..., n_w:])  # conj(F(−ω))
+        return np.asarray(f)
+
+    frf = np.empty((2, 2, len(laws), speeds.size, n_w), dtype=complex)
+    if np.abs(tp[1] - 1j * tp[0]).max() <= 1e-15 * np.abs(tp).max():
+        f = half(0, 0)
+        np.add(f[..., :n_w], f[..., n_w:], out=frf[0, 0])
+        np.subtract(f[..., :n_w], f[..., n_w:], out=frf[0, 1])
+        frf[0, 1] *= -1j
+        frf[1, 1] = frf[0, 0]
+        np.negative(frf[0, 1], out=frf[1, 0])
+    else:
+        for p in range(2):
+            for q in range(2):
+                f = half(p, q)
+                np.add(f[..., :n_w], f[..., n_w:], out=frf[p, q])
     if sp.tool_modes is not None:
-        frf += sp.tool_modes.frf(w)
+        tool = sp.tool_modes.frf(w)
+        for p in range(2):
+            for q in range(2):
+                if np.any(tool[:, p, q]):
+                    frf[p, q] += tool[:, p, q]
     return frf
 
 
-def _sensitivity_peaks(problem: DesignProblem, laws: list[ControlLaw]) -> NDArray[np.float64]:
-    """Peak ``|S_o[j, j]|`` (n_c, 4) over rotor speeds and the sensitivity grid.
+def _sensitivity_peaks(
+    problem: DesignProblem, laws: list[ControlLaw], parity: bool = False
+) -> NDArray[np.float64]:
+    """Peak ``|S_o[j, j]|`` (n_c, 4) over rotor speeds and the sensitivity grid; with
+    ``parity`` (the loop commutes with the bearing swap A ↔ B, :func:`loop_blocks`), the
+    bearings' peaks are equal and computed once.
 
     ``S_o = I − H T_s Z⁻¹ T_bᵀ ki K_c``, so with ``L = T_s P``, ``R = Pᴴ T_bᵀ``:
     ``S_jj(ω) = 1 − Σ_ab [Z₊⁻¹(ω)_ab Q_abj + conj(Z₊⁻¹(−ω))_ab Q̄_abj]``,
-    ``Q_abj = L_ja (R ki H K_c)_bj``, ``Q̄`` the same with ``L``, ``R`` conjugated.
+    ``Q_abj = L_ja (R ki H K_c)_bj``, ``Q̄`` the same with ``L``, ``R`` conjugated; with
+    ``Z₊⁻¹ = (adj Z⁰ + s adj G₊)/det`` each sum is ``(U + s V)/det``, ``U``, ``V`` over
+    (candidate, frequency) only.
     """
     sp, w = problem.spindle, problem.sensitivity_freq
     n_w = w.size
     both = np.concatenate([w, -w])
     gains, factors = _law_terms(laws, both)
-    inv = _z_half_inverse(problem, gains, factors, both)
-    plus, minus = inv[..., :n_w], np.conj(inv[..., n_w:])
+    terms = list(zip(gains, factors, strict=True))
+    zh = _z_half(problem, gains, factors, both)
+    spin = _spin(problem.rotor_speeds, w)  # s(−ω) = −s(ω)
+    inv_det = zh.inv_det(np.concatenate([spin, -spin], axis=1))
+    det_p, det_m = inv_det[..., :n_w], inv_det[..., n_w:]
+    adj_p, adj_m = zh.adj0[..., :n_w], zh.adj0[..., n_w:]
     left, right = sp.sensor_map() @ _PQ, _PQ.conj().T @ sp.bearings.station_map().T
     hk = sp.bearings.ki * sp.loop_filter(w)
     peaks = np.empty((len(laws), 4))
-    for j in range(4):
-        sj = np.ones(plus.shape[2:], dtype=complex)
-        for ib in range(2):
-            # (R ki K_c)_bj over (candidate, frequency), and with R conjugated
-            rk = sum(
-                (k[:, :, j] @ right[ib])[:, None] * f[:, :n_w]
-                for k, f in zip(gains, factors, strict=True)
+    # S_o commutes with the quarter turn of the channels: S[yA, yA] = S[xA, xA], and B
+    channels = 1 if parity else 2
+    for j in range(channels):
+        # (R ki K_c)_bj over (b, candidate, frequency), and with R conjugated
+        rk = [
+            np.array(
+                [
+                    sum(_dot4(k[:, :, j], rb[ib])[:, None] * f[:, :n_w] for k, f in terms)
+                    for ib in range(2)
+                ]
             )
-            rk_bar = sum(
-                (k[:, :, j] @ right[ib].conj())[:, None] * f[:, :n_w]
-                for k, f in zip(gains, factors, strict=True)
-            )
-            for ia in range(2):
-                sj -= plus[ia, ib] * (hk * left[j, ia] * rk)[:, None]
-                sj -= minus[ia, ib] * (hk * np.conj(left[j, ia]) * rk_bar)[:, None]
-        peaks[:, j] = np.abs(sj).max(axis=(1, 2))
+            for rb in (right, right.conj())
+        ]
+        q = left[j][:, None, None, None] * (hk * rk[0])[None]  # Q_abj (a, b, c, w)
+        q_bar = left[j][:, None, None, None] * np.conj(hk * rk[1])[None]  # conj(Q̄_abj)
+        u_p, u_m = _pair_sum(adj_p, q), _pair_sum(adj_m, q_bar)
+        v_p, v_m = _pair_sum(zh.adj_g, q), _pair_sum(zh.adj_g, q_bar)
+        plus = v_p[:, None] * spin[None]  # (U + sV)/det at ω, then S in place
+        plus += u_p[:, None]
+        plus *= det_p
+        minus = v_m[:, None] * spin[None]  # (U' − sV')/det at −ω
+        np.subtract(u_m[:, None], minus, out=minus)
+        minus *= det_m
+        np.subtract(1, plus, out=plus)
+        plus -= np.conjugate(minus, out=minus)
+        peaks[:, j] = np.abs(plus).max(axis=(1, 2))
+    peaks[:, channels:2] = peaks[:, :1]  # with parity S[xB, xB] = S[xA, xA]
+    peaks[:, 2:] = peaks[:, :2]
     return peaks
 
 
-def _checked_half_basis(
-    spindle: AmbSpindle, a0: NDArray[np.float64], a1: NDArray[np.float64], pade_order: int
-) -> NDArray[np.complex128]:
-    """:func:`_half_basis`, after checking that the loop is isotropic (it commutes)."""
-    basis = _half_basis(spindle, a0.shape[-1], pade_order)
-    j = np.real(1j * basis @ basis.conj().T - 1j * basis.conj() @ basis.T)  # iPPᴴ − iP̄Pᵀ
-    for a in (a0, a1):
-        if np.abs(j @ a - a @ j).max() > 1e-9 * max(np.abs(a).max(), 1.0):
-            raise ValueError("the closed loop is not isotropic in x and y")
-    return basis
-
-
-def _boundaries(problem: DesignProblem, frf: NDArray[np.complex128]) -> NDArray[np.float64]:
-    """Speed-consistent boundary (n_c, n_s) [m] of tool FRFs (n_c, n_r, n_w, 2, 2)."""
+def _boundaries(problem: DesignProblem, laws: list[ControlLaw]) -> NDArray[np.float64]:
+    """Speed-consistent boundary (n_c, n_s) [m] of candidates' ``laws``, from the tool
+    FRF at the rotor speeds it needs."""
+    speeds = problem.rotor_speeds
+    frf = _tool_frf(problem, laws, speeds[needed_nodes(speeds, problem.spindle_speed)])
     return consistent_boundaries(
         frf,
-        problem.rotor_speeds,
+        speeds,
         problem.chatter_freq,
         problem.cutting,
         problem.lobes,
@@ -292,39 +383,59 @@ def evaluate(problem: DesignProblem, x: NDArray[np.float64]) -> Evaluation:
     x = np.atleast_2d(np.asarray(x, dtype=float))
     n_c = x.shape[0]
     sp = problem.spindle
-    ports = []
-    laws: list[ControlLaw] = []
+    ctrls, ports = [], []
     for row in x:
         try:
             ctrl = controller_of(problem.family, row, sp.rotor)
         except ValueError as exc:
             raise InputError("design.bounds", str(exc)) from None
-        laws.append(sp.law(ctrl))
+        ctrls.append(ctrl)
         ports.append(sp.closed_loop_ports(ctrl, problem.pade_order))
     zeta = np.empty(n_c)
     peaks = np.full((n_c, 4), np.inf)
     depth = np.full((n_c, problem.spindle_speed.size), np.nan)
     n_state = np.array([p[0].shape[0] for p in ports])
-    speeds = problem.rotor_speeds
+    parity = np.zeros(n_c, dtype=bool)
     for n in np.unique(n_state):
         idx = np.flatnonzero(n_state == n)
         a0 = np.stack([ports[i][0] for i in idx])
         a1 = ports[idx[0]][1]  # gyroscopics: the same for every candidate
-        basis = _checked_half_basis(sp, a0, a1, problem.pade_order)
-        bh = basis.conj().T
-        lam = np.linalg.eigvals(bh @ (a0[:, None] + speeds[None, :, None, None] * a1) @ basis)
-        zeta[idx] = _damping(lam).min(axis=(1, 2))
+        for sub, blocks in loop_blocks(sp, a0, a1, problem.pade_order):
+            zeta[idx[sub]] = _least_damping(problem, a0[sub], a1, blocks)
+            parity[idx[sub]] = len(blocks) == 2
     stable = np.flatnonzero(zeta > _STABILITY_MARGIN)
-    for c0 in range(0, stable.size, _CANDIDATES_PER_BLOCK):
-        sel = stable[c0 : c0 + _CANDIDATES_PER_BLOCK]
-        pk = _sensitivity_peaks(problem, [laws[i] for i in sel])
-        peaks[sel] = pk
-        good = sel[
-            (zeta[sel] >= problem.min_damping_ratio) & (pk.max(axis=1) <= problem.max_sensitivity)
-        ]
-        if good.size:
-            depth[good] = _boundaries(problem, _tool_frf(problem, [laws[i] for i in good]))
+    laws = {int(i): sp.law(ctrls[i]) for i in stable}  # the unstable need none
+    for flag in (True, False):
+        same = stable[parity[stable] == flag]
+        for c0 in range(0, same.size, _CANDIDATES_PER_BLOCK):
+            sel = same[c0 : c0 + _CANDIDATES_PER_BLOCK]
+            peaks[sel] = _sensitivity_peaks(problem, [laws[i] for i in sel], flag)
+    good = stable[
+        (zeta[stable] >= problem.min_damping_ratio)
+        & (peaks[stable].max(axis=1) <= problem.max_sensitivity)
+    ]
+    # the feasible of all blocks together: a block of a few costs the per-node overhead
+    # of a full one
+    for c0 in range(0, good.size, _FEASIBLE_PER_BLOCK):
+        sel = good[c0 : c0 + _FEASIBLE_PER_BLOCK]
+        depth[sel] = _boundaries(problem, [laws[i] for i in sel])
     return _evaluation(problem, x, zeta, peaks, depth)
+
+
+def _least_damping(
+    problem: DesignProblem,
+    a0: NDArray[np.float64],
+    a1: NDArray[np.float64],
+    blocks: list[NDArray[np.complex128]],
+) -> NDArray[np.float64]:
+    """Least damping ratio (n_c,) [-] of any root of ``a0[c] + Ω a1`` at any of the
+    problem's rotor speeds, from the blocks of the loop's bases ``blocks``."""
+    zeta = np.full(a0.shape[0], np.inf)
+    for basis in blocks:
+        bh = basis.conj().T
+        lam = closed_loop_roots(bh @ a0 @ basis, bh @ a1 @ basis, problem.rotor_speeds)
+        zeta = np.minimum(zeta, _damping(lam).min(axis=(1, 2)))
+    return zeta
 
 
 def _evaluation(
