@@ -430,7 +430,7 @@ class _Search:
         """Whether ρ < 1 at every scan depth below fine index ``below``, decided without
         touching the cache: a norm bound certifies the lowest depths
         (:func:`_certified_stable`), the rest are evaluated in one batch (formed maps with
-        ARPACK on the Arnoldi route, equal to its multipliers to ≈1e-14). False means
+        ARPACK on the Arnoldi route, equal to its multipliers to ARPACK's tolerance). False means
         "possibly not": the caller then runs :meth:`scan` as before, so a boundary does not
         depend on this shortcut."""
         idx = np.arange(0, self.fine.size, self.sub)

@@ -30,12 +30,14 @@ __all__: list[str] = []  # internal to lobes.stability
 # over depths; larger ones by Arnoldi on the matrix-free step maps. Measured crossover
 # (benchmarks/README.md, "SDM: dense or Arnoldi"): see there.
 _DENSE_MAX_DIM = 64
-# Arnoldi: multipliers sought per call, and ARPACK's relative tolerance (ρ to ~1e-10, far
-# below the 1e-4 of the depth root).
+# Arnoldi: multipliers sought per call, and ARPACK's relative tolerance. ρ only has to
+# land on the right side of 1 (the crossing itself is then solved on the characteristic
+# function): 1e-7 gives the boundary of 1e-10 to 1e-11 on the 200-speed slotting grid,
+# same kinds, in 8–11 % less time (benchmarks/README.md, "Fast SDM").
 _ARNOLDI_K = 6
-_ARNOLDI_TOL = 1e-10
+_ARNOLDI_TOL = 1e-7
 # Stability certificate (:func:`_certified_stable`): it proves ρ < _CERT_RADIUS, far enough
-# below 1 that no eigenvalue solver (relative error ~1e-10 here) would have reported ρ ≥ 1;
+# below 1 that no eigenvalue solver (relative error ~1e-7 here) would have reported ρ ≥ 1;
 # a modal basis worse conditioned than _CERT_COND is not trusted to that accuracy.
 _CERT_RADIUS = 1.0 - 1e-3
 _CERT_COND = 1e8
@@ -268,7 +270,7 @@ def _radii_formed(
     in one batched :func:`_monodromy` and ARPACK run on each dense matrix (a dense matvec
     instead of a sparse solve: ≈2× faster per depth for batches, benchmarks/README.md).
     Same start vector and tolerance as :func:`_leading_arnoldi`; the multipliers agree with
-    it to rounding (≈1e-14), not bit for bit."""
+    it to that tolerance, not bit for bit."""
     mats = _monodromy(per, depth)
     dim = mats.shape[1]
     k = min(_ARNOLDI_K, dim - 2)
