@@ -121,6 +121,21 @@ def test_parallel_sdm_equals_serial(monkeypatch) -> None:
     )
 
 
+@pytest.mark.parametrize("n", [48, 49, 200, 201, 1000, 4097])
+def test_two_core_chunks_cover_every_speed_and_shrink_towards_the_middle(n: int) -> None:
+    from lobes.stability.pool import _TAPER_MIN, _tapered
+
+    sizes = _tapered(n)
+    assert sum(sizes) == n
+    assert min(sizes) >= min(_TAPER_MIN, n // 2) - 1
+    mid = len(sizes) // 2
+    front, back = sizes[:mid], sizes[mid:][::-1]
+    # each half is non-increasing towards the middle, and the middle chunks are small
+    assert front == sorted(front, reverse=True)
+    assert back == sorted(back, reverse=True)
+    assert max(sizes[mid - 1], sizes[mid]) <= max(_TAPER_MIN, n // 32)
+
+
 def test_input_error_survives_a_process_boundary() -> None:
     import pickle
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import collections
+import itertools
 import multiprocessing
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -39,15 +40,41 @@ _PARALLEL_MIN_SPEEDS = 48
 
 
 _workers = usable_cores  # a module global, so that tests can set it
+# Tapered chunks (:func:`_tapered`) are halved down to n/32 speeds, never below this many
+# (each chunk starts its search afresh from the ZOA estimate).
+_TAPER_MIN = 4
 
 
 def _split(ss: StateSpace, n: int, near: float) -> list[_Task]:
-    """Contiguous chunks of one structure's speeds, a few per worker: the search continues
-    each speed from its neighbour's depth, which a contiguous chunk keeps (interleaved
-    chunks needed 40 % more evaluations), and several chunks per worker even out the
-    costlier low speeds."""
-    parts = max(1, 3 * _workers()) if n >= _PARALLEL_MIN_SPEEDS else 1
+    """Contiguous chunks of one structure's speeds: the search continues each speed from
+    its neighbour's depth, which a contiguous chunk keeps (interleaved chunks needed 40 %
+    more evaluations). With more than two cores, a few equal chunks per worker even out
+    the costlier low speeds; with two, see :func:`_tapered`."""
+    if n < _PARALLEL_MIN_SPEEDS:
+        return [_Task(ss, np.arange(n), near)]
+    cores = _workers()
+    if cores == 2:
+        sizes = _tapered(n)
+        edges = np.concatenate(([0], np.cumsum(sizes)))
+        return [_Task(ss, np.arange(a, b), near) for a, b in itertools.pairwise(edges)]
+    parts = max(1, 3 * cores)
     return [_Task(ss, idx, near) for idx in np.array_split(np.arange(n), min(parts, n))]
+
+
+def _tapered(n: int) -> list[int]:
+    """Chunk sizes for this process and one worker, which take chunks from opposite ends
+    (:func:`_share`): halving from both ends towards the middle, where they meet, so that
+    the one still running when the other runs out of work is short. Measured on the 1-DOF
+    slotting sweep (200 speeds): 1.92–2.08 s against 2.16–2.28 s for six equal chunks."""
+    small = max(_TAPER_MIN, n // 32)
+    sides = []
+    for m in (n // 2, n - n // 2):
+        sizes = []
+        while m > small:
+            sizes.append(m - m // 2)
+            m -= sizes[-1]
+        sides.append([*sizes, m] if m else sizes)
+    return sides[0] + sides[1][::-1]
 
 
 def _run_sdm(
