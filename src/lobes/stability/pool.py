@@ -95,18 +95,19 @@ def _run_sdm(
     import functools
     import signal
 
-    from lobes.stability.sdm import Discretization, sdm_boundary
+    from lobes.stability.sdm import Discretization
 
     sdm = Discretization(method.steps)
     args = [
-        (t.ss, model.cutting, model.spindle_speed[t.index], method.depth_max, sdm) for t in tasks
+        (t.ss, model.cutting, model.spindle_speed[t.index], method.depth_max, sdm, guess)
+        for t, guess in zip(tasks, _zoa_guesses(tasks, model), strict=True)
     ]
     n_speeds = sum(t.index.size for t in tasks)
     workers = min(_workers(), len(tasks))
     if workers < 2 or n_speeds < _PARALLEL_MIN_SPEEDS:
         out = []
         for a in args:
-            out.append(sdm_boundary(*a))
+            out.append(_sdm_task(*a))
             if progress is not None:
                 progress(len(out), len(args))
         return out
@@ -119,7 +120,7 @@ def _run_sdm(
         initializer=functools.partial(signal.signal, signal.SIGINT, signal.SIG_IGN),
     )
     try:
-        results = _share(pool, workers - 1, args, sdm_boundary, progress)
+        results = _share(pool, workers - 1, args, _sdm_task, progress)
     except BaseException:
         # Interrupted (or a task failed): the processes are private to the executor, so
         # take them before shutdown forgets them, then end them without waiting.
@@ -132,6 +133,39 @@ def _run_sdm(
         raise
     pool.shutdown()
     return results
+
+
+def _zoa_guesses(tasks: list[_Task], model: Problem) -> list[NDArray[np.float64]]:
+    """Each task's first guesses: the ZOA limit [m] at its speeds, computed once per
+    structure over all its speeds rather than once per chunk (the depth found does not
+    depend on the guess, only the search's length)."""
+    from lobes.stability.sdm import zoa_estimate
+
+    whole: dict[int, NDArray[np.float64]] = {}
+    out = []
+    for t in tasks:
+        key = id(t.ss)
+        if key not in whole:
+            mine = np.concatenate([u.index for u in tasks if u.ss is t.ss])
+            depth = np.full(model.spindle_speed.size, np.nan)
+            depth[mine] = zoa_estimate(t.ss, model.cutting, model.spindle_speed[mine])
+            whole[key] = depth
+        out.append(whole[key][t.index])
+    return out
+
+
+def _sdm_task(
+    ss: StateSpace,
+    cutting: Any,
+    speeds: NDArray[np.float64],
+    depth_max: float,
+    method: Any,
+    zoa_depth: NDArray[np.float64],
+) -> Any:
+    """One task's SDM boundary (module level, so that a spawned worker can import it)."""
+    from lobes.stability.sdm import sdm_boundary
+
+    return sdm_boundary(ss, cutting, speeds, depth_max, method, zoa_depth=zoa_depth)
 
 
 def _share(
