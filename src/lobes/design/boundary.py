@@ -13,38 +13,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from lobes.cutting import Cutting
-from lobes.stability.zoa import _UNIFORM_SLACK, _uniform_step
+from lobes.stability.zoa import _UNIFORM_SLACK, _eig2x2, _swapped, _uniform_step
 
 __all__ = ["consistent_boundaries", "needed_nodes", "zoa_roots"]
 
 _CANDIDATES_PER_CHUNK = 16
 _FIRST_PASS = 5  # the first pass takes the lowest fifth of the segments (by limit)
-
-
-def _eig2x2_in_place(
-    a: NDArray[np.complex128],
-    b: NDArray[np.complex128],
-    c: NDArray[np.complex128],
-    d: NDArray[np.complex128],
-) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
-    """:func:`lobes.stability.zoa._eig2x2` (the same operations, so the same numbers),
-    reusing its fresh arguments ``a`` … ``d`` as scratch: (larger, smaller) root."""
-    tr = a + d
-    det = a * d
-    det -= b * c
-    root = np.subtract(a, d, out=a)
-    root *= root
-    b *= c
-    b *= 4
-    root += b
-    np.sqrt(root, out=root)
-    # the sign that adds magnitudes: root ← −root where Re(tr r̄) < 0
-    np.negative(root, out=root, where=(tr.real * root.real + tr.imag * root.imag) < 0)
-    big = np.add(tr, root, out=tr)
-    big *= 0.5
-    small = np.zeros_like(det)
-    np.divide(det, big, out=small, where=big != 0)
-    return big, small
 
 
 def zoa_roots(
@@ -58,18 +32,13 @@ def zoa_roots(
     every call)."""
     al = cutting.alpha if alpha is None else alpha
     g00, g01, g10, g11 = frf[0, 0], frf[0, 1], frf[1, 0], frf[1, 1]
-    big, small = _eig2x2_in_place(
+    big, small = _eig2x2(
         al[0, 0] * g00 + al[0, 1] * g10,
         al[0, 0] * g01 + al[0, 1] * g11,
         al[1, 0] * g00 + al[1, 1] * g10,
         al[1, 0] * g01 + al[1, 1] * g11,
     )
-    flipped = np.zeros(big.shape, dtype=bool)
-    if big.shape[-1] > 1:
-        same = np.abs(big[..., 1:] - big[..., :-1]) + np.abs(small[..., 1:] - small[..., :-1])
-        cross = np.abs(big[..., 1:] - small[..., :-1]) + np.abs(small[..., 1:] - big[..., :-1])
-        # the parity of the swaps so far (cumsum % 2 == 1, in one pass)
-        np.logical_xor.accumulate(cross < same, axis=-1, out=flipped[..., 1:])
+    flipped = _swapped(big, small)
     # limits and phases of each root apart (real arrays), then paired into branches:
     # the same numbers as pairing the complex roots first, without complex temporaries
     depth = np.empty((big.shape[1], big.shape[2], big.shape[0], 2))

@@ -40,7 +40,10 @@ def eig2x2(m: NDArray[np.complex128]) -> NDArray[np.complex128]:
     The larger root comes from ``(tr ± √disc)/2`` with the sign that adds magnitudes,
     the smaller from ``det / larger`` (Vieta), so neither root suffers cancellation.
     """
-    return np.stack(_eig2x2(m[..., 0, 0], m[..., 0, 1], m[..., 1, 0], m[..., 1, 1]), axis=-1)
+    flat = np.asarray(m, dtype=complex).reshape(-1, 2, 2)
+    a, b = flat[:, 0, 0].copy(), flat[:, 0, 1].copy()  # _eig2x2 overwrites these two
+    roots = np.stack(_eig2x2(a, b, flat[:, 1, 0], flat[:, 1, 1]), axis=-1)
+    return roots.reshape((*np.shape(m)[:-2], 2))
 
 
 def _eig2x2(
@@ -50,16 +53,39 @@ def _eig2x2(
     d: NDArray[np.complex128],
 ) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
     """:func:`eig2x2` of ``[[a, b], [c, d]]`` given elementwise: (larger, smaller) root,
-    each of shape ``a.shape``."""
+    each of shape ``a.shape``. Overwrites ``a`` and ``b`` (pass fresh arrays): fewer
+    temporaries, the same operations as the textbook form."""
     tr = a + d
-    det = a * d - b * c
+    det = a * d
+    det -= b * c
     # (a − d)² + 4bc equals tr² − 4det but does not cancel when a ≈ d.
-    root = np.sqrt((a - d) ** 2 + 4 * b * c)
-    sign = np.where((tr.real * root.real + tr.imag * root.imag) >= 0, 1.0, -1.0)
-    big = 0.5 * (tr + sign * root)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        small = np.where(big != 0, det / np.where(big != 0, big, 1), 0)
+    root = np.subtract(a, d, out=a)
+    root *= root
+    b *= c
+    b *= 4
+    root += b
+    np.sqrt(root, out=root)
+    # the sign that adds magnitudes: root ← −root where Re(tr r̄) < 0
+    np.negative(root, out=root, where=(tr.real * root.real + tr.imag * root.imag) < 0)
+    big = np.add(tr, root, out=tr)
+    big *= 0.5
+    small = np.zeros_like(det)
+    np.divide(det, big, out=small, where=big != 0)
     return big, small
+
+
+def _swapped(big: NDArray[np.complex128], small: NDArray[np.complex128]) -> NDArray[np.bool_]:
+    """Where the two roots trade places along the last axis (frequency): each step keeps
+    the pairing with the smaller jump, and the parity of the swaps so far says whether
+    ``big`` belongs to the second branch there. Shape ``big.shape``."""
+    flipped = np.zeros(big.shape, dtype=bool)
+    if big.shape[-1] > 1:
+        same = np.abs(big[..., 1:] - big[..., :-1])
+        same += np.abs(small[..., 1:] - small[..., :-1])
+        cross = np.abs(big[..., 1:] - small[..., :-1])
+        cross += np.abs(small[..., 1:] - big[..., :-1])
+        np.logical_xor.accumulate(cross < same, axis=-1, out=flipped[..., 1:])
+    return flipped
 
 
 def zoa_lobes(
@@ -89,13 +115,7 @@ def zoa_lobes(
     )
     # Pair the roots by continuity on the two (n_freq,) root arrays before stacking them:
     # contiguous arrays instead of strided (n_freq, 2) views, ~1.4 ms less per call.
-    flipped = np.zeros(big.size, dtype=bool)
-    if big.size > 1:
-        same = np.abs(big[1:] - big[:-1])
-        same += np.abs(small[1:] - small[:-1])
-        cross = np.abs(big[1:] - small[:-1])
-        cross += np.abs(small[1:] - big[:-1])
-        flipped[1:] = np.cumsum(cross < same) % 2 == 1
+    flipped = _swapped(big, small)
     lam = np.stack([np.where(flipped, small, big), np.where(flipped, big, small)], axis=-1)
     # With Λ = −1/λ: κ = Λ_I/Λ_R = −Im λ/Re λ and −Λ_R(1 + κ²) = |Λ|²/(−Λ_R) = 1/Re λ,
     # so b_lim = 2π/(N·Kt·Re λ) exactly, without forming Λ.
