@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from lobes.cutting import Cutting
-from lobes.stability.zoa import _UNIFORM_SLACK, _eig2x2, _swapped, _uniform_step
+from lobes.stability.zoa import _UNIFORM_SLACK, _roots, _swapped, _uniform_step
 
 __all__ = ["consistent_boundaries", "needed_nodes", "zoa_roots"]
 
@@ -31,13 +31,7 @@ def zoa_roots(
     ``cutting.alpha`` [-], if known (the property integrates the directional matrix at
     every call)."""
     al = cutting.alpha if alpha is None else alpha
-    g00, g01, g10, g11 = frf[0, 0], frf[0, 1], frf[1, 0], frf[1, 1]
-    big, small = _eig2x2(
-        al[0, 0] * g00 + al[0, 1] * g10,
-        al[0, 0] * g01 + al[0, 1] * g11,
-        al[1, 0] * g00 + al[1, 1] * g10,
-        al[1, 0] * g01 + al[1, 1] * g11,
-    )
+    big, small = _roots(al, frf[0, 0], frf[0, 1], frf[1, 0], frf[1, 1])
     flipped = _swapped(big, small)
     # limits and phases of each root apart (real arrays), then paired into branches:
     # the same numbers as pairing the complex roots first, without complex temporaries

@@ -74,6 +74,25 @@ def _eig2x2(
     return big, small
 
 
+def _roots(
+    al: NDArray[np.float64],
+    g00: NDArray[np.complex128],
+    g01: NDArray[np.complex128],
+    g10: NDArray[np.complex128],
+    g11: NDArray[np.complex128],
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """(larger, smaller) eigenvalue of ``[α]·G`` from G's entries, any common shape.
+
+    ``[α]·G`` written out per entry: a stacked 2×2 matmul costs ~10× more than these eight
+    elementwise products."""
+    return _eig2x2(
+        al[0, 0] * g00 + al[0, 1] * g10,
+        al[0, 0] * g01 + al[0, 1] * g11,
+        al[1, 0] * g00 + al[1, 1] * g10,
+        al[1, 0] * g01 + al[1, 1] * g11,
+    )
+
+
 def _swapped(big: NDArray[np.complex128], small: NDArray[np.complex128]) -> NDArray[np.bool_]:
     """Where the two roots trade places along the last axis (frequency): each step keeps
     the pairing with the smaller jump, and the parity of the swaps so far says whether
@@ -103,16 +122,7 @@ def zoa_lobes(
     keeps the pairing with the smaller jump), so a branch is one smooth curve even where the
     closed form's larger and smaller roots trade places; nothing is sorted.
     """
-    # [α]·G written out per entry: a stacked 2×2 matmul costs ~10× more than these
-    # eight elementwise products on (n_freq,) arrays.
-    al = cutting.alpha
-    g00, g01, g10, g11 = frf[:, 0, 0], frf[:, 0, 1], frf[:, 1, 0], frf[:, 1, 1]
-    big, small = _eig2x2(
-        al[0, 0] * g00 + al[0, 1] * g10,
-        al[0, 0] * g01 + al[0, 1] * g11,
-        al[1, 0] * g00 + al[1, 1] * g10,
-        al[1, 0] * g01 + al[1, 1] * g11,
-    )
+    big, small = _roots(cutting.alpha, frf[:, 0, 0], frf[:, 0, 1], frf[:, 1, 0], frf[:, 1, 1])
     # Pair the roots by continuity on the two (n_freq,) root arrays before stacking them:
     # contiguous arrays instead of strided (n_freq, 2) views, ~1.4 ms less per call.
     flipped = _swapped(big, small)
