@@ -23,10 +23,11 @@ from lobes.stability.multi_frequency import (
     FrfTable,
     directional_harmonics,
     multi_frequency_boundary,
+    speed_consistent_multi_frequency,
 )
 from lobes.stability.sdm import Discretization, sdm_boundary
 from lobes.stability.zoa import lobe_boundary, zoa_lobes
-from lobes.structures import ModalStructure
+from lobes.structures import ModalStructure, Mode
 from lobes.units import HZ, RPM
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -93,6 +94,44 @@ def test_one_flexible_direction_gives_the_full_solution(
     assert full.kind is not None
     assert reduced.kind.tolist() == full.kind.tolist()
     assert {"hopf", "flip"} <= set(full.kind.tolist())
+
+
+def test_speed_consistent_boundary_follows_a_moving_mode() -> None:
+    """A tool whose mode moves with rotor speed (922 Hz at rest, −8% at 25000 rpm, as a
+    spindle's would): the speed-consistent boundary from refined nodes against the
+    per-speed solution at rotor speed = spindle speed, and refinement with tolerance 0
+    against every node (docs/theory.md §5)."""
+    cut = Cutting(2, 6e8, 1 / 3, 0.05, "down")
+    w = np.linspace(600, 1600, 3000) * HZ
+    grid = np.linspace(5000, 25000, 61) * RPM
+    nodes = np.linspace(grid[0], grid[-1], 33)
+    top = 3 * w[-1]
+
+    def tool(speed: float) -> ModalStructure:
+        fn = 922 * (1 - 0.08 * speed / (25000 * RPM))
+        return ModalStructure(modes_x=(Mode(fn * HZ, 0.011, 1.34005e6),))
+
+    solved: list[int] = []
+
+    def tables(speeds: np.ndarray) -> list[FrfTable]:
+        solved.extend([1] * speeds.size)
+        return [FrfTable.of(tool(float(v)).frf, w, top) for v in speeds]
+
+    args = (nodes, cut, grid, (w[0], w[-1]), 4)
+    every = speed_consistent_multi_frequency(tables, *args)
+    assert len(solved) == nodes.size
+    zero = speed_consistent_multi_frequency(tables, *args, refine=0.0)
+    np.testing.assert_array_equal(zero.depth_limit, every.depth_limit)
+    solved.clear()
+    refined = speed_consistent_multi_frequency(tables, *args, refine=0.02)
+    assert len(solved) < nodes.size
+    assert refined.kind is not None
+    for i in (0, 13, 30, 47, 60):
+        (exact,) = tables(grid[i : i + 1])
+        b = multi_frequency_boundary(exact, cut, grid[i : i + 1], (w[0], w[-1]), 4)
+        assert refined.depth_limit[i] == pytest.approx(b.depth_limit[0], rel=1e-2)
+        assert b.kind is not None
+        assert refined.kind[i] == b.kind[0]
 
 
 @pytest.mark.parametrize(

@@ -16,6 +16,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -24,7 +25,7 @@ from lobes.cutting import Cutting
 from lobes.stability.results import Boundary
 from lobes.stability.zoa import lobe_boundary, zoa_lobes
 
-__all__ = ["speed_consistent_boundary"]
+__all__ = ["NodeBoundary", "refined_boundary", "speed_consistent_boundary"]
 
 _NODE_BATCH = 8
 """Rotor-speed nodes per batched FRF call (memory: ``_NODE_BATCH × n_freq × 4`` complex)."""
@@ -34,17 +35,27 @@ _COARSE_INTERVALS = 8
 
 
 @dataclass(frozen=True)
-class _NodeValues:
-    """One node's fixed-speed boundary on the grid speeds ``start .. start + n − 1``."""
+class NodeBoundary:
+    """One node's fixed-speed boundary on the grid speeds ``start .. start + n − 1``.
+
+    inv : shape (n,) [1/m], 1/b (0 where no limit); freq : shape (n,) [rad/s];
+    label : shape (n,), what distinguishes one limiting branch from another: the ZOA lobe
+    number, or the multi-frequency 'hopf' | 'flip'.
+    """
 
     start: int
-    inv: NDArray[np.float64]  # 1/b [1/m], 0 where no lobe reaches
-    freq: NDArray[np.float64]  # [rad/s]
-    lobe: NDArray[np.int_]
+    inv: NDArray[np.float64]
+    freq: NDArray[np.float64]
+    label: NDArray[Any]
 
-    def at(self, idx: NDArray[np.int_]) -> tuple[NDArray[np.float64], ...]:
+    def at(self, idx: NDArray[np.int_]) -> tuple[NDArray[Any], ...]:
         k = idx - self.start
-        return self.inv[k], self.freq[k], self.lobe[k].astype(float)
+        return self.inv[k], self.freq[k], self.label[k]
+
+
+NodeSolver = Callable[[NDArray[np.int_], list[slice]], list[NodeBoundary]]
+"""``solve(js, spans)``: the fixed-speed boundaries at rotor speeds ``nodes[js]`` on the grid
+speeds ``grid[span]`` of each."""
 
 
 def speed_consistent_boundary(
@@ -57,7 +68,8 @@ def speed_consistent_boundary(
     progress: Callable[[int, int], None] | None = None,
     refine: float | None = None,
 ) -> Boundary:
-    """Boundary where the structure's rotor speed equals the spindle speed (docs/theory.md §5).
+    """Zero-order boundary where the structure's rotor speed equals the spindle speed
+    (docs/theory.md §5).
 
     frf_over(Ω) gives the tool FRF, shape (n, n_freq, 2, 2) [m/N], at rotor speeds Ω (n,)
     [rad/s] (called on batches of nodes); nodes : shape (n_node,), increasing rotor speeds
@@ -67,7 +79,42 @@ def speed_consistent_boundary(
     grows while refinement adds nodes).
     """
     grid = np.asarray(spindle_speed, dtype=float)
-    nodes = np.asarray(nodes, dtype=float)
+
+    def solve(js: NDArray[np.int_], spans: list[slice]) -> list[NodeBoundary]:
+        out = []
+        for span, g in zip(spans, frf_over(nodes[js]), strict=True):  # one batched FRF call
+            b = lobe_boundary(zoa_lobes(g, chatter_freq, cutting, n_lobes), grid[span])
+            out.append(_node(span, b.depth_limit, b.chatter_freq, b.lobe))
+        return out
+
+    inv, freq, lobe = refined_boundary(solve, nodes, grid, refine, progress)
+    with np.errstate(divide="ignore"):
+        depth = np.where(inv > 0, 1 / inv, np.inf)
+    return Boundary(grid, depth, freq, lobe.astype(int))
+
+
+def _node(
+    span: slice, depth: NDArray[np.float64], freq: NDArray[np.float64], label: NDArray[Any]
+) -> NodeBoundary:
+    """A node's boundary from its limits [m] on ``grid[span]``."""
+    with np.errstate(divide="ignore"):
+        inv = 1 / depth
+    return NodeBoundary(span.start, inv, freq, label)
+
+
+def refined_boundary(
+    solve: NodeSolver,
+    nodes: NDArray[np.float64],
+    grid: NDArray[np.float64],
+    refine: float | None,
+    progress: Callable[[int, int], None] | None = None,
+    batch: int = _NODE_BATCH,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[Any]]:
+    """``1/b`` [1/m], chatter frequency [rad/s] and label per grid speed (n_grid,), from the
+    fixed-speed boundaries at rotor-speed ``nodes`` [rad/s] (increasing, spanning ``grid``)
+    that ``solve`` gives: every node (``refine`` None) or a refined subset (see the module);
+    ``1/b`` linear in rotor speed between nodes, frequency and label from the nearer one.
+    ``solve`` gets up to ``batch`` nodes at a time; ``progress`` is called after each."""
     if nodes[0] > grid[0] or nodes[-1] < grid[-1] or np.any(np.diff(nodes) <= 0):
         raise ValueError("nodes must increase and span the spindle-speed grid")
     last = nodes.size - 1
@@ -76,26 +123,18 @@ def speed_consistent_boundary(
         while last // (2 * step) >= _COARSE_INTERVALS:
             step *= 2
     start = sorted({*range(0, last, step), last})
-    values: dict[int, _NodeValues] = {}
+    values: dict[int, NodeBoundary] = {}
     wanted = list(zip(start, [0, *start[:-1]], [*start[1:], last], strict=True))
-
-    def solve(batch: list[tuple[int, int, int]]) -> None:
-        """Each node j of ``batch`` with its boundary on the grid speeds in [node a, node b]."""
-        todo = [(j, _span(grid, nodes[a], nodes[b])) for j, a, b in batch]
-        todo = [(j, s) for j, s in todo if s.stop > s.start]
-        for c in range(0, len(todo), _NODE_BATCH):
-            chunk = todo[c : c + _NODE_BATCH]
-            frfs = frf_over(nodes[[j for j, _ in chunk]])
-            for (j, span), g in zip(chunk, frfs, strict=True):
-                b = lobe_boundary(zoa_lobes(g, chatter_freq, cutting, n_lobes), grid[span])
-                with np.errstate(divide="ignore"):
-                    inv = 1 / b.depth_limit
-                values[j] = _NodeValues(span.start, inv, b.chatter_freq, b.lobe)
+    while wanted:
+        todo = [(j, _span(grid, nodes[a], nodes[b])) for j, a, b in wanted]
+        todo = [(j, sp) for j, sp in todo if sp.stop > sp.start]
+        for c in range(0, len(todo), batch):
+            chunk = todo[c : c + batch]
+            js = np.array([j for j, _ in chunk], dtype=int)
+            for (j, _), v in zip(chunk, solve(js, [sp for _, sp in chunk]), strict=True):
+                values[j] = v
             if progress is not None:
                 progress(len(values), len(values) + len(todo) - c - len(chunk))
-
-    while wanted:
-        solve(wanted)
         wanted = [] if refine is None else _to_halve(grid, nodes, sorted(values), values, refine)
     return _interpolated(grid, nodes, sorted(values), values)
 
@@ -109,11 +148,11 @@ def _to_halve(
     grid: NDArray[np.float64],
     nodes: NDArray[np.float64],
     done: list[int],
-    values: dict[int, _NodeValues],
+    values: dict[int, NodeBoundary],
     refine: float,
 ) -> list[tuple[int, int, int]]:
     """Midpoints (j, a, b) of the intervals [a, b] between solved nodes whose ends disagree
-    at a grid speed inside them: another lobe, a limit at one end only, or ``1/b`` apart
+    at a grid speed inside them: another label, a limit at one end only, or ``1/b`` apart
     by more than ``refine`` of the larger."""
     out = []
     for a, b in itertools.pairwise(done):
@@ -121,10 +160,10 @@ def _to_halve(
         if b - a < 2 or span.stop <= span.start:
             continue
         idx = np.arange(span.start, span.stop)
-        inv_a, _, lobe_a = values[a].at(idx)
-        inv_b, _, lobe_b = values[b].at(idx)
+        inv_a, _, label_a = values[a].at(idx)
+        inv_b, _, label_b = values[b].at(idx)
         apart = np.abs(inv_a - inv_b) > refine * np.maximum(inv_a, inv_b)
-        if np.any((lobe_a != lobe_b) | apart):
+        if np.any((label_a != label_b) | apart):
             out.append(((a + b) // 2, a, b))
     return out
 
@@ -133,24 +172,22 @@ def _interpolated(
     grid: NDArray[np.float64],
     nodes: NDArray[np.float64],
     done: list[int],
-    values: dict[int, _NodeValues],
-) -> Boundary:
+    values: dict[int, NodeBoundary],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[Any]]:
     """``1/b`` linear in rotor speed between the solved nodes on each side of every grid
-    speed; chatter frequency and lobe from the nearer one."""
+    speed; chatter frequency and label from the nearer one."""
     at = np.asarray(done)
     slot = np.clip(np.searchsorted(nodes[at], grid, side="right") - 1, 0, at.size - 2)
+    label_dtype = values[int(at[0])].label.dtype
     inv = np.zeros((2, grid.size))
-    other = np.zeros((2, 2, grid.size))  # (side, freq | lobe, grid)
+    freq = np.zeros((2, grid.size))
+    label = np.zeros((2, grid.size), dtype=label_dtype)
     for i in np.unique(slot):
         idx = np.flatnonzero(slot == i)
         for side in (0, 1):
-            v, f, k = values[int(at[i + side])].at(idx)
-            inv[side, idx], other[side, 0, idx], other[side, 1, idx] = v, f, k
+            inv[side, idx], freq[side, idx], label[side, idx] = values[int(at[i + side])].at(idx)
     left, right = nodes[at[slot]], nodes[at[slot + 1]]
     t = (grid - left) / (right - left)
-    inv_b = (1 - t) * inv[0] + t * inv[1]
-    with np.errstate(divide="ignore"):
-        depth = np.where(inv_b > 0, 1 / inv_b, np.inf)
     near = (t > 0.5).astype(int)
     cols = np.arange(grid.size)
-    return Boundary(grid, depth, other[near, 0, cols], other[near, 1, cols].astype(int))
+    return (1 - t) * inv[0] + t * inv[1], freq[near, cols], label[near, cols]

@@ -273,6 +273,7 @@ class MultiFrequency:
                 span,
                 self.harmonics,
                 progress=stage,
+                refine=CONSISTENT_REFINE,
             )
             first = case.at(float(problem.consistent_nodes[0])).frf(w)
             warn = self._reach_warning(case, w, first, grid, cut.teeth)

@@ -444,36 +444,33 @@ def speed_consistent_multi_frequency(
     chatter_range: tuple[float, float],
     harmonics: int,
     progress: Callable[[int, int], None] | None = None,
+    refine: float | None = None,
 ) -> Boundary:
     """Boundary where the rotor speed equals the spindle speed, as the zero-order
-    :func:`lobes.stability.consistent.speed_consistent_boundary` does it: at each rotor-speed node
-    (shape (n_node,), increasing, spanning ``spindle_speed`` [rad/s]) the fixed-speed
-    boundary on the grid speeds next to it, ``1/b`` interpolated linearly in rotor speed
-    between nodes; chatter frequency and kind from the nearer node. ``table_at(Ω)`` gives
-    the FRF tables at rotor speeds ``Ω`` (n,) [rad/s]."""
+    :func:`lobes.stability.consistent.speed_consistent_boundary` does it: at rotor-speed
+    nodes (shape (n_node,), increasing, spanning ``spindle_speed`` [rad/s]; every one, or
+    with ``refine`` [-] a subset refined where the ends of an interval disagree) the
+    fixed-speed boundary on the grid speeds next to it, ``1/b`` interpolated linearly in
+    rotor speed between nodes; chatter frequency and kind from the nearer node.
+    ``table_at(Ω)`` gives the FRF tables at rotor speeds ``Ω`` (n,) [rad/s]."""
+    from lobes.stability.consistent import NodeBoundary, refined_boundary
+
     grid = np.asarray(spindle_speed, dtype=float)
-    slot = np.clip(np.searchsorted(nodes, grid, side="right") - 1, 0, nodes.size - 2)
-    inv = np.zeros((2, grid.size))
-    freq = np.full((2, grid.size), np.nan)
-    kind = np.full((2, grid.size), "", dtype="<U4")
-    needed = [j for j in range(nodes.size) if ((slot == j) | (slot == j - 1)).any()]
-    for done, j in enumerate(needed):
-        use = (slot == j) | (slot == j - 1)
-        (table,) = table_at(nodes[j : j + 1])
-        b = multi_frequency_boundary(table, cutting, grid[use], chatter_range, harmonics)
-        assert b.kind is not None
-        for side, own in ((0, slot[use] == j), (1, slot[use] == j - 1)):
-            at = np.flatnonzero(use)[own]
-            inv[side, at] = 1 / b.depth_limit[own]
-            freq[side, at], kind[side, at] = b.chatter_freq[own], b.kind[own]
-        if progress is not None:
-            progress(done + 1, len(needed))
-    t = (grid - nodes[slot]) / (nodes[slot + 1] - nodes[slot])
-    inv_b = (1 - t) * inv[0] + t * inv[1]
+
+    def solve(js: NDArray[np.int_], spans: list[slice]) -> list[NodeBoundary]:
+        out = []
+        for table, span in zip(table_at(nodes[js]), spans, strict=True):
+            b = multi_frequency_boundary(table, cutting, grid[span], chatter_range, harmonics)
+            assert b.kind is not None
+            with np.errstate(divide="ignore"):
+                inv = 1 / b.depth_limit
+            out.append(NodeBoundary(span.start, inv, b.chatter_freq, b.kind))
+        return out
+
+    # One node at a time: each costs seconds, and the progress bar should say so.
+    inv, freq, kind = refined_boundary(solve, nodes, grid, refine, progress, batch=1)
     with np.errstate(divide="ignore"):
-        depth = np.where(inv_b > 0, 1 / inv_b, np.inf)
-    near = (t > 0.5).astype(int)
-    cols = np.arange(grid.size)
-    k = np.where(np.isfinite(depth), kind[near, cols], "")
+        depth = np.where(inv > 0, 1 / inv, np.inf)
+    kind = np.where(np.isfinite(depth), kind, "")
     lobe = np.full(grid.size, -1, dtype=int)
-    return Boundary(grid, depth, freq[near, cols], lobe, kind=k.astype("<U4"))
+    return Boundary(grid, depth, freq, lobe, kind=kind.astype("<U4"))
