@@ -783,7 +783,7 @@ def test_notebook_example_runs(
     import re
 
     text = (ROOT / "docs" / "notebook.md").read_text()
-    (code,) = re.findall(r"```python\n(.*?)```", text, re.S)
+    code, design_code = re.findall(r"```python\n(.*?)```", text, re.S)
     monkeypatch.chdir(ROOT)
     namespace: dict[str, object] = {}
     exec(compile(code, "docs/notebook.md", "exec"), namespace)
@@ -793,6 +793,13 @@ def test_notebook_example_runs(
     assert "the same from the config: True" in out
     assert namespace["sdm"].method == "sdm"  # type: ignore[attr-defined]
     assert out.count("zeta 0.") == 2
+    # The design block: the plain sweep of design.yaml reproduces the designed limit.
+    designed: dict[str, object] = {}
+    exec(compile(design_code, "docs/notebook.md", "exec"), designed)
+    limit = designed["result"].designed.limit  # type: ignore[attr-defined]
+    boundary = designed["designed"].boundary  # type: ignore[attr-defined]
+    assert boundary.depth_limit.min() == pytest.approx(limit, rel=1e-12)
+    assert "designed limit" in capsys.readouterr().out
 
 
 def test_progress_of_writing_the_files(tmp_path: Path) -> None:

@@ -82,11 +82,13 @@ _EXPORTS: dict[str, str] = {
     "LobeSet": "lobes.stability.results",
     "SweepResult": "lobes.stability.results",
     "run_sweep": "lobes.stability.sweep",
+    "DesignResult": "lobes.design.results",
+    "design_controller": "lobes.design.run",
     "lobe_boundary": "lobes.stability.zoa",
     "zoa_lobes": "lobes.stability.zoa",
 }
 _SUBPACKAGES = frozenset(
-    {"amb", "cli", "config", "io", "plot", "sim", "stability", "cutting", "errors",
+    {"amb", "cli", "config", "design", "io", "plot", "sim", "stability", "cutting", "errors",
      "problem", "reports", "structures", "units"}
 )  # fmt: skip
 
@@ -100,6 +102,7 @@ __all__ = [
     "ControlledSpindle",
     "Cutting",
     "DecentralizedPID",
+    "DesignResult",
     "InputError",
     "LobeSet",
     "MeasuredFRF",
@@ -122,6 +125,7 @@ __all__ = [
     "__version__",
     "average_directional_matrix",
     "build_problem",
+    "design_controller",
     "immersion_angles",
     "load_config",
     "lobe_boundary",

@@ -31,7 +31,7 @@ from lobes.errors import InputError, UnstableLoopError
 from lobes.stability.methods import ZeroOrder
 from lobes.units import HZ, RPM
 
-__all__ = ["DESIGNED", "design_problem", "run_design"]
+__all__ = ["DESIGNED", "design_controller", "design_problem", "run_design"]
 
 DESIGNED = "designed"
 
@@ -293,6 +293,23 @@ def _verified(
         return ControllerFigures(name, True, z, s, float(depth[k]), float(grid[k]), b)
 
     return [figures(*row) for row in rows]
+
+
+def design_controller(
+    path: str | Path,
+    seed: int = 0,
+    scheduler: str | None = None,
+    progress: Progress | None = None,
+) -> DesignResult:
+    """``lobes design CONFIG`` from Python: the config file's ``design`` section searched
+    and verified, nothing written. ``result.config`` is design.yaml's content (a mapping
+    :func:`lobes.parse_config` takes); ``scheduler`` a Dask scheduler address (optional
+    extra ``dask``); ``progress(done, total, label)`` as for :func:`lobes.run_sweep`.
+    Bad input raises :class:`lobes.InputError` naming the field."""
+    from lobes.config.load import load_config, read_mapping
+
+    cfg, base = load_config(path)
+    return run_design(cfg, base, read_mapping(path), seed, scheduler, progress=progress)
 
 
 def run_design(
