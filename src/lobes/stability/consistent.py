@@ -1,11 +1,12 @@
-"""Speed-consistent zero-order boundary: the rotor speed equals the spindle speed
-(docs/theory.md §5).
+"""Speed-consistent boundaries, where the rotor speed equals the spindle speed
+(docs/theory.md §5): :func:`refined_boundary` for any fixed-speed solver, and the zero-order
+one on it (the multi-frequency one is in :mod:`lobes.stability.multi_frequency`).
 
 The FRF is computed at rotor-speed nodes; at each node the fixed-speed boundary is found on
 the grid speeds of the intervals next to it, and between two nodes ``1/b`` is interpolated
 linearly in rotor speed. With ``refine`` the nodes are a subset of the given ones: a coarse
 start (every ``2^m``-th node), each interval halved again while its two end nodes disagree at
-a grid speed inside it (another lobe, or ``1/b`` differing by more than ``refine``), down
+a grid speed inside it (another lobe or kind, or ``1/b`` differing by more than ``refine``), down
 to the given spacing. Where the lobes do not swap between nodes, ``1/b`` is smooth in rotor
 speed and the coarse nodes already interpolate it closely; the cusps, where the nearest
 lobe changes with rotor speed, get the fine nodes.
