@@ -73,6 +73,23 @@ def test_no_harmonics_is_the_zero_order_solution(one_dof: ModalStructure) -> Non
     np.testing.assert_allclose(mf.chatter_freq, zoa.chatter_freq, rtol=1e-4)
 
 
+def test_inverse_iteration_finds_the_eigenvector_of_each_root() -> None:
+    from lobes.stability.multi_frequency import _eigenvector
+
+    rng = np.random.default_rng(3)
+    blk = rng.standard_normal((40, 21, 21)) + 1j * rng.standard_normal((40, 21, 21))
+    val, vec = np.linalg.eig(blk)
+    pick = rng.integers(0, 21, 40)
+    mu = val[np.arange(40), pick]
+    got = _eigenvector(blk, mu)
+    ref = vec[np.arange(40), :, pick]
+    # the same direction: |<ref, got>| = 1 for unit vectors, and blk·v = μ v
+    overlap = np.abs(np.einsum("ni,ni->n", ref.conj(), got))
+    np.testing.assert_allclose(overlap, 1.0, atol=1e-8)
+    residual = np.einsum("nij,nj->ni", blk, got) - mu[:, None] * got
+    assert np.abs(residual).max() < 1e-9 * np.abs(blk).max()
+
+
 def test_one_flexible_direction_gives_the_full_solution(
     one_dof: ModalStructure, monkeypatch: pytest.MonkeyPatch
 ) -> None:

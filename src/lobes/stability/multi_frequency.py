@@ -49,6 +49,8 @@ _REAL_TOL = 1e-7
 # matches to _SAME_FLIP is that flip limit (see multi_frequency_boundary).
 _HALF_TOL = 1e-3
 _SAME_FLIP = 0.02
+# Inverse iteration (_eigenvector): the shift's relative offset from the eigenvalue.
+_SHIFT = 1e-10
 # Regula-falsi (Illinois) steps refining each phase root in the chatter frequency.
 _REFINE_STEPS = 6
 
@@ -152,12 +154,29 @@ def _centred(
     also holds it at ``ω + s ωT``, centred, so only centred roots are kept."""
     n, m, d = g.shape[0], g.shape[1], g.shape[2]
     blk = np.einsum("psik,nskj->npisj", a_hat, g, optimize=True).reshape(n, d * m, d * m)
-    val, vec = np.linalg.eig(blk)
-    pick = np.argmin(np.abs(val - mu[:, None]), axis=1)
-    force = vec[np.arange(n), :, pick].reshape(n, m, d)
+    force = _eigenvector(blk, mu).reshape(n, m, d)
     disp = np.einsum("nsij,nsj->nsi", g, force)
     size = np.linalg.norm(disp, axis=2)
     return np.asarray(np.argmax(size, axis=1) == m // 2)
+
+
+def _eigenvector(blk: NDArray[np.complex128], mu: NDArray[np.complex128]) -> NDArray[np.complex128]:
+    """The eigenvector of each matrix (n, k, k) for its eigenvalue ``mu`` (n,), by two steps
+    of inverse iteration shifted a hair off ``mu`` (a solve is ~10× cheaper than ``eig``
+    with vectors, which took a fifth of a multi-frequency sweep on an AMB spindle); the
+    full ``eig`` where a shifted matrix is singular all the same."""
+    k = blk.shape[-1]
+    shifted = blk - (mu * (1 + _SHIFT))[:, None, None] * np.eye(k)
+    start = np.random.default_rng(k).standard_normal(k) + 0j
+    try:
+        v = np.linalg.solve(shifted, np.broadcast_to(start, (blk.shape[0], k))[..., None])
+        v /= np.linalg.norm(v, axis=1, keepdims=True)
+        v = np.linalg.solve(shifted, v)[..., 0]
+    except np.linalg.LinAlgError:
+        val, vec = np.linalg.eig(blk)
+        pick = np.argmin(np.abs(val - mu[:, None]), axis=1)
+        return np.asarray(vec[np.arange(blk.shape[0]), :, pick])
+    return np.asarray(v / np.linalg.norm(v, axis=1, keepdims=True))
 
 
 def _toeplitz(a_r: NDArray[np.complex128], m: int) -> NDArray[np.complex128]:
