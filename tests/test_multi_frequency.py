@@ -172,6 +172,46 @@ def test_low_immersion_within_3_percent_of_converged_sdm(rpm: int, kind: str) ->
         assert (b.chatter_freq[0] / wt) % 1 == pytest.approx(0.5, abs=1e-9)
 
 
+def test_pruned_refinement_gives_the_boundary_of_every_crossing(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Only the crossings whose bracket ends could beat the best root at their speed are
+    refined (multi_frequency._PRUNE): on the Qiao & Tang (2020) spindle, where a speed
+    has ~180 crossings, the boundary equals the one from refining them all, bit for bit."""
+    import lobes.stability.multi_frequency as mf
+
+    cfg, folder = lobes.load_config(ROOT / "configs/qiao2020_amb_spindle.yaml")
+    problem = lobes.build_problem(cfg, folder)
+    spindle = problem.spindle
+    assert spindle is not None
+    w = problem.chatter_freq
+    speeds = np.array([1500.0, 4000.0, 9000.0]) * RPM
+    cut = Cutting(4, problem.cutting.kt, problem.cutting.kr, 0.3, "down")
+    (_, ctrl), *_ = problem.controllers
+    table = FrfTable.of(
+        lambda om: spindle.tool_frf(ctrl, om, 0.0)[0], w, w[-1] + 4 * 4 * speeds[-1]
+    )
+    refined: list[int] = []
+    refine = mf._refine
+
+    def counted(eigs: object, tooth: np.ndarray, *bracket: np.ndarray) -> object:
+        refined.append(tooth.size)
+        return refine(eigs, tooth, *bracket)
+
+    monkeypatch.setattr(mf, "_refine", counted)
+    pruned = multi_frequency_boundary(table, cut, speeds, (w[0], w[-1]), 4)
+    n_pruned = sum(refined)
+    monkeypatch.setattr(mf, "_PRUNE", 0.0)
+    every = multi_frequency_boundary(table, cut, speeds, (w[0], w[-1]), 4)
+    assert n_pruned < (sum(refined) - n_pruned) / 3  # most crossings were never refined
+    np.testing.assert_array_equal(pruned.depth_limit, every.depth_limit)
+    np.testing.assert_array_equal(pruned.chatter_freq, every.chatter_freq)
+    assert pruned.kind is not None
+    assert every.kind is not None
+    assert pruned.kind.tolist() == every.kind.tolist()
+    assert np.isfinite(every.depth_limit).all()
+
+
 def test_amb_spindle_within_1_percent_of_sdm() -> None:
     """Qiao & Tang (2020) spindle, rotor at rest: the config's slotting (where A(t) of four
     teeth is constant, so every harmonic but A_0 vanishes) against the converged SDM of

@@ -49,6 +49,10 @@ _REAL_TOL = 1e-7
 # matches to _SAME_FLIP is that flip limit (see multi_frequency_boundary).
 _HALF_TOL = 1e-3
 _SAME_FLIP = 0.02
+# Crossings refined (_hopf): those whose bracket ends reach this fraction of the best
+# centred root's Re μ at their speed (measured: a root's Re μ is at most 1.25× its larger
+# end's on the 1-DOF benchmark at a_e/D = 0.05 and on the Qiao & Tang spindle).
+_PRUNE = 0.5
 # Inverse iteration (_eigenvector): the shift's relative offset from the eigenvalue.
 _SHIFT = 1e-10
 # Regula-falsi (Illinois) steps refining each phase root in the chatter frequency.
@@ -252,11 +256,30 @@ def _hopf(
     if found is None:
         return depth, freq
     k, bracket = found
-    tooth = wt_o[k]
-    x, mu_at = _refine(eigs, tooth, *bracket)
-    ok = (mu_at.real > 0) & _centred(a_hat, table(x[:, None] + s[None, :] * tooth[:, None]), mu_at)
-    a = np.where(ok, 1 / (cutting.kt * np.where(ok, mu_at.real, 1.0)), np.inf)
-    _lowest_per_speed(owner[k], a, x, depth, freq)
+    tooth, at_speed = wt_o[k], owner[k]
+    # Refine the likeliest roots first: Re μ at the bracket's ends estimates 1/depth (the
+    # root's Re μ measured at most 1.25× the larger end's). A crossing whose ends both lie
+    # below half the best refined root's Re μ at its speed cannot set the limit there; the
+    # others are refined, most promising first, until none is left.
+    est = np.maximum(bracket[4].real, bracket[5].real)
+    best = np.zeros(speeds.size)  # the highest Re μ of a centred root so far, per speed
+    top = np.zeros(speeds.size)
+    np.maximum.at(top, at_speed, est)
+    todo = est >= _PRUNE * top[at_speed]
+    done = np.zeros(k.size, dtype=bool)
+    parts = []
+    while todo.any():
+        sel = np.flatnonzero(todo)
+        x, mu_at = _refine(eigs, tooth[sel], *(b[sel] for b in bracket))
+        g = table(x[:, None] + s[None, :] * tooth[sel][:, None])
+        ok = (mu_at.real > 0) & _centred(a_hat, g, mu_at)
+        a = np.where(ok, 1 / (cutting.kt * np.where(ok, mu_at.real, 1.0)), np.inf)
+        parts.append((at_speed[sel], a, x))
+        np.maximum.at(best, at_speed[sel], np.where(ok, mu_at.real, 0.0))
+        done[sel] = True
+        todo = ~done & (est >= _PRUNE * best[at_speed])
+    owner_c, a_all, x_all = (np.concatenate(c) for c in zip(*parts, strict=True))
+    _lowest_per_speed(owner_c, a_all, x_all, depth, freq)
     return depth, freq
 
 
