@@ -91,10 +91,11 @@ SIM_BYTES = 1300.0  # per sample and controller
 SIM_SECONDS = 40e-6  # per sample and controller
 SDM_SECONDS = 0.135  # per spindle speed and case at 160 steps; ∝ steps²
 # multi-frequency: per spindle speed and case at 10 harmonics, ∝ harmonics³. It depends on
-# the structure and on the chatter band over the tooth frequency, so a range: 0.012 s on the
-# 1-DOF benchmark (python benchmarks/multi_frequency.py: 2.48 s for 200 speeds), 0.56 s on
-# the Qiao & Tang (2020) spindle at 1500–16000 rpm (22.3 s for 20 speeds × 2 controllers).
-MF_SECONDS = (0.012, 0.56)
+# the structure and on the chatter band over the tooth frequency, so a range: 0.011–0.015 s
+# on the 1-DOF benchmark (python benchmarks/multi_frequency.py: 2.2–2.9 s for 200 speeds),
+# 0.105–0.13 s on the Qiao & Tang (2020) spindle at 1500–16000 rpm (4.2–5.1 s for 20 speeds
+# × 2 controllers).
+MF_SECONDS = (0.011, 0.13)
 MF_WARN_MINUTES = 10.0
 
 
