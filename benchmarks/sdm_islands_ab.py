@@ -20,7 +20,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np
 from run import ONE_DOF, _sdm_model
 
-from lobes.stability import sdm
+from lobes.stability import sdm_search as sdm
 from lobes.stability.sdm import Discretization, sdm_boundary
 
 
