@@ -49,6 +49,15 @@ class NodeBoundary:
     freq: NDArray[np.float64]
     label: NDArray[Any]
 
+    @classmethod
+    def of(
+        cls, span: slice, depth: NDArray[np.float64], freq: NDArray[np.float64], label: NDArray[Any]
+    ) -> NodeBoundary:
+        """From the limits ``depth`` [m] (inf: none) on ``grid[span]``."""
+        with np.errstate(divide="ignore"):
+            inv = 1 / depth
+        return cls(span.start, inv, freq, label)
+
     def at(self, idx: NDArray[np.int_]) -> tuple[NDArray[Any], ...]:
         k = idx - self.start
         return self.inv[k], self.freq[k], self.label[k]
@@ -85,22 +94,11 @@ def speed_consistent_boundary(
         out = []
         for span, g in zip(spans, frf_over(nodes[js]), strict=True):  # one batched FRF call
             b = lobe_boundary(zoa_lobes(g, chatter_freq, cutting, n_lobes), grid[span])
-            out.append(_node(span, b.depth_limit, b.chatter_freq, b.lobe))
+            out.append(NodeBoundary.of(span, b.depth_limit, b.chatter_freq, b.lobe))
         return out
 
-    inv, freq, lobe = refined_boundary(solve, nodes, grid, refine, progress)
-    with np.errstate(divide="ignore"):
-        depth = np.where(inv > 0, 1 / inv, np.inf)
+    depth, freq, lobe = refined_boundary(solve, nodes, grid, refine, progress)
     return Boundary(grid, depth, freq, lobe.astype(int))
-
-
-def _node(
-    span: slice, depth: NDArray[np.float64], freq: NDArray[np.float64], label: NDArray[Any]
-) -> NodeBoundary:
-    """A node's boundary from its limits [m] on ``grid[span]``."""
-    with np.errstate(divide="ignore"):
-        inv = 1 / depth
-    return NodeBoundary(span.start, inv, freq, label)
 
 
 def refined_boundary(
@@ -111,10 +109,11 @@ def refined_boundary(
     progress: Callable[[int, int], None] | None = None,
     batch: int = _NODE_BATCH,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[Any]]:
-    """``1/b`` [1/m], chatter frequency [rad/s] and label per grid speed (n_grid,), from the
-    fixed-speed boundaries at rotor-speed ``nodes`` [rad/s] (increasing, spanning ``grid``)
-    that ``solve`` gives: every node (``refine`` None) or a refined subset (see the module);
-    ``1/b`` linear in rotor speed between nodes, frequency and label from the nearer one.
+    """Limit [m] (inf: none), chatter frequency [rad/s] and label per grid speed (n_grid,),
+    from the fixed-speed boundaries at rotor-speed ``nodes`` [rad/s] (increasing, spanning
+    ``grid``) that ``solve`` gives: every node (``refine`` None) or a refined subset (see
+    the module); ``1/b`` linear in rotor speed between nodes, frequency and label from the
+    nearer one.
     ``solve`` gets up to ``batch`` nodes at a time; ``progress`` is called after each."""
     if nodes[0] > grid[0] or nodes[-1] < grid[-1] or np.any(np.diff(nodes) <= 0):
         raise ValueError("nodes must increase and span the spindle-speed grid")
@@ -176,7 +175,7 @@ def _interpolated(
     values: dict[int, NodeBoundary],
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[Any]]:
     """``1/b`` linear in rotor speed between the solved nodes on each side of every grid
-    speed; chatter frequency and label from the nearer one."""
+    speed, returned as the limit [m]; chatter frequency and label from the nearer one."""
     at = np.asarray(done)
     slot = np.clip(np.searchsorted(nodes[at], grid, side="right") - 1, 0, at.size - 2)
     label_dtype = values[int(at[0])].label.dtype
@@ -191,4 +190,7 @@ def _interpolated(
     t = (grid - left) / (right - left)
     near = (t > 0.5).astype(int)
     cols = np.arange(grid.size)
-    return (1 - t) * inv[0] + t * inv[1], freq[near, cols], label[near, cols]
+    inv_b = (1 - t) * inv[0] + t * inv[1]
+    with np.errstate(divide="ignore"):
+        depth = np.where(inv_b > 0, 1 / inv_b, np.inf)
+    return depth, freq[near, cols], label[near, cols]

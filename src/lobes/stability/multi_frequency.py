@@ -504,15 +504,11 @@ def speed_consistent_multi_frequency(
         for table, span in zip(table_at(nodes[js]), spans, strict=True):
             b = multi_frequency_boundary(table, cutting, grid[span], chatter_range, harmonics)
             assert b.kind is not None
-            with np.errstate(divide="ignore"):
-                inv = 1 / b.depth_limit
-            out.append(NodeBoundary(span.start, inv, b.chatter_freq, b.kind))
+            out.append(NodeBoundary.of(span, b.depth_limit, b.chatter_freq, b.kind))
         return out
 
     # One node at a time: each costs seconds, and the progress bar should say so.
-    inv, freq, kind = refined_boundary(solve, nodes, grid, refine, progress, batch=1)
-    with np.errstate(divide="ignore"):
-        depth = np.where(inv > 0, 1 / inv, np.inf)
+    depth, freq, kind = refined_boundary(solve, nodes, grid, refine, progress, batch=1)
     kind = np.where(np.isfinite(depth), kind, "")
     lobe = np.full(grid.size, -1, dtype=int)
     return Boundary(grid, depth, freq, lobe, kind=kind.astype("<U4"))
