@@ -610,16 +610,19 @@ def test_frf_reader_is_reexported() -> None:
 
 
 def test_interrupt_during_import_is_one_line_exit_130(monkeypatch, capsys) -> None:
-    import importlib
+    import sys
+    import types
 
-    from lobes.cli import _entry
+    import _lobes_entry
 
-    def interrupted(name: str) -> Any:
+    def interrupted() -> None:
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(importlib, "import_module", interrupted)
+    commands = types.ModuleType("lobes.cli.commands")
+    commands.app = interrupted  # type: ignore[attr-defined]
+    monkeypatch.setitem(sys.modules, "lobes.cli.commands", commands)
     with pytest.raises(SystemExit) as info:
-        _entry.main()
+        _lobes_entry.main()
     assert info.value.code == 130
     assert capsys.readouterr().err == "interrupted\n"
 

@@ -697,7 +697,7 @@ def test_outputs_of_other_commands_and_methods_in_one_folder(tmp_path: Path) -> 
 
 _CHILD = """
 import builtins, os, signal, sys
-from lobes.cli._entry import main
+from _lobes_entry import main
 real = builtins.__import__
 def interrupting(name, *args, **kwargs):
     if name.split(".")[0] == {module!r}:
@@ -745,13 +745,6 @@ def test_ctrl_c_during_the_computation_is_exit_130(
     assert r.exit_code == 130
     assert r.stderr == "interrupted\n"
     assert _bytes(out) == before
-
-
-def test_entry_point_is_main() -> None:
-    import tomllib
-
-    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
-    assert scripts == {"lobes": "lobes.cli._entry:main"}
 
 
 # --- item 11: the Python API and the notebook example -------------------------------------

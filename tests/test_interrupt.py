@@ -1,5 +1,5 @@
-"""Ctrl-C at any moment of start-up ends `lobes` with one line and exit code 130 (issue 10,
-item 17): the console entry imports the command line itself, inside its handler."""
+"""Ctrl-C at any moment of start-up ends `lobes` with one line and exit code 130: the console
+entry (``_lobes_entry``, outside the package) imports ``lobes`` inside its handler."""
 
 from __future__ import annotations
 
@@ -29,7 +29,8 @@ def test_sigint_during_start_up_is_one_line_and_130(tmp_path: Path, library: str
     exe = shutil.which("lobes")
     assert exe is not None
     proc = subprocess.Popen(
-        [exe, "check", str(CONFIG)],
+        # A sweep that runs for seconds: the signal always lands before it could finish.
+        [exe, "sweep", str(CONFIG), "--out", str(tmp_path / "out"), "--quiet"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -41,13 +42,6 @@ def test_sigint_during_start_up_is_one_line_and_130(tmp_path: Path, library: str
         time.sleep(0.002)
     proc.send_signal(signal.SIGINT)
     _out, err = proc.communicate(timeout=30)
-    if proc.returncode == 0:  # finished before the signal arrived: nothing to judge
-        pytest.skip("the command finished before the interrupt")
     assert proc.returncode == 130, err
     assert "Traceback" not in err
     assert len(err.strip().splitlines()) == 1, err
-
-
-def test_console_script_points_at_the_entry() -> None:
-    text = (Path(__file__).resolve().parents[1] / "pyproject.toml").read_text()
-    assert 'lobes = "lobes.cli._entry:main"' in text

@@ -1,15 +1,14 @@
 """The ``lobes`` command line (typer), a thin layer over the library.
 
-``app`` is imported on first use, so that the console entry (:mod:`lobes.cli._entry`)
-catches a Ctrl-C during start-up.
+``app`` is imported on first use: ``import lobes`` (which imports this package) must not
+import typer.
 """
 
 from __future__ import annotations
 
-TYPE_CHECKING = False  # no typing import at start-up (see lobes/__init__.py)
-if TYPE_CHECKING:
-    from typing import Any
+from typing import TYPE_CHECKING, Any
 
+if TYPE_CHECKING:
     from lobes.cli.commands import app
 
 __all__ = ["app"]

@@ -35,7 +35,7 @@ app = typer.Typer(
 
 F = TypeVar("F", bound=Callable[..., Any])
 
-INTERRUPTED = 130  # 128 + SIGINT, what a shell reports for Ctrl-C (as lobes.cli._entry)
+INTERRUPTED = 130  # 128 + SIGINT, what a shell reports for Ctrl-C (as _lobes_entry)
 
 
 def _version(value: bool) -> None:

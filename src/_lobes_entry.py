@@ -2,12 +2,11 @@
 scipy, typer take about half a second) ends with one line and exit code 130, not a
 traceback.
 
-The console script points here (``lobes = "lobes.cli._entry:main"``). Python imports the
-parent packages ``lobes`` and ``lobes.cli`` before this module, so they must stay light for
-this to cover the whole start-up.
+The console script points here (``lobes = "_lobes_entry:main"``). It lives outside the
+``lobes`` package because Python imports a package before any of its modules, and
+``import lobes`` loads the numerical core: only a module outside it can catch a Ctrl-C
+during that import.
 """
-
-from __future__ import annotations
 
 import sys
 
@@ -17,9 +16,9 @@ __all__ = ["main"]
 def main() -> None:
     """Import the typer app and run it; a KeyboardInterrupt is one line and exit 130."""
     try:
-        import importlib
+        from lobes.cli.commands import app
 
-        importlib.import_module("lobes.cli.commands").app()
+        app()
     except KeyboardInterrupt:
         sys.stderr.write("interrupted\n")
         raise SystemExit(130) from None
