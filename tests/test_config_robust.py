@@ -1,4 +1,4 @@
-"""The config layer under hostile and careless input (the fuzzing defects of issue 10):
+"""The config layer under hostile and careless input (defects a fuzzing run found):
 YAML bombs, duplicated keys, control characters, booleans and non-finite numbers, sizes that
 cannot fit, misspelled keys, FRF files from spreadsheets. Every one ends in exit code 2 and
 one line `error: where: what`, before anything is computed."""
@@ -66,7 +66,7 @@ def _line_of(text: str, needle: str) -> int:
     return next(i for i, line in enumerate(text.splitlines(), 1) if needle in line)
 
 
-# --- YAML safety (issue 10, items 12, 15, 16) -------------------------------------------
+# --- YAML safety -------------------------------------------------------------------------
 
 
 def _alias_bomb(levels: int) -> str:
@@ -267,7 +267,7 @@ def test_every_bool_field_rejects_numbers_and_words() -> None:
 
 
 BAD_VALUES = {
-    # issue 10 item 15: booleans as numbers, inf through gt=0, overflow
+    # booleans as numbers, inf through gt=0, overflow
     "teeth: true": ("teeth: 2", "teeth: true", "cutting.teeth", "boolean"),
     "kt: true": ("kt_n_per_mm2: 600", "kt_n_per_mm2: true", "cutting.kt_n_per_mm2", "boolean"),
     "kt: .inf": ("kt_n_per_mm2: 600", "kt_n_per_mm2: .inf", "cutting.kt_n_per_mm2", "finite"),

@@ -112,7 +112,7 @@ def test_the_search_repeats_for_a_seed() -> None:
 
 
 def test_unstable_starting_controller_leaves_design_yaml() -> None:
-    """The bundled 400 Hz modal tilt is unstable on this hardware (issue 11's finding)."""
+    """The bundled 400 Hz modal tilt is unstable on this hardware."""
     r = _run(
         _text(**{"tilt: {frequency_hz: 250,": "tilt: {frequency_hz: 400,"}),
         settings=SearchSettings(popsize=2, maxiter=1, polish_evaluations=0),
@@ -203,7 +203,7 @@ def test_cli_writes_the_four_outputs(tmp_path: Path, monkeypatch: pytest.MonkeyP
 
 
 def test_design_is_verified_by_sdm_and_time_domain(result: design_run.DesignResult) -> None:
-    """Other routes on the design (issue 11): SDM within 2 % of the ZOA boundary at five
+    """Other routes on the design: SDM within 2 % of the ZOA boundary at five
     speeds including the critical one; time-domain milling stable at 0.85× and chattering
     at 1.15× of the limit at the critical speed."""
     from lobes.sim.milling import simulate_milling

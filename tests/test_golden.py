@@ -1,9 +1,9 @@
-"""Every bundled config gives the boundary.csv it gave before the architecture move (issue 9).
+"""Every bundled config gives the boundary.csv it gave at the recorded commit.
 
 The reference files in ``tests/data/golden`` were written by ``lobes sweep`` at commit a32f9e8,
 before any module moved. ZOA boundaries must agree to 1e-7 relative; the SDM one to 0.5%.
 Regenerate them only for a change that is meant to move the numbers, and say so in the commit.
-Regenerated on purpose since: qiao2020_design (issue 10's light-damping grid refinement) and
+Regenerated on purpose since: qiao2020_design (the light-damping grid refinement) and
 both speed-consistent configs when the consistent boundary began to refine its nodes
 (qiao2020_amb_spindle moved by at most 0.05%, qiao2020_design by 0.65% at its barely damped
 controller; the worst error against the exact per-speed solution is unchanged,

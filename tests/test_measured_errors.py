@@ -1,4 +1,4 @@
-"""Bad measured-FRF input (issue 13): exit 2, one line naming the file, record or line and
+"""Bad measured-FRF input: exit 2, one line naming the file, record or line and
 the field, nothing written."""
 
 from __future__ import annotations

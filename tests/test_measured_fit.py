@@ -1,4 +1,4 @@
-"""A fitted modal model of a measured FRF (issue 13): vector fitting (Gustavsen & Semlyen
+"""A fitted modal model of a measured FRF: vector fitting (Gustavsen & Semlyen
 (1999)) recovers known poles, its state space is its FRF, and on a tap test with 1% noise its
 SDM boundary is that of the true modes within 3%."""
 
@@ -129,7 +129,6 @@ def test_frf_command_overlays_measured_and_fitted(tmp_path: Path) -> None:
 
 
 def test_fit_error_per_term_goes_to_stdout_and_run_json(tmp_path: Path) -> None:
-    # Issue 13: "Report the fit error per term on stdout and in run.json".
     import json
 
     r = CliRunner().invoke(

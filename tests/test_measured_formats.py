@@ -1,4 +1,4 @@
-"""Measured FRFs in every format (issue 13): the same tool point gives the same boundary.
+"""Measured FRFs in every format: the same tool point gives the same boundary.
 
 The bundled files in configs/measured are written by configs/make_measured_examples.py from
 known modes. Full-precision files (CSV, UFF 58b, accelerance UFF 58b, CutPro .frf) agree

@@ -1,4 +1,4 @@
-"""Speed-dependent measurements (issue 13): FRFs tap-tested at several spindle speeds give
+"""Speed-dependent measurements: FRFs tap-tested at several spindle speeds give
 the speed-consistent boundary of the exact speed-dependent structure, within 1% away from
 cusps; bad input is refused."""
 

@@ -1,8 +1,7 @@
 """lobes.plot: figures draw into the caller's Axes, leave the backend alone, draw the result's
-own data (they compute nothing), and carry the fixes of the first-use review (issue 10,
-item 8: round-off terms, wrapped phase, flat panels, offsets, colours, Campbell scaling,
-the li2023 Campbell gaps and lobe charts without lobes). Results come from the library API
-on the bundled configs, with small grids."""
+own data, and handle round-off terms, wrapped phase, flat panels, offsets, colours, Campbell
+scaling, the Li & Zeng (2023) Campbell gaps and lobe charts without lobes. Results come from
+the library API on the bundled configs, with small grids."""
 
 from __future__ import annotations
 
@@ -260,7 +259,7 @@ def test_simulation_marks_panels_that_do_not_move(li_simulation: SimulationResul
 def test_simulation_treats_round_off_as_flat_and_has_no_offsets(
     li_simulation: SimulationResult,
 ) -> None:
-    # z held at 0.125 mm with round-off on top: the offset label `1e-14+1.25e-1` of issue 10.
+    # z held at 0.125 mm with round-off on top: no offset label such as `1e-14+1.25e-1`.
     noise = 1e-17 * np.sin(np.arange(li_simulation.time.size))
     sim = dataclasses.replace(
         li_simulation, axial=np.full_like(li_simulation.axial, 1.25e-4) + noise

@@ -163,7 +163,7 @@ def _alive(pid: int) -> bool:
 
 @pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs Linux /proc")
 def test_ctrl_c_stops_the_sdm_pool_at_once(tmp_path: Path) -> None:
-    # Issue 10 item 5: Ctrl-C on a long SDM run took ~40 s and left workers running.
+    # Ctrl-C on a long SDM run must end the workers too.
     import os
     import signal
     import subprocess

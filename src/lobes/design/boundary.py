@@ -67,8 +67,7 @@ def _node_boundary(
     smaller limit at its ends (``1/b`` is interpolated), so once the segments with the
     lowest limits (the lowest fifth, per candidate) give a boundary ``best₁`` on the grid,
     a segment whose ends both lie above ``max best₁`` cannot lower the boundary anywhere;
-    the second pass skips those (on the Qiao design grids nearly all the rest: 0.17 M
-    (lobe, segment, branch) pairs in all instead of 0.62 M, the node boundary 2× faster).
+    the second pass skips those (on the Qiao & Tang (2020) design grids nearly all the rest).
     """
     n_c = depth.shape[1]
     best = np.full((n_c, grid.size), np.inf)

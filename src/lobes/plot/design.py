@@ -59,12 +59,12 @@ def _boundaries(ax: Axes, result: DesignResult) -> None:
     ax.grid(alpha=0.3)
 
 
-def _sensitivity(ax: Axes, result: DesignResult, maxensitivity: float) -> None:
+def _sensitivity(ax: Axes, result: DesignResult, max_sensitivity: float) -> None:
     """The designed peak |S_o| per bearing axis [-] with the limit."""
     hz = result.sensitivity_freq / HZ
     for j, axis in enumerate(("xA", "xB", "yA", "yB")):
         ax.semilogx(hz, result.sensitivity_designed[:, j], label=axis)
-    ax.axhline(maxensitivity, color="red", ls="--", label=f"limit {maxensitivity:g}")
+    ax.axhline(max_sensitivity, color="red", ls="--", label=f"limit {max_sensitivity:g}")
     ax.set(
         xlabel="frequency [Hz]",
         ylabel="|S_o| (peak over rotor speeds)",

@@ -101,10 +101,8 @@ class ZeroOrder:
     def _consistent(
         self, problem: Problem, cases: list[Case], progress: Progress | None
     ) -> list[CaseResult]:
-        """The speed-consistent cases, one after the other. (Two threads gained nothing
-        once the nodes were refined: the per-node work is many small numpy calls, held
-        together by the GIL; measured 0.59–0.62 s against 0.51–0.62 s serial on the
-        bundled Qiao & Tang spindle's two controllers.)"""
+        """The speed-consistent cases, one after the other: the per-node work is many small
+        numpy calls that hold the GIL, so threads do not shorten it (benchmarks/README.md)."""
         if not cases:
             return []
         assert problem.consistent_nodes is not None

@@ -3,7 +3,8 @@
 For each chatter frequency ``ωc`` the eigenvalues ``λ`` of ``[α]·G(iωc)`` give
 ``Λ = −1/λ``, the limiting depth ``b = −(2π/(N·Kt))·Λ_R·(1 + κ²)`` with ``κ = Λ_I/Λ_R``,
 and for lobe ``k`` the tooth period ``T = (ε + 2kπ)/ωc`` with ``ε = π − 2·atan(κ)``.
-Branches are the two roots of the closed-form quadratic, never sorted or tracked.
+Branches are the two roots of the closed-form quadratic, paired by continuity between
+neighbouring frequencies (:func:`zoa_lobes`).
 """
 
 from __future__ import annotations
@@ -124,7 +125,7 @@ def zoa_lobes(
     """
     big, small = _roots(cutting.alpha, frf[:, 0, 0], frf[:, 0, 1], frf[:, 1, 0], frf[:, 1, 1])
     # Pair the roots by continuity on the two (n_freq,) root arrays before stacking them:
-    # contiguous arrays instead of strided (n_freq, 2) views, ~1.4 ms less per call.
+    # contiguous arrays are cheaper to work on than strided (n_freq, 2) views.
     flipped = _swapped(big, small)
     lam = np.stack([np.where(flipped, small, big), np.where(flipped, big, small)], axis=-1)
     # With Λ = −1/λ: κ = Λ_I/Λ_R = −Im λ/Re λ and −Λ_R(1 + κ²) = |Λ|²/(−Λ_R) = 1/Re λ,
