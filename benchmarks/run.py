@@ -401,7 +401,7 @@ def bench_sdm_sweeps(repeats: int) -> dict[str, Any]:
 
 def bench_sdm_routes(repeats: int) -> dict[str, Any]:
     """One spectral radius, dense ``eigvals`` of the formed map against Arnoldi on the step
-    maps, per map size: the crossover behind ``sdm_map._DENSE_MAX_DIM``; and p = 100 beside
+    maps, per map size: the crossover behind ``sdm_map.DENSE_MAX_DIM``; and p = 100 beside
     SOSD.jl."""
     cfg, folder = lobes.load_config(ONE_DOF)
     one = build_problem(cfg, folder)
@@ -415,22 +415,22 @@ def bench_sdm_routes(repeats: int) -> dict[str, Any]:
     rows = []
     for name, ss, cut, speed, depth in cases:
         for steps in (20, 40, 60, 100, 160, 320):
-            per = sdm_module._period(ss, sdm_module._schedule(cut, steps), speed)
+            per = sdm_module.period_maps(ss, sdm_module.step_schedule(cut, steps), speed)
             dim = per.c.shape[1] + per.c.shape[0] * per.schedule.cut.size
             d = np.array([depth])
-            dense = median_time(lambda per=per, d=d: sdm_module._radii(per, d, "dense"), repeats)
+            dense = median_time(lambda per=per, d=d: sdm_module.radii(per, d, "dense"), repeats)
             batch = np.full(8, depth)
             dense8 = median_time(
-                lambda per=per, b=batch: sdm_module._radii(per, b, "dense"), repeats
+                lambda per=per, b=batch: sdm_module.radii(per, b, "dense"), repeats
             )
             arnoldi = median_time(
-                lambda per=per, d=d: sdm_module._radii(per, d, "arnoldi"), repeats
+                lambda per=per, d=d: sdm_module.radii(per, d, "arnoldi"), repeats
             )
             rows.append(
                 {"case": name, "steps": steps, "dim": dim, "dense": dense,
                  "dense_batched8": dense8 / 8, "arnoldi": arnoldi}
             )  # fmt: skip
-    return {"rows": rows, "dense_max_dim": sdm_module._DENSE_MAX_DIM}
+    return {"rows": rows, "dense_max_dim": sdm_module.DENSE_MAX_DIM}
 
 
 # ---------------------------------------------------------------- report

@@ -308,13 +308,13 @@ def test_characteristic_function_vanishes_at_the_multipliers() -> None:
     from lobes.stability import sdm_map
 
     ss = random_stable_state_space(6, seed=4)
-    per = sdm_map._period(ss, sdm_map._schedule(bench_cut(0.5), 40), rpm(11000))
+    per = sdm_map.period_maps(ss, sdm_map.step_schedule(bench_cut(0.5), 40), rpm(11000))
     depth = 1.5e-3
-    mu = np.linalg.eigvals(sdm_map._monodromy(per, np.array([depth]))[0])
+    mu = np.linalg.eigvals(sdm_map.monodromy_maps(per, np.array([depth]))[0])
     lead = mu[np.argsort(-np.abs(mu))[:6]]
     theta = -1j * np.log(lead)  # μ = e^{iθ}, θ complex off the unit circle
-    at_mu = np.abs(sdm_map._characteristic(per, np.full(6, depth), theta))
-    off = np.abs(sdm_map._characteristic(per, np.full(6, depth), theta + 0.05))
+    at_mu = np.abs(sdm_map.characteristic_function(per, np.full(6, depth), theta))
+    off = np.abs(sdm_map.characteristic_function(per, np.full(6, depth), theta + 0.05))
     assert np.all(at_mu <= 1e-8 * off)
 
 
@@ -326,10 +326,10 @@ def test_stability_certificate_never_certifies_an_unstable_map(seed: int) -> Non
 
     ss = random_stable_state_space(6, seed=seed)
     for speed in (6000.0, 15000.0):
-        per = sdm_map._period(ss, sdm_map._schedule(bench_cut(0.5), 30), rpm(speed))
+        per = sdm_map.period_maps(ss, sdm_map.step_schedule(bench_cut(0.5), 30), rpm(speed))
         depth = np.geomspace(1e-7, 1e-1, 40)
-        ok = sdm_map._certified_stable(per, depth)
-        rho = sdm_map._radii(per, depth, "dense")[0]
+        ok = sdm_map.certified_stable(per, depth)
+        rho = sdm_map.radii(per, depth, "dense")[0]
         assert ok[0]
         assert not ok[-1]
         assert np.all(rho[ok] < sdm_map._CERT_RADIUS)

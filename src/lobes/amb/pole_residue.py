@@ -13,14 +13,19 @@ import functools
 import numpy as np
 from numpy.typing import NDArray
 
-__all__: list[str] = []  # internal to lobes.amb
+__all__ = [
+    "low_pass",
+    "pade_channels",
+    "pole_residue",
+    "sum_of_poles",
+]  # internal to lobes.amb
 
 POLE_BLOCK = 32768
 """Frequencies × states per block of the pole–residue sum: ``1/(iω − λ)`` is at most
 ``POLE_BLOCK`` complex numbers (512 kB), cache-sized."""
 
 
-def _low_pass(omega: NDArray[np.float64], corner: float | None) -> NDArray[np.complex128]:
+def low_pass(omega: NDArray[np.float64], corner: float | None) -> NDArray[np.complex128]:
     if corner is None:
         return np.ones(omega.shape, dtype=complex)
     return np.asarray(corner / (1j * omega + corner), dtype=np.complex128)
@@ -54,7 +59,7 @@ def _pade_realization(
 
 
 @functools.lru_cache(maxsize=32)
-def _pade_channels(
+def pade_channels(
     delay: float, order: int
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """:func:`_pade_realization` of four channels at once (``I₄ ⊗ A`` …, the states axis by
@@ -71,7 +76,7 @@ def _pade_channels(
 _MAX_EIGVEC_COND = 1e8
 
 
-def _pole_residue(
+def pole_residue(
     a: NDArray[np.float64], b: NDArray[np.float64], c: NDArray[np.float64]
 ) -> tuple[NDArray[np.complex128], NDArray[np.complex128]] | None:
     """Poles ``λ`` (n,) [rad/s] and residues ``R`` (n, p, m) of ``C (sI − A)⁻¹ B``.
@@ -88,7 +93,7 @@ def _pole_residue(
     return lam, np.einsum("pk,km->kpm", left, right)
 
 
-def _sum_of_poles(
+def sum_of_poles(
     lam: NDArray[np.complex128], res: NDArray[np.complex128], omega: NDArray[np.float64]
 ) -> NDArray[np.complex128]:
     """``Σ_k R_k / (iω − λ_k)``, shape (n_w, p, m); lam (n,), res (n, p, m), omega (n_w,).

@@ -34,7 +34,7 @@ from lobes.amb.modes import (
     iso_zone,
     oscillatory_modes,
 )
-from lobes.amb.pole_residue import _low_pass, _pade_channels, _pole_residue, _sum_of_poles
+from lobes.amb.pole_residue import low_pass, pade_channels, pole_residue, sum_of_poles
 from lobes.amb.rotor import ROTOR_TO_MILLING, Rotor, point_map, station_map, to_milling_frame
 from lobes.errors import UnstableLoopError
 from lobes.structures import ModalStructure, StateSpace
@@ -42,6 +42,7 @@ from lobes.units import hz, rpm
 
 __all__ = [
     "ISO_14839_LIMITS",
+    "STABILITY_MARGIN",
     "AmbSpindle",
     "Campbell",
     "ClosedLoopModes",
@@ -54,7 +55,7 @@ CHUNK = 100_000
 
 # Closed-loop roots with damping ratio below this are reported unstable (marginal included:
 # an undamped mode makes the tool FRF infinite, so lobes are meaningless).
-_STABILITY_MARGIN = 1e-9
+STABILITY_MARGIN = 1e-9
 
 
 _Ports = tuple[
@@ -169,8 +170,8 @@ class AmbSpindle:
         """``H(iω) = H_amp H_sens e^{−iωτ}`` [-], shape of ``omega`` [rad/s]."""
         w = np.asarray(omega, dtype=float)
         return (
-            _low_pass(w, self.amplifier_bandwidth)
-            * _low_pass(w, self.sensor_bandwidth)
+            low_pass(w, self.amplifier_bandwidth)
+            * low_pass(w, self.sensor_bandwidth)
             * np.exp(-1j * w * self.loop_delay)
         )
 
@@ -278,14 +279,14 @@ class AmbSpindle:
         moving = w[~static] if has_static else w
         a0, a1, b, c = self._closed_loop(controller, pade_order=1)
         for k, spin in enumerate(speed):
-            modal = _pole_residue(a0 + spin * a1, b, c)
+            modal = pole_residue(a0 + spin * a1, b, c)
             if modal is None:  # nearly defective: fall back to the exact solves
                 out[k] = self.point_frf(controller, w, spin, z, z)[0]
             elif has_static:
-                out[k, ~static] = _sum_of_poles(*modal, moving)
+                out[k, ~static] = sum_of_poles(*modal, moving)
                 out[k, static] = self.point_frf(controller, w[static], spin, z, z)[0]
             else:  # no masked copy of the (n_w, 2, 2) result
-                out[k] = _sum_of_poles(*modal, moving)
+                out[k] = sum_of_poles(*modal, moving)
         return out
 
     def output_sensitivity(
@@ -309,11 +310,11 @@ class AmbSpindle:
             if np.isfinite(bs).all():
                 out = np.empty((speed.size, w.size, 4, 4), dtype=complex)
                 for k, spin in enumerate(speed):
-                    modal = _pole_residue(a0 + spin * a1, bs, cs)
+                    modal = pole_residue(a0 + spin * a1, bs, cs)
                     if modal is None:
                         out[k] = self._sensitivity_solved(controller, w, spin[None])[0]
                     else:
-                        out[k] = np.eye(4) + _sum_of_poles(*modal, w)
+                        out[k] = np.eye(4) + sum_of_poles(*modal, w)
                 return out
         return self._sensitivity_solved(controller, w, speed)
 
@@ -368,7 +369,7 @@ class AmbSpindle:
         tb = self.bearings.station_map()
         ks, ki = self.bearings.ks, self.bearings.ki
         real = self.law(controller).realization()
-        pade = _pade_channels(self.loop_delay, pade_order) if self.loop_delay > 0 else None
+        pade = pade_channels(self.loop_delay, pade_order) if self.loop_delay > 0 else None
         lay = _StateLayout(
             {
                 "q": 4,
@@ -404,7 +405,7 @@ class AmbSpindle:
     ) -> NDArray[np.float64]:
         """The controller input ``y`` (after sensor filter and delay) as a map from the
         state, (4, n) [m per state unit]; fills the sensor and Padé rows of ``a0``.
-        ``pade``: :func:`_pade_channels` (A, B, C, D of the four channels), None: no delay."""
+        ``pade``: :func:`pade_channels` (A, B, C, D of the four channels), None: no delay."""
         idx, sel = lay.idx, lay.sel
         ts = self.sensor_map()
         if self.sensor_bandwidth is None:
@@ -562,7 +563,7 @@ class AmbSpindle:
         speed, lam, _ = self._eig(controller, rotor_speed, pade_order)
         mag = np.abs(lam)
         zeta = np.where(mag > 0, -lam.real / np.where(mag > 0, mag, 1.0), 0.0)
-        bad = zeta <= _STABILITY_MARGIN
+        bad = zeta <= STABILITY_MARGIN
         if not bad.any():
             return
         zeta_bad = np.where(bad, zeta, np.inf)

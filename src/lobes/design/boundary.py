@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from lobes.cutting import Cutting
-from lobes.stability.zoa import _UNIFORM_SLACK, _roots, _swapped, _uniform_step
+from lobes.stability.zoa import UNIFORM_SLACK, alpha_g_roots, swapped, uniform_step
 
 __all__ = ["consistent_boundaries", "needed_nodes", "zoa_roots"]
 
@@ -31,8 +31,8 @@ def zoa_roots(
     ``cutting.alpha`` [-], if known (the property integrates the directional matrix at
     every call)."""
     al = cutting.alpha if alpha is None else alpha
-    big, small = _roots(al, frf[0, 0], frf[0, 1], frf[1, 0], frf[1, 1])
-    flipped = _swapped(big, small)
+    big, small = alpha_g_roots(al, frf[0, 0], frf[0, 1], frf[1, 0], frf[1, 1])
+    flipped = swapped(big, small)
     # limits and phases of each root apart (real arrays), then paired into branches:
     # the same numbers as pairing the complex roots first, without complex temporaries
     depth = np.empty((big.shape[1], big.shape[2], big.shape[0], 2))
@@ -148,13 +148,13 @@ def _spanning(
     their indices, the first grid index and the count of grid speeds each spans (the
     ``searchsorted`` left of the low end and right of the high end, exactly)."""
     s_lo, s_hi = np.minimum(s0, s1), np.maximum(s0, s1)
-    uniform = _uniform_step(grid)
+    uniform = uniform_step(grid)
     if uniform is None:
         first = np.searchsorted(grid, s_lo, side="left")
         count = np.searchsorted(grid, s_hi, side="right") - first
         hit = np.flatnonzero(count > 0)
         return hit, first[hit], count[hit]
-    # On a uniform grid (within _UNIFORM_TOL of a step, far less than _UNIFORM_SLACK), a
+    # On a uniform grid (within _UNIFORM_TOL of a step, far less than UNIFORM_SLACK), a
     # speed u steps above grid[0] has between ⌊u − slack⌋ + 1 and ⌊u + slack⌋ + 1 grid
     # speeds below it: with both floors clipped to the grid (−1 … n − 1), a segment can
     # only span one if ⌊u_hi + slack⌋ > ⌊u_lo − slack⌋ (~20 % of them here), and one
@@ -163,12 +163,12 @@ def _spanning(
     n = grid.size
     top = s_hi - g0
     top *= inv_step
-    top += _UNIFORM_SLACK
+    top += UNIFORM_SLACK
     np.floor(top, out=top)
     np.minimum(top, n - 1, out=top)
     bottom = s_lo - g0
     bottom *= inv_step
-    bottom -= _UNIFORM_SLACK
+    bottom -= UNIFORM_SLACK
     np.floor(bottom, out=bottom)
     np.maximum(bottom, -1, out=bottom)
     cand = np.flatnonzero(top > bottom)

@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 
 from lobes.amb.controllers import ControlLaw, Controller
 from lobes.amb.rotor import ROTOR_TO_MILLING, point_map
-from lobes.amb.spindle import _STABILITY_MARGIN, AmbSpindle
+from lobes.amb.spindle import STABILITY_MARGIN, AmbSpindle
 from lobes.cutting import Cutting
 from lobes.design.boundary import consistent_boundaries, needed_nodes
 from lobes.design.candidates import Family, controller_of
@@ -403,7 +403,7 @@ def evaluate(problem: DesignProblem, x: NDArray[np.float64]) -> Evaluation:
         for sub, blocks in loop_blocks(sp, a0, a1, problem.pade_order):
             zeta[idx[sub]] = _least_damping(problem, a0[sub], a1, blocks)
             parity[idx[sub]] = len(blocks) == 2
-    stable = np.flatnonzero(zeta > _STABILITY_MARGIN)
+    stable = np.flatnonzero(zeta > STABILITY_MARGIN)
     laws = {int(i): sp.law(ctrls[i]) for i in stable}  # the unstable need none
     for flag in (True, False):
         same = stable[parity[stable] == flag]

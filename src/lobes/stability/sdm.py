@@ -29,7 +29,7 @@ states costs ``8 + 2M`` unknowns, not ``8·M``, and a tool flexible in one direc
 error O(h³) of the linear force interpolation); ``tests/test_sdm.py`` measures it.
 
 Stability: the spectral radius ``ρ`` of the one-period (monodromy) map is below 1. Small
-maps (up to ``_DENSE_MAX_DIM`` unknowns) are formed and solved with dense ``eigvals``,
+maps (up to ``DENSE_MAX_DIM`` unknowns) are formed and solved with dense ``eigvals``,
 batched over depths; larger ones are never formed: the period is a product of sparse step
 maps applied as a ``LinearOperator`` (one sparse triangular solve), and ARPACK's Arnoldi
 iteration finds the few largest multipliers (benchmarks/README.md gives the measured
@@ -68,8 +68,8 @@ from numpy.typing import ArrayLike, NDArray
 from lobes._threads import single_blas_thread
 from lobes.cutting import Cutting
 from lobes.errors import UnstableStructureError
-from lobes.stability.sdm_map import _monodromy, _period, _radii, _schedule
-from lobes.stability.sdm_search import _critical, _kind
+from lobes.stability.sdm_map import monodromy_maps, period_maps, radii, step_schedule
+from lobes.stability.sdm_search import bifurcation_kind, search_critical_depth
 from lobes.structures import StateSpace
 from lobes.units import RPM
 
@@ -190,8 +190,8 @@ def monodromy(
     """
     method = method or Discretization()
     _check(spindle_speed, depth)
-    per = _period(ss, _schedule(cutting, method.steps), spindle_speed)
-    return np.asarray(_monodromy(per, np.array([float(depth)]))[0], dtype=float)
+    per = period_maps(ss, step_schedule(cutting, method.steps), spindle_speed)
+    return np.asarray(monodromy_maps(per, np.array([float(depth)]))[0], dtype=float)
 
 
 @single_blas_thread
@@ -213,8 +213,8 @@ def spectral_radius(
     _check(spindle_speed, depth)
     if route not in ("auto", "dense", "arnoldi"):
         raise ValueError(f"route must be auto, dense or arnoldi, got {route!r}")
-    per = _period(ss, _schedule(cutting, method.steps), spindle_speed)
-    rho, mu = _radii(per, np.array([float(depth)]), route)
+    per = period_maps(ss, step_schedule(cutting, method.steps), spindle_speed)
+    rho, mu = radii(per, np.array([float(depth)]), route)
     return float(rho[0]), complex(mu[0])
 
 
@@ -323,9 +323,9 @@ def sdm_boundary(
     n = speeds.size
     guess = _first_guesses(ss, cutting, speeds, method, zoa_depth)
     schedules = (
-        _schedule(cutting, method.steps),
-        _schedule(cutting, method.steps // 2) if method.richardson else None,
-        _schedule(cutting, method.island_steps) if method.island_steps else None,
+        step_schedule(cutting, method.steps),
+        step_schedule(cutting, method.steps // 2) if method.richardson else None,
+        step_schedule(cutting, method.island_steps) if method.island_steps else None,
     )
     depth = np.full(n, np.inf)
     kind = np.full(n, "", dtype="<U4")
@@ -336,13 +336,13 @@ def sdm_boundary(
         # Continuation: the neighbouring speed's depth is the closer guess, except where no
         # limit was found there (then the ZOA limit at this speed).
         g = float(depth[i - 1]) if i > 0 and np.isfinite(depth[i - 1]) else float(guess[i])
-        a_crit, mu, period, note = _critical(
+        a_crit, mu, period, note = search_critical_depth(
             ss, schedules, float(omega), float(depth_max), method, rtol, g
         )
         lobes[i] = note == "lobes"
         if np.isfinite(a_crit):
             depth[i] = a_crit
-            kind[i] = _kind(mu)
+            kind[i] = bifurcation_kind(mu)
             freq[i] = abs(np.angle(mu)) / period
             mult[i] = mu
     extrapolated = np.isfinite(depth) & ~lobes & method.richardson

@@ -24,30 +24,43 @@ from numpy.typing import NDArray
 from lobes.cutting import Cutting, time_varying_directional_matrix
 from lobes.structures import StateSpace
 
-__all__: list[str] = []  # internal to lobes.stability
+__all__ = [
+    "DENSE_MAX_DIM",
+    "FORMED_MIN_BATCH",
+    "Period",
+    "Schedule",
+    "certified_stable",
+    "characteristic_function",
+    "monodromy_maps",
+    "period_maps",
+    "radii",
+    "radii_dense",
+    "radii_formed",
+    "step_schedule",
+]  # internal to lobes.stability
 
 # Maps up to this size (n + 2M unknowns) are formed and solved by dense ``eigvals``, batched
 # over depths; larger ones by Arnoldi on the matrix-free step maps. Measured crossover
 # (benchmarks/README.md, "SDM: dense or Arnoldi"): see there.
-_DENSE_MAX_DIM = 64
+DENSE_MAX_DIM = 64
 # Arnoldi: multipliers sought per call, and ARPACK's relative tolerance. ρ only has to
 # land on the right side of 1 (the crossing itself is then solved on the characteristic
 # function): 1e-7 gives the boundary of 1e-10 to 1e-11 on the 200-speed slotting grid,
 # same kinds, in 8–11 % less time (benchmarks/README.md, "Fast SDM").
 _ARNOLDI_K = 6
 _ARNOLDI_TOL = 1e-7
-# Stability certificate (:func:`_certified_stable`): it proves ρ < _CERT_RADIUS, far enough
+# Stability certificate (:func:`certified_stable`): it proves ρ < _CERT_RADIUS, far enough
 # below 1 that no eigenvalue solver (relative error ~1e-7 here) would have reported ρ ≥ 1;
 # a modal basis worse conditioned than _CERT_COND is not trusted to that accuracy.
 _CERT_RADIUS = 1.0 - 1e-3
 _CERT_COND = 1e8
-# Formed maps + ARPACK (:func:`_radii_formed`) for a batch of at least this many depths:
+# Formed maps + ARPACK (:func:`radii_formed`) for a batch of at least this many depths:
 # forming costs a fixed loop over the nodes (≈1 ms for 80 steps) shared by the batch.
-_FORMED_MIN_BATCH = 4
+FORMED_MIN_BATCH = 4
 
 
 @dataclass(frozen=True)
-class _Schedule:
+class Schedule:
     """One tooth period in cutter angle, independent of the spindle speed.
 
     The period is a cycle of M transitions node i → node i+1 (node M is node 0 of the next
@@ -70,7 +83,7 @@ def _in_cut(phi: NDArray[np.float64], cutting: Cutting) -> NDArray[np.bool_]:
     return (wrapped >= phi_st) & (wrapped <= phi_ex)
 
 
-def _schedule(cutting: Cutting, steps: int) -> _Schedule:
+def step_schedule(cutting: Cutting, steps: int) -> Schedule:
     n_teeth = cutting.teeth
     pitch = 2 * np.pi / n_teeth
     phi_st, phi_ex = cutting.angles
@@ -108,11 +121,11 @@ def _schedule(cutting: Cutting, steps: int) -> _Schedule:
         cut.extend([True] * m)
         k_start.extend(k[:-1])
         k_end.extend(k[1:])
-    return _Schedule(np.asarray(dtheta), np.asarray(cut), np.asarray(k_start), np.asarray(k_end))
+    return Schedule(np.asarray(dtheta), np.asarray(cut), np.asarray(k_start), np.asarray(k_end))
 
 
 @dataclass(frozen=True)
-class _Period:
+class Period:
     """Per-speed exponentials of one tooth period, reused for every depth.
 
     phi : (M, n, n)   e^{A h_i}
@@ -123,10 +136,10 @@ class _Period:
                       dropped from the delayed history, which halves the map
     g0k, g1k : (M, n, r)   ``g0 K⁺ U`` and ``g1 K⁻ U``, the delayed terms' weights
     modal : (V, V⁻¹), complex (n, n)   eigenvectors of A (V⁻¹ all nan if V is too badly
-                      conditioned to trust), the basis of :func:`_certified_stable`
+                      conditioned to trust), the basis of :func:`certified_stable`
     """
 
-    schedule: _Schedule
+    schedule: Schedule
     c: NDArray[np.float64]
     phi: NDArray[np.float64]
     g0: NDArray[np.float64]
@@ -145,7 +158,7 @@ def _modal(a: NDArray[np.float64]) -> tuple[NDArray[np.complex128], NDArray[np.c
     return v, np.asarray(np.linalg.inv(v), dtype=complex)
 
 
-def _period(ss: StateSpace, schedule: _Schedule, spindle_speed: float) -> _Period:
+def period_maps(ss: StateSpace, schedule: Schedule, spindle_speed: float) -> Period:
     a, b = np.asarray(ss.a, float), np.asarray(ss.b, float)
     n = a.shape[0]
     h_all = schedule.dtheta / spindle_speed
@@ -162,7 +175,7 @@ def _period(ss: StateSpace, schedule: _Schedule, spindle_speed: float) -> _Perio
     g0, g1 = (gamma0 - gamma1)[inverse], gamma1[inverse]
     u, sv, vt = np.linalg.svd(np.asarray(ss.c, float))
     r = max(1, int(np.sum(sv > 1e-12 * sv[0]))) if sv[0] > 0 else 1
-    return _Period(
+    return Period(
         schedule,
         sv[:r, None] * vt[:r],
         phi[inverse],
@@ -175,7 +188,7 @@ def _period(ss: StateSpace, schedule: _Schedule, spindle_speed: float) -> _Perio
     )
 
 
-def _monodromy(per: _Period, depth: NDArray[np.float64]) -> NDArray[np.float64]:
+def monodromy_maps(per: Period, depth: NDArray[np.float64]) -> NDArray[np.float64]:
     """One-period maps for every depth, shape (n_depth, n + rM, n + rM).
 
     Columns (and rows) of the map: x at the period start (n), then the displacement (r
@@ -225,20 +238,20 @@ def _monodromy(per: _Period, depth: NDArray[np.float64]) -> NDArray[np.float64]:
     return rows
 
 
-def _radii_dense(
-    per: _Period, depth: NDArray[np.float64]
+def radii_dense(
+    per: Period, depth: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
-    mu = np.linalg.eigvals(_monodromy(per, depth))
+    mu = np.linalg.eigvals(monodromy_maps(per, depth))
     j = np.argmax(np.abs(mu), axis=-1)
     crit = np.take_along_axis(mu, j[:, None], axis=-1)[:, 0].astype(complex)
     return np.abs(crit).astype(float), crit
 
 
-def _certified_stable(per: _Period, depth: NDArray[np.float64]) -> NDArray[np.bool_]:
+def certified_stable(per: Period, depth: NDArray[np.float64]) -> NDArray[np.bool_]:
     """Where a cheap norm bound proves ρ < ``_CERT_RADIUS`` at each depth [m] (no solve).
 
     A multiplier μ ≠ 0 of the map is an eigenvalue of the n×n period map Ψ(α), α = a(1 −
-    1/μ) (:func:`_characteristic`), so ``|μ| ≤ ‖Ψ(α)‖`` in any induced norm. For |μ| ≥ R,
+    1/μ) (:func:`characteristic_function`), so ``|μ| ≤ ‖Ψ(α)‖`` in any induced norm. For |μ| ≥ R,
     ``|α| ≤ s = a(1 + 1/R)``, and each step ``T_i(α) = (I − α Q_i)⁻¹(Φ_i + α P_i)``
     (``P_i = G0 K⁺ C``, ``Q_i = G1 K⁻ C``) has ``‖T_i‖ ≤ (‖Φ_i‖ + s‖P_i‖)/(1 − s‖Q_i‖)``
     (Neumann series, valid while ``s‖Q_i‖ < 1``). If the product of those bounds is below
@@ -263,15 +276,15 @@ def _certified_stable(per: _Period, depth: NDArray[np.float64]) -> NDArray[np.bo
     return np.asarray(log_b.sum(axis=1) < np.log(_CERT_RADIUS), dtype=bool)
 
 
-def _radii_formed(
-    per: _Period, depth: NDArray[np.float64]
+def radii_formed(
+    per: Period, depth: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
-    """As :func:`_radii` with the Arnoldi route, for a batch of depths [m]: the maps formed
-    in one batched :func:`_monodromy` and ARPACK run on each dense matrix (a dense matvec
+    """As :func:`radii` with the Arnoldi route, for a batch of depths [m]: the maps formed
+    in one batched :func:`monodromy_maps` and ARPACK run on each dense matrix (a dense matvec
     instead of a sparse solve: ≈2× faster per depth for batches, benchmarks/README.md).
     Same start vector and tolerance as :func:`_leading_arnoldi`; the multipliers agree with
     it to that tolerance, not bit for bit."""
-    mats = _monodromy(per, depth)
+    mats = monodromy_maps(per, depth)
     dim = mats.shape[1]
     k = min(_ARNOLDI_K, dim - 2)
     v0 = np.random.default_rng(dim).standard_normal(dim)
@@ -307,10 +320,10 @@ def _pattern(n: int, m: int) -> tuple[NDArray[np.int32], NDArray[np.int32], NDAr
     return _ordered(rows, cols, (n * m, n * m))
 
 
-def _operator(per: _Period, depth: float) -> scipy.sparse.linalg.LinearOperator:
+def _operator(per: Period, depth: float) -> scipy.sparse.linalg.LinearOperator:
     """The one-period map at ``depth`` [m] as a product of sparse step maps, never formed.
 
-    Same scheme as :func:`_monodromy`, with ``z = [x_0; v_0 … v_{M−1}]`` (v: the delayed
+    Same scheme as :func:`monodromy_maps`, with ``z = [x_0; v_0 … v_{M−1}]`` (v: the delayed
     displacement at each node, r coordinates; v_M = C x_0). Each step solved for x_{i+1}
     (the n×n ``D_i = I − a G1 K⁻ C``) is ``x_{i+1} − T_i x_i = F0_i v_i + F1_i v_{i+1}``: the
     node states of a period solve one block lower-bidiagonal sparse system (SuperLU in
@@ -350,7 +363,7 @@ def _operator(per: _Period, depth: float) -> scipy.sparse.linalg.LinearOperator:
     return scipy.sparse.linalg.LinearOperator((dim, dim), matvec=apply, dtype=float)
 
 
-def _leading_arnoldi(per: _Period, depth: float) -> complex:
+def _leading_arnoldi(per: Period, depth: float) -> complex:
     """Largest-modulus multiplier at ``depth`` [m] by implicitly restarted Arnoldi (ARPACK).
 
     The start vector is fixed (seeded), so a speed gives the same multiplier whatever else
@@ -367,27 +380,27 @@ def _leading_arnoldi(per: _Period, depth: float) -> complex:
             op, k=k, which="LM", tol=_ARNOLDI_TOL, v0=v0, return_eigenvectors=False
         )
     except scipy.sparse.linalg.ArpackNoConvergence:
-        return complex(_radii_dense(per, np.array([depth]))[1][0])
+        return complex(radii_dense(per, np.array([depth]))[1][0])
     return complex(mu[np.argmax(np.abs(mu))])
 
 
-def _radii(
-    per: _Period, depth: NDArray[np.float64], route: str = "auto"
+def radii(
+    per: Period, depth: NDArray[np.float64], route: str = "auto"
 ) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
     """Spectral radius and critical multiplier of the one-period map at each depth [m].
 
     route : 'dense' (the formed map, batched over depths; faster for small maps),
-            'arnoldi' (matrix-free), or 'auto' (by the map's size, ``_DENSE_MAX_DIM``)
+            'arnoldi' (matrix-free), or 'auto' (by the map's size, ``DENSE_MAX_DIM``)
     """
     dim = per.c.shape[1] + per.c.shape[0] * per.schedule.cut.size
-    if route == "dense" or (route == "auto" and dim <= _DENSE_MAX_DIM):
-        return _radii_dense(per, depth)
+    if route == "dense" or (route == "auto" and dim <= DENSE_MAX_DIM):
+        return radii_dense(per, depth)
     mu = np.array([_leading_arnoldi(per, float(a)) for a in depth], dtype=complex)
     return np.abs(mu), mu
 
 
-def _characteristic(
-    per: _Period, depth: NDArray[np.float64], theta: NDArray[np.float64]
+def characteristic_function(
+    per: Period, depth: NDArray[np.float64], theta: NDArray[np.float64]
 ) -> NDArray[np.complex128]:
     """``det(μI − Ψ(a(1 − 1/μ)))`` with ``μ = e^{iθ}``, for each (depth [m], θ [rad]) pair.
 

@@ -3,7 +3,7 @@
 On a fixed fine geometric grid of depths (:class:`_Search`): a bracket from a guess (the ZOA
 limit, the neighbouring speed's depth) or the scan from the bottom, the island check below
 the bracket, and the crossing in its cell solved on the n×n characteristic function
-(:func:`_char_root`); :func:`_critical` combines the fine and coarse maps by Richardson
+(:func:`_char_root`); :func:`search_critical_depth` combines the fine and coarse maps by Richardson
 extrapolation. The one-period map itself is in :mod:`lobes.stability.sdm_map`, the sweep
 over speeds in :mod:`lobes.stability.sdm`.
 """
@@ -17,23 +17,26 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
 from lobes.stability.sdm_map import (  # the one-period map
-    _DENSE_MAX_DIM,
-    _FORMED_MIN_BATCH,
-    _certified_stable,
-    _characteristic,
-    _Period,
-    _period,
-    _radii,
-    _radii_dense,
-    _radii_formed,
-    _Schedule,
+    DENSE_MAX_DIM,
+    FORMED_MIN_BATCH,
+    Period,
+    Schedule,
+    certified_stable,
+    characteristic_function,
+    period_maps,
+    radii,
+    radii_dense,
+    radii_formed,
 )
 from lobes.structures import StateSpace
 
 if TYPE_CHECKING:
     from lobes.stability.sdm import Discretization
 
-__all__: list[str] = []  # internal to lobes.stability
+__all__ = [
+    "bifurcation_kind",
+    "search_critical_depth",
+]  # internal to lobes.stability
 
 # A multiplier this close to the negative real axis (relative imaginary part) is a flip.
 # LAPACK returns real eigenvalues of a real matrix with an exactly zero imaginary part; the
@@ -49,12 +52,12 @@ _SPECULATE = 2
 _NEWTON_MAX = 12
 
 
-def _kind(mu: complex) -> str:
+def bifurcation_kind(mu: complex) -> str:
     return "flip" if mu.real < 0 and abs(mu.imag) <= _FLIP_TOL * abs(mu) else "hopf"
 
 
 def _char_root(
-    per: _Period,
+    per: Period,
     lo: float,
     hi: float,
     at_hi: tuple[float, complex],
@@ -66,11 +69,11 @@ def _char_root(
     rho_hi, mu_hi = at_hi
     if not np.isfinite(rho_hi) or lo <= 0 or at_lo is None:
         return None
-    if _kind(mu_hi) == "flip":
+    if bifurcation_kind(mu_hi) == "flip":
         pi = np.array([np.pi])
 
         def f(a: float) -> float:
-            return float(_characteristic(per, np.array([a]), pi)[0].real)
+            return float(characteristic_function(per, np.array([a]), pi)[0].real)
 
         f_lo, f_hi = f(lo), f(hi)
         if not np.isfinite(f_lo * f_hi) or f_lo * f_hi > 0:
@@ -83,7 +86,9 @@ def _char_root(
     th0 = th
     for _ in range(_NEWTON_MAX):
         da, dt = 1e-7 * a, 1e-7
-        f0, fa, ft = _characteristic(per, np.array([a, a + da, a]), np.array([th, th, th + dt]))
+        f0, fa, ft = characteristic_function(
+            per, np.array([a, a + da, a]), np.array([th, th, th + dt])
+        )
         jac = np.array([[(fa - f0).real / da, (ft - f0).real / dt],
                         [(fa - f0).imag / da, (ft - f0).imag / dt]])  # fmt: skip
         try:
@@ -114,14 +119,14 @@ class _Search:
     guessed start gives the scan's depth. Evaluations are cached by index.
     """
 
-    def __init__(self, per: _Period, depth_max: float, method: Discretization, rtol: float) -> None:
+    def __init__(self, per: Period, depth_max: float, method: Discretization, rtol: float) -> None:
         self.per, self.rtol, self.route = per, rtol, method.route
         self.sub = _SUBDIV
         size = self.sub * (method.scan - 1) + 1
         self.fine = depth_max * np.geomspace(method.scan_low, 1.0, size)
         self.cache: dict[int, tuple[float, complex]] = {}
         dim = per.c.shape[1] + per.c.shape[0] * per.schedule.cut.size
-        self.dense = method.route == "dense" or (method.route == "auto" and dim <= _DENSE_MAX_DIM)
+        self.dense = method.route == "dense" or (method.route == "auto" and dim <= DENSE_MAX_DIM)
         self.extra: dict[float, tuple[float, complex]] = {}
 
     def rho(self, index: ArrayLike) -> NDArray[np.float64]:
@@ -134,7 +139,7 @@ class _Search:
             near = near[(near >= 0) & (near < self.fine.size)]
             todo = np.array([i for i in near.tolist() if i not in self.cache], dtype=int)
         if todo.size:
-            r, mu = _radii(self.per, self.fine[todo], self.route)
+            r, mu = radii(self.per, self.fine[todo], self.route)
             self.cache.update(
                 zip(todo.tolist(), zip(r.tolist(), mu.tolist(), strict=True), strict=True)
             )
@@ -142,7 +147,7 @@ class _Search:
 
     def _at(self, depth: float) -> tuple[float, complex]:
         if depth not in self.extra:
-            r, mu = _radii(self.per, np.array([depth]), self.route)
+            r, mu = radii(self.per, np.array([depth]), self.route)
             self.extra[depth] = (float(r[0]), complex(mu[0]))
         return self.extra[depth]
 
@@ -154,7 +159,7 @@ class _Search:
     def refine(self, k: int) -> tuple[float, complex]:
         """The crossing in the cell ``[fine[k], fine[k+1]]`` (k = −1: ``[0, fine[0]]``).
 
-        First on the n×n characteristic function (:func:`_characteristic`, no eigenvalue
+        First on the n×n characteristic function (:func:`characteristic_function`, no eigenvalue
         solve): a flip root by ``brentq``, a Hopf root by Newton in (depth, θ), from the
         critical multiplier at the top of the cell; accepted only inside the cell and near
         that multiplier. Otherwise ``brentq`` on ρ − 1.
@@ -235,21 +240,21 @@ class _Search:
     def stable_below(self, below: int) -> bool:
         """Whether ρ < 1 at every scan depth below fine index ``below``, decided without
         touching the cache: a norm bound certifies the lowest depths
-        (:func:`_certified_stable`), the rest are evaluated in one batch (formed maps with
+        (:func:`certified_stable`), the rest are evaluated in one batch (formed maps with
         ARPACK on the Arnoldi route, equal to its multipliers to ARPACK's tolerance). False means
         "possibly not": the caller then runs :meth:`scan` as before, so a boundary does not
         depend on this shortcut."""
         idx = np.arange(0, self.fine.size, self.sub)
         depth = self.fine[idx[idx < below]]
-        depth = depth[~_certified_stable(self.per, depth)]
+        depth = depth[~certified_stable(self.per, depth)]
         if depth.size == 0:
             return True
         if self.dense:
-            rho = _radii_dense(self.per, depth)[0]
-        elif depth.size >= _FORMED_MIN_BATCH:
-            rho = _radii_formed(self.per, depth)[0]
+            rho = radii_dense(self.per, depth)[0]
+        elif depth.size >= FORMED_MIN_BATCH:
+            rho = radii_formed(self.per, depth)[0]
         else:
-            rho = _radii(self.per, depth, self.route)[0]
+            rho = radii(self.per, depth, self.route)[0]
         return bool(np.all(rho < 1.0))
 
     def first_crossing(
@@ -281,9 +286,9 @@ class _Search:
         return self.refine(k)
 
 
-def _critical(
+def search_critical_depth(
     ss: StateSpace,
-    schedules: tuple[_Schedule, _Schedule | None, _Schedule | None],
+    schedules: tuple[Schedule, Schedule | None, Schedule | None],
     spindle_speed: float,
     depth_max: float,
     method: Discretization,
@@ -301,8 +306,8 @@ def _critical(
     """
     fine_sch, coarse_sch, island_sch = schedules
 
-    def search(schedule: _Schedule) -> _Search:
-        return _Search(_period(ss, schedule, spindle_speed), depth_max, method, rtol)
+    def search(schedule: Schedule) -> _Search:
+        return _Search(period_maps(ss, schedule, spindle_speed), depth_max, method, rtol)
 
     fine = search(fine_sch)
     period = fine.per.period
@@ -325,7 +330,7 @@ def _critical(
         root, mu = fine.first_crossing(a_c, method.islands)
         return root, mu, period, "lobes"
     a_f, mu_f = fine.refine(k)
-    if _kind(mu_f) != _kind(mu_c) or abs(mu_f - mu_c) > 0.1:
+    if bifurcation_kind(mu_f) != bifurcation_kind(mu_c) or abs(mu_f - mu_c) > 0.1:
         # Different branches at the two resolutions (a lobe intersection): no extrapolation.
         return a_f, mu_f, period, "lobes"
     r = fine_sch.cut.sum() / coarse_sch.cut.sum()

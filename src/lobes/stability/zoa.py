@@ -18,8 +18,12 @@ from lobes.cutting import Cutting
 from lobes.stability.results import Boundary, LobeSet
 
 __all__ = [
+    "UNIFORM_SLACK",
+    "alpha_g_roots",
     "eig2x2",
     "lobe_boundary",
+    "swapped",
+    "uniform_step",
     "zoa_lobes",
 ]
 
@@ -29,10 +33,10 @@ __all__ = [
 _CHUNK_POINTS = 16_384
 
 # A grid is "uniform" when no speed is further than this many steps from ``linspace``;
-# the pre-filter in ``_scatter_min`` then widens each segment by ``_UNIFORM_SLACK`` steps,
+# the pre-filter in ``_scatter_min`` then widens each segment by ``UNIFORM_SLACK`` steps,
 # which covers that deviation and the rounding of the index arithmetic many times over.
 _UNIFORM_TOL = 1e-6
-_UNIFORM_SLACK = 1e-3
+UNIFORM_SLACK = 1e-3
 
 
 def eig2x2(m: NDArray[np.complex128]) -> NDArray[np.complex128]:
@@ -75,7 +79,7 @@ def _eig2x2(
     return big, small
 
 
-def _roots(
+def alpha_g_roots(
     al: NDArray[np.float64],
     g00: NDArray[np.complex128],
     g01: NDArray[np.complex128],
@@ -94,7 +98,7 @@ def _roots(
     )
 
 
-def _swapped(big: NDArray[np.complex128], small: NDArray[np.complex128]) -> NDArray[np.bool_]:
+def swapped(big: NDArray[np.complex128], small: NDArray[np.complex128]) -> NDArray[np.bool_]:
     """Where the two roots trade places along the last axis (frequency): each step keeps
     the pairing with the smaller jump, and the parity of the swaps so far says whether
     ``big`` belongs to the second branch there. Shape ``big.shape``."""
@@ -123,10 +127,12 @@ def zoa_lobes(
     keeps the pairing with the smaller jump), so a branch is one smooth curve even where the
     closed form's larger and smaller roots trade places; nothing is sorted.
     """
-    big, small = _roots(cutting.alpha, frf[:, 0, 0], frf[:, 0, 1], frf[:, 1, 0], frf[:, 1, 1])
+    big, small = alpha_g_roots(
+        cutting.alpha, frf[:, 0, 0], frf[:, 0, 1], frf[:, 1, 0], frf[:, 1, 1]
+    )
     # Pair the roots by continuity on the two (n_freq,) root arrays before stacking them:
     # contiguous arrays are cheaper to work on than strided (n_freq, 2) views.
-    flipped = _swapped(big, small)
+    flipped = swapped(big, small)
     lam = np.stack([np.where(flipped, small, big), np.where(flipped, big, small)], axis=-1)
     # With Λ = −1/λ: κ = Λ_I/Λ_R = −Im λ/Re λ and −Λ_R(1 + κ²) = |Λ|²/(−Λ_R) = 1/Re λ,
     # so b_lim = 2π/(N·Kt·Re λ) exactly, without forming Λ.
@@ -156,7 +162,7 @@ def lobe_boundary(lobes: LobeSet, spindle_speed: NDArray[np.float64]) -> Boundar
     if lobes.chatter_freq.size < 2 or grid.size == 0:
         return Boundary(grid, best, best_freq, best_lobe)
     seg = _segments(lobes)
-    uniform = _uniform_step(grid)
+    uniform = uniform_step(grid)
     n = lobes.teeth
     lo, size = _lobe_runs(seg, n, lobes.n_lobes, grid)
     used = np.flatnonzero(size > 0)
@@ -218,7 +224,7 @@ def _lobe_runs(
     return lo, np.maximum(hi - lo, 0)
 
 
-def _uniform_step(grid: NDArray[np.float64]) -> tuple[float, float] | None:
+def uniform_step(grid: NDArray[np.float64]) -> tuple[float, float] | None:
     """``(grid[0], 1/step)`` [rad/s, s/rad] when ``grid`` (increasing, shape (n,)) is
     uniform to within ``_UNIFORM_TOL`` of a step, as ``np.linspace`` builds it; else None."""
     if grid.size < 2:
@@ -285,9 +291,9 @@ def _spanning(
         # pair, runs on those candidates only, so the result is the same as without it.
         g0, inv_step = uniform
         top = (s_hi - g0) * inv_step
-        top += _UNIFORM_SLACK
+        top += UNIFORM_SLACK
         bottom = (s_lo - g0) * inv_step
-        bottom -= _UNIFORM_SLACK
+        bottom -= UNIFORM_SLACK
         cand = np.flatnonzero(np.floor(top, out=top) > np.floor(bottom, out=bottom))
     # Slots without a limit at an end (1/b nan there, never −inf) are no segments.
     sc = ss[cand]
@@ -313,7 +319,7 @@ def _scatter_min(
     """Interpolate segments ``first_seg[j] + [0, n_seg[j])`` (``n_seg[j] > 0``) of lobes
     ``k[j]`` (all (n_k,)) at the grid speeds they span; keep the running minimum in
     ``best``, ``best_freq``, ``best_lobe`` (updated in place). ``uniform`` is
-    :func:`_uniform_step` of ``grid``."""
+    :func:`uniform_step` of ``grid``."""
     ss, run_end, s0, s1 = _pair_speeds(seg, k, first_seg, n_seg, teeth)
     hit, first, count = _spanning(grid, uniform, seg, ss, np.minimum(s0, s1), np.maximum(s0, s1))
     if hit.size == 0:
