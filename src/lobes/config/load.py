@@ -15,7 +15,6 @@ import functools
 import re
 import types
 import typing
-import weakref
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar
@@ -290,11 +289,6 @@ def _validation_error(
     return loc, _message(err, loc, raw, lines)
 
 
-# The source file and line map of every config that parse_config built, for errors raised
-# later (by config/build.py) that name a field path only.
-_SOURCES: dict[int, tuple[str, dict[Path_, int]]] = {}
-
-
 def parse_config(text: str | Mapping[str, Any], source: str = "config") -> Config:
     """Validate a config given as YAML ``text`` or as a mapping of keys to values (as
     ``yaml.safe_load`` or a notebook would give); errors name ``source``, the line (YAML
@@ -315,9 +309,7 @@ def parse_config(text: str | Mapping[str, Any], source: str = "config") -> Confi
     except ValidationError as exc:
         loc, what = _validation_error(exc, data, lines)
         raise InputError(_one_line(field_location(lines, source, loc)), _one_line(what)) from None
-    key = id(cfg)
-    _SOURCES[key] = (source, lines)
-    weakref.finalize(cfg, _SOURCES.pop, key, None)
+    cfg._origin = (source, lines)
     return cfg
 
 
@@ -327,7 +319,7 @@ def locate(cfg: Config, exc: InputError) -> InputError:
     from lobes.config.schema import Config
 
     where, what = _one_line(exc.where), _one_line(exc.what)
-    known = _SOURCES.get(id(cfg))
+    known = cfg._origin
     loc = _parse_path(where)
     if known is not None and loc is not None and loc[0] in Config.model_fields:
         source, lines = known

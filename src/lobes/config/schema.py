@@ -9,9 +9,9 @@ re-exported here.
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, PrivateAttr, model_validator
 
 from lobes.config import limits
 from lobes.config.base import ConfigModel, Count, FieldError, Real, bounded
@@ -380,6 +380,17 @@ class Config(ConfigModel):
         default=None, description="`lobes simulate`: the time-domain AMB scenario"
     )
     design: DesignConfig | None = Field(default=None, description="`lobes design`: the search")
+    # Where the config was read from: the source name and the line of each field path, set
+    # by parse_config, so that errors found later name `file:line: field`.
+    _origin: tuple[str, dict[tuple[Any, ...], int]] | None = PrivateAttr(default=None)
+
+    def __eq__(self, other: object) -> bool:
+        """Equal settings are equal configs, wherever they were read from."""
+        if not isinstance(other, Config):
+            return NotImplemented
+        return self.__dict__ == other.__dict__
+
+    __hash__ = ConfigModel.__hash__
 
     @model_validator(mode="after")
     def _controllers_match_structure(self) -> Config:
