@@ -421,7 +421,7 @@ def test_light_damping_matches_the_closed_form(tmp_path: Path, zeta: float) -> N
 
 
 def test_refinement_leaves_a_resolved_grid_alone() -> None:
-    from lobes.config.build import refine_near_modes
+    from lobes.chatter_grid import refine_near_modes
     from lobes.structures import ModalStructure, Mode
 
     w = np.linspace(600, 1600, 4000) * 2 * np.pi

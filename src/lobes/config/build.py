@@ -13,10 +13,11 @@ from numpy.typing import NDArray
 
 from lobes.amb.axial import AxialBearing
 from lobes.amb.bearings import Bearings
+from lobes.amb.cases import AmbLayout, amb_problem
 from lobes.amb.controllers import Controller, DecentralizedPID, ModalDecoupling
 from lobes.amb.rotor import Rotor
 from lobes.amb.spindle import AmbSpindle
-from lobes.amb.tool_point import ControlledSpindle
+from lobes.chatter_grid import chatter_grid, modal_band
 from lobes.config.load import located
 from lobes.config.measured import build_measured
 from lobes.config.schema import (
@@ -34,14 +35,18 @@ from lobes.cutting import Cutting
 from lobes.errors import InputError, UnstableLoopError
 from lobes.problem import Case, Problem, SweepSettings
 from lobes.sim.settings import SimulationSettings
-from lobes.structures import ModalStructure, Mode, NoStateSpaceError, Structure
+from lobes.structures import ModalStructure, Mode
 from lobes.units import HZ, MM, RPM
 
 __all__ = [
+    "amb_layout",
     "build_controller",
+    "build_controllers",
+    "build_cutting",
     "build_problem",
     "build_spindle",
     "settings_from_config",
+    "sweep_settings",
     "unstable_loop_input_error",
 ]
 
@@ -164,151 +169,6 @@ def build_controller(c: ControllerConfig, spindle: AmbSpindle, index: int) -> Co
         raise _value_error(where, exc) from None
 
 
-def _amb_cases(
-    cfg: Config, spindle: AmbSpindle, speed: NDArray[np.float64]
-) -> tuple[tuple[Case, ...], tuple[tuple[str, Controller], ...], NDArray[np.float64] | None]:
-    """The controller × rotor-speed cases, expanded once; each loop checked at every rotor
-    speed it is used at."""
-    assert cfg.controllers is not None
-    controllers = tuple(
-        (c.name, build_controller(c, spindle, i)) for i, c in enumerate(cfg.controllers)
-    )
-    labels = [("spindle", None) if s == "spindle" else (f"{s:g}", float(s) * RPM)
-              for s in cfg.sweep.rotor_speeds_rpm]  # fmt: skip
-    nodes = None
-    if any(w is None for _, w in labels):
-        nodes = np.linspace(speed[0], speed[-1], cfg.sweep.speed_consistent_nodes)
-    used = sorted({w for _, w in labels if w is not None} | set(nodes if nodes is not None else []))
-    cases = []
-    for name, ctrl in controllers:
-        try:
-            spindle.check_stable(ctrl, np.array(used), name)
-        except UnstableLoopError as exc:
-            raise unstable_loop_input_error(exc) from None
-        family = ControlledSpindle(spindle, ctrl)
-        for label, w in labels:
-            if w is None:
-                cases.append(Case(name, label, None, family=family))
-            else:
-                cases.append(Case(name, label, w, structure=family.at(w)))
-    return tuple(cases), controllers, nodes
-
-
-def _default_band(structures: list[Structure]) -> tuple[float, float]:
-    fn = np.concatenate([s.natural_freqs() for s in structures])
-    fn = fn[fn > 0]
-    return 0.5 * float(fn.min()), 2.0 * float(fn.max())
-
-
-# Chatter-grid refinement around lightly damped modes (docs/theory.md §5): the ZOA limit
-# is set within a half-power bandwidth 2ζωn of a mode, which a uniform grid misses when
-# it spans only a few steps (ζ = 1e-6 on the 1-DOF benchmark: 25× the closed form).
-_RESOLVE_STEPS = 10  # a peak narrower than this many grid steps is refined
-_PER_DECADE = 40  # refinement points per decade of relative offset from the mode
-
-
-def _known_poles(
-    cases: tuple[Case, ...], nodes: NDArray[np.float64] | None
-) -> list[NDArray[np.complex128]]:
-    """The poles whose modes the chatter grid must resolve [rad/s]: every fixed case's, and
-    the speed-consistent family's at each node (one batched call per family)."""
-    out = [_poles(c.structure) for c in cases if c.structure is not None]
-    for c in cases:
-        if c.family is not None and nodes is not None:
-            out += list(c.family.poles_over(nodes))
-    return out
-
-
-def _poles(structure: Structure) -> NDArray[np.complex128]:
-    """Poles of a structure's state space [rad/s]; empty where it has none (measured)."""
-    try:
-        return np.asarray(np.linalg.eigvals(structure.state_space().a), dtype=complex)
-    except NoStateSpaceError:
-        return np.empty(0, dtype=complex)
-
-
-def _modes(poles: NDArray[np.complex128]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """(natural frequency [rad/s], damping ratio [-]) of the oscillatory poles."""
-    lam = poles[poles.imag > 0]
-    wn = np.abs(lam)
-    return wn, -lam.real / wn
-
-
-def refine_near_modes(
-    chatter: NDArray[np.float64],
-    structures: list[Structure],
-    poles: list[NDArray[np.complex128]] | None = None,
-) -> NDArray[np.float64]:
-    """``chatter`` [rad/s] with points added around each mode inside it whose half-power
-    bandwidth ``2ζωn`` spans fewer than ``_RESOLVE_STEPS`` grid steps: ``ωn(1 ± x)`` for
-    log-spaced relative offsets x from ζ/30 up to a few grid steps, so the peak is resolved
-    for any ζ > 0. Sorted and unique; unchanged where every peak is resolved. The modes are
-    those of ``structures`` and of ``poles`` (arrays of poles [rad/s]) given directly."""
-    extra = []
-    lo, hi = float(chatter[0]), float(chatter[-1])
-    for lam in [_poles(s) for s in structures] + list(poles or []):
-        for wn, zeta in zip(*_modes(lam), strict=True):
-            if not (lo < wn < hi) or not 0 < zeta < 1:
-                continue
-            i = int(np.clip(np.searchsorted(chatter, wn), 1, chatter.size - 1))
-            step = float(chatter[i] - chatter[i - 1])
-            if 2 * zeta * wn >= _RESOLVE_STEPS * step:
-                continue
-            a = np.log10(zeta / 30)
-            b = max(np.log10(30 * zeta), np.log10(3 * step / wn))
-            x = np.logspace(a, b, int(np.ceil((b - a) * _PER_DECADE)) + 1)
-            extra.append(wn * np.concatenate((1 - x, 1 + x)))
-    if not extra:
-        return chatter
-    merged = np.concatenate((chatter, *extra))
-    return np.unique(merged[(merged >= lo) & (merged <= hi)])
-
-
-def _cutting(cfg: Config) -> Cutting:
-    c = cfg.cutting
-    return Cutting(c.teeth, c.kt_n_per_mm2 * 1e6, c.kr, c.radial_immersion, c.milling)
-
-
-def _amb_band(
-    spindle: AmbSpindle,
-    cases: tuple[Case, ...],
-    controllers: tuple[tuple[str, Controller], ...],
-    nodes: NDArray[np.float64] | None,
-) -> tuple[float, float]:
-    """Default chatter band [rad/s]: the closed-loop modes at the lowest and highest rotor
-    speed used, and the tool's own modes (which the closed-loop modes of the rotor leave
-    out), from ¼× the lowest to 2× the highest."""
-    used = [w for c in cases if (w := c.rotor_speed) is not None]
-    used += [] if nodes is None else [float(nodes[0]), float(nodes[-1])]
-    lo, hi = min(used), max(used)
-    tools = [ControlledSpindle(spindle, c).at(w) for _, c in controllers for w in (lo, hi)]
-    freqs = [t.natural_freqs() for t in tools]
-    if spindle.tool_modes is not None:
-        freqs.append(spindle.tool_modes.natural_freqs())
-    fn = np.concatenate(freqs)
-    fn = fn[fn > 0]
-    return 0.25 * float(fn.min()), 2.0 * float(fn.max())
-
-
-def _chatter_grid(
-    cfg: Config,
-    band: tuple[float, float],
-    measured: bool,
-    cases: tuple[Case, ...],
-    nodes: NDArray[np.float64] | None,
-) -> NDArray[np.float64]:
-    """The chatter-frequency grid [rad/s]: the config's, else 20,000 points over ``band``;
-    clipped to a measured range, else refined around modes it cannot resolve."""
-    sweep = cfg.sweep
-    if sweep.chatter_freq_hz is not None:
-        chatter = _grid(sweep.chatter_freq_hz, HZ)
-    else:
-        chatter = np.linspace(band[0], band[1], 20_000)
-    if measured:
-        return np.clip(chatter, *band)
-    return refine_near_modes(chatter, [], _known_poles(cases, nodes))
-
-
 def _lobes_warning(cfg: Config, chatter: NDArray[np.float64], teeth: int) -> list[str]:
     # Lobe k reaches down to about Ω = ωc_max / (N (k + 1)); fewer lobes leave a gap at low speed.
     sweep = cfg.sweep
@@ -322,47 +182,74 @@ def _lobes_warning(cfg: Config, chatter: NDArray[np.float64], teeth: int) -> lis
     ]
 
 
+def build_cutting(cfg: Config) -> Cutting:
+    """The cutting of a config, in SI."""
+    c = cfg.cutting
+    return Cutting(c.teeth, c.kt_n_per_mm2 * 1e6, c.kr, c.radial_immersion, c.milling)
+
+
+def build_controllers(cfg: Config, spindle: AmbSpindle) -> tuple[tuple[str, Controller], ...]:
+    """Every named controller of a config, in SI (their loops not yet checked)."""
+    return tuple(
+        (c.name, build_controller(c, spindle, i)) for i, c in enumerate(cfg.controllers or [])
+    )
+
+
+def amb_layout(cfg: Config) -> AmbLayout:
+    """The rotor speeds and the chatter grid a sweep of the config's AMB spindle solves."""
+    sweep = cfg.sweep
+    return AmbLayout(
+        rotor_speeds=tuple(
+            None if s == "spindle" else float(s) * RPM for s in sweep.rotor_speeds_rpm
+        ),
+        labels=tuple("spindle" if s == "spindle" else f"{s:g}" for s in sweep.rotor_speeds_rpm),
+        consistent_nodes=sweep.speed_consistent_nodes,
+        chatter_freq=None if sweep.chatter_freq_hz is None else _grid(sweep.chatter_freq_hz, HZ),
+    )
+
+
+def sweep_settings(cfg: Config) -> SweepSettings:
+    """The method settings of a config's sweep, in SI."""
+    sweep = cfg.sweep
+    return SweepSettings(
+        sweep.method, sweep.lobes, sweep.sdm_steps, sweep.depth_max_mm * MM, sweep.harmonics
+    )
+
+
 @located
 def build_problem(cfg: Config, base_dir: Path) -> Problem:
     """Resolve files, grids and defaults; raise InputError naming the field on bad values."""
     warnings: list[str] = cfg.size_warnings()
-    cutting = _cutting(cfg)
+    cutting = build_cutting(cfg)
     speed = _grid(cfg.sweep.spindle_speed_rpm, RPM)
-    spindle: AmbSpindle | None = None
-    controllers: tuple[tuple[str, Controller], ...] = ()
-    nodes = None
-    measured = False
-    notes: tuple[str, ...] = ()
+    settings = sweep_settings(cfg)
     if cfg.structure.amb_spindle is not None:
         spindle = build_spindle(cfg.structure.amb_spindle)
-        cases, controllers, nodes = _amb_cases(cfg, spindle, speed)
-        band = _amb_band(spindle, cases, controllers, nodes)
-    elif cfg.structure.modes is not None:
-        modal = _modal(cfg)
-        cases = (Case("", "", None, structure=modal),)
-        band = _default_band([modal])
-    else:  # measured: frf_file, frf_files or frf_by_spindle_speed (range checked there)
-        cases, band, nodes, notes = build_measured(cfg.structure, cfg.sweep, base_dir)
-        measured = True  # band is the measured range
-    chatter = _chatter_grid(cfg, band, measured, cases, nodes)
-    warnings += _lobes_warning(cfg, chatter, cutting.teeth)
-    sweep = cfg.sweep
-    settings = SweepSettings(
-        sweep.method, sweep.lobes, sweep.sdm_steps, sweep.depth_max_mm * MM, sweep.harmonics
-    )
-    return Problem(
-        cases=cases,
-        cutting=cutting,
-        spindle_speed=speed,
-        chatter_freq=chatter,
-        consistent_nodes=nodes,
-        settings=settings,
-        name=cfg.name,
-        warnings=tuple(warnings),
-        notes=tuple(notes),
-        spindle=spindle,
-        controllers=controllers,
-    )
+        controllers = build_controllers(cfg, spindle)
+        try:
+            problem = amb_problem(
+                spindle, controllers, cutting, speed, amb_layout(cfg), settings, cfg.name
+            )
+        except UnstableLoopError as exc:
+            raise unstable_loop_input_error(exc) from None
+    else:
+        nodes = None
+        measured = False
+        notes: tuple[str, ...] = ()
+        if cfg.structure.modes is not None:
+            modal = _modal(cfg)
+            cases: tuple[Case, ...] = (Case("", "", None, structure=modal),)
+            band = modal_band([modal])
+        else:  # measured: frf_file, frf_files or frf_by_spindle_speed (range checked there)
+            cases, band, nodes, notes = build_measured(cfg.structure, cfg.sweep, base_dir)
+            measured = True  # band is the measured range
+        given = None if cfg.sweep.chatter_freq_hz is None else _grid(cfg.sweep.chatter_freq_hz, HZ)
+        chatter = chatter_grid(given, band, measured, cases, nodes)
+        problem = Problem(
+            cases, cutting, speed, chatter, nodes, settings, cfg.name, notes=tuple(notes)
+        )
+    warnings += _lobes_warning(cfg, problem.chatter_freq, cutting.teeth)
+    return problem.with_(warnings=tuple(warnings))
 
 
 def settings_from_config(cfg: SimulationConfig) -> SimulationSettings:
