@@ -2,7 +2,7 @@
 
     python benchmarks/design_check.py      # ~2 min on 2 cores
 
-On `configs/qiao2020_design.yaml` (issue 11): `lobes design` with seeds 1 and 2 must reach
+On `configs/qiao2020_design.yaml`: `lobes design` with seeds 1 and 2 must reach
 limits within 2% of each other, and the search must beat the best of 2000 random feasible
 candidates drawn uniformly in the same (default) bounds, evaluated by the same batch kernel
 on the same grids: the returned design itself, evaluated on those search grids, must be at
@@ -18,24 +18,21 @@ from pathlib import Path
 import numpy as np
 
 import lobes
-from lobes.config.build import build_spindle
-from lobes.config.load import read_mapping
+from lobes.config.design_build import build_design
 from lobes.design.candidates import DEFAULT_BOUNDS, PARAMETERS
 from lobes.design.evaluate import evaluate
-from lobes.design.run import _cutting, design_problem, run_design
+from lobes.design.run import design_problem, run_design
 
 CONFIG = Path(__file__).resolve().parents[1] / "configs" / "qiao2020_design.yaml"
 
 
 def main() -> int:
-    cfg, base = lobes.load_config(CONFIG)
-    source = read_mapping(CONFIG)
-    assert cfg.structure.amb_spindle is not None
-    problem, _ = design_problem(cfg, build_spindle(cfg.structure.amb_spindle), _cutting(cfg))
+    spec = build_design(*lobes.load_config(CONFIG))
+    problem = design_problem(spec)
     limits, searched, deepest = [], [], []
     for seed in (1, 2):
         t0 = time.perf_counter()
-        result = run_design(cfg, base, source, seed)
+        result = run_design(spec, seed)
         limits.append(result.designed.limit)
         # The same kernel and grids as the random candidates below: a fair comparison
         # (the reported limit is re-checked on finer grids, which moves it by ~0.1%).
@@ -46,7 +43,7 @@ def main() -> int:
               f"{searched[-1] * 1e3:.6g} mm on the search grids "
               f"({time.perf_counter() - t0:.1f} s)")  # fmt: skip
     spread = abs(limits[0] - limits[1]) / max(limits)
-    family = cfg.design.controller if cfg.design is not None else "modal"
+    family = spec.family
     bounds = np.array([DEFAULT_BOUNDS[family][p] for p in PARAMETERS[family]])
     rng = np.random.default_rng(12345)
     feasible: list[float] = []

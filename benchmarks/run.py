@@ -294,14 +294,12 @@ def bench_design(repeats: int, n_candidates: int) -> dict[str, Any]:
     """`lobes design` kernel on qiao2020_design.yaml's search grids: candidates per second,
     the batch (lobes.design.evaluate.evaluate) against the one-at-a-time AmbSpindle route
     (evaluate_serial), on the same random candidates inside the default modal bounds."""
-    from lobes.config.build import build_spindle
+    from lobes.config.design_build import build_design
     from lobes.design.candidates import DEFAULT_BOUNDS, PARAMETERS
     from lobes.design.evaluate import evaluate, evaluate_serial
-    from lobes.design.run import _cutting, design_problem
+    from lobes.design.run import design_problem
 
-    cfg, _ = lobes.load_config(QIAO_DESIGN)
-    assert cfg.structure.amb_spindle is not None
-    problem, _ = design_problem(cfg, build_spindle(cfg.structure.amb_spindle), _cutting(cfg))
+    problem = design_problem(build_design(*lobes.load_config(QIAO_DESIGN)))
     bounds = np.array([DEFAULT_BOUNDS["modal"][p] for p in PARAMETERS["modal"]])
     rng = np.random.default_rng(0)
     x = bounds[:, 0] + (bounds[:, 1] - bounds[:, 0]) * rng.random((n_candidates, len(bounds)))

@@ -16,7 +16,7 @@ from typer.testing import CliRunner
 import lobes.design.run as design_run
 from lobes.cli import app
 from lobes.config.build import build_problem
-from lobes.config.load import _read_yaml
+from lobes.config.design_build import build_design
 from lobes.config.schema import parse_config
 from lobes.design.optimize import SearchSettings, search
 from lobes.design.results import SearchHistory
@@ -40,9 +40,8 @@ def _text(**replace: str) -> str:
 
 
 def _run(text: str, seed: int = 1, settings: SearchSettings = SMALL) -> design_run.DesignResult:
-    cfg = parse_config(text)
-    source = _read_yaml(text, "design test")[0]
-    return design_run.run_design(cfg, ROOT, source, seed, settings=settings, workers=1)
+    spec = build_design(parse_config(text), ROOT)
+    return design_run.run_design(spec, seed, settings=settings, workers=1)
 
 
 @pytest.fixture(scope="module")
@@ -97,9 +96,8 @@ def test_designed_controller_is_written_in_the_configs_own_syntax(
 
 
 def test_the_search_repeats_for_a_seed() -> None:
-    cfg = parse_config(_text())
-    model_free = design_run.build_spindle(cfg.structure.amb_spindle)  # type: ignore[arg-type]
-    problem, bounds = design_run.design_problem(cfg, model_free, design_run._cutting(cfg), 5)
+    spec = build_design(parse_config(_text()), ROOT)
+    problem, bounds = design_run.design_problem(spec, 5), spec.bounds
     tiny = SearchSettings(popsize=2, maxiter=1, polish_evaluations=3)
     names = ("a", "b", "c", "d", "e")
     a, b, c = (search(problem, bounds, names, seed, settings=tiny) for seed in (7, 7, 8))
@@ -175,7 +173,7 @@ design: {controller: modal}
     )
     res = runner.invoke(app, ["design", str(cfg), "--out", str(tmp_path / "out")])
     assert res.exit_code == 2
-    assert res.output.startswith("error: design: needs a structure.amb_spindle")
+    assert res.output.startswith(f"error: {cfg}:6: design: needs a structure.amb_spindle")
 
 
 def test_cli_writes_the_four_outputs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -238,11 +236,11 @@ def test_ideal_hardware_is_allowed_with_a_warning() -> None:
             "    loop_delay_s: 50.0e-6\n": ""
         }
     )
-    family, warnings = design_run._check(parse_config(ideal))
-    assert family == "modal"
-    assert len(warnings) == 1
-    assert "ideal amplifier_bandwidth_hz, sensor_bandwidth_hz, loop_delay_s" in warnings[0]
-    assert design_run._check(parse_config(_text()))[1] == []
+    spec = build_design(parse_config(ideal), ROOT)
+    assert spec.family == "modal"
+    assert len(spec.warnings) == 1
+    assert "ideal amplifier_bandwidth_hz, sensor_bandwidth_hz, loop_delay_s" in spec.warnings[0]
+    assert build_design(parse_config(_text()), ROOT).warnings == ()
 
 
 def _history(objective: list[float], sensitivity: list[float]) -> SearchHistory:

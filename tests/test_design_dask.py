@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lobes.config.build import build_spindle
+from lobes.config.design_build import build_design
 from lobes.config.schema import parse_config
 from lobes.design import run as design_run
 from lobes.design.optimize import PopulationEvaluator, SearchSettings, search
@@ -22,10 +22,8 @@ def test_dask_route_equals_local_route() -> None:
     from distributed import LocalCluster
 
     text = CONFIG.read_text(encoding="utf-8").replace("points: 1000}", "points: 80}")
-    cfg = parse_config(text)
-    assert cfg.structure.amb_spindle is not None
-    spindle = build_spindle(cfg.structure.amb_spindle)
-    problem, bounds = design_run.design_problem(cfg, spindle, design_run._cutting(cfg), 5)
+    spec = build_design(parse_config(text), CONFIG.parent)
+    problem, bounds = design_run.design_problem(spec, 5), spec.bounds
     names = tuple("abcde")
     tiny = SearchSettings(popsize=2, maxiter=2, polish_evaluations=3)
     with PopulationEvaluator(workers=1) as local:

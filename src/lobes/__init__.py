@@ -38,10 +38,10 @@ from lobes.amb.rotor import Rotor
 from lobes.amb.spindle import AmbSpindle
 from lobes.amb.tool_point import ControlledSpindle, SpindleAtSpeed
 from lobes.config.build import build_problem
+from lobes.config.design_build import design_controller
 from lobes.config.schema import Config, load_config, parse_config
 from lobes.cutting import Cutting, average_directional_matrix, immersion_angles
 from lobes.design.results import DesignResult
-from lobes.design.run import design_controller
 from lobes.errors import InputError, UnstableLoopError, UnstableStructureError
 from lobes.io.files import read_frf_csv, write_sweep
 from lobes.problem import Case, Problem, SweepSettings

@@ -21,6 +21,7 @@ __all__ = [
     "DEFAULT_POINTS",
     "amb_band",
     "chatter_grid",
+    "design_search_band",
     "known_poles",
     "modal_band",
     "refine_near_modes",
@@ -121,6 +122,20 @@ def amb_band(
     fn = np.concatenate(freqs)
     fn = fn[fn > 0]
     return 0.25 * float(fn.min()), 2.0 * float(fn.max())
+
+
+def design_search_band(
+    spindle: AmbSpindle, given: NDArray[np.float64] | None
+) -> tuple[float, float]:
+    """The band a controller search judges its candidates on [rad/s]: that of the sweep's
+    own grid where the config gives one; else 20 Hz to 2× the higher of the tool's highest
+    mode and 1 kHz. It cannot follow the closed-loop modes as :func:`amb_band` does, since
+    they move with every candidate; the design found is verified on the sweep's own grid."""
+    if given is not None:
+        return float(given[0]), float(given[-1])
+    tool = spindle.tool_modes
+    top = 0.0 if tool is None else float(tool.natural_freqs().max())
+    return 20.0 * 2 * np.pi, 2.0 * max(top, 1000.0 * 2 * np.pi)
 
 
 def chatter_grid(

@@ -50,20 +50,20 @@ def design(
 ) -> None:
     """Search the controller of the config's `design` section: design.yaml (the config plus
     the controller `designed`), design.csv, design.png, run.json."""
-    from lobes.config.load import load_config, read_mapping
+    from lobes.config.design_build import build_design
+    from lobes.config.load import load_config
     from lobes.design.run import run_design
 
     _check_scheduler(scheduler)
     t0 = time.perf_counter()
     cfg, base = load_config(config)
-    source = read_mapping(config)
     out_dir = _out_dir(out, cfg)
-    result = run_design(cfg, base, source, seed, scheduler, progress=_bar(quiet))
+    result = run_design(build_design(cfg, base), seed, scheduler, progress=_bar(quiet))
     if not quiet and sys.stderr.isatty():
         typer.echo("", err=True)
     for w in result.warnings:
         typer.echo(f"warning: {w}", err=True)
-    _write(out_dir, cfg, result, _run_json(cfg, result, seed, t0))
+    _write(out_dir, result, _run_json(cfg, result, seed, t0))
     for line in result.summary():
         typer.echo(line)
     typer.echo(f"wrote {out_dir}/design.yaml, design.csv, design.png, run.json")
@@ -111,17 +111,16 @@ def _run_json(cfg: Config, result: DesignResult, seed: int, t0: float) -> dict[s
     )
 
 
-def _write(out_dir: Path, cfg: Config, result: DesignResult, run: dict[str, Any]) -> None:
+def _write(out_dir: Path, result: DesignResult, run: dict[str, Any]) -> None:
     """design.yaml, design.csv, design.png and run.json, switched into ``out_dir`` at once."""
     import yaml
 
     from lobes.io.files import _save_figure, _stage_and_move, write_json, write_table
     from lobes.plot import design_figure
 
-    assert cfg.design is not None
     header, columns = _table(result.history)
-    title = cfg.name
-    limit = cfg.design.constraints.max_sensitivity
+    title = result.name
+    limit = result.constraints.max_sensitivity
     _stage_and_move(
         out_dir,
         {

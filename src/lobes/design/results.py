@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from lobes.design.spec import DesignConstraints
 from lobes.stability.results import Boundary
 from lobes.units import RPM
 
@@ -73,6 +74,8 @@ class DesignResult:
     config : dict                       design.yaml's content
     sensitivity_freq : (n_ws,) [rad/s]  sensitivity_designed : (n_ws, 4) [-], peak |S_jj|
                                         over rotor speeds, for the figure
+    constraints : DesignConstraints     the limits the design meets
+    name : str                          the config's name, for titles
     warnings : tuple of str             seed : int
     timings : dict of stage → wall time [s]
     """
@@ -85,6 +88,8 @@ class DesignResult:
     config: dict[str, Any]
     sensitivity_freq: NDArray[np.float64]
     sensitivity_designed: NDArray[np.float64]
+    constraints: DesignConstraints
+    name: str = ""
     warnings: tuple[str, ...] = ()
     seed: int = 0
     timings: dict[str, float] = field(default_factory=dict)

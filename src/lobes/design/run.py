@@ -1,37 +1,29 @@
-"""A config's design run: check the input, search, verify the design on the sweep's own
-grids, and assemble design.yaml's content (docs/theory.md §3–5)."""
+"""A design run: search, verify the design on the sweep's own grids, and assemble
+design.yaml's content (docs/theory.md §3–5)."""
 
 from __future__ import annotations
 
 import copy
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from numpy.typing import NDArray
 
+from lobes.amb.cases import amb_problem
 from lobes.amb.controllers import Controller
 from lobes.amb.spindle import AmbSpindle
-from lobes.config.build import build_controller, build_problem, build_spindle
-from lobes.config.schema import Config, parse_config
-from lobes.cutting import Cutting
-from lobes.design.candidates import (
-    DEFAULT_BOUNDS,
-    PARAMETERS,
-    Family,
-    controller_config,
-    controller_of,
-)
+from lobes.chatter_grid import design_search_band
+from lobes.design.candidates import PARAMETERS, Family, controller_config, controller_of
 from lobes.design.evaluate import DesignProblem
 from lobes.design.optimize import PopulationEvaluator, Progress, SearchSettings, search
 from lobes.design.results import ControllerFigures, DesignResult, SearchHistory
+from lobes.design.spec import DesignSpec
 from lobes.errors import InputError, UnstableLoopError
 from lobes.stability.methods import ZeroOrder
 from lobes.units import HZ, RPM
 
-__all__ = ["DESIGNED", "design_controller", "design_problem", "run_design"]
+__all__ = ["DESIGNED", "SETTINGS", "design_problem", "run_design"]
 
 DESIGNED = "designed"
 
@@ -51,96 +43,32 @@ SETTINGS = SearchSettings()
 """The search settings `lobes design` uses (population, generations, polish)."""
 
 
-def _cutting(cfg: Config) -> Cutting:
-    c = cfg.cutting
-    return Cutting(c.teeth, c.kt_n_per_mm2 * 1e6, c.kr, c.radial_immersion, c.milling)
-
-
-def _check(cfg: Config) -> tuple[Family, list[str]]:
-    """Reject what `lobes design` cannot do; return the family and the warnings."""
-    d = cfg.design
-    if d is None:
-        raise InputError("design", "`lobes design` needs a design section")
-    amb = cfg.structure.amb_spindle
-    if amb is None:
-        raise InputError("design", "needs a structure.amb_spindle: only an AMB has a controller")
-    if "spindle" not in cfg.sweep.rotor_speeds_rpm:
+def design_problem(spec: DesignSpec, rotor_speeds: int = ROTOR_SPEEDS) -> DesignProblem:
+    """The search's problem: the spec's hardware and constraints on the search grids
+    (``rotor_speeds`` from 0 to the top speed)."""
+    speed = spec.spindle_speed
+    grid = np.linspace(speed[0], speed[-1], min(speed.size, MAX_SPINDLE_POINTS))
+    if spec.window is not None and not np.any((grid >= spec.window[0]) & (grid <= spec.window[1])):
+        lo, hi = (w / RPM for w in spec.window)
         raise InputError(
-            "sweep.rotor_speeds_rpm",
-            "`lobes design` maximizes the speed-consistent limit: include 'spindle'",
+            "design.objective.window_rpm",
+            f"{lo:g}–{hi:g} rpm holds none of the design's {grid.size} spindle speeds "
+            f"({np.diff(grid[:2]).item() / RPM:.4g} rpm apart): widen it",
         )
-    family: Family = d.controller
-    for key, value in d.bounds.model_dump().items():
-        if value is not None and key not in PARAMETERS[family]:
-            raise InputError(f"design.bounds.{key}", f"is no parameter of controller {family}")
-    if any(c.name == DESIGNED for c in cfg.controllers or []):
-        raise InputError("controllers", f"the name {DESIGNED!r} is kept for the design")
-    warnings = []
-    ideal = [
-        name
-        for name, v in (
-            ("amplifier_bandwidth_hz", amb.amplifier_bandwidth_hz),
-            ("sensor_bandwidth_hz", amb.sensor_bandwidth_hz),
-            ("loop_delay_s", amb.loop_delay_s or None),
-        )
-        if v is None
-    ]
-    if ideal:
-        warnings.append(
-            f"structure.amb_spindle: designing with ideal {', '.join(ideal)}: no real loop "
-            "realizes such gains; give the hardware's figures"
-        )
-    return family, warnings
-
-
-def design_problem(
-    cfg: Config, spindle: AmbSpindle, cutting: Cutting, rotor_speeds: int = ROTOR_SPEEDS
-) -> tuple[DesignProblem, NDArray[np.float64]]:
-    """The search's problem and bounds (n_p, 2) of a checked config."""
-    d = cfg.design
-    assert d is not None
-    family: Family = d.controller
-    given = d.bounds.model_dump()
-    bounds = np.array(
-        [
-            given[p] if given[p] is not None else DEFAULT_BOUNDS[family][p]
-            for p in PARAMETERS[family]
-        ],
-        dtype=float,
-    )
-    sw = cfg.sweep
-    if sw.chatter_freq_hz is not None:
-        lo_hz, hi_hz = sw.chatter_freq_hz.min, sw.chatter_freq_hz.max
-    else:
-        tool = spindle.tool_modes
-        top = 0.0 if tool is None else float(tool.natural_freqs().max()) / HZ
-        lo_hz, hi_hz = 20.0, 2.0 * max(top, 1000.0)
-    r = sw.spindle_speed_rpm
-    grid = np.linspace(r.min, r.max, min(r.points, MAX_SPINDLE_POINTS)) * RPM
-    fixed = [float(s) for s in sw.rotor_speeds_rpm if s != "spindle"]
-    top_speed = max([r.max, *fixed]) * RPM
-    window = None
-    if not isinstance(d.objective, str):
-        window = (d.objective.window_rpm[0] * RPM, d.objective.window_rpm[1] * RPM)
-        if window[0] > grid[-1] or window[1] < grid[0]:
-            raise InputError(
-                "design.objective.window_rpm",
-                f"lies outside the sweep's spindle speeds {r.min:g}–{r.max:g} rpm",
-            )
-    problem = DesignProblem(
-        spindle=spindle,
-        cutting=cutting,
-        family=family,
-        chatter_freq=np.geomspace(lo_hz, hi_hz, CHATTER_POINTS) * HZ,
+    lo_w, hi_w = design_search_band(spec.spindle, spec.layout.chatter_freq)
+    return DesignProblem(
+        spindle=spec.spindle,
+        cutting=spec.cutting,
+        family=spec.family,
+        chatter_freq=np.geomspace(lo_w, hi_w, CHATTER_POINTS),
         sensitivity_freq=np.geomspace(*SENSITIVITY_BAND_HZ, SENSITIVITY_POINTS) * HZ,
         spindle_speed=grid,
-        rotor_speeds=np.linspace(0.0, top_speed, rotor_speeds),
-        lobes=sw.lobes,
-        window=window,
-        min_damping_ratio=d.constraints.min_damping_ratio,
-        max_sensitivity=d.constraints.max_sensitivity,
+        rotor_speeds=np.linspace(0.0, spec.top_speed, rotor_speeds),
+        lobes=spec.sweep.lobes,
+        window=spec.window,
+        min_damping_ratio=spec.constraints.min_damping_ratio,
+        max_sensitivity=spec.constraints.max_sensitivity,
     )
-    return problem, bounds
 
 
 def _fine_figures(
@@ -241,48 +169,43 @@ def _chosen(
 
 
 def _starting(
-    cfg: Config, spindle: AmbSpindle, top: float, warnings: list[str]
+    spec: DesignSpec, warnings: list[str]
 ) -> tuple[list[tuple[str, bool, float, float]], list[int]]:
-    """The config's own controllers on the same hardware: (name, stable, least damping
+    """The spec's own controllers on the same hardware: (name, stable, least damping
     ratio, peak sensitivity) each, and the indices of the stable ones, which stay in
     design.yaml; a warning is appended for each unstable one."""
     figures: list[tuple[str, bool, float, float]] = []
     keep = []
-    for i, c in enumerate(cfg.controllers or []):
-        ctrl = build_controller(c, spindle, i)
-        stable, z, s = _fine_figures(spindle, ctrl, top)
-        figures.append((c.name, stable, z, float(s.max())))
+    for i, (name, ctrl) in enumerate(spec.controllers):
+        stable, z, s = _fine_figures(spec.spindle, ctrl, spec.top_speed)
+        figures.append((name, stable, z, float(s.max())))
         if stable:
             keep.append(i)
         else:
             warnings.append(
-                f"controllers[{i}] ({c.name}) is unstable on this hardware: left out of design.yaml"
+                f"controllers[{i}] ({name}) is unstable on this hardware: left out of design.yaml"
             )
     return figures, keep
 
 
 def _verified(
-    cfg: Config,
-    base_dir: Path,
-    out: dict[str, Any],
-    window: tuple[float, float] | None,
+    spec: DesignSpec,
+    controllers: tuple[tuple[str, Controller], ...],
     rows: list[tuple[str, bool, float, float]],
-    warnings: list[str],
 ) -> list[ControllerFigures]:
-    """The verification: design.yaml (``out``) through the `lobes sweep` route, ZOA. Each
-    row (name, stable, least damping ratio, peak sensitivity) gets its speed-consistent
-    boundary and its limit inside ``window`` [rad/s]; the model's warnings are appended."""
-    model = build_problem(
-        parse_config(yaml.safe_dump(out, sort_keys=False), "design.yaml"), base_dir
+    """The verification on the sweep's own grids (the problem `lobes sweep` builds of
+    design.yaml), ZOA. Each row (name, stable, least damping ratio, peak sensitivity) gets
+    its speed-consistent boundary and its limit inside the spec's window."""
+    model = amb_problem(
+        spec.spindle, controllers, spec.cutting, spec.spindle_speed, spec.layout, spec.sweep
     )
-    warnings.extend(model.warnings)
     cases = {
-        c.controller: c for c in ZeroOrder(cfg.sweep.lobes).solve(model) if c.rotor_speed is None
+        c.controller: c for c in ZeroOrder(spec.sweep.lobes).solve(model) if c.rotor_speed is None
     }
     grid = model.spindle_speed
     use = np.ones(grid.size, dtype=bool)
-    if window is not None:
-        use = (grid >= window[0]) & (grid <= window[1])
+    if spec.window is not None:
+        use = (grid >= spec.window[0]) & (grid <= spec.window[1])
 
     def figures(name: str, stable: bool, z: float, s: float) -> ControllerFigures:
         if not stable:
@@ -295,60 +218,58 @@ def _verified(
     return [figures(*row) for row in rows]
 
 
-def design_controller(
-    path: str | Path,
-    seed: int = 0,
-    scheduler: str | None = None,
-    progress: Progress | None = None,
-) -> DesignResult:
-    """``lobes design CONFIG`` from Python: the config file's ``design`` section searched
-    and verified, nothing written. ``result.config`` is design.yaml's content (a mapping
-    :func:`lobes.parse_config` takes); ``scheduler`` a Dask scheduler address (optional
-    extra ``dask``); ``progress(done, total, label)`` as for :func:`lobes.run_sweep`.
-    Bad input raises :class:`lobes.InputError` naming the field."""
-    from lobes.config.load import load_config, read_mapping
-
-    cfg, base = load_config(path)
-    return run_design(cfg, base, read_mapping(path), seed, scheduler, progress=progress)
-
-
 def run_design(
-    cfg: Config,
-    base_dir: Path,
-    source: dict[str, Any],
+    spec: DesignSpec,
     seed: int = 0,
     scheduler: str | None = None,
     settings: SearchSettings | None = None,
     workers: int | None = None,
     progress: Progress | None = None,
 ) -> DesignResult:
-    """Search, verify and assemble. ``source`` is the config as read (its YAML mapping):
-    design.yaml is that mapping plus the designed controller, without the starting
-    controllers that are unstable on this hardware (`lobes sweep` would reject them)."""
+    """Search, verify and assemble.
+
+    Parameters
+    ----------
+    spec : DesignSpec
+        What to design (:func:`lobes.config.design_build.build_design` makes one).
+    seed : int
+        Seed of the search.
+    scheduler : str, optional
+        A Dask scheduler address; default: local processes.
+    settings : SearchSettings, optional
+        Population, generations and polish; default :data:`SETTINGS`.
+    workers : int, optional
+        Local processes; default one per usable core (1: this process only).
+    progress : callable, optional
+        ``progress(generation, generations, best [m], eta [s])``.
+
+    Returns
+    -------
+    DesignResult
+        design.yaml's content is ``spec.config`` plus the designed controller, without the
+        starting controllers that are unstable on this hardware (`lobes sweep` would
+        reject them).
+    """
     t0 = time.perf_counter()
-    family, warnings = _check(cfg)
-    amb = cfg.structure.amb_spindle
-    assert amb is not None
-    spindle = build_spindle(amb)
-    problem, bounds = design_problem(cfg, spindle, _cutting(cfg))
-    history = _searched(problem, bounds, family, seed, scheduler, settings, workers, progress)
+    warnings = list(spec.warnings)
+    problem = design_problem(spec)
+    history = _searched(
+        problem, spec.bounds, spec.family, seed, scheduler, settings, workers, progress
+    )
     t_search = time.perf_counter() - t0
 
-    assert cfg.design is not None
-    x, zeta, sens = _chosen(problem, history, family, spindle, cfg.design.depth_tolerance)
-    # Unstable starting controllers leave design.yaml.
-    starting, keep = _starting(cfg, spindle, float(problem.rotor_speeds[-1]), warnings)
-    out = copy.deepcopy(source)
-    out["controllers"] = [source["controllers"][i] for i in keep] + [
+    family = spec.family
+    x, zeta, sens = _chosen(problem, history, family, spec.spindle, spec.depth_tolerance)
+    starting, keep = _starting(spec, warnings)
+    out = copy.deepcopy(spec.config)
+    out["controllers"] = [spec.config["controllers"][i] for i in keep] + [
         {"name": DESIGNED, **controller_config(family, x)}
     ]
+    kept = tuple(spec.controllers[i] for i in keep)
     designed, *others = _verified(
-        cfg,
-        base_dir,
-        out,
-        problem.window,
+        spec,
+        (*kept, (DESIGNED, controller_of(family, x, spec.spindle.rotor))),
         [(DESIGNED, True, zeta, float(sens.max())), *starting],
-        warnings,
     )
     return DesignResult(
         family=family,
@@ -359,6 +280,8 @@ def run_design(
         config=out,
         sensitivity_freq=np.geomspace(*SENSITIVITY_BAND_HZ, FINE_SENSITIVITY_POINTS) * HZ,
         sensitivity_designed=sens,
+        constraints=spec.constraints,
+        name=spec.name,
         warnings=tuple(warnings),
         seed=seed,
         timings={"search": t_search, "total": time.perf_counter() - t0},
