@@ -75,8 +75,8 @@ def _input_errors(func: F) -> F:
         try:
             return func(*args, **kwargs)
         except KeyboardInterrupt:
-            # Ctrl-C: one line and 128 + SIGINT; the outputs are switched as one set at the
-            # very end (lobes.io.staging), so the previous ones are as they were.
+            # Ctrl-C: one line and 128 + SIGINT; the outputs are renamed into place only once
+            # all are written (lobes.io.output_set), so the previous ones are as they were.
             typer.echo("interrupted", err=True)
             raise typer.Exit(INTERRUPTED) from None
         except UnstableLoopError as exc:
@@ -126,6 +126,11 @@ def _out_dir(out: Path | None, cfg: Config) -> Path:
     out_dir, where = (out, "--out") if out is not None else (Path(cfg.output.dir), "output.dir")
     check_writable(out_dir, where)
     return out_dir
+
+
+def _warn(message: str) -> None:
+    """A warning of the library (e.g. of the file writers): one line on stderr."""
+    typer.echo(f"warning: {message}", err=True)
 
 
 def _wrote(out_dir: Path, paths: list[Path]) -> None:
@@ -178,6 +183,7 @@ def sweep(
             None if cap is None else cap * MM,
             other,
             progress,
+            _warn,
         )
     for line in result.summary():
         typer.echo(line)
@@ -274,7 +280,7 @@ def frf(
     except NoSpindleError as exc:
         raise InputError("--rotor-speed-rpm", str(exc)) from None
     with progress_bar(quiet) as progress:
-        paths = write_frf(data, out_dir, progress)
+        paths = write_frf(data, out_dir, progress, _warn)
     _wrote(out_dir, paths)
 
 
@@ -293,7 +299,7 @@ def campbell(config: ConfigArg, out: OutOpt = None, quiet: QuietOpt = False) -> 
     except NoSpindleError:
         raise InputError("structure", "`lobes campbell` needs an amb_spindle structure") from None
     with progress_bar(quiet) as progress:
-        paths = write_campbell(data, out_dir, progress)
+        paths = write_campbell(data, out_dir, progress, _warn)
     _wrote(out_dir, paths)
 
 
@@ -366,7 +372,13 @@ def verify(
     title += f", {spindle_speed_rpm:g} rpm, {depth_mm:g} mm"
     with progress_bar(quiet) as progress:
         paths = write_verify(
-            res.simulation, problem.cutting.teeth, res.spindle_speed, title, out_dir, progress
+            res.simulation,
+            problem.cutting.teeth,
+            res.spindle_speed,
+            title,
+            out_dir,
+            progress,
+            _warn,
         )
     for line in _verify_lines(res, spindle_speed_rpm):
         typer.echo(line)
@@ -404,6 +416,7 @@ def simulate(config: ConfigArg, out: OutOpt = None, quiet: QuietOpt = False) -> 
             {"simulate": time.perf_counter() - t0},
             name=cfg.name,
             progress=progress,
+            warn=_warn,
         )
     for line in _metric_table(result.metrics):
         typer.echo(line)

@@ -4,17 +4,16 @@ from __future__ import annotations
 
 import sys
 import time
-from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from lobes.cli.commands import ConfigArg, OutOpt, QuietOpt, _input_errors, _out_dir, app
+from lobes.cli.commands import ConfigArg, OutOpt, QuietOpt, _input_errors, _out_dir, _warn, app
 from lobes.errors import InputError
 
 if TYPE_CHECKING:
     from lobes.config.schema import Config
-    from lobes.design.results import DesignResult, SearchHistory
+    from lobes.design.results import DesignResult
 
 __all__ = ["design"]
 
@@ -52,6 +51,7 @@ def design(
     the controller `designed`), design.csv, design.png, run.json."""
     from lobes.config.load import load_config, read_mapping
     from lobes.design.run import run_design
+    from lobes.io.files import write_design
 
     _check_scheduler(scheduler)
     t0 = time.perf_counter()
@@ -63,7 +63,15 @@ def design(
         typer.echo("", err=True)
     for w in result.warnings:
         typer.echo(f"warning: {w}", err=True)
-    _write(out_dir, cfg, result, _run_json(cfg, result, seed, t0))
+    assert cfg.design is not None
+    write_design(
+        result,
+        out_dir,
+        _run_json(cfg, result, seed, t0),
+        cfg.name,
+        cfg.design.constraints.max_sensitivity,
+        warn=_warn,
+    )
     for line in result.summary():
         typer.echo(line)
     typer.echo(f"wrote {out_dir}/design.yaml, design.csv, design.png, run.json")
@@ -78,19 +86,6 @@ def _check_scheduler(scheduler: str | None) -> None:
             raise InputError(
                 "--scheduler", "needs dask.distributed: pip install 'lobes[dask]'"
             ) from None
-
-
-def _table(h: SearchHistory) -> tuple[list[str], list[Any]]:
-    """design.csv's header and columns: one row per evaluated candidate."""
-    columns = [
-        *(h.parameters[:, j] for j in range(len(h.names))),
-        h.min_damping_ratio,
-        h.max_sensitivity,
-        h.feasible.astype(int),
-        h.objective * 1e3,
-    ]
-    header = [*h.names, "min_damping_ratio", "max_sensitivity", "feasible", "objective_mm"]
-    return header, columns
 
 
 def _run_json(cfg: Config, result: DesignResult, seed: int, t0: float) -> dict[str, Any]:
@@ -108,29 +103,4 @@ def _run_json(cfg: Config, result: DesignResult, seed: int, t0: float) -> dict[s
         evaluations=int(h.objective.size),
         generations=int(h.best_per_generation.size),
         summary=result.summary(),
-    )
-
-
-def _write(out_dir: Path, cfg: Config, result: DesignResult, run: dict[str, Any]) -> None:
-    """design.yaml, design.csv, design.png and run.json, switched into ``out_dir`` at once."""
-    import yaml
-
-    from lobes.io.files import _save_figure, _stage_and_move, write_json, write_table
-    from lobes.plot import design_figure
-
-    assert cfg.design is not None
-    header, columns = _table(result.history)
-    title = cfg.name
-    limit = cfg.design.constraints.max_sensitivity
-    _stage_and_move(
-        out_dir,
-        {
-            "design.yaml": lambda p: p.write_text(
-                yaml.safe_dump(result.config, sort_keys=False, allow_unicode=True),
-                encoding="utf-8",
-            ),
-            "design.csv": lambda p: write_table(p, header, columns),
-            "design.png": lambda p: _save_figure(design_figure(result, title, limit), p),
-            "run.json": lambda p: write_json(p, run),
-        },
     )

@@ -1,4 +1,23 @@
-"""All file output: result CSV/JSON/PNG, atomically (the FRF reader is io/frf.py)."""
+"""All file output of the commands: CSV, JSON, PNG and YAML under plain names (the FRF
+reader is io/frf.py).
+
+Each ``write_*`` writes one command's set of files into ``out_dir`` through
+:func:`lobes.io.output_set.write_set`: every file is rendered to a temporary name in the
+folder first, then renamed over its name, ``run.json`` last. A failed or interrupted run
+leaves the previous files byte-identical, and nothing outside ``out_dir`` is ever written or
+removed, whatever links it holds.
+
+``run.json`` (from ``sweep``, ``simulate`` and ``design``) describes the last of these
+commands run into the folder: its ``"command"``, and ``"files"``, every file of its set
+with its SHA-256 and size, so a reader can tell a complete set from files of two runs, and
+which files in the folder it describes (``boundary.csv`` beside the ``run.json`` of a later
+``design`` is not among them). ``frf``, ``campbell`` and ``verify`` write no record and
+leave ``run.json`` as it is.
+
+Every writer takes ``progress`` (one step per file written, :mod:`lobes.progress`) and
+``warn`` (one line per warning, e.g. about an old-version output folder left as it is;
+default :func:`warnings.warn`).
+"""
 
 from __future__ import annotations
 
@@ -14,12 +33,13 @@ import numpy as np
 
 from lobes.errors import InputError
 from lobes.io.frf import read_frf_csv  # re-exported: the reader moved to io/frf.py
-from lobes.io.staging import stage_and_switch
+from lobes.io.output_set import Warn, write_set
 from lobes.progress import Progress
 from lobes.units import HZ, MM, RPM
 
 if TYPE_CHECKING:
     from lobes.amb.modes import Campbell
+    from lobes.design.results import DesignResult, SearchHistory
     from lobes.sim.amb_loop import SimulationResult
     from lobes.sim.milling import MillingSimulation
     from lobes.stability.results import FrfResult, SweepResult
@@ -30,6 +50,7 @@ __all__ = [
     "read_frf_csv",
     "run_record",
     "write_campbell",
+    "write_design",
     "write_frf",
     "write_json",
     "write_simulation",
@@ -41,20 +62,19 @@ __all__ = [
 
 @contextlib.contextmanager
 def atomic_write(path: Path, mode: str = "w") -> Iterator[Any]:
-    """Write to a temporary file beside ``path``, then rename it into place."""
+    """One file on its own: write to a temporary file beside ``path``, then rename it into
+    place (the command writers put whole sets in place instead, :mod:`lobes.io.output_set`)."""
+    from lobes.io.output_set import _temporary
+
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    # mkstemp makes 0600 files; give the output the permissions a plain open() would.
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)
+    tmp = _temporary(path.parent, path.name)
     try:
-        with os.fdopen(fd, mode, newline="" if "b" not in mode else None) as fh:
+        with tmp.open(mode, newline="" if "b" not in mode else None) as fh:
             yield fh
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(OSError):
-            os.unlink(tmp)
+            tmp.unlink()
         raise
 
 
@@ -81,7 +101,8 @@ def _quote(text: str) -> str:
 
 
 def write_table(path: Path, header: Sequence[str], columns: Sequence[Any]) -> None:
-    """Write equal-length columns (arrays or scalars) as CSV; non-finite numbers are empty.
+    """Write equal-length columns (arrays or scalars) as CSV at ``path``; non-finite numbers
+    are empty. The file is written where it is named (the set writers name a temporary).
 
     Each row is one ``%`` format of native Python values (4× faster than formatting every
     cell on its own); only columns that need it (text, non-finite numbers) are
@@ -93,7 +114,7 @@ def write_table(path: Path, header: Sequence[str], columns: Sequence[Any]) -> No
         fmt, val = _column_values(c, n)
         formats.append(fmt)
         values.append(val)
-    with atomic_write(path) as fh:
+    with path.open("w", encoding="utf-8", newline="") as fh:
         fh.write(",".join(_quote(h) for h in header) + "\n")
         if n:
             row = ",".join(formats)
@@ -114,7 +135,8 @@ def _column_values(col: Any, n: int) -> tuple[str, list[Any]]:
 
 
 def write_json(path: Path, data: Any) -> None:
-    with atomic_write(path) as fh:
+    """``data`` as indented JSON at ``path`` (non-JSON values as their str())."""
+    with path.open("w", encoding="utf-8") as fh:
         json.dump(data, fh, indent=2, default=str)
         fh.write("\n")
 
@@ -132,7 +154,7 @@ def run_record(
 ) -> dict[str, Any]:
     """The content of run.json, for every command that writes one: the package version,
     the name, the resolved config (provenance), warnings, wall time per stage [s], and
-    the command's own ``extra`` entries."""
+    the command's own ``extra`` entries. The writer adds ``command`` and ``files``."""
     from lobes import __version__
 
     return {
@@ -253,7 +275,7 @@ def _write_lobes(path: Path, result: SweepResult, ceiling: float) -> None:
 def _save_figure(fig: Any, path: Path) -> None:
     """Save a figure made for this file, then close it (saved or not)."""
     try:
-        with atomic_write(path, "wb") as fh:
+        with path.open("wb") as fh:
             fig.savefig(fh, format="png", dpi=130)
     finally:
         # lobes.plot makes bare Figures, which nothing else holds; one that pyplot
@@ -272,15 +294,15 @@ def write_sweep(
     lobes_depth_max: float | None = None,
     overlay: SweepResult | None = None,
     progress: Progress | None = None,
+    warn: Warn | None = None,
 ) -> list[Path]:
     """Write boundary.csv, lobes.csv (ZOA), lobes.png and run.json; returns the paths.
 
     ``config`` is the resolved config, recorded in run.json as provenance.
     ``lobes_depth_max`` [m] caps the depth of the points in lobes.csv (default: 3× the
-    highest boundary value). The files are written into a hidden folder and switched into
-    place as one set at the end (:mod:`lobes.io.staging`), so a failure leaves the previous
-    outputs untouched. ``overlay``, a
-    second method's result, adds its boundaries to lobes.png (dashed).
+    highest boundary value). ``overlay``, a second method's result, adds its boundaries to
+    lobes.png (dashed). A previous sweep's lobes.csv goes when an SDM sweep has none (if it
+    still holds what that sweep's run.json lists).
     """
     from lobes.plot import lobes_figure
 
@@ -298,8 +320,7 @@ def write_sweep(
     if result.method == "zoa":
         writers["lobes.csv"] = lambda p: _write_lobes(p, result, ceiling)
     writers["lobes.png"] = lambda p: _save_figure(lobes_figure(result, overlay, ceiling), p)
-    writers["run.json"] = lambda p: write_json(p, run)
-    return _stage_and_move(out_dir, writers, progress)
+    return write_set(out_dir, "sweep", writers, run, progress, warn)
 
 
 FRF_COLUMNS = (
@@ -311,15 +332,9 @@ CAMPBELL_COLUMNS = (
 )  # fmt: skip
 
 
-def _stage_and_move(
-    out_dir: Path, writers: dict[str, Any], progress: Progress | None = None
+def write_frf(
+    frf: FrfResult, out_dir: Path, progress: Progress | None = None, warn: Warn | None = None
 ) -> list[Path]:
-    """Write one command's set of files and switch it into ``out_dir`` in one atomic step
-    (:func:`lobes.io.staging.stage_and_switch`); ``progress`` per file written."""
-    return stage_and_switch(out_dir, writers, progress)
-
-
-def write_frf(frf: FrfResult, out_dir: Path, progress: Progress | None = None) -> list[Path]:
     """frf.csv and frf.png of a :class:`~lobes.stability.results.FrfResult`."""
     from lobes.plot import frf_figure
 
@@ -339,13 +354,15 @@ def write_frf(frf: FrfResult, out_dir: Path, progress: Progress | None = None) -
                 col.append(p)
         write_table(path, FRF_COLUMNS, [np.concatenate(c) for c in cols])
 
-    return _stage_and_move(
-        out_dir, {"frf.csv": csv_, "frf.png": lambda p: _save_figure(frf_figure(frf), p)}, progress
-    )
+    writers = {"frf.csv": csv_, "frf.png": lambda p: _save_figure(frf_figure(frf), p)}
+    return write_set(out_dir, "frf", writers, None, progress, warn)
 
 
 def write_campbell(
-    campbells: list[tuple[str, Campbell]], out_dir: Path, progress: Progress | None = None
+    campbells: list[tuple[str, Campbell]],
+    out_dir: Path,
+    progress: Progress | None = None,
+    warn: Warn | None = None,
 ) -> list[Path]:
     """campbell.csv and campbell.png of ``[(controller, lobes.amb.spindle.Campbell), ...]``."""
     from lobes.plot import campbell_figure
@@ -369,14 +386,11 @@ def write_campbell(
                 col.append(p)
         write_table(path, CAMPBELL_COLUMNS, [np.concatenate(c) for c in cols])
 
-    return _stage_and_move(
-        out_dir,
-        {
-            "campbell.csv": csv_,
-            "campbell.png": lambda p: _save_figure(campbell_figure(campbells), p),
-        },
-        progress,
-    )
+    writers = {
+        "campbell.csv": csv_,
+        "campbell.png": lambda p: _save_figure(campbell_figure(campbells), p),
+    }
+    return write_set(out_dir, "campbell", writers, None, progress, warn)
 
 
 VERIFY_COLUMNS = ("time_s", "x_mm", "y_mm", "fx_n", "fy_n", "tooth_pass")
@@ -389,6 +403,7 @@ def write_verify(
     title: str,
     out_dir: Path,
     progress: Progress | None = None,
+    warn: Warn | None = None,
 ) -> list[Path]:
     """verify.csv (columns VERIFY_COLUMNS; ``tooth_pass`` is 1 on the once-per-tooth
     samples) and verify.png of a :class:`lobes.sim.milling.MillingSimulation`."""
@@ -404,16 +419,11 @@ def write_verify(
         sim.force[:, 1],
         mark,
     ]
-    return _stage_and_move(
-        out_dir,
-        {
-            "verify.csv": lambda p: write_table(p, VERIFY_COLUMNS, cols),
-            "verify.png": lambda p: _save_figure(
-                verify_figure(sim, teeth, spindle_speed, title), p
-            ),
-        },
-        progress,
-    )
+    writers = {
+        "verify.csv": lambda p: write_table(p, VERIFY_COLUMNS, cols),
+        "verify.png": lambda p: _save_figure(verify_figure(sim, teeth, spindle_speed, title), p),
+    }
+    return write_set(out_dir, "verify", writers, None, progress, warn)
 
 
 def write_simulation(
@@ -425,6 +435,7 @@ def write_simulation(
     wall_time: dict[str, float] | None = None,
     name: str = "",
     progress: Progress | None = None,
+    warn: Warn | None = None,
 ) -> list[Path]:
     """simulation.csv (the README columns, then the extra ones of ``result.table()``),
     simulation.png and run.json of a :class:`lobes.sim.amb_loop.SimulationResult`."""
@@ -432,12 +443,55 @@ def write_simulation(
 
     header, columns = result.table()
     run = run_record(name or title, config or {}, warnings, wall_time or {}, metrics=result.metrics)
-    return _stage_and_move(
-        out_dir,
-        {
-            "simulation.csv": lambda p: write_table(p, header, columns),
-            "simulation.png": lambda p: _save_figure(plot_simulation(result, title), p),
-            "run.json": lambda p: write_json(p, run),
-        },
-        progress,
-    )
+    writers = {
+        "simulation.csv": lambda p: write_table(p, header, columns),
+        "simulation.png": lambda p: _save_figure(plot_simulation(result, title), p),
+    }
+    return write_set(out_dir, "simulate", writers, run, progress, warn)
+
+
+def _design_table(h: SearchHistory) -> tuple[list[str], list[Any]]:
+    """design.csv's header and columns: one row per evaluated candidate."""
+    columns = [
+        *(h.parameters[:, j] for j in range(len(h.names))),
+        h.min_damping_ratio,
+        h.max_sensitivity,
+        h.feasible.astype(int),
+        h.objective / MM,
+    ]
+    header = [*h.names, "min_damping_ratio", "max_sensitivity", "feasible", "objective_mm"]
+    return header, columns
+
+
+def write_design(
+    result: DesignResult,
+    out_dir: Path,
+    run: dict[str, Any],
+    title: str,
+    max_sensitivity: float,
+    progress: Progress | None = None,
+    warn: Warn | None = None,
+) -> list[Path]:
+    """design.yaml (``result.config``, the input plus the controller ``designed``),
+    design.csv (one row per evaluated candidate), design.png and run.json (``run``, from
+    :func:`run_record`) of a :class:`lobes.design.results.DesignResult`.
+
+    ``title`` heads the figure; ``max_sensitivity`` [-] is the sensitivity limit it draws
+    (the config's ``design.constraints.max_sensitivity``).
+    """
+    import yaml
+
+    from lobes.plot import design_figure
+
+    header, columns = _design_table(result.history)
+
+    def yaml_(path: Path) -> None:
+        text = yaml.safe_dump(result.config, sort_keys=False, allow_unicode=True)
+        path.write_text(text, encoding="utf-8")
+
+    writers = {
+        "design.yaml": yaml_,
+        "design.csv": lambda p: write_table(p, header, columns),
+        "design.png": lambda p: _save_figure(design_figure(result, title, max_sensitivity), p),
+    }
+    return write_set(out_dir, "design", writers, run, progress, warn)
