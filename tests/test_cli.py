@@ -34,10 +34,9 @@ def test_sweep_writes_contract_files(tmp_path: Path) -> None:
     out = tmp_path / "res"
     r = _run("sweep", str(cfg), "--out", str(out))
     assert r.exit_code == 0, r.output
-    # The files under their names; the hidden store behind them (lobes.io.staging).
-    assert {p.name for p in out.iterdir()} == {
-        "boundary.csv", "lobes.csv", "lobes.png", "run.json", ".lobes",
-    }  # fmt: skip
+    # Plain files under their names, nothing else (no temporaries left).
+    assert {p.name for p in out.iterdir()} == {"boundary.csv", "lobes.csv", "lobes.png", "run.json"}
+    assert not any((out / n).is_symlink() for n in ("boundary.csv", "lobes.csv", "run.json"))
     with (out / "boundary.csv").open() as fh:
         rows = list(csv.DictReader(fh))
     assert list(rows[0]) == [
@@ -70,8 +69,8 @@ def test_sweep_writes_contract_files(tmp_path: Path) -> None:
     assert run["config"]["cutting"]["teeth"] == 2
     assert "wall_time_s" in run
     assert (out / "lobes.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    # No staging left: the store holds the current set and its link, nothing else.
-    assert len(list((out / ".lobes").iterdir())) == 2
+    assert run["command"] == "sweep"
+    assert set(run["files"]) == {"boundary.csv", "lobes.csv", "lobes.png"}
 
 
 def test_csv_round_trip_matches_api(tmp_path: Path) -> None:

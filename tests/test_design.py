@@ -5,6 +5,8 @@ reported limit, the search repeats for a seed, and bad input exits 2 naming the 
 
 from __future__ import annotations
 
+import hashlib
+import json
 import re
 from pathlib import Path
 
@@ -194,6 +196,11 @@ def test_cli_writes_the_four_outputs(tmp_path: Path, monkeypatch: pytest.MonkeyP
     ]
     header = (out / "design.csv").read_text().splitlines()[0].split(",")
     assert header[-4:] == ["min_damping_ratio", "max_sensitivity", "feasible", "objective_mm"]
+    run = json.loads((out / "run.json").read_text())
+    assert run["command"] == "design"
+    for name, listed in run["files"].items():  # exactly the other three, with their hashes
+        assert listed["sha256"] == hashlib.sha256((out / name).read_bytes()).hexdigest()
+    assert sorted(run["files"]) == ["design.csv", "design.png", "design.yaml"]
     assert "designed" in res.output
     assert "decentralized PID" in res.output
     # design.yaml runs as it is

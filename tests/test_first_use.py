@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -585,15 +586,11 @@ def test_progress_of_sdm_on_the_process_pool() -> None:
     assert len(rec.calls) == rec.calls[-1][1] > 1  # one call per completed task
 
 
-# --- item 17: staging left by killed runs; the whole set switches in one step --------------
+# --- item 17: a failed or killed run leaves the previous files; sets of several commands ----
 
 
 def _bytes(out: Path) -> dict[str, bytes]:
-    return {p.name: p.read_bytes() for p in sorted(out.iterdir()) if not p.name.startswith(".")}
-
-
-def _store(out: Path) -> list[str]:
-    return sorted(p.name for p in (out / ".lobes").iterdir())
+    return {p.name: p.read_bytes() for p in sorted(out.iterdir())}
 
 
 def test_failed_run_leaves_previous_outputs_byte_identical(
@@ -604,7 +601,7 @@ def test_failed_run_leaves_previous_outputs_byte_identical(
     cfg = _write(tmp_path, BASE_CONFIG)
     out = tmp_path / "o"
     assert _run("sweep", str(cfg), "--out", str(out), "-q").exit_code == 0
-    before, store = _bytes(out), _store(out)
+    before = _bytes(out)
     other = _write(tmp_path, BASE_CONFIG.replace("teeth: 2", "teeth: 3"), "b.yaml")
 
     def broken(path: Path, data: object) -> None:  # run.json is written last
@@ -613,68 +610,40 @@ def test_failed_run_leaves_previous_outputs_byte_identical(
     monkeypatch.setattr(files, "write_json", broken)
     r = _run("sweep", str(other), "--out", str(out), "-q")
     assert isinstance(r.exception, RuntimeError)
-    assert _bytes(out) == before
-    assert _store(out) == store  # the new run's folder is gone
+    assert _bytes(out) == before  # every file as it was, and no temporary left
 
 
-def test_the_set_switches_as_one(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    # A kill after the switch, while the per-name links are being made, leaves B's files
-    # under every name: the names already pointed through the set's one link.
-    import lobes.io.staging as staging
+def test_a_kill_during_the_renames_shows_in_the_record(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # A hard kill between two renames (simulated: the second rename fails) can leave files
+    # of two runs side by side; the previous run.json's hashes then do not match them.
+    import hashlib
 
-    a, b = tmp_path / "a.yaml", tmp_path / "b.yaml"
-    a.write_text(BASE_CONFIG)
-    b.write_text(BASE_CONFIG.replace("teeth: 2", "teeth: 3"))
-    out, ref = tmp_path / "o", tmp_path / "ref"
-    assert _run("sweep", str(a), "--out", str(out), "-q").exit_code == 0
-    assert _run("sweep", str(b), "--out", str(ref), "-q").exit_code == 0
-    real_point = staging._point
-    calls = []
-
-    def killed_after_switch(link: Path, target: str, tag: str) -> None:
-        calls.append(link)
-        if link.parent == out:  # the per-name links come after the set's switch
-            raise KeyboardInterrupt
-        real_point(link, target, tag)
-
-    monkeypatch.setattr(staging, "_point", killed_after_switch)
-    _run("sweep", str(b), "--out", str(out), "-q")
-    assert calls[0] == out / ".lobes" / "boundary"
-    got, want = _bytes(out), _bytes(ref)
-    assert set(got) == set(want)
-    for name in ("boundary.csv", "lobes.csv", "lobes.png"):
-        assert got[name] == want[name], name
-    # run.json differs only by wall times; its config is B's.
-    assert json.loads(got["run.json"])["config"]["cutting"]["teeth"] == 3
-
-
-def test_stale_staging_is_removed_at_the_next_write(tmp_path: Path) -> None:
-    import os
-    import subprocess
-    import sys
+    import lobes.io.output_set as output_set
 
     out = tmp_path / "o"
-    (out / ".lobes").mkdir(parents=True)
-    # A pid that has ended: a child process that has been waited for.
-    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
-                          capture_output=True, text=True, check=True)  # fmt: skip
-    dead_pid = int(dead.stdout)
-    stale = out / ".lobes" / f"boundary-{dead_pid}-deadbeef"
-    stale.mkdir()
-    (stale / "boundary.csv").write_text("half")
-    live = out / ".lobes" / f"frf-{os.getppid()}-cafecafe"  # a process that is running
-    live.mkdir()
-    legacy = out / ".lobes-k3j4h5g6"  # an earlier version's staging folder
-    legacy.mkdir()
-    (legacy / "lobes.png").write_bytes(b"x" * 1000)
-    old = os.stat(legacy).st_mtime - 3600
-    os.utime(legacy, (old, old))
-    r = _run("sweep", str(_write(tmp_path, BASE_CONFIG)), "--out", str(out), "-q")
-    assert r.exit_code == 0
-    assert not stale.exists()
-    assert not legacy.exists()
-    assert live.exists()
-    assert (out / "boundary.csv").read_text().startswith("controller,")
+    assert _run("sweep", str(_write(tmp_path, BASE_CONFIG)), "--out", str(out), "-q").exit_code == 0
+    real_replace = os.replace
+    done = []
+
+    def killed(src: Path, dst: Path) -> None:
+        if done:
+            raise OSError(5, "Input/output error")
+        done.append(dst)
+        real_replace(src, dst)
+
+    monkeypatch.setattr(output_set.os, "replace", killed)
+    other = _write(tmp_path, BASE_CONFIG.replace("teeth: 2", "teeth: 3"), "b.yaml")
+    r = _run("sweep", str(other), "--out", str(out), "-q")
+    monkeypatch.undo()
+    assert r.exit_code == 2
+    assert done == [out / "boundary.csv"]
+    listed = json.loads((out / "run.json").read_text())["files"]
+    digest = {n: hashlib.sha256((out / n).read_bytes()).hexdigest() for n in listed}
+    assert digest["boundary.csv"] != listed["boundary.csv"]["sha256"]  # the new one
+    assert digest["lobes.csv"] == listed["lobes.csv"]["sha256"]  # still the old one
+    assert not [p for p in out.iterdir() if p.name.endswith(".tmp")]
 
 
 def test_outputs_of_other_commands_and_methods_in_one_folder(tmp_path: Path) -> None:
@@ -683,14 +652,17 @@ def test_outputs_of_other_commands_and_methods_in_one_folder(tmp_path: Path) -> 
     assert _run("sweep", str(slot), "--out", str(out), "-q").exit_code == 0
     assert _run("frf", str(slot), "--out", str(out), "-q").exit_code == 0
     names = set(_bytes(out))
-    assert {"boundary.csv", "lobes.csv", "frf.csv", "frf.png"} <= names
-    # An SDM sweep has no lobes.csv: the ZOA one goes, no dangling name is left.
+    assert names == {"boundary.csv", "lobes.csv", "lobes.png", "run.json", "frf.csv", "frf.png"}
+    # An SDM sweep has no lobes.csv: the ZOA sweep's one goes (unchanged since, it is that
+    # sweep's output); the frf set stays.
     sdm = SLOT.replace("method: zoa", "method: sdm").replace("points: 2000}", "points: 4}")
     assert _run("sweep", str(_write(tmp_path, sdm)), "--out", str(out), "-q").exit_code == 0
-    assert not (out / "lobes.csv").exists()
-    assert not (out / "lobes.csv").is_symlink()
+    assert not os.path.lexists(out / "lobes.csv")
     assert (out / "frf.csv").exists()
-    assert len(_store(out)) == 4  # two sets, each a link and a folder
+    assert set(json.loads((out / "run.json").read_text())["files"]) == {
+        "boundary.csv",
+        "lobes.png",
+    }
 
 
 # --- item 17 (last bullet): Ctrl-C anywhere, even during the imports -----------------------

@@ -213,7 +213,8 @@ def _interrupts_held() -> Iterator[None]:
 
 
 def _alive(pid: int) -> bool:
-    if pid == os.getpid():
+    # On Windows os.kill(pid, 0) sends CTRL_C_EVENT instead of probing: never remove there.
+    if pid == os.getpid() or os.name == "nt":
         return True
     try:
         os.kill(pid, 0)
