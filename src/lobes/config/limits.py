@@ -18,6 +18,7 @@ they are estimates to size a run, not promises:
 
 from __future__ import annotations
 
+from lobes.chatter_grid import DEFAULT_POINTS
 from lobes.config.base import FieldError
 
 __all__ = [
@@ -78,8 +79,8 @@ MAX_SIM_SAMPLES = 2_000_000
 MEMORY_BUDGET_BYTES = 4 * 10**9
 """Estimated memory of a sweep or a simulation above this (4 GB) is refused."""
 
-DEFAULT_CHATTER_POINTS = 20_000
-"""Points of the chatter grid when a config gives none (config/build.py)."""
+DEFAULT_CHATTER_POINTS = DEFAULT_POINTS
+"""Points of the chatter grid when a config gives none (:mod:`lobes.chatter_grid`)."""
 
 SDM_WARN_HOURS = 1.0
 """An SDM sweep estimated to run longer than this gets a warning."""

@@ -349,13 +349,6 @@ def located(func: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
-def read_mapping(path: str | Path) -> Any:
-    """The raw YAML data of a config file (as written, before validation), with the same
-    safety rules as :func:`load_config`; for tools that write a config back (``lobes design``)."""
-    p = Path(path)
-    return _read_yaml(p.read_text(encoding="utf-8-sig"), str(p))[0]
-
-
 def load_config(path: str | Path) -> tuple[Config, Path]:
     """Read and validate a config file; returns the config and its folder."""
     p = Path(path)
