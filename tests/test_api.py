@@ -34,7 +34,7 @@ def test_the_core_imports_no_config_cli_or_io() -> None:
     from pathlib import Path
 
     root = Path(lobes.__file__).parent
-    outer = ("lobes.config", "lobes.cli", "lobes.io", "lobes.plot")
+    outer = ("lobes.config", "lobes.cli", "lobes.io")
     core = [
         *(p for d in ("amb", "stability", "sim", "design") for p in (root / d).rglob("*.py")),
         *(p for p in root.glob("*.py") if p.name != "__init__.py"),

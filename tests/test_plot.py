@@ -93,6 +93,24 @@ def _texts(ax: Any) -> str:
 # --- notebook use: the caller's Axes, the caller's backend, nothing left open ------------
 
 
+def test_results_plot_themselves_on_the_callers_axes(
+    qiao_frf: Any, li_campbell: Any, li_simulation: SimulationResult
+) -> None:
+    # Each result's .plot draws the same figure as its lobes.plot function, on given Axes.
+    for result, draw in (
+        (qiao_frf, lambda r, axes=None: frf_figure(r, axes=axes)),
+        (li_simulation, lambda r, axes=None: plot_simulation(r, axes=axes)),
+    ):
+        fig = draw(result)
+        own = result.plot(axes=np.array(fig.axes).reshape(np.shape(fig.axes)))
+        assert own is fig
+        again = result.plot()
+        assert len(again.axes) == len(fig.axes)
+    name, campbell = li_campbell[0]
+    fig = campbell.plot(name)
+    assert len(fig.axes) == len(campbell_figure([(name, campbell)]).axes)
+
+
 def test_lobes_figure_draws_on_the_callers_axes(one_dof_sweep: lobes.SweepResult) -> None:
     fig = Figure()
     ax = fig.add_subplot()

@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from lobes.amb.rotor import Rotor
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = [
     "ISO_14839_LIMITS",
@@ -73,6 +77,13 @@ class Campbell:
     natural_frequency: NDArray[np.float64]
     damping_ratio: NDArray[np.float64]
     whirl: NDArray[np.str_]
+
+    def plot(self, name: str = "", *, axes: Any = None) -> Figure:
+        """:func:`lobes.plot.campbell_figure` of this diagram alone, its column headed
+        ``name`` (``axes``: its two Axes)."""
+        from lobes.plot import campbell_figure
+
+        return campbell_figure([(name, self)], axes=axes)
 
 
 def iso_zone(peak: float, limits: tuple[float, float, float] = ISO_14839_LIMITS) -> str:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -11,6 +11,9 @@ from numpy.typing import NDArray
 from lobes.design.spec import DesignConstraints
 from lobes.stability.results import Boundary
 from lobes.units import RPM
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["ControllerFigures", "DesignResult", "SearchHistory"]
 
@@ -93,6 +96,12 @@ class DesignResult:
     warnings: tuple[str, ...] = ()
     seed: int = 0
     timings: dict[str, float] = field(default_factory=dict)
+
+    def plot(self, *, axes: Any = None) -> Figure:
+        """:func:`lobes.plot.design_figure` of this result (``axes``: three Axes)."""
+        from lobes.plot import design_figure
+
+        return design_figure(self, axes=axes)
 
     def summary(self) -> list[str]:
         """The design and its figures beside the starting controllers', as lines."""

@@ -487,8 +487,6 @@ def write_design(
     writers = {
         "design.yaml": yaml_,
         "design.csv": lambda p: write_table(p, header, columns),
-        "design.png": lambda p: _save_figure(
-            design_figure(result, result.name, result.constraints.max_sensitivity), p
-        ),
+        "design.png": lambda p: _save_figure(design_figure(result), p),
     }
     return write_set(out_dir, "design", writers, run, progress, warn)

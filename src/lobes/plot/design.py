@@ -19,18 +19,16 @@ if TYPE_CHECKING:
 __all__ = ["design_figure"]
 
 
-def design_figure(
-    result: DesignResult, title: str, max_sensitivity: float, *, axes: Any = None
-) -> Figure:
+def design_figure(result: DesignResult, *, axes: Any = None) -> Figure:
     """Three panels: speed-consistent boundaries [mm] against spindle speed [rpm]; peak
-    |S_o| per bearing axis against frequency [Hz] with the limit; best objective [mm]
-    per generation with every feasible candidate. ``axes``: three Axes to draw on."""
+    |S_o| per bearing axis against frequency [Hz] with the result's limit; best objective
+    [mm] per generation with every feasible candidate. ``axes``: three Axes to draw on."""
     fig, grid, own = figure_axes(axes, (3, 1), (9, 12), "design_figure")
     if own:
-        fig.suptitle(title)
+        fig.suptitle(result.name)
     ax_b, ax_s, ax_c = grid[:, 0]
     _boundaries(ax_b, result)
-    _sensitivity(ax_s, result, max_sensitivity)
+    _sensitivity(ax_s, result, result.constraints.max_sensitivity)
     _convergence(ax_c, result)
     return fig
 

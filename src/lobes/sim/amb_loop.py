@@ -31,7 +31,7 @@ negative stiffness ``λ`` acting on ``y(t) − y_k ≈ ẏ (t − t_k)``: a nega
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -48,6 +48,9 @@ from lobes.progress import Progress, report
 from lobes.sim.metrics import scenario_metrics, settling_time
 from lobes.sim.settings import SCENARIOS, SimulationSettings
 from lobes.units import HZ
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = [
     "SCENARIOS",
@@ -122,6 +125,12 @@ class SimulationResult:
     rotor_speed: float
     sample_rate: float
     metrics: dict[str, dict[str, float]] = field(default_factory=dict)
+
+    def plot(self, title: str = "", *, axes: Any = None) -> Figure:
+        """:func:`lobes.plot.plot_simulation` of this result (``axes``: its panels' Axes)."""
+        from lobes.plot import plot_simulation
+
+        return plot_simulation(self, title, axes=axes)
 
     def table(self) -> tuple[list[str], list[NDArray[np.generic]]]:
         """``(header, columns)`` for ``simulation.csv``: one row per controller and sample,

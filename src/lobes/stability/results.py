@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from lobes.units import MM, RPM
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = [
     "METHOD_TITLES",
@@ -205,6 +208,12 @@ class FrfResult:
     frequency: NDArray[np.float64]
     frf: NDArray[np.complex128]
     cases: tuple[tuple[str, str], ...]
+
+    def plot(self, *, axes: Any = None) -> Figure:
+        """:func:`lobes.plot.frf_figure` of this result (``axes``: its panels' Axes)."""
+        from lobes.plot import frf_figure
+
+        return frf_figure(self, axes=axes)
 
 
 @dataclass(frozen=True)
