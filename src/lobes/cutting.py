@@ -51,7 +51,27 @@ class Cutting:
 
 
 def immersion_angles(radial_immersion: float, milling: Milling) -> tuple[float, float]:
-    """Entry and exit angles ``(φst, φex)`` [rad] for ``a_e/D`` in (0, 1]."""
+    """Entry and exit angles ``(φst, φex)`` [rad] for ``a_e/D`` in (0, 1].
+
+    Parameters
+    ----------
+    radial_immersion : float
+        Radial depth over tool diameter ``a_e/D`` [-], in (0, 1].
+    milling : 'down' or 'up'
+
+    Returns
+    -------
+    (float, float)
+        Entry and exit angles [rad], measured from ``+y`` clockwise (docs/theory.md §5).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> [round(float(a / np.pi), 4) for a in immersion_angles(0.5, "down")]
+    [0.5, 1.0]
+    >>> [round(float(a / np.pi), 4) for a in immersion_angles(0.5, "up")]
+    [0.0, 0.5]
+    """
     if not 0.0 < radial_immersion <= 1.0:
         raise ValueError(f"radial_immersion must lie in (0, 1], got {radial_immersion}")
     if milling == "down":
@@ -66,6 +86,26 @@ def average_directional_matrix(phi_start: float, phi_exit: float, kr: float) -> 
 
     Each entry is the bracket of docs/theory.md §5 evaluated from ``phi_start`` to ``phi_exit``
     [rad]; the time average of the time-varying matrix is ``N/(2π)·[α]``.
+
+    Parameters
+    ----------
+    phi_start, phi_exit : float
+        Entry and exit angles [rad] (:func:`immersion_angles`).
+    kr : float
+        Radial to tangential cutting-coefficient ratio ``Kr = Kn/Kt`` [-].
+
+    Returns
+    -------
+    ndarray, shape (2, 2)
+
+    Examples
+    --------
+    Slotting (0 to π) gives ``[[−Kr π, −π], [π, −Kr π]]`` in closed form:
+
+    >>> import numpy as np
+    >>> (average_directional_matrix(0.0, np.pi, 0.3) / np.pi).round(12) + 0.0
+    array([[-0.3, -1. ],
+           [ 1. , -0.3]])
     """
 
     def bracket(phi: float) -> NDArray[np.float64]:

@@ -291,8 +291,40 @@ def _validation_error(
 
 def parse_config(text: str | Mapping[str, Any], source: str = "config") -> Config:
     """Validate a config given as YAML ``text`` or as a mapping of keys to values (as
-    ``yaml.safe_load`` or a notebook would give); errors name ``source``, the line (YAML
-    only) and the field path."""
+    ``yaml.safe_load`` or a notebook would give).
+
+    Parameters
+    ----------
+    text : str or mapping
+        The config: YAML text, or its keys and values.
+    source : str
+        The name errors give for it (a file name).
+
+    Returns
+    -------
+    Config
+        The validated config (:func:`lobes.build_problem` turns it into SI objects).
+
+    Raises
+    ------
+    lobes.InputError
+        One line naming ``source``, the line (YAML only) and the field path.
+
+    Examples
+    --------
+    >>> import lobes
+    >>> cfg = lobes.parse_config('''
+    ... structure:
+    ...   modes: {x: [{frequency_hz: 922, damping_ratio: 0.011, stiffness_n_per_m: 1.34e6}]}
+    ... cutting: {teeth: 2, kt_n_per_mm2: 600, kr: 0.3333, radial_immersion: 1.0}
+    ... sweep: {spindle_speed_rpm: {min: 5000, max: 25000, points: 200}}
+    ... ''')
+    >>> lobes.run_sweep(lobes.build_problem(cfg, Path("."))).summary()
+    ['absolute limit 0.2981 mm at 15955 rpm; best pocket 3.926 mm at 13844 rpm']
+    >>> lobes.parse_config({"structure": {"modes": {"x": []}}, "cuttin": {}}, "notebook")
+    Traceback (most recent call last):
+    lobes.errors.InputError: notebook: cuttin: unknown key (did you mean `cutting`?)
+    """
     from lobes.config.schema import Config
 
     if isinstance(text, Mapping):

@@ -22,10 +22,40 @@ def run_sweep(
 ) -> SweepResult:
     """Compute every case of ``problem``.
 
-    method : a method value (``ZeroOrder(lobes=30)``, ``SemiDiscretization(steps=160)``),
-        a method name ('zoa' | 'sdm', with the problem's settings), or None for the
-        problem's default method.
-    progress : ``progress(done, total, label)`` per unit of work (:mod:`lobes.progress`).
+    Parameters
+    ----------
+    problem : Problem
+        The cases, cutting and grids, in SI (:func:`lobes.build_problem` makes one from a
+        config, :meth:`lobes.Problem.single` from one structure).
+    method : method value, str or None
+        A method value (``ZeroOrder(lobes=30)``, ``SemiDiscretization(steps=160)``), a
+        method name ('zoa' | 'sdm' | 'multi_frequency', with the problem's settings), or
+        None for the problem's default method.
+    progress : callable, optional
+        ``progress(done, total, label)`` per unit of work (:mod:`lobes.progress`).
+
+    Returns
+    -------
+    SweepResult
+        One :class:`~lobes.CaseResult` per case, each with its boundary
+        (``depth_limit`` [m] against ``spindle_speed`` [rad/s]).
+
+    Examples
+    --------
+    Slotting with a two-flute cutter on one mode in the feed direction: the lowest limit
+    on the grid is the closed form ``8kζ(1+ζ)/(N·Kt·Kr)`` of docs/theory.md §5.
+
+    >>> import numpy as np, lobes
+    >>> from lobes.units import HZ, MM, RPM
+    >>> tool = lobes.ModalStructure(modes_x=(lobes.Mode(922 * HZ, 0.011, 1.34e6),))
+    >>> cut = lobes.Cutting(2, 6e8, 1 / 3, 1.0, "down")
+    >>> problem = lobes.Problem.single(
+    ...     tool, cut, np.linspace(5000, 25000, 200) * RPM, np.linspace(600, 1600, 4000) * HZ
+    ... )
+    >>> b = lobes.run_sweep(problem).cases[0].boundary
+    >>> closed_form = 8 * 1.34e6 * 0.011 * 1.011 / (2 * 6e8 / 3)
+    >>> print(f"{b.depth_limit.min() / MM:.4f} mm, closed form {closed_form / MM:.4f} mm")
+    0.2981 mm, closed form 0.2980 mm
     """
     t0 = time.perf_counter()
     if method is None or isinstance(method, str):

@@ -120,12 +120,36 @@ def zoa_lobes(
 ) -> LobeSet:
     """ZOA limits of one case.
 
-    frf : shape (n_freq, 2, 2) [m/N], the tool FRF in the milling frame at ``chatter_freq``
-    chatter_freq : shape (n_freq,) [rad/s], positive and increasing
-
     The two roots are labelled by continuity between neighbouring frequencies (each step
     keeps the pairing with the smaller jump), so a branch is one smooth curve even where the
     closed form's larger and smaller roots trade places; nothing is sorted.
+
+    Parameters
+    ----------
+    frf : ndarray, shape (n_freq, 2, 2) complex
+        The tool FRF in the milling frame at ``chatter_freq`` [m/N].
+    chatter_freq : ndarray, shape (n_freq,)
+        Chatter frequencies [rad/s], positive and increasing.
+    cutting : Cutting
+    n_lobes : int
+        Lobe numbers ``k = 0 … n_lobes − 1``.
+
+    Returns
+    -------
+    LobeSet
+        Depth [m] and phase per chatter frequency and branch; the speed of each lobe
+        follows from the phase (:func:`lobe_boundary` maps them onto a speed grid).
+
+    Examples
+    --------
+    >>> import numpy as np, lobes
+    >>> from lobes.units import HZ, MM, RPM
+    >>> tool = lobes.ModalStructure(modes_x=(lobes.Mode(922 * HZ, 0.011, 1.34e6),))
+    >>> w = np.linspace(600, 1600, 4000) * HZ
+    >>> lobes_ = zoa_lobes(tool.frf(w), w, lobes.Cutting(2, 6e8, 1 / 3, 1.0, "down"), 10)
+    >>> b = lobe_boundary(lobes_, np.linspace(5000, 25000, 200) * RPM)
+    >>> print(f"{b.depth_limit.min() / MM:.4f} mm")
+    0.2981 mm
     """
     big, small = alpha_g_roots(
         cutting.alpha, frf[:, 0, 0], frf[:, 0, 1], frf[:, 1, 0], frf[:, 1, 1]
@@ -152,6 +176,19 @@ def lobe_boundary(lobes: LobeSet, spindle_speed: NDArray[np.float64]) -> Boundar
     interpolates along every segment that spans a grid speed (linearly in speed for the
     segment parameter, then in 1/depth), so it does not depend on how the frequency points
     fall onto the speed grid.
+
+    Parameters
+    ----------
+    lobes : LobeSet
+        From :func:`zoa_lobes`.
+    spindle_speed : ndarray, shape (n_speed,)
+        Spindle speeds [rad/s], strictly increasing.
+
+    Returns
+    -------
+    Boundary
+        ``depth_limit`` [m], with the chatter frequency and lobe that set it, per speed;
+        an example is at :func:`zoa_lobes`.
     """
     grid = np.asarray(spindle_speed, dtype=float)
     if np.any(np.diff(grid) <= 0):
