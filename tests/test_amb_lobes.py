@@ -274,3 +274,26 @@ def test_sdm_on_the_amb_closed_loop_agrees_with_zoa_for_constant_directional_mat
         )
         assert set(sdm.kind) == {"hopf"}
         assert np.allclose(sdm.depth_limit, zoa.depth_limit, rtol=1e-3)  # measured ≤ 1.2e-4
+
+
+def test_controller_option_selects_one_controller(tmp_path: Path) -> None:
+    import csv
+
+    config = str(Path(__file__).resolve().parents[1] / "configs" / "qiao2020_amb_spindle.yaml")
+    cli = CliRunner()
+    for command, table in (("frf", "frf.csv"), ("campbell", "campbell.csv")):
+        out = tmp_path / command
+        r = cli.invoke(
+            app, [command, config, "--controller", "modal decoupling", "--out", str(out)]
+        )
+        assert r.exit_code == 0, r.output
+        with (out / table).open() as f:
+            assert {row["controller"] for row in csv.DictReader(f)} == {"modal decoupling"}
+        r = cli.invoke(app, [command, config, "--controller", "PD", "--out", str(out)])
+        assert r.exit_code == 2
+        assert r.output.startswith("error: --controller: no controller named 'PD'")
+    slot = str(Path(config).with_name("benchmark_1dof_slot.yaml"))
+    r = cli.invoke(app, ["frf", slot, "--controller", "x", "--out", str(tmp_path / "s")])
+    assert r.exit_code == 2
+    assert "only an amb_spindle structure has controllers" in r.output
+    assert not (tmp_path / "s").exists()

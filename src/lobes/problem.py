@@ -138,6 +138,16 @@ class Problem:
         nodes = set() if self.consistent_nodes is None else set(self.consistent_nodes.tolist())
         return np.array(sorted(fixed | nodes))
 
+    def only(self, controller: str) -> Problem:
+        """The problem of one named controller: its cases alone; KeyError naming those
+        there are."""
+        self.controller(controller)
+        return replace(
+            self,
+            cases=tuple(c for c in self.cases if c.controller == controller),
+            controllers=tuple((n, c) for n, c in self.controllers if n == controller),
+        )
+
     def controller(self, name: str | None = None) -> tuple[str, Controller]:
         """The named controller (default: the first); KeyError naming those there are."""
         names = [n for n, _ in self.controllers]

@@ -63,6 +63,10 @@ OutOpt = Annotated[
     Path | None, typer.Option("--out", help="output folder (default: the config's output.dir)")
 ]
 QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="no progress bar")]
+ControllerOpt = Annotated[
+    str | None,
+    typer.Option("--controller", help="one of the config's controllers (default: every one)"),
+]
 
 
 def _input_errors(func: F) -> F:
@@ -120,6 +124,18 @@ def _loop_warnings(problem: Problem, cfg: Config) -> tuple[str, ...]:
     for w in out:
         typer.echo(f"warning: {w}", err=True)
     return out
+
+
+def _one_controller(problem: Problem, name: str | None) -> Problem:
+    """``problem`` restricted to the controller ``--controller`` names (all if None)."""
+    if name is None:
+        return problem
+    if problem.spindle is None:
+        raise InputError("--controller", "only an amb_spindle structure has controllers")
+    names = [n for n, _ in problem.controllers]
+    if name not in names:
+        raise InputError("--controller", f"no controller named {name!r}; the config has {names}")
+    return problem.only(name)
 
 
 def _out_dir(out: Path | None, cfg: Config) -> Path:
@@ -262,6 +278,7 @@ def frf(
         float | None,
         typer.Option("--rotor-speed-rpm", help="one rotor speed instead of the config's [rpm]"),
     ] = None,
+    controller: ControllerOpt = None,
     out: OutOpt = None,
     quiet: QuietOpt = False,
 ) -> None:
@@ -272,6 +289,7 @@ def frf(
     if rotor_speed_rpm is not None and rotor_speed_rpm < 0:
         raise InputError("--rotor-speed-rpm", f"must be non-negative, got {rotor_speed_rpm:g}")
     cfg, problem = _load(config)
+    problem = _one_controller(problem, controller)
     out_dir = _out_dir(out, cfg)
     try:
         with progress_bar(quiet) as progress:
@@ -286,13 +304,16 @@ def frf(
 
 @app.command(short_help="closed-loop whirl modes against rotor speed")
 @_input_errors
-def campbell(config: ConfigArg, out: OutOpt = None, quiet: QuietOpt = False) -> None:
+def campbell(
+    config: ConfigArg, controller: ControllerOpt = None, out: OutOpt = None, quiet: QuietOpt = False
+) -> None:
     """Closed-loop whirl frequencies and damping against rotor speed: campbell.csv,
     campbell.png."""
     from lobes.io.files import write_campbell
     from lobes.reports import NoSpindleError, campbell_data
 
     cfg, problem = _load(config)
+    problem = _one_controller(problem, controller)
     out_dir = _out_dir(out, cfg)
     try:
         data = campbell_data(problem)
