@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -436,6 +437,20 @@ def test_refinement_leaves_a_resolved_grid_alone() -> None:
     # Points inside the half-power band 2ζωn around the mode.
     wn = 2 * np.pi * 922
     assert np.sum(np.abs(fine - wn) < 1e-7 * wn) >= 10
+
+
+def test_check_says_how_many_points_the_refinement_added(tmp_path: Path) -> None:
+    light = SLOT.replace("damping_ratio: 0.011", "damping_ratio: 1.0e-6")
+    r = _run("check", str(_write(tmp_path, light)))
+    assert r.exit_code == 0, r.output
+    line = next(x for x in r.stdout.splitlines() if x.startswith("chatter frequencies"))
+    found = re.findall(r"\((\d+) points: the (\d+) asked and (\d+)", line)
+    total, asked, added = (int(v) for v in found[0])
+    assert asked == 20000
+    assert total == asked + added
+    assert added > 0
+    r = _run("check", str(_write(tmp_path, SLOT)))
+    assert "(20000 points); spindle" in r.stdout
 
 
 def test_empty_boundary_is_warned_naming_speeds_and_grid(tmp_path: Path) -> None:

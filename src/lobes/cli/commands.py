@@ -221,8 +221,15 @@ def check(config: ConfigArg) -> None:
     hz = problem.chatter_freq / HZ
     rpm = problem.spindle_speed / RPM
     typer.echo(f"{cfg.name}: config is valid")
+    asked = cfg.sweep.chatter_points
+    points = f"{hz.size} points"
+    if hz.size > asked:
+        points += (
+            f": the {asked} asked and {hz.size - asked} added around lightly damped modes, "
+            "which the grid would not resolve"
+        )
     typer.echo(
-        f"chatter frequencies {hz[0]:.6g}–{hz[-1]:.6g} Hz ({hz.size} points); "
+        f"chatter frequencies {hz[0]:.6g}–{hz[-1]:.6g} Hz ({points}); "
         f"spindle speeds {rpm[0]:g}–{rpm[-1]:g} rpm ({rpm.size} points)"
     )
     if problem.spindle is None:
