@@ -395,3 +395,19 @@ def test_iso_zone_boundaries(peak, zone):
 def test_constructors_reject_bad_input(make, match):
     with pytest.raises(ValueError, match=match):
         make()
+
+
+def test_rotor_participation_separates_rotor_modes_from_loop_states() -> None:
+    # An ideal loop (no filters, no delay): every oscillatory root is a rotor mode, wholly.
+    ideal = AmbSpindle(ROTOR, SYMMETRIC, -0.15, 0.15, 0.3)
+    modes = ideal.closed_loop_modes(PID, TWO_PI * 100)
+    np.testing.assert_allclose(modes.rotor_participation, 1.0, atol=1e-9)
+    # Real hardware: the four rigid-body pairs stay rotor modes; the Padé (50 µs, order 6)
+    # and 10 kHz sensor roots above 5 kHz are not.
+    real = AmbSpindle(ROTOR, SYMMETRIC, -0.15, 0.15, 0.3, TWO_PI * 3000, TWO_PI * 10000, 50e-6)
+    modes = real.closed_loop_modes(PID, TWO_PI * 100)
+    assert np.all((modes.rotor_participation >= 0) & (modes.rotor_participation <= 1 + 1e-12))
+    rotor = modes.natural_frequency[modes.structural] / TWO_PI
+    assert rotor.size == 4
+    assert np.all(rotor < 1000)
+    assert np.all(modes.natural_frequency[~modes.structural] / TWO_PI > 3000)

@@ -4,6 +4,7 @@ claims, checked), and the CLI on AMB configs including their bad inputs."""
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -297,3 +298,18 @@ def test_controller_option_selects_one_controller(tmp_path: Path) -> None:
     assert r.exit_code == 2
     assert "only an amb_spindle structure has controllers" in r.output
     assert not (tmp_path / "s").exists()
+
+
+def test_check_lists_rotor_modes_apart_from_loop_roots() -> None:
+    config = str(ROOT / "configs" / "qiao2020_design.yaml")
+    r = CliRunner().invoke(app, ["check", config])
+    assert r.exit_code == 0, r.output
+    block = r.stdout.split("\ndecentralized PID at 1500 rpm\n")[1].split("\n\n")[0]
+    lines = block.splitlines()
+    assert lines[0] == "  rotor modes:"
+    freqs = [float(x.split()[1]) for x in lines[2:] if x.split()[0].isdigit()]
+    assert len(freqs) == 4
+    assert freqs == sorted(freqs)
+    assert max(freqs) < 1000
+    loop = next(x for x in lines if "delay-approximation roots" in x)
+    assert all(float(f) > 3000 for f in re.findall(r"(\d+) Hz", loop))

@@ -116,9 +116,11 @@ def check_report(
                 modes = spindle.closed_loop_modes(ctrl, speed)
                 lam = modes.eigenvalue
                 sense = modes.whirl
+                structural = modes.structural
             else:
                 lam = spindle.oscillatory_roots(ctrl, speed)
                 sense = ("",) * lam.size
+                structural = np.ones(lam.size, dtype=bool)
             poles = np.linalg.eigvals(spindle.state_space(ctrl, speed).a).astype(complex)
             out.append(
                 ModeReport(
@@ -132,6 +134,7 @@ def check_report(
                     tuple(iso_zone(float(p), limits) for p in peaks),
                     poles[np.argsort(np.abs(poles), kind="stable")],
                     open_loop,
+                    structural,
                 )
             )
     return out

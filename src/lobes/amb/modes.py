@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -48,6 +48,12 @@ class ClosedLoopModes:
     shape : ndarray (n_mode, 4)         rotor part ``q = [x, y, θx, θy]`` of each
                                         eigenvector (rotor frame), unit 2-norm; the motion
                                         is ``Re(shape e^{λt})``
+    rotor_participation : ndarray       share [0, 1] of each mode in the rotor states
+                                        (q, q̇): the sum of its participation factors
+                                        ``|w_i v_i|`` over them (left and right
+                                        eigenvectors, so independent of the states' units);
+                                        near 0 for a mode of the controller, filters or
+                                        delay approximation rather than of the rotor
     """
 
     rotor_speed: float
@@ -58,6 +64,12 @@ class ClosedLoopModes:
     whirl: tuple[str, ...]
     whirl_sense: NDArray[np.float64]
     shape: NDArray[np.complex128]
+    rotor_participation: NDArray[np.float64] = field(default_factory=lambda: np.empty(0))
+
+    @property
+    def structural(self) -> NDArray[np.bool_]:
+        """Modes mainly of the rotor: rotor participation at least one half."""
+        return np.asarray(self.rotor_participation >= 0.5)
 
 
 @dataclass(frozen=True)
@@ -144,10 +156,11 @@ def oscillatory_modes(
 ) -> ClosedLoopModes:
     """The oscillatory roots (ζ < 0.99) of ``lam`` with eigenvectors ``vec`` (rotor states
     first) at rotor speed ``speed`` [rad/s], by natural frequency, with their whirl."""
+    participation = _rotor_participation(vec)
     keep = lam.imag > OSCILLATORY * np.abs(lam)
-    lam, vec = lam[keep], vec[:, keep]
+    lam, vec, participation = lam[keep], vec[:, keep], participation[keep]
     order = np.argsort(np.abs(lam), kind="stable")
-    lam, vec = lam[order], vec[:, order]
+    lam, vec, participation = lam[order], vec[:, order], participation[order]
     sense, q = whirl_sense(rotor, lam, vec, speed)
     return ClosedLoopModes(
         rotor_speed=speed,
@@ -158,4 +171,19 @@ def oscillatory_modes(
         whirl=tuple("forward" if s >= 0 else "backward" for s in sense),
         whirl_sense=sense,
         shape=(q / np.linalg.norm(q, axis=0)).T,
+        rotor_participation=participation,
     )
+
+
+_ROTOR_STATES = 8  # q (4) and q̇ (4) lead every closed-loop state vector
+
+
+def _rotor_participation(vec: NDArray[np.complex128]) -> NDArray[np.float64]:
+    """Per eigenvector (column of ``vec``, a full set), its share in the rotor states."""
+    try:
+        left = np.linalg.inv(vec)
+    except np.linalg.LinAlgError:  # defective: the pseudo-inverse still ranks the states
+        left = np.linalg.pinv(vec)
+    p = np.abs(left.T * vec)  # p[i, k] = |w_k,i v_i,k|
+    total = p.sum(axis=0)
+    return np.asarray(p[:_ROTOR_STATES].sum(axis=0) / np.where(total > 0, total, 1.0))

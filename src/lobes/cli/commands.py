@@ -215,6 +215,8 @@ def sweep(
 def check(config: ConfigArg) -> None:
     """Validate the config; for an AMB spindle report the closed-loop modes and the
     sensitivity peaks (ISO 14839-3 zones) per controller and rotor speed."""
+    import numpy as np
+
     from lobes.reports import check_report, loop_warnings
 
     cfg, problem = _load(config, warn=True)
@@ -243,18 +245,29 @@ def check(config: ConfigArg) -> None:
     reports = check_report(problem, limits)
     for rep in reports:
         typer.echo(f"\n{rep.controller} at {rep.rotor_speed / RPM:g} rpm")
-        if rep.damped_frequency.size:
+        rotor = np.flatnonzero(rep.structural)
+        rotor = rotor[np.argsort(rep.damped_frequency[rotor], kind="stable")]
+        if rotor.size:
+            typer.echo("  rotor modes:")
             typer.echo("  mode  frequency_hz  damping_ratio  whirl")
-        else:
+        elif not rep.damped_frequency.size:
             typer.echo(
                 "  no oscillatory modes: the linearized loop has only real poles, "
                 + _real_poles(rep.poles)
             )
-        for k in range(rep.damped_frequency.size):
+        for n, k in enumerate(rotor):
             typer.echo(
-                f"  {k:4d}  {rep.damped_frequency[k] / HZ:12.2f}  "
+                f"  {n:4d}  {rep.damped_frequency[k] / HZ:12.2f}  "
                 f"{rep.damping_ratio[k]:13.4f}  {rep.whirl[k]}"
             )
+        other = np.flatnonzero(~rep.structural)
+        other = other[np.argsort(rep.damped_frequency[other], kind="stable")]
+        if other.size:
+            listed = ", ".join(
+                f"{rep.damped_frequency[k] / HZ:.0f} Hz (ζ {rep.damping_ratio[k]:.3f})"
+                for k in other
+            )
+            typer.echo(f"  controller, filter and delay-approximation roots: {listed}")
         peaks = ", ".join(
             f"{axis} {p:.2f} ({z})"
             for axis, p, z in zip(

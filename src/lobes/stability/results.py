@@ -230,6 +230,9 @@ class ModeReport:
         over-damped roots included), sorted by magnitude; shows a loop with only real poles
     open_loop_poles : ndarray (n,) [rad/s], the unstable open-loop poles of the negative
         bearing stiffness, ``sqrt`` of the eigenvalues of ``M⁻¹ ks T_bᵀ T_b``, sorted
+    structural : ndarray (n_mode,) bool, the mode is mainly of the rotor (rotor
+        participation ≥ ½), not of the controller, filters or delay approximation; all
+        True where the whirl analysis was left out
     """
 
     controller: str
@@ -242,3 +245,4 @@ class ModeReport:
     zone: tuple[str, ...]
     poles: NDArray[np.complex128] = field(default_factory=lambda: np.empty(0, dtype=complex))
     open_loop_poles: NDArray[np.float64] = field(default_factory=lambda: np.empty(0))
+    structural: NDArray[np.bool_] = field(default_factory=lambda: np.empty(0, dtype=bool))
