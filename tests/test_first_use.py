@@ -217,9 +217,9 @@ def test_a_slow_drift_is_not_settled_until_the_run_is_long_enough() -> None:
     short = simulate_milling(ss, cut, omega, 1e-4, revolutions=60)
     long = simulate_milling(ss, cut, omega, 1e-4, revolutions=600)
     assert short.verdict == "not settled"
-    assert short.drift > 0.01
+    assert short.unsettled > 0.05
     assert long.verdict == "stable"
-    assert long.drift < 0.01
+    assert long.unsettled < 0.05
 
 
 def test_bearing_beyond_the_air_gap_is_a_warning() -> None:

@@ -108,7 +108,7 @@ def test_fitted_config_reports_and_refuses_through_the_cli(tmp_path: Path) -> No
 
 def test_verify_runs_on_the_fitted_model(tmp_path: Path) -> None:
     r = CliRunner().invoke(app, ["verify", str(MEASURED / "fit.yaml"), "--spindle-speed-rpm",
-                                 "20000", "--depth-mm", "0.5", "--revolutions", "8",
+                                 "20000", "--depth-mm", "0.5", "--revolutions", "12",
                                  "--out", str(tmp_path)])  # fmt: skip
     assert r.exit_code == 0, r.output
     assert "verdict: stable" in r.output

@@ -11,7 +11,7 @@ from conftest import KR, KT, STIFFNESS, WN, ZETA
 
 from lobes.cutting import Cutting
 from lobes.sim.milling import simulate_milling
-from lobes.stability.sdm import Discretization, sdm_boundary
+from lobes.stability.sdm import Discretization, sdm_boundary, spectral_radius
 from lobes.structures import ModalStructure, Mode
 
 K = STIFFNESS
@@ -33,13 +33,15 @@ def rpm(n: float) -> float:
 )
 def test_verdict_brackets_sdm_boundary(ae: float, n: float, kind: str) -> None:
     # Truth: the SDM boundary (an independent, linear route). The nonlinear simulation must
-    # settle at 0.85× and chatter at 1.15× it, at the multiplier's frequency.
+    # settle at 0.85× and chatter at 1.15× it, at the multiplier's frequency. At 0.85× the
+    # transient shrinks by only 1.3–6 % per tooth period (SDM: ρ = 0.935–0.987), so settling
+    # within 5 % of the forced response takes up to 110 revolutions.
     cut = Cutting(2, KT, KR, ae, "down")
     omega = rpm(n)
     b = sdm_boundary(BENCH, cut, np.array([omega]), 0.02, Discretization(60))
     assert b.kind[0] == kind
     limit = b.depth_limit[0]
-    stable = simulate_milling(BENCH, cut, omega, 0.85 * limit)
+    stable = simulate_milling(BENCH, cut, omega, 0.85 * limit, revolutions=150)
     chatter = simulate_milling(BENCH, cut, omega, 1.15 * limit)
     assert stable.verdict == "stable"
     assert np.isnan(stable.chatter_freq)
@@ -51,6 +53,20 @@ def test_verdict_brackets_sdm_boundary(ae: float, n: float, kind: str) -> None:
     assert folded == pytest.approx(b.chatter_freq[0], abs=0.03 * wt)
     # Physically near the mode, not at an alias (Altintas 2000: fc a little above fn).
     assert 0.8 * WN < chatter.chatter_freq < 1.2 * WN
+
+
+@pytest.mark.parametrize("factor", [0.5, 0.85])
+def test_once_per_tooth_decay_is_the_sdm_spectral_radius(factor: float) -> None:
+    # Truth: SDM's spectral radius of the one-period map (an independent route). In the
+    # linear regime (no tooth leaves the cut) the once-per-tooth samples converge at that
+    # rate, so the fitted decay is it, up to the two discretizations.
+    cut = Cutting(2, KT, KR, 1.0, "down")
+    omega = rpm(10000)
+    limit = sdm_boundary(BENCH, cut, np.array([omega]), 0.02, Discretization(60)).depth_limit[0]
+    rho, _ = spectral_radius(BENCH, cut, omega, factor * limit, Discretization(60))
+    sim = simulate_milling(BENCH, cut, omega, factor * limit)
+    assert sim.out_of_cut == 0.0
+    assert sim.decay == pytest.approx(rho, abs=3e-3)
 
 
 def test_stable_slot_mean_force_is_the_static_closed_form() -> None:

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -300,25 +301,48 @@ def campbell(config: ConfigArg, out: OutOpt = None, quiet: QuietOpt = False) -> 
 def _verify_lines(res: VerifyResult, spindle_speed_rpm: float) -> list[str]:
     """stdout of `lobes verify`: the verdict line first (the README's contract), then the
     rotor speed and the zero-order prediction with the ratio of the asked depth to it."""
+    from lobes.sim.milling_verdict import DIVERGED_DEFLECTION
+
     sim = res.simulation
-    if sim.verdict == "chatter":
-        lines = [f"verdict: chatter at {sim.chatter_freq / HZ:.1f} Hz"]
-    elif sim.verdict == "not settled":
-        lines = [
-            f"verdict: not settled (the mean deflection still moves {100 * sim.drift:.2g}% "
-            "over the last quarter of the run; more --revolutions may settle it)"
-        ]
-    else:
-        lines = ["verdict: stable"]
+    line = f"verdict: {sim.verdict_label}"
+    if sim.verdict == "not settled":
+        line += (
+            f" (the once-per-tooth samples still converge, by {100 * (1 - sim.decay):.2g}% per "
+            f"tooth period, and are {100 * sim.unsettled:.2g}% of the forced response away "
+            f"from it; at that rate --revolutions {_round_up(sim.settle_revolutions)} would "
+            "settle them)"
+        )
+    elif sim.verdict == "diverged":
+        line += (
+            f" (the tool displacement passed {DIVERGED_DEFLECTION / MM:g} mm after "
+            f"{1e3 * sim.time[-1]:.3g} ms, where the run stopped)"
+        )
+    lines = [line]
     if res.rotor_speed is not None:
         lines.append(f"rotor speed {res.rotor_speed / RPM:g} rpm (the rotor turns with the cutter)")
-    predicted = (
-        f"{res.predicted_depth / MM:.4g} mm; asked depth is {res.depth_ratio:.3g}× that"
-        if res.predicted_depth < float("inf")
-        else "no limit in the searched range"
-    )
-    lines.append(f"predicted boundary (zero-order) at {spindle_speed_rpm:g} rpm: {predicted}")
+    if res.predicted_depth < float("inf"):
+        lines.append(
+            f"predicted boundary (zero-order) at {spindle_speed_rpm:g} rpm: "
+            f"{res.predicted_depth / MM:.4g} mm; asked depth is {res.depth_ratio:.3g}× that"
+        )
+    elif res.absolute_depth < float("inf"):
+        lines.append(
+            f"predicted boundary (zero-order): the {res.lobes} lobes computed (sweep.lobes) do "
+            f"not reach {spindle_speed_rpm:g} rpm; the absolute limit, stable at any speed, is "
+            f"{res.absolute_depth / MM:.4g} mm; asked depth is "
+            f"{res.depth / res.absolute_depth:.3g}× that"
+        )
+    else:
+        lines.append("predicted boundary (zero-order): no limit on the chatter-frequency grid")
     return lines
+
+
+def _round_up(revolutions: float) -> int:
+    """A revolution count to suggest, rounded up to two significant figures (at least tens)."""
+    if not math.isfinite(revolutions) or revolutions <= 0:
+        return 0
+    step = int(10 ** max(1, math.floor(math.log10(revolutions)) - 1))
+    return math.ceil(revolutions / step) * step
 
 
 @app.command(short_help="time-domain milling check of one cutting point")
@@ -342,8 +366,8 @@ def verify(
     quiet: QuietOpt = False,
 ) -> None:
     """Time-domain milling simulation at one point: prints `verdict: stable`, `verdict:
-    chatter at F Hz` or `verdict: not settled`, the rotor speed and the predicted boundary;
-    writes verify.csv, verify.png."""
+    chatter at F Hz`, `verdict: not settled` or `verdict: diverged`, the rotor speed and the
+    predicted boundary; writes verify.csv, verify.png."""
     from lobes.io.files import write_verify
     from lobes.sim.verify import verify_point
 

@@ -16,34 +16,18 @@ negative has left the cut: its force is 0 and the surface slot keeps the older s
 later tooth sees the multiple regeneration. ``F_t = Kt a h``, ``F_r = Kr F_t``,
 ``F_x = −F_t cos φ − F_r sin φ``, ``F_y = F_t sin φ − F_r cos φ`` (force on the tool), which
 linearized is ``F = ½ a Kt A(t) (u(t) − u(t − T))``. Before the start the workpiece surface
-is the ideal one and the tool is at rest.
-
-Verdict from the once-per-tooth samples ``u(t_i)``, ``t_i = i T`` (a stable cut settles on a
-tooth-periodic response, so they converge): the spread of the samples (RMS distance from
-their mean) in the last quarter of the run over that in the third quarter. In the linear
-regime the ratio is ``ρ^(n/4)`` (``ρ`` the per-tooth spectral radius, ``n`` tooth passes);
-saturated chatter (teeth leaving the cut) keeps it near 1. The cut is 'chatter' when the ratio
-exceeds ``growth_threshold`` (default 0.9), unless the spread is negligible (below 1e-9 of
-the mean deflection, fully settled). A cut that does not grow is 'stable' only when it
-has also settled: it is 'not settled' when the mean of the once-per-tooth samples moves by
-more than ``settle_tolerance`` (default 1 %) of the mean deflection between the third and
-the last quarter of the run, and by more than those samples spread about their
-straight-line trend in the last quarter (a drift, not a decaying oscillation, whose decay
-the spread ratio judges). A slow structure (an AMB loop of a few Hz bandwidth) can still be
-drifting to its static deflection when the run ends; such a run, like a cut close to the
-boundary, needs more revolutions.
-
-Chatter frequency: from the last half of the run (a whole number of tooth periods), subtract
-the tooth-periodic part (the mean over periods at each phase, which holds every tooth-passing
-harmonic), then take the peak of the Hann-windowed power spectrum of the rest, summed over
-``x`` and ``y``, refined by a parabola through the peak bin and its neighbours.
+is the ideal one and the tool is at rest. The run stops early, as 'diverged', once the tool
+displacement passes :data:`~lobes.sim.milling_verdict.DIVERGED_DEFLECTION` or the state is
+no longer finite.
+The verdict on a complete run is :func:`lobes.sim.milling_verdict.judge`.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -51,30 +35,48 @@ from numpy.typing import NDArray
 from lobes._discretize import hold_integrals
 from lobes._threads import single_blas_thread
 from lobes.cutting import Cutting
+from lobes.sim.milling_verdict import (
+    DIVERGED_DEFLECTION,
+    SETTLE_TOLERANCE,
+    Verdict,
+    chatter_freq,
+    judge,
+    spectrum,
+    tooth_envelope,
+)
 from lobes.structures import StateSpace
+from lobes.units import HZ
 
 __all__ = ["MillingSimulation", "simulate_milling"]
-
-Verdict = Literal["stable", "chatter", "not settled"]
 
 
 @dataclass(frozen=True)
 class MillingSimulation:
-    """Result of :func:`simulate_milling` (n = revolutions·N·m + 1 samples).
+    """Result of :func:`simulate_milling`: n = revolutions·N·m + 1 samples, fewer when the
+    run stopped as 'diverged' (the last sample is the first beyond the bound).
 
     time : ndarray, shape (n,)                [s]
     displacement : ndarray, shape (n, 2)      tool displacement (x, y), milling frame [m]
     force : ndarray, shape (n, 2)             cutting force on the tool, held over
                                               [time[k], time[k+1]) [N]
     tooth_pass_index : ndarray of int, shape (n_pass,)   indices of t = i·T (once per tooth)
-    verdict : 'stable' | 'chatter' | 'not settled' (no growth, but the mean still moves)
+    verdict : 'stable' | 'chatter' | 'not settled' | 'diverged'
+              (:mod:`lobes.sim.milling_verdict`; the measures below are taken from the last
+              half of the run and are nan when it diverged)
     chatter_freq : float                      [rad/s], dominant non-tooth-passing frequency
-                                              of the displacement; nan when stable
-    spread_ratio : float                      spread of the once-per-tooth samples, last
-                                              quarter over third quarter [-]
-    drift : float                             change of the mean of the once-per-tooth
-                                              samples from the third to the last quarter,
-                                              over the last quarter's mean deflection [-]
+                                              of the displacement; nan unless 'chatter'
+    decay : float                             per-tooth-period ratio of the once-per-tooth
+                                              samples' increments [-] (< 1: converging)
+    forced_amplitude : float                  RMS of the tooth-periodic response [m]
+    non_harmonic : float                      RMS of the rest over ``forced_amplitude`` [-]
+    unsettled : float                         distance still to go to the forced response
+                                              over ``forced_amplitude`` [-]
+    out_of_cut : float                        share of the engaged teeth's nominal chip
+                                              ``f_t sin φ`` whose tooth is out of the cut,
+                                              over the last quarter of the run [-]
+    settle_revolutions : float                'not settled': estimated revolutions for a run
+                                              to settle; nan otherwise
+    teeth : int                               N
     probe : ndarray, shape (n, n_probe) or None   ``probe @ state`` per sample (the
                                               ``probe`` argument), e.g. rotor displacements
     """
@@ -85,51 +87,39 @@ class MillingSimulation:
     tooth_pass_index: NDArray[np.int_]
     verdict: Verdict
     chatter_freq: float
-    spread_ratio: float
-    drift: float = 0.0
+    decay: float
+    forced_amplitude: float
+    non_harmonic: float
+    unsettled: float
+    out_of_cut: float
+    settle_revolutions: float
+    teeth: int
     probe: NDArray[np.float64] | None = None
 
+    @property
+    def verdict_label(self) -> str:
+        """The verdict in words: 'stable', 'chatter at F Hz', 'not settled', 'diverged'."""
+        if self.verdict == "chatter":
+            return f"chatter at {self.chatter_freq / HZ:.1f} Hz"
+        return self.verdict
 
-def _spread(samples: NDArray[np.float64]) -> float:
-    return float(np.sqrt(np.mean(np.sum((samples - samples.mean(axis=0)) ** 2, axis=1))))
+    @property
+    def steps_per_tooth(self) -> int:
+        """Steps m per tooth period."""
+        ip = self.tooth_pass_index
+        return int(ip[1] - ip[0]) if ip.size > 1 else self.time.size
 
+    def spectrum(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Amplitude spectrum of the displacement over the last half of the run: frequency
+        [rad/s], shape (n_f,), and amplitude [m], shape (n_f, 2)
+        (:func:`lobes.sim.milling_verdict.spectrum`)."""
+        dt = float(self.time[1] - self.time[0]) if self.time.size > 1 else 1.0
+        return spectrum(self.displacement, self.steps_per_tooth, dt)
 
-def _drift(samples: NDArray[np.float64], quarter: int) -> tuple[float, float]:
-    """How far the once-per-tooth samples still move: (the change of their mean from the
-    third to the last quarter over the last quarter's mean deflection [-], that change over
-    the spread of the last quarter about its straight-line trend [-]).
-
-    A decaying oscillation moves the quarter means by less than it spreads about its trend
-    (its decay is judged by the spread ratio); a slow drift moves them by more.
-    """
-    late, mid = samples[-quarter:], samples[-2 * quarter : -quarter]
-    scale = float(np.linalg.norm(late.mean(axis=0)))
-    moved = float(np.linalg.norm(late.mean(axis=0) - mid.mean(axis=0)))
-    t = np.arange(quarter) - (quarter - 1) / 2
-    centred = late - late.mean(axis=0)
-    slope = (t @ centred) / float(t @ t)
-    about_trend = _spread(centred - t[:, None] * slope[None, :])
-    drift = moved / scale if scale > 0 else 0.0
-    trend = moved / about_trend if about_trend > 0 else (np.inf if moved > 0 else 0.0)
-    return drift, float(trend)
-
-
-def _chatter_freq(u: NDArray[np.float64], per_tooth: int, dt: float) -> float:
-    n_per = u.shape[0] // per_tooth
-    seg = u[-n_per * per_tooth :].reshape(n_per, per_tooth, 2)
-    rest = (seg - seg.mean(axis=0)).reshape(-1, 2)
-    rest = rest - rest.mean(axis=0)
-    win = np.hanning(rest.shape[0])
-    power = np.sum(np.abs(np.fft.rfft(rest * win[:, None], axis=0)) ** 2, axis=1)
-    power[0] = 0.0
-    k = int(np.argmax(power))
-    shift = 0.0
-    if 0 < k < power.size - 1 and power[k] > 0:
-        lm, l0, lp = np.log(power[k - 1 : k + 2] + 1e-300)
-        denom = lm - 2 * l0 + lp
-        if denom < 0:
-            shift = 0.5 * (lm - lp) / denom
-    return float(2 * np.pi * (k + shift) / (rest.shape[0] * dt))
+    def envelope(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Smallest and largest displacement over each tooth period [m], each (n_pass − 1, 2);
+        period i runs from ``time[tooth_pass_index[i]]``."""
+        return tooth_envelope(self.displacement, self.steps_per_tooth)
 
 
 class _Hold(NamedTuple):
@@ -188,15 +178,25 @@ def _cut(cutting: Cutting, m: int, feed_per_tooth: float, depth: float) -> _Cut:
     )
 
 
+class _Run(NamedTuple):
+    """What :func:`_march` records per sample (n ≤ n_steps + 1 of them)."""
+
+    displacement: NDArray[np.float64]  # (n, 2) [m]
+    force: NDArray[np.float64]  # (n, 2) held force [N]
+    probe: NDArray[np.float64]  # (n, n_probe)
+    chip_out: NDArray[np.float64]  # (n,) Σ sin φ of the engaged teeth out of the cut [-]
+    diverged: bool
+
+
 def _march(
     hold: _Hold,
     cut: _Cut,
     n_steps: int,
     probe: NDArray[np.float64] | None,
     progress: Callable[[int, int], None] | None,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """Displacement (n_steps + 1, 2) [m], held force (n_steps + 1, 2) [N] and probe
-    outputs (n_steps + 1, n_probe) of the run from rest (explicit midpoint force)."""
+) -> _Run:
+    """The run from rest (explicit midpoint force), stopped at the first sample whose tool
+    displacement passes DIVERGED_DEFLECTION or whose state is not finite."""
     c_mat, phi_step, gamma, phi_half, gamma_half = hold
     sin_t, cos_t, engaged, tooth_offset, surface, ft_per_step, kt_a, kr = cut
     surface = surface.copy()  # the teeth cut it
@@ -205,18 +205,26 @@ def _march(
     probe_map = np.zeros((0, n)) if probe is None else np.asarray(probe, dtype=float)
     probed = np.empty((n_steps + 1, probe_map.shape[0]))
     force = np.zeros((n_steps + 1, 2))
+    lost = np.zeros(n_steps + 1)
     x = np.zeros(n)
     held = np.zeros(2)
+    bound = DIVERGED_DEFLECTION
     for k in range(n_steps + 1):
         if progress is not None and k % per_rev == 0:
             progress(k, n_steps)
         disp[k] = c_mat @ x
         if probe is not None:
             probed[k] = probe_map @ x
+        # `not (… <= bound)` also catches nan
+        if not (abs(disp[k, 0]) <= bound and abs(disp[k, 1]) <= bound) or not math.isfinite(
+            float(x.sum())
+        ):
+            k_end = k + 1 if np.isfinite(disp[k]).all() else k
+            return _Run(disp[:k_end], force[:k_end], probed[:k_end], lost[:k_end], True)
         u = c_mat @ (phi_half @ x + gamma_half @ held)
         px = ft_per_step * (k + 0.5) + u[0]
         slots = (k + tooth_offset) % per_rev
-        fx = fy = 0.0
+        fx = fy = out = 0.0
         for q in slots[engaged[slots]]:
             s, c = sin_t[q], cos_t[q]
             edge = s * px + c * u[1]
@@ -227,28 +235,22 @@ def _march(
                 f_r = kr * f_t
                 fx -= f_t * c + f_r * s
                 fy += f_t * s - f_r * c
+            else:
+                out += s
         held = np.array([fx, fy])
         force[k] = held
+        lost[k] = out
         x = phi_step @ x + gamma @ held
     if progress is not None:
         progress(n_steps, n_steps)
-    return disp, force, probed
+    return _Run(disp, force, probed, lost, False)
 
 
-def _judge(
-    samples: NDArray[np.float64], growth_threshold: float, settle_tolerance: float
-) -> tuple[Verdict, float, float]:
-    """Verdict, spread ratio and drift [-] from the once-per-tooth samples (n_pass, 2)."""
-    quarter = max(2, samples.shape[0] // 4)
-    late, mid = _spread(samples[-quarter:]), _spread(samples[-2 * quarter : -quarter])
-    scale = float(np.linalg.norm(samples[-quarter:].mean(axis=0)))
-    ratio = late / mid if mid > 0 else 0.0
-    settled = late <= 1e-9 * max(scale, 1e-300)
-    verdict: Verdict = "chatter" if ratio > growth_threshold and not settled else "stable"
-    drift, trend = _drift(samples, quarter)
-    if verdict == "stable" and drift > settle_tolerance and trend > 1.0:
-        verdict = "not settled"
-    return verdict, ratio, drift
+def _nominal_chip(cut: _Cut, n: int) -> NDArray[np.float64]:
+    """Sum of ``sin φ`` over the engaged teeth at each of the first ``n`` steps [-]."""
+    slots = (np.arange(n)[:, None] + cut.tooth_offset[None, :]) % cut.sin.size
+    out: NDArray[np.float64] = np.where(cut.engaged[slots], cut.sin[slots], 0.0).sum(axis=1)
+    return out
 
 
 def _check_inputs(
@@ -257,7 +259,6 @@ def _check_inputs(
     revolutions: int,
     steps_per_tooth: int,
     feed_per_tooth: float,
-    growth_threshold: float,
     settle_tolerance: float,
 ) -> None:
     """Raise ``ValueError`` naming the first argument of :func:`simulate_milling` out of range."""
@@ -271,10 +272,8 @@ def _check_inputs(
         raise ValueError(f"steps_per_tooth must be an integer ≥ 8, got {steps_per_tooth}")
     if not np.isfinite(feed_per_tooth) or feed_per_tooth <= 0:
         raise ValueError(f"feed_per_tooth must be positive [m], got {feed_per_tooth}")
-    if not 0 < growth_threshold <= 1:
-        raise ValueError(f"growth_threshold must lie in (0, 1], got {growth_threshold}")
-    if not np.isfinite(settle_tolerance) or settle_tolerance <= 0:
-        raise ValueError(f"settle_tolerance must be positive, got {settle_tolerance}")
+    if not 0 < settle_tolerance < 1:
+        raise ValueError(f"settle_tolerance must lie in (0, 1), got {settle_tolerance}")
 
 
 @single_blas_thread
@@ -286,8 +285,7 @@ def simulate_milling(
     revolutions: int = 60,
     steps_per_tooth: int = 64,
     feed_per_tooth: float = 1e-4,
-    growth_threshold: float = 0.9,
-    settle_tolerance: float = 0.01,
+    settle_tolerance: float = SETTLE_TOLERANCE,
     probe: NDArray[np.float64] | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> MillingSimulation:
@@ -296,38 +294,44 @@ def simulate_milling(
     revolutions : spindle revolutions simulated (≥ 4)
     steps_per_tooth : steps m per tooth period (≥ 8)
     feed_per_tooth : f_t [m] > 0
-    growth_threshold : spread ratio above which the cut is judged 'chatter', in (0, 1]
-    settle_tolerance : largest drift of the mean (see :class:`MillingSimulation`) of a
-        'stable' cut [-] > 0; above it the cut is 'not settled'
+    settle_tolerance : largest ``unsettled`` of a 'stable' cut [-], in (0, 1)
+        (:mod:`lobes.sim.milling_verdict`); above it a converging cut is 'not settled'
     probe : optional (n_probe, n_state) map; its outputs are recorded per sample
     progress : optional ``progress(done, total)``, called on every revolution's steps
     """
     _check_inputs(
-        spindle_speed,
-        depth,
-        revolutions,
-        steps_per_tooth,
-        feed_per_tooth,
-        growth_threshold,
-        settle_tolerance,
+        spindle_speed, depth, revolutions, steps_per_tooth, feed_per_tooth, settle_tolerance
     )
     m = int(steps_per_tooth)
     period = 2 * np.pi / (cutting.teeth * spindle_speed)
     dt = period / m
     cut = _cut(cutting, m, feed_per_tooth, depth)
     n_steps = int(revolutions) * cut.sin.size
-    disp, force, probed = _march(_hold(ss, dt), cut, n_steps, probe, progress)
-    passes = np.arange(0, n_steps + 1, m)
-    verdict, ratio, drift = _judge(disp[passes], growth_threshold, settle_tolerance)
-    freq = _chatter_freq(disp[n_steps // 2 :], m, dt) if verdict == "chatter" else np.nan
+    run = _march(_hold(ss, dt), cut, n_steps, probe, progress)
+    n = run.displacement.shape[0]
+    nan = float("nan")
+    if run.diverged:
+        verdict: Verdict = "diverged"
+        freq = decay = forced = non_harmonic = unsettled = out = settle = nan
+    else:
+        chip = _nominal_chip(cut, n)
+        j = judge(run.displacement, m, cutting.teeth, run.chip_out, chip, settle_tolerance)
+        verdict, decay, forced, non_harmonic, unsettled, out, settle = j
+        chatter = verdict == "chatter"
+        freq = chatter_freq(run.displacement[n_steps // 2 :], m, dt) if chatter else nan
     return MillingSimulation(
-        time=np.arange(n_steps + 1, dtype=float) * dt,
-        displacement=disp,
-        force=force,
-        tooth_pass_index=passes,
+        time=np.arange(n, dtype=float) * dt,
+        displacement=run.displacement,
+        force=run.force,
+        tooth_pass_index=np.arange(0, n, m),
         verdict=verdict,
         chatter_freq=freq,
-        spread_ratio=ratio,
-        drift=drift,
-        probe=None if probe is None else probed,
+        decay=decay,
+        forced_amplitude=forced,
+        non_harmonic=non_harmonic,
+        unsettled=unsettled,
+        out_of_cut=out,
+        settle_revolutions=settle,
+        teeth=cutting.teeth,
+        probe=None if probe is None else run.probe,
     )

@@ -34,7 +34,11 @@ class VerifyResult:
     depth : float                       axial depth of cut [m]
     controller : str                    '' unless an AMB spindle
     rotor_speed : float | None          [rad/s]; the rotor turns with the cutter (AMB only)
-    predicted_depth : float             ZOA boundary at this spindle speed [m] (inf: none)
+    predicted_depth : float             ZOA boundary at this spindle speed [m] (inf: no lobe
+                                        computed reaches it)
+    absolute_depth : float              ZOA absolute limit [m]: the smallest lobe depth over
+                                        the chatter-frequency grid, stable at any speed
+    lobes : int                         lobes computed (k = 0 .. lobes − 1)
     warnings : tuple of str             the run is implausible for the structure (the rotor
                                         beyond a bearing's air gap, a deflection beyond
                                         :data:`PLAUSIBLE_DEFLECTION`)
@@ -46,6 +50,8 @@ class VerifyResult:
     controller: str
     rotor_speed: float | None
     predicted_depth: float
+    absolute_depth: float
+    lobes: int
     warnings: tuple[str, ...] = ()
 
     @property
@@ -134,6 +140,16 @@ def verify_point(
     w = problem.chatter_freq
     lobes = zoa_lobes(tool.frf(w), w, problem.cutting, problem.settings.lobes)
     predicted = float(lobe_boundary(lobes, np.array([spindle_speed])).depth_limit[0])
+    depths = lobes.depth_limit[np.isfinite(lobes.depth_limit)]
+    absolute = float(depths.min()) if depths.size else float("inf")
     return VerifyResult(
-        sim, spindle_speed, depth, name, rotor_speed, predicted, _plausibility(problem, sim)
+        sim,
+        spindle_speed,
+        depth,
+        name,
+        rotor_speed,
+        predicted,
+        absolute,
+        lobes.n_lobes,
+        _plausibility(problem, sim),
     )

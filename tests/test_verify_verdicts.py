@@ -1,0 +1,162 @@
+"""The verdict of `lobes verify` (lobes.sim.milling_verdict) against the SDM boundary, from far
+below it to far above it, on the 1-DOF benchmarks (Insperger & Stépán 2004;
+configs/benchmark_1dof_slot.yaml and configs/benchmark_1dof_ae005.yaml)."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+import lobes
+from lobes.cli import app
+from lobes.problem import Problem
+from lobes.sim.milling_verdict import DIVERGED_DEFLECTION
+from lobes.sim.verify import verify_point
+from lobes.stability.sdm import Discretization, sdm_boundary
+from lobes.units import MM, RPM
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+runner = CliRunner()
+
+# Order of the verdicts along the depth: a deeper cut is never judged better.
+RANK = {"stable": 0, "chatter": 1, "diverged": 2}
+FACTORS = (0.1, 0.5, 0.85, 1.15, 1.5, 3.0, 10.0, 30.0, 100.0)
+
+
+def _problem(name: str) -> Problem:
+    cfg, base = lobes.load_config(CONFIGS / name)
+    return lobes.build_problem(cfg, base)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("config", "speed_rpm", "kind"),
+    [
+        ("benchmark_1dof_slot.yaml", 5000.0, "hopf"),
+        ("benchmark_1dof_slot.yaml", 10000.0, "hopf"),
+        ("benchmark_1dof_slot.yaml", 16000.0, "hopf"),
+        ("benchmark_1dof_slot.yaml", 21000.0, "flip"),
+        # ZOA misses the flip lobe here: it puts the limit at 11 mm, SDM at 5.5 mm
+        ("benchmark_1dof_ae005.yaml", 16000.0, "flip"),
+        ("benchmark_1dof_ae005.yaml", 21000.0, "hopf"),
+    ],
+)
+def test_verdict_is_monotone_in_depth_about_the_sdm_limit(
+    config: str, speed_rpm: float, kind: str
+) -> None:
+    # Truth: the SDM limit (an independent, linear route). At 0.85× it a transient shrinks by
+    # as little as 1.3 % per tooth period (ρ = 0.987), so the run is long enough to settle it
+    # within 5 % of the forced response; far above it the teeth leave the cut and bound the
+    # vibration, which must still be chatter, until the model itself runs away ('diverged').
+    problem = _problem(config)
+    omega = speed_rpm * RPM
+    ss = problem.cases[0].at(0.0).state_space()
+    b = sdm_boundary(ss, problem.cutting, np.array([omega]), 0.05, Discretization(60))
+    assert b.kind[0] == kind
+    limit = float(b.depth_limit[0])
+    verdicts = []
+    for factor in FACTORS:
+        sim = verify_point(problem, omega, factor * limit, revolutions=150).simulation
+        verdicts.append(sim.verdict)
+        if factor <= 0.85:
+            assert sim.verdict == "stable", (factor, sim.verdict, sim.unsettled)
+        else:
+            assert sim.verdict in ("chatter", "diverged"), (factor, sim.verdict)
+    ranks = [RANK[v] for v in verdicts]
+    assert ranks == sorted(ranks), verdicts
+    assert verdicts[-1] == "diverged"
+
+
+def test_far_beyond_the_boundary_the_run_stops_as_diverged_without_overflow() -> None:
+    # 50 mm at 10000 rpm is 160× the slotting limit: inside the first tooth pass the cutting
+    # force pulls the tool into the cut faster than the structure can hold it.
+    problem = _problem("benchmark_1dof_slot.yaml")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no RuntimeWarning from an overflow
+        res = verify_point(problem, 10000 * RPM, 50 * MM, revolutions=8)
+    sim = res.simulation
+    assert sim.verdict == "diverged"
+    assert sim.verdict_label == "diverged"
+    assert np.isnan(sim.chatter_freq)
+    assert np.isfinite(sim.displacement).all()
+    assert np.isfinite(sim.force).all()
+    # stopped at the first sample beyond the bound, well before the 8 revolutions asked
+    peak = np.abs(sim.displacement).max(axis=1)
+    assert peak[-1] > DIVERGED_DEFLECTION
+    assert np.all(peak[:-1] <= DIVERGED_DEFLECTION)
+    assert sim.time[-1] < 8 * 60 / 10000
+    assert sim.time.shape == (sim.displacement.shape[0],) == (sim.force.shape[0],)
+    assert any("tool deflection reaches" in w for w in res.warnings)
+
+
+def test_bursts_bounded_by_leaving_the_cut_are_chatter(tmp_path: Path) -> None:
+    # 6 mm at 10000 rpm, 20× the limit: the vibration grows to ±7 mm, throws the tool out of
+    # the cut, decays, and starts again when the feed brings the tool back. Bounded, never
+    # settled: chatter, near the mode (922 Hz), and the figure says so.
+    out = tmp_path / "v"
+    r = runner.invoke(app, ["verify", str(CONFIGS / "benchmark_1dof_slot.yaml"),
+                            "--spindle-speed-rpm", "10000", "--depth-mm", "6",
+                            "--out", str(out), "--quiet"])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    line = r.stdout.splitlines()[0]
+    assert line.startswith("verdict: chatter at ")
+    assert 850 < float(line.split(" at ")[1].split()[0]) < 1000
+    res = verify_point(_problem("benchmark_1dof_slot.yaml"), 10000 * RPM, 6 * MM)
+    sim = res.simulation
+    assert sim.verdict == "chatter"
+    assert sim.non_harmonic > 2
+    from lobes.plot import verify_figure
+
+    fig = verify_figure(sim, 2, 10000 * RPM, "t")
+    time_ax, spec_ax = fig.axes[:2]
+    assert time_ax.get_title() == f"t: {sim.verdict_label}"
+    assert "[µm]" in spec_ax.get_ylabel()
+    assert "tool displacement" in spec_ax.get_title()
+    # dense samples: the range over each tooth period as a band, no line through 7681 points
+    assert time_ax.collections
+    assert all(line.get_xdata().size < sim.time.size for line in time_ax.get_lines())
+
+
+def test_a_converging_cut_is_not_settled_and_the_suggested_run_settles_it() -> None:
+    # 0.85× the SDM limit at 16000 rpm: ρ = 0.985 per tooth period, so 40 revolutions leave
+    # the samples about a fifth of the forced response away from the fixed point; the run
+    # length the verdict suggests, from its own decay rate, settles them.
+    problem = _problem("benchmark_1dof_slot.yaml")
+    omega = 16000 * RPM
+    ss = problem.cases[0].at(0.0).state_space()
+    limit = sdm_boundary(ss, problem.cutting, np.array([omega]), 0.05).depth_limit[0]
+    short = verify_point(problem, omega, 0.85 * limit, revolutions=40).simulation
+    assert short.verdict == "not settled"
+    assert short.unsettled > 0.05
+    assert short.out_of_cut == 0.0
+    assert 0.97 < short.decay < 1
+    suggested = int(np.ceil(short.settle_revolutions))
+    assert 40 < suggested < 200
+    long = verify_point(problem, omega, 0.85 * limit, revolutions=suggested).simulation
+    assert long.verdict == "stable"
+    assert long.unsettled <= 0.05
+
+
+def test_below_the_lobes_the_absolute_limit_is_reported(tmp_path: Path) -> None:
+    # At 100 rpm the 30 lobes of the config end far above the speed; the absolute limit is
+    # the 1-DOF closed form min b = 8kζ(1+ζ)/(N·Kt·Kr) (Altintas 2000), 0.298 mm.
+    problem = _problem("benchmark_1dof_slot.yaml")
+    k, zeta, teeth, kt, kr = 1.34005e6, 0.011, 2, 6e8, 0.333333333333
+    closed = 8 * k * zeta * (1 + zeta) / (teeth * kt * kr)
+    res = verify_point(problem, 100 * RPM, 0.1 * MM, revolutions=4)
+    assert res.predicted_depth == float("inf")
+    assert res.absolute_depth == pytest.approx(closed, rel=1e-3)
+    r = runner.invoke(app, ["verify", str(CONFIGS / "benchmark_1dof_slot.yaml"),
+                            "--spindle-speed-rpm", "100", "--depth-mm", "0.1",
+                            "--revolutions", "4", "--out", str(tmp_path), "--quiet"])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    assert "no limit in the searched range" not in r.stdout
+    assert (
+        "the 30 lobes computed (sweep.lobes) do not reach 100 rpm; the absolute limit, "
+        f"stable at any speed, is {closed / MM:.4g} mm; asked depth is "
+        f"{0.1 * MM / res.absolute_depth:.3g}× that"
+    ) in r.stdout
