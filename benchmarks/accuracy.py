@@ -52,6 +52,9 @@ CONVERGED = Discretization(320, richardson=True)
 ROOT_RTOL = 1e-7  # brentq tolerance, so the root finder adds nothing to the step error
 USER_RTOL = 1e-4  # sdm_boundary's default: what the timed 200-speed run uses
 TIME_TARGET_S = 20.0
+# At 0.85× SDM a transient shrinks by as little as 1.3 % per tooth period: 150 revolutions
+# settle it within the 5 % a 'stable' verdict needs (60 leave up to a quarter of it).
+VERDICT_REVOLUTIONS = 150
 WORKERS = min(2, os.cpu_count() or 1)  # processes for the 200-speed runs
 
 
@@ -297,22 +300,6 @@ def multi_frequency_vs_sdm(cases: list[Case], conv: Converged, quick: bool, repo
 # ---------------------------------------------------------------- 3. time domain
 
 
-def left_cut_fraction(sim, case: Case) -> float:
-    """Share of the engaged steps in the last half of the run with zero force: a tooth that
-    left the cut (the nonlinearity the linear boundary ignores)."""
-    cut = case.model.cutting
-    m = sim.tooth_pass_index[1]
-    per_rev = cut.teeth * m
-    theta = 2 * np.pi * (np.arange(per_rev) + 0.5) / per_rev
-    phi_st, phi_ex = cut.angles
-    engaged = (theta >= phi_st) & (theta <= phi_ex)
-    k = np.arange(sim.force.shape[0] // 2, sim.force.shape[0])
-    slots = (k[:, None] + m * np.arange(cut.teeth)) % per_rev
-    in_cut = engaged[slots].any(axis=1)
-    idle = np.all(sim.force[k] == 0.0, axis=1)
-    return float(np.mean(idle[in_cut])) if in_cut.any() else 0.0
-
-
 def verdicts(cases: list[Case], conv: Converged, quick: bool, report: Report) -> None:
     # Slotting flip lobes (12000, 21000 rpm) are left out: there the forced vibration at
     # 0.85× the boundary already throws the teeth out of the cut (see ACCURACY.md), so the
@@ -328,7 +315,13 @@ def verdicts(cases: list[Case], conv: Converged, quick: bool, report: Report) ->
         sdm, kinds = conv.get(case, speeds[case.key])
         for j, rpm in enumerate(speeds[case.key]):
             for factor, expect in ((0.85, "stable"), (1.15, "chatter")):
-                sim = simulate_milling(case.ss, case.model.cutting, rpm * RPM, factor * sdm[j])
+                sim = simulate_milling(
+                    case.ss,
+                    case.model.cutting,
+                    rpm * RPM,
+                    factor * sdm[j],
+                    revolutions=VERDICT_REVOLUTIONS,
+                )
                 ok = sim.verdict == expect
                 if not ok:
                     report.failures.append(
@@ -343,17 +336,20 @@ def verdicts(cases: list[Case], conv: Converged, quick: bool, report: Report) ->
                         mm(factor * sdm[j]),
                         expect,
                         sim.verdict,
-                        f"{sim.spread_ratio:.3g}",
-                        f"{100 * left_cut_fraction(sim, case):.1f}",
+                        f"{sim.decay:.4f}",
+                        f"{sim.unsettled:.3g}",
+                        f"{100 * sim.out_of_cut:.1f}",
                         "yes" if ok else "**NO**",
                     ]
                 )
     report.sections.append(
         "## 3. Time-domain verdicts\n\n"
-        "`simulate_milling` (60 revolutions, 64 steps per tooth, feed 0.1 mm/tooth) at 0.85× and "
-        "1.15× the converged SDM depth. *ratio*: spread of the once-per-tooth samples, last "
-        "quarter over third quarter (chatter above 0.9); *out of cut %*: engaged steps in the "
-        "last half with zero force (teeth that left the cut).\n\n"
+        f"`simulate_milling` ({VERDICT_REVOLUTIONS} revolutions, 64 steps per tooth, feed "
+        "0.1 mm/tooth) at 0.85× and 1.15× the converged SDM depth. *decay*: per-tooth-period "
+        "ratio of the once-per-tooth samples' increments over the last half (chatter at 1 or "
+        "above); *unsettled*: distance still to go to the forced response, over it (stable "
+        "up to 0.05); *out of cut %*: share of the engaged nominal chip whose tooth is out of "
+        "the cut, last quarter (docs/theory.md §7).\n\n"
         + table(
             [
                 "case",
@@ -363,7 +359,8 @@ def verdicts(cases: list[Case], conv: Converged, quick: bool, report: Report) ->
                 "depth",
                 "SDM",
                 "simulation",
-                "ratio",
+                "decay",
+                "unsettled",
                 "out of cut %",
                 "agree",
             ],
