@@ -147,11 +147,11 @@ def judge(
     scale = forced if forced > 0 else 1.0
     if rms[-1] <= NOISE * forced or not rms.any():
         return Judgement("stable", np.nan, forced, osc / scale, osc / scale, lost, np.nan)
-    with np.errstate(divide="ignore"):
+    if np.all(rms > 0):
         log_rms = np.log(rms)
-    centre = (np.arange(4) - 1.5) * w
-    decay = float(np.exp(centre @ (log_rms - log_rms.mean()) / float(centre @ centre)))
-    if not np.isfinite(decay):  # an increment of exactly zero among non-zero ones
+        centre = (np.arange(4) - 1.5) * w
+        decay = float(np.exp(centre @ (log_rms - log_rms.mean()) / float(centre @ centre)))
+    else:  # motion starting from exact rest within the last half: not a decay
         decay = 1.0
     means = samples[-4 * w - 1 : -1].reshape(4, w, 2).mean(axis=1)
     r = decay**w
