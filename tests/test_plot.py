@@ -207,6 +207,12 @@ def test_verify_figure_draws_on_given_axes() -> None:
     assert verify_figure(sim, model.cutting.teeth, speed, "t", axes=axes) is fig
     x = np.asarray(axes[0].lines[0].get_ydata(), dtype=float)
     np.testing.assert_allclose(x, sim.displacement[:, 0] * 1e6)
+    # The result of lobes.sim.verify draws the same figure itself.
+    from lobes.sim.verify import verify_point
+
+    res = verify_point(model, speed, 1e-4, revolutions=10)
+    own = res.plot("t", axes=Figure().subplots(2, 1))
+    np.testing.assert_allclose(own.axes[0].lines[0].get_ydata(), x)
 
 
 # --- frf.png -----------------------------------------------------------------------------

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -14,6 +15,9 @@ from lobes.sim.milling import MillingSimulation, simulate_milling
 from lobes.stability.zoa import lobe_boundary, zoa_lobes
 from lobes.structures import StateSpace, Structure
 from lobes.units import MM
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["PLAUSIBLE_DEFLECTION", "VerifyResult", "verify_point"]
 
@@ -39,6 +43,7 @@ class VerifyResult:
     absolute_depth : float              ZOA absolute limit [m]: the smallest lobe depth over
                                         the chatter-frequency grid, stable at any speed
     lobes : int                         lobes computed (k = 0 .. lobes − 1)
+    teeth : int                         teeth of the cutter
     warnings : tuple of str             the run is implausible for the structure (the rotor
                                         beyond a bearing's air gap, a deflection beyond
                                         :data:`PLAUSIBLE_DEFLECTION`)
@@ -52,7 +57,14 @@ class VerifyResult:
     predicted_depth: float
     absolute_depth: float
     lobes: int
+    teeth: int
     warnings: tuple[str, ...] = ()
+
+    def plot(self, title: str = "", *, axes: Any = None) -> Figure:
+        """:func:`lobes.plot.verify_figure` of this run (``axes``: its two Axes)."""
+        from lobes.plot import verify_figure
+
+        return verify_figure(self.simulation, self.teeth, self.spindle_speed, title, axes=axes)
 
     @property
     def depth_ratio(self) -> float:
@@ -151,5 +163,6 @@ def verify_point(
         predicted,
         absolute,
         lobes.n_lobes,
+        problem.cutting.teeth,
         _plausibility(problem, sim),
     )
