@@ -53,7 +53,16 @@ def test_sweep_writes_contract_files(tmp_path: Path) -> None:
     # The 1-DOF closed form, 8kζ(1+ζ)/(N Kt Kr) (docs/theory.md §5), on this coarse grid to 1%.
     expected_mm = 8 * STIFFNESS * ZETA * (1 + ZETA) / (2 * KT * KR) * 1e3
     assert depth.min() == pytest.approx(expected_mm, rel=1e-2)
-    assert f"absolute limit {depth.min():.4g} mm" in r.stdout
+    # The absolute limit is the minimum over chatter frequency, so it meets the closed form
+    # more closely than the speed grid's lowest point does, and lies below that point; the
+    # summary line and run.json's limits give the same figures.
+    (limits,) = json.loads((out / "run.json").read_text())["limits"]
+    absolute = limits["absolute_limit_mm"]
+    assert absolute == pytest.approx(expected_mm, rel=1e-3)
+    assert absolute <= depth.min()
+    assert f"absolute limit {absolute:.4g} mm (stable at any spindle speed" in r.stdout
+    assert limits["lowest_limit_mm"] == pytest.approx(depth.min(), rel=1e-9)
+    assert f"lowest limit in 5000–25000 rpm {depth.min():.4g} mm" in r.stdout
     with (out / "lobes.csv").open() as fh:
         header = next(csv.reader(fh))
     assert header == [

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -56,7 +57,9 @@ def test_summary_says_when_there_is_no_pocket() -> None:
     case = CaseResult("", None, "", _boundary(np.array([3.0, 2.0, 1.0, 0.5]) * 1e-3))
     (line,) = SweepResult("t", "zoa", (case,)).summary()
     assert "no pocket inside the speed range" in line
-    assert "absolute limit 0.5 mm" in line
+    # The lowest limit lies on the top end of the range: said so, and not called absolute.
+    assert "lowest limit in 955–1910 rpm 0.5 mm at 1910 rpm, the range's upper edge" in line
+    assert "absolute limit 0.5" not in line
 
 
 def test_sweep_prints_the_interior_pocket_of_the_qiao2020_spindle(tmp_path: Path) -> None:
@@ -68,7 +71,7 @@ def test_sweep_prints_the_interior_pocket_of_the_qiao2020_spindle(tmp_path: Path
     assert r.exit_code == 0, r.output
     line = next(x for x in r.stdout.splitlines() if x.startswith("decentralized PID, 6000 rpm"))
     assert "best pocket 0.6888 mm at 2523 rpm" in line
-    assert "16000 rpm" not in r.stdout
+    assert not re.search(r"best pocket [0-9.]+ mm at 16000 rpm", r.stdout)
     run = json.loads((out / "run.json").read_text())
     assert run["summary"] == [x for x in r.stdout.splitlines() if not x.startswith("wrote ")]
 

@@ -355,8 +355,10 @@ def test_lobe_chart_says_where_the_lobes_are_when_none_show(
         assert np.unique(case.boundary.lobe).tolist() == [0]
         text = _texts(ax)
         assert "only lobe 0" in text
-        lowest = np.nanmin(case.lobes.depth_limit) * 1e3
-        assert f"{lowest:.3g} mm" in text
+        # The note gives the absolute limit the summary prints: the lowest of any lobe.
+        assert case.absolute is not None
+        assert case.absolute.depth == np.nanmin(case.lobes.depth_limit)
+        assert f"{case.absolute.depth * 1e3:.4g} mm" in text
     # Where lobes show (the 1-DOF benchmark, many lobes in range), no note.
     assert len(np.unique(one_dof_sweep.cases[0].boundary.lobe)) > 1
     assert not _texts(lobes_figure(one_dof_sweep).axes[0])

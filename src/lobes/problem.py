@@ -64,7 +64,10 @@ class Case:
 class SweepSettings:
     """Method settings a sweep can take by name.
 
-    method : 'zoa' | 'sdm' | 'multi_frequency'   the default method
+    method : 'zoa' | 'sdm' | 'multi_frequency' | 'auto'   the default method ('auto':
+                                       :func:`lobes.stability.methods.choose_method`)
+    method_note : str                  why the config's ``sweep.method: auto`` became
+                                       ``method`` ('' when the method was named)
     lobes : int                        ZOA lobe numbers k = 0 .. lobes − 1
     sdm_steps : int                    SDM steps per tooth period
     depth_max : float                  SDM search range for the critical depth [m]
@@ -76,6 +79,7 @@ class SweepSettings:
     sdm_steps: int = 160
     depth_max: float = 10e-3
     harmonics: int = 10
+    method_note: str = ""
 
 
 @dataclass(frozen=True)

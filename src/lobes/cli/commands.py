@@ -179,6 +179,10 @@ def sweep(
             other,
             progress,
         )
+    if result.method != "zoa" and result.method_note:
+        # Why sweep.method: auto ran a slower method than ZOA (and wrote no lobes.csv); after
+        # the files, so that an error stays the only line on stderr.
+        typer.echo(f"note: {result.method_note}", err=True)
     for line in result.summary():
         typer.echo(line)
     _wrote(out_dir, paths)

@@ -6,6 +6,7 @@ config. Constructor ``ValueError``s become :class:`InputError`s naming the confi
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -309,11 +310,11 @@ def _chatter_grid(
     return refine_near_modes(chatter, [], _known_poles(cases, nodes))
 
 
-def _lobes_warning(cfg: Config, chatter: NDArray[np.float64], teeth: int) -> list[str]:
+def _lobes_warning(cfg: Config, chatter: NDArray[np.float64], teeth: int, method: str) -> list[str]:
     # Lobe k reaches down to about Ω = ωc_max / (N (k + 1)); fewer lobes leave a gap at low speed.
     sweep = cfg.sweep
     lowest = sweep.spindle_speed_rpm.min * RPM
-    needed = int(np.ceil(chatter[-1] / (teeth * lowest))) if sweep.method == "zoa" else 0
+    needed = int(np.ceil(chatter[-1] / (teeth * lowest))) if method == "zoa" else 0
     if needed <= sweep.lobes:
         return []
     return [
@@ -324,8 +325,11 @@ def _lobes_warning(cfg: Config, chatter: NDArray[np.float64], teeth: int) -> lis
 
 @located
 def build_problem(cfg: Config, base_dir: Path) -> Problem:
-    """Resolve files, grids and defaults; raise InputError naming the field on bad values."""
-    warnings: list[str] = cfg.size_warnings()
+    """Resolve files, grids and defaults; raise InputError naming the field on bad values.
+    ``sweep.method: auto`` is resolved here (:func:`lobes.stability.methods.choose_method`):
+    the problem's ``settings.method`` is the method chosen, ``settings.method_note`` why."""
+    from lobes.stability.methods import choose_method
+
     cutting = _cutting(cfg)
     speed = _grid(cfg.sweep.spindle_speed_rpm, RPM)
     spindle: AmbSpindle | None = None
@@ -345,12 +349,11 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
         cases, band, nodes, notes = build_measured(cfg.structure, cfg.sweep, base_dir)
         measured = True  # band is the measured range
     chatter = _chatter_grid(cfg, band, measured, cases, nodes)
-    warnings += _lobes_warning(cfg, chatter, cutting.teeth)
     sweep = cfg.sweep
     settings = SweepSettings(
         sweep.method, sweep.lobes, sweep.sdm_steps, sweep.depth_max_mm * MM, sweep.harmonics
     )
-    return Problem(
+    problem = Problem(
         cases=cases,
         cutting=cutting,
         spindle_speed=speed,
@@ -358,10 +361,17 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
         consistent_nodes=nodes,
         settings=settings,
         name=cfg.name,
-        warnings=tuple(warnings),
         notes=tuple(notes),
         spindle=spindle,
         controllers=controllers,
+    )
+    method, why = sweep.method, ""
+    if method == "auto":
+        method, why = choose_method(problem)
+    warnings = cfg.size_warnings(method) + _lobes_warning(cfg, chatter, cutting.teeth, method)
+    return problem.with_(
+        settings=dataclasses.replace(settings, method=method, method_note=why),
+        warnings=tuple(warnings),
     )
 
 

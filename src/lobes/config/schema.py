@@ -273,9 +273,11 @@ RotorSpeed = Annotated[Real, Field(ge=0, le=RPM_MAX)] | Literal["spindle"]
 
 
 class SweepConfig(ConfigModel):
-    method: Literal["zoa", "sdm", "multi_frequency"] = Field(
-        default="zoa",
-        description="zoa | sdm | multi_frequency (Budak & Altintas 1998; Merdol & Altintas 2004)",
+    method: Literal["auto", "zoa", "sdm", "multi_frequency"] = Field(
+        default="auto",
+        description="auto | zoa | sdm | multi_frequency (Budak & Altintas 1998; Merdol & "
+        "Altintas 2004); auto: zoa at cutting.radial_immersion 0.2 and above, sdm below "
+        "(multi_frequency for a measured FRF without structure.fit)",
     )
     spindle_speed_rpm: RangeConfig = Field(description="spindle-speed grid [rpm]")
     chatter_freq_hz: RangeConfig | None = Field(
@@ -416,12 +418,14 @@ class Config(ConfigModel):
                 raise FieldError(f"simulation.{exc.field}", str(exc)) from None
         return self
 
-    def size_warnings(self) -> list[str]:
+    def size_warnings(self, method: str | None = None) -> list[str]:
         """Things that fit but take long: an SDM sweep of more than an hour, a
-        multi-frequency sweep of more than ten minutes."""
+        multi-frequency sweep of more than ten minutes. ``method``: the method that runs
+        (what ``sweep.method: auto`` chose), default ``sweep.method``."""
         sw = self.sweep
+        method = method or sw.method
         cases = (len(self.controllers or []) or 1) * len(sw.rotor_speeds_rpm)
-        if sw.method == "multi_frequency":
+        if method == "multi_frequency":
             points = sw.spindle_speed_rpm.points
             low, high = limits.multi_frequency_minutes(points, sw.harmonics, cases)
             if high <= limits.MF_WARN_MINUTES:
@@ -432,7 +436,7 @@ class Config(ConfigModel):
                 "speed depends on the structure); fewer spindle speeds, or sweep.method: zoa "
                 "for a first look"
             ]
-        if sw.method != "sdm":
+        if method != "sdm":
             return []
         hours = limits.sdm_hours(sw.spindle_speed_rpm.points, sw.sdm_steps, cases)
         if hours <= limits.SDM_WARN_HOURS:

@@ -138,11 +138,11 @@ def run_record(
     return {
         "version": __version__,
         "name": name,
-        **{k: v for k, v in extra.items() if k in ("method",)},
+        **{k: v for k, v in extra.items() if k in ("method", "method_note")},
         "config": config,
         "warnings": list(warnings),
         "wall_time_s": wall_time,
-        **{k: v for k, v in extra.items() if k not in ("method",)},
+        **{k: v for k, v in extra.items() if k not in ("method", "method_note")},
     }
 
 
@@ -182,6 +182,47 @@ def check_writable(out_dir: Path, where: str) -> None:
     except OSError as exc:
         reason = exc.strerror or type(exc).__name__
         raise InputError(where, f"cannot write to {out_dir}: {reason} in {probe}") from None
+
+
+def _mm(depth: float | None) -> float | None:
+    return None if depth is None or not np.isfinite(depth) else float(depth) / MM
+
+
+def limits_record(result: SweepResult) -> list[dict[str, Any]]:
+    """run.json's ``limits``: per case the figures of its summary line, in mm, rpm and Hz
+    (None where there is none); see the README's run.json section."""
+    out = []
+    for case in result.cases:
+        b, lim, a = case.boundary, case.limits(), case.absolute
+        rpm = b.spindle_speed * _RAD_S_TO_RPM
+        out.append(
+            {
+                "controller": case.controller,
+                "rotor_speed_rpm": case.rotor_speed_label,
+                "absolute_limit_mm": None if a is None else _mm(a.depth),
+                "absolute_limit_chatter_freq_hz": None if a is None else a.chatter_freq / HZ,
+                "absolute_limit_spindle_speeds_rpm": (
+                    [] if a is None else (a.spindle_speeds * _RAD_S_TO_RPM).tolist()
+                ),
+                "absolute_limit_rotor_speed_rpm": (
+                    None if a is None or a.rotor_speed is None else a.rotor_speed / RPM
+                ),
+                "absolute_limit_at_chatter_grid_end": None
+                if a is None or not a.grid_end
+                else a.grid_end,
+                "lowest_limit_mm": None if lim.lowest is None else _mm(b.depth_limit[lim.lowest]),
+                "lowest_limit_spindle_speed_rpm": (
+                    None if lim.lowest is None else float(rpm[lim.lowest])
+                ),
+                "lowest_limit_at_range_edge": lim.lowest_edge or None,
+                "best_pocket_mm": None if lim.pocket is None else _mm(b.depth_limit[lim.pocket]),
+                "best_pocket_spindle_speed_rpm": (
+                    None if lim.pocket is None else float(rpm[lim.pocket])
+                ),
+                "above_depth_max_speeds": lim.above_depth_max,
+            }
+        )
+    return out
 
 
 def _write_boundary(path: Path, result: SweepResult) -> None:
@@ -291,7 +332,9 @@ def write_sweep(
         result.warnings,
         {**result.timings, **(wall_time or {})},
         method=result.method,
+        method_note=result.method_note,
         summary=result.summary(),
+        limits=limits_record(result),
         notes=list(result.notes),
     )
     writers: dict[str, Any] = {"boundary.csv": lambda p: _write_boundary(p, result)}

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from lobes.plot._style import RAD_S_TO_HZ, RAD_S_TO_RPM, figure_axes, note
-from lobes.stability.results import METHOD_TITLES
+from lobes.stability.results import METHOD_TITLES, lobe_minima_text
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -155,8 +155,22 @@ def _draw_cases(ax: Axes, cases: list[CaseResult], method: str, ceiling: float |
         finite = depth[np.isfinite(depth)]
         if finite.size:
             top = max(top, float(np.percentile(finite, 99)))
+        a = case.absolute
+        if a is not None:
+            ax.axhline(
+                a.depth * 1e3,
+                color=color,
+                lw=1.0,
+                ls=":",
+                label=f"absolute limit {a.depth * 1e3:.4g} mm"
+                + (f" ({_label(case, method)})" if len(cases) > 1 else ""),
+                zorder=2,
+            )
     ax.set_xlim(lo, hi)
     ax.set_ylim(0, 1.5 * top if top > 0 else 1.0)
+    for i, case in enumerate(cases):
+        color = "black" if case.rotor_speed_label == "spindle" else f"C{i}"
+        _mark_above_depth_max(ax, case, color, f"{_label_of(method)}: ")
     ax.set_xlabel("spindle speed [rpm]")
     ax.set_ylabel("axial depth of cut [mm]")
     ax.grid(True, alpha=0.3)
@@ -175,6 +189,36 @@ def _draw_overlay(ax: Axes, cases: list[CaseResult], method: str, single: bool) 
             label=f"{case.title + ', ' if case.title else ''}{_label_of(method)} boundary",
             zorder=4,
         )
+        color = "black" if case.rotor_speed_label == "spindle" else f"C{color_index}"
+        _mark_above_depth_max(ax, case, color, f"{_label_of(method)}: ", overlay=True)
+
+
+def _mark_above_depth_max(
+    ax: Axes, case: CaseResult, color: str, prefix: str, overlay: bool = False
+) -> None:
+    """A hatched band from ``depth_max`` (or, if that is off the chart, a strip along its
+    top) to the top of the axes over the speeds stable up to ``depth_max`` (SDM): the limit
+    lies somewhere above there, not nowhere. Draw after the axis limits are set."""
+    from lobes.plot._style import runs
+
+    b = case.boundary
+    above = b.above_depth_max()
+    if not above.any():
+        return
+    rpm = b.spindle_speed * RAD_S_TO_RPM
+    half = 0.5 * (rpm[-1] - rpm[0]) / max(rpm.size - 1, 1)  # a lone speed still shows
+    y_top = ax.get_ylim()[1]
+    cap = b.depth_max * 1e3 if b.depth_max is not None else np.inf
+    y0 = min(cap, (0.90 if overlay else 0.94) * y_top)
+    label = f"{prefix}> depth_max" + (f" {cap:.4g} mm" if np.isfinite(cap) else "")
+    for start, stop in runs(above):
+        x = [max(rpm[start] - half, rpm[0]), min(rpm[stop] + half, rpm[-1])]
+        ax.fill_between(
+            x, y0, y_top, facecolor="none", edgecolor=color, hatch="//" if not overlay else "\\\\",
+            lw=0.8, label=label, zorder=5,
+        )  # fmt: skip
+        label = "_nolegend_"
+    ax.set_ylim(top=y_top)
 
 
 def _where_the_lobes_are(cases: list[CaseResult]) -> str:
@@ -195,26 +239,24 @@ def _where_the_lobes_are(cases: list[CaseResult]) -> str:
             "shows here."
         )
         lines.append(_lowest_lobe(case))
-    return "\n".join(lines)
+    return "\n".join(line for line in lines if line)
 
 
 def _lowest_lobe(case: CaseResult) -> str:
-    """Where the lowest limit of any lobe lies: depth, chatter frequency, spindle speeds."""
-    assert case.lobes is not None
-    lobes = case.lobes
-    depth = np.where(np.isfinite(lobes.depth_limit), lobes.depth_limit, np.inf)
-    i, j = np.unravel_index(np.argmin(depth), depth.shape)
-    speeds = lobes.spindle_speed(np.arange(min(2, lobes.n_lobes)))[:, i, j] * RAD_S_TO_RPM
-    at = ", ".join(f"{s:.0f} rpm (lobe {k})" for k, s in enumerate(speeds))
-    hz = lobes.chatter_freq * RAD_S_TO_HZ
+    """Where the lowest limit of any lobe lies: depth, chatter frequency, spindle speeds,
+    from the case's absolute limit (the figure the summary prints)."""
+    a = case.absolute
+    if a is None:
+        return ""
+    b = case.boundary
+    at = lobe_minima_text(a, (float(b.spindle_speed[0]), float(b.spindle_speed[-1])))
     text = (
-        f"Lowest limit of any lobe: {depth[i, j] * 1e3:.3g} mm (chatter at {hz[i]:.3g} Hz), "
-        f"reached at {at}, …"
+        f"Absolute limit (lowest of any lobe, stable at any speed): {a.depth * 1e3:.4g} mm "
+        f"(chatter at {a.chatter_freq * RAD_S_TO_HZ:.4g} Hz), reached at {at}."
     )
-    if i in (0, hz.size - 1):
-        end = "lower" if i == 0 else "upper"
+    if a.grid_end:
         text += (
-            f"\nThat is the {end} end of the chatter-frequency grid: the structure's modes "
-            "may lie beyond it, and the limit with them lower still."
+            f"\nThat is the {a.grid_end} end of the chatter-frequency grid: the structure's "
+            "modes may lie beyond it, and the limit with them lower still."
         )
     return text

@@ -14,6 +14,7 @@ lobe changes with rotor speed, get the fine nodes.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -23,10 +24,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from lobes.cutting import Cutting
-from lobes.stability.results import Boundary
+from lobes.stability.results import AbsoluteLimit, Boundary
 from lobes.stability.zoa import lobe_boundary, zoa_lobes
 
-__all__ = ["NodeBoundary", "refined_boundary", "speed_consistent_boundary"]
+__all__ = ["NodeBoundary", "refined_boundary", "speed_consistent_boundary", "speed_consistent_zoa"]
 
 _NODE_BATCH = 8
 """Rotor-speed nodes per batched FRF call (memory: ``_NODE_BATCH × n_freq × 4`` complex)."""
@@ -88,17 +89,50 @@ def speed_consistent_boundary(
     the module). ``progress(done, total)`` is called after each batch of nodes (``total``
     grows while refinement adds nodes).
     """
+    return speed_consistent_zoa(
+        frf_over, nodes, chatter_freq, cutting, n_lobes, spindle_speed, progress, refine
+    )[0]
+
+
+def speed_consistent_zoa(
+    frf_over: Callable[[NDArray[np.float64]], NDArray[np.complex128]],
+    nodes: NDArray[np.float64],
+    chatter_freq: NDArray[np.float64],
+    cutting: Cutting,
+    n_lobes: int,
+    spindle_speed: NDArray[np.float64],
+    progress: Callable[[int, int], None] | None = None,
+    refine: float | None = None,
+) -> tuple[Boundary, AbsoluteLimit | None]:
+    """:func:`speed_consistent_boundary` (same arguments) and the absolute limit of the
+    speed-consistent case: the lowest of the fixed-speed absolute limits
+    (:meth:`LobeSet.absolute_limit`) at the rotor-speed nodes solved.
+
+    That minimum is a safe figure: between two nodes the boundary interpolates ``1/b``
+    linearly, and each node's limits lie at or above its own absolute limit, so every
+    boundary value is at or above the smaller of the two nodes' absolute limits.
+    """
     grid = np.asarray(spindle_speed, dtype=float)
+    absolute: dict[float, AbsoluteLimit | None] = {}
 
     def solve(js: NDArray[np.int_], spans: list[slice]) -> list[NodeBoundary]:
         out = []
-        for span, g in zip(spans, frf_over(nodes[js]), strict=True):  # one batched FRF call
-            b = lobe_boundary(zoa_lobes(g, chatter_freq, cutting, n_lobes), grid[span])
+        for j, span, g in zip(js, spans, frf_over(nodes[js]), strict=True):  # one FRF call
+            lobes = zoa_lobes(g, chatter_freq, cutting, n_lobes)
+            absolute[float(nodes[j])] = lobes.absolute_limit()
+            b = lobe_boundary(lobes, grid[span])
             out.append(NodeBoundary.of(span, b.depth_limit, b.chatter_freq, b.lobe))
         return out
 
     depth, freq, lobe = refined_boundary(solve, nodes, grid, refine, progress)
-    return Boundary(grid, depth, freq, lobe.astype(int))
+    found = {w: a for w, a in absolute.items() if a is not None}
+    lowest = None
+    if found:
+        at = min(found, key=lambda w: found[w].depth)
+        lowest = dataclasses.replace(
+            found[at], spindle_speeds=np.empty(0), rotor_speed=at, rotor_speeds=len(absolute)
+        )
+    return Boundary(grid, depth, freq, lobe.astype(int)), lowest
 
 
 def refined_boundary(

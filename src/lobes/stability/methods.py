@@ -18,8 +18,14 @@ from numpy.typing import NDArray
 from lobes._threads import single_blas_thread
 from lobes.problem import Case, Problem, SweepSettings
 from lobes.progress import Progress, report
-from lobes.stability.consistent import speed_consistent_boundary
-from lobes.stability.results import Boundary, CaseResult, MethodName
+from lobes.stability.consistent import speed_consistent_zoa
+from lobes.stability.results import (
+    ABOVE_DEPTH_MAX,
+    Boundary,
+    CaseResult,
+    MethodName,
+    speed_ranges,
+)
 from lobes.stability.zoa import lobe_boundary, zoa_lobes
 from lobes.units import HZ, RPM
 
@@ -29,10 +35,13 @@ if TYPE_CHECKING:
 
 __all__ = [
     "METHOD_NAMES",
+    "ZOA_MIN_IMMERSION",
     "Method",
     "MultiFrequency",
     "SemiDiscretization",
     "ZeroOrder",
+    "choose_method",
+    "low_immersion_warning",
     "method_named",
 ]
 
@@ -40,6 +49,13 @@ __all__ = [
 _FRF_BATCH = 16
 
 METHOD_NAMES: tuple[MethodName, ...] = ("zoa", "sdm", "multi_frequency")
+
+ZOA_MIN_IMMERSION = 0.2
+"""Radial immersion a_e/D [-] below which the zero-order method is warned about and
+``sweep.method: auto`` semi-discretizes. On the 1-DOF benchmark (Insperger & Stépán 2004)
+ZOA's lowest limit in 5000–25000 rpm lies more than 5% above SDM's at a_e/D ≤ 0.15 in down
+milling (+5.3% at 0.15, +66% at 0.05) and ≤ 0.12 in up milling; at 0.16–0.4 it is within 4.5%
+(benchmarks/zoa_immersion.py, table in benchmarks/README.md); 0.2 leaves a margin."""
 
 
 class Method(Protocol):
@@ -88,8 +104,9 @@ class ZeroOrder:
             lobes = zoa_lobes(case.structure.frf(w), w, cut, self.lobes)
             boundary = lobe_boundary(lobes, grid)
             done[id(case)] = CaseResult(
-                case.controller, case.rotor_speed, case.rotor_speed_label, boundary, lobes
-            )
+                case.controller, case.rotor_speed, case.rotor_speed_label, boundary, lobes,
+                absolute=lobes.absolute_limit(),
+            )  # fmt: skip
             report(progress, j + 1, len(fixed), "zero-order cases")
         consistent = [c for c in problem.cases if c.family is not None]
         for case, result in zip(
@@ -121,7 +138,7 @@ class ZeroOrder:
                 guess = total * (len(cases) - k - 1)
                 report(progress, before + n_done, before + total + guess, "zero-order nodes")
 
-            boundary = speed_consistent_boundary(
+            boundary, absolute = speed_consistent_zoa(
                 functools.partial(case.family.frf_over, w),
                 nodes,
                 w,
@@ -131,7 +148,11 @@ class ZeroOrder:
                 progress=tick if progress is not None else None,
                 refine=CONSISTENT_REFINE,
             )
-            out.append(CaseResult(case.controller, None, case.rotor_speed_label, boundary))
+            out.append(
+                CaseResult(
+                    case.controller, None, case.rotor_speed_label, boundary, absolute=absolute
+                )
+            )
         return out
 
 
@@ -198,7 +219,7 @@ class SemiDiscretization:
         out = []
         for case, tasks in plans:
             depth = np.full(grid.size, np.inf)
-            kind = np.full(grid.size, "", dtype="<U4")
+            kind = np.full(grid.size, "", dtype=f"<U{len(ABOVE_DEPTH_MAX)}")
             freq = np.full(grid.size, np.nan)
             mult = np.full(grid.size, complex(np.nan, np.nan))
             second_order = np.zeros(grid.size, dtype=bool)  # Richardson fell back there
@@ -212,10 +233,16 @@ class SemiDiscretization:
                 )
                 freq[task.index] = np.where(b.kind != "", unfolded, np.nan)
             lobe = np.full(grid.size, -1, dtype=int)
-            boundary = Boundary(grid, depth, freq, lobe, kind=kind, multiplier=mult)
+            above = ~np.isfinite(depth)  # the search finds a limit or certifies none below
+            kind[above] = ABOVE_DEPTH_MAX
+            boundary = Boundary(
+                grid, depth, freq, lobe, kind=kind, multiplier=mult, depth_max=self.depth_max
+            )
             warn: tuple[str, ...] = ()
             if second_order.any():
                 warn = (f"{_title(case)}: {fallback_warning(grid[second_order], self.steps)}",)
+            if above.any():
+                warn += (self._above_warning(case, grid, above),)
             out.append(
                 CaseResult(
                     case.controller, case.rotor_speed, case.rotor_speed_label, boundary,
@@ -223,6 +250,16 @@ class SemiDiscretization:
                 )
             )  # fmt: skip
         return out
+
+    def _above_warning(
+        self, case: Case, grid: NDArray[np.float64], above: NDArray[np.bool_]
+    ) -> str:
+        return (
+            f"{_title(case)}: sdm: {int(above.sum())} of {above.size} spindle speeds are "
+            f"stable up to sweep.depth_max_mm = {self.depth_max * 1e3:g} "
+            f"({speed_ranges(above, grid / RPM)}): their limit lies above it (boundary.csv "
+            f"lobe '{ABOVE_DEPTH_MAX}', b_lim_mm empty); raise sweep.depth_max_mm to find it"
+        )
 
 
 @dataclass(frozen=True)
@@ -325,6 +362,58 @@ def _table(structure: Structure, chatter_freq: NDArray[np.float64], top: float) 
     if isinstance(structure, MeasuredFRF):
         return FrfTable(structure.freq, structure.h)
     return FrfTable.of(structure.frf, chatter_freq, top)
+
+
+def low_immersion_warning(problem: Problem) -> str:
+    """The warning for a zero-order sweep below :data:`ZOA_MIN_IMMERSION` ('' above it)."""
+    ae = problem.cutting.radial_immersion
+    if ae >= ZOA_MIN_IMMERSION:
+        return ""
+    return (
+        f"sweep.method: zoa at cutting.radial_immersion {ae:g} (below {ZOA_MIN_IMMERSION:g}): "
+        "the zero-order method averages the intermittent cut and misses its flip lobes (on the "
+        "1-DOF benchmark of Insperger & Stépán (2004) its lowest limit is 5% too high at 0.15 "
+        "and 66% at 0.05, benchmarks/README.md); use sweep.method: sdm or multi_frequency "
+        "(or auto)"
+    )
+
+
+def _all_have_state_space(problem: Problem) -> bool:
+    from lobes.structures import NoStateSpaceError
+
+    for case in problem.cases:
+        at = 0.0 if problem.consistent_nodes is None else float(problem.consistent_nodes[0])
+        try:
+            case.at(at if case.consistent else 0.0).state_space()
+        except NoStateSpaceError:
+            return False
+    return True
+
+
+def choose_method(problem: Problem) -> tuple[MethodName, str]:
+    """What ``sweep.method: auto`` runs on ``problem``, and why (one sentence).
+
+    ZOA at a radial immersion of :data:`ZOA_MIN_IMMERSION` and above; below it SDM, the
+    reference that resolves the flip lobes (Insperger & Stépán 2004), or, for a structure
+    without a state space (a measured FRF without ``structure.fit``), the multi-frequency
+    method, which works on the FRF itself (Merdol & Altintas 2004).
+    """
+    ae = problem.cutting.radial_immersion
+    if ae >= ZOA_MIN_IMMERSION:
+        return "zoa", (
+            f"sweep.method: auto chose zoa: cutting.radial_immersion {ae:g} is at least "
+            f"{ZOA_MIN_IMMERSION:g}, where the zero-order method is close to the "
+            "semi-discretization (benchmarks/README.md)"
+        )
+    why = (
+        f"sweep.method: auto chose {{}}: cutting.radial_immersion {ae:g} is below "
+        f"{ZOA_MIN_IMMERSION:g}, where the zero-order method misses the flip lobes"
+    )
+    if _all_have_state_space(problem):
+        return "sdm", why.format("sdm") + " (semi-discretization, Insperger & Stépán 2004)"
+    return "multi_frequency", why.format("multi_frequency") + (
+        " (a measured FRF without structure.fit has no state space to semi-discretize)"
+    )
 
 
 def method_named(

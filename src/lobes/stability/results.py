@@ -8,11 +8,14 @@ from typing import Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from lobes.units import MM, RPM
+from lobes.units import HZ, MM, RPM
 
 __all__ = [
+    "ABOVE_DEPTH_MAX",
     "METHOD_TITLES",
+    "AbsoluteLimit",
     "Boundary",
+    "CaseLimits",
     "CaseResult",
     "FrfResult",
     "LobeSet",
@@ -20,9 +23,14 @@ __all__ = [
     "ModeReport",
     "SweepResult",
     "interior_maxima",
+    "speed_ranges",
 ]
 
 MethodName = Literal["zoa", "sdm", "multi_frequency"]
+
+ABOVE_DEPTH_MAX = "above_depth_max"
+"""SDM's ``kind`` (boundary.csv's ``lobe``) where the cut is stable up to ``depth_max``: the
+limit lies above the searched range, not nowhere."""
 
 METHOD_TITLES: dict[str, str] = {"zoa": "ZOA", "sdm": "SDM", "multi_frequency": "multi-frequency"}
 """How each method is named in plots and messages."""
@@ -58,6 +66,47 @@ class LobeSet:
         ]
         return 2 * np.pi / (self.teeth * period)
 
+    def absolute_limit(self) -> AbsoluteLimit | None:
+        """The lowest limit of any lobe: ``min over ωc and branch of 2π/(N·Kt·Re λ)``, which
+        does not depend on the lobe number k, so no spindle speed chatters below it. None
+        where no chatter frequency of the grid has a positive limit."""
+        depth = np.where(np.isfinite(self.depth_limit), self.depth_limit, np.inf)
+        if not np.isfinite(depth).any():
+            return None
+        i, j = np.unravel_index(np.argmin(depth), depth.shape)
+        w = self.chatter_freq
+        end = "lower" if i == 0 else "upper" if i == w.size - 1 else ""
+        speeds = self.spindle_speed()[:, i, j]
+        return AbsoluteLimit(
+            float(depth[i, j]), float(w[i]), (float(w[0]), float(w[-1])), end, speeds
+        )
+
+
+@dataclass(frozen=True)
+class AbsoluteLimit:
+    """The zero-order absolute limit: the depth no spindle speed chatters below.
+
+    depth : float                 [m], ``min over ωc of 2π/(N·Kt·Re λ(ωc))`` (docs/theory.md §5)
+    chatter_freq : float          [rad/s], where the minimum lies
+    band : (float, float)         [rad/s], the chatter-frequency grid it is taken over
+    grid_end : '' | 'lower' | 'upper'   the minimum lies on that end of the grid: the
+                                  structure's modes may lie beyond it, the limit lower still
+    spindle_speeds : ndarray (n_lobes,) [rad/s], the speed at which lobe k = 0, 1, … reaches
+                                  it (fixed rotor speed only; empty otherwise)
+    rotor_speed : float | None    speed-consistent case: the rotor speed [rad/s] whose own
+                                  absolute limit is the lowest (the figure is the minimum over
+                                  the rotor speeds solved in the range); None otherwise
+    rotor_speeds : int            how many rotor speeds that minimum is taken over (0: fixed)
+    """
+
+    depth: float
+    chatter_freq: float
+    band: tuple[float, float]
+    grid_end: str = ""
+    spindle_speeds: NDArray[np.float64] = field(default_factory=lambda: np.empty(0))
+    rotor_speed: float | None = None
+    rotor_speeds: int = 0
+
 
 def interior_maxima(values: NDArray[np.float64]) -> NDArray[np.int_]:
     """Indices of the interior local maxima of ``values`` (n,): runs of equal finite values
@@ -90,9 +139,11 @@ class Boundary:
     lobe          : ndarray of int, shape (n_speed,), ZOA lobe number k; −1 where no lobe
                     reaches, and for SDM
     kind          : ndarray of str, shape (n_speed,) or None; SDM and multi-frequency:
-                    'hopf' | 'flip' | '' (no limit found); None for ZOA
+                    'hopf' | 'flip' | '' (no limit found); SDM: ``ABOVE_DEPTH_MAX`` where the
+                    cut is stable up to ``depth_max``; None for ZOA
     multiplier    : ndarray complex, shape (n_speed,) or None; SDM: the critical Floquet
                     multiplier μ (|μ| ≈ 1), nan where no limit; None for ZOA
+    depth_max     : float or None; SDM: the top of the depth search [m]
     """
 
     spindle_speed: NDArray[np.float64]
@@ -101,6 +152,13 @@ class Boundary:
     lobe: NDArray[np.int_]
     kind: NDArray[np.str_] | None = None
     multiplier: NDArray[np.complex128] | None = None
+    depth_max: float | None = None
+
+    def above_depth_max(self) -> NDArray[np.bool_]:
+        """Where the limit lies above the searched ``depth_max`` (SDM), shape (n_speed,)."""
+        if self.kind is None:
+            return np.zeros(self.spindle_speed.size, dtype=bool)
+        return np.asarray(self.kind == ABOVE_DEPTH_MAX)
 
     def pocket(self) -> int | None:
         """Grid index of the best pocket: the highest interior local maximum of the depth
@@ -111,7 +169,8 @@ class Boundary:
         return int(peaks[np.argmax(self.depth_limit[peaks])])
 
     def label(self) -> NDArray[np.str_]:
-        """Per spindle speed: 'hopf' | 'flip' (SDM), the lobe number (ZOA), or ''."""
+        """Per spindle speed: 'hopf' | 'flip' | 'above_depth_max' (SDM), the lobe number
+        (ZOA), or ''."""
         if self.kind is not None:
             return self.kind
         return np.where(self.lobe >= 0, self.lobe.astype(str), "")
@@ -128,6 +187,9 @@ class CaseResult:
     boundary : Boundary               on the sweep's spindle-speed grid
     lobes : LobeSet | None            ZOA lobes (fixed rotor speed only)
     warnings : tuple of str           what the method could not do as asked for this case
+    absolute : AbsoluteLimit | None   ZOA: the depth no spindle speed chatters below; None
+                                      for SDM and multi-frequency (no closed form over the
+                                      chatter frequency) or where no lobe has a limit
     """
 
     controller: str
@@ -136,6 +198,23 @@ class CaseResult:
     boundary: Boundary
     lobes: LobeSet | None = None
     warnings: tuple[str, ...] = ()
+    absolute: AbsoluteLimit | None = None
+
+    def limits(self) -> CaseLimits:
+        """What a machinist reads off this case (:class:`CaseLimits`)."""
+        b = self.boundary
+        finite = np.isfinite(b.depth_limit)
+        lowest: int | None = None
+        edge = ""
+        if finite.any():
+            lowest = int(np.argmin(np.where(finite, b.depth_limit, np.inf)))
+            # A minimum on an end of the range (and not merely tied with an interior one)
+            # may continue to fall outside it.
+            if lowest == 0 and b.depth_limit.size > 1:
+                edge = "lower"
+            elif lowest == b.depth_limit.size - 1 and b.depth_limit.size > 1:
+                edge = "upper"
+        return CaseLimits(self.absolute, lowest, edge, b.pocket(), int(b.above_depth_max().sum()))
 
     @property
     def title(self) -> str:
@@ -148,6 +227,82 @@ class CaseResult:
 
 
 @dataclass(frozen=True)
+class CaseLimits:
+    """The figures of one case's summary, computed once for stdout, run.json and the plot.
+
+    absolute : AbsoluteLimit | None   the depth stable at any spindle speed (ZOA only)
+    lowest : int | None               grid index of the lowest limit in the speed range
+    lowest_edge : '' | 'lower' | 'upper'   the lowest limit lies on that end of the range:
+                                      the lobes may dip lower outside it
+    pocket : int | None               grid index of the best pocket (:meth:`Boundary.pocket`)
+    above_depth_max : int             SDM: speeds stable up to ``depth_max``
+    """
+
+    absolute: AbsoluteLimit | None
+    lowest: int | None
+    lowest_edge: str
+    pocket: int | None
+    above_depth_max: int
+
+
+def lobe_minima_text(a: AbsoluteLimit, speed_range: tuple[float, float], most: int = 3) -> str:
+    """The speeds [rpm] where lobes reach the absolute limit: those inside ``speed_range``
+    [rad/s] (highest first, at most ``most``), else the nearest above and below it."""
+    s = a.spindle_speeds
+    lo, hi = speed_range
+    inside = np.flatnonzero((s >= lo) & (s <= hi))
+    if inside.size:
+        picks, tail = inside[:most], ", …" if inside.size > most else ""
+    else:  # lobe speeds fall with k: the last above the range, the first below it
+        picks = np.concatenate((np.flatnonzero(s > hi)[-1:], np.flatnonzero(s < lo)[:1]))
+        tail = ", outside the range"
+    return ", ".join(f"{s[k] / RPM:.0f} rpm (lobe {k})" for k in picks) + tail
+
+
+def speed_ranges(mask: np.ndarray, rpm: np.ndarray, most: int = 3) -> str:
+    """'a–b rpm, c rpm, …' for the runs of True in ``mask``."""
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], mask.astype(int), [0]))))
+    runs = [(rpm[i], rpm[j - 1]) for i, j in zip(edges[::2], edges[1::2], strict=True)]
+    text = [f"{a:.0f}–{b:.0f} rpm" if a != b else f"{a:.0f} rpm" for a, b in runs[:most]]
+    return ", ".join(text) + (f" and {len(runs) - most} more range(s)" if len(runs) > most else "")
+
+
+def absolute_text(a: AbsoluteLimit, speed_range: tuple[float, float]) -> str:
+    """The absolute limit in words, as the summary says it; ``speed_range`` [rad/s] is the
+    sweep's, for the lobe minima named."""
+    text = f"absolute limit {a.depth / MM:.4g} mm (stable at any spindle speed"
+    if a.rotor_speed is not None:
+        lo, hi = speed_range
+        text += (
+            f" in {lo / RPM:.0f}–{hi / RPM:.0f} rpm: the lowest of the zero-order absolute "
+            f"limits at {a.rotor_speeds} rotor speeds across it, at {a.rotor_speed / RPM:.0f} rpm"
+        )
+    text += f"; chatter at {a.chatter_freq / HZ:.4g} Hz"
+    if a.spindle_speeds.size:
+        text += f", reached at {lobe_minima_text(a, speed_range)}"
+    text += ")"
+    if a.grid_end:
+        text += (
+            f" [on the {a.grid_end} end of the chatter-frequency grid "
+            f"{a.band[0] / HZ:.4g}–{a.band[1] / HZ:.4g} Hz: modes beyond it may lower it]"
+        )
+    return text
+
+
+def lowest_text(b: Boundary, lim: CaseLimits) -> str:
+    """The lowest limit in the speed range in words, naming a range edge it lies on."""
+    assert lim.lowest is not None
+    rpm = b.spindle_speed / RPM
+    text = (
+        f"lowest limit in {rpm[0]:.0f}–{rpm[-1]:.0f} rpm {b.depth_limit[lim.lowest] / MM:.4g} mm "
+        f"at {rpm[lim.lowest]:.0f} rpm"
+    )
+    if lim.lowest_edge:
+        text += f", the range's {lim.lowest_edge} edge: the lobes may dip lower outside it"
+    return text
+
+
+@dataclass(frozen=True)
 class SweepResult:
     """A whole sweep: every case, plus what a user needs to reproduce it.
 
@@ -157,6 +312,7 @@ class SweepResult:
     warnings : tuple of str
     timings : dict of stage → wall time [s]
     notes : tuple of str, the problem's information lines (e.g. the fit error per term)
+    method_note : str, why ``sweep.method: auto`` chose ``method`` ('' when it was named)
     """
 
     name: str
@@ -165,31 +321,57 @@ class SweepResult:
     warnings: tuple[str, ...] = ()
     timings: dict[str, float] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
+    method_note: str = ""
 
     def summary(self) -> list[str]:
-        """Per case: the absolute limit and the best pocket (the highest interior local
-        maximum of the boundary, :meth:`Boundary.pocket`), as lines of text."""
+        """One line of text per case: the absolute limit (ZOA: the depth stable at any spindle
+        speed, :class:`AbsoluteLimit`), the lowest limit in the speed range and where it lies
+        (naming a range edge), and the best pocket (:meth:`Boundary.pocket`)."""
         lines = []
         for case in self.cases:
             b = case.boundary
-            rpm = b.spindle_speed / RPM
+            lim = case.limits()
             head = f"{case.title}: " if case.title else ""
-            finite = np.isfinite(b.depth_limit)
-            if not finite.any():
-                lines.append(f"{head}no stability limit in the searched range")
-                continue
-            i_min = int(np.argmin(np.where(finite, b.depth_limit, np.inf)))
-            i_top = b.pocket()
-            pocket = (
-                "no pocket inside the speed range"
-                if i_top is None
-                else f"best pocket {b.depth_limit[i_top] / MM:.4g} mm at {rpm[i_top]:.0f} rpm"
-            )
-            lines.append(
-                f"{head}absolute limit {b.depth_limit[i_min] / MM:.4g} mm at "
-                f"{rpm[i_min]:.0f} rpm; {pocket}"
-            )
+            parts = []
+            if lim.absolute is not None:
+                speeds = (float(b.spindle_speed[0]), float(b.spindle_speed[-1]))
+                parts.append(absolute_text(lim.absolute, speeds))
+            else:
+                parts.append(
+                    f"no absolute limit from {METHOD_TITLES[self.method]} (it has no closed form "
+                    "over the chatter frequency)"
+                    if self.method != "zoa"
+                    else "no absolute limit"
+                )
+            cap = f" {b.depth_max / MM:.4g} mm" if b.depth_max is not None else ""
+            if lim.lowest is None:
+                parts.append(
+                    f"stable up to sweep.depth_max_mm{cap} at every speed"
+                    if lim.above_depth_max
+                    else "no stability limit in the searched range"
+                )
+            else:
+                parts.append(lowest_text(b, lim))
+                parts.append(self._pocket_text(b, lim, cap))
+            lines.append(head + "; ".join(parts))
         return lines
+
+    @staticmethod
+    def _pocket_text(b: Boundary, lim: CaseLimits, cap: str) -> str:
+        rpm = b.spindle_speed / RPM
+        text = (
+            "no pocket inside the speed range"
+            if lim.pocket is None
+            else f"best pocket {b.depth_limit[lim.pocket] / MM:.4g} mm at {rpm[lim.pocket]:.0f} rpm"
+        )
+        if lim.above_depth_max:
+            # Deeper than any pocket found: the speeds SDM found no limit for below its range.
+            above = b.above_depth_max()
+            text += (
+                f"; deeper still: {lim.above_depth_max} speeds ({speed_ranges(above, rpm)}) "
+                f"stable up to sweep.depth_max_mm{cap}"
+            )
+        return text
 
 
 @dataclass(frozen=True)

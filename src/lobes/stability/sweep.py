@@ -8,8 +8,8 @@ import numpy as np
 
 from lobes.problem import Problem
 from lobes.progress import Progress
-from lobes.stability.methods import Method, method_named
-from lobes.stability.results import CaseResult, SweepResult
+from lobes.stability.methods import Method, choose_method, low_immersion_warning, method_named
+from lobes.stability.results import CaseResult, SweepResult, speed_ranges
 from lobes.units import HZ, RPM
 
 __all__ = ["run_sweep"]
@@ -23,13 +23,20 @@ def run_sweep(
     """Compute every case of ``problem``.
 
     method : a method value (``ZeroOrder(lobes=30)``, ``SemiDiscretization(steps=160)``),
-        a method name ('zoa' | 'sdm', with the problem's settings), or None for the
-        problem's default method.
+        a method name ('zoa' | 'sdm' | 'multi_frequency' | 'auto', with the problem's
+        settings), or None for the problem's default method. 'auto' is
+        :func:`~lobes.stability.methods.choose_method`; the result's ``method_note`` says why.
     progress : ``progress(done, total, label)`` per unit of work (:mod:`lobes.progress`).
     """
     t0 = time.perf_counter()
+    note = ""
     if method is None or isinstance(method, str):
-        method = method_named(method or problem.settings.method, problem.settings)
+        name = method or problem.settings.method
+        if name == "auto":
+            name, note = choose_method(problem)
+        elif method is None:
+            note = problem.settings.method_note
+        method = method_named(name, problem.settings)
     cases = method.solve(problem, progress)
     return SweepResult(
         name=problem.name,
@@ -42,29 +49,25 @@ def run_sweep(
         ),
         timings={"solve": time.perf_counter() - t0},
         notes=problem.notes,
+        method_note=note,
     )
 
 
-def _ranges(mask: np.ndarray, rpm: np.ndarray, most: int = 3) -> str:
-    """'a–b rpm, c rpm, …' for the runs of True in ``mask``."""
-    edges = np.flatnonzero(np.diff(np.concatenate(([0], mask.astype(int), [0]))))
-    runs = [(rpm[i], rpm[j - 1]) for i, j in zip(edges[::2], edges[1::2], strict=True)]
-    text = [f"{a:.0f}–{b:.0f} rpm" if a != b else f"{a:.0f} rpm" for a, b in runs[:most]]
-    return ", ".join(text) + (f" and {len(runs) - most} more range(s)" if len(runs) > most else "")
-
-
 def coverage_warnings(problem: Problem, cases: list[CaseResult], method: str) -> list[str]:
-    """Post-solve check of a zero-order sweep: spindle speeds that no lobe reaches.
+    """Post-solve checks of a zero-order sweep: a radial immersion too low for it
+    (:func:`~lobes.stability.methods.low_immersion_warning`), and spindle speeds that no
+    lobe reaches.
 
     Lobe k of chatter frequency ωc sits at ``Ω = 2π ωc/(N(ε + 2kπ))`` with the phase ε in
     (π, 2π) where a limit is positive (docs/theory.md §5), so speeds above ``2 ωc_max/N``
     need a higher chatter-frequency grid and speeds below about ``ωc_min/(N·lobes)`` more
-    lobes; an empty boundary there is the grid's, not the structure's. (SDM's empty points
-    mean no limit up to ``depth_max`` and are not warned about.)
+    lobes; an empty boundary there is the grid's, not the structure's. (SDM warns about its
+    own empty points, the speeds stable up to ``depth_max``.)
     """
     if method != "zoa":
         return []
-    out = []
+    low = low_immersion_warning(problem)
+    out = [low] if low else []
     w, n_teeth = problem.chatter_freq, problem.cutting.teeth
     grid = f"{w[0] / HZ:.4g}–{w[-1] / HZ:.4g} Hz ({w.size} points), {problem.settings.lobes} lobes"
     for case in cases:
@@ -83,7 +86,7 @@ def coverage_warnings(problem: Problem, cases: list[CaseResult], method: str) ->
             hint.append("raise sweep.lobes or widen sweep.chatter_freq_hz")
         out.append(
             f"{title}no lobe reaches {int(empty.sum())} of {empty.size} spindle speeds "
-            f"({_ranges(empty, rpm)}) with the chatter grid {grid}: the boundary is empty "
+            f"({speed_ranges(empty, rpm)}) with the chatter grid {grid}: the boundary is empty "
             f"there; {' and '.join(hint)}"
         )
     return out
