@@ -1,7 +1,8 @@
 """Measure how the lobes of configs/qiao2020_amb_spindle.yaml move with rotor speed.
 
-Prints, per controller and rotor speed, the absolute limit and the dominant pocket (the
-highest interior maximum of the boundary). Run: python docs/lobe_shift.py
+Prints, per controller and rotor speed, the lowest limit in the speed range (at a fixed rotor
+speed on this config it is also the absolute limit: a lobe minimum lies inside the range) and
+the dominant pocket (the highest interior maximum of the boundary). Run: python docs/lobe_shift.py
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ CONFIG = Path(__file__).resolve().parents[1] / "configs" / "qiao2020_amb_spindle
 def main() -> None:
     cfg, folder = lobes.load_config(CONFIG)
     result = lobes.run_sweep(lobes.build_problem(cfg, folder))
-    print("controller | rotor speed | absolute limit [mm] at [rpm] | dominant pocket [rpm, mm]")
+    print("controller | rotor speed | lowest limit [mm] at [rpm] | dominant pocket [rpm, mm]")
     for case in result.cases:
         b = case.boundary
         rpm = b.spindle_speed * 60 / (2 * np.pi)

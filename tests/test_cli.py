@@ -13,8 +13,10 @@ import pytest
 from conftest import BASE_CONFIG, KR, KT, STIFFNESS, ZETA
 from typer.testing import CliRunner
 
+import lobes
 from lobes.cli import app
 
+ROOT = Path(__file__).resolve().parents[1]
 runner = CliRunner()
 MODES_BLOCK = BASE_CONFIG.split("structure:\n")[1].split("\ncutting:")[0]
 
@@ -291,3 +293,39 @@ def test_import_stays_light() -> None:
     code = "import sys, lobes; print('typer' in sys.modules, 'matplotlib' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]
+
+
+def test_sweep_names_the_range_edge_and_the_absolute_limit_agrees_everywhere(
+    tmp_path: Path,
+) -> None:
+    # qiao2020_startup, PID at 15000 rpm: the boundary falls to the range's lower end, while
+    # the lowest limit of any lobe lies at 3092 rpm, outside the range.
+    from lobes.plot import lobes_figure
+    from lobes.stability.sweep import run_sweep
+
+    out = tmp_path / "o"
+    config = ROOT / "configs" / "qiao2020_startup.yaml"
+    r = _run("sweep", str(config), "--out", str(out), "-q")
+    assert r.exit_code == 0, r.output
+    line = next(x for x in r.stdout.splitlines() if x.startswith("decentralized PID"))
+    run = json.loads((out / "run.json").read_text())
+    lim = run["limits"][0]
+    assert lim["lowest_limit_spindle_speed_rpm"] == 5000
+    assert lim["lowest_limit_at_range_edge"] == "lower"
+    assert "at 5000 rpm, the range's lower edge: the lobes may dip lower outside it" in line
+    assert lim["absolute_limit_mm"] < lim["lowest_limit_mm"]
+    assert line.startswith(
+        f"decentralized PID, 15000 rpm: absolute limit {lim['absolute_limit_mm']:.4g} mm"
+    )
+    assert run["summary"][0] == line
+    # The plot's note gives the same figure, from the same result.
+    cfg, folder = lobes.load_config(config)
+    result = run_sweep(lobes.build_problem(cfg, folder))
+    assert result.cases[0].absolute is not None
+    assert result.cases[0].absolute.depth * 1e3 == pytest.approx(
+        lim["absolute_limit_mm"], rel=1e-12
+    )
+    ax = lobes_figure(result).axes[0]
+    note = " ".join(" ".join(t.get_text() for t in ax.texts).split())  # unwrapped
+    assert f"{lim['absolute_limit_mm']:.4g} mm" in note
+    assert "outside the range" in note

@@ -1,8 +1,10 @@
-"""`sweep.method: sdm`, the ZOA/SDM overlay and `lobes verify` through the CLI."""
+"""`sweep.method: sdm` and `auto`, the warning on ZOA at low immersion, SDM's speeds above
+depth_max, the ZOA/SDM overlay and `lobes verify` through the CLI."""
 
 from __future__ import annotations
 
 import csv
+import json
 from pathlib import Path
 
 import numpy as np
@@ -209,3 +211,106 @@ def test_ctrl_c_stops_the_sdm_pool_at_once(tmp_path: Path) -> None:
     assert proc.returncode == 130
     assert not (tmp_path / "o" / "boundary.csv").exists()
     assert not [k for k in workers if _alive(k)]
+
+
+def _sweep(tmp_path: Path, text: str) -> tuple[object, dict, list[dict[str, str]]]:
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(text)
+    out = tmp_path / "o"
+    r = runner.invoke(app, ["sweep", str(cfg), "--out", str(out), "-q"])
+    assert r.exit_code == 0, r.output
+    return r, json.loads((out / "run.json").read_text()), _rows(out / "boundary.csv")
+
+
+@pytest.mark.parametrize(("immersion", "warned"), [(0.05, True), (0.1, True), (1.0, False)])
+def test_zoa_at_low_immersion_warns_and_names_the_methods(
+    tmp_path: Path, immersion: float, warned: bool
+) -> None:
+    text = BASE_CONFIG.replace("radial_immersion: 1.0", f"radial_immersion: {immersion}")
+    r, run, _ = _sweep(tmp_path, text.replace("  lobes: 12", "  lobes: 12\n  method: zoa"))
+    hits = [w for w in run["warnings"] if "misses its flip lobes" in w]
+    assert len(hits) == int(warned)
+    assert ("misses its flip lobes" in r.stderr) == warned  # type: ignore[attr-defined]
+    if warned:
+        assert "sweep.method: sdm or multi_frequency" in hits[0]
+        assert f"radial_immersion {immersion:g}" in hits[0]
+
+
+def test_auto_semi_discretizes_at_low_immersion_and_says_why(tmp_path: Path) -> None:
+    # No sweep.method: the default is auto.
+    r, run, rows = _sweep(tmp_path, AE005.replace("  lobes: 12", "  lobes: 12\n  sdm_steps: 40"))
+    assert run["method"] == "sdm"
+    assert "auto chose sdm" in run["method_note"]
+    assert "note: sweep.method: auto chose sdm" in r.stderr  # type: ignore[attr-defined]
+    assert not any("misses its flip lobes" in w for w in run["warnings"])
+    assert {row["lobe"] for row in rows} <= {"hopf", "flip", "above_depth_max"}
+    assert not (tmp_path / "o" / "lobes.csv").exists()
+
+
+def test_auto_keeps_zoa_at_full_immersion_quietly(tmp_path: Path) -> None:
+    r, run, _ = _sweep(tmp_path, BASE_CONFIG)
+    assert run["method"] == "zoa"
+    assert "auto chose zoa" in run["method_note"]
+    assert r.stderr == ""  # type: ignore[attr-defined]
+    assert (tmp_path / "o" / "lobes.csv").exists()
+
+
+def test_auto_uses_multi_frequency_on_a_measured_frf_without_a_model(tmp_path: Path) -> None:
+    import lobes
+    from lobes.stability.methods import choose_method
+
+    w = np.linspace(500, 1500, 201)
+    g = 1e-7 / (1 - (w / 922) ** 2 + 0.022j * w / 922)
+    rows = "\n".join(f"{f},{z.real},{z.imag},{z.real},{z.imag}" for f, z in zip(w, g, strict=True))
+    (tmp_path / "tap.csv").write_text("frequency_hz,xx_re,xx_im,yy_re,yy_im\n" + rows + "\n")
+    modes = BASE_CONFIG.split("structure:\n")[1].split("\ncutting:")[0]
+    text = BASE_CONFIG.replace(modes, "  frf_file: tap.csv").replace(
+        "  chatter_freq_hz: {min: 600, max: 1600, points: 4000}\n", ""
+    )
+    for immersion, expected in ((0.05, "multi_frequency"), (0.5, "zoa")):
+        cfg = tmp_path / "c.yaml"
+        cfg.write_text(text.replace("radial_immersion: 1.0", f"radial_immersion: {immersion}"))
+        problem = lobes.build_problem(*lobes.load_config(cfg))
+        assert problem.settings.method == expected
+        assert choose_method(problem)[0] == expected
+        assert f"auto chose {expected}" in problem.settings.method_note
+
+
+def test_sdm_marks_speeds_above_depth_max(tmp_path: Path) -> None:
+    # Slotting, 1-DOF benchmark: the SDM limits over 5000–25000 rpm run from 0.32 mm to
+    # several mm, so a 1 mm search range leaves some speeds without a limit below it.
+    text = BASE_CONFIG.replace(
+        "  spindle_speed_rpm: {min: 5000, max: 25000, points: 400}",
+        "  spindle_speed_rpm: {min: 5000, max: 25000, points: 9}\n  method: sdm\n"
+        "  sdm_steps: 40\n  depth_max_mm: 1",
+    )
+    r, run, rows = _sweep(tmp_path, text)
+    above = [row for row in rows if row["lobe"] == "above_depth_max"]
+    assert 0 < len(above) < len(rows)
+    assert all(row["b_lim_mm"] == "" for row in above)
+    assert all(float(row["b_lim_mm"]) <= 1.0 for row in rows if row["lobe"] in ("hopf", "flip"))
+    (warning,) = [w for w in run["warnings"] if "stable up to sweep.depth_max_mm" in w]
+    assert f"{len(above)} of {len(rows)} spindle speeds" in warning
+    assert warning in r.stderr  # type: ignore[attr-defined]
+    (lim,) = run["limits"]
+    assert lim["above_depth_max_speeds"] == len(above)
+    assert lim["absolute_limit_mm"] is None
+    assert f"deeper still: {len(above)} speeds" in run["summary"][0]
+
+
+def test_plot_draws_the_speeds_above_depth_max() -> None:
+    from matplotlib.collections import PolyCollection
+
+    import lobes
+    from lobes.plot import lobes_figure
+    from lobes.stability.methods import SemiDiscretization
+
+    cfg = lobes.parse_config(AE005.replace("points: 13}", "points: 5}"))
+    problem = lobes.build_problem(cfg, Path("."))
+    result = lobes.run_sweep(problem, method=SemiDiscretization(steps=20, depth_max=1e-3))
+    b = result.cases[0].boundary
+    assert b.above_depth_max().any()
+    ax = lobes_figure(result).axes[0]
+    bands = [c for c in ax.collections if isinstance(c, PolyCollection)]
+    labels = [c.get_label() for c in bands]
+    assert "SDM: > depth_max 1 mm" in labels

@@ -28,6 +28,54 @@ def test_single_mode_slotting_matches_closed_form(one_dof, slotting) -> None:
     assert np.nanmin(lobes.depth_limit) == pytest.approx(expected, rel=1e-6)
 
 
+@pytest.mark.parametrize(("immersion", "milling"), [(1.0, "down"), (0.5, "up"), (0.3, "down")])
+def test_absolute_limit_of_one_mode_is_the_closed_form(immersion: float, milling: str) -> None:
+    """One mode in x (stiffness k, damping ζ) at any immersion.
+
+    With G = [[g, 0], [0, 0]], [α]G has the eigenvalues αxx·g and 0, so
+    b_lim(ωc) = 2π/(N·Kt·αxx·Re g(ωc)) (docs/theory.md §5), positive where αxx·Re g > 0.
+    With u = 1 − r², r = ω/ωn: Re g = u/(k(u² + 4ζ²(1 − u))), stationary at u = ±2ζ, where
+    Re g = −1/(4kζ(1 + ζ)) (r² = 1 + 2ζ, above resonance) and +1/(4kζ(1 − ζ)) (r² = 1 − 2ζ)
+    (Tlusty; Altintas & Budak 1995). So the absolute limit is 8πkζ(1 ± ζ)/(N·Kt·|αxx|),
+    + for αxx < 0 and − for αxx > 0, independent of the lobe number and of any speed
+    range. In slotting αxx = −π·Kr, which gives 8kζ(1 + ζ)/(N·Kt·Kr).
+    """
+    mode = Mode(2 * np.pi * 922, ZETA, STIFFNESS)
+    s = ModalStructure(modes_x=(mode,), modes_y=())
+    cut = Cutting(2, KT, KR, immersion, milling)  # type: ignore[arg-type]
+    axx = float(cut.alpha[0, 0])
+    sign = 1.0 if axx < 0 else -1.0  # which side of the resonance chatters
+    w = np.linspace(0.97, 1.03, 20001) * mode.natural_freq
+    lobes = zoa_lobes(s.frf(w), w, cut, 30)
+    a = lobes.absolute_limit()
+    assert a is not None
+    closed = 8 * np.pi * STIFFNESS * ZETA * (1 + sign * ZETA) / (2 * KT * abs(axx))
+    assert a.depth == pytest.approx(closed, rel=1e-6)
+    assert a.chatter_freq == pytest.approx(
+        mode.natural_freq * np.sqrt(1 + sign * 2 * ZETA), rel=1e-5
+    )
+    assert a.grid_end == ""
+    # The boundary on any speed grid lies at or above it, and touches it at the speed where
+    # lobe 3 has its minimum.
+    grid = np.linspace(a.spindle_speeds[3] * 0.9, a.spindle_speeds[3] * 1.1, 4001)
+    b = lobe_boundary(lobes, grid)
+    assert b.depth_limit.min() >= a.depth * (1 - 1e-12)
+    assert b.depth_limit.min() == pytest.approx(a.depth, rel=1e-4)
+    if immersion == 1.0:
+        assert a.depth == pytest.approx(8 * STIFFNESS * ZETA * (1 + ZETA) / (2 * KT * KR), rel=1e-6)
+
+
+def test_absolute_limit_on_the_end_of_the_chatter_grid_is_flagged(one_dof, slotting) -> None:
+    # A grid that stops short of the minimum of Re g: the lowest limit is its upper end, and
+    # the mode's own minimum, lower still, lies beyond it.
+    wn = one_dof.modes_x[0].natural_freq
+    w = np.linspace(1.001 * wn, 1.006 * wn, 2001)  # Re g < 0 from r = 1, least at r = 1.011
+    a = zoa_lobes(one_dof.frf(w), w, slotting, 5).absolute_limit()
+    assert a is not None
+    assert a.grid_end == "upper"
+    assert a.depth > 8 * STIFFNESS * ZETA * (1 + ZETA) / (2 * KT * KR)
+
+
 def test_eig2x2_matches_numpy() -> None:
     rng = np.random.default_rng(1)
     m = rng.standard_normal((500, 2, 2)) + 1j * rng.standard_normal((500, 2, 2))
