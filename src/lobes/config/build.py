@@ -6,6 +6,7 @@ config. Constructor ``ValueError``s become :class:`InputError`s naming the confi
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -169,11 +170,11 @@ def build_controller(c: ControllerConfig, spindle: AmbSpindle, index: int) -> Co
         raise _value_error(where, exc) from None
 
 
-def _lobes_warning(cfg: Config, chatter: NDArray[np.float64], teeth: int) -> list[str]:
+def _lobes_warning(cfg: Config, chatter: NDArray[np.float64], teeth: int, method: str) -> list[str]:
     # Lobe k reaches down to about Ω = ωc_max / (N (k + 1)); fewer lobes leave a gap at low speed.
     sweep = cfg.sweep
     lowest = sweep.spindle_speed_rpm.min * RPM
-    needed = int(np.ceil(chatter[-1] / (teeth * lowest))) if sweep.method == "zoa" else 0
+    needed = int(np.ceil(chatter[-1] / (teeth * lowest))) if method == "zoa" else 0
     if needed <= sweep.lobes:
         return []
     return [
@@ -218,8 +219,11 @@ def sweep_settings(cfg: Config) -> SweepSettings:
 
 @located
 def build_problem(cfg: Config, base_dir: Path) -> Problem:
-    """Resolve files, grids and defaults; raise InputError naming the field on bad values."""
-    warnings: list[str] = cfg.size_warnings()
+    """Resolve files, grids and defaults; raise InputError naming the field on bad values.
+    ``sweep.method: auto`` is resolved here (:func:`lobes.stability.methods.choose_method`):
+    the problem's ``settings.method`` is the method chosen, ``settings.method_note`` why."""
+    from lobes.stability.methods import choose_method
+
     cutting = build_cutting(cfg)
     speed = _grid(cfg.sweep.spindle_speed_rpm, RPM)
     settings = sweep_settings(cfg)
@@ -248,8 +252,16 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
         problem = Problem(
             cases, cutting, speed, chatter, nodes, settings, cfg.name, notes=tuple(notes)
         )
-    warnings += _lobes_warning(cfg, problem.chatter_freq, cutting.teeth)
-    return problem.with_(warnings=tuple(warnings))
+    method, why = cfg.sweep.method, ""
+    if method == "auto":
+        method, why = choose_method(problem)
+    warnings = cfg.size_warnings(method) + _lobes_warning(
+        cfg, problem.chatter_freq, cutting.teeth, method
+    )
+    return problem.with_(
+        settings=dataclasses.replace(settings, method=method, method_note=why),
+        warnings=tuple(warnings),
+    )
 
 
 def settings_from_config(cfg: SimulationConfig) -> SimulationSettings:
