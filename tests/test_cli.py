@@ -328,3 +328,19 @@ def test_sweep_names_the_range_edge_and_the_absolute_limit_agrees_everywhere(
     note = " ".join(" ".join(t.get_text() for t in ax.texts).split())  # unwrapped
     assert f"{lim['absolute_limit_mm']:.4g} mm" in note
     assert "outside the range" in note
+
+
+def test_method_option_overrides_the_config(tmp_path: Path) -> None:
+    config = ROOT / "configs" / "benchmark_1dof_slot.yaml"
+    text = config.read_text().replace("points: 2000}", "points: 60}")
+    path = tmp_path / "c.yaml"
+    path.write_text(text)
+    for method in ("sdm", "multi_frequency"):
+        out = tmp_path / method
+        r = _run("sweep", str(path), "--method", method, "--out", str(out), "-q")
+        assert r.exit_code == 0, r.output
+        assert json.loads((out / "run.json").read_text())["method"] == method
+    r = _run("sweep", str(path), "--method", "fdm", "--out", str(tmp_path / "x"))
+    assert r.exit_code == 2
+    assert r.stderr.startswith("error: --method: must be one of auto, zoa, sdm")
+    assert not (tmp_path / "x").exists()

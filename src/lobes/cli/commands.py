@@ -103,9 +103,14 @@ def _input_errors(func: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
-def _load(config: Path, warn: bool = False) -> tuple[Config, Problem]:
-    """The config and its problem; ``warn`` prints the problem's warnings (lobe sweeps)."""
+def _load(
+    config: Path, warn: bool = False, method: str | None = None
+) -> tuple[Config, Problem]:
+    """The config and its problem; ``warn`` prints the problem's warnings (lobe sweeps);
+    ``method`` (``--method``) in place of the config's ``sweep.method``."""
     cfg, base = load_config(config)
+    if method is not None:
+        cfg = cfg.model_copy(update={"sweep": cfg.sweep.model_copy(update={"method": method})})
     problem = build_problem(cfg, base)
     for w in problem.warnings if warn else ():
         typer.echo(f"warning: {w}", err=True)
@@ -167,6 +172,14 @@ def sweep(
             help="also draw another method's boundary in lobes.png: zoa | sdm | multi_frequency",
         ),
     ] = None,
+    method: Annotated[
+        str | None,
+        typer.Option(
+            "--method",
+            help="the method, in place of the config's sweep.method: "
+            "auto | zoa | sdm | multi_frequency",
+        ),
+    ] = None,
 ) -> None:
     """Stability lobes and boundary: boundary.csv, lobes.csv, lobes.png, run.json."""
     from lobes.io.files import write_sweep
@@ -176,8 +189,11 @@ def sweep(
 
     if overlay not in (None, *METHOD_NAMES):
         raise InputError("--overlay", f"must be one of {', '.join(METHOD_NAMES)}, got {overlay!r}")
+    if method not in (None, "auto", *METHOD_NAMES):
+        names = ", ".join(("auto", *METHOD_NAMES))
+        raise InputError("--method", f"must be one of {names}, got {method!r}")
     t0 = time.perf_counter()
-    cfg, problem = _load(config, warn=True)
+    cfg, problem = _load(config, warn=True, method=method)
     out_dir = _out_dir(out, cfg)
     loop = _loop_warnings(problem, cfg)
     with progress_bar(quiet) as progress:
