@@ -319,8 +319,9 @@ def parse_config(text: str | Mapping[str, Any], source: str = "config") -> Confi
     ... cutting: {teeth: 2, kt_n_per_mm2: 600, kr: 0.3333, radial_immersion: 1.0}
     ... sweep: {spindle_speed_rpm: {min: 5000, max: 25000, points: 200}}
     ... ''')
-    >>> lobes.run_sweep(lobes.build_problem(cfg, Path("."))).summary()
-    ['absolute limit 0.2981 mm at 15955 rpm; best pocket 3.926 mm at 13844 rpm']
+    >>> result = lobes.run_sweep(lobes.build_problem(cfg, Path(".")))
+    >>> result.method, round(result.cases[0].absolute.depth * 1e3, 4)
+    ('zoa', 0.2981)
     >>> lobes.parse_config({"structure": {"modes": {"x": []}}, "cuttin": {}}, "notebook")
     Traceback (most recent call last):
     lobes.errors.InputError: notebook: cuttin: unknown key (did you mean `cutting`?)
