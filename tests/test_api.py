@@ -26,7 +26,6 @@ def test_public_names_are_the_defining_objects() -> None:
     assert lobes.run_sweep is run_sweep
 
 
-
 def test_the_core_imports_no_config_cli_or_io() -> None:
     """The layer rule, read from the modules' own imports: the core (amb/, stability/,
     sim/, design/ and the top-level modules) never imports the config, CLI or file layers."""

@@ -6,9 +6,12 @@ and the rigid rotor of lobes.amb.rotor as the stiff limit.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import scipy.linalg as sl
+from typer.testing import CliRunner
 
 from lobes.amb.flexible import CUTOFF_FLOOR, FlexibleRotor, modal_convergence, reduce
 from lobes.amb.rotor import point_map
@@ -21,8 +24,13 @@ from lobes.amb.shaft import (
     element_matrices,
     shear_coefficient,
 )
+from lobes.cli import app
+from lobes.config.build import build_flexible_rotor
+from lobes.config.schema import load_config, parse_config
+from lobes.errors import InputError
 
 STEEL = Material(2.1e11, 7850.0, 0.3)
+runner = CliRunner()
 
 
 def _plane_x(model: ShaftModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -195,7 +203,11 @@ def _ss_timoshenko(sec: Section, length: float, n: int) -> float:
     # Wei (1999), J. Sound Vib. 225, Eq. (52)).
     kappa = shear_coefficient(STEEL.poisson_ratio, sec.inner_diameter / sec.outer_diameter)
     kga = kappa * STEEL.shear_modulus * sec.area
-    ei, ra, ri = STEEL.youngs_modulus * sec.area_moment, STEEL.density * sec.area, STEEL.density * sec.area_moment
+    ei, ra, ri = (
+        STEEL.youngs_modulus * sec.area_moment,
+        STEEL.density * sec.area,
+        STEEL.density * sec.area_moment,
+    )
     a = n * np.pi / length
     c2, c1, c0 = ra * ri, -(ra * (ei * a**2 + kga) + ri * kga * a**2), kga * a**2 * ei * a**2
     return float(np.sqrt(min(np.roots([c2, c1, c0]).real)))
@@ -246,7 +258,9 @@ def _clamped_roots(model: ShaftModel, spin: float) -> np.ndarray:
     k = model.stiffness[np.ix_(keep, keep)]
     g = model.gyroscopic[np.ix_(keep, keep)]
     n = keep.size
-    a = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(m, k), -spin * np.linalg.solve(m, g)]])
+    a = np.block(
+        [[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(m, k), -spin * np.linalg.solve(m, g)]]
+    )
     lam, vec = np.linalg.eig(a)
     up = lam.imag > 1.0
     order = np.argsort(lam[up].imag)
@@ -269,7 +283,13 @@ def test_overhung_disk_whirl_matches_closed_form_and_forward_rises():
     spin = 2 * np.pi * 300.0
     lam, vec = _clamped_roots(model, spin)
     for sign, name in ((1, "forward"), (-1, "backward")):
-        c = [m_d * id_, -sign * m_d * ip * spin, -(k11 * id_ + m_d * k22), sign * k11 * ip * spin, k11 * k22 - k12**2]
+        c = [
+            m_d * id_,
+            -sign * m_d * ip * spin,
+            -(k11 * id_ + m_d * k22),
+            sign * k11 * ip * spin,
+            k11 * k22 - k12**2,
+        ]
         roots = np.sort(np.roots(c).real[np.abs(np.roots(c).imag) < 1e-6])
         ref = roots[roots > 0][:2]
         got = []
@@ -301,7 +321,9 @@ def test_jeffcott_disk_at_mid_span_has_no_gyroscopic_shift():
         k = model.stiffness[np.ix_(keep, keep)]
         g = model.gyroscopic[np.ix_(keep, keep)]
         n = keep.size
-        a = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(m, k), -spin * np.linalg.solve(m, g)]])
+        a = np.block(
+            [[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(m, k), -spin * np.linalg.solve(m, g)]]
+        )
         lam = np.linalg.eigvals(a)
         lowest = np.sort(lam.imag[lam.imag > 1.0])[:2]
         np.testing.assert_allclose(lowest, ref, rtol=1e-5)
@@ -360,7 +382,9 @@ def test_stiff_shaft_receptance_approaches_the_rigid_rotor():
     w = 2 * np.pi * np.geomspace(10, 1000, 60)
     t = np.vstack([point_map(float(rotor.rotor_frame(s))) for s in stations])
     for spin in (0.0, 2 * np.pi * 250):
-        z = -(w**2)[:, None, None] * rigid.mass_matrix() + 1j * w[:, None, None] * rigid.gyroscopic(spin)
+        z = -(w**2)[:, None, None] * rigid.mass_matrix() + 1j * w[:, None, None] * rigid.gyroscopic(
+            spin
+        )
         ref = t @ np.linalg.solve(z, np.broadcast_to(t.T.astype(complex), (w.size, 4, 6)))
         got = rotor.receptance(w, stations, spin=spin)
         err = np.linalg.norm(got - ref, axis=(1, 2)) / np.linalg.norm(ref, axis=(1, 2))
@@ -401,3 +425,151 @@ def test_bending_modes_report_shapes_at_stations():
     assert np.abs(modes.shape).max() <= 1 + 1e-12
     # free-free first bending: the two ends move in phase, against the middle
     assert modes.shape[0, 0] * modes.shape[0, 1] > 0
+
+
+# ---------------------------------------------------------------- config and command line
+
+FLEXIBLE = Path(__file__).resolve().parents[1] / "configs" / "qiao2020_flexible.yaml"
+
+
+def test_bundled_flexible_config_reproduces_the_rigid_rotor_mass_properties():
+    # Qiao & Tang (2020) Table 1: m = 25.8 kg, J = 0.2251 kg m², Jz = 0.3388 kg m²; bearings
+    # at ±0.15 m from the centre of mass
+    cfg, _ = load_config(FLEXIBLE)
+    assert cfg.structure.amb_spindle is not None
+    rotor, stations = build_flexible_rotor(cfg.structure.amb_spindle)
+    p = rotor.properties
+    assert p.mass == pytest.approx(25.8, rel=1e-3)
+    assert p.transverse_inertia == pytest.approx(0.2251, rel=1e-3)
+    assert p.polar_inertia == pytest.approx(0.3388, rel=1e-3)
+    assert abs(p.centre_of_mass) < 1e-3 * 0.15
+    assert stations["bearing A"] == -0.15
+    assert stations["tool"] == 0.30
+
+
+def test_check_prints_mass_properties_and_bending_modes_at_the_stations():
+    r = runner.invoke(app, ["check", str(FLEXIBLE)])
+    assert r.exit_code == 0, r.output
+    out = r.output
+    assert "mass 25.8 kg" in out
+    assert "polar inertia 0.3388 kg m²" in out
+    header = next(line for line in out.splitlines() if "frequency_hz" in line)
+    for name in ("bearing A", "bearing B", "sensor A", "sensor B", "tool"):
+        assert name in header
+    first = out.splitlines()[out.splitlines().index(header) + 1].split()
+    cfg, _ = load_config(FLEXIBLE)
+    assert cfg.structure.amb_spindle is not None
+    rotor, _ = build_flexible_rotor(cfg.structure.amb_spindle)
+    assert float(first[1]) == pytest.approx(rotor.frequency[4] / (2 * np.pi), abs=0.06)
+    assert "doubling the bending modes" in out
+
+
+@pytest.mark.parametrize("command", ["sweep", "frf", "campbell"])
+def test_loop_commands_refuse_the_flexible_rotor(command, tmp_path):
+    r = runner.invoke(app, [command, str(FLEXIBLE), "--out", str(tmp_path / "o")])
+    assert r.exit_code == 2
+    assert r.output.count("\n") == 1
+    assert "structure.amb_spindle.rotor.shaft" in r.output
+    assert "not available yet" in r.output
+    assert not (tmp_path / "o").exists()
+
+
+def _edited(old: str, new: str) -> str:
+    text = FLEXIBLE.read_text()
+    assert old in text
+    return text.replace(old, new, 1)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "where", "what"),
+    [
+        (
+            "z_start_m: 0.05, z_end_m: 0.30",
+            "z_start_m: 0.06, z_end_m: 0.30",
+            "structure.amb_spindle.rotor.shaft.sections[2].z_start_m",
+            "gap",
+        ),
+        (
+            "z_start_m: 0.05, z_end_m: 0.30",
+            "z_start_m: 0.04, z_end_m: 0.30",
+            "structure.amb_spindle.rotor.shaft.sections[2].z_start_m",
+            "overlaps",
+        ),
+        (
+            "a_position_m: -0.15",
+            "a_position_m: -0.17",
+            "structure.amb_spindle.bearings.a_position_m",
+            "off the shaft",
+        ),
+        (
+            "tool_position_m: 0.30",
+            "tool_position_m: 0.31",
+            "structure.amb_spindle.tool_position_m",
+            "off the shaft",
+        ),
+        (
+            "position_m: -0.0072",
+            "position_m: 0.4",
+            "structure.amb_spindle.rotor.disks[0].position_m",
+            "off the shaft",
+        ),
+        (
+            "outer_diameter_m: 0.090,",
+            "outer_diameter_m: 0.0,",
+            "structure.amb_spindle.rotor.shaft.sections[1].outer_diameter_m",
+            "greater than 0",
+        ),
+        (
+            "outer_diameter_m: 0.090, inner_diameter_m: 0.040",
+            "outer_diameter_m: 0.090, inner_diameter_m: 0.090",
+            "structure.amb_spindle.rotor.shaft.sections[1].inner_diameter_m",
+            "below outer",
+        ),
+        (
+            "modal_damping_ratio: 0.005",
+            "modal_damping_ratio: 1.0",
+            "structure.amb_spindle.rotor.modal_damping_ratio",
+            "less than 1",
+        ),
+        (
+            "modal_damping_ratio: 0.005",
+            "modal_damping_ratio: 0.005\n      mass_kg: 25.8",
+            "structure.amb_spindle.rotor.mass_kg",
+            "not both",
+        ),
+    ],
+)
+def test_bad_flexible_rotor_is_one_line_naming_field_and_line(old, new, where, what, tmp_path):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(_edited(old, new))
+    r = runner.invoke(app, ["check", str(cfg)])
+    assert r.exit_code == 2, r.output
+    assert r.output.count("\n") == 1
+    text = cfg.read_text()
+    key = where.rsplit(".", 1)[-1]
+    line = 1 + text[: text.index(new)].count("\n") + new.split(key)[0].count("\n")
+    assert f"{cfg}:{line}: {where}:" in r.output
+    assert what in r.output
+
+
+def test_sensor_off_the_shaft_and_disks_without_shaft_are_refused():
+    base = FLEXIBLE.read_text()
+    text = base.replace(
+        "    tool_position_m: 0.30",
+        "    sensors: {a_position_m: -0.2, b_position_m: 0.15}\n    tool_position_m: 0.30",
+    )
+    with pytest.raises(
+        InputError, match=r"sensors\.a_position_m: sensor A at -0.2 m is off the shaft"
+    ):
+        parse_config(text, "c.yaml")
+    rigid = (
+        (FLEXIBLE.parent / "qiao2020_design.yaml")
+        .read_text()
+        .replace(
+            "polar_inertia_kgm2: 0.3388}", "polar_inertia_kgm2: 0.3388, modal_damping_ratio: 0.01}"
+        )
+    )
+    with pytest.raises(
+        InputError, match=r"rotor\.modal_damping_ratio: belongs to a flexible rotor"
+    ):
+        parse_config(rigid, "c.yaml")

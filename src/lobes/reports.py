@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from lobes.amb.flexible import FlexibleRotor, modal_convergence
 from lobes.amb.modes import ISO_14839_LIMITS, Campbell, iso_zone
 from lobes.amb.spindle import AmbSpindle
 from lobes.amb.tool_point import ControlledSpindle
@@ -18,6 +19,7 @@ __all__ = [
     "NoSpindleError",
     "campbell_data",
     "check_report",
+    "flexible_rotor_lines",
     "frf_data",
     "loop_bandwidth",
     "loop_warnings",
@@ -200,3 +202,42 @@ def _spindle(problem: Problem) -> AmbSpindle:
     if problem.spindle is None:
         raise NoSpindleError("needs an amb_spindle structure")
     return problem.spindle
+
+
+def flexible_rotor_lines(
+    rotor: FlexibleRotor, stations: dict[str, float], band: float, top_speed: float
+) -> list[str]:
+    """`lobes check`'s report of a flexible rotor: mass properties, the free-free bending
+    modes at rest with their shapes at ``stations`` (name → shaft position [m]), and the
+    modal convergence (:func:`lobes.amb.flexible.modal_convergence`) over 1%..100% of
+    ``band`` [rad/s] at rest and at ``top_speed`` [rad/s]."""
+    p = rotor.properties
+    shaft = rotor.shaft
+    lines = [
+        f"flexible rotor: mass {p.mass:.4g} kg, centre of mass at {p.centre_of_mass:+.5f} m along "
+        f"the shaft, transverse inertia {p.transverse_inertia:.4g} kg m² about it, polar "
+        f"inertia {p.polar_inertia:.4g} kg m²",
+        f"  {shaft.nodes.size - 1} Timoshenko elements; bending modes kept up to "
+        f"{rotor.cutoff / HZ / 1e3:.3g} kHz, modal damping ratio {rotor.damping_ratio:g}, "
+        "plus the static flexibility of the rest at the bearings and the tool",
+    ]
+    modes = rotor.bending_modes(list(stations.values()))
+    names = list(stations)
+    width = max(9, *(len(n) for n in names))
+    lines.append(
+        "  free-free bending modes at rest (each in both planes); shape x(z), 1 at its "
+        "largest along the shaft:"
+    )
+    lines.append("  mode  frequency_hz  " + "  ".join(f"{n:>{width}}" for n in names))
+    for k, f in enumerate(modes.frequency):
+        shape = "  ".join(f"{v:>{width}.3f}" for v in modes.shape[k])
+        lines.append(f"  {k + 1:4d}  {f / HZ:12.1f}  {shape}")
+    w = np.linspace(0.01, 1.0, 200) * band
+    positions = sorted(set(stations.values()))
+    change = max(modal_convergence(rotor, w, positions, s) for s in (0.0, top_speed))
+    lines.append(
+        f"  doubling the bending modes kept changes the receptance between these stations by "
+        f"at most {change:.2g} (relative, {w[0] / HZ:.3g}–{w[-1] / HZ:.4g} Hz, at 0 and "
+        f"{top_speed / RPM:g} rpm)"
+    )
+    return lines

@@ -195,8 +195,10 @@ class FlexibleRotor:
         along = self.modes[0::4, idx]  # x at every node, (n_node, n_b)
         k = np.argmax(np.abs(along), axis=0)
         peak = along[k, np.arange(idx.size)]
-        at = np.vstack([self.point_map(s)[0, idx] for s in positions]).T if len(positions) else (
-            np.zeros((idx.size, 0))
+        at = (
+            np.vstack([self.point_map(s)[0, idx] for s in positions]).T
+            if len(positions)
+            else (np.zeros((idx.size, 0)))
         )
         return BendingModes(
             self.frequency[idx].copy(),
@@ -243,7 +245,7 @@ def reduce(
     cutoff = max(CUTOFF_FACTOR * float(max_frequency), float(floor))
     mp, kp, dof = _plane(shaft)
     rigid = shaft.rigid_modes()
-    rp = rigid[np.ix_(dof, [0, 3])]  # x-plane rigid motions: translation x, tilt θy
+    rp = rigid[np.ix_(dof, np.array([0, 3]))]  # x-plane rigid motions: translation x, tilt θy
     lam, vec = sl.eigh(kp, mp)
     # The two lowest are the plane's rigid motions (a free-free shaft has no others).
     lam, vec = lam[2:], vec[:, 2:]

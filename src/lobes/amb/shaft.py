@@ -27,6 +27,7 @@ centre of mass is computed (:class:`MassProperties`).
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -108,7 +109,9 @@ class Section:
         if not (np.isfinite(self.start) and np.isfinite(self.end) and self.start < self.end):
             raise ValueError(f"a section must start before it ends, got {self.start}..{self.end}")
         _positive("outer diameter", self.outer_diameter)
-        if not (np.isfinite(self.inner_diameter) and 0 <= self.inner_diameter < self.outer_diameter):
+        if not (
+            np.isfinite(self.inner_diameter) and 0 <= self.inner_diameter < self.outer_diameter
+        ):
             raise ValueError(
                 f"inner diameter {self.inner_diameter} must be ≥ 0 and below the outer "
                 f"{self.outer_diameter}"
@@ -272,7 +275,9 @@ def _shear_parameter(
     material: Material, section: Section, length: NDArray[np.float64]
 ) -> NDArray[np.float64]:
     """``Φ = 12 EI / (κ G A L²)`` [-] of elements of ``length`` [m] in ``section``."""
-    kappa = shear_coefficient(material.poisson_ratio, section.inner_diameter / section.outer_diameter)
+    kappa = shear_coefficient(
+        material.poisson_ratio, section.inner_diameter / section.outer_diameter
+    )
     ei = material.youngs_modulus * section.area_moment
     kga = kappa * material.shear_modulus * section.area
     return np.asarray(12 * ei / (kga * length**2))
@@ -280,9 +285,7 @@ def _shear_parameter(
 
 def _shape_functions(
     xi: NDArray[np.float64], length: NDArray[np.float64], phi: NDArray[np.float64]
-) -> tuple[
-    NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]
-]:
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Timoshenko interpolation of one plane at ``xi`` (n_g,) for elements of ``length``
     and ``phi`` (n_el,): ``Nw``, ``dNw/dz``, ``Nψ``, ``dNψ/dz``, each (n_el, n_g, 4) over
     ``[w1, ψ1, w2, ψ2]`` (Friswell et al. (2010) §5.4.3)."""
@@ -357,20 +360,27 @@ def element_matrices(
     return mt, r * ri[..., None, None], kb + ks, r
 
 
-def mass_properties(sections: Sequence[Section], disks: Sequence[Disk], density: float) -> MassProperties:
+def mass_properties(
+    sections: Sequence[Section], disks: Sequence[Disk], density: float
+) -> MassProperties:
     """Mass, centre of mass, transverse and polar inertia of the sections (density ρ
     [kg/m³]) and disks, in closed form (a cylinder's ``J = ρ(I L + A L³/12)`` about its
     middle, parallel axes to the centre of mass)."""
     m_s = np.array([density * s.area * s.length for s in sections])
     z_s = np.array([0.5 * (s.start + s.end) for s in sections])
-    j_s = np.array([density * (s.area_moment * s.length + s.area * s.length**3 / 12) for s in sections])
+    j_s = np.array(
+        [density * (s.area_moment * s.length + s.area * s.length**3 / 12) for s in sections]
+    )
     jp_s = np.array([2 * density * s.area_moment * s.length for s in sections])
     m_d = np.array([d.mass for d in disks])
     z_d = np.array([d.position for d in disks])
     mass = float(m_s.sum() + m_d.sum())
     zc = float((m_s @ z_s + m_d @ z_d) / mass)
     jt = float(
-        j_s.sum() + m_s @ (z_s - zc) ** 2 + sum(d.transverse_inertia for d in disks) + m_d @ (z_d - zc) ** 2
+        j_s.sum()
+        + m_s @ (z_s - zc) ** 2
+        + sum(d.transverse_inertia for d in disks)
+        + m_d @ (z_d - zc) ** 2
     )
     jp = float(jp_s.sum() + sum(d.polar_inertia for d in disks))
     return MassProperties(mass, zc, jt, jp)
@@ -396,7 +406,7 @@ def _mesh(
             else:
                 merged[-1] = b
         n_min = 2 if len(merged) == 2 else 1
-        for a, b in zip(merged[:-1], merged[1:], strict=True):
+        for a, b in itertools.pairwise(merged):
             n = max(n_min, int(np.ceil((b - a) / max_length - 1e-9)))
             nodes.extend(np.linspace(a, b, n + 1)[:-1].tolist())
             owner.extend([k] * n)
@@ -453,12 +463,17 @@ def build_shaft(
     kappa = shear_coefficient(material.poisson_ratio, ratio)
     rho = material.density
     mt, mr, kp, r = element_matrices(
-        length, rho * area, rho * moment, material.youngs_modulus * moment, kappa * material.shear_modulus * area
+        length,
+        rho * area,
+        rho * moment,
+        material.youngs_modulus * moment,
+        kappa * material.shear_modulus * area,
     )
     px, py = _X_PLANE, _Y_PLANE
 
     def both(a: NDArray[np.float64]) -> NDArray[np.float64]:
-        return np.einsum("ai,eab,bj->eij", px, a, px) + np.einsum("ai,eab,bj->eij", py, a, py)
+        out = np.einsum("ai,eab,bj->eij", px, a, px) + np.einsum("ai,eab,bj->eij", py, a, py)
+        return np.asarray(out, dtype=float)
 
     m_el = both(mt + mr)
     k_el = both(kp)

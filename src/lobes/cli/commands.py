@@ -219,6 +219,8 @@ def check(config: ConfigArg) -> None:
 
     from lobes.reports import check_report, loop_warnings
 
+    if _check_flexible(config):
+        return
     cfg, problem = _load(config, warn=True)
     hz = problem.chatter_freq / HZ
     rpm = problem.spindle_speed / RPM
@@ -277,6 +279,32 @@ def check(config: ConfigArg) -> None:
         typer.echo(f"  sensitivity peak |S| (ISO 14839-3 zone, limits {limits}): {peaks}")
     for w in loop_warnings(reports, limits):
         typer.echo(f"warning: {w}", err=True)
+
+
+def _check_flexible(config: Path) -> bool:
+    """`lobes check` of a flexible rotor (``rotor.shaft``): its mass properties and
+    free-free bending modes; False (nothing printed) for any other config."""
+    from lobes.config.build import FLEXIBLE_NOT_YET, build_flexible_rotor
+    from lobes.config.load import locate
+    from lobes.reports import flexible_rotor_lines
+
+    cfg, _ = load_config(config)
+    amb = cfg.structure.amb_spindle
+    if amb is None or amb.rotor.shaft is None:
+        return False
+    given = cfg.sweep.chatter_freq_hz
+    fixed = [float(s) for s in cfg.sweep.rotor_speeds_rpm if s != "spindle"]
+    top = max([cfg.sweep.spindle_speed_rpm.max, *fixed])
+    band = (given.max if given is not None else 10e3) * HZ
+    try:
+        rotor, stations = build_flexible_rotor(amb, band)
+    except InputError as exc:
+        raise locate(cfg, exc) from None
+    typer.echo(f"{cfg.name}: config is valid")
+    for line in flexible_rotor_lines(rotor, stations, band, top * RPM):
+        typer.echo(line)
+    typer.echo(f"note: structure.amb_spindle.rotor.shaft: {FLEXIBLE_NOT_YET}")
+    return True
 
 
 def _real_poles(poles: Any) -> str:

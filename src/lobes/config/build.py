@@ -15,7 +15,9 @@ from lobes.amb.axial import AxialBearing
 from lobes.amb.bearings import Bearings
 from lobes.amb.cases import AmbLayout, amb_problem
 from lobes.amb.controllers import Controller, DecentralizedPID, ModalDecoupling
+from lobes.amb.flexible import FlexibleRotor, reduce
 from lobes.amb.rotor import Rotor
+from lobes.amb.shaft import Disk, Material, Section, build_shaft
 from lobes.amb.spindle import AmbSpindle
 from lobes.chatter_grid import chatter_grid, modal_band
 from lobes.config.load import located
@@ -43,6 +45,7 @@ __all__ = [
     "build_controller",
     "build_controllers",
     "build_cutting",
+    "build_flexible_rotor",
     "build_problem",
     "build_spindle",
     "settings_from_config",
@@ -77,10 +80,68 @@ def _value_error(where: str, exc: ValueError) -> InputError:
     return InputError(where, str(exc))
 
 
+FLEXIBLE_NOT_YET = (
+    "the flexible rotor is checked and reported by `lobes check`; the closed loop on it is "
+    "not available yet"
+)
+
+
+def _stations(amb: AmbSpindleConfig) -> dict[str, float]:
+    """Bearings, sensors (default: at the bearings) and tool, by name [m]."""
+    b, s = amb.bearings, amb.sensors
+    sa, sb = (s.a_position_m, s.b_position_m) if s is not None else (b.a_position_m, b.b_position_m)
+    return {
+        "bearing A": b.a_position_m,
+        "bearing B": b.b_position_m,
+        "sensor A": sa,
+        "sensor B": sb,
+        "tool": amb.tool_position_m,
+    }
+
+
+def build_flexible_rotor(
+    amb: AmbSpindleConfig, max_frequency: float = 0.0
+) -> tuple[FlexibleRotor, dict[str, float]]:
+    """The flexible rotor of a config with ``rotor.shaft``, reduced with bending modes up to
+    the cut-off for ``max_frequency`` [rad/s] and residual pairs at the bearings and the
+    tool, and its stations by name (bearings, sensors, tool) along the shaft [m]."""
+    where = "structure.amb_spindle.rotor"
+    r = amb.rotor
+    shaft = r.shaft
+    if shaft is None:
+        raise InputError(f"{where}.shaft", "needs a shaft")
+    stations = _stations(amb)
+    try:
+        m = shaft.material
+        model = build_shaft(
+            Material(m.youngs_modulus_pa, m.density_kg_m3, m.poisson_ratio),
+            [
+                Section(c.z_start_m, c.z_end_m, c.outer_diameter_m, c.inner_diameter_m)
+                for c in shaft.sections
+            ],
+            [
+                Disk(d.position_m, d.mass_kg, d.transverse_inertia_kgm2, d.polar_inertia_kgm2)
+                for d in r.disks
+            ],
+            list(stations.values()),
+        )
+        loads = [stations["bearing A"], stations["bearing B"], stations["tool"]]
+        rotor = reduce(model, max_frequency, r.modal_damping_ratio, load_positions=loads)
+    except ValueError as exc:
+        raise _value_error(f"{where}.shaft", exc) from None
+    return rotor, stations
+
+
 def build_spindle(amb: AmbSpindleConfig) -> AmbSpindle:
-    """The AMB spindle of a config, in SI; constructor checks become InputErrors."""
+    """The AMB spindle of a config, in SI; constructor checks become InputErrors. A
+    flexible rotor (``rotor.shaft``) is refused: the loop runs on the rigid one only."""
     where = "structure.amb_spindle"
     r, b = amb.rotor, amb.bearings
+    if r.shaft is not None:
+        raise InputError(f"{where}.rotor.shaft", FLEXIBLE_NOT_YET)
+    assert r.mass_kg is not None
+    assert r.transverse_inertia_kgm2 is not None
+    assert r.polar_inertia_kgm2 is not None
     try:
         rotor = Rotor(r.mass_kg, r.transverse_inertia_kgm2, r.polar_inertia_kgm2)
     except ValueError as exc:

@@ -57,22 +57,156 @@ class ModesConfig(ConfigModel):
         return self
 
 
-class RotorConfig(ConfigModel):
-    mass_kg: Real = bounded(1e-3, 1e5, "rotor mass m [kg]")
+class MaterialConfig(ConfigModel):
+    youngs_modulus_pa: Real = bounded(1e6, 1e13, "Young's modulus E of the shaft [Pa]")
+    density_kg_m3: Real = bounded(1, 1e5, "density ρ of the shaft [kg/m³]")
+    poisson_ratio: Real = bounded(
+        -1,
+        0.5,
+        "Poisson's ratio ν [-] (shear modulus and shear coefficient)",
+        open_lo=True,
+        open_hi=True,
+    )
+
+
+class SectionConfig(ConfigModel):
+    z_start_m: Real = bounded(-X_MAX, X_MAX, "axial start of the section along the shaft [m]")
+    z_end_m: Real = bounded(-X_MAX, X_MAX, "axial end of the section along the shaft [m]")
+    outer_diameter_m: Real = bounded(0, 10, "outer diameter [m]", open_lo=True)
+    inner_diameter_m: Real = bounded(0, 10, "bore diameter [m]; 0: solid", default=0.0)
+
+    @model_validator(mode="after")
+    def _shape(self) -> SectionConfig:
+        if self.z_end_m <= self.z_start_m:
+            raise FieldError(
+                "z_end_m", f"must be beyond z_start_m ({self.z_start_m:g} m), got {self.z_end_m:g}"
+            )
+        if self.inner_diameter_m >= self.outer_diameter_m:
+            raise FieldError(
+                "inner_diameter_m",
+                f"must be below outer_diameter_m ({self.outer_diameter_m:g} m), got "
+                f"{self.inner_diameter_m:g}",
+            )
+        return self
+
+
+class ShaftConfig(ConfigModel):
+    material: MaterialConfig = Field(description="shaft material {E [Pa], ρ [kg/m³], ν [-]}")
+    sections: list[SectionConfig] = Field(
+        min_length=1,
+        description="cylindrical sections, contiguous, from the rear end to the nose [m]",
+    )
+
+    @model_validator(mode="after")
+    def _contiguous(self) -> ShaftConfig:
+        secs = self.sections
+        span = secs[-1].z_end_m - secs[0].z_start_m
+        for k in range(1, len(secs)):
+            gap = secs[k].z_start_m - secs[k - 1].z_end_m
+            if abs(gap) > 1e-9 * abs(span):
+                what = "overlaps" if gap < 0 else "leaves a gap after"
+                raise FieldError(
+                    f"sections[{k}].z_start_m",
+                    f"{secs[k].z_start_m:g} m {what} sections[{k - 1}] (ends at "
+                    f"{secs[k - 1].z_end_m:g} m); sections must be contiguous, rear to nose",
+                )
+        return self
+
+    @property
+    def ends(self) -> tuple[float, float]:
+        """Rear and nose end along the shaft [m]."""
+        return self.sections[0].z_start_m, self.sections[-1].z_end_m
+
+    def off(self, position: float) -> str | None:
+        """Why ``position`` [m] is off the shaft, or None."""
+        lo, hi = self.ends
+        tol = 1e-9 * (hi - lo)
+        if lo - tol <= position <= hi + tol:
+            return None
+        return f"{position:g} m is off the shaft, which spans {lo:g}..{hi:g} m"
+
+
+class DiskConfig(ConfigModel):
+    position_m: Real = bounded(
+        -X_MAX, X_MAX, "axial position of the disk's centre along the shaft [m]"
+    )
+    mass_kg: Real = bounded(0, 1e5, "disk mass [kg]")
     transverse_inertia_kgm2: Real = bounded(
-        1e-9, 1e5, "transverse moment of inertia about the centre of mass J [kg m²]"
+        0, 1e5, "transverse moment of inertia about the disk's own centre [kg m²]"
     )
     polar_inertia_kgm2: Real = bounded(
-        1e-9, 1e5, "polar moment of inertia about the spin axis Jz [kg m²]"
+        0, 1e5, "polar moment of inertia about the spin axis [kg m²]"
     )
+
+
+class RotorConfig(ConfigModel):
+    mass_kg: Real | None = bounded(1e-3, 1e5, "rigid rotor: mass m [kg]", default=None)
+    transverse_inertia_kgm2: Real | None = bounded(
+        1e-9,
+        1e5,
+        "rigid rotor: transverse moment of inertia about the centre of mass J [kg m²]",
+        default=None,
+    )
+    polar_inertia_kgm2: Real | None = bounded(
+        1e-9,
+        1e5,
+        "rigid rotor: polar moment of inertia about the spin axis Jz [kg m²]",
+        default=None,
+    )
+    shaft: ShaftConfig | None = Field(
+        default=None,
+        description="flexible rotor: the shaft's geometry and material (instead of mass_kg "
+        "and the inertias); every axial position is then along the shaft's own axis",
+    )
+    disks: list[DiskConfig] = Field(
+        default=[], description="with shaft: rigid bodies fixed on it (motor rotor, holder)"
+    )
+    modal_damping_ratio: Real = bounded(
+        0, 1, "with shaft: damping ratio ζ of every bending mode [-]", default=0.005, open_hi=True
+    )
+
+    @model_validator(mode="after")
+    def _one_form(self) -> RotorConfig:
+        rigid = {
+            k: getattr(self, k)
+            for k in ("mass_kg", "transverse_inertia_kgm2", "polar_inertia_kgm2")
+        }
+        given = [k for k, v in rigid.items() if v is not None]
+        if self.shaft is not None:
+            if given:
+                raise FieldError(
+                    given[0],
+                    "give either mass_kg, transverse_inertia_kgm2 and polar_inertia_kgm2 (a rigid "
+                    "rotor) or shaft (a flexible one), not both",
+                )
+            for k, d in enumerate(self.disks):
+                why = self.shaft.off(d.position_m)
+                if why is not None:
+                    raise FieldError(f"disks[{k}].position_m", f"the disk at {why}")
+            return self
+        for key in ("disks", "modal_damping_ratio"):
+            if key in self.model_fields_set:
+                raise FieldError(key, "belongs to a flexible rotor: give rotor.shaft too")
+        missing = [k for k, v in rigid.items() if v is None]
+        if missing:
+            raise FieldError(
+                missing[0],
+                "give mass_kg, transverse_inertia_kgm2 and polar_inertia_kgm2 (a rigid rotor), "
+                "or shaft (a flexible one)",
+            )
+        return self
 
 
 class BearingsConfig(ConfigModel):
     a_position_m: Real = bounded(
-        -X_MAX, X_MAX, "axial position of bearing A from the centre of mass [m]"
+        -X_MAX,
+        X_MAX,
+        "axial position of bearing A from the centre of mass (with rotor.shaft: on the shaft) [m]",
     )
     b_position_m: Real = bounded(
-        -X_MAX, X_MAX, "axial position of bearing B from the centre of mass [m]"
+        -X_MAX,
+        X_MAX,
+        "axial position of bearing B from the centre of mass (with rotor.shaft: on the shaft) [m]",
     )
     displacement_stiffness_n_per_m: Real | None = bounded(
         K_MIN, K_MAX, "ks, magnitude of the negative stiffness per axis [N/m]", default=None
@@ -115,10 +249,14 @@ class BearingsConfig(ConfigModel):
 
 class SensorsConfig(ConfigModel):
     a_position_m: Real = bounded(
-        -X_MAX, X_MAX, "axial position of sensor A from the centre of mass [m]"
+        -X_MAX,
+        X_MAX,
+        "axial position of sensor A from the centre of mass (with rotor.shaft: on the shaft) [m]",
     )
     b_position_m: Real = bounded(
-        -X_MAX, X_MAX, "axial position of sensor B from the centre of mass [m]"
+        -X_MAX,
+        X_MAX,
+        "axial position of sensor B from the centre of mass (with rotor.shaft: on the shaft) [m]",
     )
 
     @model_validator(mode="after")
@@ -134,7 +272,12 @@ class AmbSpindleConfig(ConfigModel):
     sensors: SensorsConfig | None = Field(
         default=None, description="sensor positions; default collocated with the bearings"
     )
-    tool_position_m: Real = bounded(-X_MAX, X_MAX, "axial position of the tool point [m]")
+    tool_position_m: Real = bounded(
+        -X_MAX,
+        X_MAX,
+        "axial position of the tool point from the centre of mass (with rotor.shaft: along "
+        "the shaft) [m]",
+    )
     amplifier_bandwidth_hz: Real | None = bounded(
         F_MIN, F_MAX, "current-amplifier bandwidth (first order) [Hz]; none: ideal", default=None
     )
@@ -150,6 +293,28 @@ class AmbSpindleConfig(ConfigModel):
         description="tool and holder modes relative to the spindle nose, milling frame, in "
         "series with the spindle (a light tool, rigidly clamped) [Hz, -, N/m]",
     )
+
+    @model_validator(mode="after")
+    def _on_the_shaft(self) -> AmbSpindleConfig:
+        shaft = self.rotor.shaft
+        if shaft is None:
+            return self
+        b, s = self.bearings, self.sensors
+        places = [
+            ("bearings.a_position_m", "bearing A", b.a_position_m),
+            ("bearings.b_position_m", "bearing B", b.b_position_m),
+            ("tool_position_m", "the tool point", self.tool_position_m),
+        ]
+        if s is not None:
+            places += [
+                ("sensors.a_position_m", "sensor A", s.a_position_m),
+                ("sensors.b_position_m", "sensor B", s.b_position_m),
+            ]
+        for field, name, z in places:
+            why = shaft.off(z)
+            if why is not None:
+                raise FieldError(field, f"{name} at {why}")
+        return self
 
 
 class StructureConfig(ConfigModel):
