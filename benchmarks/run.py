@@ -68,6 +68,7 @@ TARGETS: dict[str, tuple[float, str]] = {
     "memory_1e8": (1024.0, "max"),
     "design": (10.0, "ratio"),
     "design_wall": (120.0, "max"),
+    "shaft_50": (0.050, "max"),
 }
 
 # Quick mode fails when a ratio drops below its floor: about half of what this code measured
@@ -173,6 +174,34 @@ rc = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL).returncode
 dt = time.perf_counter() - t0
 print(dt, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024, rc)
 """
+
+
+def bench_shaft(repeats: int) -> dict[str, Any]:
+    """FE build and modal reduction of a 50-element stepped hollow shaft with a disk
+    (`configs/qiao2020_flexible.yaml`'s geometry, meshed at length/50), cut-off 30 kHz,
+    residual pairs at bearings and tool."""
+    from lobes.amb.flexible import reduce
+    from lobes.amb.shaft import Disk, Material, Section, build_shaft
+
+    sections = [
+        Section(-0.16, -0.05, 0.050, 0.042),
+        Section(-0.05, 0.05, 0.090, 0.040),
+        Section(0.05, 0.30, 0.050, 0.042),
+    ]
+    disks = [Disk(-0.0072, 20.159, 0.1712, 0.3331)]
+    steel = Material(2.1e11, 7850.0, 0.3)
+    stations = [-0.15, 0.15, 0.30]
+
+    def run() -> Any:
+        model = build_shaft(steel, sections, disks, stations, max_element_length=0.46 / 50)
+        return reduce(model, 2 * np.pi * 5000, load_positions=stations)
+
+    rotor = run()
+    return {
+        "seconds": median_time(run, repeats),
+        "elements": int(rotor.shaft.nodes.size - 1),
+        "modal": rotor.n_modal,
+    }
 
 
 def run_process(cmd: list[str], threads: str | None = "1") -> tuple[float, float]:
@@ -487,6 +516,12 @@ def table(r: dict[str, Any]) -> list[str]:
             f"| consistent: time × for speeds × "
             f"{int(sizes[-1]) // int(sizes[0])} | {growth:.2f}× | | | ≈ linear or less | |"
         )
+    sh = r["shaft"]
+    rows.append(
+        f"| flexible rotor: FE build + reduction, {sh['elements']} elements → {sh['modal']} "
+        f"modal coordinates | {ms(sh['seconds'])} | | | < 50 ms "
+        f"| {'yes' if sh['seconds'] < 0.050 else 'no'} |"
+    )
     d = r["design"]
     rows.append(
         f"| design: {d['candidates']} random modal candidates ({d['stable']} stable, "
@@ -581,6 +616,7 @@ def main() -> int:
     )
     r["consistent"] = bench_consistent(rep if quick else 5, [2000] if quick else [200, 2000, 20000])
     r["design"] = bench_design(rep, 16 if quick else 64)
+    r["shaft"] = bench_shaft(rep if quick else 21)
     if not quick:
         r["design_wall"] = bench_design_wall()
         r["sdm_sweeps"] = bench_sdm_sweeps(3)

@@ -573,3 +573,9 @@ def test_sensor_off_the_shaft_and_disks_without_shaft_are_refused():
         InputError, match=r"rotor\.modal_damping_ratio: belongs to a flexible rotor"
     ):
         parse_config(rigid, "c.yaml")
+
+
+def test_flexible_and_rigid_configs_round_trip_through_their_dump():
+    for path in (FLEXIBLE, FLEXIBLE.parent / "qiao2020_design.yaml"):
+        cfg, _ = load_config(path)
+        assert parse_config(cfg.model_dump(mode="json"), "dump") == cfg

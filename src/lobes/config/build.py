@@ -121,12 +121,12 @@ def build_flexible_rotor(
             ],
             [
                 Disk(d.position_m, d.mass_kg, d.transverse_inertia_kgm2, d.polar_inertia_kgm2)
-                for d in r.disks
+                for d in r.disks or []
             ],
             list(stations.values()),
         )
         loads = [stations["bearing A"], stations["bearing B"], stations["tool"]]
-        rotor = reduce(model, max_frequency, r.modal_damping_ratio, load_positions=loads)
+        rotor = reduce(model, max_frequency, r.bending_damping_ratio, load_positions=loads)
     except ValueError as exc:
         raise _value_error(f"{where}.shaft", exc) from None
     return rotor, stations

@@ -37,6 +37,7 @@ F_MIN, F_MAX = 1e-3, 1e6  # frequency [Hz]
 RPM_MAX = 1e6  # speed [rpm]; RangeConfig's F_MAX bounds the spindle speeds alike
 K_MIN, K_MAX = 1e-3, 1e12  # stiffness [N/m], [N m/rad]
 X_MAX = 10.0  # axial position from the centre of mass [m]
+MODAL_DAMPING = 0.005  # of a flexible rotor's bending modes: steel shafts with fits, 0.5–2%
 ZETA_MIN = 1e-10  # damping ratio: light damping (issue of ζ = 1e-9) stays representable
 
 
@@ -158,12 +159,22 @@ class RotorConfig(ConfigModel):
         description="flexible rotor: the shaft's geometry and material (instead of mass_kg "
         "and the inertias); every axial position is then along the shaft's own axis",
     )
-    disks: list[DiskConfig] = Field(
-        default=[], description="with shaft: rigid bodies fixed on it (motor rotor, holder)"
+    disks: list[DiskConfig] | None = Field(
+        default=None, description="with shaft: rigid bodies fixed on it (motor rotor, holder)"
     )
-    modal_damping_ratio: Real = bounded(
-        0, 1, "with shaft: damping ratio ζ of every bending mode [-]", default=0.005, open_hi=True
+    modal_damping_ratio: Real | None = bounded(
+        0,
+        1,
+        f"with shaft: damping ratio ζ of every bending mode [-]; default {MODAL_DAMPING:g}",
+        default=None,
+        open_hi=True,
     )
+
+    @property
+    def bending_damping_ratio(self) -> float:
+        """``modal_damping_ratio`` or its default [-]."""
+        z = self.modal_damping_ratio
+        return MODAL_DAMPING if z is None else z
 
     @model_validator(mode="after")
     def _one_form(self) -> RotorConfig:
@@ -179,13 +190,13 @@ class RotorConfig(ConfigModel):
                     "give either mass_kg, transverse_inertia_kgm2 and polar_inertia_kgm2 (a rigid "
                     "rotor) or shaft (a flexible one), not both",
                 )
-            for k, d in enumerate(self.disks):
+            for k, d in enumerate(self.disks or []):
                 why = self.shaft.off(d.position_m)
                 if why is not None:
                     raise FieldError(f"disks[{k}].position_m", f"the disk at {why}")
             return self
         for key in ("disks", "modal_damping_ratio"):
-            if key in self.model_fields_set:
+            if getattr(self, key) is not None:
                 raise FieldError(key, "belongs to a flexible rotor: give rotor.shaft too")
         missing = [k for k, v in rigid.items() if v is None]
         if missing:
