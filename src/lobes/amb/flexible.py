@@ -10,6 +10,9 @@ The free-free FE model of :mod:`lobes.amb.shaft` is reduced on the basis ``Φ = 
   (:meth:`FlexibleRotor.rotor_frame`).
 - ``Φb``: the free-free bending modes at rest, one per plane for each frequency (xz plane
   first, then its copy in the yz plane), mass-normalised and M-orthogonal to ``Φr``.
+- residual pairs (optional, ``load_positions``): the static deflection of the modes left out
+  under a unit force at each load point (bearings, tool), orthonormalised like modes, so the
+  truncation keeps the exact static flexibility between load points and stations.
 
 Reduced equation, ``η`` the modal coordinates (rigid first):
 
