@@ -464,7 +464,7 @@ def test_check_prints_mass_properties_and_bending_modes_at_the_stations():
     assert "doubling the bending modes" in out
 
 
-@pytest.mark.parametrize("command", ["sweep", "frf", "campbell"])
+@pytest.mark.parametrize("command", ["sweep", "frf", "campbell", "design", "simulate"])
 def test_loop_commands_refuse_the_flexible_rotor(command, tmp_path):
     r = runner.invoke(app, [command, str(FLEXIBLE), "--out", str(tmp_path / "o")])
     assert r.exit_code == 2

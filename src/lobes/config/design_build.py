@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from lobes.config.build import (
+    FLEXIBLE_NOT_YET,
     amb_layout,
     build_controllers,
     build_cutting,
@@ -52,6 +53,9 @@ def _ideal_parts(cfg: Config) -> list[str]:
 def build_design(cfg: Config, base_dir: Path) -> DesignSpec:
     """Check what `lobes design` cannot do and build its input; InputErrors name the field.
     ``base_dir`` is the config's folder (files are resolved against it)."""
+    amb0 = cfg.structure.amb_spindle
+    if amb0 is not None and amb0.rotor.shaft is not None:
+        raise InputError("structure.amb_spindle.rotor.shaft", FLEXIBLE_NOT_YET)
     d = cfg.design
     if d is None:
         raise InputError("design", "`lobes design` needs a design section")
