@@ -24,7 +24,9 @@ from lobes.cli import app
 
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = ROOT / "tests" / "data" / "golden"
-CONFIGS = sorted((ROOT / "configs").glob("*.yaml"))
+# The flexible rotor's config is checked by `lobes check` only until the loop closes on it
+# (tests/test_shaft.py checks that `lobes sweep` refuses it).
+CONFIGS = sorted(c for c in (ROOT / "configs").glob("*.yaml") if c.stem != "qiao2020_flexible")
 
 
 def _read(path: Path) -> list[dict[str, str]]:
