@@ -515,7 +515,10 @@ def test_data_file_error_names_the_path_as_given(tmp_path: Path, monkeypatch) ->
     monkeypatch.chdir(tmp_path)
     r = runner.invoke(app, ["check", str(cfg.relative_to(tmp_path))])
     assert r.exit_code == 2
-    assert r.stderr.startswith("error: data/tap.csv: FRF file not found")
+    line = _line_of(text, "frf_file")
+    assert r.stderr.startswith(
+        f"error: cfgs/c.yaml:{line}: structure.frf_file: FRF file 'data/tap.csv' not found"
+    )
     assert str(sub / "data" / "tap.csv") in r.stderr
 
 

@@ -230,3 +230,56 @@ def test_fit_without_measured_data(tmp_path: Path) -> None:
         "  fit: {modes: auto}"
     )
     _fails(_config(tmp_path, structure), "structure", "fit needs a measured FRF")
+
+
+@pytest.mark.parametrize("term", [False, True])
+def test_frf_path_that_is_no_file(tmp_path: Path, term: bool) -> None:
+    """A FIFO would block the read forever and /dev/zero fill the memory: both are refused
+    unread, named for what they are, at the config's line and field."""
+    import os
+
+    os.mkfifo(tmp_path / "pipe.csv")
+    (tmp_path / "dir.csv").mkdir()
+    (tmp_path / "zero.csv").symlink_to("/dev/zero")
+    field, line = ("structure.frf_files.xx.path", 3) if term else ("structure.frf_file", 2)
+    for name, what in [
+        ("pipe.csv", "is not a regular file but a named pipe (FIFO)"),
+        ("dir.csv", "is a directory"),
+        ("zero.csv", "(a link to /dev/zero) is not a regular file but a character device"),
+        ("none.csv", "FRF file 'none.csv' not found"),
+        ("", "is empty"),
+    ]:
+        if term:
+            structure = f"  frf_files:\n    xx: {{path: '{name}'}}\n    yy: {{path: t.uff}}"
+            _uff(tmp_path, _all_terms())
+        else:
+            structure = f"  frf_file: '{name}'"
+        if term and not name:
+            continue  # the schema refuses an empty per-term path
+        _fails(_config(tmp_path, structure), f"c.yaml:{line}: {field}: ", what)
+
+
+def test_frf_file_type_errors_name_the_field(tmp_path: Path) -> None:
+    (tmp_path / "noext").write_text("frequency_hz,xx_re,xx_im,yy_re,yy_im\n")
+    _fails(_config(tmp_path, "  frf_file: noext"),
+           "c.yaml:2: structure.frf_file: ", "unknown FRF file type '' ('noext')")  # fmt: skip
+    (tmp_path / "a.txt").write_text("1 2 3\n")
+    _fails(_config(tmp_path, "  frf_files:\n    xx: {path: a.txt}\n    yy: {path: a.txt}"),
+           "c.yaml:3: structure.frf_files.xx.path: ", "'.txt'")  # fmt: skip
+    by_speed = (
+        "  frf_by_spindle_speed:\n"
+        "    - {spindle_speed_rpm: 0, frf_file: a.txt}\n"
+        "    - {spindle_speed_rpm: 30000, frf_file: a.txt}"
+    )
+    _fails(_config(tmp_path, by_speed),
+           "c.yaml:3: structure.frf_by_spindle_speed[0].frf_file: ", "'.txt'")  # fmt: skip
+
+
+def test_frf_file_above_the_size_cap(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from lobes.config import measured
+
+    _uff(tmp_path, _all_terms())
+    size = (tmp_path / "t.uff").stat().st_size
+    monkeypatch.setattr(measured, "MAX_FRF_BYTES", size - 1)
+    _fails(_config(tmp_path, "  frf_file: t.uff"),
+           "c.yaml:2: structure.frf_file: ", f"{size:,} bytes", f"({size - 1:,})")  # fmt: skip

@@ -25,6 +25,7 @@ __all__ = [
     "DEFAULT_CHATTER_POINTS",
     "MAX_CONFIG_BYTES",
     "MAX_CONSISTENT_NODES",
+    "MAX_FRF_BYTES",
     "MAX_GRID_POINTS",
     "MAX_HARMONICS",
     "MAX_LOBES",
@@ -48,6 +49,13 @@ __all__ = [
 
 MAX_CONFIG_BYTES = 1_000_000
 """A config file larger than this (1 MB) is refused unread; the bundled ones are under 2 kB."""
+
+MAX_FRF_BYTES = 200_000_000
+"""An FRF file larger than this (200 MB) is refused unread. A tap test has a few thousand
+lines of about 110 bytes (the bundled tap_test.csv: 1502 lines, 170 kB); 200 MB holds
+nearly 2 million lines, more than any analyser records in one FRF. The cap keeps a
+file that never ends (``/dev/zero`` behind a ``.csv`` name, which the path check refuses as
+a device) or a wrongly chosen data dump from filling the memory."""
 
 MAX_YAML_DEPTH = 32
 """Deepest nesting of YAML mappings and lists; a config needs 6."""

@@ -13,7 +13,9 @@ from numpy.typing import NDArray
 from pydantic import AfterValidator, Field, model_validator
 
 from lobes.config.base import ConfigModel, Count, Real, bounded
+from lobes.config.limits import MAX_FRF_BYTES
 from lobes.errors import InputError
+from lobes.io.frf import check_frf_path
 from lobes.io.measured import TermSource, read_measured_file, read_measured_terms
 from lobes.problem import Case
 from lobes.structures import MeasuredFRF
@@ -129,15 +131,22 @@ def _check_range(lo: float, hi: float, sweep: SweepConfig, field: str, label: st
 def _read(
     frf_file: str | None, frf_files: FrfFilesConfig | None, base_dir: Path, field: str
 ) -> tuple[MeasuredFRF, str]:
+    """The FRF of ``frf_file`` or ``frf_files``; ``field`` is the config key that holds
+    them (``structure`` or ``structure.frf_by_spindle_speed[i]``)."""
     if frf_files is not None:
+        where = f"{field}.frf_files"
         sources = {
-            k: TermSource(base_dir / t.path, t.path, t.quantity, field)
+            k: TermSource(base_dir / t.path, t.path, t.quantity, where)
             for k in ("xx", "yy", "xy", "yx")
             if (t := getattr(frf_files, k)) is not None
         }
-        return read_measured_terms(sources, field), ", ".join(t.label for t in sources.values())
+        for k, src in sources.items():
+            check_frf_path(src.path, src.label, f"{where}.{k}.path", MAX_FRF_BYTES)
+        return read_measured_terms(sources, where), ", ".join(t.label for t in sources.values())
     assert frf_file is not None
-    return read_measured_file(base_dir / frf_file, frf_file), frf_file
+    where = f"{field}.frf_file"
+    check_frf_path(base_dir / frf_file, frf_file, where, MAX_FRF_BYTES)
+    return read_measured_file(base_dir / frf_file, frf_file, where), frf_file
 
 
 def _by_speed(s: StructureConfig, sweep: SweepConfig, base_dir: Path) -> SpeedDependentFRF:
@@ -145,7 +154,7 @@ def _by_speed(s: StructureConfig, sweep: SweepConfig, base_dir: Path) -> SpeedDe
     items = sorted(enumerate(s.frf_by_spindle_speed or []), key=lambda e: e[1].spindle_speed_rpm)
     frfs = []
     for i, m in items:
-        frf, label = _read(m.frf_file, m.frf_files, base_dir, f"{field}[{i}].frf_files")
+        frf, label = _read(m.frf_file, m.frf_files, base_dir, f"{field}[{i}]")
         _check_range(float(frf.freq[0]), float(frf.freq[-1]), sweep, f"{field}[{i}]", label)
         frfs.append(frf)
     rpm = np.array([m.spindle_speed_rpm for _, m in items])
@@ -182,7 +191,7 @@ def build_measured(
         cases.append(Case("", "spindle", None, family=family))
         return tuple(cases), family.freq_range, family.speeds, ()
     field = "structure.frf_files" if s.frf_files is not None else "structure.frf_file"
-    frf, label = _read(s.frf_file, s.frf_files, base_dir, field)
+    frf, label = _read(s.frf_file, s.frf_files, base_dir, "structure")
     _check_range(float(frf.freq[0]), float(frf.freq[-1]), sweep, field, label)
     band = (float(frf.freq[0]), float(frf.freq[-1]))
     if s.fit is None:

@@ -10,6 +10,8 @@ from __future__ import annotations
 import csv
 import io
 import math
+import os
+import stat
 from pathlib import Path
 
 import numpy as np
@@ -18,10 +20,48 @@ from lobes.errors import InputError
 from lobes.structures import MeasuredFRF
 from lobes.units import HZ
 
-__all__ = ["FRF_CROSS", "FRF_REQUIRED", "read_frf_csv"]
+__all__ = ["FRF_CROSS", "FRF_REQUIRED", "check_frf_path", "read_frf_csv"]
 
 FRF_REQUIRED = ("frequency_hz", "xx_re", "xx_im", "yy_re", "yy_im")
 FRF_CROSS = ("xy_re", "xy_im", "yx_re", "yx_im")
+
+
+_KINDS = (
+    (stat.S_ISFIFO, "a named pipe (FIFO)"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def check_frf_path(path: Path, label: str, where: str, max_bytes: int | None = None) -> None:
+    """Refuse, before anything is read, a path that is no FRF file: missing, a directory,
+    not a regular file (a FIFO would block the read forever, ``/dev/zero`` would fill the
+    memory) or larger than ``max_bytes``. A symbolic link is judged by its target.
+
+    ``label`` names the file as the user wrote it, ``where`` the config field (or the file).
+    """
+    if not label:
+        raise InputError(where, "is empty: give the path of the FRF file")
+    try:
+        st = os.stat(path)  # follows symbolic links
+    except (FileNotFoundError, NotADirectoryError):
+        raise InputError(where, f"FRF file {label!r} not found (looked for {path})") from None
+    except OSError as exc:
+        raise InputError(where, f"cannot read the FRF file {label!r}: {exc.strerror}") from None
+    target = f" (a link to {os.path.realpath(path)})" if os.path.islink(path) else ""
+    if stat.S_ISDIR(st.st_mode):
+        raise InputError(where, f"{label!r}{target} is a directory, not an FRF file")
+    if not stat.S_ISREG(st.st_mode):
+        kind = next((name for test, name in _KINDS if test(st.st_mode)), "a special file")
+        raise InputError(
+            where, f"{label!r}{target} is not a regular file but {kind}: give an FRF file"
+        )
+    if max_bytes is not None and st.st_size > max_bytes:
+        raise InputError(
+            where,
+            f"{label!r} is {st.st_size:,} bytes, more than an FRF file may have ({max_bytes:,})",
+        )
 
 
 def _columns(header: list[str], name: str) -> list[int]:
@@ -49,10 +89,9 @@ def read_frf_csv(path: Path, label: str | None = None) -> MeasuredFRF:
     """Read a tap-test FRF [m/N]; ``label`` names the file in errors (the path as the config
     gives it), by default ``path``."""
     name = label or str(path)
+    check_frf_path(path, name, name)
     try:
         text = path.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise InputError(name, f"FRF file not found (looked for {path})") from None
     except (OSError, UnicodeDecodeError) as exc:
         what = " ".join(f"cannot read the FRF file: {exc}".split())
         raise InputError(name, what) from None

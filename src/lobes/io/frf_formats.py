@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from lobes.errors import InputError
+from lobes.io.frf import check_frf_path
 from lobes.units import HZ
 
 __all__ = [
@@ -175,10 +176,9 @@ def read_frf_text(path: Path, label: str | None = None) -> FrfTerm:
 
 def _text_lines(path: Path, name: str) -> list[str]:
     """The file's lines; the first (the header) is not blank."""
+    check_frf_path(path, name, name)
     try:
         text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(name, "FRF file not found") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(name, f"cannot read the FRF file: {exc}") from None
     lines = text.splitlines()
@@ -346,8 +346,7 @@ def read_uff(path: Path, label: str | None = None) -> list[UffRecord]:
     Records are named ``file: record k`` (k counts all datasets in the file from 1).
     """
     name = label or str(path)
-    if not path.is_file():
-        raise InputError(name, "FRF file not found")
+    check_frf_path(path, name, name)
     import pyuff  # lazily: only UFF users pay for it
 
     try:

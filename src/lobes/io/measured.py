@@ -102,10 +102,14 @@ def read_term(src: TermSource, term: str) -> FrfTerm:
             raw = _signed(match[0][0].term, match[0][1])
     elif suffix == ".csv":
         raise InputError(
-            src.label, "a CSV holds all terms: give it as structure.frf_file, not per term"
+            f"{src.where}.{term}.path",
+            f"{src.label!r}: a CSV holds all terms: give it as structure.frf_file, not per term",
         )
     else:
-        raise InputError(src.label, f"unknown FRF file type {suffix!r}: want .uff, .unv or .frf")
+        raise InputError(
+            f"{src.where}.{term}.path",
+            f"unknown FRF file type {suffix!r} ({src.label!r}): want .uff, .unv or .frf",
+        )
     return _resolve(raw, src.quantity, f"{src.where}.{term}.quantity")
 
 
@@ -144,12 +148,14 @@ def read_measured_file(path: Path, label: str, where: str = "structure.frf_file"
         return read_frf_csv(path, label=label)
     if suffix == ".frf":
         raise InputError(
-            label,
-            "a .frf file holds one term: give the x and y files as structure.frf_files "
-            "{xx: {path: ...}, yy: {path: ...}}",
+            where,
+            f"{label!r}: a .frf file holds one term: give the x and y files as "
+            "structure.frf_files {xx: {path: ...}, yy: {path: ...}}",
         )
     if suffix not in _UFF:
-        raise InputError(label, f"unknown FRF file type {suffix!r}: want .csv, .uff, .unv")
+        raise InputError(
+            where, f"unknown FRF file type {suffix!r} ({label!r}): want .csv, .uff, .unv"
+        )
     records = read_uff(path, label)
     _check_units(records, label)
     terms: dict[str, FrfTerm] = {}
