@@ -283,3 +283,23 @@ def test_frf_file_above_the_size_cap(tmp_path: Path, monkeypatch: pytest.MonkeyP
     monkeypatch.setattr(measured, "MAX_FRF_BYTES", size - 1)
     _fails(_config(tmp_path, "  frf_file: t.uff"),
            "c.yaml:2: structure.frf_file: ", f"{size:,} bytes", f"({size - 1:,})")  # fmt: skip
+
+
+def test_magnitudes_no_tool_point_has(tmp_path: Path) -> None:
+    """|G| of 1e293 m/N overflowed the stability arithmetic into "no limit"; 1e-17 m/N is a
+    unit mistake as well: both are refused where they are read."""
+    header = "frequency_hz,xx_re,xx_im,yy_re,yy_im\n"
+    rows = [f"{f:g},{g.real:.9g},{g.imag:.9g},{g.real:.9g},{g.imag:.9g}\n"
+            for f, g in zip(F, G[:, 0, 0], strict=True)]  # fmt: skip
+    (tmp_path / "huge.csv").write_text(header + "".join(rows[:3]) + "5000,1e293,0,1e-7,0\n")
+    _fails(_config(tmp_path, "  frf_file: huge.csv"), "huge.csv:5", "xx", "1e+293 m/N")
+    tiny = [f"{f:g},{1e-10 * g.real:.9g},{1e-10 * g.imag:.9g},{g.real:.9g},{g.imag:.9g}\n"
+            for f, g in zip(F, G[:, 0, 0], strict=True)]  # fmt: skip
+    (tmp_path / "tiny.csv").write_text(header + "".join(tiny))
+    _fails(_config(tmp_path, "  frf_file: tiny.csv"), "tiny.csv: xx: the largest |G|", "1e-15")
+    # an accelerance is judged as the receptance it gives
+    w = HZ * F
+    acc = {"ordinate_spec_data_type": 12, "ordinate_axis_units_lab": "m/s^2"}
+    _uff(tmp_path, [{"rsp_dir": 1, "ref_dir": 1, "data": -(w**2) * G[:, 0, 0] * 1e9, **acc},
+                    {"rsp_dir": 2, "ref_dir": 2, "data": -(w**2) * G[:, 1, 1], **acc}])  # fmt: skip
+    _fails(_config(tmp_path, "  frf_file: t.uff"), "t.uff: record 1, point", "xx", "m/N")

@@ -89,6 +89,21 @@ def test_limits_scale_with_kt_and_stiffness() -> None:
     assert np.array_equal(b_k.lobe, base.lobe)
 
 
+@pytest.mark.parametrize("factor", [1e290, 1e-290, 2.0**-1000])
+def test_limits_scale_with_the_frf_to_the_ends_of_float_range(factor: float) -> None:
+    # b_lim ∝ 1/G: an FRF scaled by 1e±290 scales every limit by its inverse, without an
+    # overflow in the quadratic's squares (which gave no limit at all; RuntimeWarnings fail
+    # the test suite).
+    w = np.linspace(2 * np.pi * 300, 2 * np.pi * 2500, 2000)
+    cut = Cutting(3, 8e8, 0.3, 0.5, "down")
+    grid = np.linspace(4000, 30000, 300) * RPM
+    g = _two_dof().frf(w)
+    base = lobe_boundary(zoa_lobes(g, w, cut, 20), grid)
+    scaled = lobe_boundary(zoa_lobes(g * factor, w, cut, 20), grid)
+    assert np.allclose(scaled.depth_limit * factor, base.depth_limit, rtol=1e-12)
+    assert np.array_equal(scaled.lobe, base.lobe)
+
+
 def test_boundary_matches_independent_root_finding(one_dof, slotting) -> None:
     # At fixed spindle speeds, solve n_k(ωc) = n0 for ωc by bracketing on the exact FRF and
     # take the lowest depth over lobes: no grid interpolation involved.

@@ -12,15 +12,18 @@ import io
 import math
 import os
 import stat
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import NDArray
 
 from lobes.errors import InputError
+from lobes.ranges import FRF_MAX_M_PER_N, FRF_PEAK_MIN_M_PER_N
 from lobes.structures import MeasuredFRF
 from lobes.units import HZ
 
-__all__ = ["FRF_CROSS", "FRF_REQUIRED", "check_frf_path", "read_frf_csv"]
+__all__ = ["FRF_CROSS", "FRF_REQUIRED", "check_frf_path", "check_receptance", "read_frf_csv"]
 
 FRF_REQUIRED = ("frequency_hz", "xx_re", "xx_im", "yy_re", "yy_im")
 FRF_CROSS = ("xy_re", "xy_im", "yx_re", "yx_im")
@@ -64,6 +67,33 @@ def check_frf_path(path: Path, label: str, where: str, max_bytes: int | None = N
         )
 
 
+def check_receptance(
+    h: NDArray[np.complex128], where_of: Callable[[int], str], term: str, whole: str
+) -> None:
+    """Refuse a receptance term [m/N] that no tool point has (:mod:`lobes.ranges`): a value
+    above ``FRF_MAX_M_PER_N`` (named by ``where_of(index)``), or a term whose largest value
+    is below ``FRF_PEAK_MIN_M_PER_N`` but not zero (named by ``whole``). Such magnitudes are
+    a unit mistake, and near 1e±300 the stability arithmetic would leave the float range."""
+    with np.errstate(over="ignore"):
+        mag = np.abs(h)
+    over = mag > FRF_MAX_M_PER_N
+    if over.any():
+        i = int(np.argmax(over))
+        raise InputError(
+            where_of(i),
+            f"{term}: |G| = {mag[i]:.3g} m/N is beyond any tool point (at most "
+            f"{FRF_MAX_M_PER_N:g} m/N, a stiffness of 1 N/m); check the units",
+        )
+    peak = float(mag.max()) if mag.size else 0.0
+    if 0 < peak < FRF_PEAK_MIN_M_PER_N:
+        raise InputError(
+            whole,
+            f"{term}: the largest |G| is {peak:.3g} m/N, below any tool point (at least "
+            f"{FRF_PEAK_MIN_M_PER_N:g} m/N at its peak, a stiffness of 1e15 N/m); check the "
+            "units",
+        )
+
+
 def _columns(header: list[str], name: str) -> list[int]:
     """Indices of the columns to read, in the order of FRF_REQUIRED (+ FRF_CROSS)."""
     where = f"{name}:1"
@@ -102,6 +132,7 @@ def read_frf_csv(path: Path, label: str | None = None) -> MeasuredFRF:
     header = [h.strip() for h in header]
     cols = _columns(header, name)
     rows: list[list[float]] = []
+    line_nos: list[int] = []
     for line_no, row in enumerate(reader, start=2):
         if not row or all(not cell.strip() for cell in row):
             continue
@@ -126,6 +157,7 @@ def read_frf_csv(path: Path, label: str | None = None) -> MeasuredFRF:
                 f"frequency_hz must be strictly increasing ({values[0]:g} after {rows[-1][0]:g})",
             )
         rows.append(values)
+        line_nos.append(line_no)
     if len(rows) < 2:
         raise InputError(name, "an FRF file needs at least two rows of data")
     a = np.array(rows)
@@ -135,4 +167,6 @@ def read_frf_csv(path: Path, label: str | None = None) -> MeasuredFRF:
     if len(cols) == len(FRF_REQUIRED) + len(FRF_CROSS):
         h[:, 0, 1] = a[:, 5] + 1j * a[:, 6]
         h[:, 1, 0] = a[:, 7] + 1j * a[:, 8]
+    for term, (i, j) in (("xx", (0, 0)), ("yy", (1, 1)), ("xy", (0, 1)), ("yx", (1, 0))):
+        check_receptance(h[:, i, j], lambda k: f"{name}:{line_nos[k]}", term, name)
     return MeasuredFRF(HZ * a[:, 0], h)

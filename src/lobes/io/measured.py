@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from lobes.errors import InputError
+from lobes.io.frf import check_receptance
 from lobes.io.frf_formats import (
     FrfTerm,
     Quantity,
@@ -73,11 +74,14 @@ def _check_units(records: list[UffRecord], name: str) -> None:
             )
 
 
-def _resolve(term: FrfTerm, quantity: Quantity | None, where: str) -> FrfTerm:
+def _resolve(term: FrfTerm, quantity: Quantity | None, where: str, name: str) -> FrfTerm:
+    """``term`` (the FRF term ``name``, e.g. xx) as receptance, its magnitudes checked."""
     if quantity is not None and term.quantity is not None and quantity != term.quantity:
         article = "an" if term.quantity == "accelerance" else "a"
         raise InputError(where, f"is {quantity}, but {term.where} holds {article} {term.quantity}")
-    return to_receptance(term, quantity or term.quantity or "receptance")
+    out = to_receptance(term, quantity or term.quantity or "receptance")
+    check_receptance(out.h, lambda i: str(out.points[i]), name, out.where)
+    return out
 
 
 def read_term(src: TermSource, term: str) -> FrfTerm:
@@ -110,7 +114,7 @@ def read_term(src: TermSource, term: str) -> FrfTerm:
             f"{src.where}.{term}.path",
             f"unknown FRF file type {suffix!r} ({src.label!r}): want .uff, .unv or .frf",
         )
-    return _resolve(raw, src.quantity, f"{src.where}.{term}.quantity")
+    return _resolve(raw, src.quantity, f"{src.where}.{term}.quantity", term)
 
 
 def merge_terms(terms: Mapping[str, FrfTerm], where: str) -> MeasuredFRF:
@@ -165,7 +169,7 @@ def read_measured_file(path: Path, label: str, where: str = "structure.frf_file"
             continue  # z or rotational records: not a milling-plane term
         if term in terms:
             raise InputError(rec.term.where, f"a second record for {term} ({terms[term].where})")
-        terms[term] = _resolve(_signed(rec.term, sign), None, where)
+        terms[term] = _resolve(_signed(rec.term, sign), None, where, term)
     missing = [t for t in ("xx", "yy") if t not in terms]
     if missing:
         raise InputError(

@@ -98,6 +98,17 @@ def alpha_g_roots(
     )
 
 
+def _power_of_two_near(frf: NDArray[np.complex128]) -> float:
+    """2**k with 2**k times the largest real or imaginary part of ``frf`` in [0.5, 1); 1
+    for an empty, zero or non-finite FRF."""
+    if frf.size == 0:
+        return 1.0
+    peak = max(float(np.abs(frf.real).max()), float(np.abs(frf.imag).max()))
+    if not (np.isfinite(peak) and peak > 0):
+        return 1.0
+    return float(np.ldexp(1.0, -int(np.frexp(peak)[1])))
+
+
 def swapped(big: NDArray[np.complex128], small: NDArray[np.complex128]) -> NDArray[np.bool_]:
     """Where the two roots trade places along the last axis (frequency): each step keeps
     the pairing with the smaller jump, and the parity of the swaps so far says whether
@@ -151,9 +162,16 @@ def zoa_lobes(
     >>> print(f"{b.depth_limit.min() / MM:.4f} mm")
     0.2981 mm
     """
+    # [α]·G is scaled by a power of two that brings max |G| near 1, and its roots back: the
+    # squares and products of the quadratic then stay in float range for any G, and every
+    # operation is exact under the scaling, so the roots are the same bits as unscaled.
+    scale = _power_of_two_near(frf)
     big, small = alpha_g_roots(
-        cutting.alpha, frf[:, 0, 0], frf[:, 0, 1], frf[:, 1, 0], frf[:, 1, 1]
+        cutting.alpha * scale, frf[:, 0, 0], frf[:, 0, 1], frf[:, 1, 0], frf[:, 1, 1]
     )
+    if scale != 1.0:
+        big /= scale
+        small /= scale
     # Pair the roots by continuity on the two (n_freq,) root arrays before stacking them:
     # contiguous arrays are cheaper to work on than strided (n_freq, 2) views.
     flipped = swapped(big, small)
