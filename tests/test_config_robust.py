@@ -127,6 +127,44 @@ def test_yaml_problems_are_one_line(tmp_path: Path, text: str) -> None:
     assert "c.yaml:" in _fails(tmp_path, text)
 
 
+@pytest.mark.parametrize(
+    ("value", "what"),
+    [
+        ("1:30", "base-60 (sexagesimal) number in YAML 1.1, read as 90"),
+        ("0x2", "hexadecimal number in YAML 1.1, read as 2"),
+        ("0b10", "binary number in YAML 1.1, read as 2"),
+        ("010", "octal number (a leading 0) in YAML 1.1, read as 8"),
+        ("1:30.5", "base-60 (sexagesimal) number"),
+        ("0o2", "valid integer"),
+    ],
+)
+def test_yaml_11_numbers_that_are_not_decimal(tmp_path: Path, value: str, what: str) -> None:
+    # YAML 1.1 reads `teeth: 1:30` as 90 and 010 as 8: a reader of the config sees neither.
+    text = BASE_CONFIG.replace("teeth: 2", f"teeth: {value}")
+    line = _fails(tmp_path, text)
+    assert f"c.yaml:{_line_of(text, 'teeth')}: cutting.teeth: " in line
+    assert what in line
+    # the same characters quoted are text, where text is wanted
+    assert parse_config(BASE_CONFIG.replace("name: test", f"name: '{value}'")).name == value
+
+
+def test_decimal_integers_with_signs_and_underscores_stay_numbers() -> None:
+    text = BASE_CONFIG.replace("points: 400", "points: +1_000")
+    assert parse_config(text).sweep.spindle_speed_rpm.points == 1000
+
+
+def test_integer_of_thousands_of_digits_is_one_line(tmp_path: Path) -> None:
+    # Python refuses to read an integer of more than 4300 digits with a ValueError.
+    text = BASE_CONFIG.replace("teeth: 2", "teeth: " + "7" * 5000)
+    line = _fails(tmp_path, text)
+    assert f"c.yaml:{_line_of(text, 'teeth')}: cutting.teeth: " in line
+    assert "5000 digits" in line
+    data = parse_config(BASE_CONFIG).model_dump(mode="json", exclude_unset=True)
+    data["cutting"]["teeth"] = 10**5000
+    with pytest.raises(InputError, match=r"cutting\.teeth: .*about 5000 digits"):
+        parse_config(data, "notebook")
+
+
 def test_oversized_config_is_refused_unread(tmp_path: Path) -> None:
     text = BASE_CONFIG + "#" * (limits.MAX_CONFIG_BYTES + 1) + "\n"
     assert "too large" in _fails(tmp_path, text)

@@ -127,6 +127,58 @@ def _node_lines(node: yaml.Node, path: Path_, out: dict[Path_, int]) -> None:
             _node_lines(item, (*path, i), out)
 
 
+_INT_TAG = "tag:yaml.org,2002:int"
+_DECIMAL = re.compile(r"[-+]?(?:0|[1-9][0-9_]*)")
+_SEXAGESIMAL_FLOAT = re.compile(r"[-+]?[0-9][0-9_]*(?::[0-5]?[0-9])+\.[0-9_]*")
+_MAX_DIGITS = 30
+"""Digits of the longest integer a config may write: far beyond every count's limit and
+exact floats (16 digits); a number of thousands of digits is refused before Python's
+int-to-string limit (4300 digits) turns it into a traceback."""
+
+
+def _number_problem(text: str, tag: str) -> str | None:
+    """What is wrong with a plain scalar that YAML 1.1 reads as a number a reader of the
+    config would not see (base 60, hex, octal, binary), or that is too long; else None."""
+    if tag == _INT_TAG:
+        digits = sum(ch.isdigit() for ch in text)
+        if _DECIMAL.fullmatch(text):
+            if digits > _MAX_DIGITS:
+                return f"an integer of {digits} digits is no value of a config"
+            return None
+        value = yaml.SafeLoader("").construct_yaml_int(yaml.ScalarNode(tag, text))
+        if ":" in text:
+            kind = "a base-60 (sexagesimal) number"
+        elif text.lstrip("+-")[:2].lower() in ("0x", "0b"):
+            kind = "a hexadecimal" if "x" in text.lower() else "a binary"
+            kind += " number"
+        else:
+            kind = "an octal number (a leading 0)"
+        return (
+            f"{text} is {kind} in YAML 1.1, read as {value}: write numbers in decimal "
+            f"(or quote it if it is text)"
+        )
+    if _SEXAGESIMAL_FLOAT.fullmatch(text):
+        return (
+            f"{text} is a base-60 (sexagesimal) number in YAML 1.1: write numbers in decimal "
+            "(or quote it if it is text)"
+        )
+    return None
+
+
+def _check_numbers(node: yaml.Node, path: Path_, lines: Mapping[Path_, int], source: str) -> None:
+    """Refuse the plain scalars under ``node`` that :func:`_number_problem` finds, naming
+    ``file:line: field``."""
+    if isinstance(node, yaml.ScalarNode):
+        if node.style is None and (what := _number_problem(node.value, node.tag)):
+            raise InputError(_one_line(field_location(lines, source, path)), _one_line(what))
+    elif isinstance(node, yaml.MappingNode):
+        for key, value in node.value:
+            _check_numbers(value, (*path, key.value), lines, source)
+    elif isinstance(node, yaml.SequenceNode):
+        for i, item in enumerate(node.value):
+            _check_numbers(item, (*path, i), lines, source)
+
+
 def _read_yaml(text: str, source: str) -> tuple[Any, dict[Path_, int]]:
     """The data of YAML ``text`` and the line of every field path in it."""
     lines: dict[Path_, int] = {}
@@ -134,6 +186,9 @@ def _read_yaml(text: str, source: str) -> tuple[Any, dict[Path_, int]]:
         loader = _Loader(text)
         try:
             node = loader.get_single_node()
+            if node is not None:
+                _node_lines(node, (), lines)
+                _check_numbers(node, (), lines, source)
             data = loader.construct_document(node) if node is not None else None
         finally:
             loader.dispose()
@@ -155,8 +210,6 @@ def _read_yaml(text: str, source: str) -> tuple[Any, dict[Path_, int]]:
         raise InputError(where, _one_line(f"YAML syntax: {what}")) from None
     except yaml.YAMLError as exc:
         raise InputError(source, _one_line(f"YAML: {exc}")) from None
-    if node is not None:
-        _node_lines(node, (), lines)
     return data, lines
 
 
@@ -264,8 +317,16 @@ def _message(err: Any, loc: Path_, raw: Path_, lines: Mapping[Path_, int]) -> st
     if isinstance(value, bool) and err["type"] in ("float_type", "int_type", "literal_error"):
         return f"a boolean is not a number (got {str(value).lower()})"
     if "input" in err and err["type"] != "missing" and not isinstance(value, dict | list):
-        return f"{msg} (got {value!r})"
+        return f"{msg} (got {_shown(value)})"
     return msg
+
+
+def _shown(value: Any) -> str:
+    """``repr(value)``; an integer too long for it (Python's limit: 4300 digits) by its size."""
+    try:
+        return repr(value)
+    except ValueError:
+        return f"an integer of about {int(value.bit_length() * 0.30103)} digits"
 
 
 def _validation_error(
