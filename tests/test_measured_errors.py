@@ -303,3 +303,12 @@ def test_magnitudes_no_tool_point_has(tmp_path: Path) -> None:
     _uff(tmp_path, [{"rsp_dir": 1, "ref_dir": 1, "data": -(w**2) * G[:, 0, 0] * 1e9, **acc},
                     {"rsp_dir": 2, "ref_dir": 2, "data": -(w**2) * G[:, 1, 1], **acc}])  # fmt: skip
     _fails(_config(tmp_path, "  frf_file: t.uff"), "t.uff: record 1, point", "xx", "m/N")
+
+
+def test_an_all_zero_frf_is_refused(tmp_path: Path) -> None:
+    # It gave "no stability limit" and a warning to raise sweep.lobes.
+    rows = "".join(f"{f:g},0,0,0,0\n" for f in F)
+    (tmp_path / "z.csv").write_text("frequency_hz,xx_re,xx_im,yy_re,yy_im\n" + rows)
+    _fails(_config(tmp_path, "  frf_file: z.csv"), "z.csv: every FRF value is zero")
+    _uff(tmp_path, [{"rsp_dir": d, "ref_dir": d, "data": 0 * G[:, 0, 0]} for d in (1, 2)])
+    _fails(_config(tmp_path, "  frf_file: t.uff"), "t.uff: every FRF value is zero")

@@ -141,3 +141,30 @@ def test_fit_error_per_term_goes_to_stdout_and_run_json(tmp_path: Path) -> None:
     notes = json.loads((tmp_path / "run.json").read_text())["notes"]
     assert [n.split(":")[1].strip() for n in notes] == ["xx", "yy", "xy", "yx"]
     assert all("misfit" in n for n in notes)
+
+
+def test_a_zero_term_is_not_fitted_and_says_so(tmp_path: Path) -> None:
+    # A rigid direction (xx all zero): its misfit was 0/0, `modes: auto` then found no count
+    # within the noise floor (StopIteration) and a given count reported "nan%".
+    g = EX.tool_frf(F[::5])
+    rows = "".join(
+        f"{f:g},0,0,{v.real:.9g},{v.imag:.9g}\n" for f, v in zip(F[::5], g[:, 1, 1], strict=True)
+    )
+    (tmp_path / "t.csv").write_text("frequency_hz,xx_re,xx_im,yy_re,yy_im\n" + rows)
+    for modes in ("auto", "4"):
+        cfg = tmp_path / "c.yaml"
+        cfg.write_text(
+            f"structure: {{frf_file: t.csv, fit: {{modes: {modes}}}}}\n"
+            "cutting: {teeth: 3, kt_n_per_mm2: 796, kr: 0.212, radial_immersion: 0.5}\n"
+            "sweep: {spindle_speed_rpm: {min: 4000, max: 30000, points: 50}}\n"
+        )
+        r = CliRunner().invoke(app, ["check", str(cfg)])
+        assert r.exit_code == 0, r.output
+        assert "structure.fit: xx: the measured term is zero: nothing to fit" in r.stdout
+        assert "structure.fit: yy: " in r.stdout
+        assert "nan%" not in r.output
+    frf = MeasuredFRF(W, np.zeros((W.size, 2, 2), dtype=complex))
+    with pytest.raises(InputError, match=r"structure\.fit: every measured term is zero"):
+        fit_structure(frf, "auto", 0.1, "structure.fit")
+    fitted = fit_structure(MeasuredFRF(HZ * F[::5], g * [[0, 0], [0, 1]]), "auto", 0.1, "fit")
+    assert not np.any(fitted.frf(W)[:, 0, 0])

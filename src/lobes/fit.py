@@ -167,6 +167,11 @@ class FittedTerm:
     misfit: float
     misfit_band: float
 
+    @property
+    def zero(self) -> bool:
+        """The term is zero (every residue is): a measured zero term, nothing fitted."""
+        return not np.any(self.residues)
+
     def frf(self, omega: NDArray[np.float64]) -> NDArray[np.complex128]:
         """The fitted term at ``omega`` [rad/s], shape (n,) [m/N]."""
         return _evaluate(np.asarray(omega, dtype=float), self.poles, self.residues)
@@ -222,7 +227,9 @@ class FittedStructure:
         """One line per term: pole pairs and misfits."""
         n = int((self.terms[0].poles.imag != 0).sum())
         return tuple(
-            f"structure.fit: {t.term}: {n} mode(s), misfit {100 * t.misfit:.2g}% near the "
+            f"structure.fit: {t.term}: the measured term is zero: nothing to fit, its model is zero"
+            if t.zero
+            else f"structure.fit: {t.term}: {n} mode(s), misfit {100 * t.misfit:.2g}% near the "
             f"dominant modes (tolerance {100 * self.tolerance:g}%), "
             f"{100 * t.misfit_band:.2g}% over the band"
             for t in self.terms
@@ -269,19 +276,30 @@ def fit_structure(
     w = frf.freq
     present = ["xx", "yy"] + (["xy", "yx"] if np.any(frf.h[:, 0, 1] != 0) else [])
     h = {t: frf.h[:, _INDEX[t][0], _INDEX[t][1]] for t in present}
+    zero = [t for t in present if not np.any(h[t])]
+    if len(zero) == len(present):
+        raise InputError(where, "every measured term is zero: nothing to fit")
     regions = {t: _dominant(h[t]) for t in ("xx", "yy")}
     scales = {t: max(-float(h[t].real.min()), 0.0) or 1.0 for t in ("xx", "yy")}
     for t in ("xy", "yx"):
         regions[t] = regions["xx"] | regions["yy"]
         scales[t] = min(scales["xx"], scales["yy"])
+    # A zero term has nothing to fit (its misfit would be 0/0): its model is zero.
+    nonzero = {t: v for t, v in h.items() if t not in zero}
     counts = range(1, _AUTO_MAX + 1) if modes == "auto" else [modes]
-    fits = [_fit_terms(w, h, n, regions, scales) for n in counts]
+    fits = [_fit_terms(w, nonzero, n, regions, scales) for n in counts]
     worst = [max(t.misfit_band for t in fit) for fit in fits]
     floor = max(_AUTO_SLACK * min(worst), _AUTO_FLOOR)
-    terms = (
+    fitted = (
         next(fit for fit, e in zip(fits, worst, strict=True) if e <= floor)
         if len(fits) > 1
         else fits[0]
+    )
+    poles = fitted[0].poles
+    by_name = {ft.term: ft for ft in fitted}
+    terms = tuple(
+        by_name.get(t) or FittedTerm(t, poles, np.zeros(poles.shape, dtype=complex), 0.0, 0.0)
+        for t in present
     )
     for ft in terms:
         if ft.misfit > tolerance:

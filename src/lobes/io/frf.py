@@ -169,4 +169,9 @@ def read_frf_csv(path: Path, label: str | None = None) -> MeasuredFRF:
         h[:, 1, 0] = a[:, 7] + 1j * a[:, 8]
     for term, (i, j) in (("xx", (0, 0)), ("yy", (1, 1)), ("xy", (0, 1)), ("yx", (1, 0))):
         check_receptance(h[:, i, j], lambda k: f"{name}:{line_nos[k]}", term, name)
+    if not np.any(h):
+        raise InputError(
+            name,
+            "every FRF value is zero (a rigid tool point, which cannot chatter): check the file",
+        )
     return MeasuredFRF(HZ * a[:, 0], h)

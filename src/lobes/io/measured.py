@@ -129,6 +129,11 @@ def merge_terms(terms: Mapping[str, FrfTerm], where: str) -> MeasuredFRF:
             f"{k} {t.freq[0] / HZ:g}–{t.freq[-1] / HZ:g} Hz" for k, t in terms.items()
         )
         raise InputError(where, f"the terms share no frequency range ({spans})")
+    if not any(np.any(t.h) for t in terms.values()):
+        raise InputError(
+            where,
+            "every FRF value is zero (a rigid tool point, which cannot chatter): check the file",
+        )
     grid = np.unique(np.concatenate([t.freq for t in terms.values()]))
     grid = grid[(grid >= lo) & (grid <= hi)]
     h = np.zeros((grid.size, 2, 2), dtype=complex)
