@@ -281,3 +281,62 @@ def test_import_stays_light() -> None:
     code = "import sys, lobes; print('typer' in sys.modules, 'matplotlib' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]
+
+
+DESIGN = Path(__file__).resolve().parents[1] / "configs" / "qiao2020_design.yaml"
+
+
+def _design_config(tmp_path: Path) -> Path:
+    text = DESIGN.read_text(encoding="utf-8")
+    text = text.replace("points: 1000}", "points: 80}").replace("points: 10000}", "points: 2000}")
+    return _write(tmp_path, text)
+
+
+def _one_error(r, tmp_path: Path, *expected: str) -> None:  # type: ignore[no-untyped-def]
+    assert r.exit_code == 2, r.output
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1, r.stderr
+    for text in ("error: ", *expected):
+        assert text in lines[0], lines[0]
+    assert not (tmp_path / "out").exists()
+
+
+def test_design_negative_seed_is_one_line(tmp_path: Path) -> None:
+    # numpy's generator refused it with a traceback, after the config was read.
+    r = _run("design", str(_design_config(tmp_path)), "--out", str(tmp_path / "out"),
+             "--seed", "-1")  # fmt: skip
+    _one_error(r, tmp_path, "--seed: must be a non-negative integer, got -1")
+
+
+def test_design_on_a_scheduler_without_workers_times_out(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A Dask scheduler with no worker takes the tasks and waits forever: the search waits
+    WORKER_WAIT_S for a first worker and then stops naming --scheduler. dask is an optional
+    extra, so a stand-in Client plays a scheduler that no worker joins."""
+    import sys
+    import types
+
+    import lobes.design.optimize as optimize
+
+    calls: list[tuple[str, object]] = []
+
+    class Client:
+        def __init__(self, address: str, timeout: float) -> None:
+            calls.append(("connect", address))
+
+        def wait_for_workers(self, n_workers: int, timeout: float) -> None:
+            calls.append(("wait", (n_workers, timeout)))
+            raise TimeoutError(f"only 0 of {n_workers} workers up after {timeout} s")
+
+        def close(self) -> None:
+            calls.append(("close", None))
+
+    fake = types.ModuleType("distributed")
+    fake.Client = Client  # type: ignore[attr-defined]
+    monkeypatch.setitem(sys.modules, "distributed", fake)
+    monkeypatch.setattr(optimize, "WORKER_WAIT_S", 0.5)
+    r = _run("design", str(_design_config(tmp_path)), "--out", str(tmp_path / "out"),
+             "--scheduler", "tcp://10.0.0.9:8786", "--quiet")  # fmt: skip
+    _one_error(r, tmp_path, "--scheduler: no Dask worker joined tcp://10.0.0.9:8786 within 0.5 s")
+    assert calls == [("connect", "tcp://10.0.0.9:8786"), ("wait", (1, 0.5)), ("close", None)]

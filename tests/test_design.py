@@ -161,6 +161,33 @@ def test_bad_design_input_exits_2_naming_the_field(
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.parametrize(
+    ("family", "bound", "what"),
+    [
+        ("modal", "translation_hz: [-100, 100]", "min -100 lies outside"),
+        ("modal", "tilt_damping: [0.1, 50]", "max 50 lies outside"),
+        ("modal", "derivative_filter_hz: [0, 3000]", "min 0 lies outside"),
+        ("decentralized", "kd_as_per_m: [-1, 10]", "min -1 lies outside"),
+        ("decentralized", "ki_a_per_ms: [-5, 10]", "min -5 lies outside"),
+    ],
+)
+def test_bounds_outside_the_controllers_range_are_refused_before_the_search(
+    family: str, bound: str, what: str
+) -> None:
+    # They failed after the search, on a sampled value or on design.yaml's re-reading.
+    text = _text(**{"controller: modal": f"controller: {family}\n  bounds:\n    {bound}"})
+    key = bound.partition(":")[0]
+    with pytest.raises(InputError) as exc:
+        parse_config(text, "c.yaml")
+    assert str(exc.value).startswith(f"c.yaml:{_line_of(text, bound)}: design.bounds.{key}: ")
+    assert what in str(exc.value)
+    assert "designed controller's" in str(exc.value)
+
+
+def _line_of(text: str, needle: str) -> int:
+    return next(i for i, line in enumerate(text.splitlines(), 1) if needle in line)
+
+
 def test_design_on_a_modal_structure_exits_2(tmp_path: Path) -> None:
     cfg = tmp_path / "c.yaml"
     cfg.write_text(
@@ -273,3 +300,10 @@ def test_designs_rank_by_depth_then_within_the_tolerance_by_sensitivity() -> Non
     # Equal depths (to rounding) go by sensitivity even at tolerance 0.
     h = _history([1.0e-3, 1.0e-3 * (1 - 1e-12)], [2.9, 1.2])
     assert design_run._ranked(h, 0.0).tolist() == [1, 0]
+
+
+def test_design_controller_refuses_a_negative_seed() -> None:
+    from lobes.config.design_build import design_controller
+
+    with pytest.raises(InputError, match="seed: must be a non-negative integer, got -1"):
+        design_controller(CONFIG, seed=-1)

@@ -54,6 +54,8 @@ def design(
     from lobes.design.run import run_design
     from lobes.io.files import write_design
 
+    if seed < 0:
+        raise InputError("--seed", f"must be a non-negative integer, got {seed}")
     _check_scheduler(scheduler)
     t0 = time.perf_counter()
     cfg, base = load_config(config)

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import AfterValidator, Field
+import annotated_types
+from pydantic import AfterValidator, BaseModel, Field, model_validator
 
-from lobes.config.base import ConfigModel, Real, bounded
+from lobes.config.base import ConfigModel, FieldError, Real, bounded
 
 __all__ = ["BoundsConfig", "ConstraintsConfig", "DesignConfig", "WindowConfig"]
 
@@ -48,6 +49,60 @@ class BoundsConfig(ConfigModel):
         description="derivative low-pass corner [Hz]; the default's upper end, 9 kHz, is "
         "practically no filter",
     )
+
+    @model_validator(mode="after")
+    def _in_field_range(self) -> BoundsConfig:
+        # Every value searched becomes a field of design.yaml's controller: a bound outside
+        # that field's range would be refused only after the search, by a sampled value.
+        for key, pair in self:
+            if pair is None:
+                continue
+            model, field = _CONTROLLER_FIELD[key]
+            info = _controller_model(model).model_fields[field]
+            text = info.description or field
+            what, span = text.partition(";")[0], text.rpartition("; ")[2]
+            for end, value in zip(("min", "max"), pair, strict=True):
+                if not _in_range(value, info.metadata):
+                    raise FieldError(
+                        key,
+                        f"{end} {value:g} lies outside the range of the designed controller's "
+                        f"{what} ({span})",
+                    )
+        return self
+
+
+_CONTROLLER_FIELD = {
+    "translation_hz": ("TargetConfig", "frequency_hz"),
+    "translation_damping": ("TargetConfig", "damping_ratio"),
+    "tilt_hz": ("TargetConfig", "frequency_hz"),
+    "tilt_damping": ("TargetConfig", "damping_ratio"),
+    "kp_a_per_m": ("DecentralizedConfig", "kp_a_per_m"),
+    "kd_as_per_m": ("DecentralizedConfig", "kd_as_per_m"),
+    "ki_a_per_ms": ("DecentralizedConfig", "ki_a_per_ms"),
+    "derivative_filter_hz": ("ModalConfig", "derivative_filter_hz"),
+}
+"""The controller field (model and key in lobes.config.schema) each bound's values fill."""
+
+
+def _controller_model(name: str) -> type[BaseModel]:
+    from lobes.config import schema  # imports this module: looked up when validating
+
+    model: type[BaseModel] = getattr(schema, name)
+    return model
+
+
+def _in_range(value: float, metadata: list[Any]) -> bool:
+    """Whether ``value`` meets the bounds (annotated_types Gt, Ge, Lt, Le) of a field."""
+    for m in metadata:
+        if isinstance(m, annotated_types.Gt) and not value > m.gt:  # type: ignore[operator]
+            return False
+        if isinstance(m, annotated_types.Ge) and not value >= m.ge:  # type: ignore[operator]
+            return False
+        if isinstance(m, annotated_types.Lt) and not value < m.lt:  # type: ignore[operator]
+            return False
+        if isinstance(m, annotated_types.Le) and not value <= m.le:  # type: ignore[operator]
+            return False
+    return True
 
 
 class ConstraintsConfig(ConfigModel):

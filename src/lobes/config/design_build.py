@@ -142,6 +142,8 @@ def design_controller(
     lobes.InputError
         Bad input, naming the field.
     """
+    if seed < 0:
+        raise InputError("seed", f"must be a non-negative integer, got {seed}")
     cfg, base = load_config(path)
     spec = build_design(cfg, base)
     return run_design(spec, seed, scheduler, progress=progress)

@@ -44,6 +44,10 @@ class SearchSettings:
 
 _workers = usable_cores  # a module global, so that tests can set it
 
+WORKER_WAIT_S = 30.0
+"""How long a search waits for the first worker of a Dask scheduler [s]; a worker that is
+being started joins within seconds."""
+
 
 def _concat(parts: list[Evaluation]) -> Evaluation:
     return Evaluation(
@@ -72,6 +76,17 @@ class PopulationEvaluator:
                 self._client = Client(self.scheduler, timeout=5)  # type: ignore[no-untyped-call,unused-ignore]
             except (OSError, TimeoutError, ValueError) as exc:
                 raise InputError("--scheduler", f"cannot reach {self.scheduler}: {exc}") from None
+            try:
+                # A scheduler without workers takes the tasks and never runs them.
+                self._client.wait_for_workers(1, timeout=WORKER_WAIT_S)
+            except (OSError, TimeoutError):
+                self._client.close()
+                self._client = None
+                raise InputError(
+                    "--scheduler",
+                    f"no Dask worker joined {self.scheduler} within {WORKER_WAIT_S:g} s: "
+                    f"start one with `dask worker {self.scheduler}`",
+                ) from None
             self.workers = max(1, sum(self._client.nthreads().values()))
         elif self.workers > 1:
             # spawn, not fork: forking a process that has BLAS threads can deadlock
