@@ -200,3 +200,49 @@ def test_uff_units_of_dataset_164_when_records_name_none(tmp_path: Path) -> None
     frf = read_measured_file(path, "in.uff")
     np.testing.assert_allclose(frf.h[:, 0, 0], g[:, 0, 0], rtol=1e-14)
     np.testing.assert_allclose(frf.h[:, 1, 1], g[:, 1, 1], rtol=1e-14)
+
+
+def test_uff_record_that_does_not_say_what_it_holds_is_warned(tmp_path: Path) -> None:
+    """Data type 0 and no unit labels: read as receptance (an accelerance would be wrong by
+    ω², silently) with a warning on stderr and in run.json; a quantity given in the config
+    or a record that says it is displacement (8) is not warned about."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from lobes.cli import app
+
+    f = np.arange(200.0, 3200.0 + 1e-9, 10.0)
+    g = EX.tool_frf(f) * 1e-3
+    w = HZ * f
+    unknown = {"ordinate_spec_data_type": 0, "ordinate_axis_units_lab": "NONE",
+               "orddenom_spec_data_type": 0, "orddenom_axis_units_lab": "NONE"}  # fmt: skip
+    recs = [{"rsp_dir": d, "ref_dir": d, "data": -(w**2) * g[:, i, i], **unknown}
+            for i, d in enumerate((1, 2))]  # fmt: skip
+    write_records(tmp_path / "a.uff", f, recs)
+    write_records(tmp_path / "g.uff", f, [{"rsp_dir": d, "ref_dir": d, "data": g[:, i, i]}
+                                          for i, d in enumerate((1, 2))])  # fmt: skip
+    tail = (
+        "cutting: {teeth: 3, kt_n_per_mm2: 796, kr: 0.212, radial_immersion: 0.5}\n"
+        "sweep: {spindle_speed_rpm: {min: 4000, max: 30000, points: 50}}\n"
+    )
+    runs = {}
+    for name, structure in [
+        ("unsaid", "{frf_file: a.uff}"),
+        ("said", "{frf_files: {xx: {path: a.uff, quantity: accelerance}, "
+                 "yy: {path: a.uff, quantity: accelerance}}}"),
+        ("receptance", "{frf_file: g.uff}"),
+    ]:  # fmt: skip
+        cfg = tmp_path / f"{name}.yaml"
+        cfg.write_text(f"structure: {structure}\n{tail}")
+        out = tmp_path / name
+        r = CliRunner().invoke(app, ["sweep", str(cfg), "--out", str(out), "--quiet"])
+        assert r.exit_code == 0, r.output
+        runs[name] = (r, json.loads((out / "run.json").read_text())["warnings"])
+    r, warned = runs["unsaid"]
+    assert len(warned) == 1
+    assert warned[0].startswith("a.uff: record 1: the record says neither what it holds")
+    assert f"warning: {warned[0]}" in r.stderr
+    for name in ("said", "receptance"):
+        assert runs[name][1] == []
+        assert "says neither" not in runs[name][0].stderr

@@ -241,7 +241,7 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
             cases: tuple[Case, ...] = (Case("", "", None, structure=modal),)
             band = modal_band([modal])
         else:  # measured: frf_file, frf_files or frf_by_spindle_speed (range checked there)
-            cases, band, nodes, notes = build_measured(cfg.structure, cfg.sweep, base_dir)
+            cases, band, nodes, notes = build_measured(cfg.structure, cfg.sweep, base_dir, warnings)
             measured = True  # band is the measured range
         given = None if cfg.sweep.chatter_freq_hz is None else _grid(cfg.sweep.chatter_freq_hz, HZ)
         chatter = chatter_grid(given, band, measured, cases, nodes)

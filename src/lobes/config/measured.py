@@ -129,10 +129,15 @@ def _check_range(lo: float, hi: float, sweep: SweepConfig, field: str, label: st
 
 
 def _read(
-    frf_file: str | None, frf_files: FrfFilesConfig | None, base_dir: Path, field: str
+    frf_file: str | None,
+    frf_files: FrfFilesConfig | None,
+    base_dir: Path,
+    field: str,
+    warnings: list[str],
 ) -> tuple[MeasuredFRF, str]:
     """The FRF of ``frf_file`` or ``frf_files``; ``field`` is the config key that holds
-    them (``structure`` or ``structure.frf_by_spindle_speed[i]``)."""
+    them (``structure`` or ``structure.frf_by_spindle_speed[i]``). The readers' warnings
+    are appended to ``warnings``."""
     if frf_files is not None:
         where = f"{field}.frf_files"
         sources = {
@@ -142,19 +147,22 @@ def _read(
         }
         for k, src in sources.items():
             check_frf_path(src.path, src.label, f"{where}.{k}.path", MAX_FRF_BYTES)
-        return read_measured_terms(sources, where), ", ".join(t.label for t in sources.values())
+        frf = read_measured_terms(sources, where, warnings.append)
+        return frf, ", ".join(t.label for t in sources.values())
     assert frf_file is not None
     where = f"{field}.frf_file"
     check_frf_path(base_dir / frf_file, frf_file, where, MAX_FRF_BYTES)
-    return read_measured_file(base_dir / frf_file, frf_file, where), frf_file
+    return read_measured_file(base_dir / frf_file, frf_file, where, warnings.append), frf_file
 
 
-def _by_speed(s: StructureConfig, sweep: SweepConfig, base_dir: Path) -> SpeedDependentFRF:
+def _by_speed(
+    s: StructureConfig, sweep: SweepConfig, base_dir: Path, warnings: list[str]
+) -> SpeedDependentFRF:
     field = "structure.frf_by_spindle_speed"
     items = sorted(enumerate(s.frf_by_spindle_speed or []), key=lambda e: e[1].spindle_speed_rpm)
     frfs = []
     for i, m in items:
-        frf, label = _read(m.frf_file, m.frf_files, base_dir, f"{field}[{i}]")
+        frf, label = _read(m.frf_file, m.frf_files, base_dir, f"{field}[{i}]", warnings)
         _check_range(float(frf.freq[0]), float(frf.freq[-1]), sweep, f"{field}[{i}]", label)
         frfs.append(frf)
     rpm = np.array([m.spindle_speed_rpm for _, m in items])
@@ -173,7 +181,7 @@ def _by_speed(s: StructureConfig, sweep: SweepConfig, base_dir: Path) -> SpeedDe
 
 
 def build_measured(
-    s: StructureConfig, sweep: SweepConfig, base_dir: Path
+    s: StructureConfig, sweep: SweepConfig, base_dir: Path, warnings: list[str] | None = None
 ) -> tuple[tuple[Case, ...], tuple[float, float], NDArray[np.float64] | None, tuple[str, ...]]:
     """The cases of ``structure.frf_file``, ``frf_files`` or ``frf_by_spindle_speed``.
 
@@ -181,9 +189,12 @@ def build_measured(
     case per measurement speed and the speed-consistent case), the measured range [rad/s]
     that the chatter grid defaults to and is clipped to, the speed-consistent nodes (the
     measurement speeds [rad/s], or None), and notes for the user (the fit error per term).
+    The file readers' warnings (a UFF record that does not say what it holds) are appended
+    to ``warnings``.
     """
+    warnings = [] if warnings is None else warnings
     if s.frf_by_spindle_speed is not None:
-        family = _by_speed(s, sweep, base_dir)
+        family = _by_speed(s, sweep, base_dir, warnings)
         cases = [
             Case("", f"{v / RPM:g}", float(v), structure=m)
             for v, m in zip(family.speeds, family.measurements, strict=True)
@@ -191,7 +202,7 @@ def build_measured(
         cases.append(Case("", "spindle", None, family=family))
         return tuple(cases), family.freq_range, family.speeds, ()
     field = "structure.frf_files" if s.frf_files is not None else "structure.frf_file"
-    frf, label = _read(s.frf_file, s.frf_files, base_dir, "structure")
+    frf, label = _read(s.frf_file, s.frf_files, base_dir, "structure", warnings)
     _check_range(float(frf.freq[0]), float(frf.freq[-1]), sweep, field, label)
     band = (float(frf.freq[0]), float(frf.freq[-1]))
     if s.fit is None:

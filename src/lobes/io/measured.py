@@ -9,7 +9,8 @@ exactly (every breakpoint of every term is a point of the union).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import warnings
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -74,23 +75,45 @@ def _check_units(records: list[UffRecord], name: str) -> None:
             )
 
 
-def _resolve(term: FrfTerm, quantity: Quantity | None, where: str, name: str) -> FrfTerm:
-    """``term`` (the FRF term ``name``, e.g. xx) as receptance, its magnitudes checked."""
+Warn = Callable[[str], None]
+"""Where a reader's warnings go: one line each (default: :func:`warnings.warn`)."""
+
+
+def _warn(message: str) -> None:
+    warnings.warn(message, stacklevel=4)
+
+
+def _resolve(
+    term: FrfTerm, quantity: Quantity | None, where: str, name: str, warn: Warn | None = None
+) -> FrfTerm:
+    """``term`` (the FRF term ``name``, e.g. xx) as receptance, its magnitudes checked.
+    ``warn`` (UFF records only) is told when neither the file nor the config says what the
+    term holds; a ``.frf`` text file is receptance by its format."""
     if quantity is not None and term.quantity is not None and quantity != term.quantity:
         article = "an" if term.quantity == "accelerance" else "a"
         raise InputError(where, f"is {quantity}, but {term.where} holds {article} {term.quantity}")
+    if quantity is None and term.quantity is None and warn is not None:
+        # A mobility or accelerance read as receptance is wrong by ω or ω², silently.
+        warn(
+            f"{term.where}: the record says neither what it holds (ordinate specific data "
+            "type 0 or 1, no ordinate units): read as receptance [m/N]; if it is mobility or "
+            f"accelerance, say so in structure.frf_files.{name}.quantity"
+        )
     out = to_receptance(term, quantity or term.quantity or "receptance")
     check_receptance(out.h, lambda i: str(out.points[i]), name, out.where)
     return out
 
 
-def read_term(src: TermSource, term: str) -> FrfTerm:
-    """One term [m/N] from a ``.uff``/``.unv`` or ``.frf`` file."""
+def read_term(src: TermSource, term: str, warn: Warn | None = None) -> FrfTerm:
+    """One term [m/N] from a ``.uff``/``.unv`` or ``.frf`` file; ``warn`` gets the reader's
+    warnings (default: :func:`warnings.warn`)."""
     suffix = src.path.suffix.lower()
+    uff_warn = None
     if suffix == ".frf":
         raw = read_frf_text(src.path, src.label)
     elif suffix in _UFF:
         records = read_uff(src.path, src.label)
+        uff_warn = warn or _warn
         if len(records) == 1:
             placed, sign = _uff_term(records[0])
             raw = _signed(records[0].term, sign if placed == term else 1.0)
@@ -114,7 +137,7 @@ def read_term(src: TermSource, term: str) -> FrfTerm:
             f"{src.where}.{term}.path",
             f"unknown FRF file type {suffix!r} ({src.label!r}): want .uff, .unv or .frf",
         )
-    return _resolve(raw, src.quantity, f"{src.where}.{term}.quantity", term)
+    return _resolve(raw, src.quantity, f"{src.where}.{term}.quantity", term, uff_warn)
 
 
 def merge_terms(terms: Mapping[str, FrfTerm], where: str) -> MeasuredFRF:
@@ -143,13 +166,19 @@ def merge_terms(terms: Mapping[str, FrfTerm], where: str) -> MeasuredFRF:
     return MeasuredFRF(grid, h)
 
 
-def read_measured_terms(sources: Mapping[str, TermSource], where: str) -> MeasuredFRF:
-    """``structure.frf_files``: one file per term, each converted to receptance and merged."""
-    return merge_terms({k: read_term(s, k) for k, s in sources.items()}, where)
+def read_measured_terms(
+    sources: Mapping[str, TermSource], where: str, warn: Warn | None = None
+) -> MeasuredFRF:
+    """``structure.frf_files``: one file per term, each converted to receptance and merged;
+    ``warn`` gets the readers' warnings (default: :func:`warnings.warn`)."""
+    return merge_terms({k: read_term(s, k, warn) for k, s in sources.items()}, where)
 
 
-def read_measured_file(path: Path, label: str, where: str = "structure.frf_file") -> MeasuredFRF:
-    """``structure.frf_file`` by suffix: ``.csv`` or a UFF file with one record per term."""
+def read_measured_file(
+    path: Path, label: str, where: str = "structure.frf_file", warn: Warn | None = None
+) -> MeasuredFRF:
+    """``structure.frf_file`` by suffix: ``.csv`` or a UFF file with one record per term;
+    ``warn`` gets the reader's warnings (default: :func:`warnings.warn`)."""
     suffix = path.suffix.lower()
     if suffix == ".csv":
         from lobes.io.frf import read_frf_csv
@@ -168,13 +197,16 @@ def read_measured_file(path: Path, label: str, where: str = "structure.frf_file"
     records = read_uff(path, label)
     _check_units(records, label)
     terms: dict[str, FrfTerm] = {}
+    once: Warn | None = warn or _warn  # the records' units are alike (checked above): one warning
     for rec in records:
         term, sign = _uff_term(rec)
         if term is None:
             continue  # z or rotational records: not a milling-plane term
         if term in terms:
             raise InputError(rec.term.where, f"a second record for {term} ({terms[term].where})")
-        terms[term] = _resolve(_signed(rec.term, sign), None, where, term)
+        terms[term] = _resolve(_signed(rec.term, sign), None, where, term, once)
+        if rec.term.quantity is None:
+            once = None
     missing = [t for t in ("xx", "yy") if t not in terms]
     if missing:
         raise InputError(
