@@ -340,3 +340,18 @@ def test_design_on_a_scheduler_without_workers_times_out(
              "--scheduler", "tcp://10.0.0.9:8786", "--quiet")  # fmt: skip
     _one_error(r, tmp_path, "--scheduler: no Dask worker joined tcp://10.0.0.9:8786 within 0.5 s")
     assert calls == [("connect", "tcp://10.0.0.9:8786"), ("wait", (1, 0.5)), ("close", None)]
+
+
+def test_verify_depth_in_the_wrong_unit_is_warned(tmp_path: Path) -> None:
+    # 0.0003 (metres typed as mm) ran silently.
+    cfg = _write(tmp_path, BASE_CONFIG)
+    args = ["verify", str(cfg), "--spindle-speed-rpm", "10000", "--revolutions", "4", "--quiet"]
+    r = _run(*args, "--depth-mm", "0.0003", "--out", str(tmp_path / "a"))
+    assert r.exit_code == 0, r.output
+    assert (
+        "warning: --depth-mm: 0.0003 mm is far below any axial depth of cut (0.001–100 mm); "
+        "a depth in metres typed as mm?"
+    ) in r.stderr.splitlines()
+    r = _run(*args, "--depth-mm", "0.3", "--out", str(tmp_path / "b"))
+    assert r.exit_code == 0, r.output
+    assert "--depth-mm" not in r.stderr

@@ -683,3 +683,39 @@ def test_locate_maps_build_errors_and_keeps_them_one_line() -> None:
     assert locate(cfg, other) is other
     from_dict = parse_config(yaml.safe_load(BASE_CONFIG.replace("1.34005e6", "1.34005e+6")))
     assert locate(from_dict, InputError("cutting", "x")).where == "config: cutting"
+
+
+# --- values in range but in the wrong unit -----------------------------------------------
+
+
+def test_values_far_from_any_machine_are_warned_not_refused(tmp_path: Path) -> None:
+    """A mode at 0.8 Hz (kHz typed as Hz) ran silently: it is warned about on stderr and in
+    run.json, at its line and field, and the sweep runs."""
+    import json
+
+    from lobes.config.plausible import unit_warnings
+
+    text = BASE_CONFIG.replace("frequency_hz: 922", "frequency_hz: 0.8")
+    cfg = _write(tmp_path, text)
+    r = runner.invoke(app, ["sweep", str(cfg), "--out", str(tmp_path / "o"), "--quiet"])
+    assert r.exit_code == 0, r.output
+    line = _line_of(text, "frequency_hz: 0.8")
+    expected = (
+        f"{cfg}:{line}: structure.modes.x[0].frequency_hz: 0.8 Hz is far below any tool-point "
+        "mode (50–50000 Hz); a frequency in kHz typed as Hz?"
+    )
+    assert f"warning: {expected}" in r.stderr.splitlines()
+    assert expected in json.loads((tmp_path / "o" / "run.json").read_text())["warnings"]
+    odd = BASE_CONFIG.replace("stiffness_n_per_m: 1.34005e6", "stiffness_n_per_m: 1340").replace(
+        "kt_n_per_mm2: 600", "kt_n_per_mm2: 0.6"
+    )
+    found = unit_warnings(parse_config(odd, "c.yaml"))
+    assert [w.split(": ")[1] for w in found] == [
+        "structure.modes.x[0].stiffness_n_per_m",
+        "cutting.kt_n_per_mm2",
+    ]
+    assert "N/mm or N/µm typed as N/m" in found[0]
+    assert "kN/mm² typed as N/mm²" in found[1]
+    assert unit_warnings(parse_config(BASE_CONFIG)) == []
+    for path in sorted(CONFIGS.glob("**/*.yaml")):  # every bundled config is plausible
+        assert unit_warnings(lobes.load_config(path)[0]) == [], path.name

@@ -43,7 +43,7 @@ class Plausible:
 
 PLAUSIBLE: dict[str, Plausible] = {
     "tool_mode_hz": Plausible(
-        "a tool-point mode",
+        "any tool-point mode",
         "Hz",
         50.0,
         50e3,
@@ -54,16 +54,16 @@ PLAUSIBLE: dict[str, Plausible] = {
         "a frequency in rad/s or rpm typed as Hz?",
     ),
     "tool_stiffness_n_per_m": Plausible(
-        "a tool-point modal stiffness",
+        "any tool-point modal stiffness",
         "N/m",
         1e4,
         1e10,
         "slender end mills and thin walls are ≈ 1e5 N/m, stiff spindles ≈ 1e8 N/m",
         "a stiffness in N/mm or N/µm typed as N/m?",
-        "a stiffness in N/mm typed as N/m, twice converted?",
+        "a stiffness converted from N/mm or N/µm twice?",
     ),
     "depth_mm": Plausible(
-        "an axial depth of cut",
+        "any axial depth of cut",
         "mm",
         1e-3,
         100.0,
@@ -72,7 +72,7 @@ PLAUSIBLE: dict[str, Plausible] = {
         "a depth in µm typed as mm?",
     ),
     "kt_n_per_mm2": Plausible(
-        "a tangential cutting coefficient",
+        "any tangential cutting coefficient",
         "N/mm²",
         100.0,
         10_000.0,
@@ -92,7 +92,4 @@ def implausible(kind: str, value: float) -> str | None:
     if p.low <= value <= p.high:
         return None
     side, hint = ("below", p.below) if value < p.low else ("above", p.above)
-    return (
-        f"{value:g} {p.unit} is far {side} {p.what} on any milling machine "
-        f"({p.low:g}–{p.high:g} {p.unit}: {p.reason}); {hint}"
-    )
+    return f"{value:g} {p.unit} is far {side} {p.what} ({p.low:g}–{p.high:g} {p.unit}); {hint}"

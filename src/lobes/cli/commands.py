@@ -359,6 +359,10 @@ def verify(
         raise InputError("--depth-mm", f"must be positive, got {depth_mm:g}")
     if revolutions < 4:
         raise InputError("--revolutions", f"must be at least 4, got {revolutions}")
+    from lobes.ranges import implausible
+
+    if (odd := implausible("depth_mm", depth_mm)) is not None:
+        typer.echo(f"warning: --depth-mm: {odd}", err=True)
     cfg, problem = _load(config)
     out_dir = _out_dir(out, cfg)
     try:

@@ -20,6 +20,7 @@ from lobes.amb.spindle import AmbSpindle
 from lobes.chatter_grid import chatter_grid, modal_band
 from lobes.config.load import located
 from lobes.config.measured import build_measured
+from lobes.config.plausible import unit_warnings
 from lobes.config.schema import (
     AmbSpindleConfig,
     Config,
@@ -219,7 +220,7 @@ def sweep_settings(cfg: Config) -> SweepSettings:
 @located
 def build_problem(cfg: Config, base_dir: Path) -> Problem:
     """Resolve files, grids and defaults; raise InputError naming the field on bad values."""
-    warnings: list[str] = cfg.size_warnings()
+    warnings: list[str] = cfg.size_warnings() + unit_warnings(cfg)
     cutting = build_cutting(cfg)
     speed = _grid(cfg.sweep.spindle_speed_rpm, RPM)
     settings = sweep_settings(cfg)

@@ -15,6 +15,7 @@ from lobes.config.build import (
     sweep_settings,
 )
 from lobes.config.load import load_config, located
+from lobes.config.plausible import unit_warnings
 from lobes.config.schema import Config
 from lobes.design.candidates import DEFAULT_BOUNDS, PARAMETERS, Family
 from lobes.design.optimize import Progress
@@ -107,7 +108,7 @@ def build_design(cfg: Config, base_dir: Path) -> DesignSpec:
         depth_tolerance=d.depth_tolerance,
         top_speed=max([r.max, *fixed]) * RPM,
         config=cfg.model_dump(mode="json", exclude_unset=True),
-        warnings=tuple(cfg.size_warnings() + _ideal_parts(cfg)),
+        warnings=tuple(cfg.size_warnings() + unit_warnings(cfg) + _ideal_parts(cfg)),
     )
 
 
