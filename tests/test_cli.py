@@ -211,7 +211,7 @@ def test_numbers_in_every_yaml_spelling(tmp_path: Path) -> None:
 
 
 BAD_FRFS = {
-    "missing file": (None, "tap.csv", "not found"),
+    "missing file": (None, "", ": structure.frf_file: FRF file 'tap.csv' not found"),
     "missing column": ("frequency_hz,xx_re,xx_im,yy_re\n500,1,1,1\n", "tap.csv:1", "yy_im"),
     "non-numeric": (FRF_HEADER + "500,1e-7,abc,1e-7,1e-8\n900,1,1,1,1\n", "tap.csv:2", "xx_im"),
     "nan": (FRF_HEADER + "500,1e-7,1e-8,1e-7,1e-8\n900,nan,1,1,1\n", "tap.csv:3", "xx_re"),
