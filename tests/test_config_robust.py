@@ -127,6 +127,44 @@ def test_yaml_problems_are_one_line(tmp_path: Path, text: str) -> None:
     assert "c.yaml:" in _fails(tmp_path, text)
 
 
+@pytest.mark.parametrize(
+    ("value", "what"),
+    [
+        ("1:30", "base-60 (sexagesimal) number in YAML 1.1, read as 90"),
+        ("0x2", "hexadecimal number in YAML 1.1, read as 2"),
+        ("0b10", "binary number in YAML 1.1, read as 2"),
+        ("010", "octal number (a leading 0) in YAML 1.1, read as 8"),
+        ("1:30.5", "base-60 (sexagesimal) number"),
+        ("0o2", "valid integer"),
+    ],
+)
+def test_yaml_11_numbers_that_are_not_decimal(tmp_path: Path, value: str, what: str) -> None:
+    # YAML 1.1 reads `teeth: 1:30` as 90 and 010 as 8: a reader of the config sees neither.
+    text = BASE_CONFIG.replace("teeth: 2", f"teeth: {value}")
+    line = _fails(tmp_path, text)
+    assert f"c.yaml:{_line_of(text, 'teeth')}: cutting.teeth: " in line
+    assert what in line
+    # the same characters quoted are text, where text is wanted
+    assert parse_config(BASE_CONFIG.replace("name: test", f"name: '{value}'")).name == value
+
+
+def test_decimal_integers_with_signs_and_underscores_stay_numbers() -> None:
+    text = BASE_CONFIG.replace("points: 400", "points: +1_000")
+    assert parse_config(text).sweep.spindle_speed_rpm.points == 1000
+
+
+def test_integer_of_thousands_of_digits_is_one_line(tmp_path: Path) -> None:
+    # Python refuses to read an integer of more than 4300 digits with a ValueError.
+    text = BASE_CONFIG.replace("teeth: 2", "teeth: " + "7" * 5000)
+    line = _fails(tmp_path, text)
+    assert f"c.yaml:{_line_of(text, 'teeth')}: cutting.teeth: " in line
+    assert "5000 digits" in line
+    data = parse_config(BASE_CONFIG).model_dump(mode="json", exclude_unset=True)
+    data["cutting"]["teeth"] = 10**5000
+    with pytest.raises(InputError, match=r"cutting\.teeth: .*about 5000 digits"):
+        parse_config(data, "notebook")
+
+
 def test_oversized_config_is_refused_unread(tmp_path: Path) -> None:
     text = BASE_CONFIG + "#" * (limits.MAX_CONFIG_BYTES + 1) + "\n"
     assert "too large" in _fails(tmp_path, text)
@@ -515,7 +553,10 @@ def test_data_file_error_names_the_path_as_given(tmp_path: Path, monkeypatch) ->
     monkeypatch.chdir(tmp_path)
     r = runner.invoke(app, ["check", str(cfg.relative_to(tmp_path))])
     assert r.exit_code == 2
-    assert r.stderr.startswith("error: data/tap.csv: FRF file not found")
+    line = _line_of(text, "frf_file")
+    assert r.stderr.startswith(
+        f"error: cfgs/c.yaml:{line}: structure.frf_file: FRF file 'data/tap.csv' not found"
+    )
     assert str(sub / "data" / "tap.csv") in r.stderr
 
 
@@ -642,3 +683,39 @@ def test_locate_maps_build_errors_and_keeps_them_one_line() -> None:
     assert locate(cfg, other) is other
     from_dict = parse_config(yaml.safe_load(BASE_CONFIG.replace("1.34005e6", "1.34005e+6")))
     assert locate(from_dict, InputError("cutting", "x")).where == "config: cutting"
+
+
+# --- values in range but in the wrong unit -----------------------------------------------
+
+
+def test_values_far_from_any_machine_are_warned_not_refused(tmp_path: Path) -> None:
+    """A mode at 0.8 Hz (kHz typed as Hz) ran silently: it is warned about on stderr and in
+    run.json, at its line and field, and the sweep runs."""
+    import json
+
+    from lobes.config.plausible import unit_warnings
+
+    text = BASE_CONFIG.replace("frequency_hz: 922", "frequency_hz: 0.8")
+    cfg = _write(tmp_path, text)
+    r = runner.invoke(app, ["sweep", str(cfg), "--out", str(tmp_path / "o"), "--quiet"])
+    assert r.exit_code == 0, r.output
+    line = _line_of(text, "frequency_hz: 0.8")
+    expected = (
+        f"{cfg}:{line}: structure.modes.x[0].frequency_hz: 0.8 Hz is far below any tool-point "
+        "mode (50–50000 Hz); a frequency in kHz typed as Hz?"
+    )
+    assert f"warning: {expected}" in r.stderr.splitlines()
+    assert expected in json.loads((tmp_path / "o" / "run.json").read_text())["warnings"]
+    odd = BASE_CONFIG.replace("stiffness_n_per_m: 1.34005e6", "stiffness_n_per_m: 1340").replace(
+        "kt_n_per_mm2: 600", "kt_n_per_mm2: 0.6"
+    )
+    found = unit_warnings(parse_config(odd, "c.yaml"))
+    assert [w.split(": ")[1] for w in found] == [
+        "structure.modes.x[0].stiffness_n_per_m",
+        "cutting.kt_n_per_mm2",
+    ]
+    assert "N/mm or N/µm typed as N/m" in found[0]
+    assert "kN/mm² typed as N/mm²" in found[1]
+    assert unit_warnings(parse_config(BASE_CONFIG)) == []
+    for path in sorted(CONFIGS.glob("**/*.yaml")):  # every bundled config is plausible
+        assert unit_warnings(lobes.load_config(path)[0]) == [], path.name

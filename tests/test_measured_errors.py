@@ -230,3 +230,85 @@ def test_fit_without_measured_data(tmp_path: Path) -> None:
         "  fit: {modes: auto}"
     )
     _fails(_config(tmp_path, structure), "structure", "fit needs a measured FRF")
+
+
+@pytest.mark.parametrize("term", [False, True])
+def test_frf_path_that_is_no_file(tmp_path: Path, term: bool) -> None:
+    """A FIFO would block the read forever and /dev/zero fill the memory: both are refused
+    unread, named for what they are, at the config's line and field."""
+    import os
+
+    os.mkfifo(tmp_path / "pipe.csv")
+    (tmp_path / "dir.csv").mkdir()
+    (tmp_path / "zero.csv").symlink_to("/dev/zero")
+    field, line = ("structure.frf_files.xx.path", 3) if term else ("structure.frf_file", 2)
+    for name, what in [
+        ("pipe.csv", "is not a regular file but a named pipe (FIFO)"),
+        ("dir.csv", "is a directory"),
+        ("zero.csv", "(a link to /dev/zero) is not a regular file but a character device"),
+        ("none.csv", "FRF file 'none.csv' not found"),
+        ("", "is empty"),
+    ]:
+        if term:
+            structure = f"  frf_files:\n    xx: {{path: '{name}'}}\n    yy: {{path: t.uff}}"
+            _uff(tmp_path, _all_terms())
+        else:
+            structure = f"  frf_file: '{name}'"
+        if term and not name:
+            continue  # the schema refuses an empty per-term path
+        _fails(_config(tmp_path, structure), f"c.yaml:{line}: {field}: ", what)
+
+
+def test_frf_file_type_errors_name_the_field(tmp_path: Path) -> None:
+    (tmp_path / "noext").write_text("frequency_hz,xx_re,xx_im,yy_re,yy_im\n")
+    _fails(_config(tmp_path, "  frf_file: noext"),
+           "c.yaml:2: structure.frf_file: ", "unknown FRF file type '' ('noext')")  # fmt: skip
+    (tmp_path / "a.txt").write_text("1 2 3\n")
+    _fails(_config(tmp_path, "  frf_files:\n    xx: {path: a.txt}\n    yy: {path: a.txt}"),
+           "c.yaml:3: structure.frf_files.xx.path: ", "'.txt'")  # fmt: skip
+    by_speed = (
+        "  frf_by_spindle_speed:\n"
+        "    - {spindle_speed_rpm: 0, frf_file: a.txt}\n"
+        "    - {spindle_speed_rpm: 30000, frf_file: a.txt}"
+    )
+    _fails(_config(tmp_path, by_speed),
+           "c.yaml:3: structure.frf_by_spindle_speed[0].frf_file: ", "'.txt'")  # fmt: skip
+
+
+def test_frf_file_above_the_size_cap(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from lobes.config import measured
+
+    _uff(tmp_path, _all_terms())
+    size = (tmp_path / "t.uff").stat().st_size
+    monkeypatch.setattr(measured, "MAX_FRF_BYTES", size - 1)
+    _fails(_config(tmp_path, "  frf_file: t.uff"),
+           "c.yaml:2: structure.frf_file: ", f"{size:,} bytes", f"({size - 1:,})")  # fmt: skip
+
+
+def test_magnitudes_no_tool_point_has(tmp_path: Path) -> None:
+    """|G| of 1e293 m/N overflowed the stability arithmetic into "no limit"; 1e-17 m/N is a
+    unit mistake as well: both are refused where they are read."""
+    header = "frequency_hz,xx_re,xx_im,yy_re,yy_im\n"
+    rows = [f"{f:g},{g.real:.9g},{g.imag:.9g},{g.real:.9g},{g.imag:.9g}\n"
+            for f, g in zip(F, G[:, 0, 0], strict=True)]  # fmt: skip
+    (tmp_path / "huge.csv").write_text(header + "".join(rows[:3]) + "5000,1e293,0,1e-7,0\n")
+    _fails(_config(tmp_path, "  frf_file: huge.csv"), "huge.csv:5", "xx", "1e+293 m/N")
+    tiny = [f"{f:g},{1e-10 * g.real:.9g},{1e-10 * g.imag:.9g},{g.real:.9g},{g.imag:.9g}\n"
+            for f, g in zip(F, G[:, 0, 0], strict=True)]  # fmt: skip
+    (tmp_path / "tiny.csv").write_text(header + "".join(tiny))
+    _fails(_config(tmp_path, "  frf_file: tiny.csv"), "tiny.csv: xx: the largest |G|", "1e-15")
+    # an accelerance is judged as the receptance it gives
+    w = HZ * F
+    acc = {"ordinate_spec_data_type": 12, "ordinate_axis_units_lab": "m/s^2"}
+    _uff(tmp_path, [{"rsp_dir": 1, "ref_dir": 1, "data": -(w**2) * G[:, 0, 0] * 1e9, **acc},
+                    {"rsp_dir": 2, "ref_dir": 2, "data": -(w**2) * G[:, 1, 1], **acc}])  # fmt: skip
+    _fails(_config(tmp_path, "  frf_file: t.uff"), "t.uff: record 1, point", "xx", "m/N")
+
+
+def test_an_all_zero_frf_is_refused(tmp_path: Path) -> None:
+    # It gave "no stability limit" and a warning to raise sweep.lobes.
+    rows = "".join(f"{f:g},0,0,0,0\n" for f in F)
+    (tmp_path / "z.csv").write_text("frequency_hz,xx_re,xx_im,yy_re,yy_im\n" + rows)
+    _fails(_config(tmp_path, "  frf_file: z.csv"), "z.csv: every FRF value is zero")
+    _uff(tmp_path, [{"rsp_dir": d, "ref_dir": d, "data": 0 * G[:, 0, 0]} for d in (1, 2)])
+    _fails(_config(tmp_path, "  frf_file: t.uff"), "t.uff: every FRF value is zero")

@@ -23,6 +23,7 @@ from lobes.amb.spindle import AmbSpindle
 from lobes.chatter_grid import chatter_grid, modal_band
 from lobes.config.load import located
 from lobes.config.measured import build_measured
+from lobes.config.plausible import unit_warnings
 from lobes.config.schema import (
     AmbSpindleConfig,
     Config,
@@ -285,6 +286,7 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
     the problem's ``settings.method`` is the method chosen, ``settings.method_note`` why."""
     from lobes.stability.methods import choose_method
 
+    read: list[str] = []  # what the readers of measured files found
     cutting = build_cutting(cfg)
     speed = _grid(cfg.sweep.spindle_speed_rpm, RPM)
     settings = sweep_settings(cfg)
@@ -306,7 +308,7 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
             cases: tuple[Case, ...] = (Case("", "", None, structure=modal),)
             band = modal_band([modal])
         else:  # measured: frf_file, frf_files or frf_by_spindle_speed (range checked there)
-            cases, band, nodes, notes = build_measured(cfg.structure, cfg.sweep, base_dir)
+            cases, band, nodes, notes = build_measured(cfg.structure, cfg.sweep, base_dir, read)
             measured = True  # band is the measured range
         given = None if cfg.sweep.chatter_freq_hz is None else _grid(cfg.sweep.chatter_freq_hz, HZ)
         chatter = chatter_grid(given, band, measured, cases, nodes)
@@ -316,8 +318,11 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
     method, why = cfg.sweep.method, ""
     if method == "auto":
         method, why = choose_method(problem)
-    warnings = cfg.size_warnings(method) + _lobes_warning(
-        cfg, problem.chatter_freq, cutting.teeth, method
+    warnings = (
+        cfg.size_warnings(method)
+        + unit_warnings(cfg)
+        + read
+        + _lobes_warning(cfg, problem.chatter_freq, cutting.teeth, method)
     )
     return problem.with_(
         settings=dataclasses.replace(settings, method=method, method_note=why),

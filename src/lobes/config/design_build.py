@@ -16,6 +16,7 @@ from lobes.config.build import (
     sweep_settings,
 )
 from lobes.config.load import load_config, located
+from lobes.config.plausible import unit_warnings
 from lobes.config.schema import Config
 from lobes.design.candidates import DEFAULT_BOUNDS, PARAMETERS, Family
 from lobes.design.optimize import Progress
@@ -111,7 +112,7 @@ def build_design(cfg: Config, base_dir: Path) -> DesignSpec:
         depth_tolerance=d.depth_tolerance,
         top_speed=max([r.max, *fixed]) * RPM,
         config=cfg.model_dump(mode="json", exclude_unset=True),
-        warnings=tuple(cfg.size_warnings() + _ideal_parts(cfg)),
+        warnings=tuple(cfg.size_warnings() + unit_warnings(cfg) + _ideal_parts(cfg)),
     )
 
 
@@ -146,6 +147,8 @@ def design_controller(
     lobes.InputError
         Bad input, naming the field.
     """
+    if seed < 0:
+        raise InputError("seed", f"must be a non-negative integer, got {seed}")
     cfg, base = load_config(path)
     spec = build_design(cfg, base)
     return run_design(spec, seed, scheduler, progress=progress)
