@@ -1,24 +1,27 @@
-"""AMB position controllers: decentralized PID and modal decoupling (docs/theory.md §3).
+"""AMB position controllers: decentralized PID, modal decoupling, a transfer function per
+axis, and filters in series with any of them (docs/theory.md §3).
 
 Every controller reduces, for a given bearing/sensor geometry, to one linear law on the
 sensed displacements ``y = [xA, xB, yA, yB]`` [m] (sensor order, rotor frame):
 
-    i = −K_c(s) y,    K_c(s) = Kp + KI/s + Kd·s/(1 + s/ωd)              (4×4 gain matrices)
+    i = −K_c(s) y,    K_c(s) = F(s)·[Kp + KI/s + Kd·s/(1 + s/ωd)]       (4×4 gain matrices)
 
-with control currents ``i`` [A] in bearing order ``[xA, xB, yA, yB]``. ``K_c`` carries the
-controller's sign convention of docs/theory.md §4: the loop enters the dynamic stiffness as
-``+ T_bᵀ ki K_c T_s``. ``ωd = None`` is a pure derivative.
+with control currents ``i`` [A] in bearing order ``[xA, xB, yA, yB]`` and ``F(s)`` a scalar
+product of series dynamics (:mod:`lobes.amb.filters`), the same on each axis (1 without
+any). ``K_c`` carries the controller's sign convention of docs/theory.md §4: the loop
+enters the dynamic stiffness as ``+ T_bᵀ ki K_c T_s``. ``ωd = None`` is a pure derivative.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Protocol
+from dataclasses import dataclass, replace
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from lobes.amb.bearings import Bearings
+from lobes.amb.filters import SisoDynamics, from_lti, series_realization, series_transfer
 from lobes.amb.rotor import Rotor
 
 __all__ = [
@@ -26,7 +29,9 @@ __all__ = [
     "Controller",
     "ControllerRealization",
     "DecentralizedPID",
+    "FilteredController",
     "ModalDecoupling",
+    "TransferFunctionController",
 ]
 
 
@@ -65,16 +70,19 @@ class ControllerRealization:
 
 @dataclass(frozen=True)
 class ControlLaw:
-    """``K_c(s) = Kp + KI/s + Kd s/(1 + s/ωd)`` on sensed displacements.
+    """``K_c(s) = F(s)·[Kp + KI/s + Kd s/(1 + s/ωd)]`` on sensed displacements.
 
     proportional : (4, 4) [A/m]      integral : (4, 4) [A/(m s)]
     derivative : (4, 4) [A s/m]      derivative_filter : ωd [rad/s], None = pure derivative
+    series : tuple of SisoDynamics   ``F(s) = Π F_k(s)``, scalar, the same on each axis,
+                                     dimensionless for filters (empty: ``F = 1``)
     """
 
     proportional: NDArray[np.float64]
     integral: NDArray[np.float64]
     derivative: NDArray[np.float64]
     derivative_filter: float | None = None
+    series: tuple[SisoDynamics, ...] = ()
 
     def transfer(self, omega: ArrayLike) -> NDArray[np.complex128]:
         """``K_c(iω)`` [A/m], shape ``omega.shape + (4, 4)``; ``omega`` [rad/s].
@@ -86,6 +94,8 @@ class ControlLaw:
         if np.any(self.integral):
             with np.errstate(divide="ignore", invalid="ignore"):
                 k = k + self.integral / s
+        if self.series:
+            k = k * series_transfer(self.series, np.asarray(omega, dtype=float))[..., None, None]
         return k
 
     def _derivative_factor(self, s: NDArray[np.complex128]) -> NDArray[np.complex128]:
@@ -94,8 +104,34 @@ class ControlLaw:
         return 1.0 / (1.0 + s / self.derivative_filter)
 
     def realization(self) -> ControllerRealization:
-        """States: integrators of ``y`` (if any ``KI ≠ 0``), then derivative-filter states
-        ``x_d = ωd/(s + ωd) y`` (if filtered and any ``Kd ≠ 0``)."""
+        """States: the series dynamics' (if any), then integrators of ``y`` (if any
+        ``KI ≠ 0``), then derivative-filter states ``x_d = ωd/(s + ωd) y`` (if filtered and
+        any ``Kd ≠ 0``); every block in groups of the four axes (state ``4k + j`` of axis
+        ``j``).
+
+        ``F`` is scalar, so ``F·K = K·F``: its states sit on the input side,
+        ``y_f = F(s) y``, where a pure derivative ``Kd ẏ_f`` stays a map of the state, of
+        ``y`` and of ``ẏ``.
+        """
+        pid = self._pid_realization()
+        if not self.series:
+            return pid
+        af, bf, cf, df = series_realization(self.series)
+        eye = np.eye(4)
+        fa, fb, fc = np.kron(af, eye), np.kron(bf, eye), np.kron(cf, eye)
+        dd = float(df[0, 0])
+        # ẋ_f = A_f x_f + B_f y,  y_f = C_f x_f + d_f y,  ẏ_f = C_f (A_f x_f + B_f y) + d_f ẏ
+        nf, nc = fa.shape[0], pid.a.shape[0]
+        a = np.zeros((nf + nc, nf + nc))
+        a[:nf, :nf] = fa
+        a[nf:, :nf] = pid.b @ fc
+        a[nf:, nf:] = pid.a
+        b = np.vstack([fb, dd * pid.b])
+        c = np.hstack([pid.d @ fc + pid.e @ fc @ fa, pid.c])
+        d = dd * pid.d + pid.e @ fc @ fb
+        return ControllerRealization(a, b, c, d, dd * pid.e)
+
+    def _pid_realization(self) -> ControllerRealization:
         blocks_a: list[NDArray[np.float64]] = []
         blocks_b: list[NDArray[np.float64]] = []
         blocks_c: list[NDArray[np.float64]] = []
@@ -123,6 +159,10 @@ class ControlLaw:
         b = np.vstack(blocks_b) if blocks_b else np.zeros((0, 4))
         c = np.hstack(blocks_c) if blocks_c else np.zeros((4, 0))
         return ControllerRealization(a, b, c, d, e)
+
+    def without_series(self) -> ControlLaw:
+        """The same law with ``F = 1``."""
+        return replace(self, series=())
 
 
 class Controller(Protocol):
@@ -258,6 +298,60 @@ class ModalDecoupling:
         kp = (tbt_inv @ p @ ts_inv + bearings.ks * tb @ ts_inv) / ki
         kd = tbt_inv @ d @ ts_inv / ki
         return ControlLaw(kp, np.zeros((4, 4)), kd, self.derivative_filter)
+
+    def transfer(
+        self, omega: ArrayLike, bearings: Bearings, sensor_map: NDArray[np.float64]
+    ) -> NDArray[np.complex128]:
+        """``K_c(iω)`` [A/m], shape ``omega.shape + (4, 4)``."""
+        return self.law(bearings, sensor_map).transfer(omega)
+
+
+@dataclass(frozen=True)
+class TransferFunctionController:
+    """A general decentralized controller: ``i = −C(s) y`` on each bearing axis.
+
+    dynamics : SisoDynamics   ``C(s)`` [A/m], proper; :meth:`from_lti` takes a
+                              python-control ``TransferFunction`` or ``StateSpace``, and
+                              :class:`~lobes.amb.filters.RationalTransfer` coefficient lists.
+    """
+
+    dynamics: SisoDynamics
+
+    @classmethod
+    def from_lti(cls, system: Any) -> TransferFunctionController:
+        """From a SISO continuous-time python-control system, ``C(s)`` in [A/m]."""
+        return cls(from_lti(system))
+
+    def law(self, bearings: Bearings, sensor_map: NDArray[np.float64]) -> ControlLaw:
+        """``K_c = C(s)·I``: unit proportional gain, ``C`` in series; geometry does not enter."""
+        zero = np.zeros((4, 4))
+        return ControlLaw(np.eye(4), zero, zero, None, (self.dynamics,))
+
+    def transfer(
+        self, omega: ArrayLike, bearings: Bearings, sensor_map: NDArray[np.float64]
+    ) -> NDArray[np.complex128]:
+        """``K_c(iω)`` [A/m], shape ``omega.shape + (4, 4)``."""
+        return self.law(bearings, sensor_map).transfer(omega)
+
+
+@dataclass(frozen=True)
+class FilteredController:
+    """``controller`` with ``filters`` in series with each bearing axis's output, applied
+    in order: ``K_c(s) = F_n(s) ⋯ F_1(s) K(s)``.
+
+    controller : Controller              any controller with a ``law``
+    filters : tuple of SisoDynamics      e.g. :class:`~lobes.amb.filters.Notch`,
+                                         :class:`~lobes.amb.filters.LowPass`,
+                                         :class:`~lobes.amb.filters.LeadLag`
+    """
+
+    controller: Controller
+    filters: tuple[SisoDynamics, ...]
+
+    def law(self, bearings: Bearings, sensor_map: NDArray[np.float64]) -> ControlLaw:
+        """The controller's law with the filters appended to its series dynamics."""
+        inner = self.controller.law(bearings, sensor_map)
+        return replace(inner, series=(*inner.series, *self.filters))
 
     def transfer(
         self, omega: ArrayLike, bearings: Bearings, sensor_map: NDArray[np.float64]

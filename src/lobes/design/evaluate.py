@@ -132,7 +132,12 @@ def _law_terms(
 ) -> tuple[list[NDArray[np.float64]], list[NDArray[np.complex128]]]:
     """Stacked gains ``[Kp, Kd, KI]`` (n_c, 4, 4) each and their frequency factors
     ``[1, s/(1 + s/ωd), 1/s]`` (n_c, n_w) at ``s = iω``: ``K_c = Σ gain · factor``; a
-    term zero for every candidate (KI of a modal law) is left out, Kp never."""
+    term zero for every candidate (KI of a modal law) is left out, Kp never. Raises
+    ValueError for a law with series dynamics, which this form would drop."""
+    if any(lw.series for lw in laws):
+        # The kernel's closed forms hold for this law alone; a law with series dynamics
+        # (filters, a transfer function) goes through AmbSpindle (evaluate_serial).
+        raise ValueError("the design batch kernel takes PID laws without series dynamics")
     s = 1j * omega
     gains = [
         np.stack([lw.proportional for lw in laws]),
