@@ -7,6 +7,7 @@ config. Constructor ``ValueError``s become :class:`InputError`s naming the confi
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +16,14 @@ from numpy.typing import NDArray
 from lobes.amb.axial import AxialBearing
 from lobes.amb.bearings import Bearings
 from lobes.amb.cases import AmbLayout, amb_problem
-from lobes.amb.controllers import Controller, DecentralizedPID, ModalDecoupling
+from lobes.amb.controllers import (
+    Controller,
+    DecentralizedPID,
+    FilteredController,
+    ModalDecoupling,
+    TransferFunctionController,
+)
+from lobes.amb.filters import LeadLag, LowPass, Notch, RationalTransfer, SisoDynamics
 from lobes.amb.flexible import FlexibleRotor, reduce
 from lobes.amb.rotor import Rotor
 from lobes.amb.shaft import Disk, Material, Section, build_shaft
@@ -27,6 +35,7 @@ from lobes.config.schema import (
     AmbSpindleConfig,
     Config,
     ControllerConfig,
+    FilterConfig,
     ModalGainsConfig,
     ModeConfig,
     ModesConfig,
@@ -46,6 +55,7 @@ __all__ = [
     "build_controller",
     "build_controllers",
     "build_cutting",
+    "build_filters",
     "build_flexible_rotor",
     "build_problem",
     "build_spindle",
@@ -193,9 +203,39 @@ def build_spindle(amb: AmbSpindleConfig) -> AmbSpindle:
 
 
 def build_controller(c: ControllerConfig, spindle: AmbSpindle, index: int) -> Controller:
-    """One named controller of a config, in SI."""
+    """One named controller of a config, in SI, with its filters in series."""
+    base = _base_controller(c, spindle, index)
+    if not c.filters:
+        return base
+    return FilteredController(base, build_filters(c.filters, f"controllers[{index}].filters"))
+
+
+def build_filters(filters: Sequence[FilterConfig], where: str) -> tuple[SisoDynamics, ...]:
+    """The filters of a ``filters:`` list, in SI, in list order; ``where`` names the list."""
+    out: list[SisoDynamics] = []
+    for k, f in enumerate(filters):
+        try:
+            if f.notch is not None:
+                n = f.notch
+                out.append(Notch(n.frequency_hz * HZ, n.width_hz * HZ, n.depth_db))
+            elif f.low_pass is not None:
+                out.append(LowPass(f.low_pass.frequency_hz * HZ, f.low_pass.damping_ratio))
+            else:
+                assert f.lead_lag is not None
+                out.append(LeadLag(f.lead_lag.zero_hz * HZ, f.lead_lag.pole_hz * HZ))
+        except ValueError as exc:
+            raise _value_error(f"{where}[{k}]", exc) from None
+    return tuple(out)
+
+
+def _base_controller(c: ControllerConfig, spindle: AmbSpindle, index: int) -> Controller:
     where = f"controllers[{index}]"
     try:
+        if c.transfer_function is not None:
+            tf = c.transfer_function
+            return TransferFunctionController(
+                RationalTransfer(np.array(tf.numerator), np.array(tf.denominator))
+            )
         if c.decentralized is not None:
             d = c.decentralized
             filt = None if d.derivative_filter_hz is None else d.derivative_filter_hz * HZ

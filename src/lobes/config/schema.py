@@ -24,9 +24,11 @@ __all__ = [
     "Config",
     "ControllerConfig",
     "CuttingConfig",
+    "FilterConfig",
     "ModeConfig",
     "StructureConfig",
     "SweepConfig",
+    "TransferFunctionConfig",
     "load_config",
     "parse_config",
 ]
@@ -405,6 +407,86 @@ class ModalConfig(ConfigModel):
     )
 
 
+class NotchConfig(ConfigModel):
+    frequency_hz: Real = bounded(F_MIN, F_MAX, "centre frequency [Hz]")
+    width_hz: Real = bounded(
+        0,
+        F_MAX,
+        "−3 dB width [Hz] (of the infinitely deep notch), below 2×frequency_hz",
+        open_lo=True,
+    )
+    depth_db: Real = bounded(0, 300, "attenuation at the centre [dB]", open_lo=True)
+
+    @model_validator(mode="after")
+    def _width_below_twice_frequency(self) -> NotchConfig:
+        if self.width_hz >= 2 * self.frequency_hz:
+            raise FieldError(
+                "width_hz",
+                f"must be below 2×frequency_hz ({2 * self.frequency_hz:g} Hz: pole damping "
+                f"ratio width/(2·frequency) below 1), got {self.width_hz:g}",
+            )
+        return self
+
+
+class LowPassConfig(ConfigModel):
+    frequency_hz: Real = bounded(F_MIN, F_MAX, "corner (natural) frequency [Hz]")
+    damping_ratio: Real = bounded(0, 100, "damping ratio ζ [-]", open_lo=True)
+
+
+class LeadLagConfig(ConfigModel):
+    zero_hz: Real = bounded(F_MIN, F_MAX, "zero frequency [Hz]")
+    pole_hz: Real = bounded(F_MIN, F_MAX, "pole frequency [Hz]")
+
+
+class FilterConfig(ConfigModel):
+    notch: NotchConfig | None = Field(
+        default=None, description="notch {frequency_hz, width_hz, depth_db}"
+    )
+    low_pass: LowPassConfig | None = Field(
+        default=None, description="second-order low pass {frequency_hz, damping_ratio}"
+    )
+    lead_lag: LeadLagConfig | None = Field(default=None, description="lead-lag {zero_hz, pole_hz}")
+
+    @model_validator(mode="after")
+    def _one_kind(self) -> FilterConfig:
+        if sum(k is not None for k in (self.notch, self.low_pass, self.lead_lag)) != 1:
+            raise ValueError("give exactly one of notch, low_pass, lead_lag per filter")
+        return self
+
+
+MAX_TF_COEFFICIENTS = 21  # degree 20: polynomial values of s^20 at 1e6 rad/s stay finite
+
+
+class TransferFunctionConfig(ConfigModel):
+    numerator: list[Real] = Field(
+        min_length=1,
+        max_length=MAX_TF_COEFFICIENTS,
+        description="coefficients of the numerator in powers of s, highest first [A/m s^k]",
+    )
+    denominator: list[Real] = Field(
+        min_length=1,
+        max_length=MAX_TF_COEFFICIENTS,
+        description="coefficients of the denominator in powers of s, highest first [s^k]",
+    )
+
+    @model_validator(mode="after")
+    def _proper(self) -> TransferFunctionConfig:
+        if self.denominator[0] == 0:
+            raise FieldError(
+                "denominator", "the leading coefficient is zero: drop it (highest power first)"
+            )
+        num = self.numerator
+        first = next((k for k, v in enumerate(num) if v != 0), len(num) - 1)
+        deg_num, deg_den = len(num) - 1 - first, len(self.denominator) - 1
+        if deg_num > deg_den:
+            raise FieldError(
+                "numerator",
+                f"improper transfer function: numerator degree {deg_num} above denominator "
+                f"degree {deg_den} (a controller must be proper)",
+            )
+        return self
+
+
 class ControllerConfig(ConfigModel):
     name: str = Field(min_length=1, description="unique name, used in CSV and plots")
     decentralized: DecentralizedConfig | None = Field(default=None, description="decentralized PID")
@@ -414,12 +496,29 @@ class ControllerConfig(ConfigModel):
         description="linear output-feedback decoupling (Li & Zeng (2023)) with a PD, fuzzy-PD or "
         "sliding-mode law per channel",
     )
+    transfer_function: TransferFunctionConfig | None = Field(
+        default=None,
+        description="C(s) [A/m] on each bearing axis: {numerator, denominator}, proper",
+    )
+    filters: list[FilterConfig] = Field(
+        default=[],
+        description="in series with each bearing axis's output, in list order: notch, low_pass, "
+        "lead_lag",
+    )
 
     @model_validator(mode="after")
     def _one_kind(self) -> ControllerConfig:
-        kinds = (self.decentralized, self.modal, self.output_feedback_decoupling)
+        kinds = (
+            self.decentralized,
+            self.modal,
+            self.output_feedback_decoupling,
+            self.transfer_function,
+        )
         if sum(k is not None for k in kinds) != 1:
-            raise ValueError("give exactly one of decentralized, modal, output_feedback_decoupling")
+            raise ValueError(
+                "give exactly one of decentralized, modal, output_feedback_decoupling, "
+                "transfer_function"
+            )
         return self
 
 
