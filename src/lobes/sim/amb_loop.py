@@ -26,10 +26,17 @@ under ZOH) and ``F`` acts on the mean position over the coming step,
 negative stiffness ``λ`` acting on ``y(t) − y_k ≈ ẏ (t − t_k)``: a negative damping
 ``≈ λ T/2`` per channel (25 1/s for Li & Zeng's (2023) tilt at 10 kHz, more than the PD's
 ``kd = 20``), see docs/simulation.md.
+
+Series dynamics of a law (controller filters, a transfer-function controller's ``C(s)``)
+act on the four radial commands, each element discretized by the bilinear (Tustin)
+transform prewarped at its own frequency (:attr:`~lobes.amb.filters.SisoDynamics.prewarp`):
+a notch keeps its centre and depth exactly. They start at the steady state of the command
+that holds the rotor at its initial position.
 """
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -39,8 +46,9 @@ from numpy.typing import NDArray
 from lobes._discretize import hold_integrals
 from lobes._threads import single_blas_thread
 from lobes.amb.axial import AxialBearing, AxialPD
-from lobes.amb.controllers import ControlLaw, Controller
+from lobes.amb.controllers import ControlLaw, Controller, FilteredController
 from lobes.amb.decoupling import OutputFeedbackController
+from lobes.amb.filters import SisoDynamics, SisoRealization, cascade
 from lobes.amb.rotor import ROTOR_TO_MILLING, point_map
 from lobes.amb.spindle import AmbSpindle
 from lobes.errors import InputError
@@ -296,20 +304,94 @@ class _DigitalDecoupled:
         return out if active else np.zeros(5)
 
 
+def _tustin(part: SisoDynamics, t: float, where: str) -> SisoRealization:
+    """Bilinear transform ``s = k (z − 1)/(z + 1)`` of ``part``, ``k = ω0/tan(ω0 t/2)``
+    at its prewarp frequency ω0 (``2/t`` without one), sample period ``t`` [s]."""
+    from scipy.signal import cont2discrete
+
+    w0 = part.prewarp
+    if w0 is not None and w0 * t / 2.0 >= np.pi / 2.0:
+        raise InputError(
+            where,
+            f"a filter at {w0 / HZ:.1f} Hz is at or above the Nyquist frequency "
+            f"{0.5 / t:.1f} Hz of the sample rate: raise simulation.sample_rate_hz",
+        )
+    k = 2.0 / t if w0 is None else w0 / np.tan(w0 * t / 2.0)
+    a, b, c, d = part.realization()
+    if a.shape[0] == 0:
+        return a, b, c, d
+    ad, bd, cd, dd, _ = cont2discrete((a, b, c, d), 2.0 / k, method="bilinear")
+    return (
+        np.asarray(ad, dtype=float),
+        np.asarray(bd, dtype=float),
+        np.asarray(cd, dtype=float),
+        np.asarray(dd, dtype=float),
+    )
+
+
+def _discrete_series(series: tuple[SisoDynamics, ...], t: float, where: str) -> SisoRealization:
+    """The product of ``series``, each element by :func:`_tustin`, as one discrete
+    realization."""
+    return cascade([_tustin(p, t, where) for p in series])
+
+
+class _DigitalSeries:
+    """``base``'s four radial commands through discrete series dynamics (axis by axis)."""
+
+    def __init__(self, base: _Digital, series: SisoRealization, u_eq: NDArray[np.float64]) -> None:
+        self.base = base
+        self.a, self.b, self.c, self.d = series
+        n = self.a.shape[0]
+        self.x: NDArray[np.float64] = np.zeros((n, 4))
+        if n and np.any(u_eq):
+            # start in steady state for the held equilibrium command, if there is one
+            lhs = np.eye(n) - self.a
+            if np.linalg.cond(lhs) < 1e12:
+                self.x = np.asarray(np.linalg.solve(lhs, self.b @ u_eq[None, :]), dtype=float)
+
+    def step(
+        self, y: NDArray[np.float64], w: NDArray[np.float64], active: bool
+    ) -> NDArray[np.float64]:
+        out = self.base.step(y, w, active)
+        if active:
+            u = out[:4].copy()
+            out[:4] = (self.c @ self.x)[0] + self.d[0, 0] * u
+            self.x = self.a @ self.x + self.b @ u[None, :]
+        return out
+
+
+def _unwrapped(ctrl: Controller) -> Controller:
+    """The controller inside any :class:`FilteredController` layers."""
+    while isinstance(ctrl, FilteredController):
+        ctrl = ctrl.controller
+    return ctrl
+
+
 def _digital(
     name: str,
     ctrl: Controller,
     spindle: AmbSpindle,
     sim: SimulationSettings,
     y0: NDArray[np.float64],
+    active0: bool,
 ) -> _Digital:
     t = 1.0 / sim.sample_rate
-    if isinstance(ctrl, OutputFeedbackController):
-        return _DigitalDecoupled(ctrl, spindle, sim.axial_bearing, t, y0)
-    axial = None
-    if sim.axial_bearing is not None:
-        axial = AxialPD.from_target(spindle.rotor.mass, sim.axial_bearing, *sim.axial_target)
-    return _DigitalLinear(spindle.law(ctrl), axial, t, y0)
+    law = spindle.law(ctrl)
+    inner = _unwrapped(ctrl)
+    base: _Digital
+    if isinstance(inner, OutputFeedbackController):
+        base = _DigitalDecoupled(inner, spindle, sim.axial_bearing, t, y0)
+    else:
+        axial = None
+        if sim.axial_bearing is not None:
+            axial = AxialPD.from_target(spindle.rotor.mass, sim.axial_bearing, *sim.axial_target)
+        base = _DigitalLinear(law.without_series(), axial, t, y0)
+    if not law.series:
+        return base
+    # the command that holds the rotor at y0 with the reference there: 0 for a linear law,
+    # −F y0 for a decoupler
+    u_eq = copy.deepcopy(base).step(y0, y0, True)[:4] if active0 else np.zeros(4)
+    return _DigitalSeries(base, _discrete_series(law.series, t, f"controllers.{name}"), u_eq)
 
 
 # ------------------------------------------------------------------ checks
@@ -327,8 +409,9 @@ def _fastest_pole(spindle: AmbSpindle, ctrl: Controller, sim: SimulationSettings
     if sim.axial_bearing is not None:
         ax = sim.axial_bearing
         fast = max(fast, float(np.sqrt(ax.ks / rotor.mass)))
-        if isinstance(ctrl, OutputFeedbackController):
-            kp, kd = ctrl.channel.linear_gains()
+        inner = _unwrapped(ctrl)
+        if isinstance(inner, OutputFeedbackController):
+            kp, kd = inner.channel.linear_gains()
             fast = max(fast, float(np.abs(np.roots([1.0, kd, kp])).max()))
         else:
             fast = max(fast, sim.axial_target[0])
@@ -404,7 +487,8 @@ def _simulate_one(
     if plant.sens is not None:
         x[plant.sens] = y0[:4]
     delay = round(spindle.loop_delay * sim.sample_rate)
-    digital = _digital(name, ctrl, spindle, sim, y0)
+    on_from = sim.switch_on_time if sim.scenario == "startup" else -np.inf
+    digital = _digital(name, ctrl, spindle, sim, y0, bool(time[0] >= on_from - 1e-12))
     states = np.empty((n, plant.n))
     currents = np.empty((n, 5))
     u = np.zeros(11)
@@ -413,7 +497,6 @@ def _simulate_one(
     limit = sim.current_limit
     nonlinear = sim.nonlinear_bearing
     ax = sim.axial_bearing
-    on_from = sim.switch_on_time if sim.scenario == "startup" else -np.inf
     for k in range(n):
         states[k] = x
         y_now = np.empty(5)
@@ -459,6 +542,7 @@ def _check_run(
         )
     for name, ctrl in controllers.items():
         _check_sample_rate(name, _fastest_pole(spindle, ctrl, sim), sim)
+        _discrete_series(spindle.law(ctrl).series, 1.0 / sim.sample_rate, f"controllers.{name}")
 
 
 @single_blas_thread
@@ -472,7 +556,8 @@ def run_simulation(
 
     spindle : AmbSpindle (rotor, radial bearings, sensors, tool point, loop dynamics)
     controllers : name → Controller (DecentralizedPID, ModalDecoupling,
-                  OutputFeedbackController, or any object with ``law``)
+                  OutputFeedbackController, TransferFunctionController, any of them in a
+                  FilteredController, or any object with ``law``)
     sim : SimulationSettings (SI; :func:`lobes.config.build.settings_from_config` makes
           one from a config)
     progress : optional ``progress(done, total, label)`` per controller (:mod:`lobes.progress`)
