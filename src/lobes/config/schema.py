@@ -454,19 +454,25 @@ class FilterConfig(ConfigModel):
         return self
 
 
-MAX_TF_COEFFICIENTS = 21  # degree 20: polynomial values of s^20 at 1e6 rad/s stay finite
+# Degree at most 20 and |coefficient| at most 1e30: s^20 at 1e6 rad/s times 1e30 is 1e150,
+# far from overflow.
+MAX_TF_COEFFICIENTS = 21
+TF_COEFFICIENT_MAX = 1e30
+Coefficient = Annotated[Real, Field(ge=-TF_COEFFICIENT_MAX, le=TF_COEFFICIENT_MAX)]
 
 
 class TransferFunctionConfig(ConfigModel):
-    numerator: list[Real] = Field(
+    numerator: list[Coefficient] = Field(
         min_length=1,
         max_length=MAX_TF_COEFFICIENTS,
-        description="coefficients of the numerator in powers of s, highest first [A/m s^k]",
+        description="coefficients of the numerator in powers of s, highest first [A/m s^k]; "
+        f"1 to {MAX_TF_COEFFICIENTS}, each ≥ -1e30, ≤ 1e30",
     )
-    denominator: list[Real] = Field(
+    denominator: list[Coefficient] = Field(
         min_length=1,
         max_length=MAX_TF_COEFFICIENTS,
-        description="coefficients of the denominator in powers of s, highest first [s^k]",
+        description="coefficients of the denominator in powers of s, highest first [s^k]; "
+        f"1 to {MAX_TF_COEFFICIENTS}, each ≥ -1e30, ≤ 1e30",
     )
 
     @model_validator(mode="after")
