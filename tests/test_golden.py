@@ -7,7 +7,7 @@ Regenerated on purpose since: qiao2020_design (the light-damping grid refinement
 both speed-consistent configs when the consistent boundary began to refine its nodes
 (qiao2020_amb_spindle moved by at most 0.05%, qiao2020_design by 0.65% at its barely damped
 controller; the worst error against the exact per-speed solution is unchanged,
-benchmarks/consistent_nodes.py).
+benchmarks/consistent_nodes.py). Written when its config was added: qiao2020_filters.
 """
 
 from __future__ import annotations
