@@ -384,4 +384,118 @@ def test_lobe_chart_says_where_the_lobes_are_when_none_show(
         assert f"{case.absolute.depth * 1e3:.4g} mm" in text
     # Where lobes show (the 1-DOF benchmark, many lobes in range), no note.
     assert len(np.unique(one_dof_sweep.cases[0].boundary.lobe)) > 1
-    assert not _texts(lobes_figure(one_dof_sweep).axes[0])
+    texts = [t.get_text() for t in lobes_figure(one_dof_sweep).axes[0].texts]
+    assert texts
+    assert all(t.startswith("k=") for t in texts)  # the lobe numbers only
+
+
+# --- lobes.png: stable region, lobe numbers, legend, shared depth, flip parts -------------
+
+
+@pytest.fixture(scope="module")
+def sdm_sweep() -> lobes.SweepResult:
+    # The 1-DOF benchmark at a_e/D = 0.05 has flip lobes (Insperger & Stépán 2004).
+    return lobes.run_sweep(
+        _model(
+            "benchmark_1dof_ae005.yaml",
+            ("method: zoa", "method: sdm\n  sdm_steps: 40"),
+            ("points: 2000}", "points: 60}"),
+        )[1]
+    )
+
+
+def _fill_top(ax: Any, x: np.ndarray) -> np.ndarray:
+    """The upper edge of the stable-region fill of ``ax`` at ``x``."""
+    from matplotlib.collections import PolyCollection
+
+    (fill,) = [c for c in ax.collections if isinstance(c, PolyCollection)]
+    v = fill.get_paths()[0].vertices
+    upper = v[v[:, 1] > 0]
+    order = np.argsort(upper[:, 0], kind="stable")
+    return np.interp(x, upper[order, 0], upper[order, 1])
+
+
+def test_lobe_chart_shades_the_stable_region_under_the_boundary(
+    one_dof_sweep: lobes.SweepResult, li_sweep: lobes.SweepResult
+) -> None:
+    fig = lobes_figure(one_dof_sweep)
+    ax = fig.axes[0]
+    b = one_dof_sweep.cases[0].boundary
+    rpm = b.spindle_speed / RPM
+    top = ax.get_ylim()[1]
+    np.testing.assert_allclose(_fill_top(ax, rpm), np.minimum(b.depth_limit * 1e3, top))
+    # Several rotor speeds and the speed-consistent case: shaded under the latter.
+    coarse = (("points: 20000", "points: 1500"), ("points: 2000}", "points: 200}"))
+    qiao = lobes.run_sweep(_model("qiao2020_amb_spindle.yaml", *coarse)[1])
+    names = dict.fromkeys(c.controller for c in qiao.cases)
+    for ax, name in zip(lobes_figure(qiao).axes, names, strict=True):
+        (own,) = [c for c in qiao.cases if (c.controller, c.rotor_speed_label) == (name, "spindle")]
+        ob = own.boundary
+        np.testing.assert_allclose(_fill_top(ax, ob.spindle_speed / RPM), ob.depth_limit * 1e3)
+
+
+def test_lobe_chart_numbers_the_lobes_at_their_minima_inside_the_chart(
+    one_dof_sweep: lobes.SweepResult,
+) -> None:
+    ax = lobes_figure(one_dof_sweep).axes[0]
+    a = one_dof_sweep.cases[0].absolute
+    assert a is not None
+    lo, hi = ax.get_xlim()
+    rpm = a.spindle_speeds / RPM
+    inside = {f"k={k}" for k in np.flatnonzero((rpm >= lo) & (rpm <= hi))}
+    assert inside == {"k=1", "k=2", "k=3", "k=4"}  # 5000–25000 rpm
+    labels = {t.get_text(): t for t in ax.texts if t.get_text().startswith("k=")}
+    assert set(labels) == inside
+    for text, t in labels.items():
+        x, y = t.xy  # type: ignore[attr-defined]
+        assert x == pytest.approx(rpm[int(text[2:])])
+        assert y == pytest.approx(a.depth * 1e3)
+        assert t.get_fontsize() < 9
+
+
+def test_lobe_chart_keeps_the_legend_off_the_lobes(one_dof_sweep: lobes.SweepResult) -> None:
+    fig = lobes_figure(one_dof_sweep)
+    fig.draw_without_rendering()
+    ax = fig.axes[0]
+    legend = ax.get_legend()
+    assert legend is not None
+    assert legend.get_window_extent().x0 >= ax.get_window_extent().x1
+
+
+def test_lobe_chart_panels_share_one_depth_scale(li_sweep: lobes.SweepResult) -> None:
+    shared = {lobes_figure(li_sweep).axes[i].get_ylim() for i in range(3)}
+    assert len(shared) == 1
+    own = {lobes_figure(li_sweep, share_depth=False).axes[i].get_ylim() for i in range(3)}
+    assert len(own) == 3  # the controllers' limits differ
+    # On the caller's Axes too.
+    axes = Figure().subplots(3, 1)
+    lobes_figure(li_sweep, axes=axes)
+    assert len({ax.get_ylim() for ax in axes}) == 1
+
+
+def test_lobe_chart_marks_the_flip_parts_of_an_sdm_boundary(
+    sdm_sweep: lobes.SweepResult,
+) -> None:
+    from matplotlib.colors import to_rgba
+
+    from lobes.plot.lobes import FLIP_STYLE
+
+    b = sdm_sweep.cases[0].boundary
+    assert b.kind is not None
+    kinds = set(b.kind.tolist())
+    assert {"hopf", "flip"} <= kinds
+    ax = lobes_figure(sdm_sweep).axes[0]
+    flip = [line for line in ax.lines if to_rgba(line.get_color()) == to_rgba(FLIP_STYLE["color"])]
+    assert len(flip) == 1
+    y = np.asarray(flip[0].get_ydata(), dtype=float)
+    drawn = np.isfinite(y)
+    np.testing.assert_array_equal(drawn, (b.kind == "flip") & np.isfinite(b.depth_limit))
+    np.testing.assert_allclose(y[drawn], b.depth_limit[drawn] * 1e3)
+    assert flip[0].get_linewidth() > 2 * max(
+        line.get_linewidth() for line in ax.lines if line is not flip[0]
+    )
+    labels = ax.get_legend_handles_labels()[1]
+    assert any("flip" in s and "Hopf" in s for s in labels)
+    # A ZOA chart has no flip parts.
+    zoa = lobes_figure(lobes.run_sweep(_model("benchmark_1dof_slot.yaml")[1])).axes[0]
+    assert not any(to_rgba(line.get_color()) == to_rgba(FLIP_STYLE["color"]) for line in zoa.lines)

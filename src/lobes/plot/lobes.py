@@ -14,9 +14,9 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
     from numpy.typing import NDArray
 
-    from lobes.stability.results import CaseResult, LobeSet, SweepResult
+    from lobes.stability.results import Boundary, CaseResult, LobeSet, SweepResult
 
-__all__ = ["lobes_figure"]
+__all__ = ["FLIP_STYLE", "lobes_figure"]
 
 
 def lobes_figure(
@@ -26,6 +26,7 @@ def lobes_figure(
     *,
     ax: Axes | None = None,
     axes: Any = None,
+    share_depth: bool = True,
 ) -> Figure:
     """Lobes [mm] against spindle speed [rpm], after Qiao & Tang's (2020) Fig. 6: one panel
     per controller, one colour per rotor speed (thin lobes, the boundary drawn over them),
@@ -35,28 +36,57 @@ def lobes_figure(
     ceiling : [m] lobe points above it are not drawn
     ax : one Axes to draw on (a result with one controller)
     axes : one Axes per controller, in the order of ``result.cases``
-    Without ``ax``/``axes`` a new Figure is made (no pyplot, no backend change).
-    Where only one lobe reaches the speed range, a note on the panel says where the
-    lobes are.
+    share_depth : one depth scale for every panel, so that controllers compare by eye
+    Without ``ax``/``axes`` a new Figure is made (no pyplot, no backend change), its legends
+    beside the panels. The stable region (below the speed-consistent boundary, or the lone
+    case's, or the lowest of the cases') is shaded; lobe numbers k stand at each lobe's
+    minimum inside the chart (ZOA); flip (period-doubling) parts of an SDM or
+    multi-frequency boundary are marked, the rest being Hopf. Where only one lobe reaches
+    the speed range, a note on the panel says where the lobes are.
     """
     if ax is not None and axes is not None:
         raise ValueError("give ax= or axes=, not both")
     controllers = list(dict.fromkeys(c.controller for c in result.cases))
     n = len(controllers)
-    fig, grid, _ = figure_axes(
-        [ax] if ax is not None else axes, (n, 1), (9, 4.5 * n), "lobes_figure"
+    fig, grid, made = figure_axes(
+        [ax] if ax is not None else axes,
+        (n, 1),
+        (12, 4.5 * n),
+        "lobes_figure",
+        sharey=share_depth,
     )
-    for panel, controller in zip(grid[:, 0], controllers, strict=True):
-        cases = [c for c in result.cases if c.controller == controller]
-        _draw_cases(panel, cases, result.method, ceiling)
+    panels = list(grid[:, 0])
+    groups = [[c for c in result.cases if c.controller == name] for name in controllers]
+    tops = []
+    for panel, cases in zip(panels, groups, strict=True):
+        tops.append(_draw_cases(panel, cases, result.method, ceiling))
+        if overlay is not None:
+            over = [c for c in overlay.cases if c.controller == cases[0].controller]
+            _draw_overlay(panel, over, overlay.method, single=len(cases) == 1)
+    for panel, top in zip(panels, tops, strict=True):
+        depth = max(tops) if share_depth else top
+        panel.set_ylim(0, 1.5 * depth if depth > 0 else 1.0)
+    for panel, controller, cases in zip(panels, controllers, groups, strict=True):
+        _shade_stable(panel, cases)
+        _label_lobes(panel, cases)
+        for i, case in enumerate(cases):
+            _mark_above_depth_max(panel, case, _color(case, i), f"{_label_of(result.method)}: ")
         if overlay is not None:
             over = [c for c in overlay.cases if c.controller == controller]
-            _draw_overlay(panel, over, overlay.method, single=len(cases) == 1)
+            for j, case in enumerate(over):
+                color = _color(case, 3 if len(cases) == 1 else j)
+                _mark_above_depth_max(
+                    panel, case, color, f"{_label_of(overlay.method)}: ", overlay=True
+                )
         panel.set_title(result.name + (f" — {controller}" if controller else ""))
         text = _where_the_lobes_are(cases)
         if text:
             note(panel, text, "upper center")  # the boundary stays below 2/3 of the height
-        panel.legend(loc="upper left", fontsize=8, framealpha=0.9)
+        if made:
+            # Beside the panel: the lobes reach every corner of it.
+            panel.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+        else:
+            panel.legend(loc="upper left", fontsize=8, framealpha=0.9)
     return fig
 
 
@@ -130,12 +160,23 @@ def _label(case: CaseResult, method: str) -> str:
     return f"{_label_of(method)} boundary"
 
 
-def _draw_cases(ax: Axes, cases: list[CaseResult], method: str, ceiling: float | None) -> None:
+def _color(case: CaseResult, i: int) -> str:
+    """The speed-consistent case black, the others by their index in the panel."""
+    return "black" if case.rotor_speed_label == "spindle" else f"C{i}"
+
+
+def _finite(depth_mm: np.ndarray) -> np.ndarray:
+    return np.where(np.isfinite(depth_mm), depth_mm, np.nan)
+
+
+def _draw_cases(ax: Axes, cases: list[CaseResult], method: str, ceiling: float | None) -> float:
+    """Lobes, boundaries and absolute limits of one panel; returns the depth [mm] the
+    panel should show (the 99th percentile of its boundaries), before any margin."""
     top = 0.0
     lo = hi = 0.0
     for i, case in enumerate(cases):
         consistent = case.rotor_speed_label == "spindle"
-        color = "black" if consistent else f"C{i}"
+        color = _color(case, i)
         b = case.boundary
         rpm = b.spindle_speed * RAD_S_TO_RPM
         lo, hi = rpm[0], rpm[-1]
@@ -146,12 +187,13 @@ def _draw_cases(ax: Axes, cases: list[CaseResult], method: str, ceiling: float |
         depth = b.depth_limit * 1e3
         ax.plot(
             rpm,
-            np.where(np.isfinite(depth), depth, np.nan),
+            _finite(depth),
             color=color,
             lw=2.6 if consistent or len(cases) == 1 else 1.8,
             label=_label(case, method),
             zorder=3,
         )
+        _mark_flip(ax, b, depth)
         finite = depth[np.isfinite(depth)]
         if finite.size:
             top = max(top, float(np.percentile(finite, 99)))
@@ -167,30 +209,126 @@ def _draw_cases(ax: Axes, cases: list[CaseResult], method: str, ceiling: float |
                 zorder=2,
             )
     ax.set_xlim(lo, hi)
-    ax.set_ylim(0, 1.5 * top if top > 0 else 1.0)
-    for i, case in enumerate(cases):
-        color = "black" if case.rotor_speed_label == "spindle" else f"C{i}"
-        _mark_above_depth_max(ax, case, color, f"{_label_of(method)}: ")
     ax.set_xlabel("spindle speed [rpm]")
     ax.set_ylabel("axial depth of cut [mm]")
     ax.grid(True, alpha=0.3)
+    return top
+
+
+FLIP_STYLE: dict[str, Any] = {
+    "color": "#e6ab02",
+    "lw": 7.0,
+    "alpha": 0.5,
+    "solid_capstyle": "butt",
+    "zorder": 2.5,
+}
+"""How the flip (period-doubling) parts of a boundary are marked: a gold band behind the
+line, whatever the line's colour and dashes (the case colours are C0…C9)."""
+
+
+def _mark_flip(ax: Axes, b: Boundary, depth_mm: np.ndarray) -> None:
+    """A band behind the flip parts of ``b`` (SDM and multi-frequency ``kind``); the legend
+    names the flip band once per panel and the rest of the boundary as Hopf."""
+    if b.kind is None:
+        return
+    flip = np.asarray(b.kind == "flip") & np.isfinite(depth_mm)
+    if not flip.any():
+        return
+    label = "flip (period doubling) part; unmarked: Hopf"
+    if any(line.get_label() == label for line in ax.lines):
+        label = "_nolegend_"
+    rpm = b.spindle_speed * RAD_S_TO_RPM
+    ax.plot(rpm, np.where(flip, depth_mm, np.nan), label=label, **FLIP_STYLE)
+
+
+def _shade_stable(ax: Axes, cases: list[CaseResult]) -> None:
+    """Shade the stable region: below the speed-consistent boundary where there is one,
+    else below the lone case's or the lowest of the cases' (stable at every rotor speed
+    drawn). Where no lobe reaches, or SDM finds the cut stable up to its ``depth_max``,
+    the shading goes up to the top of the chart or to ``depth_max``."""
+    own = [c for c in cases if c.rotor_speed_label == "spindle"]
+    shaded = own if own else cases
+    top = ax.get_ylim()[1]
+    depth = []
+    for case in shaded:
+        b = case.boundary
+        d = np.where(np.isfinite(b.depth_limit), b.depth_limit * 1e3, top)
+        if b.depth_max is not None:
+            d = np.where(b.above_depth_max(), min(b.depth_max * 1e3, top), d)
+        depth.append(d)
+    if own:
+        label = "stable: below the speed-consistent boundary"
+    elif len(cases) == 1:
+        label = "stable: below the boundary"
+    else:
+        label = "stable at every rotor speed drawn"
+    rpm = shaded[0].boundary.spindle_speed * RAD_S_TO_RPM
+    ax.fill_between(
+        rpm,
+        0.0,
+        np.minimum(np.min(depth, axis=0), top),
+        facecolor="tab:green",
+        alpha=0.12,
+        lw=0,
+        label=label,
+        zorder=0.5,
+    )
+    ax.set_ylim(top=top)
+
+
+def _label_lobes(ax: Axes, cases: list[CaseResult]) -> None:
+    """'k=…' above each lobe's minimum (the absolute limit, reached by lobe k at
+    ``absolute.spindle_speeds[k]``) where it lies inside the chart, in the case's colour;
+    a label that would touch one already placed is left out."""
+    import matplotlib.patheffects as pe
+
+    x0, x1 = ax.get_xlim()
+    y0, y1 = ax.get_ylim()
+    placed: list[tuple[float, float]] = []
+    for i, case in enumerate(cases):
+        a = case.absolute
+        if a is None or case.lobes is None or not a.spindle_speeds.size:
+            continue
+        depth = a.depth * 1e3
+        if not y0 <= depth <= y1:
+            continue
+        fy = (depth - y0) / (y1 - y0)
+        for k, speed in enumerate(a.spindle_speeds * RAD_S_TO_RPM):
+            if not x0 <= speed <= x1:
+                continue
+            fx = (speed - x0) / (x1 - x0)
+            if any(abs(fx - px) < 0.035 and abs(fy - py) < 0.05 for px, py in placed):
+                continue
+            placed.append((fx, fy))
+            ax.annotate(
+                f"k={k}",
+                (speed, depth),
+                xytext=(0, 4),
+                textcoords="offset points",
+                ha="center",
+                va="bottom",
+                fontsize=7,
+                color=_color(case, i),
+                path_effects=[pe.withStroke(linewidth=2.0, foreground="white")],
+                annotation_clip=True,
+                zorder=6,
+            )
 
 
 def _draw_overlay(ax: Axes, cases: list[CaseResult], method: str, single: bool) -> None:
     for j, case in enumerate(cases):
-        color_index = 3 if single else j  # a distinct colour over a single case
+        color = _color(case, 3 if single else j)  # a distinct colour over a single case
         depth = case.boundary.depth_limit * 1e3
         ax.plot(
             case.boundary.spindle_speed * RAD_S_TO_RPM,
-            np.where(np.isfinite(depth), depth, np.nan),
-            color="black" if case.rotor_speed_label == "spindle" else f"C{color_index}",
+            _finite(depth),
+            color=color,
             lw=1.6,
             ls="--",
             label=f"{case.title + ', ' if case.title else ''}{_label_of(method)} boundary",
             zorder=4,
         )
-        color = "black" if case.rotor_speed_label == "spindle" else f"C{color_index}"
-        _mark_above_depth_max(ax, case, color, f"{_label_of(method)}: ", overlay=True)
+        _mark_flip(ax, case.boundary, depth)
 
 
 def _mark_above_depth_max(
