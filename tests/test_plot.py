@@ -231,15 +231,45 @@ def test_frf_leaves_out_round_off_terms(qiao_frf: Any) -> None:
     cross = mag[:, :, 0, 1].max(axis=1) > ZERO_RELATIVE * mag.max(axis=(1, 2, 3))
     zero_speed = {s for (_, s), on in zip(qiao_frf.cases, cross, strict=True) if not on}
     assert zero_speed == {"0"}  # the symmetric rotor at rest
-    assert "0 rpm" in top[1].get_title()
+    # A plain sentence in the panel, not a title: which terms, where, and why.
+    assert top[1].get_title() == "Gxy"
+    text = " ".join(_texts(top[1]).split())
+    assert "Gxy and Gyx are zero to round-off at 0 rpm" in text
+    assert "gyroscopic" in text
+    assert not _texts(top[0])
 
 
-def test_frf_phase_is_unwrapped(qiao_frf: Any) -> None:
+def test_frf_phase_lies_in_minus_360_to_0(qiao_frf: Any) -> None:
     fig = frf_figure(qiao_frf)
-    lines = [line for ax in fig.axes[4:] for line in ax.lines]
+    lines = [line for ax in fig.axes[4:8] for line in ax.lines]
     assert lines
+    wrapped = 0
     for line in lines:
-        assert np.max(np.abs(np.diff(np.asarray(line.get_ydata(), dtype=float)))) <= 180.0
+        y = np.asarray(line.get_ydata(), dtype=float)
+        finite = y[np.isfinite(y)]
+        assert np.all(finite > -360.0)
+        assert np.all(finite <= 0.0)
+        # Broken (NaN) where it wraps: no vertical line joins the ends of a turn.
+        steps = np.diff(y)
+        assert np.all(np.abs(steps[np.isfinite(steps)]) <= 180.0)
+        wrapped += int(np.isnan(y).any())
+    assert wrapped  # the cross terms turn through more than 360°
+    assert fig.axes[4].get_ylabel() == "phase [deg]"
+
+
+def test_frf_draws_the_real_part_that_sets_the_limit(qiao_frf: Any) -> None:
+    fig = frf_figure(qiao_frf)
+    row = fig.axes[8:12]
+    assert "real part [µm/N]" in row[0].get_ylabel()
+    assert "negative minimum sets the limit" in row[0].get_ylabel()
+    mag = np.abs(qiao_frf.frf)
+    for col, (i, j) in enumerate(((0, 0), (0, 1), (1, 0), (1, 1))):
+        on = mag[:, :, i, j].max(axis=1) > ZERO_RELATIVE * mag.max(axis=(1, 2, 3))
+        ys = [np.asarray(ln.get_ydata(), dtype=float) for ln in row[col].lines]
+        drawn = [y for y in ys if y.size == qiao_frf.frequency.size]  # not the zero line
+        assert len(drawn) == on.sum()
+        for y, c in zip(drawn, np.flatnonzero(on), strict=True):
+            np.testing.assert_allclose(y, qiao_frf.frf[c, :, i, j].real * 1e6)
 
 
 def test_frf_frequency_axis_is_log_where_the_grid_spans_decades(
@@ -251,17 +281,26 @@ def test_frf_frequency_axis_is_log_where_the_grid_spans_decades(
     assert {ax.get_xscale() for ax in frf_figure(narrow).axes} == {"linear"}
 
 
-def test_frf_one_colour_per_controller_and_legend_off_the_axes(qiao_frf: Any) -> None:
+def test_frf_one_colour_per_controller_one_style_per_speed_legends_off_the_axes(
+    qiao_frf: Any,
+) -> None:
     fig = frf_figure(qiao_frf)
     colour: dict[str, set[str]] = {}
+    style: dict[str, set[Any]] = {}
     for line in fig.axes[0].lines:
-        controller = line.get_label().rsplit(", ", 1)[0]
+        controller, speed = line.get_label().rsplit(", ", 1)
         colour.setdefault(controller, set()).add(to_hex(line.get_color()))
+        style.setdefault(speed, set()).add(str(line._unscaled_dash_pattern))  # (offset, dashes)
     assert set(colour) == {c for c, _ in qiao_frf.cases}
     assert all(len(c) == 1 for c in colour.values())
     assert len({next(iter(c)) for c in colour.values()}) == len(colour)
+    assert all(len(s) == 1 for s in style.values())
+    assert len({next(iter(s)) for s in style.values()}) == len(style)  # distinct dashes
     assert all(ax.get_legend() is None for ax in fig.axes)
-    assert len(fig.legends) == 1
+    titles = {leg.get_title().get_text(): leg for leg in fig.legends}
+    assert set(titles) == {"controller", "rotor speed [rpm]"}
+    speeds = [t.get_text() for t in titles["rotor speed [rpm]"].get_texts()]
+    assert speeds == list(dict.fromkeys(s for _, s in qiao_frf.cases))
 
 
 # --- simulation.png ----------------------------------------------------------------------

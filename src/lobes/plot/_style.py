@@ -86,6 +86,8 @@ def note(ax: Axes, text: str, loc: str = "center", width: int = 64) -> None:
         "upper right": (0.98, 0.96, "right", "top"),
         "lower right": (0.98, 0.04, "right", "bottom"),
         "upper left": (0.02, 0.96, "left", "top"),
+        "lower left": (0.02, 0.04, "left", "bottom"),
+        "lower center": (0.5, 0.04, "center", "bottom"),
         "upper center": (0.5, 0.96, "center", "top"),
     }[loc]
     ax.text(
