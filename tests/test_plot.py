@@ -405,6 +405,51 @@ def test_campbell_shades_and_explains_speeds_without_whirl_modes(li_campbell: An
     assert gaps == {"PD": False, "fuzzy PD": True, "SMC": True}
 
 
+def test_campbell_draws_the_tooth_passing_line(
+    li_model: tuple[lobes.Config, lobes.Problem], li_campbell: Any
+) -> None:
+    teeth = li_model[1].cutting.teeth
+    assert all(cb.teeth == teeth for _, cb in li_campbell)  # campbell_data carries them
+    fig = campbell_figure(li_campbell)
+    for ax, (_, cb) in zip(fig.axes[: len(li_campbell)], li_campbell, strict=True):
+        slopes = {}
+        for line in ax.lines:
+            x, y = (np.asarray(a, dtype=float) for a in line.get_data())
+            if line.get_linestyle() != "None" and x.size == 2:
+                slopes[line.get_label()] = (y[1] - y[0]) / (x[1] - x[0])  # [Hz/rpm]
+        assert slopes[f"{teeth}× rotor speed (tooth passing)"] == pytest.approx(teeth / 60)
+        assert slopes["1× rotor speed"] == pytest.approx(1 / 60)
+        assert cb.rotor_speed[-1] / RPM == pytest.approx(20000)
+    # A diagram without a cutter draws no tooth-passing line.
+    name, cb = li_campbell[0]
+    bare = campbell_figure([(name, dataclasses.replace(cb, teeth=None))])
+    assert not [ln for ln in bare.axes[0].lines if "tooth" in ln.get_label()]
+
+
+def test_campbell_markers_and_damping_axis_do_not_mislead(li_model: Any) -> None:
+    from lobes.plot.campbell import DAMPING_MIN_SPAN
+
+    # Qiao & Tang (2020) modal decoupling: ζ 0.1 falling to 0.089, a 1% change.
+    model = _model("qiao2020_amb_spindle.yaml", ("points: 20000", "points: 1000"))[1]
+    data = campbell_data(model, np.linspace(0, 16000, 9) * RPM)
+    fig = campbell_figure(data)
+    n = len(data)
+    for col, (_, cb) in enumerate(data):
+        ax_z = fig.axes[n + col]
+        lo, hi = ax_z.get_ylim()
+        assert lo <= 0.0
+        assert hi - lo >= DAMPING_MIN_SPAN
+        assert hi >= np.nanmax(cb.damping_ratio)
+        # Forward marks stand on their point, backward ones hang from it: a forward and a
+        # backward mode at one frequency do not overlap into an hourglass.
+        marks = {ln.get_label(): ln for ln in fig.axes[col].lines if ln.get_marker() != "None"}
+        up = marks["forward"].get_marker()
+        down = marks["backward"].get_marker()
+        assert np.min(np.asarray(up)[:, 1]) >= 0
+        assert np.max(np.asarray(down)[:, 1]) <= 0
+        assert marks["forward"].get_markersize() <= 6
+
+
 # --- lobes.png without lobes -------------------------------------------------------------
 
 

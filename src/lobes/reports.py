@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -80,10 +82,15 @@ def frf_data(
 def campbell_data(
     problem: Problem, rotor_speed: NDArray[np.float64] | None = None
 ) -> list[tuple[str, Campbell]]:
-    """Closed-loop whirl modes per controller from 0 to the top spindle speed [rad/s]."""
+    """Closed-loop whirl modes per controller from 0 to the top spindle speed [rad/s], each
+    carrying the cutter's teeth (the figure's tooth-passing line)."""
     spindle = _spindle(problem)
     speeds = np.linspace(0.0, problem.spindle_speed[-1], 61) if rotor_speed is None else rotor_speed
-    return [(name, spindle.campbell(ctrl, speeds)) for name, ctrl in problem.controllers]
+    teeth = problem.cutting.teeth
+    return [
+        (name, dataclasses.replace(spindle.campbell(ctrl, speeds), teeth=teeth))
+        for name, ctrl in problem.controllers
+    ]
 
 
 def check_report(

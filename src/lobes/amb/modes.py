@@ -81,6 +81,9 @@ class Campbell:
     natural_frequency : ndarray (n_speed, n_mode) |λ| [rad/s]
     damping_ratio : ndarray (n_speed, n_mode)    [-]
     whirl : ndarray of str (n_speed, n_mode)     'forward' | 'backward' | ''
+    teeth : int or None                          the cutter's teeth N, for the figure's
+                                                 tooth-passing line N × rotor speed (None:
+                                                 no cutter known, no line)
     Modes are sorted by natural frequency at each speed, not tracked across speeds.
     """
 
@@ -89,6 +92,7 @@ class Campbell:
     natural_frequency: NDArray[np.float64]
     damping_ratio: NDArray[np.float64]
     whirl: NDArray[np.str_]
+    teeth: int | None = None
 
     def plot(self, name: str = "", *, axes: Any = None) -> Figure:
         """:func:`lobes.plot.campbell_figure` of this diagram alone, its column headed

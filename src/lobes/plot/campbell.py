@@ -14,18 +14,29 @@ if TYPE_CHECKING:
 
     from lobes.amb.modes import Campbell
 
-__all__ = ["campbell_figure"]
+__all__ = ["DAMPING_MIN_SPAN", "campbell_figure"]
 
 # lobes.amb.spindle counts a root as a whirl mode when Im λ > 0 and ζ < 0.99.
 _MODE_DAMPING_LIMIT = 0.99
-_WHIRLS = (("forward", "^", "C3"), ("backward", "v", "C0"))
+# Triangles standing on (forward) and hanging from (backward) their point: a forward and
+# a backward mode at one frequency make a two-coloured diamond, not an hourglass.
+_UP = [(-1.0, 0.0), (1.0, 0.0), (0.0, 1.7), (-1.0, 0.0)]  # base on the marker's point
+_DOWN = [(x, -y) for x, y in _UP]
+_WHIRLS: tuple[tuple[str, Any, str], ...] = (("forward", _UP, "C3"), ("backward", _DOWN, "C0"))
+_MARKER_SIZE = 5.0
+
+DAMPING_MIN_SPAN = 0.05
+"""The damping axis spans at least this much [-] from 0 (or from the least damping if it
+is negative), so that a 1% change does not fill the panel."""
 
 
 def campbell_figure(
     campbells: list[tuple[str, Campbell]], *, axes: Any = None, title: str | None = None
 ) -> Figure:
     """Whirl frequency [Hz] and damping ratio [-] against rotor speed [rpm], one column per
-    controller; forward whirl ▲, backward ▼; the synchronous line 1× dotted.
+    controller; forward whirl ▲ (standing on its point), backward ▼ (hanging from it); the
+    synchronous line 1× dotted and, where the diagram carries the cutter's teeth N, the
+    tooth-passing line N× dashed; the damping axis from 0 (:data:`DAMPING_MIN_SPAN`).
 
     axes : 2×n Axes (frequency row, damping row; one column per controller), or None for a
            new Figure with shared x-axes (no pyplot, no backend change). Returns the Figure.
@@ -61,17 +72,43 @@ def _draw_column(column: np.ndarray, name: str, cb: Campbell) -> None:
     hz = cb.frequency * RAD_S_TO_HZ
     for whirl, marker, color in _WHIRLS:
         sel = cb.whirl == whirl
-        ax_f.scatter(grid_rpm[sel], hz[sel], marker=marker, s=12, color=color, label=whirl)
-        ax_z.scatter(grid_rpm[sel], cb.damping_ratio[sel], marker=marker, s=12, color=color)
+        style = {"ls": "none", "marker": marker, "ms": _MARKER_SIZE, "color": color}
+        ax_f.plot(grid_rpm[sel], hz[sel], label=whirl, **style)
+        ax_z.plot(grid_rpm[sel], cb.damping_ratio[sel], **style)
     if rpm.size:
-        ax_f.plot([0, rpm[-1]], [0, rpm[-1] / 60], ls=":", color="gray", label="1× rotor speed")
+        top = rpm[-1] / 60  # [Hz] at the top speed, 1×
+        ax_f.plot([0, rpm[-1]], [0, top], ls=":", color="gray", label="1× rotor speed")
+        if cb.teeth:
+            ax_f.plot(
+                [0, rpm[-1]],
+                [0, cb.teeth * top],
+                ls="--",
+                lw=1.0,
+                color="0.35",
+                label=f"{cb.teeth}× rotor speed (tooth passing)",
+            )
     _mark_missing(ax_f, ax_z, rpm, np.isfinite(cb.frequency).sum(axis=1))
+    _damping_limits(ax_z, cb.damping_ratio)
     ax_f.set_title(name)
     ax_f.set_ylabel("whirl frequency [Hz]")
     ax_z.set_ylabel("damping ratio [-]")
     ax_z.set_xlabel("rotor speed [rpm]")
     for ax in column:
         ax.grid(True, alpha=0.3)
+
+
+def _damping_limits(ax: Axes, zeta: np.ndarray) -> None:
+    """From 0 (or the least damping, if negative) to a little above the most, spanning at
+    least :data:`DAMPING_MIN_SPAN`; not far above 1 when the modes are near it."""
+    finite = zeta[np.isfinite(zeta)]
+    if not finite.size:
+        return
+    lo = min(0.0, float(finite.min()))
+    hi = float(finite.max())
+    top = max(hi + 0.1 * (hi - lo), lo + DAMPING_MIN_SPAN)
+    if hi <= 1.0:
+        top = min(top, max(1.05, lo + DAMPING_MIN_SPAN))
+    ax.set_ylim(lo, top)
 
 
 def _mark_missing(ax_f: Axes, ax_z: Axes, rpm: np.ndarray, count: np.ndarray) -> None:
