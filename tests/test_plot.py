@@ -68,7 +68,7 @@ def li_simulation(li_model: tuple[lobes.Config, lobes.Problem]) -> SimulationRes
 
 @pytest.fixture(scope="module")
 def startup_simulation() -> SimulationResult:
-    cfg, model = _model("qiao2020_startup.yaml", ("duration_s: 0.3", "duration_s: 0.1"))
+    cfg, model = _model("qiao2020_startup.yaml")  # 0.3 s: settled after about 0.1 s
     return run_simulation(
         model.spindle, dict(model.controllers), settings_from_config(cfg.simulation)
     )
@@ -306,15 +306,20 @@ def test_frf_one_colour_per_controller_one_style_per_speed_legends_off_the_axes(
 # --- simulation.png ----------------------------------------------------------------------
 
 
-def test_simulation_marks_panels_that_do_not_move(li_simulation: SimulationResult) -> None:
+def test_simulation_folds_panels_that_do_not_move_into_one_note(
+    li_simulation: SimulationResult,
+) -> None:
     fig = plot_simulation(li_simulation)
-    x_a, x_b, y_a, y_b, z = fig.axes[:5]
-    # A step on x_A after decoupling: y and z stay exactly at rest.
-    for j, ax in ((2, y_a), (3, y_b)):
+    x_a, x_b, current, still = fig.axes
+    # A step on x_A after decoupling: y and z stay exactly at rest, so they get no panel.
+    for j in (2, 3):
         assert np.ptp(li_simulation.displacement[:, :, j]) == 0
-        assert not ax.lines
-        assert "does not move" in _texts(ax)
-    assert not z.lines
+    assert [ax.get_ylabel().split(" ")[0] for ax in (x_a, x_b, current)] == ["x_A", "x_B", "i_xA"]
+    assert not still.lines
+    assert not still.axison
+    text = _texts(still)
+    for name in ("y_A", "y_B", "z"):
+        assert f"{name} does not move" in text
     assert len(x_a.lines) == len(li_simulation.controllers) + 1  # and the reference
     assert x_b.lines  # nanometres of coupling: small, but it moves
 
@@ -328,10 +333,10 @@ def test_simulation_treats_round_off_as_flat_and_has_no_offsets(
         li_simulation, axial=np.full_like(li_simulation.axial, 1.25e-4) + noise
     )
     fig = plot_simulation(sim)
-    z = fig.axes[4]
-    assert not z.lines
-    assert "0.125 mm" in _texts(z)
-    assert "0 to 0.125 mm" in _texts(z)  # the reference stays at 0
+    still = fig.axes[-1]
+    assert not any(ax.get_ylabel().startswith("z ") for ax in fig.axes)
+    assert "z does not move" in _texts(still)
+    assert "0 to 0.125 mm" in " ".join(_texts(still).split())  # the reference stays at 0
     fig.draw_without_rendering()
     for ax in fig.axes:
         assert ax.yaxis.get_offset_text().get_text() == ""
@@ -365,6 +370,47 @@ def test_simulation_colours_are_the_same_in_every_panel(
     assert {line.get_label() for line in fig.axes[6].lines} >= {
         f"{c}: {a}" for c in startup_simulation.controllers for a in "xy"
     }
+
+
+def test_simulation_keeps_each_controllers_trace_in_sight(
+    startup_simulation: SimulationResult,
+) -> None:
+    # Both Qiao & Tang (2020) controllers place the same translational poles: their x_A
+    # traces nearly coincide, so the one drawn later must be narrower and on top.
+    fig = plot_simulation(startup_simulation)
+    for ax in fig.axes[:5]:
+        drawn = [ln for ln in ax.lines if ln.get_label() in startup_simulation.controllers]
+        widths = [ln.get_linewidth() for ln in drawn]
+        orders = [ln.get_zorder() for ln in drawn]
+        assert widths == sorted(widths, reverse=True)
+        assert len(set(widths)) == len(widths)
+        assert orders == sorted(orders)
+    orbit = fig.axes[-1]
+    assert orbit.get_aspect() == 1.0
+    assert orbit.get_adjustable() == "datalim"
+
+
+def test_simulation_trims_the_time_axis_to_where_something_happens(
+    startup_simulation: SimulationResult, li_simulation: SimulationResult
+) -> None:
+    # Start-up: the rotor has settled long before the run ends.
+    fig = plot_simulation(startup_simulation)
+    t = startup_simulation.time
+    x_a = fig.axes[0]
+    lo, hi = x_a.get_xlim()
+    assert lo == t[0]
+    assert hi < t[0] + 0.5 * (t[-1] - t[0])
+    assert "shown, flat outside" in x_a.get_xlabel()
+    # Whatever is cut is flat: x_A there is within 1% of its swing of its last value.
+    x = startup_simulation.displacement[:, :, 0]
+    after = t > hi
+    assert after.any()
+    assert np.all(np.abs(x[:, after] - x[:, -1:]) <= 0.01 * np.ptp(x, axis=1, keepdims=True))
+    # The step response of Li & Zeng (2023) moves until near its end: the whole run.
+    fig = plot_simulation(li_simulation)
+    t = li_simulation.time
+    assert fig.axes[0].get_xlim()[1] >= t[-1]
+    assert fig.axes[0].get_xlabel() == "time [s]"
 
 
 # --- campbell.png ------------------------------------------------------------------------

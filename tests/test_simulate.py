@@ -257,12 +257,14 @@ def test_table_has_the_contract_columns(step) -> None:
     assert cols[2][-1] == pytest.approx(0.125, rel=1e-3)  # x_a in mm after the SMC step
 
 
-def test_plot_draws_every_axis(step) -> None:
+def test_plot_draws_every_axis_that_moves(step) -> None:
     from lobes.plot.simulation import plot_simulation
 
     fig = plot_simulation(step)
-    assert len(fig.axes) == 6
+    # x_A, x_B and the current move; y_A, y_B and z share one note, the fourth panel.
+    assert len(fig.axes) == 4
     assert len(fig.axes[0].lines) == 4  # three controllers and the reference
+    assert "y_A does not move" in fig.axes[3].texts[0].get_text()
     import matplotlib.pyplot as plt
 
     plt.close(fig)
