@@ -273,3 +273,78 @@ def test_designs_rank_by_depth_then_within_the_tolerance_by_sensitivity() -> Non
     # Equal depths (to rounding) go by sensitivity even at tolerance 0.
     h = _history([1.0e-3, 1.0e-3 * (1 - 1e-12)], [2.9, 1.2])
     assert design_run._ranked(h, 0.0).tolist() == [1, 0]
+
+
+# --- design.png and the bound warning ----------------------------------------------------
+
+
+def test_design_result_carries_the_search_bounds(result: design_run.DesignResult) -> None:
+    from lobes.design.candidates import DEFAULT_BOUNDS, PARAMETERS
+
+    assert result.history.names == PARAMETERS["modal"]
+    expected = [DEFAULT_BOUNDS["modal"][name] for name in result.history.names]
+    np.testing.assert_array_equal(result.bounds, expected)  # the config gives none
+    assert np.all((result.best >= result.bounds[:, 0]) & (result.best <= result.bounds[:, 1]))
+
+
+def test_a_parameter_on_its_search_bound_is_warned_and_marked(
+    result: design_run.DesignResult,
+) -> None:
+    import dataclasses
+
+    from lobes.plot import design_figure
+
+    x = result.best
+    bounds = result.bounds.copy()
+    bounds[0] = [x[0], x[0] + 1000.0]  # on its lower bound
+    bounds[2] = [x[2] - 1000.0, x[2] + 4.0]  # 0.4% of the span below the upper one: on it
+    bounds[4] = [x[4] - 1000.0, x[4] + 20.0]  # 2% below: inside
+    hit = dataclasses.replace(result, bounds=bounds)
+    np.testing.assert_array_equal(hit.on_bound(), [True, False, True, False, False])
+    warned = [line for line in hit.summary() if line.startswith("warning:")]
+    names = result.history.names
+    assert len(warned) == 2
+    for k in (0, 2):
+        lo, hi = bounds[k]
+        assert any(
+            f"{names[k]} {x[k]:.4g} sits on its search bound [{lo:g}, {hi:g}]: "
+            f"widen design.bounds.{names[k]}" == w[len("warning: ") :]
+            for w in warned
+        )
+    assert not [line for line in result.summary() if line.startswith("warning:")]
+    ax = design_figure(hit).axes[3]
+    red = [t.get_text() for t in ax.texts if t.get_color() == "red"]
+    assert len(red) == 2
+    assert all("on its bound" in t for t in red)
+    assert any(f"design.bounds.{names[2]}" in t for t in red)
+
+
+def test_design_figure_shows_every_sensitivity_curve_and_the_polish(
+    result: design_run.DesignResult,
+) -> None:
+    import dataclasses
+
+    from lobes.plot import design_figure
+
+    s = result.sensitivity_designed
+    fig = design_figure(result)
+    ax_s, ax_c = fig.axes[1], fig.axes[2]
+    curves = [ln for ln in ax_s.lines if not ln.get_label().startswith("limit")]
+    # Qiao & Tang's (2020) rotor on identical bearings: the four curves are one.
+    assert np.ptp(s, axis=1).max() <= 1e-9 * s.max()
+    assert [ln.get_label() for ln in curves] == ["xA = xB = yA = yB"]
+    # Where xB differs, it gets its own line, in its own dashes and width.
+    s2 = s.copy()
+    s2[:, 1] *= 1.05
+    ax2 = design_figure(dataclasses.replace(result, sensitivity_designed=s2)).axes[1]
+    curves = [ln for ln in ax2.lines if not ln.get_label().startswith("limit")]
+    assert [ln.get_label() for ln in curves] == ["xA = yA = yB", "xB"]
+    assert curves[0].get_linestyle() != curves[1].get_linestyle()
+    assert curves[0].get_linewidth() > curves[1].get_linewidth()
+    # The local polish (generation −1) is marked and named in the convergence panel.
+    h = result.history
+    polish = np.flatnonzero((h.generation == -1) & h.feasible)
+    assert polish.size
+    (marked,) = [ln for ln in ax_c.lines if ln.get_label().startswith("local polish")]
+    np.testing.assert_array_equal(marked.get_xdata(), polish)
+    assert ax_c.patches  # its span shaded

@@ -15,7 +15,10 @@ from lobes.units import RPM
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-__all__ = ["ControllerFigures", "DesignResult", "SearchHistory"]
+__all__ = ["ON_BOUND_RELATIVE", "ControllerFigures", "DesignResult", "SearchHistory"]
+
+ON_BOUND_RELATIVE = 0.005
+"""A designed parameter within this fraction of its bound span from a bound sits on it."""
 
 
 @dataclass(frozen=True)
@@ -78,6 +81,8 @@ class DesignResult:
     sensitivity_freq : (n_ws,) [rad/s]  sensitivity_designed : (n_ws, 4) [-], peak |S_jj|
                                         over rotor speeds, for the figure
     constraints : DesignConstraints     the limits the design meets
+    bounds : (n_p, 2)                   the search range [min, max] of each parameter, in
+                                        the units of ``history.names``
     name : str                          the config's name, for titles
     warnings : tuple of str             seed : int
     timings : dict of stage → wall time [s]
@@ -92,6 +97,7 @@ class DesignResult:
     sensitivity_freq: NDArray[np.float64]
     sensitivity_designed: NDArray[np.float64]
     constraints: DesignConstraints
+    bounds: NDArray[np.float64]
     name: str = ""
     warnings: tuple[str, ...] = ()
     seed: int = 0
@@ -103,8 +109,16 @@ class DesignResult:
 
         return design_figure(self, axes=axes)
 
+    def on_bound(self) -> NDArray[np.bool_]:
+        """Per parameter (n_p,): the design sits on its search bound, within
+        :data:`ON_BOUND_RELATIVE` of the bound span from it; the optimum may lie beyond."""
+        lo, hi = self.bounds[:, 0], self.bounds[:, 1]
+        near = ON_BOUND_RELATIVE * (hi - lo)
+        return np.asarray((self.best - lo <= near) | (hi - self.best <= near))
+
     def summary(self) -> list[str]:
-        """The design and its figures beside the starting controllers', as lines."""
+        """The design and its figures beside the starting controllers', as lines, then a
+        warning for each parameter on its search bound (:meth:`on_bound`)."""
         names = self.history.names
         params = ", ".join(f"{n} {v:.4g}" for n, v in zip(names, self.best, strict=True))
         lines = [f"designed ({self.family}): {params}"]
@@ -125,4 +139,12 @@ class DesignResult:
                 f"{f.name:<{width}}  {f.limit * 1e3:>9.4g}  {rpm:>7.0f}"
                 f"  {f.min_damping_ratio:>11.4f}  {f.max_sensitivity:>7.3f}"
             )
+        for name, x, (lo, hi), on in zip(
+            names, self.best, self.bounds, self.on_bound(), strict=True
+        ):
+            if on:
+                lines.append(
+                    f"warning: {name} {x:.4g} sits on its search bound [{lo:g}, {hi:g}]: "
+                    f"widen design.bounds.{name}"
+                )
         return lines

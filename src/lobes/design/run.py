@@ -281,6 +281,7 @@ def run_design(
         sensitivity_freq=np.geomspace(*SENSITIVITY_BAND_HZ, FINE_SENSITIVITY_POINTS) * HZ,
         sensitivity_designed=sens,
         constraints=spec.constraints,
+        bounds=np.array(spec.bounds, dtype=float),
         name=spec.name,
         warnings=tuple(warnings),
         seed=seed,
