@@ -313,3 +313,39 @@ def test_check_lists_rotor_modes_apart_from_loop_roots() -> None:
     assert max(freqs) < 1000
     loop = next(x for x in lines if "delay-approximation roots" in x)
     assert all(float(f) > 3000 for f in re.findall(r"(\d+) Hz", loop))
+
+
+def test_check_draws_the_loop_only_when_asked(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    cfg = _amb_config(tmp_path)
+    run = tmp_path / "run"
+    run.mkdir()
+    monkeypatch.chdir(run)
+    r = runner.invoke(app, ["check", str(cfg)])
+    assert r.exit_code == 0, r.output
+    assert not list(run.iterdir())  # without --out, nothing is written
+    assert not (tmp_path / "out").exists()
+    r = runner.invoke(app, ["check", str(cfg), "--out", str(tmp_path / "d")])
+    assert r.exit_code == 0, r.output
+    assert sorted(p.name for p in (tmp_path / "d").iterdir()) == ["check.png"]
+    assert (tmp_path / "d" / "check.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "check.png" in r.stdout
+
+
+def test_check_curves_peak_where_the_check_report_says() -> None:
+    # Two routes to the peak |S|: check_report's 6001-point sensitivity_peaks, and the
+    # curves check.png draws (1201 points over the same band, every fifth of the 6001).
+    from lobes.reports import check_curves, check_report
+
+    text = QIAO.read_text().replace("points: 20000", "points: 500")
+    model = lobes.build_problem(lobes.parse_config(text), QIAO.parent)
+    curves = check_curves(model)
+    reports = check_report(model, whirl=False)
+    assert curves.sensitivity.shape == (2, len(reports) // 2, 1201, 4)
+    for rep in reports:
+        c = curves.controllers.index(rep.controller)
+        k = int(np.flatnonzero(curves.rotor_speed == rep.rotor_speed)[0])
+        peak = curves.sensitivity[c, k].max(axis=0)
+        np.testing.assert_allclose(peak, rep.sensitivity_peak, rtol=0.02)
+        assert np.all(peak <= rep.sensitivity_peak * (1 + 1e-9))  # the finer grid finds more

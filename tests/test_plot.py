@@ -413,6 +413,38 @@ def test_simulation_trims_the_time_axis_to_where_something_happens(
     assert fig.axes[0].get_xlabel() == "time [s]"
 
 
+# --- check.png ---------------------------------------------------------------------------
+
+
+def test_check_figure_draws_sensitivity_zones_and_closed_loop_per_axis() -> None:
+    from lobes.plot import check_figure
+    from lobes.reports import check_curves
+
+    model = _model("qiao2020_amb_spindle.yaml", ("points: 20000", "points: 500"))[1]
+    curves = check_curves(model)
+    fig = check_figure(curves)
+    n_c, n_s = curves.sensitivity.shape[:2]
+    assert [ax.get_title() for ax in fig.axes[:4]] == ["xA", "xB", "yA", "yB"]
+    for j in range(4):
+        s_ax, t_ax, p_ax = fig.axes[j], fig.axes[4 + j], fig.axes[8 + j]
+        drawn = [ln for ln in s_ax.lines if np.size(ln.get_xdata()) == curves.frequency.size]
+        assert len(drawn) == n_c * n_s
+        np.testing.assert_allclose(drawn[0].get_ydata(), curves.sensitivity[0, 0, :, j])
+        zones = sorted(
+            float(ln.get_ydata()[0]) for ln in s_ax.lines if np.size(ln.get_xdata()) == 2
+        )
+        assert zones == sorted(curves.zone_limits)
+        assert s_ax.get_ylim()[1] >= max(curves.sensitivity[..., j].max(), zones[-1])
+        np.testing.assert_allclose(
+            t_ax.lines[0].get_ydata(), np.abs(curves.closed_loop[0, 0, :, j])
+        )
+        for line in p_ax.lines:
+            y = np.asarray(line.get_ydata(), dtype=float)
+            assert np.all((y[np.isfinite(y)] > -360) & (y[np.isfinite(y)] <= 0))
+    titles = {leg.get_title().get_text() for leg in fig.legends}
+    assert titles == {"controller", "rotor speed [rpm]"}
+
+
 # --- campbell.png ------------------------------------------------------------------------
 
 

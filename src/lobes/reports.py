@@ -1,8 +1,10 @@
-"""Analyses besides the sweep: tool FRFs, Campbell diagrams and AMB loop reports."""
+"""Analyses besides the sweep: tool FRFs, Campbell diagrams and AMB loop reports and curves."""
 
 from __future__ import annotations
 
 import dataclasses
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -15,10 +17,16 @@ from lobes.progress import Progress, report
 from lobes.stability.results import FrfResult, ModeReport
 from lobes.units import HZ, RPM
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
 __all__ = [
+    "CHECK_POINTS",
     "MIN_DAMPING",
+    "CheckCurves",
     "NoSpindleError",
     "campbell_data",
+    "check_curves",
     "check_report",
     "frf_data",
     "loop_bandwidth",
@@ -145,6 +153,70 @@ def check_report(
                 )
             )
     return out
+
+
+CHECK_POINTS = 1201
+"""Log-spaced frequencies of check.png's curves, 0.01 Hz to 10 kHz (the band of
+:func:`check_report`, at 200 points per decade)."""
+
+
+@dataclass(frozen=True)
+class CheckCurves:
+    """Bearing-axis loop curves of every controller at the reported rotor speeds (AMB).
+
+    name : str                                  the problem's name (titles)
+    controllers : tuple of str (n_c,)
+    rotor_speed : ndarray (n_s,) [rad/s]        the speeds of :func:`report_speeds`
+    frequency : ndarray (n_w,) [rad/s]
+    sensitivity : ndarray (n_c, n_s, n_w, 4) [-]  |S_o[j, j]| per bearing axis
+                                                [xA, xB, yA, yB] (ISO 14839-3)
+    closed_loop : ndarray (n_c, n_s, n_w, 4) complex [-]  T_o[j, j] = 1 − S_o[j, j], the
+                                                closed-loop transfer from a reference (or
+                                                sensor noise) at axis j to its sensed
+                                                displacement
+    zone_limits : (float, float, float)         the |S| bounds of zones A/B, B/C, C/D [-]
+    """
+
+    name: str
+    controllers: tuple[str, ...]
+    rotor_speed: NDArray[np.float64]
+    frequency: NDArray[np.float64]
+    sensitivity: NDArray[np.float64]
+    closed_loop: NDArray[np.complex128]
+    zone_limits: tuple[float, float, float] = ISO_14839_LIMITS
+
+    def plot(self, *, axes: Any = None) -> Figure:
+        """:func:`lobes.plot.check_figure` of these curves (``axes``: its panels' Axes)."""
+        from lobes.plot.check import check_figure
+
+        fig: Figure = check_figure(self, axes=axes)
+        return fig
+
+
+def check_curves(
+    problem: Problem, limits: tuple[float, float, float] = ISO_14839_LIMITS
+) -> CheckCurves:
+    """The output sensitivity and closed-loop transfer per bearing axis, per controller, at
+    the reported rotor speeds (:func:`report_speeds`), on :data:`CHECK_POINTS` frequencies
+    (AMB only): what `lobes check --out` draws."""
+    spindle = _spindle(problem)
+    w = HZ * np.logspace(-2, 4, CHECK_POINTS)
+    speeds = np.array([speed for _, speed in report_speeds(problem)])
+    diag = np.stack(
+        [
+            np.diagonal(spindle.output_sensitivity(ctrl, w, speeds), axis1=-2, axis2=-1)
+            for _, ctrl in problem.controllers
+        ]
+    )  # (n_c, n_s, n_w, 4)
+    return CheckCurves(
+        problem.name,
+        tuple(name for name, _ in problem.controllers),
+        speeds,
+        w,
+        np.abs(diag),
+        1.0 - diag,
+        limits,
+    )
 
 
 def loop_bandwidth(report: ModeReport) -> float:

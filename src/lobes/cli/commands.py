@@ -233,12 +233,19 @@ def sweep(
 
 @app.command(short_help="validate a config; AMB: loop modes and sensitivity")
 @_input_errors
-def check(config: ConfigArg) -> None:
+def check(
+    config: ConfigArg,
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", help="also draw check.png (AMB) into this folder"),
+    ] = None,
+) -> None:
     """Validate the config; for an AMB spindle report the closed-loop modes and the
-    sensitivity peaks (ISO 14839-3 zones) per controller and rotor speed."""
+    sensitivity peaks (ISO 14839-3 zones) per controller and rotor speed; with --out DIR
+    also draw the sensitivity and closed-loop transfer per bearing axis: check.png."""
     import numpy as np
 
-    from lobes.reports import check_report, loop_warnings
+    from lobes.reports import check_curves, check_report, loop_warnings
 
     cfg, problem = _load(config, warn=True)
     hz = problem.chatter_freq / HZ
@@ -256,6 +263,8 @@ def check(config: ConfigArg) -> None:
         f"spindle speeds {rpm[0]:g}–{rpm[-1]:g} rpm ({rpm.size} points)"
     )
     if problem.spindle is None:
+        if out is not None:
+            typer.echo("note: check.png draws an AMB loop: nothing written", err=True)
         return
     used = problem.rotor_speeds_used() / RPM
     typer.echo(
@@ -298,6 +307,10 @@ def check(config: ConfigArg) -> None:
         typer.echo(f"  sensitivity peak |S| (ISO 14839-3 zone, limits {limits}): {peaks}")
     for w in loop_warnings(reports, limits):
         typer.echo(f"warning: {w}", err=True)
+    if out is not None:
+        from lobes.io.files import write_check
+
+        _wrote(out, write_check(check_curves(problem, limits), out, warn=_warn))
 
 
 def _real_poles(poles: Any) -> str:

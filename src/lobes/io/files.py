@@ -40,6 +40,7 @@ from lobes.units import HZ, MM, RPM
 if TYPE_CHECKING:
     from lobes.amb.modes import Campbell
     from lobes.design.results import DesignResult, SearchHistory
+    from lobes.reports import CheckCurves
     from lobes.sim.amb_loop import SimulationResult
     from lobes.sim.milling import MillingSimulation
     from lobes.stability.results import FrfResult, SweepResult
@@ -50,6 +51,7 @@ __all__ = [
     "read_frf_csv",
     "run_record",
     "write_campbell",
+    "write_check",
     "write_design",
     "write_frf",
     "write_json",
@@ -434,6 +436,19 @@ def write_campbell(
         "campbell.png": lambda p: _save_figure(campbell_figure(campbells), p),
     }
     return write_set(out_dir, "campbell", writers, None, progress, warn)
+
+
+def write_check(
+    curves: CheckCurves,
+    out_dir: Path,
+    progress: Progress | None = None,
+    warn: Warn | None = None,
+) -> list[Path]:
+    """check.png of a :class:`lobes.reports.CheckCurves` (`lobes check --out`)."""
+    from lobes.plot.check import check_figure
+
+    writers = {"check.png": lambda p: _save_figure(check_figure(curves), p)}
+    return write_set(out_dir, "check", writers, None, progress, warn)
 
 
 VERIFY_COLUMNS = ("time_s", "x_mm", "y_mm", "fx_n", "fy_n", "tooth_pass")

@@ -7,6 +7,7 @@ the caller's backend stays as it was. matplotlib is imported only when a figure 
 """
 
 from lobes.plot.campbell import campbell_figure
+from lobes.plot.check import check_figure
 from lobes.plot.design import design_figure
 from lobes.plot.frf import frf_figure
 from lobes.plot.lobes import lobes_figure
@@ -15,6 +16,7 @@ from lobes.plot.verify import verify_figure
 
 __all__ = [
     "campbell_figure",
+    "check_figure",
     "design_figure",
     "frf_figure",
     "lobes_figure",

@@ -15,6 +15,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 __all__ = [
+    "LINE_STYLES",
     "RAD_S_TO_HZ",
     "RAD_S_TO_RPM",
     "controller_colors",
@@ -22,7 +23,11 @@ __all__ = [
     "length_unit",
     "note",
     "runs",
+    "wrapped_phase",
 ]
+
+LINE_STYLES: tuple[Any, ...] = ("-", "--", ":", "-.", (0, (7, 2, 1, 2, 1, 2)), (0, (1, 3)))
+"""One line style per rotor speed (frf.png, check.png), in order."""
 
 # Label units: divide by the factors of lobes.units.
 RAD_S_TO_RPM = 1 / RPM
@@ -110,3 +115,16 @@ def runs(mask: Sequence[bool] | np.ndarray) -> list[tuple[int, int]]:
     m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
     edges = np.flatnonzero(np.diff(m.astype(np.int8)))
     return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
+def wrapped_phase(x: np.ndarray, unwrapped: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A phase curve [deg] against ``x`` in (−360, 0]: shifted whole by turns where it fits
+    there, else wrapped, with a NaN where it wraps so that no vertical line joins the two
+    ends of a turn."""
+    shift = -360.0 * np.ceil(np.max(unwrapped) / 360.0)  # its maximum into (−360, 0]
+    y = unwrapped + shift
+    if np.min(y) > -360.0:
+        return x, y
+    y = -np.mod(-y, 360.0)  # in (−360, 0]
+    breaks = np.flatnonzero(np.abs(np.diff(y)) > 180.0) + 1
+    return np.insert(x.astype(float), breaks, np.nan), np.insert(y, breaks, np.nan)

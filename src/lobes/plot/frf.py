@@ -6,7 +6,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from lobes.plot._style import RAD_S_TO_HZ, controller_colors, figure_axes, length_unit, note
+from lobes.plot._style import (
+    LINE_STYLES,
+    RAD_S_TO_HZ,
+    controller_colors,
+    figure_axes,
+    length_unit,
+    note,
+    wrapped_phase,
+)
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -25,7 +33,7 @@ loop has a mode at 1 Hz on a 5–2000 Hz grid)."""
 
 _ZERO_TEXT = f"{ZERO_RELATIVE:g}".replace("e-0", "e-")
 _TERMS = ((0, 0, "xx"), (0, 1, "xy"), (1, 0, "yx"), (1, 1, "yy"))
-_STYLES: tuple[Any, ...] = ("-", "--", ":", "-.", (0, (7, 2, 1, 2, 1, 2)), (0, (1, 3)))
+_STYLES = LINE_STYLES
 
 
 def frf_figure(frf: FrfResult, *, axes: Any = None) -> Figure:
@@ -60,7 +68,7 @@ def frf_figure(frf: FrfResult, *, axes: Any = None) -> Figure:
             if not shown[c, i, j]:
                 continue
             grid[0, col].plot(hz, mag[c, :, i, j], label=label, **style)
-            grid[1, col].plot(*_wrapped(hz, phase[c, :, i, j]), **style)
+            grid[1, col].plot(*wrapped_phase(hz, phase[c, :, i, j]), **style)
             grid[2, col].plot(hz, frf.frf[c, :, i, j].real * re_factor, **style)
     log_x = hz[0] > 0 and hz[-1] / hz[0] > LOG_FREQUENCY_SPAN
     for col, (i, j, name) in enumerate(_TERMS):
@@ -73,18 +81,6 @@ def frf_figure(frf: FrfResult, *, axes: Any = None) -> Figure:
         fig.suptitle(f"{frf.name}: tool-point FRF (milling frame)")
     _legends(fig, grid, frf, colors, speeds, made)
     return fig
-
-
-def _wrapped(hz: np.ndarray, unwrapped: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """A phase curve [deg] in (−360, 0]: shifted whole by turns where it fits there, else
-    wrapped, with a NaN where it wraps so that no vertical line joins the two ends."""
-    shift = -360.0 * np.ceil(np.max(unwrapped) / 360.0)  # its maximum into (−360, 0]
-    y = unwrapped + shift
-    if np.min(y) > -360.0:
-        return hz, y
-    y = -np.mod(-y, 360.0)  # in (−360, 0]
-    breaks = np.flatnonzero(np.abs(np.diff(y)) > 180.0) + 1
-    return np.insert(hz.astype(float), breaks, np.nan), np.insert(y, breaks, np.nan)
 
 
 def _case_label(controller: str, speed: str, name: str) -> str:
