@@ -68,7 +68,7 @@ def li_simulation(li_model: tuple[lobes.Config, lobes.Problem]) -> SimulationRes
 
 @pytest.fixture(scope="module")
 def startup_simulation() -> SimulationResult:
-    cfg, model = _model("qiao2020_startup.yaml", ("duration_s: 0.3", "duration_s: 0.1"))
+    cfg, model = _model("qiao2020_startup.yaml")  # 0.3 s: settled after about 0.1 s
     return run_simulation(
         model.spindle, dict(model.controllers), settings_from_config(cfg.simulation)
     )
@@ -231,15 +231,45 @@ def test_frf_leaves_out_round_off_terms(qiao_frf: Any) -> None:
     cross = mag[:, :, 0, 1].max(axis=1) > ZERO_RELATIVE * mag.max(axis=(1, 2, 3))
     zero_speed = {s for (_, s), on in zip(qiao_frf.cases, cross, strict=True) if not on}
     assert zero_speed == {"0"}  # the symmetric rotor at rest
-    assert "0 rpm" in top[1].get_title()
+    # A plain sentence in the panel, not a title: which terms, where, and why.
+    assert top[1].get_title() == "Gxy"
+    text = " ".join(_texts(top[1]).split())
+    assert "Gxy and Gyx are zero to round-off at 0 rpm" in text
+    assert "gyroscopic" in text
+    assert not _texts(top[0])
 
 
-def test_frf_phase_is_unwrapped(qiao_frf: Any) -> None:
+def test_frf_phase_lies_in_minus_360_to_0(qiao_frf: Any) -> None:
     fig = frf_figure(qiao_frf)
-    lines = [line for ax in fig.axes[4:] for line in ax.lines]
+    lines = [line for ax in fig.axes[4:8] for line in ax.lines]
     assert lines
+    wrapped = 0
     for line in lines:
-        assert np.max(np.abs(np.diff(np.asarray(line.get_ydata(), dtype=float)))) <= 180.0
+        y = np.asarray(line.get_ydata(), dtype=float)
+        finite = y[np.isfinite(y)]
+        assert np.all(finite > -360.0)
+        assert np.all(finite <= 0.0)
+        # Broken (NaN) where it wraps: no vertical line joins the ends of a turn.
+        steps = np.diff(y)
+        assert np.all(np.abs(steps[np.isfinite(steps)]) <= 180.0)
+        wrapped += int(np.isnan(y).any())
+    assert wrapped  # the cross terms turn through more than 360°
+    assert fig.axes[4].get_ylabel() == "phase [deg]"
+
+
+def test_frf_draws_the_real_part_that_sets_the_limit(qiao_frf: Any) -> None:
+    fig = frf_figure(qiao_frf)
+    row = fig.axes[8:12]
+    assert "real part [µm/N]" in row[0].get_ylabel()
+    assert "negative minimum sets the limit" in row[0].get_ylabel()
+    mag = np.abs(qiao_frf.frf)
+    for col, (i, j) in enumerate(((0, 0), (0, 1), (1, 0), (1, 1))):
+        on = mag[:, :, i, j].max(axis=1) > ZERO_RELATIVE * mag.max(axis=(1, 2, 3))
+        ys = [np.asarray(ln.get_ydata(), dtype=float) for ln in row[col].lines]
+        drawn = [y for y in ys if y.size == qiao_frf.frequency.size]  # not the zero line
+        assert len(drawn) == on.sum()
+        for y, c in zip(drawn, np.flatnonzero(on), strict=True):
+            np.testing.assert_allclose(y, qiao_frf.frf[c, :, i, j].real * 1e6)
 
 
 def test_frf_frequency_axis_is_log_where_the_grid_spans_decades(
@@ -251,31 +281,45 @@ def test_frf_frequency_axis_is_log_where_the_grid_spans_decades(
     assert {ax.get_xscale() for ax in frf_figure(narrow).axes} == {"linear"}
 
 
-def test_frf_one_colour_per_controller_and_legend_off_the_axes(qiao_frf: Any) -> None:
+def test_frf_one_colour_per_controller_one_style_per_speed_legends_off_the_axes(
+    qiao_frf: Any,
+) -> None:
     fig = frf_figure(qiao_frf)
     colour: dict[str, set[str]] = {}
+    style: dict[str, set[Any]] = {}
     for line in fig.axes[0].lines:
-        controller = line.get_label().rsplit(", ", 1)[0]
+        controller, speed = line.get_label().rsplit(", ", 1)
         colour.setdefault(controller, set()).add(to_hex(line.get_color()))
+        style.setdefault(speed, set()).add(str(line._unscaled_dash_pattern))  # (offset, dashes)
     assert set(colour) == {c for c, _ in qiao_frf.cases}
     assert all(len(c) == 1 for c in colour.values())
     assert len({next(iter(c)) for c in colour.values()}) == len(colour)
+    assert all(len(s) == 1 for s in style.values())
+    assert len({next(iter(s)) for s in style.values()}) == len(style)  # distinct dashes
     assert all(ax.get_legend() is None for ax in fig.axes)
-    assert len(fig.legends) == 1
+    titles = {leg.get_title().get_text(): leg for leg in fig.legends}
+    assert set(titles) == {"controller", "rotor speed [rpm]"}
+    speeds = [t.get_text() for t in titles["rotor speed [rpm]"].get_texts()]
+    assert speeds == list(dict.fromkeys(s for _, s in qiao_frf.cases))
 
 
 # --- simulation.png ----------------------------------------------------------------------
 
 
-def test_simulation_marks_panels_that_do_not_move(li_simulation: SimulationResult) -> None:
+def test_simulation_folds_panels_that_do_not_move_into_one_note(
+    li_simulation: SimulationResult,
+) -> None:
     fig = plot_simulation(li_simulation)
-    x_a, x_b, y_a, y_b, z = fig.axes[:5]
-    # A step on x_A after decoupling: y and z stay exactly at rest.
-    for j, ax in ((2, y_a), (3, y_b)):
+    x_a, x_b, current, still = fig.axes
+    # A step on x_A after decoupling: y and z stay exactly at rest, so they get no panel.
+    for j in (2, 3):
         assert np.ptp(li_simulation.displacement[:, :, j]) == 0
-        assert not ax.lines
-        assert "does not move" in _texts(ax)
-    assert not z.lines
+    assert [ax.get_ylabel().split(" ")[0] for ax in (x_a, x_b, current)] == ["x_A", "x_B", "i_xA"]
+    assert not still.lines
+    assert not still.axison
+    text = _texts(still)
+    for name in ("y_A", "y_B", "z"):
+        assert f"{name} does not move" in text
     assert len(x_a.lines) == len(li_simulation.controllers) + 1  # and the reference
     assert x_b.lines  # nanometres of coupling: small, but it moves
 
@@ -289,10 +333,10 @@ def test_simulation_treats_round_off_as_flat_and_has_no_offsets(
         li_simulation, axial=np.full_like(li_simulation.axial, 1.25e-4) + noise
     )
     fig = plot_simulation(sim)
-    z = fig.axes[4]
-    assert not z.lines
-    assert "0.125 mm" in _texts(z)
-    assert "0 to 0.125 mm" in _texts(z)  # the reference stays at 0
+    still = fig.axes[-1]
+    assert not any(ax.get_ylabel().startswith("z ") for ax in fig.axes)
+    assert "z does not move" in _texts(still)
+    assert "0 to 0.125 mm" in " ".join(_texts(still).split())  # the reference stays at 0
     fig.draw_without_rendering()
     for ax in fig.axes:
         assert ax.yaxis.get_offset_text().get_text() == ""
@@ -326,6 +370,79 @@ def test_simulation_colours_are_the_same_in_every_panel(
     assert {line.get_label() for line in fig.axes[6].lines} >= {
         f"{c}: {a}" for c in startup_simulation.controllers for a in "xy"
     }
+
+
+def test_simulation_keeps_each_controllers_trace_in_sight(
+    startup_simulation: SimulationResult,
+) -> None:
+    # Both Qiao & Tang (2020) controllers place the same translational poles: their x_A
+    # traces nearly coincide, so the one drawn later must be narrower and on top.
+    fig = plot_simulation(startup_simulation)
+    for ax in fig.axes[:5]:
+        drawn = [ln for ln in ax.lines if ln.get_label() in startup_simulation.controllers]
+        widths = [ln.get_linewidth() for ln in drawn]
+        orders = [ln.get_zorder() for ln in drawn]
+        assert widths == sorted(widths, reverse=True)
+        assert len(set(widths)) == len(widths)
+        assert orders == sorted(orders)
+    orbit = fig.axes[-1]
+    assert orbit.get_aspect() == 1.0
+    assert orbit.get_adjustable() == "datalim"
+
+
+def test_simulation_trims_the_time_axis_to_where_something_happens(
+    startup_simulation: SimulationResult, li_simulation: SimulationResult
+) -> None:
+    # Start-up: the rotor has settled long before the run ends.
+    fig = plot_simulation(startup_simulation)
+    t = startup_simulation.time
+    x_a = fig.axes[0]
+    lo, hi = x_a.get_xlim()
+    assert lo == t[0]
+    assert hi < t[0] + 0.5 * (t[-1] - t[0])
+    assert "shown, flat outside" in x_a.get_xlabel()
+    # Whatever is cut is flat: x_A there is within 1% of its swing of its last value.
+    x = startup_simulation.displacement[:, :, 0]
+    after = t > hi
+    assert after.any()
+    assert np.all(np.abs(x[:, after] - x[:, -1:]) <= 0.01 * np.ptp(x, axis=1, keepdims=True))
+    # The step response of Li & Zeng (2023) moves until near its end: the whole run.
+    fig = plot_simulation(li_simulation)
+    t = li_simulation.time
+    assert fig.axes[0].get_xlim()[1] >= t[-1]
+    assert fig.axes[0].get_xlabel() == "time [s]"
+
+
+# --- check.png ---------------------------------------------------------------------------
+
+
+def test_check_figure_draws_sensitivity_zones_and_closed_loop_per_axis() -> None:
+    from lobes.plot import check_figure
+    from lobes.reports import check_curves
+
+    model = _model("qiao2020_amb_spindle.yaml", ("points: 20000", "points: 500"))[1]
+    curves = check_curves(model)
+    fig = check_figure(curves)
+    n_c, n_s = curves.sensitivity.shape[:2]
+    assert [ax.get_title() for ax in fig.axes[:4]] == ["xA", "xB", "yA", "yB"]
+    for j in range(4):
+        s_ax, t_ax, p_ax = fig.axes[j], fig.axes[4 + j], fig.axes[8 + j]
+        drawn = [ln for ln in s_ax.lines if np.size(ln.get_xdata()) == curves.frequency.size]
+        assert len(drawn) == n_c * n_s
+        np.testing.assert_allclose(drawn[0].get_ydata(), curves.sensitivity[0, 0, :, j])
+        zones = sorted(
+            float(ln.get_ydata()[0]) for ln in s_ax.lines if np.size(ln.get_xdata()) == 2
+        )
+        assert zones == sorted(curves.zone_limits)
+        assert s_ax.get_ylim()[1] >= max(curves.sensitivity[..., j].max(), zones[-1])
+        np.testing.assert_allclose(
+            t_ax.lines[0].get_ydata(), np.abs(curves.closed_loop[0, 0, :, j])
+        )
+        for line in p_ax.lines:
+            y = np.asarray(line.get_ydata(), dtype=float)
+            assert np.all((y[np.isfinite(y)] > -360) & (y[np.isfinite(y)] <= 0))
+    titles = {leg.get_title().get_text() for leg in fig.legends}
+    assert titles == {"controller", "rotor speed [rpm]"}
 
 
 # --- campbell.png ------------------------------------------------------------------------
@@ -366,6 +483,51 @@ def test_campbell_shades_and_explains_speeds_without_whirl_modes(li_campbell: An
     assert gaps == {"PD": False, "fuzzy PD": True, "SMC": True}
 
 
+def test_campbell_draws_the_tooth_passing_line(
+    li_model: tuple[lobes.Config, lobes.Problem], li_campbell: Any
+) -> None:
+    teeth = li_model[1].cutting.teeth
+    assert all(cb.teeth == teeth for _, cb in li_campbell)  # campbell_data carries them
+    fig = campbell_figure(li_campbell)
+    for ax, (_, cb) in zip(fig.axes[: len(li_campbell)], li_campbell, strict=True):
+        slopes = {}
+        for line in ax.lines:
+            x, y = (np.asarray(a, dtype=float) for a in line.get_data())
+            if line.get_linestyle() != "None" and x.size == 2:
+                slopes[line.get_label()] = (y[1] - y[0]) / (x[1] - x[0])  # [Hz/rpm]
+        assert slopes[f"{teeth}× rotor speed (tooth passing)"] == pytest.approx(teeth / 60)
+        assert slopes["1× rotor speed"] == pytest.approx(1 / 60)
+        assert cb.rotor_speed[-1] / RPM == pytest.approx(20000)
+    # A diagram without a cutter draws no tooth-passing line.
+    name, cb = li_campbell[0]
+    bare = campbell_figure([(name, dataclasses.replace(cb, teeth=None))])
+    assert not [ln for ln in bare.axes[0].lines if "tooth" in ln.get_label()]
+
+
+def test_campbell_markers_and_damping_axis_do_not_mislead(li_model: Any) -> None:
+    from lobes.plot.campbell import DAMPING_MIN_SPAN
+
+    # Qiao & Tang (2020) modal decoupling: ζ 0.1 falling to 0.089, a 1% change.
+    model = _model("qiao2020_amb_spindle.yaml", ("points: 20000", "points: 1000"))[1]
+    data = campbell_data(model, np.linspace(0, 16000, 9) * RPM)
+    fig = campbell_figure(data)
+    n = len(data)
+    for col, (_, cb) in enumerate(data):
+        ax_z = fig.axes[n + col]
+        lo, hi = ax_z.get_ylim()
+        assert lo <= 0.0
+        assert hi - lo >= DAMPING_MIN_SPAN
+        assert hi >= np.nanmax(cb.damping_ratio)
+        # Forward marks stand on their point, backward ones hang from it: a forward and a
+        # backward mode at one frequency do not overlap into an hourglass.
+        marks = {ln.get_label(): ln for ln in fig.axes[col].lines if ln.get_marker() != "None"}
+        up = marks["forward"].get_marker()
+        down = marks["backward"].get_marker()
+        assert np.min(np.asarray(up)[:, 1]) >= 0
+        assert np.max(np.asarray(down)[:, 1]) <= 0
+        assert marks["forward"].get_markersize() <= 6
+
+
 # --- lobes.png without lobes -------------------------------------------------------------
 
 
@@ -384,4 +546,118 @@ def test_lobe_chart_says_where_the_lobes_are_when_none_show(
         assert f"{case.absolute.depth * 1e3:.4g} mm" in text
     # Where lobes show (the 1-DOF benchmark, many lobes in range), no note.
     assert len(np.unique(one_dof_sweep.cases[0].boundary.lobe)) > 1
-    assert not _texts(lobes_figure(one_dof_sweep).axes[0])
+    texts = [t.get_text() for t in lobes_figure(one_dof_sweep).axes[0].texts]
+    assert texts
+    assert all(t.startswith("k=") for t in texts)  # the lobe numbers only
+
+
+# --- lobes.png: stable region, lobe numbers, legend, shared depth, flip parts -------------
+
+
+@pytest.fixture(scope="module")
+def sdm_sweep() -> lobes.SweepResult:
+    # The 1-DOF benchmark at a_e/D = 0.05 has flip lobes (Insperger & Stépán 2004).
+    return lobes.run_sweep(
+        _model(
+            "benchmark_1dof_ae005.yaml",
+            ("method: zoa", "method: sdm\n  sdm_steps: 40"),
+            ("points: 2000}", "points: 60}"),
+        )[1]
+    )
+
+
+def _fill_top(ax: Any, x: np.ndarray) -> np.ndarray:
+    """The upper edge of the stable-region fill of ``ax`` at ``x``."""
+    from matplotlib.collections import PolyCollection
+
+    (fill,) = [c for c in ax.collections if isinstance(c, PolyCollection)]
+    v = fill.get_paths()[0].vertices
+    upper = v[v[:, 1] > 0]
+    order = np.argsort(upper[:, 0], kind="stable")
+    return np.interp(x, upper[order, 0], upper[order, 1])
+
+
+def test_lobe_chart_shades_the_stable_region_under_the_boundary(
+    one_dof_sweep: lobes.SweepResult, li_sweep: lobes.SweepResult
+) -> None:
+    fig = lobes_figure(one_dof_sweep)
+    ax = fig.axes[0]
+    b = one_dof_sweep.cases[0].boundary
+    rpm = b.spindle_speed / RPM
+    top = ax.get_ylim()[1]
+    np.testing.assert_allclose(_fill_top(ax, rpm), np.minimum(b.depth_limit * 1e3, top))
+    # Several rotor speeds and the speed-consistent case: shaded under the latter.
+    coarse = (("points: 20000", "points: 1500"), ("points: 2000}", "points: 200}"))
+    qiao = lobes.run_sweep(_model("qiao2020_amb_spindle.yaml", *coarse)[1])
+    names = dict.fromkeys(c.controller for c in qiao.cases)
+    for ax, name in zip(lobes_figure(qiao).axes, names, strict=True):
+        (own,) = [c for c in qiao.cases if (c.controller, c.rotor_speed_label) == (name, "spindle")]
+        ob = own.boundary
+        np.testing.assert_allclose(_fill_top(ax, ob.spindle_speed / RPM), ob.depth_limit * 1e3)
+
+
+def test_lobe_chart_numbers_the_lobes_at_their_minima_inside_the_chart(
+    one_dof_sweep: lobes.SweepResult,
+) -> None:
+    ax = lobes_figure(one_dof_sweep).axes[0]
+    a = one_dof_sweep.cases[0].absolute
+    assert a is not None
+    lo, hi = ax.get_xlim()
+    rpm = a.spindle_speeds / RPM
+    inside = {f"k={k}" for k in np.flatnonzero((rpm >= lo) & (rpm <= hi))}
+    assert inside == {"k=1", "k=2", "k=3", "k=4"}  # 5000–25000 rpm
+    labels = {t.get_text(): t for t in ax.texts if t.get_text().startswith("k=")}
+    assert set(labels) == inside
+    for text, t in labels.items():
+        x, y = t.xy  # type: ignore[attr-defined]
+        assert x == pytest.approx(rpm[int(text[2:])])
+        assert y == pytest.approx(a.depth * 1e3)
+        assert t.get_fontsize() < 9
+
+
+def test_lobe_chart_keeps_the_legend_off_the_lobes(one_dof_sweep: lobes.SweepResult) -> None:
+    fig = lobes_figure(one_dof_sweep)
+    fig.draw_without_rendering()
+    ax = fig.axes[0]
+    legend = ax.get_legend()
+    assert legend is not None
+    assert legend.get_window_extent().x0 >= ax.get_window_extent().x1
+
+
+def test_lobe_chart_panels_share_one_depth_scale(li_sweep: lobes.SweepResult) -> None:
+    shared = {lobes_figure(li_sweep).axes[i].get_ylim() for i in range(3)}
+    assert len(shared) == 1
+    own = {lobes_figure(li_sweep, share_depth=False).axes[i].get_ylim() for i in range(3)}
+    assert len(own) == 3  # the controllers' limits differ
+    # On the caller's Axes too.
+    axes = Figure().subplots(3, 1)
+    lobes_figure(li_sweep, axes=axes)
+    assert len({ax.get_ylim() for ax in axes}) == 1
+
+
+def test_lobe_chart_marks_the_flip_parts_of_an_sdm_boundary(
+    sdm_sweep: lobes.SweepResult,
+) -> None:
+    from matplotlib.colors import to_rgba
+
+    from lobes.plot.lobes import FLIP_STYLE
+
+    b = sdm_sweep.cases[0].boundary
+    assert b.kind is not None
+    kinds = set(b.kind.tolist())
+    assert {"hopf", "flip"} <= kinds
+    ax = lobes_figure(sdm_sweep).axes[0]
+    flip = [line for line in ax.lines if to_rgba(line.get_color()) == to_rgba(FLIP_STYLE["color"])]
+    assert len(flip) == 1
+    y = np.asarray(flip[0].get_ydata(), dtype=float)
+    drawn = np.isfinite(y)
+    np.testing.assert_array_equal(drawn, (b.kind == "flip") & np.isfinite(b.depth_limit))
+    np.testing.assert_allclose(y[drawn], b.depth_limit[drawn] * 1e3)
+    assert flip[0].get_linewidth() > 2 * max(
+        line.get_linewidth() for line in ax.lines if line is not flip[0]
+    )
+    labels = ax.get_legend_handles_labels()[1]
+    assert any("flip" in s and "Hopf" in s for s in labels)
+    # A ZOA chart has no flip parts.
+    zoa = lobes_figure(lobes.run_sweep(_model("benchmark_1dof_slot.yaml")[1])).axes[0]
+    assert not any(to_rgba(line.get_color()) == to_rgba(FLIP_STYLE["color"]) for line in zoa.lines)
