@@ -1,5 +1,5 @@
-"""The command line through typer's CliRunner: outputs, round trips and every bad input of
-issue 2, each ending in exit code 2, one line on stderr, and no output file."""
+"""The command line through typer's CliRunner: outputs, round trips and bad input, each bad
+input ending in exit code 2, one line on stderr, and no output file."""
 
 from __future__ import annotations
 

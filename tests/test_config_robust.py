@@ -323,7 +323,7 @@ BAD_VALUES = {
         "x[0].stiffness_n_per_m",
         "0.001",
     ),
-    # item 14: internal errors
+    # internal errors
     "max: .inf": ("max: 1600", "max: .inf", "sweep.chatter_freq_hz.max", "finite"),
 }
 
@@ -420,7 +420,7 @@ def test_every_bundled_config_is_still_valid() -> None:
         lobes.load_config(path)
 
 
-# --- sizes that cannot fit (item 13) -----------------------------------------------------
+# --- sizes that cannot fit ----------------------------------------------------------------
 
 
 @pytest.mark.parametrize("command", sorted(COMMANDS))
@@ -492,7 +492,7 @@ def test_sweep_memory_over_the_budget_is_refused(tmp_path: Path) -> None:
     assert f"{need / 1e9:.3g} GB" in line
 
 
-# --- friendly errors (item 10) -----------------------------------------------------------
+# --- friendly errors ----------------------------------------------------------------------
 
 
 @pytest.mark.parametrize(
@@ -570,7 +570,7 @@ def test_field_location_maps_a_path_to_its_line() -> None:
     assert field_location(lines, "c.yaml", "cutting") == "c.yaml: cutting"
 
 
-# --- the Python API (item 11) ------------------------------------------------------------
+# --- the Python API -----------------------------------------------------------------------
 
 
 def test_parse_config_takes_a_mapping() -> None:
@@ -601,7 +601,7 @@ def test_schema_module_reexports_loading() -> None:
     assert isinstance(load_config(CONFIGS / "benchmark_1dof_slot.yaml")[0], Config)
 
 
-# --- FRF CSV (item 15) -------------------------------------------------------------------
+# --- FRF CSV ------------------------------------------------------------------------------
 
 FRF_OK = (
     "frequency_hz,xx_re,xx_im,yy_re,yy_im\n500,1e-7,-1e-8,1e-7,-1e-8\n900,1e-7,-2e-7,1e-7,-2e-7\n"
@@ -647,7 +647,7 @@ def test_frf_reader_is_reexported() -> None:
     assert old is read_frf_csv
 
 
-# --- Ctrl-C during start-up (item 17) ----------------------------------------------------
+# --- Ctrl-C during start-up ---------------------------------------------------------------
 
 
 def test_interrupt_during_import_is_one_line_exit_130(monkeypatch, capsys) -> None:
