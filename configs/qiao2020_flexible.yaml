@@ -14,8 +14,19 @@
 #   which keeps the shaft light;
 # - the disk position puts the centre of mass at 0, so bearings at ±150 mm and the tool
 #   at +300 mm are where the rigid model has them; sensors at the bearings.
-# The closed loop on the flexible rotor is not available yet: `lobes check` reports the
-# rotor; `lobes sweep` and the other commands refuse this config.
+#
+# The loop on this rotor (sensors at the bearings, 3 kHz amplifier, 10 kHz sensors, 50 µs
+# delay): the rigid model's decentralized PID (translation 150 Hz, ζ = 0.1, pure derivative,
+# qiao2020_amb_spindle.yaml) is UNSTABLE here, by the second and third bending modes:
+# 3.4 kHz, ζ = −0.115 (`lobes sweep` refuses it, exit 2). The phase lag of amplifier,
+# sensor and delay at 3 kHz (about 115°) turns the derivative action into a negative damper
+# there, and a PID has no phase to give back: only less gain at 3 kHz helps. The controller
+# below is the stiffest decentralized PID of a scan (translation 15–150 Hz, ζ 0.05–0.5,
+# derivative filter 100 Hz–pure) that is stable at every rotor speed up to 16000 rpm:
+# translation 15 Hz, ζ = 0.1, derivative filter 300 Hz. It leaves the bending modes ζ ≈
+# 0.002 of their own 0.005 (`lobes check` warns) and a soft spindle; a notch or roll-off
+# filter is what this rotor needs. Its rigid-body modes lie near 15 Hz, so the chatter grid
+# starts at 5 Hz.
 name: Qiao & Tang (2020) AMB spindle, flexible rotor
 structure:
   amb_spindle:
@@ -39,9 +50,10 @@ structure:
     sensor_bandwidth_hz: 10000
     loop_delay_s: 50.0e-6
 controllers:
-  - name: decentralized PID
+  - name: soft PID
     decentralized:
-      translation: {frequency_hz: 150, damping_ratio: 0.1}
+      translation: {frequency_hz: 15, damping_ratio: 0.1}
+      derivative_filter_hz: 300
 cutting:
   teeth: 4
   kt_n_per_mm2: 2173
@@ -51,7 +63,7 @@ cutting:
 sweep:
   method: zoa
   spindle_speed_rpm: {min: 1500, max: 16000, points: 1000}
-  chatter_freq_hz: {min: 20, max: 5000, points: 10000}
+  chatter_freq_hz: {min: 5, max: 5000, points: 10000}
   lobes: 50
   rotor_speeds_rpm: [spindle]
 output:

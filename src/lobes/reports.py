@@ -103,9 +103,9 @@ def check_report(
     """
     spindle = _spindle(problem)
     w = HZ * np.logspace(-2, 4, 6001)
-    tb = spindle.bearings.station_map()
+    tb = spindle.rigid_bearings().station_map()
     stiff = np.linalg.eigvals(
-        np.linalg.solve(spindle.rotor.mass_matrix(), spindle.bearings.ks * tb.T @ tb)
+        np.linalg.solve(spindle.rigid_rotor.mass_matrix(), spindle.bearings.ks * tb.T @ tb)
     )
     open_loop = np.sort(np.sqrt(np.abs(stiff.real)))
     out = []
@@ -114,11 +114,13 @@ def check_report(
         # One call over the speeds: the controller's frequency response is built once.
         all_peaks = np.asarray(spindle.sensitivity_peaks(ctrl, np.array(speeds), w))
         for speed, peaks in zip(speeds, all_peaks, strict=True):
-            if whirl:
+            bending = np.zeros(0, dtype=bool)
+            if whirl or spindle.flexible:  # a flexible rotor's modes need their class
                 modes = spindle.closed_loop_modes(ctrl, speed)
                 lam = modes.eigenvalue
-                sense = modes.whirl
-                structural = modes.structural
+                sense = modes.whirl if whirl else ("",) * lam.size
+                structural = modes.structural if whirl else np.ones(lam.size, dtype=bool)
+                bending = modes.bending
             else:
                 lam = spindle.oscillatory_roots(ctrl, speed)
                 sense = ("",) * lam.size
@@ -137,6 +139,9 @@ def check_report(
                     poles[np.argsort(np.abs(poles), kind="stable")],
                     open_loop,
                     structural,
+                    bending,
+                    0.5 * spindle.rotor.modal_damping_ratio,
+                    spindle.rotor.max_frequency,
                 )
             )
     return out
@@ -157,9 +162,11 @@ def loop_warnings(
     min_damping: float = MIN_DAMPING,
 ) -> list[str]:
     """What a user of a stable loop should still know: modes damped below ``min_damping``
-    and sensitivity peaks in ISO 14839-3 zone D (``≥ limits[2]``), with, where the loop's
-    bandwidth lies below the open-loop unstable pole ``p``, the estimate ``(p/ωc)²`` that
-    shows such a peak is physical (the loop must first cancel the negative stiffness)."""
+    (a flexible rotor's bending-class modes: below their ``bending_floor``, half their own
+    structural damping, docs/theory.md §9) and sensitivity peaks in ISO 14839-3 zone D
+    (``≥ limits[2]``), with, where the loop's bandwidth lies below the open-loop unstable
+    pole ``p``, the estimate ``(p/ωc)²`` that shows such a peak is physical (the loop must
+    first cancel the negative stiffness)."""
     out = []
     names = list(dict.fromkeys(rep.controller for rep in reports))
     for name in names:
@@ -169,12 +176,28 @@ def loop_warnings(
                 f"{rep.natural_frequency[k] / HZ:.1f} Hz (ζ {rep.damping_ratio[k]:.4f}) at "
                 f"{rep.rotor_speed / RPM:g} rpm"
                 for rep in reps
-                for k in np.flatnonzero(rep.damping_ratio < min_damping)
+                for k in np.flatnonzero(~rep.bending_class() & (rep.damping_ratio < min_damping))
             )
         )
         if low:
             out.append(
                 f"{name}: barely stable, damping ratio below {min_damping:g}: " + ", ".join(low)
+            )
+        low_bending = list(
+            dict.fromkeys(
+                f"{rep.natural_frequency[k] / HZ:.1f} Hz (ζ {rep.damping_ratio[k]:.4f}) at "
+                f"{rep.rotor_speed / RPM:g} rpm"
+                for rep in reps
+                for k in np.flatnonzero(
+                    rep.bending_class() & (rep.damping_ratio < rep.bending_floor)
+                )
+            )
+        )
+        if low_bending:
+            floor = max(rep.bending_floor for rep in reps)
+            out.append(
+                f"{name}: bending modes barely stable, the loop takes more than half of their "
+                f"own damping (ζ below {floor:g}): " + ", ".join(low_bending)
             )
         worst = max(reps, key=lambda rep: float(np.max(rep.sensitivity_peak)))
         peak = float(np.max(worst.sensitivity_peak))

@@ -111,6 +111,21 @@ class FlexibleRotor:
         return int(self.frequency.size)
 
     @property
+    def n_coordinates(self) -> int:
+        """:attr:`n_modal` (the :class:`lobes.amb.rotor.RotorModel` protocol)."""
+        return self.n_modal
+
+    @property
+    def max_frequency(self) -> float:
+        """The band the reduction is built for [rad/s]: ``cutoff / CUTOFF_FACTOR``."""
+        return self.cutoff / CUTOFF_FACTOR
+
+    @property
+    def modal_damping_ratio(self) -> float:
+        """:attr:`damping_ratio` of every bending mode [-]."""
+        return self.damping_ratio
+
+    @property
     def properties(self) -> MassProperties:
         """Mass, centre of mass, transverse and polar inertia."""
         return self.shaft.properties
@@ -137,6 +152,28 @@ class FlexibleRotor:
     def mass_matrix(self) -> NDArray[np.float64]:
         """``M`` [kg, kg m², 1], shape (n, n)."""
         return self.modal_mass
+
+    def damping_matrix(self) -> NDArray[np.float64]:
+        """``C`` [N s/m per coordinate], shape (n, n)."""
+        return self.modal_damping
+
+    def stiffness_matrix(self) -> NDArray[np.float64]:
+        """``K`` [N/m per coordinate], shape (n, n)."""
+        return self.modal_stiffness
+
+    def angular_momentum(self) -> NDArray[np.complex128]:
+        """Hermitian ``A`` (n, n): ``Re(ηᴴ A η)`` is the orbital angular momentum about +z
+        of the whole rotor's motion ``Re(η e^{iωt})`` per unit ω [kg m²]: with each plane's
+        beam DOFs ``w_x = (x, θy)``, ``w_y = (y, −θx)`` along the shaft and the plane mass
+        matrix ``Mp``, ``Im(w_xᵀ Mp w̄_y)``. On the rigid coordinates it is the rigid
+        rotor's :meth:`lobes.amb.rotor.Rotor.angular_momentum`."""
+        mp, _, dof_x = _plane(self.shaft)
+        n = self.shaft.nodes.size
+        dof_y = (4 * np.arange(n)[:, None] + np.array([1, 2])[None, :]).ravel()
+        sign = np.tile([1.0, -1.0], n)[:, None]
+        wx, wy = self.modes[dof_x], sign * self.modes[dof_y]
+        cross = wx.T @ mp @ wy
+        return np.asarray(0.5j * (cross - cross.T))
 
     def gyroscopic(self, spin: ArrayLike) -> NDArray[np.float64]:
         """``Ω G`` for spin ``Ω`` [rad/s] about +z, shape ``spin.shape + (n, n)``."""

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from lobes.amb.rotor import Rotor
+from lobes.amb.rotor import RotorModel
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -18,6 +18,7 @@ __all__ = [
     "OSCILLATORY",
     "Campbell",
     "ClosedLoopModes",
+    "bending_share",
     "iso_zone",
     "oscillatory_modes",
     "whirl_sense",
@@ -45,15 +46,19 @@ class ClosedLoopModes:
     whirl : tuple of str                'forward' | 'backward' per mode
     whirl_sense : ndarray               orbit angular momentum of the mode, normalized to
                                         [−1, 1], positive with the spin (sign of Ω; +z at 0)
-    shape : ndarray (n_mode, 4)         rotor part ``q = [x, y, θx, θy]`` of each
-                                        eigenvector (rotor frame), unit 2-norm; the motion
-                                        is ``Re(shape e^{λt})``
+    shape : ndarray (n_mode, n)         rotor part ``q`` of each eigenvector (the rigid
+                                        rotor's ``[x, y, θx, θy]``, then a flexible rotor's
+                                        bending coordinates), unit 2-norm; the motion is
+                                        ``Re(shape e^{λt})``
     rotor_participation : ndarray       share [0, 1] of each mode in the rotor states
                                         (q, q̇): the sum of its participation factors
                                         ``|w_i v_i|`` over them (left and right
                                         eigenvectors, so independent of the states' units);
                                         near 0 for a mode of the controller, filters or
                                         delay approximation rather than of the rotor
+    bending_share : ndarray             share [0, 1] of the squared norm of each mode's
+                                        mass-normalised displacements in the bending
+                                        coordinates (:func:`bending_share`); 0 on a rigid rotor
     """
 
     rotor_speed: float
@@ -65,11 +70,17 @@ class ClosedLoopModes:
     whirl_sense: NDArray[np.float64]
     shape: NDArray[np.complex128]
     rotor_participation: NDArray[np.float64] = field(default_factory=lambda: np.empty(0))
+    bending_share: NDArray[np.float64] = field(default_factory=lambda: np.empty(0))
 
     @property
     def structural(self) -> NDArray[np.bool_]:
         """Modes mainly of the rotor: rotor participation at least one half."""
         return np.asarray(self.rotor_participation >= 0.5)
+
+    @property
+    def bending(self) -> NDArray[np.bool_]:
+        """Modes of the bending class: bending share above one half."""
+        return np.asarray(self.bending_share > 0.5)
 
 
 @dataclass(frozen=True)
@@ -81,6 +92,11 @@ class Campbell:
     natural_frequency : ndarray (n_speed, n_mode) |λ| [rad/s]
     damping_ratio : ndarray (n_speed, n_mode)    [-]
     whirl : ndarray of str (n_speed, n_mode)     'forward' | 'backward' | ''
+    bending : ndarray of bool (n_speed, n_mode)  the mode is of the bending class (a
+                                                 flexible rotor's; False on a rigid one)
+    max_frequency : float                        modes above this natural frequency [rad/s]
+                                                 are left out: the band a flexible rotor's
+                                                 model is built for (inf: none left out)
     Modes are sorted by natural frequency at each speed, not tracked across speeds.
     """
 
@@ -89,6 +105,8 @@ class Campbell:
     natural_frequency: NDArray[np.float64]
     damping_ratio: NDArray[np.float64]
     whirl: NDArray[np.str_]
+    bending: NDArray[np.bool_] | None = None
+    max_frequency: float = float("inf")
 
     def plot(self, name: str = "", *, axes: Any = None) -> Figure:
         """:func:`lobes.plot.campbell_figure` of this diagram alone, its column headed
@@ -109,26 +127,26 @@ def iso_zone(peak: float, limits: tuple[float, float, float] = ISO_14839_LIMITS)
 
 
 def whirl_sense(
-    rotor: Rotor, lam: NDArray[np.complex128], vec: NDArray[np.complex128], speed: float
+    rotor: RotorModel, lam: NDArray[np.complex128], vec: NDArray[np.complex128], speed: float
 ) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
     """Whirl sense of each root at one speed, in [−1, 1], positive with the spin, and
-    the rotor part ``q`` (4, n) of the eigenvectors, circularized for repeated roots.
+    the rotor part ``q`` (n_q, n) of the eigenvectors, circularized for repeated roots.
 
-    The sense is the orbital angular momentum ``L = m Im(vx v̄y) + J Im(vθx v̄θy)`` of the
-    eigenvector's rotor part over its kinetic weight ``½ vᴴ M v``: ``x = Re(v e^{iωt})``
-    gives ``x ẏ − y ẋ`` averaging to ``ω Im(vx v̄y)``, positive for a turn from +x_r to
-    +y_r, which is the sense of a positive spin about +z_r; the tilt vector
-    ``(θx, θy)`` turns as the orbit ``(z θy, −z θx)`` of any axis point does. Multiplied
-    by the spin sign (+ at Ω = 0). Repeated roots (isotropic translation under modal
-    decoupling, any pair at Ω = 0) have no preferred basis: their eigenspace is
-    rotated to the extreme-sense (circular) whirls, one forward and one backward.
+    The sense is the orbital angular momentum of the eigenvector's rotor part,
+    ``L = Re(qᴴ A q)`` (:meth:`lobes.amb.rotor.RotorModel.angular_momentum`; rigid:
+    ``m Im(vx v̄y) + J Im(vθx v̄θy)``), over its kinetic weight ``½ qᴴ M q``:
+    ``x = Re(v e^{iωt})`` gives ``x ẏ − y ẋ`` averaging to ``ω Im(vx v̄y)``, positive for a
+    turn from +x_r to +y_r, which is the sense of a positive spin about +z_r; the tilt
+    vector ``(θx, θy)`` turns as the orbit ``(z θy, −z θx)`` of any axis point does. On a
+    flexible rotor the sum runs over the whole shaft's mass, so a bending mode's sense is
+    that of the orbits where it moves. Multiplied by the spin sign (+ at Ω = 0). Repeated
+    roots (isotropic translation under modal decoupling, any pair at Ω = 0) have no
+    preferred basis: their eigenspace is rotated to the extreme-sense (circular) whirls,
+    one forward and one backward.
     """
-    m, j = rotor.mass, rotor.transverse_inertia
-    ang = np.zeros((4, 4), dtype=complex)
-    ang[0, 1], ang[1, 0] = 0.5j * m, -0.5j * m
-    ang[2, 3], ang[3, 2] = 0.5j * j, -0.5j * j
+    ang = rotor.angular_momentum()
     kin = 0.5 * rotor.mass_matrix()
-    q = vec[:4].copy()
+    q = vec[: rotor.n_coordinates].copy()
     num = np.einsum("in,ij,jn->n", q.conj(), ang, q).real
     den = np.einsum("in,ij,jn->n", q.conj(), kin, q).real
     sense = np.divide(num, den, out=np.zeros_like(num), where=den > 0)
@@ -151,12 +169,26 @@ def whirl_sense(
     return sense * (-1.0 if speed < 0 else 1.0), q
 
 
+def bending_share(rotor: RotorModel, vec: NDArray[np.complex128]) -> NDArray[np.float64]:
+    """Share [0, 1] of each eigenvector's (columns of ``vec``, rotor displacements first)
+    squared norm of mass-normalised displacements ``sqrt(diag M)·q`` (both planes) held in
+    the rotor's bending coordinates, shape (n_vec,): above ½ the root is of the bending
+    class, else of the main class (the rigid-body suspension modes and the controller,
+    filter, amplifier and delay states; docs/theory.md §9). 0 on a rigid rotor."""
+    bend = rotor.bending
+    if not bend.any():
+        return np.zeros(vec.shape[1])
+    u = np.abs(rotor.mass_normalising_scale()[:, None] * vec[: rotor.n_coordinates]) ** 2
+    total = u.sum(axis=0)
+    return np.asarray(u[bend].sum(axis=0) / np.where(total > 0, total, 1.0))
+
+
 def oscillatory_modes(
-    rotor: Rotor, lam: NDArray[np.complex128], vec: NDArray[np.complex128], speed: float
+    rotor: RotorModel, lam: NDArray[np.complex128], vec: NDArray[np.complex128], speed: float
 ) -> ClosedLoopModes:
     """The oscillatory roots (ζ < 0.99) of ``lam`` with eigenvectors ``vec`` (rotor states
     first) at rotor speed ``speed`` [rad/s], by natural frequency, with their whirl."""
-    participation = _rotor_participation(vec)
+    participation = _rotor_participation(vec, 2 * rotor.n_coordinates)
     keep = lam.imag > OSCILLATORY * np.abs(lam)
     lam, vec, participation = lam[keep], vec[:, keep], participation[keep]
     order = np.argsort(np.abs(lam), kind="stable")
@@ -172,18 +204,17 @@ def oscillatory_modes(
         whirl_sense=sense,
         shape=(q / np.linalg.norm(q, axis=0)).T,
         rotor_participation=participation,
+        bending_share=bending_share(rotor, vec),
     )
 
 
-_ROTOR_STATES = 8  # q (4) and q̇ (4) lead every closed-loop state vector
-
-
-def _rotor_participation(vec: NDArray[np.complex128]) -> NDArray[np.float64]:
-    """Per eigenvector (column of ``vec``, a full set), its share in the rotor states."""
+def _rotor_participation(vec: NDArray[np.complex128], n_rotor: int) -> NDArray[np.float64]:
+    """Per eigenvector (column of ``vec``, a full set), its share in the rotor states, the
+    first ``n_rotor`` (q and q̇ lead every closed-loop state vector)."""
     try:
         left = np.linalg.inv(vec)
     except np.linalg.LinAlgError:  # defective: the pseudo-inverse still ranks the states
         left = np.linalg.pinv(vec)
     p = np.abs(left.T * vec)  # p[i, k] = |w_k,i v_i,k|
     total = p.sum(axis=0)
-    return np.asarray(p[:_ROTOR_STATES].sum(axis=0) / np.where(total > 0, total, 1.0))
+    return np.asarray(p[:n_rotor].sum(axis=0) / np.where(total > 0, total, 1.0))

@@ -11,6 +11,7 @@ displacements as ``T(z) q`` and generalized forces as ``T(z)ᵀ f`` (virtual wor
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -18,6 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 __all__ = [
     "ROTOR_TO_MILLING",
     "Rotor",
+    "RotorModel",
     "point_map",
     "station_map",
     "to_milling_frame",
@@ -70,6 +72,80 @@ def station_map(z_a: float, z_b: float) -> NDArray[np.float64]:
     )
 
 
+class RotorModel(Protocol):
+    """What the AMB loop needs of a rotor (:class:`Rotor`, or a flexible one,
+    :class:`lobes.amb.flexible.FlexibleRotor`): ``n`` structural coordinates ``η`` with
+
+        M η̈ + (C + Ω G) η̇ + K η = Σ P(s_k)ᵀ f_k,      u(s) = [x(s), y(s)] = P(s) η
+
+    and the rigid rotor with its mass properties, on which controllers are designed.
+    Positions ``s`` [m] are the rotor's own axial coordinate: from the centre of mass for a
+    rigid rotor, along the shaft for a flexible one (:meth:`rotor_frame` maps them to the
+    rigid rotor's frame).
+    """
+
+    @property
+    def n_coordinates(self) -> int:
+        """Number of structural coordinates ``n`` (4 for the rigid rotor)."""
+        ...
+
+    @property
+    def bending(self) -> NDArray[np.bool_]:
+        """True for the bending coordinates, shape (n,); the first four are rigid."""
+        ...
+
+    @property
+    def max_frequency(self) -> float:
+        """Highest frequency [rad/s] the model is meant for (``inf`` for a rigid rotor)."""
+        ...
+
+    @property
+    def modal_damping_ratio(self) -> float:
+        """Structural damping ratio of the bending modes [-] (0 for a rigid rotor)."""
+        ...
+
+    def mass_matrix(self) -> NDArray[np.float64]:
+        """``M``, shape (n, n)."""
+        ...
+
+    def damping_matrix(self) -> NDArray[np.float64]:
+        """``C`` (structural damping), shape (n, n)."""
+        ...
+
+    def stiffness_matrix(self) -> NDArray[np.float64]:
+        """``K`` (elastic stiffness), shape (n, n)."""
+        ...
+
+    def gyroscopic(self, spin: ArrayLike) -> NDArray[np.float64]:
+        """``Ω G`` for spin ``Ω`` [rad/s], shape ``spin.shape + (n, n)``."""
+        ...
+
+    def point_map(self, position: float) -> NDArray[np.float64]:
+        """``P(s)`` at position ``s`` [m], shape (2, n)."""
+        ...
+
+    def station_map(self, position_a: float, position_b: float) -> NDArray[np.float64]:
+        """``[xA, xB, yA, yB]`` at two positions [m], shape (4, n)."""
+        ...
+
+    def rotor_frame(self, position: ArrayLike) -> NDArray[np.float64]:
+        """Position [m] → axial position from the centre of mass [m]."""
+        ...
+
+    def rigid_rotor(self) -> Rotor:
+        """The rigid rotor of the same mass properties."""
+        ...
+
+    def mass_normalising_scale(self) -> NDArray[np.float64]:
+        """``sqrt(diag M)``, shape (n,): ``scale · η`` are mass-normalised coordinates."""
+        ...
+
+    def angular_momentum(self) -> NDArray[np.complex128]:
+        """Hermitian ``A`` (n, n): ``Re(ηᴴ A η)`` is the orbital angular momentum about +z
+        of the motion ``Re(η e^{iωt})`` per unit ω [kg m²] (:func:`lobes.amb.modes.whirl_sense`)."""
+        ...
+
+
 def _positive(name: str, value: float) -> None:
     if not (np.isfinite(value) and value > 0):
         raise ValueError(f"{name} must be positive and finite, got {value}")
@@ -110,3 +186,62 @@ class Rotor:
         g[..., 2, 3] = self.polar_inertia * w
         g[..., 3, 2] = -self.polar_inertia * w
         return g
+
+    # ---- the RotorModel protocol: four coordinates q, no elastic stiffness or damping
+
+    @property
+    def n_coordinates(self) -> int:
+        """4: ``q = [x, y, θx, θy]``."""
+        return 4
+
+    @property
+    def bending(self) -> NDArray[np.bool_]:
+        """No bending coordinates, shape (4,)."""
+        return np.zeros(4, dtype=bool)
+
+    @property
+    def max_frequency(self) -> float:
+        """``inf``: a rigid body has no modes of its own to resolve."""
+        return float("inf")
+
+    @property
+    def modal_damping_ratio(self) -> float:
+        """0: no bending modes."""
+        return 0.0
+
+    def damping_matrix(self) -> NDArray[np.float64]:
+        """Zero (4, 4): the bearings alone damp a rigid rotor."""
+        return np.zeros((4, 4))
+
+    def stiffness_matrix(self) -> NDArray[np.float64]:
+        """Zero (4, 4): the bearings alone suspend a rigid rotor."""
+        return np.zeros((4, 4))
+
+    def point_map(self, position: float) -> NDArray[np.float64]:
+        """:func:`point_map` at ``position`` [m] from the centre of mass, shape (2, 4)."""
+        return point_map(position)
+
+    def station_map(self, position_a: float, position_b: float) -> NDArray[np.float64]:
+        """:func:`station_map` of two positions [m] from the centre of mass, shape (4, 4)."""
+        return station_map(position_a, position_b)
+
+    def rotor_frame(self, position: ArrayLike) -> NDArray[np.float64]:
+        """The identity: positions are already from the centre of mass [m]."""
+        return np.asarray(position, dtype=float)
+
+    def rigid_rotor(self) -> Rotor:
+        """This rotor."""
+        return self
+
+    def mass_normalising_scale(self) -> NDArray[np.float64]:
+        """``[√m, √m, √J, √J]``."""
+        return np.sqrt(np.diag(self.mass_matrix()))
+
+    def angular_momentum(self) -> NDArray[np.complex128]:
+        """``A`` (4, 4): ``Re(qᴴ A q) = m Im(x ȳ) + J Im(θx θ̄y)`` (the tilt vector turns as
+        the orbit ``(z θy, −z θx)`` of any axis point does)."""
+        m, j = self.mass, self.transverse_inertia
+        ang = np.zeros((4, 4), dtype=complex)
+        ang[0, 1], ang[1, 0] = 0.5j * m, -0.5j * m
+        ang[2, 3], ang[3, 2] = 0.5j * j, -0.5j * j
+        return ang

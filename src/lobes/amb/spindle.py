@@ -1,14 +1,22 @@
 """Spindle on two radial AMBs: tool-point FRF, closed-loop state space, modes, sensitivity.
 
-Rotor equations (rotor frame, docs/theory.md §1–4), bearing forces ``f_b = ks T_b q + ki i``:
+Rotor equations (rotor frame, docs/theory.md §1–4, §9), ``n`` structural coordinates ``q``
+(the rigid rotor's four, or a flexible rotor's modal coordinates), bearing forces
+``f_b = ks T_b q + ki i``:
 
-    M q̈ + G(Ω) q̇ = T_bᵀ (ks T_b q + ki i) + T(z_t)ᵀ f_tool
+    M q̈ + (C + G(Ω)) q̇ + K q = T_bᵀ (ks T_b q + ki i) + T(z_t)ᵀ f_tool
     i = −H(s) K_c(s) T_s q,    H(s) = H_amp(s) H_sens(s) e^{−sτ}
 
 with first-order low passes ``H_amp = ωa/(s + ωa)``, ``H_sens = ωs/(s + ωs)`` (``None``:
-ideal) and loop delay ``τ``. Dynamic stiffness
-``Z(iω; Ω) = −ω² M + iω G(Ω) − T_bᵀ ks T_b + T_bᵀ ki H K_c T_s``; tool receptance
+ideal) and loop delay ``τ``. ``T_b``, ``T_s`` (4×n) and ``T(z_t)`` (2×n) are the rotor's
+station and point maps (:class:`lobes.amb.rotor.RotorModel`); ``C = K = 0`` for a rigid
+rotor. Dynamic stiffness
+``Z(iω; Ω) = −ω² M + iω (C + G(Ω)) + K − T_bᵀ ks T_b + T_bᵀ ki H K_c T_s``; tool receptance
 ``T(z_t) Z⁻¹ T(z_t)ᵀ``, mapped to the milling frame by :data:`lobes.amb.rotor.ROTOR_TO_MILLING`.
+
+The controller's law ``K_c`` is built on the rigid rotor's station maps at the bearings and
+sensors (what a controller designer assumes); on a flexible rotor it acts on the real
+sensor readings, which the bending modes enter too (docs/theory.md §9).
 
 Tool modes (``tool_modes``): the tool's and holder's own modes relative to the spindle
 nose, in the milling frame. A light tool, rigidly clamped: its inertia does not load the
@@ -18,11 +26,14 @@ spindle's (springs in series) and its modal states run beside the closed loop's.
 
 from __future__ import annotations
 
+import dataclasses
+from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from threadpoolctl import threadpool_limits
 
 from lobes.amb.bearings import Bearings
 from lobes.amb.controllers import ControlLaw, Controller, ControllerRealization
@@ -31,11 +42,13 @@ from lobes.amb.modes import (
     OSCILLATORY,
     Campbell,
     ClosedLoopModes,
+    bending_share,
     iso_zone,
     oscillatory_modes,
 )
 from lobes.amb.pole_residue import low_pass, pade_channels, pole_residue, sum_of_poles
-from lobes.amb.rotor import ROTOR_TO_MILLING, Rotor, point_map, station_map, to_milling_frame
+from lobes.amb.rotor import ROTOR_TO_MILLING, Rotor, RotorModel, station_map, to_milling_frame
+from lobes.amb.station_loop import station_closure_frf
 from lobes.errors import UnstableLoopError
 from lobes.structures import ModalStructure, StateSpace
 from lobes.units import hz, rpm
@@ -51,7 +64,8 @@ __all__ = [
 ]
 
 CHUNK = 100_000
-"""Number of 4×4 complex solves per batch; bounds the memory of the FRF kernels (~50 MB)."""
+"""Number of 4×4 complex solves per batch; bounds the memory of the FRF kernels (~50 MB).
+An n×n rotor takes ``CHUNK·16/n²`` per batch, the same memory."""
 
 # Closed-loop roots with damping ratio below this are reported unstable (marginal included:
 # an undamped mode makes the tool FRF infinite, so lobes are meaningless).
@@ -95,12 +109,16 @@ class _StateLayout:
 
 @dataclass(frozen=True)
 class AmbSpindle:
-    """A rigid rotor on two radial AMBs with a tool on the axis.
+    """A rotor on two radial AMBs with a tool on the axis.
 
-    rotor : Rotor
+    rotor : RotorModel                             rigid :class:`Rotor` or flexible
+                                                   :class:`lobes.amb.flexible.FlexibleRotor`
     bearings : Bearings
     sensor_a_position, sensor_b_position : float   axial sensor positions [m]
     tool_position : float                          axial tool-point position [m]
+
+    Axial positions (bearings, sensors, tool) are the rotor's own: from the centre of mass
+    for a rigid rotor, along the shaft for a flexible one.
     amplifier_bandwidth : float | None             current-amplifier corner ωa [rad/s]
     sensor_bandwidth : float | None                sensor corner ωs [rad/s]
     loop_delay : float                             loop delay τ [s]
@@ -108,7 +126,7 @@ class AmbSpindle:
                                                    spindle nose, milling frame (module doc)
     """
 
-    rotor: Rotor
+    rotor: RotorModel
     bearings: Bearings
     sensor_a_position: float
     sensor_b_position: float
@@ -135,7 +153,7 @@ class AmbSpindle:
     @classmethod
     def collocated(
         cls,
-        rotor: Rotor,
+        rotor: RotorModel,
         bearings: Bearings,
         tool_position: float,
         amplifier_bandwidth: float | None = None,
@@ -158,13 +176,43 @@ class AmbSpindle:
 
     # ------------------------------------------------------------------ geometry, loop
 
+    @property
+    def rigid_rotor(self) -> Rotor:
+        """The rigid rotor of the same mass properties (the rotor itself if rigid)."""
+        return self.rotor.rigid_rotor()
+
+    @property
+    def flexible(self) -> bool:
+        """The rotor has bending coordinates."""
+        return bool(np.any(self.rotor.bending))
+
     def sensor_map(self) -> NDArray[np.float64]:
-        """``T_s``: ``q`` → sensed ``[xA, xB, yA, yB]`` [m], shape (4, 4)."""
-        return station_map(self.sensor_a_position, self.sensor_b_position)
+        """``T_s``: ``q`` → sensed ``[xA, xB, yA, yB]`` [m], shape (4, n)."""
+        return self.rotor.station_map(self.sensor_a_position, self.sensor_b_position)
+
+    def bearing_map(self) -> NDArray[np.float64]:
+        """``T_b``: ``q`` → bearing displacements ``[xA, xB, yA, yB]`` [m], shape (4, n)."""
+        return self.rotor.station_map(self.bearings.a_position, self.bearings.b_position)
+
+    def rigid_bearings(self) -> Bearings:
+        """The bearings at their positions from the centre of mass (the rigid rotor's
+        frame, where controllers are designed); ``bearings`` itself for a rigid rotor."""
+        a, b = self.bearings.a_position, self.bearings.b_position
+        za, zb = float(self.rotor.rotor_frame(a)), float(self.rotor.rotor_frame(b))
+        if (za, zb) == (a, b):
+            return self.bearings
+        return dataclasses.replace(self.bearings, a_position=za, b_position=zb)
+
+    def rigid_sensor_map(self) -> NDArray[np.float64]:
+        """The rigid rotor's ``T_s`` (4, 4) at the sensors, from the centre of mass: the
+        map a controller assumes (:meth:`sensor_map` for a rigid rotor)."""
+        za = float(self.rotor.rotor_frame(self.sensor_a_position))
+        zb = float(self.rotor.rotor_frame(self.sensor_b_position))
+        return station_map(za, zb)
 
     def law(self, controller: Controller) -> ControlLaw:
-        """The controller's 4×4 law ``K_c(s)`` for this geometry."""
-        return controller.law(self.bearings, self.sensor_map())
+        """The controller's 4×4 law ``K_c(s)`` for this geometry (rigid-rotor maps)."""
+        return controller.law(self.rigid_bearings(), self.rigid_sensor_map())
 
     def loop_filter(self, omega: ArrayLike) -> NDArray[np.complex128]:
         """``H(iω) = H_amp H_sens e^{−iωτ}`` [-], shape of ``omega`` [rad/s]."""
@@ -178,8 +226,8 @@ class AmbSpindle:
     def _stiffness_parts(
         self, controller: Controller, omega: NDArray[np.float64]
     ) -> tuple[NDArray[np.complex128], NDArray[np.float64], NDArray[np.complex128]]:
-        """``Z0(ω)`` (n_w, 4, 4) without gyroscopics, ``G(1)`` (4, 4), ``K_c(iω)`` (n_w, 4, 4)."""
-        tb, ts = self.bearings.station_map(), self.sensor_map()
+        """``Z0(ω)`` (n_w, n, n) without gyroscopics, ``G(1)`` (n, n), ``K_c(iω)`` (n_w, 4, 4)."""
+        tb, ts = self.bearing_map(), self.sensor_map()
         kc = self.law(controller).transfer(omega)
         h = self.loop_filter(omega)[:, None, None]
         z0 = (
@@ -187,6 +235,9 @@ class AmbSpindle:
             - self.bearings.ks * tb.T @ tb
             + self.bearings.ki * tb.T @ (h * kc) @ ts
         )
+        if self.flexible:
+            c, k = self.rotor.damping_matrix(), self.rotor.stiffness_matrix()
+            z0 = z0 + (1j * omega[:, None, None] * c + k)
         return z0, self.rotor.gyroscopic(1.0), kc
 
     @staticmethod
@@ -200,15 +251,16 @@ class AmbSpindle:
     ) -> NDArray[np.complex128]:
         """``left Z⁻¹ right`` for ``Z = Z0(ω) + iωΩ G(1)``, shape (n_Ω, n_w, p, k).
 
-        left broadcasts to (n_w, p, 4), right to (n_w, 4, k). Batched in blocks of at
-        most :data:`CHUNK` solves.
+        left broadcasts to (n_w, p, n), right to (n_w, n, k). Batched in blocks of at
+        most :data:`CHUNK` 4×4 solves' memory.
         """
         n_w = omega.size
         left = np.broadcast_to(left, (n_w, *left.shape[-2:]))
         right = np.broadcast_to(right, (n_w, *right.shape[-2:]))
         out = np.empty((speed.size, n_w, left.shape[-2], right.shape[-1]), dtype=complex)
-        w_step = min(n_w, CHUNK) or 1
-        s_step = max(1, CHUNK // max(n_w, 1))
+        chunk = max(1, CHUNK * 16 // g1.shape[-1] ** 2)
+        w_step = min(n_w, chunk) or 1
+        s_step = max(1, chunk // max(n_w, 1))
         for w0 in range(0, n_w, w_step):
             ws = slice(w0, w0 + w_step)
             for s0 in range(0, speed.size, s_step):
@@ -239,8 +291,8 @@ class AmbSpindle:
         w = np.atleast_1d(np.asarray(omega, dtype=float))
         speed = np.atleast_1d(np.asarray(rotor_speed, dtype=float))
         z0, g1, _ = self._stiffness_parts(controller, w)
-        left = point_map(output_position).astype(complex)
-        right = point_map(input_position).T.astype(complex)
+        left = self.rotor.point_map(output_position).astype(complex)
+        right = self.rotor.point_map(input_position).T.astype(complex)
         g = self._solve(z0, g1, w, speed, left, right)
         if frame == "rotor":
             return g
@@ -266,6 +318,8 @@ class AmbSpindle:
     ) -> NDArray[np.complex128]:
         """Closed-loop receptance at ``tool_position`` without the tool modes (tool_frf)."""
         z = self.tool_position
+        if self.loop_delay > 0 and self.flexible:
+            return self._station_closure(controller, omega, rotor_speed)
         if self.loop_delay > 0:
             # e^{−iωτ} has no finite pole–residue form: solve Z(iω) per frequency.
             return self.point_frf(controller, omega, rotor_speed, z, z)
@@ -288,6 +342,31 @@ class AmbSpindle:
             else:  # no masked copy of the (n_w, 2, 2) result
                 out[k] = sum_of_poles(*modal, moving)
         return out
+
+    def _station_closure(
+        self, controller: Controller, omega: ArrayLike, rotor_speed: ArrayLike
+    ) -> NDArray[np.complex128]:
+        """:meth:`_spindle_frf` of a flexible rotor with a loop delay: the structure's
+        pole–residue receptances closed at the stations (:mod:`lobes.amb.station_loop`),
+        not an n×n solve per frequency. The static point and any speed whose eigenvectors
+        are too ill-conditioned go to :meth:`point_frf`."""
+        w = np.atleast_1d(np.asarray(omega, dtype=float))
+        speed = np.atleast_1d(np.asarray(rotor_speed, dtype=float))
+        z = self.tool_position
+        static = w == 0
+        moving = w[~static]
+        loop = self.bearings.ki * (
+            self.loop_filter(moving)[:, None, None] * self.law(controller).transfer(moving)
+        )
+        maps = (self.rotor.point_map(z), self.sensor_map(), self.bearing_map())
+        g, failed = station_closure_frf(self.rotor, maps, self.bearings.ks, loop, moving, speed)
+        out = np.empty((speed.size, w.size, 2, 2), dtype=complex)
+        out[:, ~static] = g
+        if static.any():
+            out[:, static] = self.point_frf(controller, w[static], speed, z, z, frame="rotor")
+        if failed.any():
+            out[failed] = self.point_frf(controller, w, speed[failed], z, z, frame="rotor")
+        return to_milling_frame(out)
 
     def output_sensitivity(
         self, controller: Controller, omega: ArrayLike, rotor_speed: ArrayLike
@@ -325,7 +404,7 @@ class AmbSpindle:
         z0, g1, kc = self._stiffness_parts(controller, w)
         h = self.loop_filter(w)[:, None, None]
         left = h * self.sensor_map()
-        right = self.bearings.ki * self.bearings.station_map().T @ kc
+        right = self.bearings.ki * self.bearing_map().T @ kc
         return np.eye(4) - self._solve(z0, g1, w, speed, left, right)
 
     def sensitivity_peaks(
@@ -348,7 +427,7 @@ class AmbSpindle:
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """``A(Ω) = A0 + Ω A1``, ``B``, ``C`` of the closed loop (milling-frame tool port).
 
-        States, in order: q (4), q̇ (4), sensor filter (4, if any), Padé delay (4·order, if
+        States, in order: q (n), q̇ (n), sensor filter (4, if any), Padé delay (4·order, if
         τ > 0), controller (integrators, derivative filters), amplifier (4, if any).
         """
         a0, a1, b, c, _, _ = self.closed_loop_ports(controller, pade_order)
@@ -366,14 +445,15 @@ class AmbSpindle:
         ``d``. States as in ``_closed_loop``.
         """
         m_inv = np.linalg.inv(self.rotor.mass_matrix())
-        tb = self.bearings.station_map()
+        tb = self.bearing_map()
         ks, ki = self.bearings.ks, self.bearings.ki
         real = self.law(controller).realization()
         pade = pade_channels(self.loop_delay, pade_order) if self.loop_delay > 0 else None
+        n_q = self.rotor.n_coordinates
         lay = _StateLayout(
             {
-                "q": 4,
-                "v": 4,
+                "q": n_q,
+                "v": n_q,
                 "sens": 0 if self.sensor_bandwidth is None else 4,
                 "pade": 0 if pade is None else pade[0].shape[0],
                 "ctrl": real.a.shape[0],
@@ -389,9 +469,12 @@ class AmbSpindle:
         y_dot = y @ a0
         current = self._coil_current(a0, lay, real, y, y_dot)
         a0[idx["v"]] = m_inv @ (ks * tb.T @ tb @ sel("q") + ki * tb.T @ current)
+        if self.flexible:
+            elastic = self.rotor.stiffness_matrix() @ sel("q")
+            a0[idx["v"]] -= m_inv @ (elastic + self.rotor.damping_matrix() @ sel("v"))
         a1 = np.zeros((n, n))
         a1[idx["v"]] = -m_inv @ self.rotor.gyroscopic(1.0) @ sel("v")
-        t_tool = point_map(self.tool_position)
+        t_tool = self.rotor.point_map(self.tool_position)
         b = np.zeros((n, 2))
         b[idx["v"]] = m_inv @ t_tool.T @ ROTOR_TO_MILLING.T
         c = ROTOR_TO_MILLING @ t_tool @ sel("q")
@@ -451,7 +534,7 @@ class AmbSpindle:
         bs = np.zeros((lay.n, 4))
         bs[lay.idx["ctrl"]] = real.b
         if self.amplifier_bandwidth is None:
-            bs[lay.idx["v"]] = -m_inv @ (self.bearings.ki * self.bearings.station_map().T @ real.d)
+            bs[lay.idx["v"]] = -m_inv @ (self.bearings.ki * self.bearing_map().T @ real.d)
         else:
             bs[lay.idx["amp"]] = -self.amplifier_bandwidth * real.d
         if np.any(real.e):
@@ -481,6 +564,11 @@ class AmbSpindle:
 
     # ------------------------------------------------------------------ modes
 
+    def _blas(self) -> AbstractContextManager[Any]:
+        """One BLAS thread for a flexible rotor's eigenproblems (~100 states, one per rotor
+        speed): on a busy 2-core machine BLAS threads made them ~20× slower (measured)."""
+        return threadpool_limits(limits=1, user_api="blas") if self.flexible else nullcontext()
+
     def poles(
         self, controller: Controller, rotor_speed: ArrayLike, pade_order: int = 6
     ) -> NDArray[np.complex128]:
@@ -488,7 +576,8 @@ class AmbSpindle:
         (n_Ω,) [rad/s]: the closed loop's, then the tool modes' (which do not move)."""
         speed = np.atleast_1d(np.asarray(rotor_speed, dtype=float))
         a0, a1, _, _ = self._closed_loop(controller, pade_order)
-        lam = np.linalg.eigvals(a0 + speed[:, None, None] * a1).astype(complex)
+        with self._blas():
+            lam = np.linalg.eigvals(a0 + speed[:, None, None] * a1).astype(complex)
         if self.tool_modes is None:
             return lam
         tool = np.linalg.eigvals(self.tool_modes.state_space().a).astype(complex)
@@ -499,7 +588,8 @@ class AmbSpindle:
     ) -> tuple[NDArray[np.float64], NDArray[np.complex128], NDArray[np.complex128]]:
         speed = np.atleast_1d(np.asarray(rotor_speed, dtype=float))
         a0, a1, _, _ = self._closed_loop(controller, pade_order)
-        lam, vec = np.linalg.eig(a0 + speed[:, None, None] * a1)
+        with self._blas():
+            lam, vec = np.linalg.eig(a0 + speed[:, None, None] * a1)
         return speed, lam, vec
 
     def oscillatory_roots(
@@ -534,33 +624,38 @@ class AmbSpindle:
     def campbell(
         self, controller: Controller, rotor_speeds: ArrayLike, pade_order: int = 6
     ) -> Campbell:
-        """Oscillatory closed-loop modes at each of ``rotor_speeds`` (n_speed,) [rad/s]."""
+        """Oscillatory closed-loop modes at each of ``rotor_speeds`` (n_speed,) [rad/s]; on a
+        flexible rotor those up to its model's band (``rotor.max_frequency``) only."""
         speed, lam, vec = self._eig(controller, rotor_speeds, pade_order)
         # one small eigenproblem per speed (already batched above), not per frequency
         modes = [
             oscillatory_modes(self.rotor, lam[k], vec[k], float(speed[k]))
             for k in range(speed.size)
         ]
-        n_mode = max((md.eigenvalue.size for md in modes), default=0)
+        top = self.rotor.max_frequency
+        keep = [md.natural_frequency <= top for md in modes]
+        n_mode = max((int(np.count_nonzero(k)) for k in keep), default=0)
         shape = (speed.size, n_mode)
         freq, nat, zeta = np.full(shape, np.nan), np.full(shape, np.nan), np.full(shape, np.nan)
         whirl = np.full(shape, "", dtype="<U8")
-        for k, md in enumerate(modes):
-            n = md.eigenvalue.size
+        bending = np.zeros(shape, dtype=bool)
+        for k, (md, sel) in enumerate(zip(modes, keep, strict=True)):
+            n = int(np.count_nonzero(sel))
             freq[k, :n], nat[k, :n], zeta[k, :n] = (
-                md.damped_frequency,
-                md.natural_frequency,
-                md.damping_ratio,
+                md.damped_frequency[sel],
+                md.natural_frequency[sel],
+                md.damping_ratio[sel],
             )
-            whirl[k, :n] = md.whirl
-        return Campbell(speed, freq, nat, zeta, whirl)
+            whirl[k, :n] = np.asarray(md.whirl)[sel]
+            bending[k, :n] = md.bending[sel]
+        return Campbell(speed, freq, nat, zeta, whirl, bending, top)
 
     def check_stable(
         self, controller: Controller, rotor_speed: ArrayLike, name: str, pade_order: int = 6
     ) -> None:
         """Raise :class:`UnstableLoopError` (for controller ``name``) if the closed loop has a root
         with damping ratio ≤ 1e-9 at any of ``rotor_speed`` [rad/s] (delay as Padé)."""
-        speed, lam, _ = self._eig(controller, rotor_speed, pade_order)
+        speed, lam, vec = self._eig(controller, rotor_speed, pade_order)
         mag = np.abs(lam)
         zeta = np.where(mag > 0, -lam.real / np.where(mag > 0, mag, 1.0), 0.0)
         bad = zeta <= STABILITY_MARGIN
@@ -569,9 +664,13 @@ class AmbSpindle:
         zeta_bad = np.where(bad, zeta, np.inf)
         k_speed, k_mode = np.unravel_index(np.argmin(zeta_bad), zeta.shape)
         f_hz = hz(float(mag[k_speed, k_mode]))
+        kind = "mode"
+        if self.flexible:
+            share = bending_share(self.rotor, vec[k_speed][:, [k_mode]])[0]
+            kind = "bending mode" if share > 0.5 else "main-class mode"
         raise UnstableLoopError(
             name,
-            f"closed loop unstable at {rpm(float(speed[k_speed])):g} rpm: mode at "
+            f"closed loop unstable at {rpm(float(speed[k_speed])):g} rpm: {kind} at "
             f"{f_hz:.1f} Hz has damping ratio {zeta[k_speed, k_mode]:.3g}",
         )
 

@@ -103,9 +103,7 @@ def _input_errors(func: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
-def _load(
-    config: Path, warn: bool = False, method: str | None = None
-) -> tuple[Config, Problem]:
+def _load(config: Path, warn: bool = False, method: str | None = None) -> tuple[Config, Problem]:
     """The config and its problem; ``warn`` prints the problem's warnings (lobe sweeps);
     ``method`` (``--method``) in place of the config's ``sweep.method``."""
     cfg, base = load_config(config)
@@ -240,8 +238,9 @@ def check(config: ConfigArg) -> None:
 
     from lobes.reports import check_report, loop_warnings
 
-    if _check_flexible(config):
-        return
+    flexible = _flexible_rotor_lines(config)
+    for line in flexible:
+        typer.echo(line)
     cfg, problem = _load(config, warn=True)
     hz = problem.chatter_freq / HZ
     rpm = problem.spindle_speed / RPM
@@ -268,21 +267,37 @@ def check(config: ConfigArg) -> None:
     reports = check_report(problem, limits)
     for rep in reports:
         typer.echo(f"\n{rep.controller} at {rep.rotor_speed / RPM:g} rpm")
-        rotor = np.flatnonzero(rep.structural)
+        rotor = np.flatnonzero(rep.structural & (rep.natural_frequency <= rep.model_band))
         rotor = rotor[np.argsort(rep.damped_frequency[rotor], kind="stable")]
+        bending = rep.bending_class()
         if rotor.size:
             typer.echo("  rotor modes:")
-            typer.echo("  mode  frequency_hz  damping_ratio  whirl")
+            header = "  mode  frequency_hz  damping_ratio  whirl"
+            typer.echo(header + ("     class" if flexible else ""))
         elif not rep.damped_frequency.size:
             typer.echo(
                 "  no oscillatory modes: the linearized loop has only real poles, "
                 + _real_poles(rep.poles)
             )
         for n, k in enumerate(rotor):
+            kind = f"{'bending' if bending[k] else 'main':>10}" if flexible else ""
             typer.echo(
                 f"  {n:4d}  {rep.damped_frequency[k] / HZ:12.2f}  "
-                f"{rep.damping_ratio[k]:13.4f}  {rep.whirl[k]}"
+                f"{rep.damping_ratio[k]:13.4f}  {rep.whirl[k]:<{8 if flexible else 0}}{kind}"
             )
+        if flexible:
+            above = int(np.count_nonzero(rep.natural_frequency > rep.model_band))
+            if above:
+                typer.echo(
+                    f"  ({above} modes above the model's {rep.model_band / HZ:.4g} Hz band "
+                    "not listed)"
+                )
+            classes = []
+            for name, cls in (("main", False), ("bending", True)):
+                zeta, wn = rep.least_damping(cls)
+                if np.isfinite(zeta):
+                    classes.append(f"{name} class ζ {zeta:.4f} ({wn / HZ:.1f} Hz)")
+            typer.echo("  least damping: " + ", ".join(classes))
         other = np.flatnonzero(~rep.structural)
         other = other[np.argsort(rep.damped_frequency[other], kind="stable")]
         if other.size:
@@ -302,30 +317,26 @@ def check(config: ConfigArg) -> None:
         typer.echo(f"warning: {w}", err=True)
 
 
-def _check_flexible(config: Path) -> bool:
-    """`lobes check` of a flexible rotor (``rotor.shaft``): its mass properties and
-    free-free bending modes; False (nothing printed) for any other config."""
-    from lobes.config.build import FLEXIBLE_NOT_YET, build_flexible_rotor
+def _flexible_rotor_lines(config: Path) -> list[str]:
+    """`lobes check`'s lines on a flexible rotor (``rotor.shaft``): its mass properties and
+    free-free bending modes, printed before the loop is built (so they show even when the
+    loop is unstable); empty for any other config."""
+    from lobes.config.build import analysis_band, build_flexible_rotor
     from lobes.config.load import locate
     from lobes.reports import flexible_rotor_lines
 
     cfg, _ = load_config(config)
     amb = cfg.structure.amb_spindle
     if amb is None or amb.rotor.shaft is None:
-        return False
-    given = cfg.sweep.chatter_freq_hz
+        return []
     fixed = [float(s) for s in cfg.sweep.rotor_speeds_rpm if s != "spindle"]
     top = max([cfg.sweep.spindle_speed_rpm.max, *fixed])
-    band = (given.max if given is not None else 10e3) * HZ
+    band = analysis_band(cfg)
     try:
         rotor, stations = build_flexible_rotor(amb, band)
     except InputError as exc:
         raise locate(cfg, exc) from None
-    typer.echo(f"{cfg.name}: config is valid")
-    for line in flexible_rotor_lines(rotor, stations, band, top * RPM):
-        typer.echo(line)
-    typer.echo(f"note: structure.amb_spindle.rotor.shaft: {FLEXIBLE_NOT_YET}")
-    return True
+    return flexible_rotor_lines(rotor, stations, band, top * RPM)
 
 
 def _real_poles(poles: Any) -> str:
@@ -511,6 +522,10 @@ def simulate(config: ConfigArg, out: OutOpt = None, quiet: QuietOpt = False) -> 
 
     t0 = time.perf_counter()
     cfg, problem = _load(config)
+    if problem.spindle is not None and problem.spindle.flexible:
+        from lobes.config.build import rigid_only
+
+        raise rigid_only("simulate")
     if cfg.simulation is None:
         raise InputError("simulation", "`lobes simulate` needs a simulation section")
     if problem.spindle is None:

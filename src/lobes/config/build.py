@@ -43,12 +43,14 @@ from lobes.units import HZ, MM, RPM
 
 __all__ = [
     "amb_layout",
+    "analysis_band",
     "build_controller",
     "build_controllers",
     "build_cutting",
     "build_flexible_rotor",
     "build_problem",
     "build_spindle",
+    "rigid_only",
     "settings_from_config",
     "sweep_settings",
     "unstable_loop_input_error",
@@ -81,10 +83,26 @@ def _value_error(where: str, exc: ValueError) -> InputError:
     return InputError(where, str(exc))
 
 
-FLEXIBLE_NOT_YET = (
-    "the flexible rotor is checked and reported by `lobes check`; the closed loop on it is "
-    "not available yet"
-)
+def rigid_only(command: str) -> InputError:
+    """The refusal of a command that has no flexible-rotor model, at ``rotor.shaft``."""
+    return InputError(
+        "structure.amb_spindle.rotor.shaft",
+        f"`lobes {command}` runs on a rigid rotor only (mass_kg and the inertias): its model "
+        "has the rigid rotor's four coordinates; sweep, check, frf, campbell and verify run "
+        "on a flexible rotor",
+    )
+
+
+DEFAULT_FLEXIBLE_BAND = 10e3 * HZ
+"""The highest analysis frequency [rad/s] a flexible rotor is reduced for when the config
+gives no ``sweep.chatter_freq_hz`` (bending modes are kept to 3× it, at least 30 kHz)."""
+
+
+def analysis_band(cfg: Config) -> float:
+    """The highest frequency [rad/s] any analysis of the config uses: the top of
+    ``sweep.chatter_freq_hz``, else :data:`DEFAULT_FLEXIBLE_BAND`."""
+    given = cfg.sweep.chatter_freq_hz
+    return given.max * HZ if given is not None else DEFAULT_FLEXIBLE_BAND
 
 
 def _stations(amb: AmbSpindleConfig) -> dict[str, float]:
@@ -133,20 +151,25 @@ def build_flexible_rotor(
     return rotor, stations
 
 
-def build_spindle(amb: AmbSpindleConfig) -> AmbSpindle:
+def build_spindle(
+    amb: AmbSpindleConfig, max_frequency: float = DEFAULT_FLEXIBLE_BAND
+) -> AmbSpindle:
     """The AMB spindle of a config, in SI; constructor checks become InputErrors. A
-    flexible rotor (``rotor.shaft``) is refused: the loop runs on the rigid one only."""
+    flexible rotor (``rotor.shaft``) is reduced for analyses up to ``max_frequency``
+    [rad/s] (:func:`build_flexible_rotor`), its positions along the shaft."""
     where = "structure.amb_spindle"
     r, b = amb.rotor, amb.bearings
+    rotor: Rotor | FlexibleRotor
     if r.shaft is not None:
-        raise InputError(f"{where}.rotor.shaft", FLEXIBLE_NOT_YET)
-    assert r.mass_kg is not None
-    assert r.transverse_inertia_kgm2 is not None
-    assert r.polar_inertia_kgm2 is not None
-    try:
-        rotor = Rotor(r.mass_kg, r.transverse_inertia_kgm2, r.polar_inertia_kgm2)
-    except ValueError as exc:
-        raise _value_error(f"{where}.rotor", exc) from None
+        rotor, _ = build_flexible_rotor(amb, max_frequency)
+    else:
+        assert r.mass_kg is not None
+        assert r.transverse_inertia_kgm2 is not None
+        assert r.polar_inertia_kgm2 is not None
+        try:
+            rotor = Rotor(r.mass_kg, r.transverse_inertia_kgm2, r.polar_inertia_kgm2)
+        except ValueError as exc:
+            raise _value_error(f"{where}.rotor", exc) from None
     try:
         if b.displacement_stiffness_n_per_m is not None and b.current_stiffness_n_per_a:
             bearings = Bearings(
@@ -201,8 +224,8 @@ def build_controller(c: ControllerConfig, spindle: AmbSpindle, index: int) -> Co
             filt = None if d.derivative_filter_hz is None else d.derivative_filter_hz * HZ
             if d.translation is not None:
                 return DecentralizedPID.from_translation_target(
-                    spindle.rotor,
-                    spindle.bearings,
+                    spindle.rigid_rotor,
+                    spindle.rigid_bearings(),
                     d.translation.frequency_hz * HZ,
                     d.translation.damping_ratio,
                     d.ki_a_per_ms,
@@ -212,11 +235,13 @@ def build_controller(c: ControllerConfig, spindle: AmbSpindle, index: int) -> Co
             assert d.kd_as_per_m is not None
             return DecentralizedPID(d.kp_a_per_m, d.kd_as_per_m, d.ki_a_per_ms, filt)
         if c.output_feedback_decoupling is not None:
-            return build_output_feedback_controller(c.output_feedback_decoupling, spindle.rotor)
+            return build_output_feedback_controller(
+                c.output_feedback_decoupling, spindle.rigid_rotor
+            )
         assert c.modal is not None
         m = c.modal
         filt = None if m.derivative_filter_hz is None else m.derivative_filter_hz * HZ
-        rotor = spindle.rotor
+        rotor = spindle.rigid_rotor
 
         def gains(g: TargetConfig | ModalGainsConfig, inertia: float) -> tuple[float, float]:
             if isinstance(g, TargetConfig):
@@ -289,7 +314,7 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
     speed = _grid(cfg.sweep.spindle_speed_rpm, RPM)
     settings = sweep_settings(cfg)
     if cfg.structure.amb_spindle is not None:
-        spindle = build_spindle(cfg.structure.amb_spindle)
+        spindle = build_spindle(cfg.structure.amb_spindle, analysis_band(cfg))
         controllers = build_controllers(cfg, spindle)
         try:
             problem = amb_problem(

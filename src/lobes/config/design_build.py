@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 
 from lobes.config.build import (
-    FLEXIBLE_NOT_YET,
     amb_layout,
     build_controllers,
     build_cutting,
     build_spindle,
+    rigid_only,
     sweep_settings,
 )
 from lobes.config.load import load_config, located
@@ -55,7 +55,7 @@ def build_design(cfg: Config, base_dir: Path) -> DesignSpec:
     ``base_dir`` is the config's folder (files are resolved against it)."""
     amb0 = cfg.structure.amb_spindle
     if amb0 is not None and amb0.rotor.shaft is not None:
-        raise InputError("structure.amb_spindle.rotor.shaft", FLEXIBLE_NOT_YET)
+        raise rigid_only("design")
     d = cfg.design
     if d is None:
         raise InputError("design", "`lobes design` needs a design section")

@@ -197,8 +197,8 @@ def _z_half(
     ph = _PQ.conj().T
     left, right = ts @ _PQ, ph @ tb.T
     h = sp.loop_filter(omega)
-    m_half, k_half = ph @ sp.rotor.mass_matrix() @ _PQ, ks * ph @ tb.T @ tb @ _PQ  # (2, 2)
-    g = ph @ sp.rotor.gyroscopic(1.0) @ _PQ
+    m_half, k_half = ph @ sp.rigid_rotor.mass_matrix() @ _PQ, ks * ph @ tb.T @ tb @ _PQ  # (2, 2)
+    g = ph @ sp.rigid_rotor.gyroscopic(1.0) @ _PQ
     z = np.empty((2, 2, gains[0].shape[0], omega.size), dtype=complex)
     for ia in range(2):
         for ib in range(2):
@@ -386,7 +386,7 @@ def evaluate(problem: DesignProblem, x: NDArray[np.float64]) -> Evaluation:
     ctrls, ports = [], []
     for row in x:
         try:
-            ctrl = controller_of(problem.family, row, sp.rotor)
+            ctrl = controller_of(problem.family, row, sp.rigid_rotor)
         except ValueError as exc:
             raise InputError("design.bounds", str(exc)) from None
         ctrls.append(ctrl)
@@ -463,7 +463,7 @@ def evaluate_serial(problem: DesignProblem, x: NDArray[np.float64]) -> Evaluatio
     peaks = np.full((x.shape[0], 4), np.inf)
     depth = np.full((x.shape[0], problem.spindle_speed.size), np.nan)
     for i, row in enumerate(x):
-        ctrl = controller_of(problem.family, row, sp.rotor)
+        ctrl = controller_of(problem.family, row, sp.rigid_rotor)
         try:
             sp.check_stable(ctrl, speeds, "candidate", problem.pade_order)
         except UnstableLoopError:

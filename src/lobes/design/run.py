@@ -161,7 +161,7 @@ def _chosen(
     top = float(problem.rotor_speeds[-1])
     for i in _ranked(history, tolerance)[:_TRIES]:
         x = _rounded(history.parameters[i])
-        ctrl = controller_of(family, x, spindle.rotor)
+        ctrl = controller_of(family, x, spindle.rigid_rotor)
         stable, zeta, sens = _fine_figures(spindle, ctrl, top)
         if stable and zeta >= problem.min_damping_ratio and sens.max() <= problem.max_sensitivity:
             return x, zeta, sens
@@ -268,7 +268,7 @@ def run_design(
     kept = tuple(spec.controllers[i] for i in keep)
     designed, *others = _verified(
         spec,
-        (*kept, (DESIGNED, controller_of(family, x, spec.spindle.rotor))),
+        (*kept, (DESIGNED, controller_of(family, x, spec.spindle.rigid_rotor))),
         [(DESIGNED, True, zeta, float(sens.max())), *starting],
     )
     return DesignResult(

@@ -170,7 +170,7 @@ class _Plant:
 
 
 def _plant(spindle: AmbSpindle, sim: SimulationSettings) -> _Plant:
-    rotor, brg = spindle.rotor, spindle.bearings
+    rotor, brg = spindle.rigid_rotor, spindle.bearings
     m_inv = np.linalg.inv(rotor.mass_matrix())
     tb, ts = brg.station_map(), spindle.sensor_map()
     n_amp = 0 if spindle.amplifier_bandwidth is None else 4
@@ -269,7 +269,7 @@ class _DigitalDecoupled:
     ) -> None:
         dec = ctrl.decoupling(spindle.bearings, spindle.sensor_map())
         self.f, self.p = dec.feedback, dec.compensation
-        m = spindle.rotor.mass
+        m = spindle.rigid_rotor.mass
         # axial channel: z̈ = (ksz z + kiz iz)/m → F_z = ksz/kiz, P_z = m/kiz
         self.fz = 0.0 if axial is None else axial.ks / axial.ki
         self.pz = 0.0 if axial is None else m / axial.ki
@@ -308,7 +308,7 @@ def _digital(
         return _DigitalDecoupled(ctrl, spindle, sim.axial_bearing, t, y0)
     axial = None
     if sim.axial_bearing is not None:
-        axial = AxialPD.from_target(spindle.rotor.mass, sim.axial_bearing, *sim.axial_target)
+        axial = AxialPD.from_target(spindle.rigid_rotor.mass, sim.axial_bearing, *sim.axial_target)
     return _DigitalLinear(spindle.law(ctrl), axial, t, y0)
 
 
@@ -319,7 +319,7 @@ def _fastest_pole(spindle: AmbSpindle, ctrl: Controller, sim: SimulationSettings
     """Largest |λ| [rad/s] of the linearized closed loop and of the open-loop plant."""
     a_cl = spindle.state_space(ctrl, sim.rotor_speed).a
     lam = np.abs(np.linalg.eigvals(a_cl))
-    rotor, brg = spindle.rotor, spindle.bearings
+    rotor, brg = spindle.rigid_rotor, spindle.bearings
     tb = brg.station_map()
     k_open = brg.ks * tb.T @ tb
     w_open = np.sqrt(np.abs(np.linalg.eigvals(np.linalg.solve(rotor.mass_matrix(), k_open))))
@@ -364,7 +364,7 @@ def _references(
         y0[:4] = sim.level
         # pulse that alone would move bearing A of the free rotor by d: d = a F τ²/2
         tb = spindle.bearings.station_map()
-        accel = float((tb @ np.linalg.inv(spindle.rotor.mass_matrix()) @ tb.T)[0, 0])
+        accel = float((tb @ np.linalg.inv(spindle.rigid_rotor.mass_matrix()) @ tb.T)[0, 0])
         amplitude = 2.0 * sim.disturbance_displacement / (accel * sim.disturbance_duration**2)
         on = (time >= sim.disturbance_time - 1e-12) & (
             time < sim.disturbance_time + sim.disturbance_duration - 1e-12

@@ -415,6 +415,11 @@ class ModeReport:
     structural : ndarray (n_mode,) bool, the mode is mainly of the rotor (rotor
         participation ≥ ½), not of the controller, filters or delay approximation; all
         True where the whirl analysis was left out
+    bending : ndarray (n_mode,) bool, the mode is of a flexible rotor's bending class
+        (docs/theory.md §9); empty or all False on a rigid rotor
+    bending_floor : float [-], damping ratio below which a bending-class mode is barely
+        stable: half the rotor's own modal damping ratio (0 on a rigid rotor)
+    model_band : float [rad/s], the band a flexible rotor's model is built for (inf)
     """
 
     controller: str
@@ -428,3 +433,21 @@ class ModeReport:
     poles: NDArray[np.complex128] = field(default_factory=lambda: np.empty(0, dtype=complex))
     open_loop_poles: NDArray[np.float64] = field(default_factory=lambda: np.empty(0))
     structural: NDArray[np.bool_] = field(default_factory=lambda: np.empty(0, dtype=bool))
+    bending: NDArray[np.bool_] = field(default_factory=lambda: np.empty(0, dtype=bool))
+    bending_floor: float = 0.0
+    model_band: float = float("inf")
+
+    def bending_class(self) -> NDArray[np.bool_]:
+        """``bending`` with one entry per mode (all False where it was not classified)."""
+        if self.bending.size == self.natural_frequency.size:
+            return self.bending
+        return np.zeros(self.natural_frequency.size, dtype=bool)
+
+    def least_damping(self, bending: bool) -> tuple[float, float]:
+        """``(damping ratio [-], natural frequency [rad/s])`` of the least damped mode of
+        the bending (``True``) or the main class; ``(nan, nan)`` if the class is empty."""
+        sel = self.bending_class() == bending
+        if not sel.any():
+            return float("nan"), float("nan")
+        k = np.flatnonzero(sel)[np.argmin(self.damping_ratio[sel])]
+        return float(self.damping_ratio[k]), float(self.natural_frequency[k])
