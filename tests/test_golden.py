@@ -24,8 +24,8 @@ from lobes.cli import app
 
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = ROOT / "tests" / "data" / "golden"
-# The flexible rotor's config is checked by `lobes check` only until the loop closes on it
-# (tests/test_shaft.py checks that `lobes sweep` refuses it).
+# The flexible rotor's config has no recorded boundary: tests/test_flexible_loop.py checks
+# its loop against the rigid spindle, the state space and python-control.
 CONFIGS = sorted(c for c in (ROOT / "configs").glob("*.yaml") if c.stem != "qiao2020_flexible")
 
 

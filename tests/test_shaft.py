@@ -464,13 +464,13 @@ def test_check_prints_mass_properties_and_bending_modes_at_the_stations():
     assert "doubling the bending modes" in out
 
 
-@pytest.mark.parametrize("command", ["sweep", "frf", "campbell", "design", "simulate"])
-def test_loop_commands_refuse_the_flexible_rotor(command, tmp_path):
+@pytest.mark.parametrize("command", ["design", "simulate"])
+def test_rigid_only_commands_refuse_the_flexible_rotor(command, tmp_path):
     r = runner.invoke(app, [command, str(FLEXIBLE), "--out", str(tmp_path / "o")])
     assert r.exit_code == 2
     assert r.output.count("\n") == 1
     assert "structure.amb_spindle.rotor.shaft" in r.output
-    assert "not available yet" in r.output
+    assert f"`lobes {command}` runs on a rigid rotor only" in r.output
     assert not (tmp_path / "o").exists()
 
 
