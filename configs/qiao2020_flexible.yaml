@@ -20,13 +20,14 @@
 # qiao2020_amb_spindle.yaml) is UNSTABLE here, by the second and third bending modes:
 # 3.4 kHz, ζ = −0.115 (`lobes sweep` refuses it, exit 2). The phase lag of amplifier,
 # sensor and delay at 3 kHz (about 115°) turns the derivative action into a negative damper
-# there, and a PID has no phase to give back: only less gain at 3 kHz helps. The controller
-# below is the stiffest decentralized PID of a scan (translation 15–150 Hz, ζ 0.05–0.5,
-# derivative filter 100 Hz–pure) that is stable at every rotor speed up to 16000 rpm:
-# translation 15 Hz, ζ = 0.1, derivative filter 300 Hz. It leaves the bending modes ζ ≈
-# 0.002 of their own 0.005 (`lobes check` warns) and a soft spindle; a notch or roll-off
-# filter is what this rotor needs. Its rigid-body modes lie near 15 Hz, so the chatter grid
-# starts at 5 Hz.
+# there, and a PID has no phase to give back: only less gain at 3 kHz helps. A scan of
+# decentralized PIDs (translation 15–150 Hz, ζ 0.05–0.5, derivative filter 100 Hz–pure)
+# found none stable up to 16000 rpm above a 20 Hz translation; the one below leaves the
+# most damping: translation 15 Hz, ζ = 0.1, derivative filter 300 Hz. The bending modes keep
+# ζ ≈ 0.002 of their own 0.005 (`lobes check` warns) and the spindle is far too soft to cut:
+# `lobes sweep` runs and gives an absolute limit of 0.76 µm, set by the 15 Hz suspension. A
+# notch or roll-off filter is what this rotor needs. The rigid-body modes lie near 15 Hz, so
+# the chatter grid starts at 5 Hz.
 name: Qiao & Tang (2020) AMB spindle, flexible rotor
 structure:
   amb_spindle:

@@ -65,7 +65,7 @@ def _draw_column(column: np.ndarray, name: str, cb: Campbell) -> None:
         ax_z.scatter(grid_rpm[sel], cb.damping_ratio[sel], marker=marker, s=12, color=color)
     if rpm.size:
         ax_f.plot([0, rpm[-1]], [0, rpm[-1] / 60], ls=":", color="gray", label="1× rotor speed")
-    _mark_missing(ax_f, ax_z, rpm, np.isfinite(cb.frequency).sum(axis=1))
+    _mark_missing(ax_f, ax_z, rpm, np.isfinite(cb.frequency).sum(axis=1), cb.max_frequency)
     ax_f.set_title(name)
     ax_f.set_ylabel("whirl frequency [Hz]")
     ax_z.set_ylabel("damping ratio [-]")
@@ -74,8 +74,11 @@ def _draw_column(column: np.ndarray, name: str, cb: Campbell) -> None:
         ax.grid(True, alpha=0.3)
 
 
-def _mark_missing(ax_f: Axes, ax_z: Axes, rpm: np.ndarray, count: np.ndarray) -> None:
-    """Shade the speeds with fewer whirl modes than the most found, and say why."""
+def _mark_missing(
+    ax_f: Axes, ax_z: Axes, rpm: np.ndarray, count: np.ndarray, band: float = np.inf
+) -> None:
+    """Shade the speeds with fewer whirl modes than the most found, and say why (``band``
+    [rad/s]: the flexible rotor's model band, above which modes are left out)."""
     if not count.size or count.min() == count.max():
         return
     spans = []
@@ -90,7 +93,13 @@ def _mark_missing(ax_f: Axes, ax_z: Axes, rpm: np.ndarray, count: np.ndarray) ->
     note(
         ax_f,
         f"{', '.join(spans)} (shaded): {fewer}. The roots there are over-damped "
-        f"(real, or ζ ≥ {_MODE_DAMPING_LIMIT:g}, dashed below): they do not whirl.",
+        f"(real, or ζ ≥ {_MODE_DAMPING_LIMIT:g}, dashed below): they do not whirl"
+        + (
+            f"; or a mode crossed {band * RAD_S_TO_HZ:.4g} Hz, the top of the flexible "
+            "rotor's model band."
+            if np.isfinite(band)
+            else "."
+        ),
         "upper left",
         width=40,
     )
