@@ -87,7 +87,7 @@ def _draw_column(column: np.ndarray, name: str, cb: Campbell) -> None:
                 color="0.35",
                 label=f"{cb.teeth}× rotor speed (tooth passing)",
             )
-    _mark_missing(ax_f, ax_z, rpm, np.isfinite(cb.frequency).sum(axis=1))
+    _mark_missing(ax_f, ax_z, rpm, np.isfinite(cb.frequency).sum(axis=1), cb.max_frequency)
     _damping_limits(ax_z, cb.damping_ratio)
     ax_f.set_title(name)
     ax_f.set_ylabel("whirl frequency [Hz]")
@@ -111,8 +111,11 @@ def _damping_limits(ax: Axes, zeta: np.ndarray) -> None:
     ax.set_ylim(lo, top)
 
 
-def _mark_missing(ax_f: Axes, ax_z: Axes, rpm: np.ndarray, count: np.ndarray) -> None:
-    """Shade the speeds with fewer whirl modes than the most found, and say why."""
+def _mark_missing(
+    ax_f: Axes, ax_z: Axes, rpm: np.ndarray, count: np.ndarray, band: float = np.inf
+) -> None:
+    """Shade the speeds with fewer whirl modes than the most found, and say why (``band``
+    [rad/s]: the flexible rotor's model band, above which modes are left out)."""
     if not count.size or count.min() == count.max():
         return
     spans = []
@@ -127,7 +130,13 @@ def _mark_missing(ax_f: Axes, ax_z: Axes, rpm: np.ndarray, count: np.ndarray) ->
     note(
         ax_f,
         f"{', '.join(spans)} (shaded): {fewer}. The roots there are over-damped "
-        f"(real, or ζ ≥ {_MODE_DAMPING_LIMIT:g}, dashed below): they do not whirl.",
+        f"(real, or ζ ≥ {_MODE_DAMPING_LIMIT:g}, dashed below): they do not whirl"
+        + (
+            f"; or a mode crossed {band * RAD_S_TO_HZ:.4g} Hz, the top of the flexible "
+            "rotor's model band."
+            if np.isfinite(band)
+            else "."
+        ),
         "upper left",
         width=40,
     )
