@@ -202,6 +202,49 @@ def test_cli_writes_the_four_outputs(tmp_path: Path, monkeypatch: pytest.MonkeyP
     assert "designed, rotor speed = spindle speed: absolute limit" in res2.output
 
 
+# A plain script, no __main__ guard, as a new user writes one: the search on two processes.
+PLAIN_SCRIPT = """\
+import sys
+
+import numpy as np
+
+from lobes.config.load import load_config, read_mapping
+from lobes.design.optimize import SearchSettings
+from lobes.design.run import run_design
+
+cfg, folder = load_config(sys.argv[1])
+tiny = SearchSettings(popsize=2, maxiter=1, polish_evaluations=3)
+result = run_design(cfg, folder, read_mapping(sys.argv[1]), 1, settings=tiny, workers=2)
+np.save(sys.argv[2], np.column_stack([result.history.parameters, result.history.objective]))
+"""
+
+
+@pytest.mark.slow
+def test_plain_script_searches_on_two_processes_as_on_one(tmp_path: Path) -> None:
+    import os
+    import subprocess
+    import sys
+
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(_text(), encoding="utf-8")
+    script = tmp_path / "design.py"
+    script.write_text(PLAIN_SCRIPT)
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
+    r = subprocess.run(
+        [sys.executable, str(script), str(cfg), str(tmp_path / "h.npy")],
+        env=env,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 0, r.stderr
+    tiny = SearchSettings(popsize=2, maxiter=1, polish_evaluations=3)
+    one = _run(_text(), seed=1, settings=tiny).history
+    two = np.load(tmp_path / "h.npy")
+    np.testing.assert_array_equal(two, np.column_stack([one.parameters, one.objective]))
+
+
 def test_design_is_verified_by_sdm_and_time_domain(result: design_run.DesignResult) -> None:
     """Other routes on the design (issue 11): SDM within 2 % of the ZOA boundary at five
     speeds including the critical one; time-domain milling stable at 0.85× and chattering

@@ -11,7 +11,13 @@ from pathlib import Path
 
 import pytest
 
-CONFIG = Path(__file__).resolve().parents[1] / "configs" / "qiao2020_amb_spindle.yaml"
+ROOT = Path(__file__).resolve().parents[1]
+# Minutes of work: the run cannot end before the interrupt arrives.
+LONG_SWEEP = (
+    (ROOT / "configs" / "benchmark_1dof_slot.yaml")
+    .read_text()
+    .replace("method: zoa", "method: sdm\n  sdm_steps: 320")
+)
 
 
 def _loaded(pid: int, library: str) -> bool:
@@ -28,8 +34,10 @@ def _loaded(pid: int, library: str) -> bool:
 def test_sigint_during_start_up_is_one_line_and_130(tmp_path: Path, library: str) -> None:
     exe = shutil.which("lobes")
     assert exe is not None
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(LONG_SWEEP)
     proc = subprocess.Popen(
-        [exe, "check", str(CONFIG)],
+        [exe, "sweep", str(cfg), "--out", str(tmp_path / "o")],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -40,9 +48,12 @@ def test_sigint_during_start_up_is_one_line_and_130(tmp_path: Path, library: str
         assert time.monotonic() < deadline, "start-up never reached " + library
         time.sleep(0.002)
     proc.send_signal(signal.SIGINT)
-    _out, err = proc.communicate(timeout=30)
-    if proc.returncode == 0:  # finished before the signal arrived: nothing to judge
-        pytest.skip("the command finished before the interrupt")
+    try:
+        _out, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
     assert proc.returncode == 130, err
     assert "Traceback" not in err
     assert len(err.strip().splitlines()) == 1, err

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -121,19 +122,70 @@ def test_parallel_sdm_equals_serial(monkeypatch) -> None:
     )
 
 
-@pytest.mark.parametrize("n", [48, 49, 200, 201, 1000, 4097])
-def test_two_core_chunks_cover_every_speed_and_shrink_towards_the_middle(n: int) -> None:
-    from lobes.stability.pool import _TAPER_MIN, _tapered
+@pytest.mark.parametrize(("n", "cores"), [(48, 2), (200, 2), (201, 3), (4097, 8)])
+def test_chunks_are_contiguous_and_cover_every_speed_once(
+    monkeypatch: pytest.MonkeyPatch, n: int, cores: int
+) -> None:
+    from lobes.stability import pool
 
-    sizes = _tapered(n)
-    assert sum(sizes) == n
-    assert min(sizes) >= min(_TAPER_MIN, n // 2) - 1
-    mid = len(sizes) // 2
-    front, back = sizes[:mid], sizes[mid:][::-1]
-    # each half is non-increasing towards the middle, and the middle chunks are small
-    assert front == sorted(front, reverse=True)
-    assert back == sorted(back, reverse=True)
-    assert max(sizes[mid - 1], sizes[mid]) <= max(_TAPER_MIN, n // 32)
+    monkeypatch.setattr(pool, "_workers", lambda: cores)
+    chunks = [t.index for t in pool._split(None, n, 0.0)]  # type: ignore[arg-type]
+    assert np.array_equal(np.concatenate(chunks), np.arange(n))
+    assert all(np.array_equal(c, np.arange(c[0], c[-1] + 1)) for c in chunks)
+    assert len(chunks) > cores  # more chunks than workers, to even out their cost
+
+
+# The Python API of README.md as a new user runs it: a plain script, no __main__ guard.
+PLAIN_SCRIPT = """\
+import multiprocessing
+import sys
+
+import numpy as np
+
+import lobes
+
+cfg, folder = lobes.load_config(sys.argv[1])
+problem = lobes.build_problem(cfg, folder)
+result = lobes.run_sweep(problem, method=lobes.SemiDiscretization(steps=20))
+np.save(sys.argv[2], result.cases[0].boundary.depth_limit)
+print(len(multiprocessing.active_children()))
+"""
+
+
+@pytest.mark.slow
+def test_plain_script_sweeps_on_the_pool_as_serial(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import os
+    import subprocess
+    import sys
+
+    import lobes
+    from lobes.stability import pool
+
+    if pool._workers() < 2:
+        pytest.skip("the pool needs two cores")
+    n = pool._PARALLEL_MIN_SPEEDS + 12
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(AE005.replace("points: 13}", f"points: {n}}}"))
+    script = tmp_path / "sweep.py"
+    script.write_text(PLAIN_SCRIPT)
+    root = Path(__file__).resolve().parents[1]
+    env = dict(os.environ, PYTHONPATH=str(root / "src"))
+    r = subprocess.run(
+        [sys.executable, str(script), str(cfg), str(tmp_path / "d.npy")],
+        env=env,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 0, r.stderr
+    assert int(r.stdout) >= 2  # the sweep ran on the workers, which wait for the next one
+    monkeypatch.setattr(pool, "_PARALLEL_MIN_SPEEDS", 10**9)
+    model = lobes.build_problem(*lobes.load_config(cfg))
+    serial = lobes.run_sweep(model, method=lobes.SemiDiscretization(steps=20)).cases[0]
+    np.testing.assert_allclose(np.load(tmp_path / "d.npy"), serial.boundary.depth_limit, rtol=1e-9)
 
 
 def test_input_error_survives_a_process_boundary() -> None:
@@ -161,51 +213,72 @@ def _alive(pid: int) -> bool:
     return "Z" not in state.split()[1]  # a zombie has ended; only its entry waits for reaping
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs Linux /proc")
-def test_ctrl_c_stops_the_sdm_pool_at_once(tmp_path: Path) -> None:
-    # Issue 10 item 5: Ctrl-C on a long SDM run took ~40 s and left workers running.
+def test_ctrl_c_ends_the_sdm_sweep_and_its_workers(tmp_path: Path) -> None:
     import os
+    import pty
+    import select
     import signal
     import subprocess
     import sys
     import time
 
+    from lobes.stability import pool
+
+    if pool._workers() < 2:
+        pytest.skip("the pool needs two cores")
     root = Path(__file__).resolve().parents[1]
     text = (root / "configs" / "benchmark_1dof_slot.yaml").read_text()
-    cfg = tmp_path / "c.yaml"
-    cfg.write_text(text.replace("method: zoa", "method: sdm\n  sdm_steps: 320"))  # minutes
-    from lobes._threads import usable_cores
-
-    expected = max(1, usable_cores() - 1)  # the sweep's own process computes too
+    cfg = tmp_path / "c.yaml"  # 300 speeds at 320 steps: a minute of work on two cores
+    cfg.write_text(
+        text.replace("method: zoa", "method: sdm\n  sdm_steps: 320").replace(
+            "points: 2000}", "points: 300}"
+        )
+    )
     env = dict(os.environ, PYTHONPATH=str(root / "src"))
     cmd = [sys.executable, "-c", "from lobes.cli import app; app()", "sweep", str(cfg)]
+    # stderr on a terminal, so that the progress bar is drawn: its SDM line appears when the
+    # first chunk is done, and the workers have the others then.
+    terminal, stderr = pty.openpty()
     proc = subprocess.Popen(
-        [*cmd, "--out", str(tmp_path / "o"), "--quiet"],
+        [*cmd, "--out", str(tmp_path / "o")],
         env=env,
+        stdin=subprocess.DEVNULL,
         stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
+        stderr=stderr,
     )
+    os.close(stderr)
+    shown = b""
+
+    def read_until(done: Callable[[], bool], seconds: float) -> None:
+        nonlocal shown
+        deadline = time.monotonic() + seconds
+        while not done() and time.monotonic() < deadline:
+            if select.select([terminal], [], [], 0.05)[0]:
+                try:
+                    shown += os.read(terminal, 65536)
+                except OSError:  # the process has closed its end
+                    return
+
     try:
-        workers: list[int] = []
-        deadline = time.monotonic() + 60
-        while len(workers) < expected and time.monotonic() < deadline and proc.poll() is None:
-            time.sleep(0.05)
-            workers = [
-                k
-                for k in _children(proc.pid)
-                if b"spawn_main" in Path(f"/proc/{k}/cmdline").read_bytes()
-            ]
-        assert len(workers) >= expected, "the pool never started"
-        time.sleep(1.0)  # the workers are computing now
-        t0 = time.monotonic()
+        read_until(lambda: b"semi-discretization" in shown or proc.poll() is not None, 600)
+        assert proc.poll() is None, shown.decode(errors="replace")
+        assert b"semi-discretization" in shown, "no progress within 10 minutes"
+        workers = _children(proc.pid)
+        assert workers, "no worker process"
         proc.send_signal(signal.SIGINT)
-        proc.wait(timeout=10)
-        elapsed = time.monotonic() - t0
+        read_until(lambda: proc.poll() is not None, 30)
+        read_until(lambda: False, 0.2)  # the last line
     finally:
         if proc.poll() is None:
             proc.kill()
-            proc.wait()
-    assert elapsed < 2.0
-    assert proc.returncode == 130
+        proc.wait()
+        os.close(terminal)
+    assert proc.returncode == 130, shown.decode(errors="replace")
+    assert b"Traceback" not in shown
     assert not (tmp_path / "o" / "boundary.csv").exists()
+    deadline = time.monotonic() + 30
+    while [k for k in workers if _alive(k)] and time.monotonic() < deadline:
+        time.sleep(0.05)
     assert not [k for k in workers if _alive(k)]

@@ -1,5 +1,5 @@
-"""Threads and cores: one BLAS thread for work on many small matrices, and the number of
-cores this process may use (process pools, thread pools).
+"""Threads, cores and processes: one BLAS thread for work on many small matrices, the number
+of cores this process may use, and the process pool shared by SDM sweeps and design searches.
 
 SDM and the time-domain loops multiply and factor small matrices thousands of times; BLAS
 threads only add synchronisation there (measured 10–50× slower with two threads on a busy
@@ -18,7 +18,10 @@ from threadpoolctl import threadpool_limits
 
 F = TypeVar("F", bound=Callable[..., Any])
 
-__all__ = ["single_blas_thread", "usable_cores"]
+__all__ = ["end_process_pool", "process_pool", "single_blas_thread", "usable_cores"]
+
+# Idle workers stay this long [s] for the next call (joblib's choice for the same pool).
+_IDLE_TIMEOUT = 300
 
 
 def single_blas_thread(func: F) -> F:
@@ -38,3 +41,31 @@ def usable_cores() -> int:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # not on Linux
         return os.cpu_count() or 1
+
+
+def process_pool(workers: int) -> Any:
+    """loky's reusable pool of ``workers`` processes (the executor behind joblib; the
+    ``concurrent.futures`` interface: ``submit``, ``map``).
+
+    Its workers are fresh interpreters, not forks (forking a process that has BLAS threads
+    can deadlock), and unlike ``multiprocessing``'s spawn they do not re-run the caller's
+    ``__main__``, so a plain script needs no ``if __name__ == "__main__":`` guard. They are
+    kept between calls, and ignore SIGINT: Ctrl-C is this process's to handle, and it ends
+    them (:func:`end_process_pool`).
+    """
+    from joblib.externals.loky import get_reusable_executor
+
+    return get_reusable_executor(
+        max_workers=workers, timeout=_IDLE_TIMEOUT, initializer=_ignore_sigint
+    )
+
+
+def end_process_pool(pool: Any) -> None:
+    """Kill ``pool``'s workers without waiting for their tasks (on Ctrl-C or an error)."""
+    pool.shutdown(wait=False, kill_workers=True)
+
+
+def _ignore_sigint() -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)

@@ -9,17 +9,16 @@ infeasible are ranked by how far they miss.
 
 from __future__ import annotations
 
-import multiprocessing
 import time
 from collections.abc import Callable
-from concurrent.futures import Executor, ProcessPoolExecutor
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from lobes._threads import usable_cores
+from lobes._threads import end_process_pool, process_pool, usable_cores
 from lobes.design.evaluate import DesignProblem, Evaluation, evaluate
 from lobes.design.results import SearchHistory
 from lobes.errors import InputError
@@ -53,9 +52,10 @@ def _concat(parts: list[Evaluation]) -> Evaluation:
 
 @dataclass
 class PopulationEvaluator:
-    """Evaluate a population in ``workers`` parts on local processes (spawned, one part
-    each), on a Dask cluster (``scheduler`` address), or in this process (``workers=1``).
-    Use as a context manager: the pool lives as long as the search."""
+    """Evaluate a population in ``workers`` parts on local processes (one part each; the
+    pool of :func:`lobes._threads.process_pool`, kept for the next search), on a Dask
+    cluster (``scheduler`` address), or in this process (``workers=1``). Use as a context
+    manager: an error or Ctrl-C inside ends the local workers."""
 
     workers: int = 0  # 0: one per core this process may use
     scheduler: str | None = None
@@ -74,15 +74,12 @@ class PopulationEvaluator:
                 raise InputError("--scheduler", f"cannot reach {self.scheduler}: {exc}") from None
             self.workers = max(1, sum(self._client.nthreads().values()))
         elif self.workers > 1:
-            # spawn, not fork: forking a process that has BLAS threads can deadlock
-            ctx = multiprocessing.get_context("spawn")
-            self._pool = ProcessPoolExecutor(self.workers, mp_context=ctx)
+            self._pool = process_pool(self.workers)
         return self
 
     def __exit__(self, kind: object, *exc: object) -> None:
-        if self._pool is not None:
-            # On an error or Ctrl-C, do not wait for the parts still running.
-            self._pool.shutdown(wait=kind is None, cancel_futures=True)
+        if self._pool is not None and kind is not None:
+            end_process_pool(self._pool)  # do not wait for the parts still running
         if self._client is not None:
             self._client.close()
 

@@ -211,7 +211,7 @@ def _searched(
     workers: int | None,
     progress: Progress | None,
 ) -> SearchHistory:
-    """The search, on a pool that lives only as long as it."""
+    """The search, on local processes or a Dask cluster (:class:`PopulationEvaluator`)."""
     kw: dict[str, Any] = {"scheduler": scheduler}
     if workers is not None:
         kw["workers"] = workers

@@ -2,18 +2,14 @@
 
 from __future__ import annotations
 
-import collections
-import itertools
-import multiprocessing
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from lobes._threads import usable_cores
+from lobes._threads import end_process_pool, process_pool, single_blas_thread, usable_cores
 from lobes.structures import StateSpace
 
 if TYPE_CHECKING:
@@ -33,48 +29,24 @@ class _Task:
     near: float
 
 
-# Below this many spindle speeds a process pool costs more than it saves: it takes ≈1 s to
-# start on an idle 2-core machine (3–4 s on a loaded one), while one speed now costs
-# 10–80 ms (benchmarks/README.md, "Fast SDM").
+# Below this many spindle speeds the workers' start (a fresh interpreter importing scipy,
+# several tens of speeds' worth of work) costs more than the pool saves.
 _PARALLEL_MIN_SPEEDS = 48
 
-
 _workers = usable_cores  # a module global, so that tests can set it
-# Tapered chunks (:func:`_tapered`) are halved down to n/32 speeds, never below this many
-# (each chunk starts its search afresh from the ZOA estimate).
-_TAPER_MIN = 4
+# Equal chunks per worker: more even out the costlier low speeds, fewer keep more speeds
+# continued from their neighbour (each chunk starts its search afresh from the ZOA limit).
+_CHUNKS_PER_WORKER = 3
 
 
 def _split(ss: StateSpace, n: int, near: float) -> list[_Task]:
     """Contiguous chunks of one structure's speeds: the search continues each speed from
     its neighbour's depth, which a contiguous chunk keeps (interleaved chunks needed 40 %
-    more evaluations). With more than two cores, a few equal chunks per worker even out
-    the costlier low speeds; with two, see :func:`_tapered`."""
+    more evaluations)."""
     if n < _PARALLEL_MIN_SPEEDS:
         return [_Task(ss, np.arange(n), near)]
-    cores = _workers()
-    if cores == 2:
-        sizes = _tapered(n)
-        edges = np.concatenate(([0], np.cumsum(sizes)))
-        return [_Task(ss, np.arange(a, b), near) for a, b in itertools.pairwise(edges)]
-    parts = max(1, 3 * cores)
-    return [_Task(ss, idx, near) for idx in np.array_split(np.arange(n), min(parts, n))]
-
-
-def _tapered(n: int) -> list[int]:
-    """Chunk sizes for this process and one worker, which take chunks from opposite ends
-    (:func:`_share`): halving from both ends towards the middle, where they meet, so that
-    the one still running when the other runs out of work is short. Measured on the 1-DOF
-    slotting sweep (200 speeds): 1.92–2.08 s against 2.16–2.28 s for six equal chunks."""
-    small = max(_TAPER_MIN, n // 32)
-    sides = []
-    for m in (n // 2, n - n // 2):
-        sizes = []
-        while m > small:
-            sizes.append(m - m // 2)
-            m -= sizes[-1]
-        sides.append([*sizes, m] if m else sizes)
-    return sides[0] + sides[1][::-1]
+    parts = min(n, _CHUNKS_PER_WORKER * _workers())
+    return [_Task(ss, idx, near) for idx in np.array_split(np.arange(n), parts)]
 
 
 def _run_sdm(
@@ -87,14 +59,9 @@ def _run_sdm(
     are independent, and each process runs one BLAS thread. ``progress(done, total)`` is
     called as tasks complete.
 
-    Ctrl-C (KeyboardInterrupt) stops the pool at once: queued tasks are cancelled and the
-    workers terminated (spawned workers would otherwise finish their tasks, ~40 s), then
-    the interrupt propagates. The workers ignore SIGINT themselves, so only this process
-    handles it.
+    Ctrl-C (KeyboardInterrupt) kills the workers without waiting for their tasks, then
+    propagates.
     """
-    import functools
-    import signal
-
     from lobes.stability.sdm import Discretization
 
     sdm = Discretization(method.steps)
@@ -104,35 +71,26 @@ def _run_sdm(
     ]
     n_speeds = sum(t.index.size for t in tasks)
     workers = min(_workers(), len(tasks))
+    out: list[Any] = [None] * len(args)
     if workers < 2 or n_speeds < _PARALLEL_MIN_SPEEDS:
-        out = []
-        for a in args:
-            out.append(_sdm_task(*a))
+        for i, a in enumerate(args):
+            out[i] = _sdm_task(*a)
             if progress is not None:
-                progress(len(out), len(args))
+                progress(i + 1, len(args))
         return out
-    # spawn, not fork: forking a process that has BLAS threads can deadlock. This process
-    # computes too, so cores − 1 workers: it works while they start (≈0.8 s each, mostly
-    # imports), instead of every core waiting for them.
-    pool = ProcessPoolExecutor(
-        workers - 1,
-        mp_context=multiprocessing.get_context("spawn"),
-        initializer=functools.partial(signal.signal, signal.SIGINT, signal.SIG_IGN),
-    )
+    from joblib.externals.loky import as_completed
+
+    pool = process_pool(workers)
     try:
-        results = _share(pool, workers - 1, args, _sdm_task, progress)
+        futures = {pool.submit(_sdm_task, *a): i for i, a in enumerate(args)}
+        for done, future in enumerate(as_completed(futures), 1):
+            out[futures[future]] = future.result()
+            if progress is not None:
+                progress(done, len(args))
     except BaseException:
-        # Interrupted (or a task failed): the processes are private to the executor, so
-        # take them before shutdown forgets them, then end them without waiting.
-        procs = list((getattr(pool, "_processes", None) or {}).values())
-        pool.shutdown(wait=False, cancel_futures=True)
-        for proc in procs:
-            proc.terminate()
-        for proc in procs:
-            proc.join(timeout=1.0)
+        end_process_pool(pool)
         raise
-    pool.shutdown()
-    return results
+    return out
 
 
 def _zoa_guesses(tasks: list[_Task], model: Problem) -> list[NDArray[np.float64]]:
@@ -154,6 +112,7 @@ def _zoa_guesses(tasks: list[_Task], model: Problem) -> list[NDArray[np.float64]
     return out
 
 
+@single_blas_thread  # many small matrices: BLAS threads only add synchronisation
 def _sdm_task(
     ss: StateSpace,
     cutting: Any,
@@ -162,47 +121,7 @@ def _sdm_task(
     method: Any,
     zoa_depth: NDArray[np.float64],
 ) -> Any:
-    """One task's SDM boundary (module level, so that a spawned worker can import it)."""
+    """One task's SDM boundary (module level, so that a worker can import it)."""
     from lobes.stability.sdm import sdm_boundary
 
     return sdm_boundary(ss, cutting, speeds, depth_max, method, zoa_depth=zoa_depth)
-
-
-def _share(
-    pool: ProcessPoolExecutor,
-    workers: int,
-    args: list[tuple[Any, ...]],
-    func: Callable[..., Any],
-    progress: Callable[[int, int], None] | None,
-) -> list[Any]:
-    """``func(*a)`` for every ``a`` in ``args``, shared between ``pool`` and this process.
-
-    Each worker holds one task at a time, taken from the front; this process takes tasks
-    from the back whenever no worker has finished, so it never waits while work is left
-    and a worker waits at most for the end of the task this process is running. Every
-    task's result is its own (independent speeds), so the split changes nothing in it.
-    """
-    results: list[Any] = [None] * len(args)
-    pending = collections.deque(range(len(args)))
-    running: dict[Future[Any], int] = {}
-    done = 0
-    while pending or running:
-        while pending and len(running) < workers:
-            i = pending.popleft()
-            running[pool.submit(func, *args[i])] = i
-        finished = [f for f in running if f.done()]
-        if not finished and pending:
-            i = pending.pop()
-            results[i] = func(*args[i])
-            finished_here = 1
-        else:
-            if not finished:
-                finished = list(wait(running, return_when=FIRST_COMPLETED)[0])
-            for f in finished:
-                results[running.pop(f)] = f.result()
-            finished_here = len(finished)
-        for _ in range(finished_here):
-            done += 1
-            if progress is not None:
-                progress(done, len(args))
-    return results
