@@ -37,7 +37,6 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 
-import sdm_before  # noqa: E402
 from baselines import classic_sdm_critical_depth, zoa_per_point  # noqa: E402
 from timing import median_time  # noqa: E402
 from whole_process import bench_whole_process  # noqa: E402
@@ -337,6 +336,13 @@ def bench_design_wall() -> dict[str, Any]:
 SOSD_MFSD_P100 = 1.1e-3
 SOSD_CLASSIC_P100 = 7.4e-3
 
+# The SDM before its issue-12 rewrite (src/lobes/stability/sdm.py at commit a493888), on
+# every 20th of the 1-DOF sweep's 200 speeds, one process: per speed [s], and its largest
+# relative difference from the current boundary (benchmarks/README.md, "Fast SDM"). To re-run
+# it, check that commit out in a temporary worktree.
+SDM_BEFORE_PER_SPEED = 125e-3
+SDM_BEFORE_AGREEMENT = 3e-5
+
 
 def _sdm_model(path: Path, points: int, rotor: list[Any] | None = None) -> Any:
     """``path`` with ``method: sdm`` on ``points`` speeds (and ``rotor_speeds_rpm``)."""
@@ -355,8 +361,8 @@ def bench_sdm_sweeps(repeats: int) -> dict[str, Any]:
 
     - 1-DOF slotting, 200 speeds; Qiao AMB, 200 speeds, both controllers, rotor at rest;
       the speed-consistent boundary on the same grid (wall time of ``run_sweep``);
-    - the same 1-DOF speeds in one process against the SDM before this change
-      (``benchmarks/sdm_before.py``) on every 20th speed, per speed, with the agreement;
+    - the same 1-DOF speeds in one process, every 20th speed, per speed (against the
+      recorded figure of the SDM before issue 12, ``SDM_BEFORE_PER_SPEED``);
     - the same without the island check (``islands=False``), to show what it costs.
     """
     from lobes.stability.sweep import run_sweep
@@ -374,28 +380,20 @@ def bench_sdm_sweeps(repeats: int) -> dict[str, Any]:
         assert result is not None
         out[key] = statistics.median(np.diff(runs))
         out[key + "_speeds"] = sum(c.boundary.depth_limit.size for c in result.cases)
-    # Per speed, serial, on the same speeds (every 20th): now against before.
+    # Per speed, serial, on every 20th speed (where the SDM before issue 12 was timed).
     ss, cut = one_dof.cases[0].at(0.0).state_space(), one_dof.cutting
     speeds = one_dof.spindle_speed[::20]
 
     def now(grid: np.ndarray, islands: bool = True) -> Any:
         return sdm_boundary(ss, cut, grid, 10e-3, Discretization(160, islands=islands))
 
-    t0 = time.perf_counter()
-    before = sdm_before.sdm_boundary(ss, cut, speeds, 10e-3, sdm_before.SemiDiscretization(160))
-    t_before = (time.perf_counter() - t0) / speeds.size
-    ours = now(speeds)
     n_all = one_dof.spindle_speed.size
-    fin = np.isfinite(before.depth_limit)
     out.update(
         per_speed_same=median_time(lambda: now(speeds), max(1, repeats // 3)) / speeds.size,
         per_speed=median_time(lambda: now(one_dof.spindle_speed), 1) / n_all,
         per_speed_no_islands=median_time(lambda: now(one_dof.spindle_speed, False), 1) / n_all,
-        before_per_speed=t_before,
-        agreement_before=float(np.max(np.abs(ours.depth_limit[fin] / before.depth_limit[fin] - 1))),
-        kinds_equal=bool(np.array_equal(ours.kind, before.kind)),
     )
-    out["ratio_before"] = t_before / out["per_speed_same"]
+    out["ratio_before"] = SDM_BEFORE_PER_SPEED / out["per_speed_same"]
     return out
 
 
@@ -535,8 +533,8 @@ def table(r: dict[str, Any]) -> list[str]:
             )
         rows.append(
             f"| SDM per speed, 1-DOF, 160 steps, every 20th speed, one process: now vs "
-            f"before (agree to {q['agreement_before']:.1e}, kinds equal: {q['kinds_equal']}) "
-            f"| {ms(q['per_speed_same'])} | {ms(q['before_per_speed'])} "
+            f"before issue 12 (recorded; agreed to {SDM_BEFORE_AGREEMENT:.0e}) "
+            f"| {ms(q['per_speed_same'])} | {ms(SDM_BEFORE_PER_SPEED)} "
             f"| {q['ratio_before']:.1f}× | | |"
         )
         rows.append(

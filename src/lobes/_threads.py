@@ -22,6 +22,7 @@ __all__ = ["end_process_pool", "process_pool", "single_blas_thread", "usable_cor
 
 # Idle workers stay this long [s] for the next call (joblib's choice for the same pool).
 _IDLE_TIMEOUT = 300
+_pool: Any = None  # the pool handed out last, for end_process_pool
 
 
 def single_blas_thread(func: F) -> F:
@@ -53,16 +54,23 @@ def process_pool(workers: int) -> Any:
     kept between calls, and ignore SIGINT: Ctrl-C is this process's to handle, and it ends
     them (:func:`end_process_pool`).
     """
+    global _pool
     from joblib.externals.loky import get_reusable_executor
 
-    return get_reusable_executor(
+    _pool = get_reusable_executor(
         max_workers=workers, timeout=_IDLE_TIMEOUT, initializer=_ignore_sigint
     )
+    return _pool
 
 
-def end_process_pool(pool: Any) -> None:
-    """Kill ``pool``'s workers without waiting for their tasks (on Ctrl-C or an error)."""
-    pool.shutdown(wait=False, kill_workers=True)
+def end_process_pool() -> None:
+    """Kill the pool's workers, if there is a pool, without waiting for their tasks: on
+    Ctrl-C or an error, and at the end of a command (the interpreter's exit would wait for
+    idle workers to shut down in turn)."""
+    global _pool
+    if _pool is not None:
+        _pool.shutdown(wait=False, kill_workers=True)
+        _pool = None
 
 
 def _ignore_sigint() -> None:

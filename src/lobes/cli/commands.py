@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Annotated, Any, TypeVar
 
 import typer
 
+from lobes._threads import end_process_pool
 from lobes.cli.progress import progress_bar
 from lobes.config.build import build_problem, unstable_loop_input_error
 from lobes.config.schema import Config, load_config
@@ -92,6 +93,8 @@ def _input_errors(func: F) -> F:
             # the path, never a traceback.
             path = exc.filename if exc.filename is not None else "output"
             err = InputError(str(path), f"cannot write: {exc.strerror or exc}")
+        finally:
+            end_process_pool()  # a command is one run: no worker waits for another
         typer.echo(f"error: {err}", err=True)
         raise typer.Exit(2) from None
 

@@ -79,7 +79,7 @@ class PopulationEvaluator:
 
     def __exit__(self, kind: object, *exc: object) -> None:
         if self._pool is not None and kind is not None:
-            end_process_pool(self._pool)  # do not wait for the parts still running
+            end_process_pool()  # do not wait for the parts still running
         if self._client is not None:
             self._client.close()
 

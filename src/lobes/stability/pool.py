@@ -88,7 +88,7 @@ def _run_sdm(
             if progress is not None:
                 progress(done, len(args))
     except BaseException:
-        end_process_pool(pool)
+        end_process_pool()
         raise
     return out
 
