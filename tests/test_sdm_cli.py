@@ -181,7 +181,7 @@ def test_plain_script_sweeps_on_the_pool_as_serial(
         timeout=300,
     )
     assert r.returncode == 0, r.stderr
-    assert int(r.stdout) >= 2  # the sweep ran on the workers, which wait for the next one
+    assert int(r.stdout) >= 1  # the sweep ran on a worker too, which waits for the next one
     monkeypatch.setattr(pool, "_PARALLEL_MIN_SPEEDS", 10**9)
     model = lobes.build_problem(*lobes.load_config(cfg))
     serial = lobes.run_sweep(model, method=lobes.SemiDiscretization(steps=20)).cases[0]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import collections
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -72,21 +73,38 @@ def _run_sdm(
     n_speeds = sum(t.index.size for t in tasks)
     workers = min(_workers(), len(tasks))
     out: list[Any] = [None] * len(args)
+    done = 0
+
+    def finished(i: int, result: Any) -> None:
+        nonlocal done
+        out[i], done = result, done + 1
+        if progress is not None:
+            progress(done, len(args))
+
     if workers < 2 or n_speeds < _PARALLEL_MIN_SPEEDS:
         for i, a in enumerate(args):
-            out[i] = _sdm_task(*a)
-            if progress is not None:
-                progress(i + 1, len(args))
+            finished(i, _sdm_task(*a))
         return out
-    from joblib.externals.loky import as_completed
+    from joblib.externals.loky import FIRST_COMPLETED, wait
 
-    pool = process_pool(workers)
+    # cores − 1 workers take the chunks from the front, one at a time each; this process
+    # takes one from the back whenever no worker has finished, so it computes while the
+    # workers start (a fresh interpreter each) instead of waiting, and a worker waits at
+    # most for the end of the chunk this process is on.
+    pool = process_pool(workers - 1)
+    pending = collections.deque(range(len(args)))
+    running: dict[Any, int] = {}
     try:
-        futures = {pool.submit(_sdm_task, *a): i for i, a in enumerate(args)}
-        for done, future in enumerate(as_completed(futures), 1):
-            out[futures[future]] = future.result()
-            if progress is not None:
-                progress(done, len(args))
+        while pending or running:
+            while pending and len(running) < workers - 1:
+                i = pending.popleft()
+                running[pool.submit(_sdm_task, *args[i])] = i
+            if pending and not any(f.done() for f in running):
+                i = pending.pop()
+                finished(i, _sdm_task(*args[i]))
+                continue
+            for f in wait(running, return_when=FIRST_COMPLETED)[0]:
+                finished(running.pop(f), f.result())
     except BaseException:
         end_process_pool()
         raise
