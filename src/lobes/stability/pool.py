@@ -35,9 +35,9 @@ class _Task:
 _PARALLEL_MIN_SPEEDS = 48
 
 _workers = usable_cores  # a module global, so that tests can set it
-# Equal chunks per worker: more even out the costlier low speeds, fewer keep more speeds
+# Equal chunks per core: more even out the costlier low speeds, fewer keep more speeds
 # continued from their neighbour (each chunk starts its search afresh from the ZOA limit).
-_CHUNKS_PER_WORKER = 3
+_CHUNKS_PER_CORE = 3
 
 
 def _split(ss: StateSpace, n: int, near: float) -> list[_Task]:
@@ -46,7 +46,7 @@ def _split(ss: StateSpace, n: int, near: float) -> list[_Task]:
     more evaluations)."""
     if n < _PARALLEL_MIN_SPEEDS:
         return [_Task(ss, np.arange(n), near)]
-    parts = min(n, _CHUNKS_PER_WORKER * _workers())
+    parts = min(n, _CHUNKS_PER_CORE * _workers())
     return [_Task(ss, idx, near) for idx in np.array_split(np.arange(n), parts)]
 
 
