@@ -18,8 +18,9 @@ from typer.testing import CliRunner
 import lobes
 from lobes.cli import app
 from lobes.cutting import Cutting, time_varying_directional_matrix
-from lobes.stability.methods import MultiFrequency, ZeroOrder, method_named
+from lobes.stability.methods import MultiFrequency, SemiDiscretization, ZeroOrder, method_named
 from lobes.stability.multi_frequency import (
+    HARMONICS_TOLERANCE,
     FrfTable,
     directional_harmonics,
     multi_frequency_boundary,
@@ -130,17 +131,17 @@ def test_speed_consistent_boundary_follows_a_moving_mode() -> None:
 
     solved: list[int] = []
 
-    def tables(speeds: np.ndarray) -> list[FrfTable]:
+    def tables(speeds: np.ndarray, harmonics: int = 4) -> list[FrfTable]:
         solved.extend([1] * speeds.size)
         return [FrfTable.of(tool(float(v)).frf, w, top) for v in speeds]
 
     args = (nodes, cut, grid, (w[0], w[-1]), 4)
-    every = speed_consistent_multi_frequency(tables, *args)
+    every, _ = speed_consistent_multi_frequency(tables, *args, tolerance=None)
     assert len(solved) == nodes.size
-    zero = speed_consistent_multi_frequency(tables, *args, refine=0.0)
+    zero, _ = speed_consistent_multi_frequency(tables, *args, refine=0.0, tolerance=None)
     np.testing.assert_array_equal(zero.depth_limit, every.depth_limit)
     solved.clear()
-    refined = speed_consistent_multi_frequency(tables, *args, refine=0.02)
+    refined, _ = speed_consistent_multi_frequency(tables, *args, refine=0.02, tolerance=None)
     assert len(solved) < nodes.size
     assert refined.kind is not None
     for i in (0, 13, 30, 47, 60):
@@ -255,17 +256,50 @@ def test_measured_frf_runs_where_sdm_cannot() -> None:
     assert np.all(np.abs(b.depth_limit / zoa.depth_limit - 1) < 0.5)
 
 
-def test_warns_where_the_harmonics_miss_the_mirror_frequency() -> None:
-    """At 5000 rpm the ten harmonics of the default fall short of −ωc (2·922 Hz/167 Hz ≈ 11):
-    there the limit is 4% off the converged SDM (benchmarks/README.md), so the user is told."""
+@pytest.mark.slow
+def test_harmonics_are_raised_until_the_limit_is_within_tolerance_of_sdm() -> None:
+    """At 5000 rpm ten harmonics fall short of the mirror −ωc (2·922 Hz/167 Hz ≈ 11) and the
+    limit is 4% off the converged SDM (320 steps, Richardson: Insperger & Stépán 2004); the
+    convergence check raises H there and wherever H and 1.5 H differ by more than the 0.5%
+    tolerance, which brings 5000 rpm within it, and every other speed of the grid, checked
+    or not, within the error that difference allows (up to 1.3×, converged_boundary)."""
     cfg, folder = lobes.load_config(ROOT / "configs/benchmark_1dof_ae005.yaml")
     problem = lobes.build_problem(cfg, folder)
-    low = problem.with_(spindle_speed=np.array([5000.0, 6000.0]) * RPM)
-    (case,) = MultiFrequency().solve(low)
-    assert len(case.warnings) == 1
-    assert "harmonics: 12 reaches it at 5000 rpm" in case.warnings[0]
-    (case,) = MultiFrequency(12).solve(low)
+    problem = problem.with_(spindle_speed=np.linspace(5000, 9000, 21) * RPM)
+    fixed = MultiFrequency(tolerance=None).solve(problem)[0]
+    (case,) = MultiFrequency().solve(problem)
+    (sdm,) = SemiDiscretization(320).solve(problem)
+    ref = sdm.boundary.depth_limit
+    assert abs(fixed.boundary.depth_limit[0] / ref[0] - 1) > 0.03  # H = 10 alone: 4% off
+    b, check = case.boundary, case.harmonics
+    assert b.harmonics is not None
+    assert check is not None
+    assert b.harmonics[0] > 10  # raised where the harmonics missed the mirror
+    assert (b.harmonics == 10).sum() > b.harmonics.size / 3  # and only where needed
+    assert check.checked.sum() < b.harmonics.size  # the check ran on a subset
+    assert not check.unconverged.any()
+    assert abs(b.depth_limit[0] / ref[0] - 1) < HARMONICS_TOLERANCE
+    np.testing.assert_allclose(b.depth_limit, ref, rtol=1.3 * HARMONICS_TOLERANCE)
     assert case.warnings == ()
+    line = lobes.run_sweep(problem, method=MultiFrequency()).summary()[0]
+    assert "harmonics 15 at 5000" in line
+    assert "checked against 1.5×" in line
+
+
+def test_warns_where_the_check_fails_at_the_cap() -> None:
+    """Capped at 6 harmonics (from 4), 5000 rpm cannot converge: the limit is the one with
+    6 and the warning says it is not confirmed."""
+    cfg, folder = lobes.load_config(ROOT / "configs/benchmark_1dof_ae005.yaml")
+    problem = lobes.build_problem(cfg, folder)
+    low = problem.with_(spindle_speed=np.array([5000.0, 5100.0]) * RPM)
+    (case,) = MultiFrequency(4, max_harmonics=6).solve(low)
+    assert case.harmonics is not None
+    assert case.harmonics.unconverged.all()
+    assert case.boundary.harmonics is not None
+    assert case.boundary.harmonics.tolist() == [6, 6]
+    (warning,) = case.warnings
+    assert "have not converged at 6 harmonics" in warning
+    assert "5000–5100 rpm" in warning
 
 
 def test_method_named_and_settings() -> None:

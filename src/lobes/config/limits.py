@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from lobes.chatter_grid import DEFAULT_POINTS
 from lobes.config.base import FieldError
+from lobes.stability import multi_frequency
 
 __all__ = [
     "DEFAULT_CHATTER_POINTS",
@@ -68,10 +69,9 @@ controller on the Qiao & Tang (2020) spindle); 81 is the default."""
 MAX_SDM_STEPS = 1000
 """SDM steps per tooth period; 160 is within 0.5% of the converged 1-DOF boundary."""
 
-MAX_HARMONICS = 40
-"""Multi-frequency harmonics H: the Hill matrices are 2(2H + 1) square, 162 at the cap
-(0.4 MB each, eig time ∝ H³); 10 keeps the 1-DOF benchmark at a_e/D = 0.05 within 1% of
-the converged SDM."""
+MAX_HARMONICS = multi_frequency.MAX_HARMONICS
+"""Multi-frequency harmonics H, given as ``sweep.harmonics`` or raised to by the convergence
+check: the Hill matrices are 2(2H + 1) square, 162 at the cap (0.4 MB each, eig time ∝ H³)."""
 
 MAX_SIM_SAMPLES = 2_000_000
 """``simulation.sample_rate_hz × duration_s``: about 2.6 GB and 80 s per controller."""
@@ -169,8 +169,8 @@ def check_harmonics(harmonics: int) -> None:
         raise FieldError(
             "harmonics",
             f"at most {MAX_HARMONICS} (got {harmonics:g}: {size}×{size} complex matrices per "
-            "chatter frequency and spindle speed, eig time ∝ size³); 10 is within 1% of the "
-            "converged SDM on the 1-DOF benchmark at a_e/D = 0.05",
+            "chatter frequency and spindle speed, eig time ∝ size³); it is the starting "
+            "value, which the convergence check raises where needed",
         )
 
 

@@ -313,9 +313,10 @@ class SweepConfig(ConfigModel):
     harmonics: Count = Field(
         default=10,
         ge=1,
-        description="multi_frequency: harmonics -H .. H of the time-varying directional "
-        "matrix; 10 keeps the 1-DOF benchmark at a_e/D = 0.05 within 1% of the converged "
-        f"SDM [-]; 1 to {limits.MAX_HARMONICS}",
+        description="multi_frequency: the starting harmonics -H .. H of the time-varying "
+        "directional matrix; H is raised (up to "
+        f"{limits.MAX_HARMONICS}) where the limit with H is not within 0.5% of that with "
+        f"1.5 H [-]; 1 to {limits.MAX_HARMONICS}",
     )
 
     @property

@@ -42,7 +42,7 @@ if TYPE_CHECKING:
     from lobes.design.results import DesignResult, SearchHistory
     from lobes.sim.amb_loop import SimulationResult
     from lobes.sim.milling import MillingSimulation
-    from lobes.stability.results import FrfResult, SweepResult
+    from lobes.stability.results import CaseResult, FrfResult, SweepResult
 
 __all__ = [
     "atomic_write",
@@ -242,9 +242,32 @@ def limits_record(result: SweepResult) -> list[dict[str, Any]]:
                     None if lim.pocket is None else float(rpm[lim.pocket])
                 ),
                 "above_depth_max_speeds": lim.above_depth_max,
+                **_harmonics_record(case),
             }
         )
     return out
+
+
+def _harmonics_record(case: CaseResult) -> dict[str, Any]:
+    """run.json's multi-frequency harmonics of one case (nothing for ZOA and SDM): the H
+    used per speed range and the convergence check behind them."""
+    from lobes.stability.results import harmonics_ranges
+
+    check, used = case.harmonics, case.boundary.harmonics
+    if check is None or used is None:
+        return {}
+    runs = harmonics_ranges(used, case.boundary.spindle_speed)
+    return {
+        "harmonics": [
+            {"from_rpm": lo * _RAD_S_TO_RPM, "to_rpm": hi * _RAD_S_TO_RPM, "harmonics": h}
+            for lo, hi, h in runs
+        ],
+        "harmonics_start": check.start,
+        "harmonics_tolerance": check.tolerance,
+        "harmonics_max": check.cap,
+        "harmonics_checked_speeds": int(check.checked.sum()),
+        "harmonics_unconverged_speeds": int(check.unconverged.sum()),
+    }
 
 
 def _write_boundary(path: Path, result: SweepResult) -> None:

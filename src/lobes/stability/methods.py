@@ -19,15 +19,17 @@ from lobes._threads import single_blas_thread
 from lobes.problem import Case, Problem, SweepSettings
 from lobes.progress import Progress, report
 from lobes.stability.consistent import speed_consistent_zoa
+from lobes.stability.multi_frequency import HARMONICS_TOLERANCE, MAX_HARMONICS
 from lobes.stability.results import (
     ABOVE_DEPTH_MAX,
     Boundary,
     CaseResult,
+    HarmonicsCheck,
     MethodName,
     speed_ranges,
 )
 from lobes.stability.zoa import lobe_boundary, zoa_lobes
-from lobes.units import HZ, RPM
+from lobes.units import RPM
 
 if TYPE_CHECKING:
     from lobes.stability.multi_frequency import FrfTable
@@ -263,10 +265,18 @@ class SemiDiscretization:
 @dataclass(frozen=True)
 class MultiFrequency:
     """Multi-frequency solution (Budak & Altintas 1998; Merdol & Altintas 2004): harmonics
-    ``−harmonics .. harmonics`` of the directional matrix, Hopf and flip limits per spindle
-    speed (:mod:`lobes.stability.multi_frequency`). Works on any structure with an FRF."""
+    ``−H .. H`` of the directional matrix, Hopf and flip limits per spindle speed
+    (:mod:`lobes.stability.multi_frequency`). Works on any structure with an FRF.
+
+    H starts at ``harmonics`` and is raised, up to ``max_harmonics``, where the depth limit
+    with H is not within ``tolerance`` [-] of that with ≈ 1.5 H at the check speeds
+    (:func:`~lobes.stability.multi_frequency.converged_boundary`); ``tolerance`` None keeps
+    ``harmonics`` everywhere, unchecked.
+    """
 
     harmonics: int = 10
+    tolerance: float | None = HARMONICS_TOLERANCE
+    max_harmonics: int = MAX_HARMONICS
 
     @property
     def name(self) -> MethodName:
@@ -274,81 +284,81 @@ class MultiFrequency:
 
     def solve(self, problem: Problem, progress: Progress | None = None) -> list[CaseResult]:
         from lobes.stability.multi_frequency import (
-            multi_frequency_boundary,
+            converged_boundary,
             speed_consistent_multi_frequency,
         )
 
         w, cut, grid = problem.chatter_freq, problem.cutting, problem.spindle_speed
         span = (float(w[0]), float(w[-1]))
-        # The harmonics ω + s·ωT reach H tooth frequencies beyond the chatter grid.
-        top = float(w[-1] + self.harmonics * cut.teeth * grid.max()) * 1.01
+
+        def top(h: int) -> float:
+            """Table reach [rad/s]: the harmonics ω + s·ωT go H tooth frequencies beyond the
+            chatter grid."""
+            return float(w[-1] + h * cut.teeth * grid.max()) * 1.01
+
         out = []
         for j, case in enumerate(problem.cases):
             stage = _stage(progress, f"multi-frequency case {j + 1} of {len(problem.cases)}")
             if case.family is None:
                 assert case.structure is not None
-                table = _table(case.structure, w, top)
-                boundary = multi_frequency_boundary(
-                    table, cut, grid, span, self.harmonics, progress=stage
-                )
-                warn = self._reach_warning(case, w, table(w), grid, cut.teeth)
-                out.append(
-                    CaseResult(
-                        case.controller, case.rotor_speed, case.rotor_speed_label, boundary,
-                        warnings=warn,
-                    )
+                # One table per H: its reach grows with the harmonics.
+                table_for = functools.cache(lambda h, s=case.structure: _table(s, w, top(h)))
+                boundary, check = converged_boundary(
+                    table_for, cut, grid, span, self.harmonics, self.tolerance,
+                    self.max_harmonics, progress=stage,
                 )  # fmt: skip
-                continue
-            assert problem.consistent_nodes is not None
-            boundary = speed_consistent_multi_frequency(
-                functools.partial(_tables, case, w, top),
-                problem.consistent_nodes,
-                cut,
-                grid,
-                span,
-                self.harmonics,
-                progress=stage,
-                refine=CONSISTENT_REFINE,
-            )
-            first = case.at(float(problem.consistent_nodes[0])).frf(w)
-            warn = self._reach_warning(case, w, first, grid, cut.teeth)
+            else:
+                assert problem.consistent_nodes is not None
+                boundary, check = speed_consistent_multi_frequency(
+                    functools.partial(_tables, case, w, top),
+                    problem.consistent_nodes,
+                    cut,
+                    grid,
+                    span,
+                    self.harmonics,
+                    progress=stage,
+                    refine=CONSISTENT_REFINE,
+                    tolerance=self.tolerance,
+                    cap=self.max_harmonics,
+                )
+            warn = self._cap_warning(case, boundary, check)
             out.append(
-                CaseResult(case.controller, None, case.rotor_speed_label, boundary, warnings=warn)
-            )
+                CaseResult(
+                    case.controller, case.rotor_speed, case.rotor_speed_label, boundary,
+                    warnings=warn, harmonics=check,
+                )
+            )  # fmt: skip
         return out
 
-    def _reach_warning(
-        self,
-        case: Case,
-        chatter_freq: NDArray[np.float64],
-        frf: NDArray[np.complex128],
-        grid: NDArray[np.float64],
-        teeth: int,
+    def _cap_warning(
+        self, case: Case, boundary: Boundary, check: HarmonicsCheck
     ) -> tuple[str, ...]:
-        """A warning where the harmonics ``ω + sωT``, ``|s| ≤ H``, do not reach the mirror
-        ``−ωd`` of the dominant frequency ``ωd``: below ``Ω = 2ωd/(H·N)`` the window around
-        the chatter misses the negative-frequency image of the mode, which the Hopf limit at
-        low immersion depends on (docs/theory.md §6: at a_e/D = 0.05 the 1-DOF benchmark is
-        4% off the converged SDM at 5000 rpm with H = 10, 0.9% at 6000 rpm)."""
-        near = dominant_frequency(chatter_freq, frf)
-        need = 2 * near / (self.harmonics * teeth)  # [rad/s]
-        low = grid[grid < need]
-        if not low.size:
+        """A warning where the harmonics check still failed at the cap. (Where it passes,
+        the harmonics reach the mirror ``−ωc`` of the chatter frequency, which the Hopf limit
+        at low immersion depends on, docs/theory.md §6: the check finds what that needs.)"""
+        bad = check.unconverged
+        if not bad.any():
             return ()
-        h_min = int(np.ceil(2 * near / (teeth * grid[0])))
+        rpm = boundary.spindle_speed / RPM
         return (
-            f"{_title(case)}: multi_frequency: below {need / RPM:.0f} rpm the {self.harmonics} "
-            f"harmonics do not reach the mirror of the dominant frequency "
-            f"{near / HZ:.0f} Hz ({low.size} of the speeds); sweep.harmonics: {h_min} "
-            f"reaches it at {grid[0] / RPM:.0f} rpm",
+            f"{_title(case)}: multi_frequency: the limits at {speed_ranges(bad, rpm)} "
+            f"({int(bad.sum())} of the speeds) have not converged at {check.cap} harmonics, "
+            f"the most allowed: they still move by up to {check.worst:.1%} against fewer "
+            f"harmonics (tolerance {check.tolerance or 0:.1%}); check them with "
+            "sweep.method: sdm",
         )
 
 
 def _tables(
-    case: Case, chatter_freq: NDArray[np.float64], top: float, speeds: NDArray[np.float64]
+    case: Case,
+    chatter_freq: NDArray[np.float64],
+    top: Callable[[int], float],
+    speeds: NDArray[np.float64],
+    harmonics: int,
 ) -> list[FrfTable]:
-    """The FRF tables of ``case`` at rotor speeds ``speeds`` (n,) [rad/s]."""
-    return [_table(case.at(float(v)), chatter_freq, top) for v in speeds]
+    """The FRF tables of ``case`` at rotor speeds ``speeds`` (n,) [rad/s], reaching
+    ``top(harmonics)`` [rad/s]."""
+    return [_table(case.at(float(v)), chatter_freq, top(harmonics)) for v in speeds]
 
 
 def _table(structure: Structure, chatter_freq: NDArray[np.float64], top: float) -> FrfTable:

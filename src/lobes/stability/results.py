@@ -21,10 +21,13 @@ __all__ = [
     "CaseLimits",
     "CaseResult",
     "FrfResult",
+    "HarmonicsCheck",
     "LobeSet",
     "MethodName",
     "ModeReport",
     "SweepResult",
+    "harmonics_ranges",
+    "harmonics_text",
     "interior_maxima",
     "speed_ranges",
 ]
@@ -147,6 +150,8 @@ class Boundary:
     multiplier    : ndarray complex, shape (n_speed,) or None; SDM: the critical Floquet
                     multiplier μ (|μ| ≈ 1), nan where no limit; None for ZOA
     depth_max     : float or None; SDM: the top of the depth search [m]
+    harmonics     : ndarray of int, shape (n_speed,) or None; multi-frequency: the harmonics
+                    H used at each speed (:class:`HarmonicsCheck`); None for ZOA and SDM
     """
 
     spindle_speed: NDArray[np.float64]
@@ -156,6 +161,7 @@ class Boundary:
     kind: NDArray[np.str_] | None = None
     multiplier: NDArray[np.complex128] | None = None
     depth_max: float | None = None
+    harmonics: NDArray[np.int_] | None = None
 
     def above_depth_max(self) -> NDArray[np.bool_]:
         """Where the limit lies above the searched ``depth_max`` (SDM), shape (n_speed,)."""
@@ -180,6 +186,64 @@ class Boundary:
 
 
 @dataclass(frozen=True)
+class HarmonicsCheck:
+    """How a multi-frequency boundary's harmonics were chosen: the depth limit with H
+    against ≈ 1.5 H at check speeds, H raised where they differ by more than ``tolerance``
+    (:func:`lobes.stability.multi_frequency.converged_boundary`).
+
+    start : int                     the harmonics every speed started from (``sweep.harmonics``)
+    tolerance : float | None        [-] the error allowed (the limits with H and ≈ 1.5 H may
+                                    differ by half of it); None: H was not checked
+    cap : int                       the most harmonics H is raised to
+    checked : ndarray of bool, shape (n_speed,)      speeds where H was compared with more
+    unconverged : ndarray of bool, shape (n_speed,)  speeds solved at ``cap`` harmonics whose
+                                    check still failed there (the limit is not confirmed)
+    worst : float                   [-] the largest difference of those failed checks (0 if none)
+    """
+
+    start: int
+    tolerance: float | None
+    cap: int
+    checked: NDArray[np.bool_]
+    unconverged: NDArray[np.bool_]
+    worst: float = 0.0
+
+
+def harmonics_ranges(
+    harmonics: NDArray[np.int_], spindle_speed: NDArray[np.float64]
+) -> list[tuple[float, float, int]]:
+    """The runs of equal harmonics (n_speed,): (first, last speed [rad/s], H) per run."""
+    edges = np.flatnonzero(np.diff(harmonics)) + 1
+    starts = np.concatenate(([0], edges))
+    ends = np.concatenate((edges - 1, [harmonics.size - 1]))
+    return [
+        (float(spindle_speed[a]), float(spindle_speed[z]), int(harmonics[a]))
+        for a, z in zip(starts, ends, strict=True)
+    ]
+
+
+def harmonics_text(b: Boundary, check: HarmonicsCheck) -> str:
+    """The harmonics used, per speed range, and the check behind them, in words."""
+    assert b.harmonics is not None
+    runs = harmonics_ranges(b.harmonics, b.spindle_speed)
+    if len(runs) == 1:
+        used = f"harmonics {runs[0][2]}"
+    else:
+        used = "harmonics " + ", ".join(
+            f"{h} at {lo / RPM:.0f}–{hi / RPM:.0f} rpm"
+            if lo != hi
+            else f"{h} at {lo / RPM:.0f} rpm"
+            for lo, hi, h in runs
+        )
+    if check.tolerance is None:
+        return f"{used} (not checked)"
+    return (
+        f"{used} (from {check.start}, checked against 1.5× at {int(check.checked.sum())} "
+        f"speeds for a {check.tolerance:.1%} tolerance)"
+    )
+
+
+@dataclass(frozen=True)
 class CaseResult:
     """Lobes and boundary of one case (a controller at a rotor speed, or a fixed structure).
 
@@ -193,6 +257,7 @@ class CaseResult:
     absolute : AbsoluteLimit | None   ZOA: the depth no spindle speed chatters below; None
                                       for SDM and multi-frequency (no closed form over the
                                       chatter frequency) or where no lobe has a limit
+    harmonics : HarmonicsCheck | None multi-frequency: how the harmonics were chosen
     """
 
     controller: str
@@ -202,6 +267,7 @@ class CaseResult:
     lobes: LobeSet | None = None
     warnings: tuple[str, ...] = ()
     absolute: AbsoluteLimit | None = None
+    harmonics: HarmonicsCheck | None = None
 
     def limits(self) -> CaseLimits:
         """What a machinist reads off this case (:class:`CaseLimits`)."""
@@ -356,6 +422,8 @@ class SweepResult:
             else:
                 parts.append(lowest_text(b, lim))
                 parts.append(self._pocket_text(b, lim, cap))
+            if case.harmonics is not None and b.harmonics is not None:
+                parts.append(harmonics_text(b, case.harmonics))
             lines.append(head + "; ".join(parts))
         return lines
 
