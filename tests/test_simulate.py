@@ -317,3 +317,40 @@ def test_sample_rate_too_low_for_the_loop_is_an_error() -> None:
             SPINDLE_001, {"SMC": _ofd(SlidingModeChannel())}, SimulationSettings(sample_rate=500.0)
         )
     assert info.value.where == "simulation.sample_rate_hz"
+
+
+def test_currents_past_the_bias_are_warned_with_what_the_linear_model_assumes() -> None:
+    """Qiao & Tang's (2020) start-up from 20–30 µm (i0 = 1.6 A from Eqs. (1)–(4)): the
+    linear loop asks for tens of amperes, where one coil's current i0 − |i| would be
+    negative; limited to the bias with the exact force, it is not, but it saturates."""
+    from lobes.sim.metrics import LINEAR_BEARING
+
+    rotor = Rotor(25.8, 0.2251, 0.3388)
+    physical = Bearings.from_physical(-0.15, 0.15, 4e-4, 1.6, 57, 1.0e-3)
+    w = 2 * np.pi
+    ctrls = {"modal": ModalDecoupling.from_targets(rotor, (w * 150, 0.7), (w * 150, 0.7))}
+
+    def run(bearings: Bearings, **kw) -> object:
+        sim = SimulationSettings(
+            "startup", 0.05, startup_offset=(2e-5, 3e-5, 0.0, 0.0), switch_on_time=0.005, **kw
+        )
+        return run_simulation(AmbSpindle.collocated(rotor, bearings, 0.30), ctrls, sim)
+
+    lin = run(physical)
+    peak = np.abs(lin.current).max()
+    assert peak > 1.6
+    (warning,) = lin.warnings
+    assert f"reaches {peak:.3g} A" in warning
+    assert "bias current i0 = 1.6 A" in warning
+    assert LINEAR_BEARING in warning
+    assert "current_limit_a: 1.6" in warning
+    limited = run(physical, nonlinear_bearing=True, current_limit=1.6)
+    assert limited.warnings == ()
+    (note,) = limited.notes
+    assert "current limit 1.6 A holds a coil current" in note
+    # ks and ki alone (Qiao & Tang's Table 1): i0 is not known, and the run says so
+    bare = run(Bearings(-0.15, 0.15, physical.displacement_stiffness, physical.current_stiffness))
+    assert bare.warnings == ()
+    (note,) = bare.notes
+    assert "bias current i0 is not known" in note
+    assert f"peaks at {peak:.3g} A" in note

@@ -505,6 +505,10 @@ def simulate(config: ConfigArg, out: OutOpt = None, quiet: QuietOpt = False) -> 
         )
     for line in _metric_table(result.metrics):
         typer.echo(line)
+    for note in result.notes:
+        typer.echo(f"note: {note}")
+    for w in result.warnings:  # after the files, as verify's: the run's own range
+        typer.echo(f"warning: {w}", err=True)
     _wrote(out_dir, paths)
 
 

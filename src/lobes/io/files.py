@@ -504,11 +504,19 @@ def write_simulation(
     warn: Warn | None = None,
 ) -> list[Path]:
     """simulation.csv (the README columns, then the extra ones of ``result.table()``),
-    simulation.png and run.json of a :class:`lobes.sim.amb_loop.SimulationResult`."""
+    simulation.png and run.json of a :class:`lobes.sim.amb_loop.SimulationResult`; its
+    warnings follow ``warnings`` in run.json's, its notes are run.json's ``notes``."""
     from lobes.plot import plot_simulation
 
     header, columns = result.table()
-    run = run_record(name or title, config or {}, warnings, wall_time or {}, metrics=result.metrics)
+    run = run_record(
+        name or title,
+        config or {},
+        (*warnings, *result.warnings),
+        wall_time or {},
+        metrics=result.metrics,
+        notes=list(result.notes),
+    )
     writers = {
         "simulation.csv": lambda p: write_table(p, header, columns),
         "simulation.png": lambda p: _save_figure(plot_simulation(result, title), p),

@@ -45,7 +45,7 @@ from lobes.amb.rotor import ROTOR_TO_MILLING, point_map
 from lobes.amb.spindle import AmbSpindle
 from lobes.errors import InputError
 from lobes.progress import Progress, report
-from lobes.sim.metrics import scenario_metrics, settling_time
+from lobes.sim.metrics import bearing_checks, scenario_metrics, settling_time
 from lobes.sim.settings import SCENARIOS, SimulationSettings
 from lobes.units import HZ
 
@@ -110,6 +110,9 @@ class SimulationResult:
     rotor_speed : float                    [rad/s]
     sample_rate : float                    [Hz]
     metrics : dict name → dict metric → float, keys carry units (see docs/simulation.md)
+    warnings : tuple of str                where a run leaves its bearing model's range
+                                           (:func:`lobes.sim.metrics.bearing_checks`)
+    notes : tuple of str                   what the user should know about that range
     """
 
     scenario: str
@@ -125,6 +128,8 @@ class SimulationResult:
     rotor_speed: float
     sample_rate: float
     metrics: dict[str, dict[str, float]] = field(default_factory=dict)
+    warnings: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
 
     def plot(self, title: str = "", *, axes: Any = None) -> Figure:
         """:func:`lobes.plot.plot_simulation` of this result (``axes``: its panels' Axes)."""
@@ -488,8 +493,20 @@ def run_simulation(
     keep = slice(None, None, sim.output_every)
     t_tool = ROTOR_TO_MILLING @ point_map(spindle.tool_position)
     disp, axial, cur, axc, tool = [], [], [], [], []
+    magnet = spindle.bearings.magnet
+    tb = spindle.bearings.station_map()
+    warnings: list[str] = []
+    notes: list[str] = []
     for name, ctrl in controllers.items():
         states, currents, ts = _simulate_one(name, ctrl, spindle, sim, plant, time, ref, force, y0)
+        w, nt = bearing_checks(
+            name, time, currents[:, :4], states[:, 0:4] @ tb.T,
+            None if magnet is None else magnet.bias_current,
+            None if magnet is None else magnet.air_gap,
+            sim.current_limit, sim.nonlinear_bearing,
+        )  # fmt: skip
+        warnings += w
+        notes += nt
         disp.append(states[:, 0:4] @ ts.T)
         axial.append(states[:, 8])
         cur.append(currents[:, :4])
@@ -514,5 +531,7 @@ def run_simulation(
             nm: scenario_metrics(sim, time, d, a, ref, tl)
             for nm, d, a, tl in zip(names, disp, axial, tool, strict=True)
         },
+        warnings=tuple(warnings),
+        notes=tuple(notes),
     )
     return result

@@ -1,4 +1,5 @@
-"""Metrics of a simulated AMB scenario: settling, overshoot, deviation, tracking error.
+"""Metrics of a simulated AMB scenario: settling, overshoot, deviation, tracking error; and
+the checks of a run against the range of its bearing model.
 
 Each metric's definition is in docs/simulation.md; keys carry their units.
 """
@@ -13,7 +14,79 @@ from numpy.typing import NDArray
 if TYPE_CHECKING:
     from lobes.sim.amb_loop import SimulationSettings
 
-__all__ = ["scenario_metrics", "settling_time"]
+__all__ = ["LINEAR_BEARING", "bearing_checks", "scenario_metrics", "settling_time"]
+
+LINEAR_BEARING = (
+    "the linear bearing model takes the force as ks·u + ki·i, linear in current and "
+    "displacement about the bias point: valid for |i| well below the bias current i0 and "
+    "|u| well below the air gap g0"
+)
+"""What the linearized bearing assumes (docs/theory.md §3), said with every warning about it."""
+
+_AXES = ("xA", "xB", "yA", "yB")
+
+
+def bearing_checks(
+    controller: str,
+    time: NDArray[np.float64],
+    current: NDArray[np.float64],
+    displacement: NDArray[np.float64],
+    bias_current: float | None,
+    air_gap: float | None,
+    current_limit: float | None,
+    nonlinear: bool,
+) -> tuple[list[str], list[str]]:
+    """Warnings and notes on one controller's run where it leaves the bearing model's range.
+
+    time (n,) [s]; current (n, 4) coil control currents [A] and displacement (n, 4) of the
+    rotor at the bearings [m], axes ``[xA, xB, yA, yB]``; bias_current i0 [A] and air_gap
+    g0 [m] (None: not known, the bearings given by ks and ki alone); current_limit [A] or
+    None; nonlinear: the exact magnet force was simulated (else the linear one).
+    Past i0 one coil of the differential pair would carry i0 − |i| < 0: its force reverses,
+    which no magnet does, and the linear model does not hold there either.
+    """
+    warnings: list[str] = []
+    notes: list[str] = []
+    mag = np.abs(current)
+    k, axis = np.unravel_index(int(np.argmax(mag)), mag.shape)
+    peak, at = float(mag[k, axis]), f"at bearing axis {_AXES[axis]} (t = {time[k]:.4g} s)"
+    model = "" if nonlinear else f"; {LINEAR_BEARING}"
+    if bias_current is None:
+        notes.append(
+            f"{controller}: the coil current peaks at {peak:.3g} A {at}; the bias current i0 is "
+            "not known (bearings given by ks and ki; give air_gap_m, bias_current_a, turns and "
+            f"pole_area_m2 to check it){model}"
+        )
+    elif peak > bias_current:
+        warnings.append(
+            f"{controller}: the coil current reaches {peak:.3g} A {at}, {peak / bias_current:.3g}× "
+            f"the bias current i0 = {bias_current:g} A: past i0 one coil's current i0 − |i| "
+            f"would be negative and its force reverse{model}; limit the current "
+            f"(simulation.current_limit_a: {bias_current:g})"
+        )
+    if current_limit is not None:
+        if peak > current_limit * (1 + 1e-9):
+            warnings.append(
+                f"{controller}: the coil current reaches {peak:.3g} A {at}, beyond "
+                f"simulation.current_limit_a = {current_limit:g} A (the amplifier's lag carries "
+                "it past the limited command)"
+            )
+        held = float(np.mean(np.any(mag >= current_limit * (1 - 1e-9), axis=1)))
+        if held > 0:
+            notes.append(
+                f"{controller}: the current limit {current_limit:g} A holds a coil current for "
+                f"{held:.1%} of the run: the loop is saturated there, beyond its linear design"
+            )
+    if air_gap is not None:
+        u = np.abs(displacement)
+        k, axis = np.unravel_index(int(np.argmax(u)), u.shape)
+        if u[k, axis] >= air_gap:
+            warnings.append(
+                f"{controller}: the rotor moves {u[k, axis] * 1e3:.3g} mm at bearing axis "
+                f"{_AXES[axis]} (t = {time[k]:.4g} s), beyond the air gap g0 = "
+                f"{air_gap * 1e3:g} mm: it would touch down{model}"
+            )
+    return warnings, notes
 
 
 def settling_time(
