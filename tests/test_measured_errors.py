@@ -149,23 +149,6 @@ def test_frf_files_cross_term_without_partner(tmp_path: Path) -> None:
     _fails(_config(tmp_path, structure), "structure.frf_files", "xy is given without yx")
 
 
-def test_accelerance_dc_point(tmp_path: Path) -> None:
-    f = np.concatenate([[0.0], F])
-    w = HZ * f
-    g = EX.tool_frf(np.maximum(f, 1.0))
-    write_records(tmp_path / "a.uff", f, [{"rsp_dir": 1, "ref_dir": 1, "data": -(w**2) * g[:, 0, 0],
-                  "ordinate_spec_data_type": 12, "ordinate_axis_units_lab": "m/s^2"}])  # fmt: skip
-    structure = "  frf_files:\n    xx: {path: a.uff}\n    yy: {path: a.uff}"
-    _fails(_config(tmp_path, structure), "a.uff: record 1, point 1", "0 Hz", "accelerance")
-
-
-def test_mobility_dc_point_in_frf_text(tmp_path: Path) -> None:
-    rows = "".join(f"{f:g}\t1e-3\t-1e-3\n" for f in np.concatenate([[0.0], F]))
-    (tmp_path / "m.frf").write_text("freq real imag\n" + rows)  # no units: as the config says
-    structure = "  frf_files:\n    xx: {path: m.frf, quantity: mobility}\n    yy: {path: m.frf}"
-    _fails(_config(tmp_path, structure), "m.frf:2", "mobility at 0 Hz")
-
-
 def test_quantity_contradicts_the_file(tmp_path: Path) -> None:
     _uff(tmp_path, _all_terms())
     structure = "  frf_files:\n    xx: {path: t.uff, quantity: mobility}\n    yy: {path: t.uff}"
@@ -230,3 +213,29 @@ def test_fit_without_measured_data(tmp_path: Path) -> None:
         "  fit: {modes: auto}"
     )
     _fails(_config(tmp_path, structure), "structure", "fit needs a measured FRF")
+
+
+@pytest.mark.parametrize(
+    ("spec", "expected"),
+    [("quantity: mobility, unit: g/N", "unit g/N is an accelerance unit, but quantity is mobility"),
+     ("quantity: receptance, unit: '(m/s)/N'", "is a mobility unit, but quantity is receptance"),
+     ("unit: furlong/N", "unknown response units 'furlong'"),
+     ("unit: m", "unknown FRF units 'm'")],
+)  # fmt: skip
+def test_unit_that_does_not_fit_the_quantity(tmp_path: Path, spec: str, expected: str) -> None:
+    (tmp_path / "x.csv").write_text("frequency_hz,re,im\n200,1e-7,0\n300,1e-7,0\n")
+    structure = f"  frf_files:\n    xx: {{path: x.csv, {spec}}}\n    yy: {{path: x.csv}}"
+    line = _fails(_config(tmp_path, structure), "structure.frf_files.xx", expected)
+    assert "unit" in line
+
+
+def test_unit_on_a_file_that_declares_its_own(tmp_path: Path) -> None:
+    _uff(tmp_path, _all_terms())
+    structure = "  frf_files:\n    xx: {path: t.uff, unit: g/N}\n    yy: {path: t.uff}"
+    _fails(_config(tmp_path, structure), "structure.frf_files.xx.unit", "declares its own units")
+
+
+def test_per_term_csv_without_its_columns(tmp_path: Path) -> None:
+    (tmp_path / "x.csv").write_text("frequency_hz,xx_re,yy_im\n200,1e-7,0\n300,1e-7,0\n")
+    structure = "  frf_files:\n    xx: {path: x.csv}\n    yy: {path: x.csv}"
+    _fails(_config(tmp_path, structure), "x.csv:1", "frequency_hz, re, im")

@@ -200,3 +200,97 @@ def test_uff_units_of_dataset_164_when_records_name_none(tmp_path: Path) -> None
     frf = read_measured_file(path, "in.uff")
     np.testing.assert_allclose(frf.h[:, 0, 0], g[:, 0, 0], rtol=1e-14)
     np.testing.assert_allclose(frf.h[:, 1, 1], g[:, 1, 1], rtol=1e-14)
+
+
+def _tool_config(tmp_path: Path, structure: str) -> Path:
+    text = (MEASURED / "csv.yaml").read_text().replace("  frf_file: tool.csv\n", structure)
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(text)
+    return cfg
+
+
+def test_csv_starting_at_0_hz_drops_that_row_with_a_note(tmp_path: Path) -> None:
+    """Analyser exports start at 0 Hz: that row goes, the rest gives the boundary of the file
+    without it, and the note is printed (problem notes, stdout)."""
+    from typer.testing import CliRunner
+
+    from lobes.cli import app
+
+    lines = (MEASURED / "tool.csv").read_text().splitlines()
+    dc = "0.0," + ",".join(["1e-7", "0.0"] * 4)
+    (tmp_path / "tool.csv").write_text("\n".join([lines[0], dc, *lines[1:]]) + "\n")
+    cfg = _tool_config(tmp_path, "  frf_file: tool.csv\n")
+    b, w = _boundary(cfg)
+    ref_b, ref_w = _boundary(MEASURED / "csv.yaml")
+    np.testing.assert_array_equal(b, ref_b)
+    np.testing.assert_array_equal(w, ref_w)
+    c, base = load_config(cfg)
+    (note,) = build_problem(c, base).notes
+    assert "tool.csv:2: the 0 Hz row is dropped" in note
+    r = CliRunner().invoke(app, ["sweep", str(cfg), "--out", str(tmp_path / "o"), "-q"])
+    assert r.exit_code == 0, r.output
+    assert "tool.csv:2: the 0 Hz row is dropped" in r.output
+
+
+G0 = 9.80665  # standard gravity [m/s²]
+
+
+@pytest.mark.parametrize(
+    ("quantity", "unit"),
+    [("receptance", "m/N"), ("mobility", "(m/s)/N"), ("accelerance", "(m/s²)/N"),
+     ("accelerance", "g/N"), (None, "g/N"), ("accelerance", None)],
+)  # fmt: skip
+def test_per_term_csv_in_any_quantity_and_unit(
+    tmp_path: Path, quantity: str | None, unit: str | None
+) -> None:
+    """Each term as its own CSV (frequency_hz, re, im), from 0 Hz as an analyser exports it,
+    as receptance, mobility iωG or accelerance −ω²G in m/s² or g per newton: the same
+    receptance as the all-terms CSV (exact division by iω, −ω²; g = 9.80665 m/s²)."""
+    f = np.concatenate([[0.0], np.arange(200.0, 3200.0 + 1e-9, 10.0)])
+    w = HZ * f
+    g = EX.tool_frf(np.maximum(f, 1.0))
+    kind = quantity or "accelerance"
+    scale = {"receptance": 1 + 0j * w, "mobility": 1j * w, "accelerance": -(w**2) + 0j}[kind]
+    if unit == "g/N":
+        scale = scale / G0
+    structure = "  frf_files:\n"
+    for term, (i, j) in {"xx": (0, 0), "yy": (1, 1), "xy": (0, 1), "yx": (1, 0)}.items():
+        v = g[:, i, j] * scale
+        rows = "".join(f"{a:.17g},{b.real:.17g},{b.imag:.17g}\n" for a, b in zip(f, v, strict=True))
+        (tmp_path / f"{term}.csv").write_text("frequency_hz,re,im\n" + rows)
+        spec = [f"path: {term}.csv"]
+        spec += [f"quantity: {quantity}"] if quantity else []
+        spec += [f"unit: '{unit}'"] if unit else []
+        structure += f"    {term}: {{{', '.join(spec)}}}\n"
+    cfg = _tool_config(tmp_path, structure)
+    c, base = load_config(cfg)
+    problem = build_problem(c, base)
+    s = problem.cases[0].structure
+    assert isinstance(s, MeasuredFRF)
+    assert s.freq[0] == 200 * HZ  # the 0 Hz point is dropped
+    np.testing.assert_allclose(s.h, EX.tool_frf(s.freq / HZ), rtol=1e-12)
+    assert len(problem.notes) == 4
+    assert all("0 Hz point is dropped" in n for n in problem.notes)
+
+
+def test_accelerance_uff_from_0_hz_drops_that_point(tmp_path: Path) -> None:
+    """A UFF accelerance from 0 Hz (where it has no receptance): the point goes with a note,
+    the rest is divided by −ω² exactly."""
+    f = np.concatenate([[0.0], np.arange(200.0, 3200.0 + 1e-9, 10.0)])
+    w = HZ * f
+    g = EX.tool_frf(np.maximum(f, 1.0))
+    acc = {"ordinate_spec_data_type": 12, "ordinate_axis_units_lab": "m/s^2"}
+    write_records(tmp_path / "a.uff", f, [
+        {"rsp_dir": 1, "ref_dir": 1, "data": -(w**2) * g[:, 0, 0], **acc},
+        {"rsp_dir": 2, "ref_dir": 2, "data": -(w**2) * g[:, 1, 1], **acc},
+    ])  # fmt: skip
+    cfg = _tool_config(tmp_path, "  frf_file: a.uff\n")
+    c, base = load_config(cfg)
+    problem = build_problem(c, base)
+    s = problem.cases[0].structure
+    assert isinstance(s, MeasuredFRF)
+    assert s.freq[0] == 200 * HZ
+    np.testing.assert_allclose(s.h[:, 0, 0], g[1:, 0, 0], rtol=1e-12)
+    assert len(problem.notes) == 2
+    assert "a.uff: record 1" in problem.notes[0]
+    assert "0 Hz point is dropped" in problem.notes[0]

@@ -1,6 +1,6 @@
 """Config for measured dynamics: per-term FRF files and a fitted modal model; their build.
 
-``structure.frf_files: {xx|yy|xy|yx: {path, quantity}}`` and ``structure.fit: {modes}``.
+``structure.frf_files: {xx|yy|xy|yx: {path, quantity, unit}}`` and ``structure.fit: {modes}``.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from pydantic import AfterValidator, Field, model_validator
 
 from lobes.config.base import ConfigModel, Count, Real, bounded
 from lobes.errors import InputError
+from lobes.io.frf_formats import response_unit
 from lobes.io.measured import TermSource, read_measured_file, read_measured_terms
 from lobes.problem import Case
 from lobes.structures import MeasuredFRF
@@ -36,14 +37,35 @@ __all__ = [
 class FrfTermConfig(ConfigModel):
     path: str = Field(
         min_length=1,
-        description="FRF file of this term (.uff/.unv UFF 58 or 58b, .frf text), relative to "
-        "the config's folder",
+        description="FRF file of this term (.uff/.unv UFF 58 or 58b, .frf text, or .csv with "
+        "columns frequency_hz, re, im), relative to the config's folder",
     )
     quantity: Literal["receptance", "mobility", "accelerance"] | None = Field(
         default=None,
         description="what the file holds: receptance [m/N], mobility [m/(N s)] or accelerance "
-        "[m/(N s²)]; default: what the file declares, else receptance",
+        "[m/(N s²)]; default: what the file declares, else what unit is of, else receptance",
     )
+    unit: str | None = Field(
+        default=None,
+        description="unit of the values, for a file that does not label them (.csv, .frf "
+        "without unit labels): m/N, (m/s)/N, (m/s²)/N or g/N (g = 9.80665 m/s²); also mm/N, "
+        "(mm/s^2)/N, .../kN; default SI of the quantity",
+    )
+
+    @model_validator(mode="after")
+    def _unit_fits(self) -> FrfTermConfig:
+        if self.unit is None:
+            return self
+        try:
+            of, _ = response_unit(self.unit)
+        except ValueError as exc:
+            raise ValueError(f"unit: {exc}") from None
+        if self.quantity is not None and of != self.quantity:
+            article = "an" if of == "accelerance" else "a"
+            raise ValueError(
+                f"unit {self.unit} is {article} {of} unit, but quantity is {self.quantity}"
+            )
+        return self
 
 
 class FrfFilesConfig(ConfigModel):
@@ -127,25 +149,32 @@ def _check_range(lo: float, hi: float, sweep: SweepConfig, field: str, label: st
 
 
 def _read(
-    frf_file: str | None, frf_files: FrfFilesConfig | None, base_dir: Path, field: str
+    frf_file: str | None,
+    frf_files: FrfFilesConfig | None,
+    base_dir: Path,
+    field: str,
+    notes: list[str],
 ) -> tuple[MeasuredFRF, str]:
     if frf_files is not None:
         sources = {
-            k: TermSource(base_dir / t.path, t.path, t.quantity, field)
+            k: TermSource(base_dir / t.path, t.path, t.quantity, field, t.unit)
             for k in ("xx", "yy", "xy", "yx")
             if (t := getattr(frf_files, k)) is not None
         }
-        return read_measured_terms(sources, field), ", ".join(t.label for t in sources.values())
+        labels = ", ".join(t.label for t in sources.values())
+        return read_measured_terms(sources, field, notes), labels
     assert frf_file is not None
-    return read_measured_file(base_dir / frf_file, frf_file), frf_file
+    return read_measured_file(base_dir / frf_file, frf_file, notes=notes), frf_file
 
 
-def _by_speed(s: StructureConfig, sweep: SweepConfig, base_dir: Path) -> SpeedDependentFRF:
+def _by_speed(
+    s: StructureConfig, sweep: SweepConfig, base_dir: Path, notes: list[str]
+) -> SpeedDependentFRF:
     field = "structure.frf_by_spindle_speed"
     items = sorted(enumerate(s.frf_by_spindle_speed or []), key=lambda e: e[1].spindle_speed_rpm)
     frfs = []
     for i, m in items:
-        frf, label = _read(m.frf_file, m.frf_files, base_dir, f"{field}[{i}].frf_files")
+        frf, label = _read(m.frf_file, m.frf_files, base_dir, f"{field}[{i}].frf_files", notes)
         _check_range(float(frf.freq[0]), float(frf.freq[-1]), sweep, f"{field}[{i}]", label)
         frfs.append(frf)
     rpm = np.array([m.spindle_speed_rpm for _, m in items])
@@ -171,23 +200,25 @@ def build_measured(
     Returns the cases (the MeasuredFRF or, with ``structure.fit``, its fitted model; or one
     case per measurement speed and the speed-consistent case), the measured range [rad/s]
     that the chatter grid defaults to and is clipped to, the speed-consistent nodes (the
-    measurement speeds [rad/s], or None), and notes for the user (the fit error per term).
+    measurement speeds [rad/s], or None), and notes for the user (a dropped 0 Hz point, the
+    fit error per term).
     """
+    notes: list[str] = []
     if s.frf_by_spindle_speed is not None:
-        family = _by_speed(s, sweep, base_dir)
+        family = _by_speed(s, sweep, base_dir, notes)
         cases = [
             Case("", f"{v / RPM:g}", float(v), structure=m)
             for v, m in zip(family.speeds, family.measurements, strict=True)
         ]
         cases.append(Case("", "spindle", None, family=family))
-        return tuple(cases), family.freq_range, family.speeds, ()
+        return tuple(cases), family.freq_range, family.speeds, tuple(notes)
     field = "structure.frf_files" if s.frf_files is not None else "structure.frf_file"
-    frf, label = _read(s.frf_file, s.frf_files, base_dir, field)
+    frf, label = _read(s.frf_file, s.frf_files, base_dir, field, notes)
     _check_range(float(frf.freq[0]), float(frf.freq[-1]), sweep, field, label)
     band = (float(frf.freq[0]), float(frf.freq[-1]))
     if s.fit is None:
-        return (Case("", "", None, structure=frf),), band, None, ()
+        return (Case("", "", None, structure=frf),), band, None, tuple(notes)
     from lobes.fit import fit_structure
 
     fitted = fit_structure(frf, s.fit.modes, s.fit.tolerance, "structure.fit")
-    return (Case("", "", None, structure=fitted),), band, None, fitted.report()
+    return (Case("", "", None, structure=fitted),), band, None, (*notes, *fitted.report())

@@ -45,9 +45,12 @@ def _columns(header: list[str], name: str) -> list[int]:
     return [header.index(c) for c in FRF_REQUIRED + (FRF_CROSS if all(cross) else ())]
 
 
-def read_frf_csv(path: Path, label: str | None = None) -> MeasuredFRF:
+def read_frf_csv(
+    path: Path, label: str | None = None, notes: list[str] | None = None
+) -> MeasuredFRF:
     """Read a tap-test FRF [m/N]; ``label`` names the file in errors (the path as the config
-    gives it), by default ``path``."""
+    gives it), by default ``path``. A first row at 0 Hz (analysers export the static point)
+    is dropped, with a line in ``notes``."""
     name = label or str(path)
     try:
         text = path.read_text(encoding="utf-8-sig")
@@ -63,6 +66,7 @@ def read_frf_csv(path: Path, label: str | None = None) -> MeasuredFRF:
     header = [h.strip() for h in header]
     cols = _columns(header, name)
     rows: list[list[float]] = []
+    dropped = False  # the 0 Hz row
     for line_no, row in enumerate(reader, start=2):
         if not row or all(not cell.strip() for cell in row):
             continue
@@ -79,6 +83,13 @@ def read_frf_csv(path: Path, label: str | None = None) -> MeasuredFRF:
             if not math.isfinite(v):
                 raise InputError(f"{name}:{line_no}", f"{header[c]} is not finite ({v})")
             values.append(v)
+        if values[0] == 0 and not rows and not dropped:
+            dropped = True
+            if notes is not None:
+                notes.append(
+                    f"{name}:{line_no}: the 0 Hz row is dropped (no chatter frequency is static)"
+                )
+            continue
         if values[0] <= 0:
             raise InputError(f"{name}:{line_no}", "frequency_hz must be positive")
         if rows and values[0] <= rows[-1][0]:

@@ -1,4 +1,5 @@
-"""Tap-test FRF files other than the CSV: UFF 58/58b (``.uff``, ``.unv``) and ``.frf`` text.
+"""Tap-test FRF files of one or more terms: UFF 58/58b (``.uff``, ``.unv``), ``.frf`` text and
+the one-term CSV (``structure.frf_files``; the all-terms CSV is :mod:`lobes.io.frf`).
 
 Each reader returns :class:`FrfTerm` values in SI of the quantity the file holds (receptance
 [m/N], mobility [m/(N s)] or accelerance [m/(N s²)]); :func:`to_receptance` converts exactly.
@@ -23,8 +24,10 @@ __all__ = [
     "QUANTITIES",
     "FrfTerm",
     "Quantity",
+    "read_frf_term_csv",
     "read_frf_text",
     "read_uff",
+    "response_unit",
     "to_receptance",
 ]
 
@@ -124,17 +127,26 @@ def to_receptance(term: FrfTerm, quantity: Quantity) -> FrfTerm:
     return FrfTerm(w, h, "receptance", term.where, term.points)
 
 
-def _response_unit(text: str, where: str) -> tuple[Quantity, float]:
-    """``m/N``, ``(m/s^2)/N``, ``g/N``, ``mm/kN``: the quantity and the factor to SI."""
+def response_unit(text: str) -> tuple[Quantity, float]:
+    """``m/N``, ``(m/s)/N``, ``(m/s²)/N``, ``g/N`` (g = 9.80665 m/s²), ``mm/kN``, ...: the
+    quantity they are a unit of and the factor to its SI unit. ValueError if unknown."""
     unit = text.strip().replace(" ", "")
     num, sep, den = unit.rpartition("/")
     if not sep or den.lower() not in _FORCE_UNITS:
-        raise InputError(where, f"unknown FRF units {text.strip()!r} (want e.g. m/N, (m/s^2)/N)")
+        raise ValueError(f"unknown FRF units {text.strip()!r} (want e.g. m/N, (m/s^2)/N, g/N)")
     num = num.removeprefix("(").removesuffix(")")
     if num not in _RESPONSE_UNITS:
-        raise InputError(where, f"unknown response units {num!r} in {text.strip()!r}")
+        raise ValueError(f"unknown response units {num!r} in {text.strip()!r}")
     quantity, factor = _RESPONSE_UNITS[num]
     return quantity, factor / _FORCE_UNITS[den.lower()]
+
+
+def _response_unit(text: str, where: str) -> tuple[Quantity, float]:
+    """:func:`response_unit`, its error naming ``where``."""
+    try:
+        return response_unit(text)
+    except ValueError as exc:
+        raise InputError(where, str(exc)) from None
 
 
 # --- .frf text ----------------------------------------------------------------------------
@@ -234,6 +246,45 @@ def _row_values(rows: list[tuple[int, list[str]]], name: str) -> NDArray[np.floa
             if not math.isfinite(values[k, j]):
                 raise InputError(f"{name}:{line_no}", f"{fields[j]} is not finite ({cell})")
     return values
+
+
+# --- one-term CSV -------------------------------------------------------------------------
+
+
+def read_frf_term_csv(path: Path, term: str, label: str | None = None) -> FrfTerm:
+    """One term from a CSV with a header: ``frequency_hz`` and ``re``, ``im`` (or
+    ``{term}_re``, ``{term}_im``, as in the all-terms CSV), other columns ignored. The values
+    carry no unit (``quantity`` None): the config's ``unit`` and ``quantity`` say what they are.
+    """
+    name = label or str(path)
+    lines = _text_lines(path, name)
+    header = [h.strip() for h in lines[0].lstrip("\ufeff").split(",")]
+    where = f"{name}:1"
+    if len(header) == 1 and (";" in header[0] or "\t" in header[0]):
+        raise InputError(where, "columns are separated by semicolons or tabs: use commas")
+    pairs = [("re", "im"), (f"{term}_re", f"{term}_im")]
+    cols = next(((a, b) for a, b in pairs if a in header and b in header), None)
+    if "frequency_hz" not in header or cols is None:
+        raise InputError(where, f"want the columns frequency_hz, re, im (or {term}_re, {term}_im)")
+    idx = [header.index(c) for c in ("frequency_hz", *cols)]
+    rows = []
+    for line_no, line in enumerate(lines[1:], start=2):
+        cells = line.split(",")
+        if not line.strip():
+            continue
+        if len(cells) != len(header):
+            raise InputError(
+                f"{name}:{line_no}", f"expected {len(header)} values, got {len(cells)}"
+            )
+        rows.append((line_no, [cells[i].strip() for i in idx]))
+    if not rows:
+        raise InputError(name, "no data rows")
+    values = _row_values(rows, name)
+    points = np.array([f"{name}:{n}" for n, _ in rows])
+    freq = values[:, 0] * HZ
+    h: NDArray[np.complex128] = (values[:, 1] + 1j * values[:, 2]).astype(complex)
+    _check_values(freq, h, points)
+    return FrfTerm(freq, h, None, name, points)
 
 
 # --- UFF 58 / 58b -------------------------------------------------------------------------

@@ -1,7 +1,9 @@
 """Measured tool-point FRFs from files chosen by suffix, merged into one 2×2 MeasuredFRF.
 
-``.csv`` (all terms, the README's columns), ``.uff``/``.unv`` (UFF 58/58b: every FRF record,
-placed by its response and reference directions) and ``.frf`` (one term, CutPro text).
+``.csv`` (all terms, the README's columns; or one term per file, ``frequency_hz,re,im``),
+``.uff``/``.unv`` (UFF 58/58b: every FRF record, placed by its response and reference
+directions) and ``.frf`` (one term, CutPro text). A 0 Hz point is dropped with a note
+(analysers export it; a mobility or accelerance there has no receptance).
 Per-term files may lie on different frequency grids: they are merged on the union of their
 grids over the range they share, which reproduces each term's own linear interpolation
 exactly (every breakpoint of every term is a point of the union).
@@ -20,8 +22,10 @@ from lobes.io.frf_formats import (
     FrfTerm,
     Quantity,
     UffRecord,
+    read_frf_term_csv,
     read_frf_text,
     read_uff,
+    response_unit,
     to_receptance,
 )
 from lobes.structures import MeasuredFRF
@@ -40,14 +44,18 @@ class TermSource:
     """Where one term comes from.
 
     path : the file; label : how messages name it (as written in the config)
-    quantity : receptance | mobility | accelerance, or None (what the file says, else receptance)
+    quantity : receptance | mobility | accelerance, or None (what the file says, else what
+        ``unit`` is a unit of, else receptance)
     where : the config field, for a contradicted ``quantity``
+    unit : the unit of values the file does not label (``m/N``, ``(m/s)/N``, ``(m/s²)/N``,
+        ``g/N``, ...; :func:`~lobes.io.frf_formats.response_unit`), or None (SI)
     """
 
     path: Path
     label: str
     quantity: Quantity | None = None
     where: str = "structure.frf_files"
+    unit: str | None = None
 
 
 def _uff_term(rec: UffRecord) -> tuple[str | None, float]:
@@ -73,17 +81,42 @@ def _check_units(records: list[UffRecord], name: str) -> None:
             )
 
 
-def _resolve(term: FrfTerm, quantity: Quantity | None, where: str) -> FrfTerm:
+def _resolve(
+    term: FrfTerm, quantity: Quantity | None, where: str, notes: list[str] | None = None
+) -> FrfTerm:
     if quantity is not None and term.quantity is not None and quantity != term.quantity:
         article = "an" if term.quantity == "accelerance" else "a"
         raise InputError(where, f"is {quantity}, but {term.where} holds {article} {term.quantity}")
+    if term.freq[0] == 0 and term.freq.size > 2:
+        term = FrfTerm(term.freq[1:], term.h[1:], term.quantity, term.where, term.points[1:])
+        _note(notes, f"{term.where}: its 0 Hz point is dropped (no chatter frequency is static)")
     return to_receptance(term, quantity or term.quantity or "receptance")
 
 
-def read_term(src: TermSource, term: str) -> FrfTerm:
-    """One term [m/N] from a ``.uff``/``.unv`` or ``.frf`` file."""
+def _note(notes: list[str] | None, text: str) -> None:
+    if notes is not None:
+        notes.append(text)
+
+
+def _with_unit(raw: FrfTerm, src: TermSource, where: str) -> FrfTerm:
+    """``raw`` in SI of the quantity of ``src.unit`` (the file's own units stand alone)."""
+    if src.unit is None:
+        return raw
+    if raw.quantity is not None:
+        raise InputError(
+            where, f"{raw.where} declares its own units ({raw.quantity}): leave unit out"
+        )
+    quantity, factor = response_unit(src.unit)
+    return FrfTerm(raw.freq, raw.h * factor, quantity, raw.where, raw.points)
+
+
+def read_term(src: TermSource, term: str, notes: list[str] | None = None) -> FrfTerm:
+    """One term [m/N] from a ``.uff``/``.unv``, ``.frf`` or one-term ``.csv`` file; ``notes``
+    gets what the reading did (a dropped 0 Hz point)."""
     suffix = src.path.suffix.lower()
-    if suffix == ".frf":
+    if suffix == ".csv":
+        raw = read_frf_term_csv(src.path, term, src.label)
+    elif suffix == ".frf":
         raw = read_frf_text(src.path, src.label)
     elif suffix in _UFF:
         records = read_uff(src.path, src.label)
@@ -100,13 +133,12 @@ def read_term(src: TermSource, term: str) -> FrfTerm:
                     "(structure.frf_file)",
                 )
             raw = _signed(match[0][0].term, match[0][1])
-    elif suffix == ".csv":
-        raise InputError(
-            src.label, "a CSV holds all terms: give it as structure.frf_file, not per term"
-        )
     else:
-        raise InputError(src.label, f"unknown FRF file type {suffix!r}: want .uff, .unv or .frf")
-    return _resolve(raw, src.quantity, f"{src.where}.{term}.quantity")
+        raise InputError(
+            src.label, f"unknown FRF file type {suffix!r}: want .uff, .unv, .frf or .csv"
+        )
+    raw = _with_unit(raw, src, f"{src.where}.{term}.unit")
+    return _resolve(raw, src.quantity, f"{src.where}.{term}.quantity", notes)
 
 
 def merge_terms(terms: Mapping[str, FrfTerm], where: str) -> MeasuredFRF:
@@ -130,18 +162,24 @@ def merge_terms(terms: Mapping[str, FrfTerm], where: str) -> MeasuredFRF:
     return MeasuredFRF(grid, h)
 
 
-def read_measured_terms(sources: Mapping[str, TermSource], where: str) -> MeasuredFRF:
-    """``structure.frf_files``: one file per term, each converted to receptance and merged."""
-    return merge_terms({k: read_term(s, k) for k, s in sources.items()}, where)
+def read_measured_terms(
+    sources: Mapping[str, TermSource], where: str, notes: list[str] | None = None
+) -> MeasuredFRF:
+    """``structure.frf_files``: one file per term, each converted to receptance and merged;
+    ``notes`` gets what the reading did (a dropped 0 Hz point)."""
+    return merge_terms({k: read_term(s, k, notes) for k, s in sources.items()}, where)
 
 
-def read_measured_file(path: Path, label: str, where: str = "structure.frf_file") -> MeasuredFRF:
-    """``structure.frf_file`` by suffix: ``.csv`` or a UFF file with one record per term."""
+def read_measured_file(
+    path: Path, label: str, where: str = "structure.frf_file", notes: list[str] | None = None
+) -> MeasuredFRF:
+    """``structure.frf_file`` by suffix: ``.csv`` or a UFF file with one record per term;
+    ``notes`` gets what the reading did (a dropped 0 Hz point)."""
     suffix = path.suffix.lower()
     if suffix == ".csv":
         from lobes.io.frf import read_frf_csv
 
-        return read_frf_csv(path, label=label)
+        return read_frf_csv(path, label=label, notes=notes)
     if suffix == ".frf":
         raise InputError(
             label,
@@ -159,7 +197,7 @@ def read_measured_file(path: Path, label: str, where: str = "structure.frf_file"
             continue  # z or rotational records: not a milling-plane term
         if term in terms:
             raise InputError(rec.term.where, f"a second record for {term} ({terms[term].where})")
-        terms[term] = _resolve(_signed(rec.term, sign), None, where)
+        terms[term] = _resolve(_signed(rec.term, sign), None, where, notes)
     missing = [t for t in ("xx", "yy") if t not in terms]
     if missing:
         raise InputError(
