@@ -117,3 +117,37 @@ def test_frf_command_shows_every_measured_speed(tmp_path: Path) -> None:
     assert r.exit_code == 0, r.output
     rows = (tmp_path / "frf.csv").read_text().splitlines()[1:]
     assert list(dict.fromkeys(row.split(",")[1] for row in rows)) == ["0", "15000", "30000"]
+
+
+def test_a_structure_measured_at_spindle_speeds_is_named_by_its_measurements() -> None:
+    """No rotor turns in a tap-tested machine: the cases are named by the speed each was
+    measured at, and the speed-consistent one as interpolated between them, in the summary,
+    in warnings and in the legend of lobes.png (an AMB spindle keeps its rotor speeds)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from lobes.plot import lobes_figure
+    from lobes.stability.methods import _title
+    from lobes.stability.results import case_speed_text
+
+    cfg, base = load_config(EX.OUT / "by_speed.yaml")
+    problem = build_problem(cfg, base)
+    result = run_sweep(problem)
+    lines = result.summary()
+    assert [line.split(":")[0] for line in lines] == [
+        "measured at 0 rpm", "measured at 15000 rpm", "measured at 30000 rpm",
+        "interpolated between the measured spindle speeds",
+    ]  # fmt: skip
+    assert "at 3 measured spindle speeds across it" in lines[-1]
+    assert not any("rotor" in line for line in lines)
+    assert _title(problem.cases[0]) == "measured at 0 rpm"
+    fig = lobes_figure(result)
+    legend = [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().texts]
+    assert "measured at 0 rpm" in legend
+    assert "interpolated between the measured spindle speeds" in legend
+    assert not any("rotor" in t for t in legend)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    assert case_speed_text("modal", "6000") == "rotor speed 6000 rpm"
+    assert case_speed_text("modal", "spindle") == "rotor speed = spindle speed"

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from lobes.plot._style import RAD_S_TO_HZ, RAD_S_TO_RPM, figure_axes, note
-from lobes.stability.results import METHOD_TITLES, lobe_minima_text
+from lobes.stability.results import METHOD_TITLES, case_speed_text, lobe_minima_text
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -123,11 +123,9 @@ def _label_of(method: str) -> str:
 
 
 def _label(case: CaseResult, method: str) -> str:
-    if case.rotor_speed_label == "spindle":
-        return "rotor speed = spindle speed"
-    if case.rotor_speed_label:
-        return f"rotor speed {case.rotor_speed_label} rpm"
-    return f"{_label_of(method)} boundary"
+    return case_speed_text(case.controller, case.rotor_speed_label) or (
+        f"{_label_of(method)} boundary"
+    )
 
 
 def _draw_cases(ax: Axes, cases: list[CaseResult], method: str, ceiling: float | None) -> None:

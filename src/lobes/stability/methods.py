@@ -26,6 +26,7 @@ from lobes.stability.results import (
     CaseResult,
     HarmonicsCheck,
     MethodName,
+    case_speed_text,
     speed_ranges,
 )
 from lobes.stability.zoa import lobe_boundary, zoa_lobes
@@ -71,10 +72,8 @@ class Method(Protocol):
 
 def _title(case: Case) -> str:
     parts = [case.controller] if case.controller else []
-    if case.consistent:
-        parts.append("rotor speed = spindle speed")
-    elif case.rotor_speed_label:
-        parts.append(f"rotor speed {case.rotor_speed_label} rpm")
+    if speed := case_speed_text(case.controller, case.rotor_speed_label):
+        parts.append(speed)
     return ", ".join(parts) or "structure"
 
 

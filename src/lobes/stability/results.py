@@ -26,6 +26,7 @@ __all__ = [
     "MethodName",
     "ModeReport",
     "SweepResult",
+    "case_speed_text",
     "harmonics_ranges",
     "harmonics_text",
     "interior_maxima",
@@ -287,7 +288,11 @@ class CaseResult:
 
     @property
     def title(self) -> str:
-        parts = [self.controller] if self.controller else []
+        """The controller and the speed, as the summary heads the case (an AMB spindle's
+        fixed rotor speed in short, '6000 rpm'; otherwise :func:`case_speed_text`)."""
+        if not self.controller:
+            return case_speed_text("", self.rotor_speed_label)
+        parts = [self.controller]
         if self.rotor_speed_label == "spindle":
             parts.append("rotor speed = spindle speed")
         elif self.rotor_speed_label:
@@ -336,15 +341,38 @@ def speed_ranges(mask: np.ndarray, rpm: np.ndarray, most: int = 3) -> str:
     return ", ".join(text) + (f" and {len(runs) - most} more range(s)" if len(runs) > most else "")
 
 
-def absolute_text(a: AbsoluteLimit, speed_range: tuple[float, float]) -> str:
+def case_speed_text(controller: str, rotor_speed_label: str) -> str:
+    """The speed a case is solved at, in the words of its structure ('' for none).
+
+    An AMB spindle's cases (they have a controller) are at a rotor speed: 'rotor speed 6000
+    rpm', or 'rotor speed = spindle speed'. A structure measured at several spindle speeds
+    (``structure.frf_by_spindle_speed``, no controller) has no rotor of its own: 'measured at
+    15000 rpm', or 'interpolated between the measured spindle speeds'.
+    """
+    if not rotor_speed_label:
+        return ""
+    if controller:
+        if rotor_speed_label == "spindle":
+            return "rotor speed = spindle speed"
+        return f"rotor speed {rotor_speed_label} rpm"
+    if rotor_speed_label == "spindle":
+        return "interpolated between the measured spindle speeds"
+    return f"measured at {rotor_speed_label} rpm"
+
+
+def absolute_text(
+    a: AbsoluteLimit, speed_range: tuple[float, float], speeds_word: str = "rotor speeds"
+) -> str:
     """The absolute limit in words, as the summary says it; ``speed_range`` [rad/s] is the
-    sweep's, for the lobe minima named."""
+    sweep's, for the lobe minima named; ``speeds_word`` names the speeds a speed-consistent
+    limit is the lowest over ('rotor speeds', or 'measured spindle speeds')."""
     text = f"absolute limit {a.depth / MM:.4g} mm (stable at any spindle speed"
     if a.rotor_speed is not None:
         lo, hi = speed_range
         text += (
             f" in {lo / RPM:.0f}–{hi / RPM:.0f} rpm: the lowest of the zero-order absolute "
-            f"limits at {a.rotor_speeds} rotor speeds across it, at {a.rotor_speed / RPM:.0f} rpm"
+            f"limits at {a.rotor_speeds} {speeds_word} across it, at "
+            f"{a.rotor_speed / RPM:.0f} rpm"
         )
     text += f"; chatter at {a.chatter_freq / HZ:.4g} Hz"
     if a.spindle_speeds.size:
@@ -404,7 +432,9 @@ class SweepResult:
             parts = []
             if lim.absolute is not None:
                 speeds = (float(b.spindle_speed[0]), float(b.spindle_speed[-1]))
-                parts.append(absolute_text(lim.absolute, speeds))
+                measured = not case.controller and case.rotor_speed_label == "spindle"
+                word = "measured spindle speeds" if measured else "rotor speeds"
+                parts.append(absolute_text(lim.absolute, speeds, word))
             else:
                 parts.append(
                     f"no absolute limit from {METHOD_TITLES[self.method]} (it has no closed form "
