@@ -21,6 +21,7 @@ import argparse
 import json
 import os
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -61,9 +62,12 @@ def main() -> None:
     t_zoa = median_time(
         lambda: lobe_boundary(zoa_lobes(tool.frf(w), w, cut, 30), grid), args.repeats
     )
-    t_mf = median_time(lambda: method.solve(problem), args.repeats)
+    t_mf, cpu_mf = _wall_and_cpu(lambda: method.solve(problem), args.repeats)
     print(f"{args.speeds} speeds × {w.size} chatter frequencies, harmonics {args.harmonics}")
     print(f"ZOA {t_zoa * 1e3:.1f} ms, multi-frequency {t_mf * 1e3:.0f} ms: {t_mf / t_zoa:.0f}× ZOA")
+    print(
+        f"  multi-frequency CPU time of this process {cpu_mf:.2f} s (steadier on a shared machine)"
+    )
     print("  " + lobes.run_sweep(problem, method=method).summary()[0].split("; ")[-1])
 
     ref = json.loads((ROOT / "benchmarks/results/accuracy_reference.json").read_text())["depth_m"]
@@ -78,6 +82,19 @@ def main() -> None:
             f"  {rpm} rpm: {b.kind[i]:4s} {b.depth_limit[i] * 1e3:.4f} mm, "
             f"SDM {sdm * 1e3:.4f} mm, {err:+.2%}"
         )
+
+
+def _wall_and_cpu(fn: Callable[[], object], repeats: int) -> tuple[float, float]:
+    """Median wall time and median CPU time of this process [s] of ``repeats`` calls after a
+    warm-up call (one BLAS thread, so CPU time is the work, whatever else the machine runs)."""
+    fn()
+    wall, cpu = [], []
+    for _ in range(repeats):
+        t0, c0 = time.perf_counter(), time.process_time()
+        fn()
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return float(np.median(wall)), float(np.median(cpu))
 
 
 def against_sdm(n: int, method: MultiFrequency) -> None:

@@ -545,6 +545,49 @@ def _check_speeds(b: Boundary, lobe: NDArray[np.int_]) -> NDArray[np.int_]:
     return np.flatnonzero(keep)
 
 
+def _failing_part(
+    members: NDArray[np.int_],
+    depth: NDArray[np.float64],
+    ratio: NDArray[np.float64],
+    picks: NDArray[np.int_],
+    bad: NDArray[np.bool_],
+    allowed: float,
+    at_next: Callable[[NDArray[np.int_]], Boundary],
+    checked: NDArray[np.bool_],
+    found: dict[int, tuple[float, float, str]],
+) -> NDArray[np.int_]:
+    """The speeds of one lobe (``members``, grid indices) whose harmonics must be raised,
+    given the checks ``picks`` (``bad``: failed) in it. Along a lobe the harmonics' reach
+    ``2ωc/ωT`` falls with ``ωc/Ω`` (``ratio``, per grid speed), and with it the error: the
+    speeds of higher ratio than the last failed check fail too, and the first that passes is
+    found by bisection in that order (``at_next`` solves speeds with the raised harmonics;
+    each probe is marked in ``checked``, a failed one's limit, frequency and kind go in
+    ``found``). A lobe without a limit at H is raised whole."""
+    if not np.isfinite(depth[members]).all():
+        return members
+    order = members[np.argsort(-ratio[members], kind="stable")]
+    pos = np.empty(depth.size, dtype=int)
+    pos[order] = np.arange(order.size)
+    inside = np.isin(picks, members)
+    lo = int(pos[picks[inside & bad]].max())  # fails
+    above = pos[picks[inside & ~bad]]
+    hi = int(min(above[above > lo], default=order.size))  # passes (or past the end)
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        i = order[mid : mid + 1]
+        probe = at_next(i)
+        assert probe.kind is not None
+        checked[i] = True
+        if _relative_difference(depth[i], probe.depth_limit)[0] > allowed:
+            found[int(i[0])] = (
+                float(probe.depth_limit[0]), float(probe.chatter_freq[0]), str(probe.kind[0])
+            )  # fmt: skip
+            lo = mid
+        else:
+            hi = mid
+    return order[:hi]
+
+
 def converged_boundary(
     table_for: Callable[[int], FrfTable],
     cutting: Cutting,
@@ -559,8 +602,9 @@ def converged_boundary(
     converged. ``harmonics`` H at every speed first; then at the check speeds
     (:func:`_check_speeds`) H against H' = :func:`raised_harmonics` (≈ 1.5 H). Where the
     depth limits differ by more than ``tolerance`` [-], the speeds of that check's lobe
-    (:func:`_lobes`) are solved again with H' and the check is repeated with H' against its
-    own 1.5×, until every check passes or H' is ``cap``. The error of H is about the
+    (:func:`_lobes`) that fail too (:func:`_failing_part`) are solved again with H', and the
+    failed checks are repeated with H' against its own 1.5×, until every check passes or H'
+    is ``cap``. The error of H is about the
     difference over 1 − ρ, ρ the ratio of successive errors (0.04–0.3 measured on the 1-DOF
     benchmark at a_e/D = 0.05, so up to 1.3× the difference).
     ``table_for(H)`` gives the FRF table for H harmonics (its reach grows with H);
@@ -587,24 +631,37 @@ def converged_boundary(
     while picks.size and h < cap:
         h_next = raised_harmonics(h, cap)
         table = table_for(h_next)
+
+        def at_next(idx: NDArray[np.int_], table: FrfTable = table, h: int = h_next) -> Boundary:
+            return multi_frequency_boundary(table, cutting, grid[idx], chatter_range, h)
+
         lobe = _lobes(Boundary(grid, depth, freq, b.lobe, kind=kind), cutting.teeth)
-        more = multi_frequency_boundary(table, cutting, grid[picks], chatter_range, h_next)
+        more = at_next(picks)
         assert more.kind is not None
         diff = _relative_difference(depth[picks], more.depth_limit)
         checked[picks] = True
         bad = diff > allowed
-        region = np.isin(lobe, lobe[picks[bad]]) & todo
-        fail = picks[bad]
-        depth[fail], freq[fail], kind[fail] = (
-            more.depth_limit[bad], more.chatter_freq[bad], more.kind[bad]
-        )  # fmt: skip
-        rest = region.copy()
-        rest[fail] = False
+        # The raised limits found so far, put in place at the end of this pass.
+        found: dict[int, tuple[float, float, str]] = {
+            int(i): (float(more.depth_limit[j]), float(more.chatter_freq[j]), str(more.kind[j]))
+            for j, i in enumerate(picks)
+            if bad[j]
+        }
+        region = np.zeros(grid.size, dtype=bool)
+        for one in np.unique(lobe[picks[bad]]):
+            members = np.flatnonzero((lobe == one) & todo)
+            region[_failing_part(members, depth, freq / grid, picks, bad, allowed, at_next,
+                                 checked, found)] = True  # fmt: skip
+        for i, (d, f, k) in found.items():
+            if region[i]:
+                depth[i], freq[i], kind[i] = d, f, k
+        rest = region & ~np.isin(np.arange(grid.size), list(found))
         if rest.any():
-            redo = multi_frequency_boundary(table, cutting, grid[rest], chatter_range, h_next)
+            redo = at_next(np.flatnonzero(rest))
             assert redo.kind is not None
             depth[rest], freq[rest], kind[rest] = redo.depth_limit, redo.chatter_freq, redo.kind
         used[region] = h_next
+        fail = picks[bad]
         if h_next == cap and bad.any():
             unconverged = region
             worst = float(np.max(diff[bad]))
