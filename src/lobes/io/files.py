@@ -43,7 +43,7 @@ if TYPE_CHECKING:
     from lobes.reports import CheckCurves
     from lobes.sim.amb_loop import SimulationResult
     from lobes.sim.milling import MillingSimulation
-    from lobes.stability.results import FrfResult, SweepResult
+    from lobes.stability.results import CaseResult, FrfResult, SweepResult
 
 __all__ = [
     "atomic_write",
@@ -244,9 +244,32 @@ def limits_record(result: SweepResult) -> list[dict[str, Any]]:
                     None if lim.pocket is None else float(rpm[lim.pocket])
                 ),
                 "above_depth_max_speeds": lim.above_depth_max,
+                **_harmonics_record(case),
             }
         )
     return out
+
+
+def _harmonics_record(case: CaseResult) -> dict[str, Any]:
+    """run.json's multi-frequency harmonics of one case (nothing for ZOA and SDM): the H
+    used per speed range and the convergence check behind them."""
+    from lobes.stability.results import harmonics_ranges
+
+    check, used = case.harmonics, case.boundary.harmonics
+    if check is None or used is None:
+        return {}
+    runs = harmonics_ranges(used, case.boundary.spindle_speed)
+    return {
+        "harmonics": [
+            {"from_rpm": lo * _RAD_S_TO_RPM, "to_rpm": hi * _RAD_S_TO_RPM, "harmonics": h}
+            for lo, hi, h in runs
+        ],
+        "harmonics_start": check.start,
+        "harmonics_tolerance": check.tolerance,
+        "harmonics_max": check.cap,
+        "harmonics_checked_speeds": int(check.checked.sum()),
+        "harmonics_unconverged_speeds": int(check.unconverged.sum()),
+    }
 
 
 def _write_boundary(path: Path, result: SweepResult) -> None:
@@ -496,11 +519,19 @@ def write_simulation(
     warn: Warn | None = None,
 ) -> list[Path]:
     """simulation.csv (the README columns, then the extra ones of ``result.table()``),
-    simulation.png and run.json of a :class:`lobes.sim.amb_loop.SimulationResult`."""
+    simulation.png and run.json of a :class:`lobes.sim.amb_loop.SimulationResult`; its
+    warnings follow ``warnings`` in run.json's, its notes are run.json's ``notes``."""
     from lobes.plot import plot_simulation
 
     header, columns = result.table()
-    run = run_record(name or title, config or {}, warnings, wall_time or {}, metrics=result.metrics)
+    run = run_record(
+        name or title,
+        config or {},
+        (*warnings, *result.warnings),
+        wall_time or {},
+        metrics=result.metrics,
+        notes=list(result.notes),
+    )
     writers = {
         "simulation.csv": lambda p: write_table(p, header, columns),
         "simulation.png": lambda p: _save_figure(plot_simulation(result, title), p),

@@ -1,7 +1,9 @@
 """Measured tool-point FRFs from files chosen by suffix, merged into one 2×2 MeasuredFRF.
 
-``.csv`` (all terms, the README's columns), ``.uff``/``.unv`` (UFF 58/58b: every FRF record,
-placed by its response and reference directions) and ``.frf`` (one term, CutPro text).
+``.csv`` (all terms, the README's columns; or one term per file, ``frequency_hz,re,im``),
+``.uff``/``.unv`` (UFF 58/58b: every FRF record, placed by its response and reference
+directions) and ``.frf`` (one term, CutPro text). A 0 Hz point is dropped with a note
+(analysers export it; a mobility or accelerance there has no receptance).
 Per-term files may lie on different frequency grids: they are merged on the union of their
 grids over the range they share, which reproduces each term's own linear interpolation
 exactly (every breakpoint of every term is a point of the union).
@@ -22,8 +24,10 @@ from lobes.io.frf_formats import (
     FrfTerm,
     Quantity,
     UffRecord,
+    read_frf_term_csv,
     read_frf_text,
     read_uff,
+    response_unit,
     to_receptance,
 )
 from lobes.structures import MeasuredFRF
@@ -42,14 +46,18 @@ class TermSource:
     """Where one term comes from.
 
     path : the file; label : how messages name it (as written in the config)
-    quantity : receptance | mobility | accelerance, or None (what the file says, else receptance)
+    quantity : receptance | mobility | accelerance, or None (what the file says, else what
+        ``unit`` is a unit of, else receptance)
     where : the config field, for a contradicted ``quantity``
+    unit : the unit of values the file does not label (``m/N``, ``(m/s)/N``, ``(m/s²)/N``,
+        ``g/N``, ...; :func:`~lobes.io.frf_formats.response_unit`), or None (SI)
     """
 
     path: Path
     label: str
     quantity: Quantity | None = None
     where: str = "structure.frf_files"
+    unit: str | None = None
 
 
 def _uff_term(rec: UffRecord) -> tuple[str | None, float]:
@@ -83,12 +91,23 @@ def _warn(message: str) -> None:
     warnings.warn(message, stacklevel=4)
 
 
+def _note(notes: list[str] | None, text: str) -> None:
+    if notes is not None:
+        notes.append(text)
+
+
 def _resolve(
-    term: FrfTerm, quantity: Quantity | None, where: str, name: str, warn: Warn | None = None
+    term: FrfTerm,
+    quantity: Quantity | None,
+    where: str,
+    name: str,
+    warn: Warn | None = None,
+    notes: list[str] | None = None,
 ) -> FrfTerm:
-    """``term`` (the FRF term ``name``, e.g. xx) as receptance, its magnitudes checked.
-    ``warn`` (UFF records only) is told when neither the file nor the config says what the
-    term holds; a ``.frf`` text file is receptance by its format."""
+    """``term`` (the FRF term ``name``, e.g. xx) as receptance, its magnitudes checked; a
+    0 Hz point dropped with a note. ``warn`` (UFF records only) is told when neither the
+    file nor the config says what the term holds; a ``.frf`` text file is receptance by its
+    format."""
     if quantity is not None and term.quantity is not None and quantity != term.quantity:
         article = "an" if term.quantity == "accelerance" else "a"
         raise InputError(where, f"is {quantity}, but {term.where} holds {article} {term.quantity}")
@@ -99,17 +118,37 @@ def _resolve(
             "type 0 or 1, no ordinate units): read as receptance [m/N]; if it is mobility or "
             f"accelerance, say so in structure.frf_files.{name}.quantity"
         )
+    if term.freq[0] == 0 and term.freq.size > 2:
+        term = FrfTerm(term.freq[1:], term.h[1:], term.quantity, term.where, term.points[1:])
+        _note(notes, f"{term.where}: its 0 Hz point is dropped (no chatter frequency is static)")
     out = to_receptance(term, quantity or term.quantity or "receptance")
     check_receptance(out.h, lambda i: str(out.points[i]), name, out.where)
     return out
 
 
-def read_term(src: TermSource, term: str, warn: Warn | None = None) -> FrfTerm:
-    """One term [m/N] from a ``.uff``/``.unv`` or ``.frf`` file; ``warn`` gets the reader's
-    warnings (default: :func:`warnings.warn`)."""
+def _with_unit(raw: FrfTerm, src: TermSource, where: str) -> FrfTerm:
+    """``raw`` in SI of the quantity of ``src.unit`` (the file's own units stand alone)."""
+    if src.unit is None:
+        return raw
+    if raw.quantity is not None:
+        raise InputError(
+            where, f"{raw.where} declares its own units ({raw.quantity}): leave unit out"
+        )
+    quantity, factor = response_unit(src.unit)
+    return FrfTerm(raw.freq, raw.h * factor, quantity, raw.where, raw.points)
+
+
+def read_term(
+    src: TermSource, term: str, warn: Warn | None = None, notes: list[str] | None = None
+) -> FrfTerm:
+    """One term [m/N] from a ``.uff``/``.unv``, ``.frf`` or one-term ``.csv`` file; ``warn``
+    gets the reader's warnings (default: :func:`warnings.warn`), ``notes`` what the reading
+    did (a dropped 0 Hz point)."""
     suffix = src.path.suffix.lower()
     uff_warn = None
-    if suffix == ".frf":
+    if suffix == ".csv":
+        raw = read_frf_term_csv(src.path, term, src.label)
+    elif suffix == ".frf":
         raw = read_frf_text(src.path, src.label)
     elif suffix in _UFF:
         records = read_uff(src.path, src.label)
@@ -127,17 +166,13 @@ def read_term(src: TermSource, term: str, warn: Warn | None = None) -> FrfTerm:
                     "(structure.frf_file)",
                 )
             raw = _signed(match[0][0].term, match[0][1])
-    elif suffix == ".csv":
-        raise InputError(
-            f"{src.where}.{term}.path",
-            f"{src.label!r}: a CSV holds all terms: give it as structure.frf_file, not per term",
-        )
     else:
         raise InputError(
             f"{src.where}.{term}.path",
-            f"unknown FRF file type {suffix!r} ({src.label!r}): want .uff, .unv or .frf",
+            f"unknown FRF file type {suffix!r} ({src.label!r}): want .uff, .unv, .frf or .csv",
         )
-    return _resolve(raw, src.quantity, f"{src.where}.{term}.quantity", term, uff_warn)
+    raw = _with_unit(raw, src, f"{src.where}.{term}.unit")
+    return _resolve(raw, src.quantity, f"{src.where}.{term}.quantity", term, uff_warn, notes)
 
 
 def merge_terms(terms: Mapping[str, FrfTerm], where: str) -> MeasuredFRF:
@@ -167,23 +202,32 @@ def merge_terms(terms: Mapping[str, FrfTerm], where: str) -> MeasuredFRF:
 
 
 def read_measured_terms(
-    sources: Mapping[str, TermSource], where: str, warn: Warn | None = None
+    sources: Mapping[str, TermSource],
+    where: str,
+    warn: Warn | None = None,
+    notes: list[str] | None = None,
 ) -> MeasuredFRF:
     """``structure.frf_files``: one file per term, each converted to receptance and merged;
-    ``warn`` gets the readers' warnings (default: :func:`warnings.warn`)."""
-    return merge_terms({k: read_term(s, k, warn) for k, s in sources.items()}, where)
+    ``warn`` gets the readers' warnings (default: :func:`warnings.warn`), ``notes`` what the
+    reading did (a dropped 0 Hz point)."""
+    return merge_terms({k: read_term(s, k, warn, notes) for k, s in sources.items()}, where)
 
 
 def read_measured_file(
-    path: Path, label: str, where: str = "structure.frf_file", warn: Warn | None = None
+    path: Path,
+    label: str,
+    where: str = "structure.frf_file",
+    warn: Warn | None = None,
+    notes: list[str] | None = None,
 ) -> MeasuredFRF:
     """``structure.frf_file`` by suffix: ``.csv`` or a UFF file with one record per term;
-    ``warn`` gets the reader's warnings (default: :func:`warnings.warn`)."""
+    ``warn`` gets the reader's warnings (default: :func:`warnings.warn`), ``notes`` what the
+    reading did (a dropped 0 Hz point)."""
     suffix = path.suffix.lower()
     if suffix == ".csv":
         from lobes.io.frf import read_frf_csv
 
-        return read_frf_csv(path, label=label)
+        return read_frf_csv(path, label=label, notes=notes)
     if suffix == ".frf":
         raise InputError(
             where,
@@ -204,7 +248,7 @@ def read_measured_file(
             continue  # z or rotational records: not a milling-plane term
         if term in terms:
             raise InputError(rec.term.where, f"a second record for {term} ({terms[term].where})")
-        terms[term] = _resolve(_signed(rec.term, sign), None, where, term, once)
+        terms[term] = _resolve(_signed(rec.term, sign), None, where, term, once, notes)
         if rec.term.quantity is None:
             once = None
     missing = [t for t in ("xx", "yy") if t not in terms]

@@ -21,10 +21,14 @@ __all__ = [
     "CaseLimits",
     "CaseResult",
     "FrfResult",
+    "HarmonicsCheck",
     "LobeSet",
     "MethodName",
     "ModeReport",
     "SweepResult",
+    "case_speed_text",
+    "harmonics_ranges",
+    "harmonics_text",
     "interior_maxima",
     "speed_ranges",
 ]
@@ -147,6 +151,8 @@ class Boundary:
     multiplier    : ndarray complex, shape (n_speed,) or None; SDM: the critical Floquet
                     multiplier μ (|μ| ≈ 1), nan where no limit; None for ZOA
     depth_max     : float or None; SDM: the top of the depth search [m]
+    harmonics     : ndarray of int, shape (n_speed,) or None; multi-frequency: the harmonics
+                    H used at each speed (:class:`HarmonicsCheck`); None for ZOA and SDM
     """
 
     spindle_speed: NDArray[np.float64]
@@ -156,6 +162,7 @@ class Boundary:
     kind: NDArray[np.str_] | None = None
     multiplier: NDArray[np.complex128] | None = None
     depth_max: float | None = None
+    harmonics: NDArray[np.int_] | None = None
 
     def above_depth_max(self) -> NDArray[np.bool_]:
         """Where the limit lies above the searched ``depth_max`` (SDM), shape (n_speed,)."""
@@ -180,6 +187,64 @@ class Boundary:
 
 
 @dataclass(frozen=True)
+class HarmonicsCheck:
+    """How a multi-frequency boundary's harmonics were chosen: the depth limit with H
+    against ≈ 1.5 H at check speeds, H raised where they differ by more than ``tolerance``
+    (:func:`lobes.stability.multi_frequency.converged_boundary`).
+
+    start : int                     the harmonics every speed started from (``sweep.harmonics``)
+    tolerance : float | None        [-] the error allowed (the limits with H and ≈ 1.5 H may
+                                    differ by half of it); None: H was not checked
+    cap : int                       the most harmonics H is raised to
+    checked : ndarray of bool, shape (n_speed,)      speeds where H was compared with more
+    unconverged : ndarray of bool, shape (n_speed,)  speeds solved at ``cap`` harmonics whose
+                                    check still failed there (the limit is not confirmed)
+    worst : float                   [-] the largest difference of those failed checks (0 if none)
+    """
+
+    start: int
+    tolerance: float | None
+    cap: int
+    checked: NDArray[np.bool_]
+    unconverged: NDArray[np.bool_]
+    worst: float = 0.0
+
+
+def harmonics_ranges(
+    harmonics: NDArray[np.int_], spindle_speed: NDArray[np.float64]
+) -> list[tuple[float, float, int]]:
+    """The runs of equal harmonics (n_speed,): (first, last speed [rad/s], H) per run."""
+    edges = np.flatnonzero(np.diff(harmonics)) + 1
+    starts = np.concatenate(([0], edges))
+    ends = np.concatenate((edges - 1, [harmonics.size - 1]))
+    return [
+        (float(spindle_speed[a]), float(spindle_speed[z]), int(harmonics[a]))
+        for a, z in zip(starts, ends, strict=True)
+    ]
+
+
+def harmonics_text(b: Boundary, check: HarmonicsCheck) -> str:
+    """The harmonics used, per speed range, and the check behind them, in words."""
+    assert b.harmonics is not None
+    runs = harmonics_ranges(b.harmonics, b.spindle_speed)
+    if len(runs) == 1:
+        used = f"harmonics {runs[0][2]}"
+    else:
+        used = "harmonics " + ", ".join(
+            f"{h} at {lo / RPM:.0f}–{hi / RPM:.0f} rpm"
+            if lo != hi
+            else f"{h} at {lo / RPM:.0f} rpm"
+            for lo, hi, h in runs
+        )
+    if check.tolerance is None:
+        return f"{used} (not checked)"
+    return (
+        f"{used} (from {check.start}, checked against 1.5× at {int(check.checked.sum())} "
+        f"speeds for a {check.tolerance:.1%} tolerance)"
+    )
+
+
+@dataclass(frozen=True)
 class CaseResult:
     """Lobes and boundary of one case (a controller at a rotor speed, or a fixed structure).
 
@@ -193,6 +258,7 @@ class CaseResult:
     absolute : AbsoluteLimit | None   ZOA: the depth no spindle speed chatters below; None
                                       for SDM and multi-frequency (no closed form over the
                                       chatter frequency) or where no lobe has a limit
+    harmonics : HarmonicsCheck | None multi-frequency: how the harmonics were chosen
     """
 
     controller: str
@@ -202,6 +268,7 @@ class CaseResult:
     lobes: LobeSet | None = None
     warnings: tuple[str, ...] = ()
     absolute: AbsoluteLimit | None = None
+    harmonics: HarmonicsCheck | None = None
 
     def limits(self) -> CaseLimits:
         """What a machinist reads off this case (:class:`CaseLimits`)."""
@@ -221,7 +288,11 @@ class CaseResult:
 
     @property
     def title(self) -> str:
-        parts = [self.controller] if self.controller else []
+        """The controller and the speed, as the summary heads the case (an AMB spindle's
+        fixed rotor speed in short, '6000 rpm'; otherwise :func:`case_speed_text`)."""
+        if not self.controller:
+            return case_speed_text("", self.rotor_speed_label)
+        parts = [self.controller]
         if self.rotor_speed_label == "spindle":
             parts.append("rotor speed = spindle speed")
         elif self.rotor_speed_label:
@@ -270,15 +341,38 @@ def speed_ranges(mask: np.ndarray, rpm: np.ndarray, most: int = 3) -> str:
     return ", ".join(text) + (f" and {len(runs) - most} more range(s)" if len(runs) > most else "")
 
 
-def absolute_text(a: AbsoluteLimit, speed_range: tuple[float, float]) -> str:
+def case_speed_text(controller: str, rotor_speed_label: str) -> str:
+    """The speed a case is solved at, in the words of its structure ('' for none).
+
+    An AMB spindle's cases (they have a controller) are at a rotor speed: 'rotor speed 6000
+    rpm', or 'rotor speed = spindle speed'. A structure measured at several spindle speeds
+    (``structure.frf_by_spindle_speed``, no controller) has no rotor of its own: 'measured at
+    15000 rpm', or 'interpolated between the measured spindle speeds'.
+    """
+    if not rotor_speed_label:
+        return ""
+    if controller:
+        if rotor_speed_label == "spindle":
+            return "rotor speed = spindle speed"
+        return f"rotor speed {rotor_speed_label} rpm"
+    if rotor_speed_label == "spindle":
+        return "interpolated between the measured spindle speeds"
+    return f"measured at {rotor_speed_label} rpm"
+
+
+def absolute_text(
+    a: AbsoluteLimit, speed_range: tuple[float, float], speeds_word: str = "rotor speeds"
+) -> str:
     """The absolute limit in words, as the summary says it; ``speed_range`` [rad/s] is the
-    sweep's, for the lobe minima named."""
+    sweep's, for the lobe minima named; ``speeds_word`` names the speeds a speed-consistent
+    limit is the lowest over ('rotor speeds', or 'measured spindle speeds')."""
     text = f"absolute limit {a.depth / MM:.4g} mm (stable at any spindle speed"
     if a.rotor_speed is not None:
         lo, hi = speed_range
         text += (
             f" in {lo / RPM:.0f}–{hi / RPM:.0f} rpm: the lowest of the zero-order absolute "
-            f"limits at {a.rotor_speeds} rotor speeds across it, at {a.rotor_speed / RPM:.0f} rpm"
+            f"limits at {a.rotor_speeds} {speeds_word} across it, at "
+            f"{a.rotor_speed / RPM:.0f} rpm"
         )
     text += f"; chatter at {a.chatter_freq / HZ:.4g} Hz"
     if a.spindle_speeds.size:
@@ -338,7 +432,9 @@ class SweepResult:
             parts = []
             if lim.absolute is not None:
                 speeds = (float(b.spindle_speed[0]), float(b.spindle_speed[-1]))
-                parts.append(absolute_text(lim.absolute, speeds))
+                measured = not case.controller and case.rotor_speed_label == "spindle"
+                word = "measured spindle speeds" if measured else "rotor speeds"
+                parts.append(absolute_text(lim.absolute, speeds, word))
             else:
                 parts.append(
                     f"no absolute limit from {METHOD_TITLES[self.method]} (it has no closed form "
@@ -356,6 +452,8 @@ class SweepResult:
             else:
                 parts.append(lowest_text(b, lim))
                 parts.append(self._pocket_text(b, lim, cap))
+            if case.harmonics is not None and b.harmonics is not None:
+                parts.append(harmonics_text(b, case.harmonics))
             lines.append(head + "; ".join(parts))
         return lines
 
