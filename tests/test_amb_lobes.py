@@ -97,6 +97,7 @@ def test_speed_consistent_boundary_matches_exact_per_speed_solution() -> None:
         assert consistent.depth_limit[i] == pytest.approx(exact.depth_limit[0], rel=5e-3)
 
 
+@pytest.mark.slow
 def test_refined_nodes_match_every_node_where_it_matters() -> None:
     """The refined boundary: with tolerance 0 every interval with a grid speed is halved
     down to the given nodes, so it is the all-node boundary exactly; with the sweep's
@@ -176,6 +177,7 @@ def _amb_config(tmp_path: Path, old: str = "", new: str = "") -> Path:
     return p
 
 
+@pytest.mark.slow
 def test_amb_sweep_cli_writes_every_case(tmp_path: Path) -> None:
     out = tmp_path / "o"
     r = runner.invoke(app, ["sweep", str(_amb_config(tmp_path)), "--out", str(out), "-q"])
@@ -192,6 +194,7 @@ def test_amb_sweep_cli_writes_every_case(tmp_path: Path) -> None:
     assert {line.split(",")[1] for line in lobes_rows} == {"0", "6000", "15000"}
 
 
+@pytest.mark.slow
 def test_check_frf_campbell_commands(tmp_path: Path) -> None:
     cfg = _amb_config(tmp_path)
     r = runner.invoke(app, ["check", str(cfg)])
@@ -277,6 +280,7 @@ def test_sdm_on_the_amb_closed_loop_agrees_with_zoa_for_constant_directional_mat
         assert np.allclose(sdm.depth_limit, zoa.depth_limit, rtol=1e-3)  # measured ≤ 1.2e-4
 
 
+@pytest.mark.slow
 def test_controller_option_selects_one_controller(tmp_path: Path) -> None:
     import csv
 
@@ -315,6 +319,7 @@ def test_check_lists_rotor_modes_apart_from_loop_roots() -> None:
     assert all(float(f) > 3000 for f in re.findall(r"(\d+) Hz", loop))
 
 
+@pytest.mark.slow
 def test_check_draws_the_loop_only_when_asked(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -52,6 +52,7 @@ def test_run_sweep_takes_the_method_by_name() -> None:
         lobes.run_sweep(problem, method="fdm")
 
 
+@pytest.mark.slow
 def test_notebook_example_runs(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:

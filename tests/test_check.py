@@ -97,6 +97,7 @@ def _barely_stable(tmp_path: Path) -> Path:
     return _write(tmp_path, text)
 
 
+@pytest.mark.slow
 def test_barely_stable_loop_is_warned_in_check_and_sweep(tmp_path: Path) -> None:
     cfg = _barely_stable(tmp_path)
     r = _run("check", str(cfg))

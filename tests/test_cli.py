@@ -330,6 +330,7 @@ def test_sweep_names_the_range_edge_and_the_absolute_limit_agrees_everywhere(
     assert "outside the range" in note
 
 
+@pytest.mark.slow
 def test_method_option_overrides_the_config(tmp_path: Path) -> None:
     config = ROOT / "configs" / "benchmark_1dof_slot.yaml"
     text = config.read_text().replace("points: 2000}", "points: 60}")
@@ -405,6 +406,7 @@ def test_design_on_a_scheduler_without_workers_times_out(
     assert calls == [("connect", "tcp://127.0.0.1:8786"), ("wait", (1, 0.5)), ("close", None)]
 
 
+@pytest.mark.slow
 def test_verify_depth_in_the_wrong_unit_is_warned(tmp_path: Path) -> None:
     # 0.0003 (metres typed as mm) ran silently.
     cfg = _write(tmp_path, BASE_CONFIG)

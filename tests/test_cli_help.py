@@ -57,6 +57,7 @@ def test_top_level_help_lists_every_command_without_truncation() -> None:
         assert f"  {c} " in r.stdout
 
 
+@pytest.mark.slow
 def test_simulate_prints_metrics_in_readme_units(tmp_path: Path) -> None:
     # README: "Under the disturbance sliding mode deviates 2 µm against PD's 129 µm".
     r = _run("simulate", str(CONFIGS / "li2023_disturbance.yaml"), "--out", str(tmp_path / "s"))

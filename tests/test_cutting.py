@@ -24,6 +24,7 @@ def _time_average(teeth: int, phi_st: float, phi_ex: float, kr: float) -> np.nda
     return time_varying_directional_matrix(phi, phi_st, phi_ex, kr).sum(axis=1).mean(axis=0)
 
 
+@pytest.mark.slow
 @settings(max_examples=25, deadline=None)
 @given(
     ae=st.floats(0.02, 1.0),

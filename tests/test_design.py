@@ -51,6 +51,7 @@ def result() -> design_run.DesignResult:
     return _run(_text())
 
 
+@pytest.mark.slow
 def test_design_meets_both_constraints(result: design_run.DesignResult) -> None:
     d = result.designed
     assert d.stable
@@ -65,6 +66,7 @@ def test_design_meets_both_constraints(result: design_run.DesignResult) -> None:
     assert np.all(h.max_sensitivity[h.feasible] <= 3.0)
 
 
+@pytest.mark.slow
 def test_sweep_on_design_yaml_reproduces_the_limit(result: design_run.DesignResult) -> None:
     """design.yaml through the plain `lobes sweep` route: same boundary minimum."""
     model = build_problem(parse_config(yaml.safe_dump(result.config)), ROOT)
@@ -111,6 +113,7 @@ def test_the_search_repeats_for_a_seed() -> None:
     assert np.sum(a.generation == -1) == 3
 
 
+@pytest.mark.slow
 def test_unstable_starting_controller_leaves_design_yaml() -> None:
     """The bundled 400 Hz modal tilt is unstable on this hardware."""
     r = _run(
@@ -205,6 +208,7 @@ design: {controller: modal}
     assert res.output.startswith(f"error: {cfg}:6: design: needs a structure.amb_spindle")
 
 
+@pytest.mark.slow
 def test_cli_writes_the_four_outputs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(design_run, "SETTINGS", SMALL)
     monkeypatch.setattr("lobes.design.optimize._workers", lambda: 1)  # no process start-up
@@ -278,6 +282,7 @@ def test_plain_script_searches_on_two_processes_as_on_one(tmp_path: Path) -> Non
     np.testing.assert_array_equal(two, np.column_stack([one.parameters, one.objective]))
 
 
+@pytest.mark.slow
 def test_design_is_verified_by_sdm_and_time_domain(result: design_run.DesignResult) -> None:
     """Other routes on the design: SDM within 2 % of the ZOA boundary at five
     speeds including the critical one; time-domain milling stable at 0.85× and chattering

@@ -292,6 +292,7 @@ def test_sweep_refuses_a_controller_unstable_on_the_flexible_rotor(tmp_path):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_check_reports_closed_loop_modes_with_their_class(tmp_path):
     r = runner.invoke(app, ["check", str(FLEXIBLE)])
     assert r.exit_code == 0, r.output

@@ -47,7 +47,23 @@ def _compare(new: list[dict[str, str]], old: list[dict[str, str]], rtol: float) 
         np.testing.assert_allclose(a[ok], b[ok], rtol=rtol, atol=0, err_msg=key)
 
 
-@pytest.mark.parametrize("config", CONFIGS, ids=[c.stem for c in CONFIGS])
+_SLOW = {
+    "qiao2020_design",
+    "qiao2020_amb_spindle",
+    "qiao2020_filters",
+    "li2023_tracking",
+    "li2023_disturbance",
+    "li2023_step",
+}  # seconds each
+
+
+@pytest.mark.parametrize(
+    "config",
+    [
+        pytest.param(c, id=c.stem, marks=[pytest.mark.slow] if c.stem in _SLOW else [])
+        for c in CONFIGS
+    ],
+)
 def test_bundled_config_boundary_unchanged(config: Path, tmp_path: Path) -> None:
     result = CliRunner().invoke(app, ["sweep", str(config), "--out", str(tmp_path), "--quiet"])
     assert result.exit_code == 0, result.output

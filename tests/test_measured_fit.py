@@ -69,6 +69,7 @@ def _noisy(seed: int) -> MeasuredFRF:
     return MeasuredFRF(W, g)
 
 
+@pytest.mark.slow
 def test_fit_of_noisy_tap_test_gives_the_true_sdm_boundary() -> None:
     fitted = fit_structure(_noisy(20261215), "auto", 0.1, "structure.fit")
     for t in fitted.terms:
@@ -106,6 +107,7 @@ def test_fitted_config_reports_and_refuses_through_the_cli(tmp_path: Path) -> No
     assert ": structure.fit: xx: the fit misses" in r.output
 
 
+@pytest.mark.slow
 def test_verify_runs_on_the_fitted_model(tmp_path: Path) -> None:
     r = CliRunner().invoke(app, ["verify", str(MEASURED / "fit.yaml"), "--spindle-speed-rpm",
                                  "20000", "--depth-mm", "0.5", "--revolutions", "12",
@@ -115,6 +117,7 @@ def test_verify_runs_on_the_fitted_model(tmp_path: Path) -> None:
     assert (tmp_path / "verify.csv").exists()
 
 
+@pytest.mark.slow
 def test_frf_command_overlays_measured_and_fitted(tmp_path: Path) -> None:
     r = CliRunner().invoke(app, ["frf", str(MEASURED / "fit.yaml"), "--out", str(tmp_path)])
     assert r.exit_code == 0, r.output
@@ -128,6 +131,7 @@ def test_frf_command_overlays_measured_and_fitted(tmp_path: Path) -> None:
     np.testing.assert_allclose(a[half:], a[:half], rtol=0, atol=3e-3 * np.abs(a).max())
 
 
+@pytest.mark.slow
 def test_fit_error_per_term_goes_to_stdout_and_run_json(tmp_path: Path) -> None:
     import json
 

@@ -202,6 +202,7 @@ def test_uff_units_of_dataset_164_when_records_name_none(tmp_path: Path) -> None
     np.testing.assert_allclose(frf.h[:, 1, 1], g[:, 1, 1], rtol=1e-14)
 
 
+@pytest.mark.slow
 def test_uff_record_that_does_not_say_what_it_holds_is_warned(tmp_path: Path) -> None:
     """Data type 0 and no unit labels: read as receptance (an accelerance would be wrong by
     ω², silently) with a warning on stderr and in run.json; a quantity given in the config

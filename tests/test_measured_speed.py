@@ -52,6 +52,7 @@ def _write(tmp_path: Path) -> Path:
     return cfg
 
 
+@pytest.mark.slow
 def test_speed_dependent_route_matches_exact_structure(tmp_path: Path) -> None:
     cfg, base = load_config(_write(tmp_path))
     model = build_problem(cfg, base)
@@ -108,6 +109,7 @@ def test_bundled_by_speed_example_meets_each_measurement_at_its_speed() -> None:
     assert top != pytest.approx(each[0].boundary.depth_limit[-1], rel=1e-3)
 
 
+@pytest.mark.slow
 def test_frf_command_shows_every_measured_speed(tmp_path: Path) -> None:
     from typer.testing import CliRunner
 

@@ -114,6 +114,7 @@ def test_one_flexible_direction_gives_the_full_solution(
     assert {"hopf", "flip"} <= set(full.kind.tolist())
 
 
+@pytest.mark.slow
 def test_speed_consistent_boundary_follows_a_moving_mode() -> None:
     """A tool whose mode moves with rotor speed (922 Hz at rest, −8% at 25000 rpm, as a
     spindle's would): the speed-consistent boundary from refined nodes against the
@@ -328,6 +329,7 @@ def test_bad_harmonics_exit_2_one_line(tmp_path: Path, harmonics: str) -> None:
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.slow
 def test_sweep_writes_hopf_flip_labels(tmp_path: Path) -> None:
     cfg = _config(tmp_path, "  method: multi_frequency\n  harmonics: 3\n")
     r = CliRunner().invoke(app, ["sweep", str(cfg), "--out", str(tmp_path / "o"), "-q"])

@@ -95,6 +95,7 @@ def test_disk_full_while_writing_is_exit_2(tmp_path: Path, monkeypatch: pytest.M
     assert not (out / "boundary.csv").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", sorted(OUT_COMMANDS))
 def test_wrote_line_lists_every_file(tmp_path: Path, command: str) -> None:
     out = tmp_path / "o"
@@ -162,6 +163,7 @@ def test_a_kill_during_the_renames_shows_in_the_record(
     assert not [p for p in out.iterdir() if p.name.endswith(".tmp")]
 
 
+@pytest.mark.slow
 def test_outputs_of_other_commands_and_methods_in_one_folder(tmp_path: Path) -> None:
     out = tmp_path / "o"
     slot = CONFIGS / "benchmark_1dof_slot.yaml"

@@ -140,6 +140,7 @@ def test_other_files_in_the_folder_are_untouched(tmp_path: Path) -> None:
     assert {k: after[k] for k in before} == before
 
 
+@pytest.mark.slow
 def test_a_second_command_leaves_a_record_of_its_own_files(tmp_path: Path) -> None:
     out = tmp_path / "o"
     assert _sweep(tmp_path, out).exit_code == 0
@@ -162,6 +163,7 @@ def test_a_second_command_leaves_a_record_of_its_own_files(tmp_path: Path) -> No
     assert json.loads((out / "run.json").read_text()) == run
 
 
+@pytest.mark.slow
 def test_sdm_sweep_removes_the_zoa_lobes_csv_only_if_it_is_unchanged(tmp_path: Path) -> None:
     sdm = BASE_CONFIG.replace("lobes: 12", "method: sdm\n  sdm_steps: 20").replace(
         "points: 400}", "points: 4}"

@@ -151,6 +151,7 @@ def _builders(
     ]
 
 
+@pytest.mark.slow
 def test_drawing_keeps_the_callers_backend(
     one_dof_sweep: lobes.SweepResult,
     qiao_frf: Any,
@@ -176,6 +177,7 @@ def test_drawing_keeps_the_callers_backend(
         matplotlib.use(before)
 
 
+@pytest.mark.slow
 def test_writers_leave_no_figure_open(
     tmp_path: Path,
     one_dof_sweep: lobes.SweepResult,
@@ -635,6 +637,7 @@ def test_lobe_chart_panels_share_one_depth_scale(li_sweep: lobes.SweepResult) ->
     assert len({ax.get_ylim() for ax in axes}) == 1
 
 
+@pytest.mark.slow
 def test_lobe_chart_marks_the_flip_parts_of_an_sdm_boundary(
     sdm_sweep: lobes.SweepResult,
 ) -> None:

@@ -51,6 +51,7 @@ class _Recorder:
         return set(labels)
 
 
+@pytest.mark.slow
 def test_progress_receives_monotone_counts_for_the_consistent_boundary() -> None:
 
     c, base = lobes.load_config(CONFIGS / "qiao2020_amb_spindle.yaml")
@@ -71,6 +72,7 @@ def test_progress_receives_monotone_counts_for_the_consistent_boundary() -> None
     assert done[-1] == nodes[-1]
 
 
+@pytest.mark.slow
 def test_progress_of_sdm_verify_frf_and_simulate() -> None:
     from lobes.config.build import settings_from_config
     from lobes.reports import frf_data
@@ -126,6 +128,7 @@ def test_progress_bar_on_a_fake_terminal(
         assert "1/1" in r.stderr
 
 
+@pytest.mark.slow
 def test_progress_of_sdm_on_the_process_pool() -> None:
     from lobes.stability.pool import _PARALLEL_MIN_SPEEDS, _workers
 
@@ -141,6 +144,7 @@ def test_progress_of_sdm_on_the_process_pool() -> None:
     assert len(rec.calls) == rec.calls[-1][1] > 1  # one call per completed task
 
 
+@pytest.mark.slow
 def test_progress_of_writing_the_files(tmp_path: Path) -> None:
     from lobes.io.files import write_frf
     from lobes.reports import frf_data

@@ -103,6 +103,7 @@ def test_state_coordinates_do_not_change_the_boundary() -> None:
     np.testing.assert_allclose(b, a, rtol=1e-6)
 
 
+@pytest.mark.slow
 def test_constant_directional_matrix_matches_delay_equation() -> None:
     # Four-flute slotting: the teeth in cut sum sin2φ, cos2φ to zero, so A(t) is constant
     # and the delay equation ẋ = Ax + (aKt/2)BĀC(x − x(t−T)) is autonomous. Truth: its
@@ -197,6 +198,7 @@ def test_slotting_flip_lobes_are_real() -> None:
         assert b.depth_limit[i] < hill_flip_depth(BENCH, cut, speeds[i])
 
 
+@pytest.mark.slow
 def test_slotting_minimum_near_zoa_closed_form() -> None:
     # ZOA (Altintas & Budak 1995) closed form for one x mode in slotting:
     # min b_lim = 8kζ(1+ζ)/(N Kt Kr) = 0.298 mm. ZOA keeps only the mean of A(t); for two

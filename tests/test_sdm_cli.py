@@ -64,6 +64,7 @@ def test_sdm_on_measured_frf_is_an_input_error(tmp_path: Path) -> None:
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("depth_mm", "verdict"), [(1.0, "stable"), (8.0, "chatter")])
 def test_verify_gives_verdict_and_files(tmp_path: Path, depth_mm: float, verdict: str) -> None:
     # At 16 krpm, a_e/D = 0.05, the SDM limit is a flip near 5.5 mm (test_sdm.py).
@@ -104,6 +105,7 @@ def test_verify_bad_options(tmp_path: Path, args: list[str], where: str) -> None
     assert not (tmp_path / "v").exists()
 
 
+@pytest.mark.slow
 def test_parallel_sdm_equals_serial(monkeypatch) -> None:
     # The process pool only distributes independent speeds: the result must be identical.
     import lobes

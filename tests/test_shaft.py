@@ -447,6 +447,7 @@ def test_bundled_flexible_config_reproduces_the_rigid_rotor_mass_properties():
     assert stations["tool"] == 0.30
 
 
+@pytest.mark.slow
 def test_check_prints_mass_properties_and_bending_modes_at_the_stations():
     r = runner.invoke(app, ["check", str(FLEXIBLE)])
     assert r.exit_code == 0, r.output
@@ -464,6 +465,7 @@ def test_check_prints_mass_properties_and_bending_modes_at_the_stations():
     assert "doubling the bending modes" in out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", ["design", "simulate"])
 def test_rigid_only_commands_refuse_the_flexible_rotor(command, tmp_path):
     r = runner.invoke(app, [command, str(FLEXIBLE), "--out", str(tmp_path / "o")])

@@ -52,6 +52,7 @@ def step() -> object:
     )
 
 
+@pytest.mark.slow
 def test_pd_step_matches_the_continuous_design_and_li_zeng_2023(step) -> None:
     m = step.metrics["PD"]
     # closed form: ẍ = 150 (w − x) − 20 ẋ, derivative on the measurement
@@ -109,6 +110,7 @@ def test_gyroscopic_coupling_returns_at_speed() -> None:
     assert ratio > 1e3 * ratio0
 
 
+@pytest.mark.slow
 def test_sliding_mode_rejects_the_disturbance_better_than_pd() -> None:
     ctrls = {"PD": _ofd(PDChannel()), "SMC": _ofd(SlidingModeChannel())}
     res = run_simulation(SPINDLE_001, ctrls, SimulationSettings("disturbance", 1.6))
@@ -152,6 +154,7 @@ def _exact_pd_step(spin: float, t: np.ndarray) -> np.ndarray:
     return np.asarray(resp.outputs).T  # (n, 4)
 
 
+@pytest.mark.slow
 def test_sampled_loop_converges_to_the_exact_continuous_loop() -> None:
     spin = 2e4 * RPM  # gyroscopics on: all four axes move
     errors = []

@@ -26,6 +26,7 @@ def _config(tmp_path: Path, old: str = "", new: str = "") -> Path:
     return p
 
 
+@pytest.mark.slow
 def test_simulate_writes_contract_columns_and_metrics(tmp_path: Path) -> None:
     out = tmp_path / "o"
     r = runner.invoke(app, ["simulate", str(_config(tmp_path)), "--out", str(out)])

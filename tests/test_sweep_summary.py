@@ -65,6 +65,7 @@ def test_summary_says_when_there_is_no_pocket() -> None:
     assert "absolute limit 0.5" not in line
 
 
+@pytest.mark.slow
 def test_sweep_prints_the_interior_pocket_of_the_qiao2020_spindle(tmp_path: Path) -> None:
     # The README table and docs/lobe_shift.py: decentralized PID at 6000 rpm has its dominant
     # pocket at 2523 rpm, 0.689 mm; before the fix the sweep printed the top of the range
@@ -79,6 +80,7 @@ def test_sweep_prints_the_interior_pocket_of_the_qiao2020_spindle(tmp_path: Path
     assert run["summary"] == [x for x in r.stdout.splitlines() if not x.startswith("wrote ")]
 
 
+@pytest.mark.slow
 def test_lobe_shift_script_gives_the_readme_pocket(capsys: pytest.CaptureFixture[str]) -> None:
     import runpy
 

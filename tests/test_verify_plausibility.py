@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 from typer.testing import CliRunner
 
 import lobes
@@ -31,6 +32,7 @@ def _bytes(out: Path) -> dict[str, bytes]:
     return {p.name: p.read_bytes() for p in sorted(out.iterdir())}
 
 
+@pytest.mark.slow
 def test_verify_li2023_step_is_not_settled_and_implausible(tmp_path: Path) -> None:
     # Before the fix: `verdict: stable` while the tool deflection in verify.csv reached 9.1 mm
     # and was still rising (the PD loop of Li & Zeng (2023) has a bandwidth of about 2 Hz).
@@ -69,6 +71,7 @@ def _slow_structure_state_space(fn_hz: float):  # type: ignore[no-untyped-def]
     ).state_space()
 
 
+@pytest.mark.slow
 def test_a_slow_drift_is_not_settled_until_the_run_is_long_enough() -> None:
     # A 1 Hz, ζ = 0.7 structure creeps to its static deflection with a time constant
     # 1/(ζωn) = 0.23 s: a 60-revolution run at 10000 rpm (0.36 s) is still drifting; ten

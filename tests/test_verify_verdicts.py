@@ -93,6 +93,7 @@ def test_far_beyond_the_boundary_the_run_stops_as_diverged_without_overflow() ->
     assert any("tool deflection reaches" in w for w in res.warnings)
 
 
+@pytest.mark.slow
 def test_bursts_bounded_by_leaving_the_cut_are_chatter(tmp_path: Path) -> None:
     # 6 mm at 10000 rpm, 20× the limit: the vibration grows to ±7 mm, throws the tool out of
     # the cut, decays, and starts again when the feed brings the tool back. Bounded, never
@@ -141,6 +142,7 @@ def test_a_converging_cut_is_not_settled_and_the_suggested_run_settles_it() -> N
     assert long.unsettled <= 0.05
 
 
+@pytest.mark.slow
 def test_below_the_lobes_the_absolute_limit_is_reported(tmp_path: Path) -> None:
     # At 100 rpm the 30 lobes of the config end far above the speed; the absolute limit is
     # the 1-DOF closed form min b = 8kζ(1+ζ)/(N·Kt·Kr) (Altintas 2000), 0.298 mm.

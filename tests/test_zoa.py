@@ -152,6 +152,7 @@ def test_limits_scale_with_the_frf_to_the_ends_of_float_range(factor: float) -> 
     assert np.array_equal(scaled.lobe, base.lobe)
 
 
+@pytest.mark.slow
 def test_boundary_matches_independent_root_finding(one_dof, slotting) -> None:
     # At fixed spindle speeds, solve n_k(ωc) = n0 for ωc by bracketing on the exact FRF and
     # take the lowest depth over lobes: no grid interpolation involved.
@@ -181,6 +182,7 @@ def test_boundary_matches_independent_root_finding(one_dof, slotting) -> None:
         assert got == pytest.approx(best, rel=1e-4)
 
 
+@pytest.mark.slow
 def test_chunking_does_not_change_the_boundary(one_dof, slotting, monkeypatch) -> None:
     w = np.linspace(2 * np.pi * 600, 2 * np.pi * 1600, 5000)
     grid = np.linspace(5000, 25000, 500) * RPM
