@@ -448,9 +448,7 @@ def bench_sdm_routes(repeats: int) -> dict[str, Any]:
             dense8 = median_time(
                 lambda per=per, b=batch: sdm_module.radii(per, b, "dense"), repeats
             )
-            arnoldi = median_time(
-                lambda per=per, d=d: sdm_module.radii(per, d, "arnoldi"), repeats
-            )
+            arnoldi = median_time(lambda per=per, d=d: sdm_module.radii(per, d, "arnoldi"), repeats)
             rows.append(
                 {"case": name, "steps": steps, "dim": dim, "dense": dense,
                  "dense_batched8": dense8 / 8, "arnoldi": arnoldi}

@@ -64,3 +64,20 @@ def test_a_config_round_trips_through_the_keys_it_sets() -> None:
         cfg, _ = lobes.load_config(path)
         again = lobes.parse_config(cfg.model_dump(mode="json", exclude_unset=True))
         assert again == cfg, path.name
+
+
+def test_modules_use_only_each_others_public_names() -> None:
+    """What one module takes from another has a public name: no ``from lobes.x import _y``."""
+    import ast
+    from pathlib import Path
+
+    root = Path(lobes.__file__).parent
+    private = [
+        f"{path.relative_to(root)}: {node.module}.{alias.name}"
+        for path in root.rglob("*.py")
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8")))
+        if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("lobes")
+        for alias in node.names
+        if alias.name.startswith("_") and not alias.name.startswith("__")
+    ]
+    assert private == []

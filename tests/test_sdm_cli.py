@@ -133,7 +133,7 @@ def test_chunks_are_contiguous_and_cover_every_speed_once(
     from lobes.stability import pool
 
     monkeypatch.setattr(pool, "_workers", lambda: cores)
-    chunks = [t.index for t in pool._split(None, n, 0.0)]  # type: ignore[arg-type]
+    chunks = [t.index for t in pool.split_speeds(None, n, 0.0)]  # type: ignore[arg-type]
     assert np.array_equal(np.concatenate(chunks), np.arange(n))
     assert all(np.array_equal(c, np.arange(c[0], c[-1] + 1)) for c in chunks)
     assert len(chunks) > cores  # more chunks than workers, to even out their cost

@@ -1,6 +1,6 @@
 """The ``lobes`` command line: load → validate → call the library → write → exit code.
 
-Each command is thin; errors become one line and exit code 2 in :func:`_input_errors`.
+Each command is thin; errors become one line and exit code 2 in :func:`input_errors`.
 """
 
 from __future__ import annotations
@@ -71,7 +71,7 @@ ControllerOpt = Annotated[
 ]
 
 
-def _input_errors(func: F) -> F:
+def input_errors(func: F) -> F:
     """Turn bad input (and domain errors that are the input's fault), and every OSError
     (the environment: disk full, read-only folder), into one line on stderr and exit
     code 2, and Ctrl-C into one line and exit code 130; nothing else is caught."""
@@ -145,13 +145,13 @@ def _one_controller(problem: Problem, name: str | None) -> Problem:
     return problem.only(name)
 
 
-def _out_dir(out: Path | None, cfg: Config) -> Path:
+def resolve_out_dir(out: Path | None, cfg: Config) -> Path:
     out_dir, where = (out, "--out") if out is not None else (Path(cfg.output.dir), "output.dir")
     check_writable(out_dir, where)
     return out_dir
 
 
-def _warn(message: str) -> None:
+def warn_line(message: str) -> None:
     """A warning of the library (e.g. of the file writers): one line on stderr."""
     typer.echo(f"warning: {message}", err=True)
 
@@ -161,7 +161,7 @@ def _wrote(out_dir: Path, paths: list[Path]) -> None:
 
 
 @app.command(short_help="stability lobes and boundary")
-@_input_errors
+@input_errors
 def sweep(
     config: ConfigArg,
     out: OutOpt = None,
@@ -195,7 +195,7 @@ def sweep(
         raise InputError("--method", f"must be one of {names}, got {method!r}")
     t0 = time.perf_counter()
     cfg, problem = _load(config, warn=True, method=method)
-    out_dir = _out_dir(out, cfg)
+    out_dir = resolve_out_dir(out, cfg)
     loop = _loop_warnings(problem, cfg)
     with progress_bar(quiet) as progress:
         result = run_sweep(problem, progress=progress)
@@ -217,7 +217,7 @@ def sweep(
             None if cap is None else cap * MM,
             other,
             progress,
-            _warn,
+            warn_line,
         )
     if result.method != "zoa" and result.method_note:
         # Why sweep.method: auto ran a slower method than ZOA (and wrote no lobes.csv); after
@@ -233,7 +233,7 @@ def sweep(
 
 
 @app.command(short_help="validate a config; AMB: loop modes and sensitivity")
-@_input_errors
+@input_errors
 def check(
     config: ConfigArg,
     out: Annotated[
@@ -330,7 +330,7 @@ def check(
     if out is not None:
         from lobes.io.files import write_check
 
-        _wrote(out, write_check(check_curves(problem, limits), out, warn=_warn))
+        _wrote(out, write_check(check_curves(problem, limits), out, warn=warn_line))
 
 
 def _flexible_rotor_lines(config: Path) -> list[str]:
@@ -367,7 +367,7 @@ def _real_poles(poles: Any) -> str:
 
 
 @app.command(short_help="tool-point FRF in the milling frame")
-@_input_errors
+@input_errors
 def frf(
     config: ConfigArg,
     rotor_speed_rpm: Annotated[
@@ -386,7 +386,7 @@ def frf(
         raise InputError("--rotor-speed-rpm", f"must be non-negative, got {rotor_speed_rpm:g}")
     cfg, problem = _load(config)
     problem = _one_controller(problem, controller)
-    out_dir = _out_dir(out, cfg)
+    out_dir = resolve_out_dir(out, cfg)
     try:
         with progress_bar(quiet) as progress:
             speed = None if rotor_speed_rpm is None else rotor_speed_rpm * RPM
@@ -394,12 +394,12 @@ def frf(
     except NoSpindleError as exc:
         raise InputError("--rotor-speed-rpm", str(exc)) from None
     with progress_bar(quiet) as progress:
-        paths = write_frf(data, out_dir, progress, _warn)
+        paths = write_frf(data, out_dir, progress, warn_line)
     _wrote(out_dir, paths)
 
 
 @app.command(short_help="closed-loop whirl modes against rotor speed")
-@_input_errors
+@input_errors
 def campbell(
     config: ConfigArg, controller: ControllerOpt = None, out: OutOpt = None, quiet: QuietOpt = False
 ) -> None:
@@ -410,13 +410,13 @@ def campbell(
 
     cfg, problem = _load(config)
     problem = _one_controller(problem, controller)
-    out_dir = _out_dir(out, cfg)
+    out_dir = resolve_out_dir(out, cfg)
     try:
         data = campbell_data(problem)
     except NoSpindleError:
         raise InputError("structure", "`lobes campbell` needs an amb_spindle structure") from None
     with progress_bar(quiet) as progress:
-        paths = write_campbell(data, out_dir, progress, _warn)
+        paths = write_campbell(data, out_dir, progress, warn_line)
     _wrote(out_dir, paths)
 
 
@@ -468,7 +468,7 @@ def _round_up(revolutions: float) -> int:
 
 
 @app.command(short_help="time-domain milling check of one cutting point")
-@_input_errors
+@input_errors
 def verify(
     config: ConfigArg,
     spindle_speed_rpm: Annotated[
@@ -504,7 +504,7 @@ def verify(
     if (odd := implausible("depth_mm", depth_mm)) is not None:
         typer.echo(f"warning: --depth-mm: {odd}", err=True)
     cfg, problem = _load(config)
-    out_dir = _out_dir(out, cfg)
+    out_dir = resolve_out_dir(out, cfg)
     try:
         with progress_bar(quiet) as progress:
             res = verify_point(
@@ -522,7 +522,7 @@ def verify(
             title,
             out_dir,
             progress,
-            _warn,
+            warn_line,
         )
     for line in _verify_lines(res, spindle_speed_rpm):
         typer.echo(line)
@@ -532,7 +532,7 @@ def verify(
 
 
 @app.command(short_help="time-domain AMB simulation of the config's scenario")
-@_input_errors
+@input_errors
 def simulate(config: ConfigArg, out: OutOpt = None, quiet: QuietOpt = False) -> None:
     """Time-domain AMB simulation of the config's `simulation` scenario for every controller:
     simulation.csv, simulation.png, run.json; metrics on stdout."""
@@ -550,7 +550,7 @@ def simulate(config: ConfigArg, out: OutOpt = None, quiet: QuietOpt = False) -> 
         raise InputError("simulation", "`lobes simulate` needs a simulation section")
     if problem.spindle is None:
         raise InputError("structure", "`lobes simulate` needs an amb_spindle structure")
-    out_dir = _out_dir(out, cfg)
+    out_dir = resolve_out_dir(out, cfg)
     settings = settings_from_config(cfg.simulation)
     with progress_bar(quiet) as progress:
         result = run_simulation(problem.spindle, dict(problem.controllers), settings, progress)
@@ -564,7 +564,7 @@ def simulate(config: ConfigArg, out: OutOpt = None, quiet: QuietOpt = False) -> 
             {"simulate": time.perf_counter() - t0},
             name=cfg.name,
             progress=progress,
-            warn=_warn,
+            warn=warn_line,
         )
     for line in _metric_table(result.metrics):
         typer.echo(line)

@@ -8,7 +8,15 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from lobes.cli.commands import ConfigArg, OutOpt, QuietOpt, _input_errors, _out_dir, _warn, app
+from lobes.cli.commands import (
+    ConfigArg,
+    OutOpt,
+    QuietOpt,
+    app,
+    input_errors,
+    resolve_out_dir,
+    warn_line,
+)
 from lobes.errors import InputError
 
 if TYPE_CHECKING:
@@ -36,7 +44,7 @@ def _bar(quiet: bool) -> Any:
 
 
 @app.command(short_help="search the AMB controller that cuts deepest without chatter")
-@_input_errors
+@input_errors
 def design(
     config: ConfigArg,
     out: OutOpt = None,
@@ -59,13 +67,13 @@ def design(
     _check_scheduler(scheduler)
     t0 = time.perf_counter()
     cfg, base = load_config(config)
-    out_dir = _out_dir(out, cfg)
+    out_dir = resolve_out_dir(out, cfg)
     result = run_design(build_design(cfg, base), seed, scheduler, progress=_bar(quiet))
     if not quiet and sys.stderr.isatty():
         typer.echo("", err=True)
     for w in result.warnings:
         typer.echo(f"warning: {w}", err=True)
-    write_design(result, out_dir, _run_json(cfg, result, seed, t0), warn=_warn)
+    write_design(result, out_dir, _run_json(cfg, result, seed, t0), warn=warn_line)
     for line in result.summary():
         typer.echo(line)
     typer.echo(f"wrote {out_dir}/design.yaml, design.csv, design.png, run.json")

@@ -66,10 +66,10 @@ __all__ = [
 def atomic_write(path: Path, mode: str = "w") -> Iterator[Any]:
     """One file on its own: write to a temporary file beside ``path``, then rename it into
     place (the command writers put whole sets in place instead, :mod:`lobes.io.output_set`)."""
-    from lobes.io.output_set import _temporary
+    from lobes.io.output_set import temporary_name
 
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = _temporary(path.parent, path.name)
+    tmp = temporary_name(path.parent, path.name)
     try:
         with tmp.open(mode, newline="" if "b" not in mode else None) as fh:
             yield fh

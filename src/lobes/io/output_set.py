@@ -58,6 +58,7 @@ __all__ = [
     "Warn",
     "migrate_old_store",
     "remove_dead_temporaries",
+    "temporary_name",
     "write_set",
 ]
 
@@ -107,7 +108,7 @@ def write_set(
         report(progress, 0, len(names), "writing files")
         for k, (name, write) in enumerate(writers.items(), start=1):
             with _naming(out_dir / name):
-                temporaries[name] = _temporary(out_dir, name)
+                temporaries[name] = temporary_name(out_dir, name)
                 write(temporaries[name])
                 files[name] = _seal(temporaries[name])
             report(progress, k, len(names), "writing files")
@@ -117,7 +118,7 @@ def write_set(
             first = {k: record[k] for k in ("version",) if k in record}
             full = {**first, "command": command, **record, "files": files}
             with _naming(out_dir / RECORD):
-                temporaries[RECORD] = _temporary(out_dir, RECORD)
+                temporaries[RECORD] = temporary_name(out_dir, RECORD)
                 _write_json(temporaries[RECORD], full)
                 _seal(temporaries[RECORD])
             report(progress, len(names), len(names), "writing files")
@@ -160,7 +161,7 @@ def _refuse_folder(path: Path) -> None:
             raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(path))
 
 
-def _temporary(out_dir: Path, name: str) -> Path:
+def temporary_name(out_dir: Path, name: str) -> Path:
     """A new empty file ``.<name>.<pid>-<token>.tmp`` in ``out_dir``, made by this call
     (``O_EXCL``: never an existing file or a link); permissions as a plain open() gives."""
     while True:
@@ -346,7 +347,7 @@ def migrate_old_store(out_dir: Path, warn: Warn | None = None) -> bool:
         target = Path(os.path.realpath(link))
         if not link.name.startswith(".") and target.is_file():
             with _naming(link):
-                tmp = _temporary(out_dir, link.name)
+                tmp = temporary_name(out_dir, link.name)
                 try:
                     shutil.copyfile(target, tmp)
                     _seal(tmp)

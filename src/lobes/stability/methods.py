@@ -181,17 +181,17 @@ class SemiDiscretization:
         return "sdm"
 
     def solve(self, problem: Problem, progress: Progress | None = None) -> list[CaseResult]:
-        from lobes.stability.pool import _run_sdm, _split, _Task
+        from lobes.stability.pool import SdmTask, run_sdm_task, split_speeds
         from lobes.stability.sdm import fallback_warning, unfold_chatter_freq
 
         grid, w = problem.spindle_speed, problem.chatter_freq
         # Per case: a list of (state space, grid indices, dominant frequency) tasks.
-        plans: list[tuple[Case, list[_Task]]] = []
+        plans: list[tuple[Case, list[SdmTask]]] = []
         for case in problem.cases:
             if not case.consistent:
                 tool = case.at(0.0)
                 near = dominant_frequency(w, tool.frf(w))
-                plans.append((case, _split(tool.state_space(), grid.size, near)))
+                plans.append((case, split_speeds(tool.state_space(), grid.size, near)))
                 continue
             # Speed-consistent: the structure at each spindle speed is its own. The FRFs for
             # the dominant frequencies come in batches over speeds (one loop build each).
@@ -203,12 +203,12 @@ class SemiDiscretization:
                 ]
             )
             tasks = [
-                _Task(case.at(float(s)).state_space(), np.array([i]), float(nears[i]))
+                SdmTask(case.at(float(s)).state_space(), np.array([i]), float(nears[i]))
                 for i, s in enumerate(grid)
             ]
             plans.append((case, tasks))
         results = iter(
-            _run_sdm(
+            run_sdm_task(
                 [t for p in plans for t in p[1]],
                 problem,
                 self,

@@ -17,11 +17,15 @@ if TYPE_CHECKING:
     from lobes.problem import Problem
     from lobes.stability.methods import SemiDiscretization as SemiDiscretizationMethod
 
-__all__: list[str] = []
+__all__ = [
+    "SdmTask",
+    "run_sdm_task",
+    "split_speeds",
+]
 
 
 @dataclass(frozen=True)
-class _Task:
+class SdmTask:
     """One SDM job: the structure, the grid indices it covers, the dominant FRF peak [rad/s]
     (to unfold the aliased chatter frequency)."""
 
@@ -40,18 +44,18 @@ _workers = usable_cores  # a module global, so that tests can set it
 _CHUNKS_PER_CORE = 3
 
 
-def _split(ss: StateSpace, n: int, near: float) -> list[_Task]:
+def split_speeds(ss: StateSpace, n: int, near: float) -> list[SdmTask]:
     """Contiguous chunks of one structure's speeds: the search continues each speed from
     its neighbour's depth, which a contiguous chunk keeps (interleaved chunks needed 40 %
     more evaluations)."""
     if n < _PARALLEL_MIN_SPEEDS:
-        return [_Task(ss, np.arange(n), near)]
+        return [SdmTask(ss, np.arange(n), near)]
     parts = min(n, _CHUNKS_PER_CORE * _workers())
-    return [_Task(ss, idx, near) for idx in np.array_split(np.arange(n), parts)]
+    return [SdmTask(ss, idx, near) for idx in np.array_split(np.arange(n), parts)]
 
 
-def _run_sdm(
-    tasks: list[_Task],
+def run_sdm_task(
+    tasks: list[SdmTask],
     model: Problem,
     method: SemiDiscretizationMethod,
     progress: Callable[[int, int], None] | None = None,
@@ -111,7 +115,7 @@ def _run_sdm(
     return out
 
 
-def _zoa_guesses(tasks: list[_Task], model: Problem) -> list[NDArray[np.float64]]:
+def _zoa_guesses(tasks: list[SdmTask], model: Problem) -> list[NDArray[np.float64]]:
     """Each task's first guesses: the ZOA limit [m] at its speeds, computed once per
     structure over all its speeds rather than once per chunk (the depth found does not
     depend on the guess, only the search's length)."""
