@@ -83,7 +83,9 @@ class LobeSet:
         i, j = np.unravel_index(np.argmin(depth), depth.shape)
         w = self.chatter_freq
         end = "lower" if i == 0 else "upper" if i == w.size - 1 else ""
-        speeds = self.spindle_speed()[:, i, j]
+        # Ω = 2π/(N·T), T = (ε + 2kπ)/ωc (as spindle_speed), at this one point only
+        period = (self.phase[i, j] + 2 * np.pi * np.arange(self.n_lobes)) / w[i]
+        speeds = 2 * np.pi / (self.teeth * period)
         return AbsoluteLimit(
             float(depth[i, j]), float(w[i]), (float(w[0]), float(w[-1])), end, speeds
         )
