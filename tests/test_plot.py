@@ -94,7 +94,10 @@ def _texts(ax: Any) -> str:
 
 
 def test_results_plot_themselves_on_the_callers_axes(
-    qiao_frf: Any, li_campbell: Any, li_simulation: SimulationResult
+    qiao_frf: Any,
+    li_campbell: Any,
+    li_simulation: SimulationResult,
+    one_dof_sweep: lobes.SweepResult,
 ) -> None:
     # Each result's .plot draws the same figure as its lobes.plot function, on given Axes.
     for result, draw in (
@@ -106,6 +109,10 @@ def test_results_plot_themselves_on_the_callers_axes(
         assert own is fig
         again = result.plot()
         assert len(again.axes) == len(fig.axes)
+    fig = Figure()
+    ax = fig.add_subplot()
+    assert one_dof_sweep.plot(ax=ax) is fig
+    assert len(ax.lines) == len(lobes_figure(one_dof_sweep).axes[0].lines)
     name, campbell = li_campbell[0]
     fig = campbell.plot(name)
     assert len(fig.axes) == len(campbell_figure([(name, campbell)]).axes)

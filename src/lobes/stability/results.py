@@ -422,6 +422,15 @@ class SweepResult:
     notes: tuple[str, ...] = ()
     method_note: str = ""
 
+    def plot(
+        self, overlay: SweepResult | None = None, *, ax: Any = None, axes: Any = None
+    ) -> Figure:
+        """:func:`lobes.plot.lobes_figure` of this sweep (``overlay``: another method's
+        boundary, dashed; ``ax`` or ``axes``: the caller's Axes)."""
+        from lobes.plot import lobes_figure
+
+        return lobes_figure(self, overlay, ax=ax, axes=axes)
+
     def summary(self) -> list[str]:
         """One line of text per case: the absolute limit (ZOA: the depth stable at any spindle
         speed, :class:`AbsoluteLimit`), the lowest limit in the speed range and where it lies
