@@ -1,7 +1,8 @@
 """Every bundled config gives the boundary.csv it gave at the recorded commit.
 
 The reference files in ``tests/data/golden`` were written by ``lobes sweep`` at commit a32f9e8,
-before any module moved. ZOA boundaries must agree to 1e-7 relative; the SDM one to 0.5%.
+before any module moved. ZOA boundaries must agree to 1e-12 relative (the CSV's printed
+digits); the SDM one to 0.5%.
 Regenerate them only for a change that is meant to move the numbers, and say so in the commit.
 Regenerated on purpose since: qiao2020_design (the light-damping grid refinement) and
 both speed-consistent configs when the consistent boundary began to refine its nodes
@@ -68,7 +69,7 @@ def test_bundled_config_boundary_unchanged(config: Path, tmp_path: Path) -> None
     result = CliRunner().invoke(app, ["sweep", str(config), "--out", str(tmp_path), "--quiet"])
     assert result.exit_code == 0, result.output
     _compare(
-        _read(tmp_path / "boundary.csv"), _read(GOLDEN / f"{config.stem}.boundary.csv.gz"), 1e-7
+        _read(tmp_path / "boundary.csv"), _read(GOLDEN / f"{config.stem}.boundary.csv.gz"), 1e-12
     )
 
 
