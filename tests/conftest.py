@@ -3,9 +3,13 @@ Stépán 2004). Test modules import the constants from here instead of redefinin
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
+from typer.testing import CliRunner
 
+from lobes.cli import app
 from lobes.cutting import Cutting
 from lobes.structures import ModalStructure, Mode
 
@@ -51,3 +55,27 @@ output:
 @pytest.fixture
 def base_config() -> str:
     return BASE_CONFIG
+
+
+# The command line, as the CLI tests drive it.
+ROOT = Path(__file__).resolve().parents[1]
+CONFIGS = ROOT / "configs"
+SLOT = (CONFIGS / "benchmark_1dof_slot.yaml").read_text()
+_RUNNER = CliRunner()
+
+
+def write_config(tmp_path: Path, text: str, name: str = "c.yaml") -> Path:
+    """``text`` written to ``tmp_path / name``; the path."""
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def run_cli(*args: str):  # type: ignore[no-untyped-def]
+    """``lobes ARGS`` through typer's CliRunner (stdout and stderr apart)."""
+    return _RUNNER.invoke(app, list(args))
+
+
+def file_bytes(out: Path) -> dict[str, bytes]:
+    """Every file in ``out`` by name, with its bytes."""
+    return {p.name: p.read_bytes() for p in sorted(out.iterdir())}

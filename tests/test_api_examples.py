@@ -4,33 +4,12 @@ examples run."""
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
+from conftest import CONFIGS, ROOT, SLOT
 
 import lobes
-from lobes.cli import app
-
-runner = CliRunner()
-ROOT = Path(__file__).resolve().parents[1]
-CONFIGS = ROOT / "configs"
-SLOT = (CONFIGS / "benchmark_1dof_slot.yaml").read_text()
-
-
-def _write(tmp_path: Path, text: str, name: str = "c.yaml") -> Path:
-    p = tmp_path / name
-    p.write_text(text)
-    return p
-
-
-def _run(*args: str):  # type: ignore[no-untyped-def]
-    return runner.invoke(app, list(args))
-
-
-def _bytes(out: Path) -> dict[str, bytes]:
-    return {p.name: p.read_bytes() for p in sorted(out.iterdir())}
 
 
 def test_run_sweep_takes_the_method_by_name() -> None:

@@ -8,29 +8,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
+from conftest import CONFIGS
+from conftest import run_cli as _run
+from conftest import write_config as _write
 
 import lobes
-from lobes.cli import app
-
-runner = CliRunner()
-ROOT = Path(__file__).resolve().parents[1]
-CONFIGS = ROOT / "configs"
-SLOT = (CONFIGS / "benchmark_1dof_slot.yaml").read_text()
-
-
-def _write(tmp_path: Path, text: str, name: str = "c.yaml") -> Path:
-    p = tmp_path / name
-    p.write_text(text)
-    return p
-
-
-def _run(*args: str):  # type: ignore[no-untyped-def]
-    return runner.invoke(app, list(args))
-
-
-def _bytes(out: Path) -> dict[str, bytes]:
-    return {p.name: p.read_bytes() for p in sorted(out.iterdir())}
 
 
 def test_check_lists_the_real_poles_of_loops_without_modes() -> None:

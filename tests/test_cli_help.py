@@ -7,28 +7,11 @@ import json
 from pathlib import Path
 
 import pytest
+from conftest import CONFIGS
+from conftest import run_cli as _run
 from typer.testing import CliRunner
 
 from lobes.cli import app
-
-runner = CliRunner()
-ROOT = Path(__file__).resolve().parents[1]
-CONFIGS = ROOT / "configs"
-SLOT = (CONFIGS / "benchmark_1dof_slot.yaml").read_text()
-
-
-def _write(tmp_path: Path, text: str, name: str = "c.yaml") -> Path:
-    p = tmp_path / name
-    p.write_text(text)
-    return p
-
-
-def _run(*args: str):  # type: ignore[no-untyped-def]
-    return runner.invoke(app, list(args))
-
-
-def _bytes(out: Path) -> dict[str, bytes]:
-    return {p.name: p.read_bytes() for p in sorted(out.iterdir())}
 
 
 def test_version() -> None:
@@ -41,7 +24,7 @@ def test_version() -> None:
 
 @pytest.mark.parametrize("command", ["sweep", "check", "frf", "campbell", "verify", "simulate"])
 def test_help_shows_no_bool_metavars_and_whole_sentences(command: str) -> None:
-    r = runner.invoke(app, [command, "--help"], terminal_width=100)
+    r = CliRunner().invoke(app, [command, "--help"], terminal_width=100)
     assert r.exit_code == 0
     assert "<bool>" not in r.stdout
     assert "╭" not in r.stdout  # plain click help: paragraphs are rewrapped, never cut
@@ -51,7 +34,7 @@ def test_help_shows_no_bool_metavars_and_whole_sentences(command: str) -> None:
 
 
 def test_top_level_help_lists_every_command_without_truncation() -> None:
-    r = runner.invoke(app, ["--help"], terminal_width=100)
+    r = CliRunner().invoke(app, ["--help"], terminal_width=100)
     assert "..." not in r.stdout.split("Commands:")[1]
     for c in ("sweep", "check", "frf", "campbell", "verify", "simulate"):
         assert f"  {c} " in r.stdout

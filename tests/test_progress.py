@@ -6,30 +6,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from conftest import BASE_CONFIG
-from typer.testing import CliRunner
+from conftest import BASE_CONFIG, CONFIGS, SLOT
+from conftest import run_cli as _run
+from conftest import write_config as _write
 
 import lobes
-from lobes.cli import app
-
-runner = CliRunner()
-ROOT = Path(__file__).resolve().parents[1]
-CONFIGS = ROOT / "configs"
-SLOT = (CONFIGS / "benchmark_1dof_slot.yaml").read_text()
-
-
-def _write(tmp_path: Path, text: str, name: str = "c.yaml") -> Path:
-    p = tmp_path / name
-    p.write_text(text)
-    return p
-
-
-def _run(*args: str):  # type: ignore[no-untyped-def]
-    return runner.invoke(app, list(args))
-
-
-def _bytes(out: Path) -> dict[str, bytes]:
-    return {p.name: p.read_bytes() for p in sorted(out.iterdir())}
 
 
 class _Recorder:
