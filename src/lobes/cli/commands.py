@@ -182,7 +182,9 @@ def sweep(
         ),
     ] = None,
 ) -> None:
-    """Stability lobes and boundary: boundary.csv, lobes.csv, lobes.png, run.json."""
+    """Stability lobes and boundary: boundary.csv, lobes.csv, lobes.png, run.json; with
+    cutting.feed_per_tooth_mm and tool_diameter_mm also recommendations.csv."""
+    from lobes.config.build import build_recommendations
     from lobes.io.files import write_sweep
     from lobes.stability.methods import METHOD_NAMES
     from lobes.stability.results import METHOD_TITLES
@@ -208,6 +210,7 @@ def sweep(
         with progress_bar(quiet) as progress:
             other = run_sweep(problem, method=overlay, progress=progress)
     cap = cfg.output.lobes_depth_max_mm
+    rec = build_recommendations(cfg, result)
     with progress_bar(quiet) as progress:
         paths = write_sweep(
             result,
@@ -218,12 +221,15 @@ def sweep(
             other,
             progress,
             warn_line,
+            rec,
         )
     if result.method != "zoa" and result.method_note:
         # Why sweep.method: auto ran a slower method than ZOA (and wrote no lobes.csv); after
         # the files, so that an error stays the only line on stderr.
         typer.echo(f"note: {result.method_note}", err=True)
     for line in result.summary():
+        typer.echo(line)
+    for line in rec.summary() if rec is not None else ():
         typer.echo(line)
     _wrote(out_dir, paths)
     if other is not None:

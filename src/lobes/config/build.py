@@ -48,6 +48,8 @@ from lobes.cutting import Cutting
 from lobes.errors import InputError, UnstableLoopError
 from lobes.problem import Case, Problem, SweepSettings
 from lobes.sim.settings import SimulationSettings
+from lobes.stability.recommend import Machine, Recommendations, recommend
+from lobes.stability.results import SweepResult
 from lobes.structures import ModalStructure, Mode
 from lobes.units import HZ, MM, RPM
 
@@ -60,6 +62,7 @@ __all__ = [
     "build_filters",
     "build_flexible_rotor",
     "build_problem",
+    "build_recommendations",
     "build_spindle",
     "rigid_only",
     "settings_from_config",
@@ -392,6 +395,29 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
     return problem.with_(
         settings=dataclasses.replace(settings, method=method, method_note=why),
         warnings=tuple(warnings),
+    )
+
+
+def build_recommendations(cfg: Config, result: SweepResult) -> Recommendations | None:
+    """The recommended cuts of a sweep of the config, None without
+    ``cutting.feed_per_tooth_mm`` and ``cutting.tool_diameter_mm``."""
+    c, m = cfg.cutting, cfg.machine
+    if c.feed_per_tooth_mm is None or c.tool_diameter_mm is None:
+        return None
+    try:
+        machine = Machine(
+            None if m is None or m.power_kw is None else m.power_kw * 1e3,
+            None if m is None else m.torque_nm,
+        )
+    except ValueError as exc:
+        raise InputError("machine", str(exc)) from None
+    return recommend(
+        result,
+        build_cutting(cfg),
+        c.feed_per_tooth_mm * MM,
+        c.tool_diameter_mm * MM,
+        cfg.sweep.depth_safety_factor,
+        machine,
     )
 
 

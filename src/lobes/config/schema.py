@@ -25,6 +25,7 @@ __all__ = [
     "ControllerConfig",
     "CuttingConfig",
     "FilterConfig",
+    "MachineConfig",
     "ModeConfig",
     "StructureConfig",
     "SweepConfig",
@@ -534,6 +535,24 @@ class CuttingConfig(ConfigModel):
     kr: Real = bounded(0, 1e3, "radial-to-tangential coefficient ratio Kr = Kn/Kt [-]")
     radial_immersion: Real = bounded(1e-6, 1, "radial depth over diameter a_e/D [-]")
     milling: Literal["down", "up"] = Field(default="down", description="down | up")
+    tool_diameter_mm: Real | None = bounded(
+        0, 1e4, "tool diameter D [mm]; needed with feed_per_tooth_mm", default=None, open_lo=True
+    )
+    feed_per_tooth_mm: Real | None = bounded(
+        0,
+        100,
+        "feed per tooth f_z [mm]; with tool_diameter_mm, `lobes sweep` writes recommendations.csv",
+        default=None,
+        open_lo=True,
+    )
+
+    @model_validator(mode="after")
+    def _feed_with_diameter(self) -> CuttingConfig:
+        if self.feed_per_tooth_mm is not None and self.tool_diameter_mm is None:
+            raise FieldError(
+                "tool_diameter_mm", "missing: feed_per_tooth_mm needs the tool diameter"
+            )
+        return self
 
 
 class RangeConfig(ConfigModel):
@@ -599,6 +618,13 @@ class SweepConfig(ConfigModel):
         f"{limits.MAX_HARMONICS}) where the limit with H is not within 0.5% of that with "
         f"1.5 H [-]; 1 to {limits.MAX_HARMONICS}",
     )
+    depth_safety_factor: Real = bounded(
+        0,
+        1,
+        "recommendations: the recommended depth is at most this times the boundary [-]",
+        default=0.8,
+        open_lo=True,
+    )
 
     @property
     def chatter_points(self) -> int:
@@ -650,6 +676,15 @@ class CheckConfig(ConfigModel):
         return self
 
 
+class MachineConfig(ConfigModel):
+    power_kw: Real | None = bounded(
+        0, 1e5, "spindle power available for cutting [kW]", default=None, open_lo=True
+    )
+    torque_nm: Real | None = bounded(
+        0, 1e6, "spindle torque available for cutting [N·m]", default=None, open_lo=True
+    )
+
+
 class Config(ConfigModel):
     name: str = Field(default="lobes", description="free text, used in titles")
     structure: StructureConfig
@@ -658,6 +693,9 @@ class Config(ConfigModel):
     )
     cutting: CuttingConfig
     sweep: SweepConfig
+    machine: MachineConfig | None = Field(
+        default=None, description="recommendations: the spindle's power and torque limits"
+    )
     output: OutputConfig = Field(default_factory=OutputConfig)
     check: CheckConfig = Field(default_factory=CheckConfig, description="`lobes check` options")
     simulation: SimulationConfig | None = Field(
@@ -690,6 +728,16 @@ class Config(ConfigModel):
         if not amb and self.sweep.rotor_speeds_rpm != ["spindle"]:
             raise FieldError(
                 "sweep.rotor_speeds_rpm", "only an amb_spindle structure has a rotor speed"
+            )
+        return self
+
+    @model_validator(mode="after")
+    def _machine_needs_feed(self) -> Config:
+        if self.machine is not None and self.cutting.feed_per_tooth_mm is None:
+            raise FieldError(
+                "cutting.feed_per_tooth_mm",
+                "missing: machine limits are for recommendations, which need the feed per "
+                "tooth and cutting.tool_diameter_mm",
             )
         return self
 

@@ -43,6 +43,7 @@ if TYPE_CHECKING:
     from lobes.reports import CheckCurves
     from lobes.sim.amb_loop import SimulationResult
     from lobes.sim.milling import MillingSimulation
+    from lobes.stability.recommend import Recommendations
     from lobes.stability.results import CaseResult, FrfResult, SweepResult
 
 __all__ = [
@@ -168,6 +169,31 @@ def run_record(
         "wall_time_s": wall_time,
         **{k: v for k, v in extra.items() if k not in ("method", "method_note")},
     }
+
+
+RECOMMENDATION_COLUMNS = (
+    "controller", "rotor_speed_rpm", "spindle_speed_rpm", "depth_mm", "radial_immersion",
+    "removal_rate_cm3_per_min", "power_kw", "torque_nm", "margin",
+)  # fmt: skip
+
+
+def _write_recommendations(path: Path, rec: Recommendations) -> None:
+    # Q [m³/s] → [cm³/min]: 1e6 cm³/m³ × 60 s/min
+    write_table(
+        path,
+        RECOMMENDATION_COLUMNS,
+        [
+            np.array(rec.controller, dtype=object),
+            np.array(rec.rotor_speed_label, dtype=object),
+            rec.spindle_speed * _RAD_S_TO_RPM,
+            rec.depth / MM,
+            rec.radial_immersion,
+            rec.removal_rate * 6e7,
+            rec.power / 1e3,
+            rec.torque,
+            rec.margin,
+        ],
+    )
 
 
 BOUNDARY_COLUMNS = (
@@ -361,8 +387,10 @@ def write_sweep(
     overlay: SweepResult | None = None,
     progress: Progress | None = None,
     warn: Warn | None = None,
+    recommendations: Recommendations | None = None,
 ) -> list[Path]:
-    """Write boundary.csv, lobes.csv (ZOA), lobes.png and run.json; returns the paths.
+    """Write boundary.csv, lobes.csv (ZOA), recommendations.csv (when given), lobes.png and
+    run.json; returns the paths.
 
     ``config`` is the resolved config, recorded in run.json as provenance.
     ``lobes_depth_max`` [m] caps the depth of the points in lobes.csv (default: 3× the
@@ -387,6 +415,9 @@ def write_sweep(
     writers: dict[str, Any] = {"boundary.csv": lambda p: _write_boundary(p, result)}
     if result.method == "zoa":
         writers["lobes.csv"] = lambda p: _write_lobes(p, result, ceiling)
+    if recommendations is not None:
+        rec = recommendations
+        writers["recommendations.csv"] = lambda p: _write_recommendations(p, rec)
     writers["lobes.png"] = lambda p: _save_figure(lobes_figure(result, overlay, ceiling), p)
     return write_set(out_dir, "sweep", writers, run, progress, warn)
 

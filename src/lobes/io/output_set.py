@@ -70,7 +70,7 @@ OUTPUT_NAMES = frozenset(
         "boundary.csv", "lobes.csv", "lobes.png", RECORD,
         "frf.csv", "frf.png", "campbell.csv", "campbell.png",
         "simulation.csv", "simulation.png", "verify.csv", "verify.png",
-        "design.yaml", "design.csv", "design.png", "check.png",
+        "design.yaml", "design.csv", "design.png", "check.png", "recommendations.csv",
     }
 )  # fmt: skip
 _TEMPORARY = re.compile(r"\.(?P<name>.+)\.(?P<pid>[0-9]+)-[0-9a-f]{8}\.tmp")
