@@ -25,7 +25,7 @@ from lobes.stability.recommend import (
     recommended_cases,
     removal_rate,
 )
-from lobes.stability.results import Boundary, CaseResult, SweepResult
+from lobes.stability.results import ABOVE_DEPTH_MAX, Boundary, CaseResult, SweepResult
 from lobes.units import MM, RPM
 
 runner = CliRunner()
@@ -135,7 +135,7 @@ def test_rows_inside_boundary_and_machine(
     for p, q in zip(label[at], rec.removal_rate, strict=True):
         idx = np.flatnonzero(label == p)
         own = recommend(_result(("", "", speed[idx], depth[idx])), cut, feed, diameter, safety, m)
-        assert q == pytest.approx(own.removal_rate.max(), rel=TOL)
+        assert q == pytest.approx(own.removal_rate.max(), rel=1e-9)
 
 
 def test_pockets_are_distinct_lobes() -> None:
@@ -184,11 +184,30 @@ def test_power_limit_binds_at_high_speed() -> None:
     speed = np.linspace(5000, 25000, 401) * RPM
     depth = _two_lobes(speed)
     cut, feed, diameter = Cutting(2, 6e8, 0.3, 1.0), 1e-4, 0.01
+    per_depth = float(mean_torque(1.0, cut, feed, diameter))
     free = recommend(_result(("", "", speed, depth)), cut, feed, diameter, 0.8)
     p_max = 0.5 * float(free.power.max())
     rec = recommend(_result(("", "", speed, depth)), cut, feed, diameter, 0.8, Machine(p_max))
     assert rec.power.max() == pytest.approx(p_max, rel=TOL)
     assert (rec.power <= p_max * (1 + TOL)).all()
+    # Where power binds Q is the same at every speed: the row is the one of largest margin.
+    q_p = float(removal_rate(p_max / (per_depth * speed), cut, feed, diameter, speed)[0])
+    assert rec.removal_rate[0] == pytest.approx(q_p, rel=1e-9)
+    depth_p = p_max / (per_depth * speed)
+    bound = (0.8 * depth >= depth_p) & (speed > 15000 * RPM)
+    assert rec.margin[0] == pytest.approx((depth / depth_p)[bound].max(), rel=TOL)
+
+
+def test_speeds_stable_up_to_depth_max_are_left_out() -> None:
+    # SDM: no limit below depth_max there, so no margin to take; the other speeds keep rows.
+    speed = np.linspace(5000, 25000, 201) * RPM
+    depth = _two_lobes(speed)
+    kind = np.where(speed > 15000 * RPM, ABOVE_DEPTH_MAX, "hopf")
+    b = Boundary(speed, depth, np.full(speed.size, 1e3), np.full(speed.size, -1), kind=kind)
+    result = SweepResult("t", "sdm", (CaseResult("", None, "", b),))
+    rec = recommend(result, Cutting(2, 6e8, 0.3, 1.0), 1e-4, 0.01)
+    assert rec.depth.size == 1
+    assert rec.spindle_speed[0] <= 15000 * RPM
 
 
 def test_amb_rows_use_the_speed_consistent_case() -> None:

@@ -5,7 +5,9 @@ At every speed of a case's boundary the deepest safe depth is ``safety × b_lim`
 the machine's torque or power limit where the mean cutting torque or power would exceed it.
 The boundary is cut into pockets at its local minima (where lobes cross); each pocket keeps
 its one row of highest removal rate, so the best rows are distinct lobes, not neighbouring
-grid points. Rows of every case are ranked together by removal rate.
+grid points; among rows of equal removal rate (where power binds it does not depend on
+the speed) the one of largest margin. Rows of every case are ranked together by removal
+rate.
 """
 
 from __future__ import annotations
@@ -28,6 +30,9 @@ __all__ = [
     "recommended_cases",
     "removal_rate",
 ]
+
+TIE = 1e-9
+"""Removal rates within this relative distance of a pocket's best are equal [-]."""
 
 
 @dataclass(frozen=True)
@@ -171,17 +176,22 @@ def recommend(
     rows: list[tuple[str, str, float, float, float]] = []
     for case in recommended_cases(result):
         b = case.boundary
-        limit = np.where(b.above_depth_max(), np.nan, b.depth_limit)
+        usable = np.isfinite(b.depth_limit) & ~b.above_depth_max()
+        limit = np.where(usable, b.depth_limit, np.nan)
         depth = safety * limit
         if machine.torque is not None:
             depth = np.minimum(depth, machine.torque / per_depth)
         if machine.power is not None:
             depth = np.minimum(depth, machine.power / (per_depth * b.spindle_speed))
         q = removal_rate(depth, cutting, feed_per_tooth, diameter, b.spindle_speed)
+        margin = limit / depth
         label = pockets(limit)
         for p in np.unique(label[label >= 0]):
             idx = np.flatnonzero(label == p)
-            k = int(idx[np.argmax(q[idx])])
+            # Where power binds, Q = P_max·a_e·f_z·N/(2π·T/a_p) at every speed: of rows
+            # equal in Q but for round-off, the one farthest from the boundary.
+            best = idx[q[idx] >= q[idx].max() * (1 - TIE)]
+            k = int(best[np.argmax(margin[best])])
             rows.append(
                 (case.controller, case.rotor_speed_label, b.spindle_speed[k], depth[k], limit[k])
             )
