@@ -202,12 +202,12 @@ def test_speeds_stable_up_to_depth_max_are_left_out() -> None:
     # SDM: no limit below depth_max there, so no margin to take; the other speeds keep rows.
     speed = np.linspace(5000, 25000, 201) * RPM
     depth = _two_lobes(speed)
-    kind = np.where(speed > 15000 * RPM, ABOVE_DEPTH_MAX, "hopf")
+    kind = np.where(speed > 14000 * RPM, ABOVE_DEPTH_MAX, "hopf")
     b = Boundary(speed, depth, np.full(speed.size, 1e3), np.full(speed.size, -1), kind=kind)
     result = SweepResult("t", "sdm", (CaseResult("", None, "", b),))
     rec = recommend(result, Cutting(2, 6e8, 0.3, 1.0), 1e-4, 0.01)
     assert rec.depth.size == 1
-    assert rec.spindle_speed[0] <= 15000 * RPM
+    assert rec.spindle_speed[0] <= 14000 * RPM
 
 
 def test_amb_rows_use_the_speed_consistent_case() -> None:
