@@ -48,6 +48,10 @@ def one_dof_sweep() -> lobes.SweepResult:
     return lobes.run_sweep(lobes.build_problem(lobes.parse_config(BASE_CONFIG), CONFIGS))
 
 
+def one_dof_sweep_cutting() -> lobes.Cutting:
+    return lobes.build_problem(lobes.parse_config(BASE_CONFIG), CONFIGS).cutting
+
+
 @pytest.fixture(scope="module")
 def li_model() -> tuple[lobes.Config, lobes.Problem]:
     return _model("li2023_step.yaml", ("duration_s: 1.0", "duration_s: 0.2"))
@@ -622,6 +626,23 @@ def test_lobe_chart_numbers_the_lobes_at_their_minima_inside_the_chart(
         assert x == pytest.approx(rpm[int(text[2:])])
         assert y == pytest.approx(a.depth * 1e3)
         assert t.get_fontsize() < 9
+
+
+def test_lobe_chart_marks_the_best_recommended_cuts(one_dof_sweep: lobes.SweepResult) -> None:
+    from lobes.stability.recommend import recommend
+
+    rec = recommend(one_dof_sweep, one_dof_sweep_cutting(), 1e-4, 0.01)
+    assert rec.depth.size > 3
+    ax = lobes_figure(one_dof_sweep, recommendations=rec).axes[0]
+    (stars,) = [ln for ln in ax.get_legend_handles_labels()[0] if ln.get_label().startswith("rec")]
+    ranks = {t.get_text(): t.xy for t in ax.texts if t.get_text() in {"1", "2", "3", "4"}}  # type: ignore[attr-defined]
+    assert set(ranks) == {"1", "2", "3"}
+    for i in range(3):
+        x, y = ranks[str(i + 1)]
+        assert x == pytest.approx(rec.spindle_speed[i] / RPM)
+        assert y == pytest.approx(rec.depth[i] * 1e3)
+    assert stars.get_marker() == "*"
+    assert not any(t.get_text() == "1" for t in lobes_figure(one_dof_sweep).axes[0].texts)
 
 
 def test_lobe_chart_keeps_the_legend_off_the_lobes(one_dof_sweep: lobes.SweepResult) -> None:

@@ -418,7 +418,9 @@ def write_sweep(
     if recommendations is not None:
         rec = recommendations
         writers["recommendations.csv"] = lambda p: _write_recommendations(p, rec)
-    writers["lobes.png"] = lambda p: _save_figure(lobes_figure(result, overlay, ceiling), p)
+    writers["lobes.png"] = lambda p: _save_figure(
+        lobes_figure(result, overlay, ceiling, recommendations=recommendations), p
+    )
     return write_set(out_dir, "sweep", writers, run, progress, warn)
 
 

@@ -14,6 +14,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
     from numpy.typing import NDArray
 
+    from lobes.stability.recommend import Recommendations
     from lobes.stability.results import Boundary, CaseResult, LobeSet, SweepResult
 
 __all__ = ["FLIP_STYLE", "lobes_figure"]
@@ -27,6 +28,7 @@ def lobes_figure(
     ax: Axes | None = None,
     axes: Any = None,
     share_depth: bool = True,
+    recommendations: Recommendations | None = None,
 ) -> Figure:
     """Lobes [mm] against spindle speed [rpm], after Qiao & Tang's (2020) Fig. 6: one panel
     per controller, one colour per rotor speed (thin lobes, the boundary drawn over them),
@@ -37,6 +39,7 @@ def lobes_figure(
     ax : one Axes to draw on (a result with one controller)
     axes : one Axes per controller, in the order of ``result.cases``
     share_depth : one depth scale for every panel, so that controllers compare by eye
+    recommendations : recommended cuts; the best three are marked and numbered by rank
     Without ``ax``/``axes`` a new Figure is made (no pyplot, no backend change), its legends
     beside the panels. The stable region (below the speed-consistent boundary, or the lone
     case's, or the lowest of the cases') is shaded; lobe numbers k stand at each lobe's
@@ -71,6 +74,8 @@ def lobes_figure(
         _label_lobes(panel, cases)
         for i, case in enumerate(cases):
             _mark_above_depth_max(panel, case, _color(case, i), f"{_label_of(result.method)}: ")
+        if recommendations is not None:
+            _mark_recommendations(panel, recommendations, controller)
         if overlay is not None:
             over = [c for c in overlay.cases if c.controller == controller]
             for j, case in enumerate(over):
@@ -88,6 +93,23 @@ def lobes_figure(
         else:
             panel.legend(loc="upper left", fontsize=8, framealpha=0.9)
     return fig
+
+
+RECOMMENDED_MOST = 3
+"""How many of the best recommended cuts the chart marks."""
+
+
+def _mark_recommendations(ax: Axes, rec: Recommendations, controller: str) -> None:
+    """The best recommended cuts of ``controller``'s panel, numbered by their overall rank."""
+    label = "recommended cut (rank)"
+    for i in range(min(RECOMMENDED_MOST, rec.depth.size)):
+        if rec.controller[i] != controller:
+            continue
+        x, y = rec.spindle_speed[i] * RAD_S_TO_RPM, rec.depth[i] * 1e3
+        # Not clipped: a pocket cut off by the speed range keeps its row on the range's edge.
+        ax.plot(x, y, "*", color="tab:red", markersize=11, zorder=6, label=label, clip_on=False)
+        ax.annotate(str(i + 1), (x, y), xytext=(5, 5), textcoords="offset points", color="tab:red")
+        label = "_nolegend_"
 
 
 def _lobe_polyline(
