@@ -340,3 +340,37 @@ def test_feed_without_diameter_says_which_is_missing(tmp_path: Path) -> None:
     assert r.exit_code == 2
     assert "cutting.feed_per_tooth_mm" in r.stderr
     assert "missing" in r.stderr
+
+
+def test_cli_amb_rows_are_speed_consistent_for_every_controller(tmp_path: Path) -> None:
+    text = (
+        Path(__file__).resolve().parents[1] / "configs" / "qiao2020_amb_spindle.yaml"
+    ).read_text()
+    for old, new in (
+        (
+            "  milling: down\n",
+            "  milling: down\n  tool_diameter_mm: 20\n  feed_per_tooth_mm: 0.05\n",
+        ),
+        ("points: 2000}", "points: 200}"),
+        ("points: 20000}", "points: 3000}"),
+    ):
+        assert old in text
+        text = text.replace(old, new)
+    cfg = tmp_path / "amb.yaml"
+    cfg.write_text(text)
+    out = tmp_path / "res"
+    r = runner.invoke(app, ["sweep", str(cfg), "--out", str(out), "--quiet"])
+    assert r.exit_code == 0, r.output
+    rows = _rows(out / "recommendations.csv")
+    assert {x["rotor_speed_rpm"] for x in rows} == {"spindle"}
+    assert {x["controller"] for x in rows} == {"decentralized PID", "modal decoupling"}
+    boundary = {
+        (b["controller"], b["rotor_speed_rpm"], float(b["spindle_speed_rpm"])): float(b["b_lim_mm"])
+        for b in _rows(out / "boundary.csv")
+    }
+    for x in rows:
+        b = boundary[(x["controller"], "spindle", float(x["spindle_speed_rpm"]))]
+        assert float(x["depth_mm"]) == pytest.approx(0.8 * b, rel=1e-8)  # no machine limits
+    lines = [x for x in r.stdout.splitlines() if x.startswith("recommended ")]
+    assert len(lines) == 3
+    assert all(line.endswith(", rotor speed = spindle speed)") for line in lines)
