@@ -16,6 +16,7 @@ __all__ = [
     "Cutting",
     "average_directional_matrix",
     "immersion_angles",
+    "process_damping_matrix",
     "time_varying_directional_matrix",
 ]
 
@@ -31,6 +32,10 @@ class Cutting:
     kr : float                  radial-to-tangential coefficient ratio Kr = Kn/Kt [-]
     radial_immersion : float    a_e / D in (0, 1] [-]
     milling : "down" | "up"
+    process_damping : float     C of the linear process-damping model [N/m]: on each engaged
+                                tooth a force −C·b·v_n/V along its chip-thickness direction
+                                (docs/theory.md §5); 0 switches it off
+    tool_diameter : float | None   tool diameter D [m]; required when process_damping > 0
     """
 
     teeth: int
@@ -38,6 +43,16 @@ class Cutting:
     kr: float
     radial_immersion: float
     milling: Milling = "down"
+    process_damping: float = 0.0
+    tool_diameter: float | None = None
+
+    def __post_init__(self) -> None:
+        if not self.process_damping >= 0.0:
+            raise ValueError(f"process_damping must be >= 0 N/m, got {self.process_damping}")
+        if self.process_damping > 0.0 and not (
+            self.tool_diameter is not None and self.tool_diameter > 0.0
+        ):
+            raise ValueError("tool_diameter (> 0 m) is required when process_damping > 0")
 
     @property
     def angles(self) -> tuple[float, float]:
@@ -139,3 +154,40 @@ def time_varying_directional_matrix(
     a[..., 1, 0] = (1 - c) - kr * s
     a[..., 1, 1] = s - kr * (1 + c)
     return np.asarray(a * in_cut[..., None, None], dtype=float)
+
+
+def process_damping_matrix(
+    cutting: Cutting, depth: float, spindle_speed: float
+) -> NDArray[np.float64]:
+    """Tooth-period mean of the process-damping force per unit velocity, shape (2, 2) [N·s/m].
+
+    ``C_p = (b·C/V)·(N/2π)·∫ u_n u_nᵀ dφ`` over the engaged arc, with ``u_n = (sin φ, cos φ)``
+    the chip-thickness direction, ``V = π·D·n`` the cutting speed (``n`` in rev/s) and ``b``
+    the axial depth ``depth`` [m]; ``spindle_speed`` in [rad/s] (docs/theory.md §5). The mean
+    force is ``−C_p·q̇``: an added viscous damping on the tool.
+
+    Examples
+    --------
+    Slotting: ``∫₀^π sin² = ∫₀^π cos² = π/2`` and the cross term vanishes.
+
+    >>> import numpy as np
+    >>> cut = Cutting(2, 6e8, 0.3, 1.0, "down", process_damping=1e5, tool_diameter=0.02)
+    >>> v = np.pi * 0.02 * 10.0  # 10 rev/s
+    >>> (process_damping_matrix(cut, 1e-3, 20 * np.pi) * v / (1e5 * 1e-3 * 2 / 4)).round(12) + 0.0
+    array([[1., 0.],
+           [0., 1.]])
+    """
+    if cutting.process_damping == 0.0:
+        return np.zeros((2, 2))
+    assert cutting.tool_diameter is not None
+    phi_st, phi_ex = cutting.angles
+    speed = cutting.tool_diameter * spindle_speed / 2.0  # V = π·D·Ω/(2π)
+
+    def bracket(phi: float) -> NDArray[np.float64]:
+        # Antiderivatives of sin², sin·cos, cos².
+        s2, c2 = np.sin(2 * phi), np.cos(2 * phi)
+        return np.array([[phi / 2 - s2 / 4, -c2 / 4], [-c2 / 4, phi / 2 + s2 / 4]])
+
+    arc = bracket(phi_ex) - bracket(phi_st)
+    scale = depth * cutting.process_damping / speed * cutting.teeth / (2 * np.pi)
+    return np.asarray(scale * arc, dtype=float)

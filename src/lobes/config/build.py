@@ -313,7 +313,21 @@ def _lobes_warning(cfg: Config, chatter: NDArray[np.float64], teeth: int, method
 def build_cutting(cfg: Config) -> Cutting:
     """The cutting of a config, in SI."""
     c = cfg.cutting
-    return Cutting(c.teeth, c.kt_n_per_mm2 * 1e6, c.kr, c.radial_immersion, c.milling)
+    if c.process_damping_n_per_m > 0 and c.tool_diameter_mm is None:
+        raise InputError(
+            "cutting.tool_diameter_mm",
+            "required when cutting.process_damping_n_per_m is above 0 (V = π·D·n)",
+        )
+    diameter = None if c.tool_diameter_mm is None else c.tool_diameter_mm * MM
+    return Cutting(
+        c.teeth,
+        c.kt_n_per_mm2 * 1e6,
+        c.kr,
+        c.radial_immersion,
+        c.milling,
+        c.process_damping_n_per_m,
+        diameter,
+    )
 
 
 def build_controllers(cfg: Config, spindle: AmbSpindle) -> tuple[tuple[str, Controller], ...]:
@@ -383,6 +397,7 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
     method, why = cfg.sweep.method, ""
     if method == "auto":
         method, why = choose_method(problem)
+    _check_process_damping(problem, method)
     warnings = (
         cfg.size_warnings(method)
         + unit_warnings(cfg)
@@ -393,6 +408,23 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
         settings=dataclasses.replace(settings, method=method, method_note=why),
         warnings=tuple(warnings),
     )
+
+
+def _check_process_damping(problem: Problem, method: str) -> None:
+    # Only the zero-order solution on fixed structures carries the process-damping term.
+    if problem.cutting.process_damping == 0.0:
+        return
+    if method != "zoa":
+        raise InputError(
+            "cutting.process_damping_n_per_m",
+            f"process damping is solved by sweep.method zoa only, not {method}",
+        )
+    if any(c.family is not None for c in problem.cases):
+        raise InputError(
+            "cutting.process_damping_n_per_m",
+            "process damping is solved on fixed rotor speeds only, not 'spindle' in "
+            "sweep.rotor_speeds_rpm",
+        )
 
 
 def settings_from_config(cfg: SimulationConfig) -> SimulationSettings:

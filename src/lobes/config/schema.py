@@ -534,6 +534,14 @@ class CuttingConfig(ConfigModel):
     kr: Real = bounded(0, 1e3, "radial-to-tangential coefficient ratio Kr = Kn/Kt [-]")
     radial_immersion: Real = bounded(1e-6, 1, "radial depth over diameter a_e/D [-]")
     milling: Literal["down", "up"] = Field(default="down", description="down | up")
+    tool_diameter_mm: Real | None = bounded(1e-3, 1e4, "tool diameter D [mm]", default=None)
+    process_damping_n_per_m: Real = bounded(
+        0,
+        1e12,
+        "process-damping coefficient C [N/m]: force −C·b·v_n/V on each engaged tooth, "
+        "V = π·D·n the cutting speed; needs tool_diameter_mm; 0 (default) switches it off",
+        default=0.0,
+    )
 
 
 class RangeConfig(ConfigModel):
@@ -582,7 +590,12 @@ class SweepConfig(ConfigModel):
         "FRF is computed; the boundary is interpolated between them [-]; 2 to "
         f"{limits.MAX_CONSISTENT_NODES}",
     )
-    depth_max_mm: Real = bounded(1e-6, 1e4, "sdm: critical-depth search range [mm]", default=10.0)
+    depth_max_mm: Real = bounded(
+        1e-6,
+        1e4,
+        "sdm, and zoa with cutting.process_damping_n_per_m: critical-depth search range [mm]",
+        default=10.0,
+    )
     sdm_steps: Count = Field(
         default=160,
         ge=4,

@@ -30,6 +30,7 @@ from lobes.stability.results import (
     speed_ranges,
 )
 from lobes.stability.zoa import lobe_boundary, zoa_lobes
+from lobes.stability.zoa_damped import process_damped_boundary
 from lobes.units import RPM
 
 if TYPE_CHECKING:
@@ -85,9 +86,12 @@ set by ``benchmarks/consistent_nodes.py``."""
 
 @dataclass(frozen=True)
 class ZeroOrder:
-    """Altintas–Budak zero-order solution with ``lobes`` lobe numbers k = 0 .. lobes − 1."""
+    """Altintas–Budak zero-order solution with ``lobes`` lobe numbers k = 0 .. lobes − 1;
+    with process damping, the depth search stops at ``depth_max`` [m]
+    (:func:`lobes.stability.zoa_damped.process_damped_boundary`)."""
 
     lobes: int = 30
+    depth_max: float = 10e-3
 
     @property
     def name(self) -> MethodName:
@@ -102,7 +106,19 @@ class ZeroOrder:
         done: dict[int, CaseResult] = {}
         for j, case in enumerate(fixed):
             assert case.structure is not None
-            lobes = zoa_lobes(case.structure.frf(w), w, cut, self.lobes)
+            frf = case.structure.frf(w)
+            if cut.process_damping > 0.0:
+                # The lobes depend on the depth: no lobe set, no absolute limit.
+                boundary = process_damped_boundary(frf, w, cut, self.lobes, grid, self.depth_max)
+                above = boundary.above_depth_max()
+                warn = (self._above_warning(case, grid, above),) if above.any() else ()
+                done[id(case)] = CaseResult(
+                    case.controller, case.rotor_speed, case.rotor_speed_label, boundary,
+                    warnings=warn,
+                )  # fmt: skip
+                report(progress, j + 1, len(fixed), "zero-order cases")
+                continue
+            lobes = zoa_lobes(frf, w, cut, self.lobes)
             boundary = lobe_boundary(lobes, grid)
             done[id(case)] = CaseResult(
                 case.controller, case.rotor_speed, case.rotor_speed_label, boundary, lobes,
@@ -115,6 +131,16 @@ class ZeroOrder:
         ):
             done[id(case)] = result
         return [done[id(c)] for c in problem.cases]
+
+    def _above_warning(
+        self, case: Case, grid: NDArray[np.float64], above: NDArray[np.bool_]
+    ) -> str:
+        return (
+            f"{_title(case)}: zoa with process damping: {int(above.sum())} of {above.size} "
+            f"spindle speeds are stable up to sweep.depth_max_mm = {self.depth_max * 1e3:g} "
+            f"({speed_ranges(above, grid / RPM)}) (boundary.csv lobe '{ABOVE_DEPTH_MAX}', "
+            "b_lim_mm empty); raise sweep.depth_max_mm to search deeper"
+        )
 
     def _consistent(
         self, problem: Problem, cases: list[Case], progress: Progress | None
@@ -432,7 +458,7 @@ def method_named(
     if name == "multi_frequency":
         return MultiFrequency(s.harmonics)
     if name == "zoa":
-        return ZeroOrder(s.lobes)
+        return ZeroOrder(s.lobes, s.depth_max)
     if name == "sdm":
         return SemiDiscretization(s.sdm_steps, s.depth_max)
     raise ValueError(f"unknown method {name!r}: use one of {', '.join(METHOD_NAMES)}")

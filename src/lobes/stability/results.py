@@ -149,10 +149,12 @@ class Boundary:
                     reaches, and for SDM
     kind          : ndarray of str, shape (n_speed,) or None; SDM and multi-frequency:
                     'hopf' | 'flip' | '' (no limit found); SDM: ``ABOVE_DEPTH_MAX`` where the
-                    cut is stable up to ``depth_max``; None for ZOA
+                    cut is stable up to ``depth_max``; None for ZOA, except with process
+                    damping: ``ABOVE_DEPTH_MAX`` or ''
     multiplier    : ndarray complex, shape (n_speed,) or None; SDM: the critical Floquet
                     multiplier μ (|μ| ≈ 1), nan where no limit; None for ZOA
-    depth_max     : float or None; SDM: the top of the depth search [m]
+    depth_max     : float or None; SDM, ZOA with process damping: the top of the depth
+                    search [m]
     harmonics     : ndarray of int, shape (n_speed,) or None; multi-frequency: the harmonics
                     H used at each speed (:class:`HarmonicsCheck`); None for ZOA and SDM
     """
@@ -183,9 +185,10 @@ class Boundary:
     def label(self) -> NDArray[np.str_]:
         """Per spindle speed: 'hopf' | 'flip' | 'above_depth_max' (SDM), the lobe number
         (ZOA), or ''."""
+        lobe = np.where(self.lobe >= 0, self.lobe.astype(str), "")
         if self.kind is not None:
-            return self.kind
-        return np.where(self.lobe >= 0, self.lobe.astype(str), "")
+            return np.where(self.kind == "", lobe, self.kind)
+        return lobe
 
 
 @dataclass(frozen=True)

@@ -103,7 +103,7 @@ def coverage_warnings(problem: Problem, cases: list[CaseResult], method: str) ->
     grid = f"{w[0] / HZ:.4g}–{w[-1] / HZ:.4g} Hz ({w.size} points), {problem.settings.lobes} lobes"
     for case in cases:
         b = case.boundary
-        empty = ~np.isfinite(b.depth_limit)
+        empty = ~np.isfinite(b.depth_limit) & ~b.above_depth_max()
         if not empty.any():
             continue
         rpm = b.spindle_speed / RPM
