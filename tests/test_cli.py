@@ -174,6 +174,22 @@ BAD_CONFIGS = {
         "sweep.spindle_speed_rpm.points",
     ),
     "lobes < 1": (BASE_CONFIG.replace("lobes: 12", "lobes: 0"), "sweep.lobes"),
+    "process damping < 0": (
+        BASE_CONFIG.replace(
+            "milling: down", "milling: down\n  tool_diameter_mm: 20\n  process_damping_n_per_m: -1"
+        ),
+        "cutting.process_damping_n_per_m",
+    ),
+    "process damping without diameter": (
+        BASE_CONFIG.replace("milling: down", "milling: down\n  process_damping_n_per_m: 1e5"),
+        "cutting.tool_diameter_mm",
+    ),
+    "process damping with sdm": (
+        BASE_CONFIG.replace(
+            "milling: down", "milling: down\n  tool_diameter_mm: 20\n  process_damping_n_per_m: 1e5"
+        ).replace("sweep:\n", "sweep:\n  method: sdm\n"),
+        "cutting.process_damping_n_per_m",
+    ),
     "not a mapping": ("- 1\n- 2\n", "c.yaml"),
     "controllers on modes": (
         BASE_CONFIG + "controllers: [{name: a, decentralized: {kp_a_per_m: 1, kd_as_per_m: 1}}]\n",
