@@ -13,6 +13,7 @@ from conftest import KR, KT, STIFFNESS, ZETA
 
 import lobes
 from lobes.cutting import process_damping_matrix
+from lobes.sim.milling import simulate_milling
 from lobes.stability.results import ABOVE_DEPTH_MAX
 from lobes.stability.zoa import lobe_boundary, zoa_lobes
 from lobes.stability.zoa_damped import damped_frf, process_damped_boundary
@@ -157,3 +158,20 @@ def test_bad_coefficient_and_missing_diameter() -> None:
         lobes.Cutting(2, KT, KR, 1.0, process_damping=-1.0, tool_diameter=DIAMETER)
     with pytest.raises(ValueError, match="tool_diameter"):
         lobes.Cutting(2, KT, KR, 1.0, process_damping=1.0)
+
+
+def test_time_domain_agrees_at_low_speed() -> None:
+    # Four teeth in slotting, where the zero-order averaging is close to the periodic
+    # system; at 2500 rpm the process damping lifts the limit by ~40 %, so 0.9·b* chatters
+    # without it and must not with it.
+    cut = dataclasses.replace(_cut(3e4), teeth=4)
+    grid = np.array([2500.0 * RPM])
+    tool = _tool()
+    b = float(process_damped_boundary(tool.frf(W), W, cut, LOBES, grid, 20e-3).depth_limit[0])
+    plain = float(lobe_boundary(zoa_lobes(tool.frf(W), W, cut, LOBES), grid).depth_limit[0])
+    assert 0.9 * b > 1.1 * plain
+    ss, speed = tool.state_space(), float(grid[0])
+    assert simulate_milling(ss, cut, speed, 0.9 * b).verdict == "stable"
+    assert simulate_milling(ss, cut, speed, 1.1 * b).verdict == "chatter"
+    without = dataclasses.replace(cut, process_damping=0.0)
+    assert simulate_milling(ss, without, speed, 0.9 * b).verdict == "chatter"

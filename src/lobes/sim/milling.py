@@ -15,7 +15,9 @@ buffer with one slot per step of a revolution. When the previous tooth cut there
 negative has left the cut: its force is 0 and the surface slot keeps the older surface, so a
 later tooth sees the multiple regeneration. ``F_t = Kt a h``, ``F_r = Kr F_t``,
 ``F_x = −F_t cos φ − F_r sin φ``, ``F_y = F_t sin φ − F_r cos φ`` (force on the tool), which
-linearized is ``F = ½ a Kt A(t) (u(t) − u(t − T))``. Before the start the workpiece surface
+linearized is ``F = ½ a Kt A(t) (u(t) − u(t − T))``. With process damping, an engaged
+tooth's radial force gains ``C·a·(n·u̇)/V`` (``V`` the cutting speed, ``u̇`` at the midpoint),
+the force ``−C·a·(n·u̇)/V·n`` of docs/theory.md §5. Before the start the workpiece surface
 is the ideal one and the tool is at rest. The run stops early, as 'diverged', once the tool
 displacement passes :data:`~lobes.sim.milling_verdict.DIVERGED_DEFLECTION` or the state is
 no longer finite.
@@ -131,6 +133,8 @@ class _Hold(NamedTuple):
     gamma: NDArray[np.float64]
     phi_half: NDArray[np.float64]
     gamma_half: NDArray[np.float64]
+    ca: NDArray[np.float64]  # (2, n) velocity output u̇ = C A x + C B f
+    cb: NDArray[np.float64]  # (2, 2)
 
 
 def _hold(ss: StateSpace, dt: float) -> _Hold:
@@ -138,7 +142,7 @@ def _hold(ss: StateSpace, dt: float) -> _Hold:
     a_mat, b_mat, c_mat = (np.asarray(m, dtype=float) for m in (ss.a, ss.b, ss.c))
     phi_step, gamma = hold_integrals(a_mat, b_mat, dt)
     phi_half, gamma_half = hold_integrals(a_mat, b_mat, 0.5 * dt)
-    return _Hold(c_mat, phi_step, gamma, phi_half, gamma_half)
+    return _Hold(c_mat, phi_step, gamma, phi_half, gamma_half, c_mat @ a_mat, c_mat @ b_mat)
 
 
 class _Cut(NamedTuple):
@@ -153,10 +157,14 @@ class _Cut(NamedTuple):
     feed_step: float  # feed per step [m]
     kt_a: float  # Kt times the axial depth [N/m]
     kr: float  # Kr [-]
+    damp: float  # process damping C·a/V per engaged tooth [N·s/m]
 
 
-def _cut(cutting: Cutting, m: int, feed_per_tooth: float, depth: float) -> _Cut:
-    """The tables for ``m`` steps per tooth, feed [m] per tooth and axial depth [m]."""
+def _cut(
+    cutting: Cutting, m: int, feed_per_tooth: float, depth: float, spindle_speed: float
+) -> _Cut:
+    """The tables for ``m`` steps per tooth, feed [m] per tooth, axial depth [m] and spindle
+    speed [rad/s] (the cutting speed of the process damping)."""
     per_rev = cutting.teeth * m
     theta = 2 * np.pi * (np.arange(per_rev) + 0.5) / per_rev  # midpoints of the steps
     sin_t, cos_t = np.sin(theta), np.cos(theta)
@@ -175,7 +183,16 @@ def _cut(cutting: Cutting, m: int, feed_per_tooth: float, depth: float) -> _Cut:
         feed_per_tooth / m,
         cutting.kt * depth,
         cutting.kr,
+        _damping_per_tooth(cutting, depth, spindle_speed),
     )
+
+
+def _damping_per_tooth(cutting: Cutting, depth: float, spindle_speed: float) -> float:
+    """``C·a/V`` [N·s/m], V = D·Ω/2 the cutting speed; 0 without process damping."""
+    if cutting.process_damping == 0.0:
+        return 0.0
+    assert cutting.tool_diameter is not None
+    return cutting.process_damping * depth / (0.5 * cutting.tool_diameter * spindle_speed)
 
 
 class _Run(NamedTuple):
@@ -197,8 +214,8 @@ def _march(
 ) -> _Run:
     """The run from rest (explicit midpoint force), stopped at the first sample whose tool
     displacement passes DIVERGED_DEFLECTION or whose state is not finite."""
-    c_mat, phi_step, gamma, phi_half, gamma_half = hold
-    sin_t, cos_t, engaged, tooth_offset, surface, ft_per_step, kt_a, kr = cut
+    c_mat, phi_step, gamma, phi_half, gamma_half, ca, cb = hold
+    sin_t, cos_t, engaged, tooth_offset, surface, ft_per_step, kt_a, kr, damp = cut
     surface = surface.copy()  # the teeth cut it
     n, per_rev = phi_step.shape[0], sin_t.size
     disp = np.empty((n_steps + 1, 2))
@@ -221,7 +238,9 @@ def _march(
         ):
             k_end = k + 1 if np.isfinite(disp[k]).all() else k
             return _Run(disp[:k_end], force[:k_end], probed[:k_end], lost[:k_end], True)
-        u = c_mat @ (phi_half @ x + gamma_half @ held)
+        mid = phi_half @ x + gamma_half @ held
+        u = c_mat @ mid
+        vel = ca @ mid + cb @ held if damp else u
         px = ft_per_step * (k + 0.5) + u[0]
         slots = (k + tooth_offset) % per_rev
         fx = fy = out = 0.0
@@ -232,7 +251,8 @@ def _march(
             if h > 0.0:
                 surface[q] = edge
                 f_t = kt_a * h
-                f_r = kr * f_t
+                # process damping: −C·a·v_n/V along n, the chip-thickness direction
+                f_r = kr * f_t + (damp * (s * vel[0] + c * vel[1]) if damp else 0.0)
                 fx -= f_t * c + f_r * s
                 fy += f_t * s - f_r * c
             else:
@@ -305,7 +325,7 @@ def simulate_milling(
     m = int(steps_per_tooth)
     period = 2 * np.pi / (cutting.teeth * spindle_speed)
     dt = period / m
-    cut = _cut(cutting, m, feed_per_tooth, depth)
+    cut = _cut(cutting, m, feed_per_tooth, depth, spindle_speed)
     n_steps = int(revolutions) * cut.sin.size
     run = _march(_hold(ss, dt), cut, n_steps, probe, progress)
     n = run.displacement.shape[0]
