@@ -436,3 +436,33 @@ def test_verify_depth_in_the_wrong_unit_is_warned(tmp_path: Path) -> None:
     r = _run(*args, "--depth-mm", "0.3", "--out", str(tmp_path / "b"))
     assert r.exit_code == 0, r.output
     assert "--depth-mm" not in r.stderr
+
+
+def test_sweep_and_verify_with_process_damping(tmp_path: Path) -> None:
+    # Four-tooth slotting at 2500 rpm: the sweep's limit there is the one verify predicts,
+    # and the simulation with the process-damping force agrees at 0.9× and 1.1× of it.
+    plain = (
+        BASE_CONFIG.replace("teeth: 2", "teeth: 4")
+        .replace("{min: 5000, max: 25000, points: 400}", "{min: 2500, max: 3000, points: 3}")
+        .replace("lobes: 12", "lobes: 30")
+    )
+    damped = plain.replace(
+        "milling: down", "milling: down\n  tool_diameter_mm: 20\n  process_damping_n_per_m: 3e4"
+    )
+
+    def first_limit(text: str, name: str) -> float:
+        out = tmp_path / name
+        r = _run("sweep", str(_write(tmp_path, text, f"{name}.yaml")), "--out", str(out), "-q")
+        assert r.exit_code == 0, r.output
+        with (out / "boundary.csv").open() as fh:
+            return float(next(csv.DictReader(fh))["b_lim_mm"])
+
+    b_mm = first_limit(damped, "damped")
+    assert b_mm > 1.3 * first_limit(plain, "plain")
+    cfg = tmp_path / "damped.yaml"
+    for ratio, verdict in ((0.9, "verdict: stable"), (1.1, "verdict: chatter")):
+        args = ["verify", str(cfg), "--spindle-speed-rpm", "2500", "--quiet"]
+        r = _run(*args, "--depth-mm", f"{ratio * b_mm:.6g}", "--out", str(tmp_path / f"v{ratio}"))
+        assert r.exit_code == 0, r.output
+        assert r.stdout.startswith(verdict)
+        assert f"at 2500 rpm: {b_mm:.4g} mm" in r.stdout

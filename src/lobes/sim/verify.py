@@ -13,6 +13,7 @@ from lobes.problem import Problem
 from lobes.progress import Progress
 from lobes.sim.milling import MillingSimulation, simulate_milling
 from lobes.stability.zoa import lobe_boundary, zoa_lobes
+from lobes.stability.zoa_damped import process_damped_boundary
 from lobes.structures import StateSpace, Structure
 from lobes.units import MM
 
@@ -151,7 +152,21 @@ def verify_point(
     )
     w = problem.chatter_freq
     lobes = zoa_lobes(tool.frf(w), w, problem.cutting, problem.settings.lobes)
-    predicted = float(lobe_boundary(lobes, np.array([spindle_speed])).depth_limit[0])
+    if problem.cutting.process_damping > 0.0:
+        # The lobes above are without process damping: their absolute limit stays a lower
+        # bound (the added damping only raises limits); the prediction at the speed has it.
+        predicted = float(
+            process_damped_boundary(
+                tool.frf(w),
+                w,
+                problem.cutting,
+                problem.settings.lobes,
+                np.array([spindle_speed]),
+                problem.settings.depth_max,
+            ).depth_limit[0]
+        )
+    else:
+        predicted = float(lobe_boundary(lobes, np.array([spindle_speed])).depth_limit[0])
     depths = lobes.depth_limit[np.isfinite(lobes.depth_limit)]
     absolute = float(depths.min()) if depths.size else float("inf")
     return VerifyResult(
