@@ -184,10 +184,10 @@ BAD_CONFIGS = {
         BASE_CONFIG.replace("milling: down", "milling: down\n  process_damping_n_per_m: 1e5"),
         "cutting.tool_diameter_mm",
     ),
-    "process damping with sdm": (
+    "process damping with multi_frequency": (
         BASE_CONFIG.replace(
             "milling: down", "milling: down\n  tool_diameter_mm: 20\n  process_damping_n_per_m: 1e5"
-        ).replace("sweep:\n", "sweep:\n  method: sdm\n"),
+        ).replace("sweep:\n", "sweep:\n  method: multi_frequency\n"),
         "cutting.process_damping_n_per_m",
     ),
     "not a mapping": ("- 1\n- 2\n", "c.yaml"),

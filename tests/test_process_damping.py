@@ -15,6 +15,8 @@ import lobes
 from lobes.cutting import process_damping_matrix
 from lobes.sim.milling import simulate_milling
 from lobes.stability.results import ABOVE_DEPTH_MAX
+from lobes.stability.sdm import critical_depth
+from lobes.stability.sdm_map import period_maps, radii, step_schedule
 from lobes.stability.zoa import lobe_boundary, zoa_lobes
 from lobes.stability.zoa_damped import damped_frf, process_damped_boundary
 from lobes.units import HZ, RPM
@@ -175,3 +177,35 @@ def test_time_domain_agrees_at_low_speed() -> None:
     assert simulate_milling(ss, cut, speed, 1.1 * b).verdict == "chatter"
     without = dataclasses.replace(cut, process_damping=0.0)
     assert simulate_milling(ss, without, speed, 0.9 * b).verdict == "chatter"
+
+
+def test_sdm_carries_process_damping() -> None:
+    # Four-tooth slotting at 2500 rpm: SDM's limit with the time-varying velocity feedback
+    # is within 2 % of the zero-order one (1.1 % without process damping), above the limit
+    # without it, and the time domain agrees at 0.9× and 1.1× of it.
+    cut = dataclasses.replace(_cut(3e4), teeth=4)
+    tool, speed = _tool(), 2500.0 * RPM
+    ss = tool.state_space()
+    b, mu = critical_depth(ss, cut, speed, 20e-3)
+    zoa = process_damped_boundary(tool.frf(W), W, cut, LOBES, np.array([speed]), 20e-3)
+    assert b == pytest.approx(float(zoa.depth_limit[0]), rel=0.02)
+    without, _ = critical_depth(ss, dataclasses.replace(cut, process_damping=0.0), speed, 20e-3)
+    assert b > 1.3 * without
+    assert abs(mu) == pytest.approx(1.0, abs=1e-3)
+    assert simulate_milling(ss, cut, speed, 0.9 * b).verdict == "stable"
+    assert simulate_milling(ss, cut, speed, 1.1 * b).verdict == "chatter"
+
+
+def test_sdm_routes_agree_with_process_damping() -> None:
+    # The formed map and the matrix-free Arnoldi map carry the same process-damping term.
+    cut = dataclasses.replace(_cut(3e4), teeth=4)
+    per = period_maps(_tool().state_space(), step_schedule(cut, 40), 2500.0 * RPM)
+    depth = np.array([1e-4, 2.6e-4, 4e-4])
+    rho_d, _ = radii(per, depth, "dense")
+    rho_a, _ = radii(per, depth, "arnoldi")
+    np.testing.assert_allclose(rho_a, rho_d, rtol=1e-6)
+    plain = period_maps(
+        _tool().state_space(), step_schedule(dataclasses.replace(cut, process_damping=0.0), 40),
+        2500.0 * RPM,
+    )  # fmt: skip
+    assert np.all(rho_d < radii(plain, depth, "dense")[0])

@@ -411,13 +411,13 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
 
 
 def _check_process_damping(problem: Problem, method: str) -> None:
-    # Only the zero-order solution on fixed structures carries the process-damping term.
+    # The zero-order solution and SDM on fixed structures carry the process-damping term.
     if problem.cutting.process_damping == 0.0:
         return
-    if method != "zoa":
+    if method not in ("zoa", "sdm"):
         raise InputError(
             "cutting.process_damping_n_per_m",
-            f"process damping is solved by sweep.method zoa only, not {method}",
+            f"process damping is solved by sweep.method zoa or sdm, not {method}",
         )
     if any(c.family is not None for c in problem.cases):
         raise InputError(

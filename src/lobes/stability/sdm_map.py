@@ -68,12 +68,17 @@ class Schedule:
     cutting step (force interpolated) or free flight (no tooth in cut); ``k_start[i]`` and
     ``k_end[i]`` are ``½·Kt·A`` just after node i and just before node i+1 (one-sided values:
     the directional matrix may jump at a node), shape (M, 2, 2) [N/m² per m of depth].
+    ``d_start``, ``d_end`` (same shape, or None without process damping) are the process
+    damping's ``(C/(D/2))·Σ_j u_n,j u_n,jᵀ`` over the engaged teeth, likewise one-sided: the
+    force is ``−(b/Ω)·d·u̇`` [N·s/m per m of depth, times rad/s].
     """
 
     dtheta: NDArray[np.float64]
     cut: NDArray[np.bool_]
     k_start: NDArray[np.float64]
     k_end: NDArray[np.float64]
+    d_start: NDArray[np.float64] | None = None
+    d_end: NDArray[np.float64] | None = None
 
 
 def _in_cut(phi: NDArray[np.float64], cutting: Cutting) -> NDArray[np.bool_]:
@@ -103,13 +108,21 @@ def step_schedule(cutting: Cutting, steps: int) -> Schedule:
     cut: list[bool] = []
     k_start: list[NDArray[np.float64]] = []
     k_end: list[NDArray[np.float64]] = []
+    d_start: list[NDArray[np.float64]] = []
+    d_end: list[NDArray[np.float64]] = []
     zero = np.zeros((2, 2))
+    damping = 0.0
+    if cutting.process_damping > 0.0:
+        assert cutting.tool_diameter is not None
+        damping = cutting.process_damping / (0.5 * cutting.tool_diameter)
     for lo, hi, mask in segments:
         if not mask.any():
             dtheta.append(hi - lo)
             cut.append(False)
             k_start.append(zero)
             k_end.append(zero)
+            d_start.append(zero)
+            d_end.append(zero)
             continue
         m = max(1, round(steps * (hi - lo) / cut_length))
         nodes = start + np.linspace(lo, hi, m + 1)
@@ -117,11 +130,18 @@ def step_schedule(cutting: Cutting, steps: int) -> Schedule:
         phi = nodes[:, None] + teeth[mask]
         a = time_varying_directional_matrix(phi, 0.0, 2 * np.pi, cutting.kr)
         k = 0.5 * cutting.kt * a.sum(axis=1)
+        un = np.stack([np.sin(phi), np.cos(phi)], axis=-1)  # (m + 1, teeth, 2)
+        d = damping * np.einsum("ntj,ntk->njk", un, un)
         dtheta.extend([(hi - lo) / m] * m)
         cut.extend([True] * m)
         k_start.extend(k[:-1])
         k_end.extend(k[1:])
-    return Schedule(np.asarray(dtheta), np.asarray(cut), np.asarray(k_start), np.asarray(k_end))
+        d_start.extend(d[:-1])
+        d_end.extend(d[1:])
+    arrays = (np.asarray(dtheta), np.asarray(cut), np.asarray(k_start), np.asarray(k_end))
+    if damping == 0.0:
+        return Schedule(*arrays)
+    return Schedule(*arrays, np.asarray(d_start), np.asarray(d_end))
 
 
 @dataclass(frozen=True)
@@ -137,6 +157,9 @@ class Period:
     g0k, g1k : (M, n, r)   ``g0 K⁺ U`` and ``g1 K⁻ U``, the delayed terms' weights
     modal : (V, V⁻¹), complex (n, n)   eigenvectors of A (V⁻¹ all nan if V is too badly
                       conditioned to trust), the basis of :func:`certified_stable`
+    e0, e1 : (M, n, n) or None   process damping per m of depth, ``g0 E⁺`` and ``g1 E⁻``
+                      with ``E = −(d/Ω)·C·A`` the force per state (the velocity ``u̇ = C A x``,
+                      the displacement output having ``C B = 0``); None without it
     """
 
     schedule: Schedule
@@ -148,6 +171,8 @@ class Period:
     g0k: NDArray[np.float64]
     g1k: NDArray[np.float64]
     modal: tuple[NDArray[np.complex128], NDArray[np.complex128]]
+    e0: NDArray[np.float64] | None = None
+    e1: NDArray[np.float64] | None = None
 
 
 def _modal(a: NDArray[np.float64]) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
@@ -173,8 +198,17 @@ def period_maps(ss: StateSpace, schedule: Schedule, spindle_speed: float) -> Per
     gamma0 = e[:, :n, n : n + 2]  # ∫ e^{A(h−s)} ds B
     gamma1 = e[:, :n, n + 2 :]  # ∫ e^{A(h−s)} (s/h) ds B
     g0, g1 = (gamma0 - gamma1)[inverse], gamma1[inverse]
-    u, sv, vt = np.linalg.svd(np.asarray(ss.c, float))
+    c_out = np.asarray(ss.c, float)
+    u, sv, vt = np.linalg.svd(c_out)
     r = max(1, int(np.sum(sv > 1e-12 * sv[0]))) if sv[0] > 0 else 1
+    e0 = e1 = None
+    if schedule.d_start is not None and schedule.d_end is not None:
+        cb = c_out @ b
+        if np.abs(cb).max() > 1e-9 * np.abs(c_out @ a @ b).max():
+            raise ValueError("process damping needs a displacement output with C·B = 0")
+        ca = c_out @ a
+        e0 = -g0 @ (schedule.d_start / spindle_speed) @ ca
+        e1 = -g1 @ (schedule.d_end / spindle_speed) @ ca
     return Period(
         schedule,
         sv[:r, None] * vt[:r],
@@ -185,6 +219,8 @@ def period_maps(ss: StateSpace, schedule: Schedule, spindle_speed: float) -> Per
         g0 @ schedule.k_start @ u[:, :r],
         g1 @ schedule.k_end @ u[:, :r],
         _modal(a),
+        e0,
+        e1,
     )
 
 
@@ -196,6 +232,8 @@ def monodromy_maps(per: Period, depth: NDArray[np.float64]) -> NDArray[np.float6
     at the current node as a linear function of those unknowns; ``w`` carries
     ``u(t) − u(t − T)`` there.
     """
+    if per.e0 is not None:
+        return _damped_maps(per, depth)
     sch, c = per.schedule, per.c
     r_, n = c.shape
     n_nodes = sch.cut.size
@@ -238,6 +276,54 @@ def monodromy_maps(per: Period, depth: NDArray[np.float64]) -> NDArray[np.float6
     return rows
 
 
+def _step_maps(
+    per: Period, depth: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Each step as ``x_{i+1} = T_i x_i + F_i [v_i; v_{i+1}]`` (v the delayed displacement),
+    for every depth: T (n_depth, M, n, n), F (n_depth, M, n, 2r). The process damping
+    (``per.e0``, ``per.e1``), not delayed, joins the state terms."""
+    c = per.c
+    n = c.shape[1]
+    a = np.asarray(depth, dtype=float)[:, None, None, None]
+    implicit = a * (per.g1k @ c)[None]
+    explicit = a * (per.g0k @ c)[None]
+    if per.e0 is not None and per.e1 is not None:
+        implicit = implicit + a * per.e1[None]
+        explicit = explicit + a * per.e0[None]
+    d_inv = np.linalg.inv(np.eye(n) - implicit)
+    t = d_inv @ (per.phi[None] + explicit)
+    weights = -a * np.concatenate([d_inv @ per.g0k[None], d_inv @ per.g1k[None]], axis=-1)
+    return t, weights
+
+
+def _damped_maps(per: Period, depth: NDArray[np.float64]) -> NDArray[np.float64]:
+    """:func:`monodromy_maps` from the step maps of :func:`_step_maps`, the same unknowns:
+    x at the period start, then the displacement at nodes 0..M−1 of the previous period."""
+    c = per.c
+    r, n = c.shape
+    m = per.schedule.cut.size
+    dim = n + r * m
+    t, weights = _step_maps(per, depth)
+    nd = depth.size
+    x = np.zeros((nd, n, dim))
+    x[:, :, :n] = np.eye(n)
+    rows = np.empty((nd, dim, dim))
+    rows[:, n : n + r] = c @ x[0]
+    select = np.zeros((m + 1, 2 * r, dim))
+    for i in range(m):
+        select[i, :r, n + r * i : n + r * (i + 1)] = np.eye(r)
+        if i + 1 < m:
+            select[i, r:, n + r * (i + 1) : n + r * (i + 2)] = np.eye(r)
+        else:  # node M is node 0 of the next period: its delayed value is u(0) now
+            select[i, r:, :n] = c
+    for i in range(m):
+        x = t[:, i] @ x + weights[:, i] @ select[i]
+        if i + 1 < m:
+            rows[:, n + r * (i + 1) : n + r * (i + 2)] = c @ x
+    rows[:, :n] = x
+    return rows
+
+
 def radii_dense(
     per: Period, depth: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
@@ -262,7 +348,8 @@ def certified_stable(per: Period, depth: NDArray[np.float64]) -> NDArray[np.bool
     of the critical depth, benchmarks/README.md, "Fast SDM").
     """
     v, v_inv = per.modal
-    if not np.isfinite(v_inv).all():
+    if not np.isfinite(v_inv).all() or per.e0 is not None:
+        # The bound does not carry the process damping's depth-proportional state term.
         return np.zeros(depth.shape, dtype=bool)
 
     def norms(x: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -333,10 +420,8 @@ def _operator(per: Period, depth: float) -> scipy.sparse.linalg.LinearOperator:
     sch, c = per.schedule, per.c
     r, n = c.shape
     m = sch.cut.size
-    g0k, g1k = per.g0k, per.g1k  # (M, n, r)
-    d_inv = np.linalg.inv(np.eye(n) - depth * (g1k @ c))
-    t = d_inv @ (per.phi + depth * (g0k @ c))
-    weights = -depth * np.concatenate([d_inv @ g0k, d_inv @ g1k], axis=2)  # (M, n, 2r)
+    t_all, w_all = _step_maps(per, np.array([depth]))
+    t, weights = t_all[0], w_all[0]  # (M, n, n), (M, n, 2r)
     indices, indptr, perm = _pattern(n, m)
     data = np.concatenate([np.ones(n * m), -t[1:].ravel()])[perm]
     lower = scipy.sparse.csc_matrix((data, indices, indptr), shape=(n * m, n * m))
@@ -416,7 +501,13 @@ def characteristic_function(
     alpha = (depth * (1 - 1 / mu))[:, None, None, None]  # (P, 1, 1, 1)
     g0kc = (per.g0k @ c)[None]  # (1, M, n, n)
     g1kc = (per.g1k @ c)[None]
-    t = np.linalg.solve(np.eye(n) - alpha * g1kc, per.phi[None] + alpha * g0kc)  # (P, M, n, n)
+    implicit, explicit = alpha * g1kc, per.phi[None] + alpha * g0kc
+    if per.e0 is not None and per.e1 is not None:
+        # The process damping acts on the current state, not on u(t) − u(t − T): depth a.
+        a = depth[:, None, None, None]
+        implicit = implicit + a * per.e1[None]
+        explicit = explicit + a * per.e0[None]
+    t = np.linalg.solve(np.eye(n) - implicit, explicit)  # (P, M, n, n)
     # Ψ = T_{M−1} ⋯ T_0 by pairwise products (later @ earlier), log₂M batched matmuls.
     while t.shape[1] > 1:
         odd = t[:, -1:] if t.shape[1] % 2 else None
