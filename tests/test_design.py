@@ -148,6 +148,9 @@ runner = CliRunner()
         ("  objective: absolute_limit", "  depth_tolerance: true", "design.depth_tolerance"),
         ("    max_sensitivity: 3.0", "    max_sensitivity: true",
          "design.constraints.max_sensitivity"),
+        ("  milling: down",
+         "  milling: down\n  tool_diameter_mm: 16\n  process_damping_n_per_m: 1e4",
+         "cutting.process_damping_n_per_m"),
     ],
 )  # fmt: skip
 def test_bad_design_input_exits_2_naming_the_field(

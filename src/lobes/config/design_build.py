@@ -69,6 +69,12 @@ def build_design(cfg: Config, base_dir: Path) -> DesignSpec:
             "sweep.rotor_speeds_rpm",
             "`lobes design` maximizes the speed-consistent limit: include 'spindle'",
         )
+    if cfg.cutting.process_damping_n_per_m > 0:
+        raise InputError(
+            "cutting.process_damping_n_per_m",
+            "`lobes design` maximizes the speed-consistent limit, which does not take process "
+            "damping: set it to 0",
+        )
     family: Family = d.controller
     given = d.bounds.model_dump()
     for key, value in given.items():
