@@ -209,3 +209,17 @@ def test_sdm_routes_agree_with_process_damping() -> None:
         2500.0 * RPM,
     )  # fmt: skip
     assert np.all(rho_d < radii(plain, depth, "dense")[0])
+
+
+def test_damped_frf_is_the_inverse_with_the_added_damping() -> None:
+    # Both directions flexible, so G is invertible: (G⁻¹ + iω C_p)⁻¹ formed directly.
+    tool = lobes.ModalStructure(
+        modes_x=(lobes.Mode(FN, ZETA, STIFFNESS),),
+        modes_y=(lobes.Mode(1.1 * FN, 0.02, 2 * STIFFNESS),),
+    )
+    cut = dataclasses.replace(_cut(3e4), radial_immersion=0.4, milling="up")
+    frf, depth, speed = tool.frf(W), 5e-4, 8000.0 * RPM
+    cp = process_damping_matrix(cut, depth, speed)
+    direct = np.linalg.inv(np.linalg.inv(frf) + 1j * W[:, None, None] * cp)
+    got = damped_frf(frf, W, cut, depth, speed)
+    np.testing.assert_allclose(got, direct, rtol=1e-9, atol=1e-12 * np.abs(direct).max())

@@ -43,8 +43,21 @@ def damped_frf(
     cp = process_damping_matrix(cutting, depth, spindle_speed)
     if not cp.any():
         return frf
-    lhs = np.eye(2) + 1j * chatter_freq[:, None, None] * (frf @ cp)
-    return np.asarray(np.linalg.solve(lhs, frf), dtype=complex)
+    # (I + iω G C_p)⁻¹ by its adjugate, elementwise: a batched solve of the 2×2 systems
+    # took 5× the rest of an evaluation (zoa_lobes and lobe_boundary) on 20,000 frequencies.
+    jw = 1j * chatter_freq
+    g00, g01, g10, g11 = frf[:, 0, 0], frf[:, 0, 1], frf[:, 1, 0], frf[:, 1, 1]
+    a = 1.0 + jw * (g00 * cp[0, 0] + g01 * cp[1, 0])
+    b = jw * (g00 * cp[0, 1] + g01 * cp[1, 1])
+    c = jw * (g10 * cp[0, 0] + g11 * cp[1, 0])
+    d = 1.0 + jw * (g10 * cp[0, 1] + g11 * cp[1, 1])
+    det = a * d - b * c
+    out = np.empty(frf.shape, dtype=complex)
+    out[:, 0, 0] = (d * g00 - b * g10) / det
+    out[:, 0, 1] = (d * g01 - b * g11) / det
+    out[:, 1, 0] = (a * g10 - c * g00) / det
+    out[:, 1, 1] = (a * g11 - c * g01) / det
+    return out
 
 
 def process_damped_boundary(
