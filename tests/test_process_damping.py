@@ -50,6 +50,9 @@ def test_zero_coefficient_is_the_plain_zero_order_boundary() -> None:
     damped = process_damped_boundary(frf, W, _cut(0.0), LOBES, grid, 10e-3)
     np.testing.assert_allclose(damped.depth_limit, plain.depth_limit, rtol=1e-12)
     np.testing.assert_array_equal(damped.lobe, plain.lobe)
+    calls: list[tuple[int, int]] = []
+    process_damped_boundary(frf, W, _cut(0.0), LOBES, grid[:3], 10e-3, lambda *a: calls.append(a))
+    assert calls == [(1, 3), (2, 3), (3, 3)]
     assert damped_frf(frf, W, _cut(0.0), 1e-3, 1000.0) is frf
 
 

@@ -109,7 +109,10 @@ class ZeroOrder:
             frf = case.structure.frf(w)
             if cut.process_damping > 0.0:
                 # The lobes depend on the depth: no lobe set, no absolute limit.
-                boundary = process_damped_boundary(frf, w, cut, self.lobes, grid, self.depth_max)
+                stage = f"zero-order speeds with process damping ({j + 1}/{len(fixed)})"
+                boundary = process_damped_boundary(
+                    frf, w, cut, self.lobes, grid, self.depth_max, _stage(progress, stage)
+                )
                 above = boundary.above_depth_max()
                 warn = (self._above_warning(case, grid, above),) if above.any() else ()
                 done[id(case)] = CaseResult(

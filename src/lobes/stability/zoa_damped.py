@@ -10,6 +10,8 @@ depends on itself: at each spindle speed the depth ``b*`` solves ``b* = b_lim(b*
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import scipy.optimize
 from numpy.typing import NDArray
@@ -67,6 +69,7 @@ def process_damped_boundary(
     n_lobes: int,
     spindle_speed: NDArray[np.float64],
     depth_max: float,
+    progress: Callable[[int, int], None] | None = None,
 ) -> Boundary:
     """Zero-order boundary with process damping on ``spindle_speed`` [rad/s], (n_speed,).
 
@@ -79,6 +82,7 @@ def process_damped_boundary(
 
     frf : (n_freq, 2, 2) the structure's FRF in the milling frame [m/N]
     chatter_freq : (n_freq,) [rad/s], positive and increasing
+    progress : optional ``progress(done, total)``, called after each speed
     """
     n = spindle_speed.size
     depth = np.full(n, np.inf)
@@ -86,6 +90,8 @@ def process_damped_boundary(
     lobe = np.full(n, -1, dtype=int)
     kind = np.full(n, "", dtype=f"<U{len(ABOVE_DEPTH_MAX)}")
     for i, speed in enumerate(spindle_speed):
+        if progress is not None and i:
+            progress(i, n)
         grid = np.array([float(speed)])
 
         def solve(b: float, grid: NDArray[np.float64] = grid) -> Boundary:
@@ -114,4 +120,6 @@ def process_damped_boundary(
         depth[i] = float(root)
         chatter[i] = at.chatter_freq[0]
         lobe[i] = at.lobe[0]
+    if progress is not None:
+        progress(n, n)
     return Boundary(spindle_speed, depth, chatter, lobe, kind=kind, depth_max=depth_max)
