@@ -536,7 +536,11 @@ class CuttingConfig(ConfigModel):
     radial_immersion: Real = bounded(1e-6, 1, "radial depth over diameter a_e/D [-]")
     milling: Literal["down", "up"] = Field(default="down", description="down | up")
     tool_diameter_mm: Real | None = bounded(
-        0, 1e4, "tool diameter D [mm]; needed with feed_per_tooth_mm", default=None, open_lo=True
+        0,
+        1e4,
+        "tool diameter D [mm]; needed with feed_per_tooth_mm and process_damping_n_per_m",
+        default=None,
+        open_lo=True,
     )
     feed_per_tooth_mm: Real | None = bounded(
         0,
@@ -544,6 +548,14 @@ class CuttingConfig(ConfigModel):
         "feed per tooth f_z [mm]; with tool_diameter_mm, `lobes sweep` writes recommendations.csv",
         default=None,
         open_lo=True,
+    )
+
+    process_damping_n_per_m: Real = bounded(
+        0,
+        1e12,
+        "process-damping coefficient C [N/m]: force −C·b·v_n/V on each engaged tooth, "
+        "V = π·D·n the cutting speed; needs tool_diameter_mm; 0 (default) switches it off",
+        default=0.0,
     )
 
     @model_validator(mode="after")
@@ -601,7 +613,12 @@ class SweepConfig(ConfigModel):
         "FRF is computed; the boundary is interpolated between them [-]; 2 to "
         f"{limits.MAX_CONSISTENT_NODES}",
     )
-    depth_max_mm: Real = bounded(1e-6, 1e4, "sdm: critical-depth search range [mm]", default=10.0)
+    depth_max_mm: Real = bounded(
+        1e-6,
+        1e4,
+        "sdm, and zoa with cutting.process_damping_n_per_m: critical-depth search range [mm]",
+        default=10.0,
+    )
     sdm_steps: Count = Field(
         default=160,
         ge=4,
