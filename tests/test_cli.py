@@ -438,6 +438,7 @@ def test_verify_depth_in_the_wrong_unit_is_warned(tmp_path: Path) -> None:
     assert "--depth-mm" not in r.stderr
 
 
+@pytest.mark.slow
 def test_sweep_and_verify_with_process_damping(tmp_path: Path) -> None:
     # Four-tooth slotting at 2500 rpm: the sweep's limit there is the one verify predicts,
     # and the simulation with the process-damping force agrees at 0.9× and 1.1× of it.

@@ -69,6 +69,7 @@ def test_mean_matrix_matches_quadrature() -> None:
     np.testing.assert_allclose(process_damping_matrix(cut, depth, speed), expected, rtol=1e-8)
 
 
+@pytest.mark.slow
 def test_limit_rises_with_the_coefficient_most_at_low_speed() -> None:
     grid = np.linspace(3000, 25000, 45) * RPM
     frf = _tool().frf(W)
@@ -165,6 +166,7 @@ def test_bad_coefficient_and_missing_diameter() -> None:
         lobes.Cutting(2, KT, KR, 1.0, process_damping=1.0)
 
 
+@pytest.mark.slow
 def test_time_domain_agrees_at_low_speed() -> None:
     # Four teeth in slotting, where the zero-order averaging is close to the periodic
     # system; at 2500 rpm the process damping lifts the limit by ~40 %, so 0.9·b* chatters
@@ -182,6 +184,7 @@ def test_time_domain_agrees_at_low_speed() -> None:
     assert simulate_milling(ss, without, speed, 0.9 * b).verdict == "chatter"
 
 
+@pytest.mark.slow
 def test_sdm_carries_process_damping() -> None:
     # Four-tooth slotting at 2500 rpm: SDM's limit with the time-varying velocity feedback
     # is within 2 % of the zero-order one (1.1 % without process damping), above the limit

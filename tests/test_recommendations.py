@@ -69,6 +69,7 @@ def test_mean_torque_closed_form(immersion: float, milling: str, integral: float
     assert float(mean_torque(depth, cut, feed, diameter)) == pytest.approx(expected, rel=TOL)
 
 
+@pytest.mark.slow
 @settings(max_examples=30, deadline=None)
 @given(
     immersion=st.floats(0.01, 1.0),
@@ -342,6 +343,7 @@ def test_feed_without_diameter_says_which_is_missing(tmp_path: Path) -> None:
     assert "missing" in r.stderr
 
 
+@pytest.mark.slow
 def test_cli_amb_rows_are_speed_consistent_for_every_controller(tmp_path: Path) -> None:
     text = (
         Path(__file__).resolve().parents[1] / "configs" / "qiao2020_amb_spindle.yaml"
