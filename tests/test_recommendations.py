@@ -292,12 +292,17 @@ def test_cli_writes_recommendations(tmp_path: Path) -> None:
         assert line.startswith(f"recommended {i}: {float(x['spindle_speed_rpm']):.0f} rpm, ")
     summary = r.stdout.splitlines().index(lines[0])
     assert r.stdout.splitlines()[summary - 1].startswith("absolute limit")
+    # run.json records the lines printed.
+    import json
+
+    assert json.loads((out / "run.json").read_text())["recommendations"] == lines
     # A sweep without a feed per tooth writes none, and takes the previous file away.
     cfg.write_text(BASE_CONFIG)
     r = runner.invoke(app, ["sweep", str(cfg), "--out", str(out)])
     assert r.exit_code == 0, r.output
     assert not (out / "recommendations.csv").exists()
     assert "recommended" not in r.stdout
+    assert "recommendations" not in json.loads((out / "run.json").read_text())
 
 
 @pytest.mark.parametrize(

@@ -411,6 +411,7 @@ def write_sweep(
         summary=result.summary(),
         limits=limits_record(result),
         notes=list(result.notes),
+        **({} if recommendations is None else {"recommendations": recommendations.summary()}),
     )
     writers: dict[str, Any] = {"boundary.csv": lambda p: _write_boundary(p, result)}
     if result.method == "zoa":
