@@ -23,6 +23,7 @@ __all__ = [
     "length_unit",
     "note",
     "runs",
+    "side_legends",
     "wrapped_phase",
 ]
 
@@ -128,3 +129,21 @@ def wrapped_phase(x: np.ndarray, unwrapped: np.ndarray) -> tuple[np.ndarray, np.
     y = -np.mod(-y, 360.0)  # in (−360, 0]
     breaks = np.flatnonzero(np.abs(np.diff(y)) > 180.0) + 1
     return np.insert(x.astype(float), breaks, np.nan), np.insert(y, breaks, np.nan)
+
+
+def side_legends(
+    fig: Figure,
+    grid: Any,
+    entries: Sequence[tuple[Sequence[Any], Sequence[str], str | None]],
+    made: bool,
+) -> None:
+    """One legend per ``(handles, labels, title)`` entry beside the panels: outside the
+    figure's right edge on a figure made here (``made``), else beside the last column of
+    ``grid``'s rows (the caller's Axes), one row per entry."""
+    for n, (handles, labels, title) in enumerate(entries):
+        kw: dict[str, Any] = {"fontsize": 8, "title": title, "title_fontsize": 8}
+        if made:
+            kw["loc"] = "outside right upper" if n == 0 else "outside right lower"
+            fig.legend(handles, labels, **kw)
+        else:
+            grid[n, -1].legend(handles, labels, loc="upper left", bbox_to_anchor=(1.02, 1.0), **kw)

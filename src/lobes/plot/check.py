@@ -13,6 +13,7 @@ from lobes.plot._style import (
     RAD_S_TO_RPM,
     controller_colors,
     figure_axes,
+    side_legends,
     wrapped_phase,
 )
 
@@ -116,10 +117,4 @@ def _legends(
             "rotor speed [rpm]",
         ),
     ]
-    for n, (handles, labels, title) in enumerate(entries):
-        kw: dict[str, Any] = {"fontsize": 8, "title": title, "title_fontsize": 8}
-        if made:
-            kw["loc"] = "outside right upper" if n == 0 else "outside right lower"
-            fig.legend(handles, labels, **kw)
-        else:
-            grid[n, -1].legend(handles, labels, loc="upper left", bbox_to_anchor=(1.02, 1.0), **kw)
+    side_legends(fig, grid, entries, made)

@@ -13,6 +13,7 @@ from lobes.plot._style import (
     figure_axes,
     length_unit,
     note,
+    side_legends,
     wrapped_phase,
 )
 
@@ -114,13 +115,7 @@ def _legends(
             for k in range(len(speeds))
         ]
         entries.append((handles, [s or "—" for s in speeds], "rotor speed [rpm]"))
-    for n, (handles, labels, title) in enumerate(entries):
-        kw: dict[str, Any] = {"fontsize": 8, "title": title, "title_fontsize": 8}
-        if made:
-            kw["loc"] = "outside right upper" if n == 0 else "outside right lower"
-            fig.legend(handles, labels, **kw)
-        else:
-            grid[n, -1].legend(handles, labels, loc="upper left", bbox_to_anchor=(1.02, 1.0), **kw)
+    side_legends(fig, grid, entries, made)
 
 
 def _zero_text(frf: FrfResult, shown: np.ndarray, terms: list[str]) -> str:
