@@ -4,6 +4,7 @@ Stépán 2004). Test modules import the constants from here instead of redefinin
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -79,3 +80,52 @@ def run_cli(*args: str):  # type: ignore[no-untyped-def]
 def file_bytes(out: Path) -> dict[str, bytes]:
     """Every file in ``out`` by name, with its bytes."""
     return {p.name: p.read_bytes() for p in sorted(out.iterdir())}
+
+
+def rigid_rotor_plant(
+    mass: float,
+    inertia: float,
+    spin_inertia: float,
+    ks: float,
+    ki: float,
+    bearings: tuple[float, float],
+    sensors: tuple[float, float],
+    tool: float,
+) -> Any:
+    """The rigid AMB rotor by hand from docs/theory.md §1 as a python-control system, sharing
+    no code with lobes.amb: ``x(z) = x + z θy``, ``y(z) = y − z θx``, forces entering as
+    virtual work. mass [kg], inertia (transverse) [kg m²], spin_inertia: polar inertia ×
+    rotor speed [kg m²/s], ks [N/m], ki [N/A], positions [m] from the centre of mass.
+
+    States [x, y, θx, θy, ẋ, ẏ, θ̇x, θ̇y]; inputs [ixA, ixB, iyA, iyB, fx_t, fy_t] (rotor
+    frame) named i0..i3, fx, fy; outputs [sxA, sxB, syA, syB, ux_t, uy_t] named s0..s3, ux,
+    uy."""
+    import control
+
+    def arms(z: float) -> np.ndarray:  # generalized force of (fx, fy) at z: [fx, fy, −z fy, z fx]
+        return np.array([[1, 0], [0, 1], [0, -z], [z, 0]], dtype=float)
+
+    def disp(z: float) -> np.ndarray:
+        return arms(z).T
+
+    (za, zb), (sa, sb), zt = bearings, sensors, tool
+    kin = np.zeros((4, 8))
+    kin[:, 4:] = np.eye(4)
+    inv_m = np.diag([1 / mass, 1 / mass, 1 / inertia, 1 / inertia])
+    stiff = ks * (arms(za) @ disp(za) + arms(zb) @ disp(zb))  # negative-stiffness pull
+    gyro = np.zeros((4, 4))
+    gyro[2, 3], gyro[3, 2] = spin_inertia, -spin_inertia
+    a = np.vstack([kin, np.hstack([inv_m @ stiff, -inv_m @ gyro])])
+    b_cur = np.hstack([arms(za)[:, [0]], arms(zb)[:, [0]], arms(za)[:, [1]], arms(zb)[:, [1]]])
+    b = np.vstack([np.zeros((4, 6)), inv_m @ np.hstack([ki * b_cur, arms(zt)])])
+    sens = np.vstack([disp(sa)[0], disp(sb)[0], disp(sa)[1], disp(sb)[1]])
+    c = np.hstack([np.vstack([sens, disp(zt)]), np.zeros((6, 4))])
+    return control.ss(
+        a,
+        b,
+        c,
+        0,
+        inputs=[*(f"i{k}" for k in range(4)), "fx", "fy"],
+        outputs=[*(f"s{k}" for k in range(4)), "ux", "uy"],
+        name="rotor",
+    )

@@ -5,6 +5,7 @@ from __future__ import annotations
 import control
 import numpy as np
 import pytest
+from conftest import rigid_rotor_plant
 from scipy.optimize import linear_sum_assignment
 
 import lobes.amb.spindle
@@ -227,41 +228,14 @@ def test_state_space_with_pade_delay_approaches_exact_delay():
 
 
 def test_batch_frf_matches_independent_python_control_interconnect():
-    # Built by hand from docs/theory.md §1 (x(z) = x + z θy, y(z) = y − z θx; forces enter as
-    # virtual work), wired with control.interconnect; shares no code with lobes.amb.spindle.
+    # The rotor by hand (conftest.rigid_rotor_plant, from docs/theory.md §1), wired with
+    # control.interconnect; shares no code with lobes.amb.spindle.
     za, zb, sa, sb, zt = -0.12, 0.18, -0.16, 0.23, 0.30
     m, j, jz = ROTOR.mass, ROTOR.transverse_inertia, ROTOR.polar_inertia
     spin, wa, ws = 1300.0, TWO_PI * 3000, TWO_PI * 10000
     kp, kd, kint, wd = PID_FILTERED.kp, PID_FILTERED.kd, PID_FILTERED.ki, TWO_PI * 2500
 
-    # Rotor: states [x, y, θx, θy, ẋ, ẏ, θ̇x, θ̇y]; inputs [ixA, ixB, iyA, iyB, fx_t, fy_t]
-    # (rotor frame); outputs [sxA, sxB, syA, syB, ux_t, uy_t].
-    def arms(z):  # generalized force of a force (fx, fy) at z: [fx, fy, −z fy, z fx]
-        return np.array([[1, 0], [0, 1], [0, -z], [z, 0]], dtype=float)
-
-    def disp(z):
-        return arms(z).T
-
-    kin = np.zeros((4, 8))
-    kin[:, 4:] = np.eye(4)
-    inv_m = np.diag([1 / m, 1 / m, 1 / j, 1 / j])
-    stiff = KS * (arms(za) @ disp(za) + arms(zb) @ disp(zb))  # negative-stiffness pull
-    gyro = np.zeros((4, 4))
-    gyro[2, 3], gyro[3, 2] = jz * spin, -jz * spin
-    a = np.vstack([kin, np.hstack([inv_m @ stiff, -inv_m @ gyro])])
-    b_cur = np.hstack([arms(za)[:, [0]], arms(zb)[:, [0]], arms(za)[:, [1]], arms(zb)[:, [1]]])
-    b = np.vstack([np.zeros((4, 6)), inv_m @ np.hstack([KI * b_cur, arms(zt)])])
-    sens = np.vstack([disp(sa)[0], disp(sb)[0], disp(sa)[1], disp(sb)[1]])
-    c = np.hstack([np.vstack([sens, disp(zt)]), np.zeros((6, 4))])
-    rotor = control.ss(
-        a,
-        b,
-        c,
-        0,
-        inputs=[*(f"i{k}" for k in range(4)), "fx", "fy"],
-        outputs=[*(f"s{k}" for k in range(4)), "ux", "uy"],
-        name="rotor",
-    )
+    rotor = rigid_rotor_plant(m, j, jz * spin, KS, KI, (za, zb), (sa, sb), zt)
     s = control.tf("s")
     blocks = [rotor]
     for k in range(4):

@@ -10,6 +10,7 @@ from pathlib import Path
 import control
 import numpy as np
 import pytest
+from conftest import rigid_rotor_plant
 from scipy.optimize import brentq
 from typer.testing import CliRunner
 
@@ -156,7 +157,7 @@ def test_bad_filter_numbers_are_refused() -> None:
 
 
 def test_filtered_loop_matches_independent_python_control_interconnect() -> None:
-    # The rotor by hand from docs/theory.md §1 (as tests/test_amb.py), each axis's sensor,
+    # The rotor by hand (conftest.rigid_rotor_plant, from docs/theory.md §1), each axis's sensor,
     # PID, filters and amplifier as python-control blocks in series, wired by
     # control.interconnect; shares no code with lobes.amb.
     za, zb, sa, sb, zt = -0.12, 0.18, -0.16, 0.23, 0.30
@@ -164,32 +165,7 @@ def test_filtered_loop_matches_independent_python_control_interconnect() -> None
     spin, wa, ws = 1300.0, TWO_PI * 3000, TWO_PI * 10000
     kp, kd, kint, wd = PID_FILTERED.kp, PID_FILTERED.kd, PID_FILTERED.ki, TWO_PI * 2500
 
-    def arms(z):
-        return np.array([[1, 0], [0, 1], [0, -z], [z, 0]], dtype=float)
-
-    def disp(z):
-        return arms(z).T
-
-    kin = np.zeros((4, 8))
-    kin[:, 4:] = np.eye(4)
-    inv_m = np.diag([1 / m, 1 / m, 1 / j, 1 / j])
-    stiff = KS * (arms(za) @ disp(za) + arms(zb) @ disp(zb))
-    gyro = np.zeros((4, 4))
-    gyro[2, 3], gyro[3, 2] = jz * spin, -jz * spin
-    a = np.vstack([kin, np.hstack([inv_m @ stiff, -inv_m @ gyro])])
-    b_cur = np.hstack([arms(za)[:, [0]], arms(zb)[:, [0]], arms(za)[:, [1]], arms(zb)[:, [1]]])
-    b = np.vstack([np.zeros((4, 6)), inv_m @ np.hstack([KI * b_cur, arms(zt)])])
-    sens = np.vstack([disp(sa)[0], disp(sb)[0], disp(sa)[1], disp(sb)[1]])
-    c = np.hstack([np.vstack([sens, disp(zt)]), np.zeros((6, 4))])
-    rotor = control.ss(
-        a,
-        b,
-        c,
-        0,
-        inputs=[*(f"i{k}" for k in range(4)), "fx", "fy"],
-        outputs=[*(f"s{k}" for k in range(4)), "ux", "uy"],
-        name="rotor",
-    )
+    rotor = rigid_rotor_plant(m, j, jz * spin, KS, KI, (za, zb), (sa, sb), zt)
     s = control.tf("s")
     wn, zp = TWO_PI * 1250, 250 / 2500
     zz = zp * 10 ** (-30 / 20)
