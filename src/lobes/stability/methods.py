@@ -78,6 +78,23 @@ def _title(case: Case) -> str:
     return ", ".join(parts) or "structure"
 
 
+def _above_warning(
+    case: Case,
+    method: str,
+    grid: NDArray[np.float64],
+    above: NDArray[np.bool_],
+    depth_max: float,
+) -> str:
+    """The warning for speeds ``above`` (of ``grid`` [rad/s]) still stable at ``depth_max``
+    [m], where a method's depth search stops."""
+    return (
+        f"{_title(case)}: {method}: {int(above.sum())} of {above.size} spindle speeds are "
+        f"stable up to sweep.depth_max_mm = {depth_max * 1e3:g} "
+        f"({speed_ranges(above, grid / RPM)}): their limit lies above it (boundary.csv "
+        f"lobe '{ABOVE_DEPTH_MAX}', b_lim_mm empty); raise sweep.depth_max_mm to find it"
+    )
+
+
 CONSISTENT_REFINE = 0.02
 """Relative ``1/b`` difference [-] between an interval's end nodes above which the
 speed-consistent boundary halves it (:func:`~lobes.stability.consistent.speed_consistent_boundary`);
@@ -114,7 +131,11 @@ class ZeroOrder:
                     frf, w, cut, self.lobes, grid, self.depth_max, _stage(progress, stage)
                 )
                 above = boundary.above_depth_max()
-                warn = (self._above_warning(case, grid, above),) if above.any() else ()
+                warn = (
+                    (_above_warning(case, "zoa with process damping", grid, above, self.depth_max),)
+                    if above.any()
+                    else ()
+                )
                 done[id(case)] = CaseResult(
                     case.controller, case.rotor_speed, case.rotor_speed_label, boundary,
                     warnings=warn,
@@ -134,16 +155,6 @@ class ZeroOrder:
         ):
             done[id(case)] = result
         return [done[id(c)] for c in problem.cases]
-
-    def _above_warning(
-        self, case: Case, grid: NDArray[np.float64], above: NDArray[np.bool_]
-    ) -> str:
-        return (
-            f"{_title(case)}: zoa with process damping: {int(above.sum())} of {above.size} "
-            f"spindle speeds are stable up to sweep.depth_max_mm = {self.depth_max * 1e3:g} "
-            f"({speed_ranges(above, grid / RPM)}) (boundary.csv lobe '{ABOVE_DEPTH_MAX}', "
-            "b_lim_mm empty); raise sweep.depth_max_mm to search deeper"
-        )
 
     def _consistent(
         self, problem: Problem, cases: list[Case], progress: Progress | None
@@ -270,7 +281,7 @@ class SemiDiscretization:
             if second_order.any():
                 warn = (f"{_title(case)}: {fallback_warning(grid[second_order], self.steps)}",)
             if above.any():
-                warn += (self._above_warning(case, grid, above),)
+                warn += (_above_warning(case, "sdm", grid, above, self.depth_max),)
             out.append(
                 CaseResult(
                     case.controller, case.rotor_speed, case.rotor_speed_label, boundary,
@@ -278,16 +289,6 @@ class SemiDiscretization:
                 )
             )  # fmt: skip
         return out
-
-    def _above_warning(
-        self, case: Case, grid: NDArray[np.float64], above: NDArray[np.bool_]
-    ) -> str:
-        return (
-            f"{_title(case)}: sdm: {int(above.sum())} of {above.size} spindle speeds are "
-            f"stable up to sweep.depth_max_mm = {self.depth_max * 1e3:g} "
-            f"({speed_ranges(above, grid / RPM)}): their limit lies above it (boundary.csv "
-            f"lobe '{ABOVE_DEPTH_MAX}', b_lim_mm empty); raise sweep.depth_max_mm to find it"
-        )
 
 
 @dataclass(frozen=True)
