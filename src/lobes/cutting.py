@@ -14,6 +14,7 @@ from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
     "Cutting",
+    "SpeedVariation",
     "average_directional_matrix",
     "immersion_angles",
     "process_damping_matrix",
@@ -35,7 +36,18 @@ class Cutting:
     process_damping : float     C of the linear process-damping model [N/m]: on each engaged
                                 tooth a force −C·b·v_n/V along its chip-thickness direction
                                 (docs/theory.md §5); 0 switches it off
-    tool_diameter : float | None   tool diameter D [m]; required when process_damping > 0
+    tool_diameter : float | None   tool diameter D [m]; required when process_damping > 0,
+                                with a helix and with runout
+    helix_angle : float         helix angle β [rad] in [0, π/3); the edge at height z lags
+                                by ψ = 2 z tan β / D
+    pitch_angles : tuple of float, length teeth, or None
+                                pitch angle j [rad]: from tooth j to tooth j+1 in the
+                                direction of rotation, so tooth j cuts the surface tooth j+1
+                                left pitch_j/Ω earlier; they sum to 2π; None: uniform 2π/N
+    runout : tuple of float, length teeth, or None
+                                radial offset of each tooth's edge [m]; None: no runout
+    feed_per_tooth : float | None  feed per tooth f_z [m]; required with runout (it decides
+                                which tooth last cut an angle)
     """
 
     teeth: int
@@ -45,14 +57,53 @@ class Cutting:
     milling: Milling = "down"
     process_damping: float = 0.0
     tool_diameter: float | None = None
+    helix_angle: float = 0.0
+    pitch_angles: tuple[float, ...] | None = None
+    runout: tuple[float, ...] | None = None
+    feed_per_tooth: float | None = None
 
     def __post_init__(self) -> None:
         if not self.process_damping >= 0.0:
             raise ValueError(f"process_damping must be >= 0 N/m, got {self.process_damping}")
-        if self.process_damping > 0.0 and not (
-            self.tool_diameter is not None and self.tool_diameter > 0.0
-        ):
+        has_diameter = self.tool_diameter is not None and self.tool_diameter > 0.0
+        if self.process_damping > 0.0 and not has_diameter:
             raise ValueError("tool_diameter (> 0 m) is required when process_damping > 0")
+        if not 0.0 <= self.helix_angle < np.pi / 3:
+            raise ValueError(f"helix_angle must lie in [0, π/3) rad, got {self.helix_angle}")
+        if self.helix_angle > 0.0 and not has_diameter:
+            raise ValueError("tool_diameter (> 0 m) is required with a helix")
+        if self.pitch_angles is not None:
+            p = np.asarray(self.pitch_angles, dtype=float)
+            if p.shape != (self.teeth,) or not np.all(p > 0.0):
+                raise ValueError(f"pitch_angles must be {self.teeth} positive angles [rad]")
+            if abs(p.sum() - 2 * np.pi) > 1e-9:
+                raise ValueError(f"pitch_angles must sum to 2π rad, got {p.sum()}")
+        if self.runout is not None:
+            r = np.asarray(self.runout, dtype=float)
+            if r.shape != (self.teeth,) or not np.all(np.isfinite(r)):
+                raise ValueError(f"runout must be {self.teeth} finite offsets [m]")
+            if not has_diameter:
+                raise ValueError("tool_diameter (> 0 m) is required with runout")
+            if not (self.feed_per_tooth is not None and self.feed_per_tooth > 0.0):
+                raise ValueError("feed_per_tooth (> 0 m) is required with runout")
+
+    @property
+    def pitches(self) -> NDArray[np.float64]:
+        """Pitch angle of each tooth, shape (teeth,) [rad] (uniform 2π/N unless given)."""
+        if self.pitch_angles is None:
+            return np.full(self.teeth, 2 * np.pi / self.teeth)
+        return np.asarray(self.pitch_angles, dtype=float)
+
+    @property
+    def uniform_pitch(self) -> bool:
+        """Whether every pitch is 2π/N (the tooth period is then the cut's period)."""
+        return bool(np.allclose(self.pitches, 2 * np.pi / self.teeth, rtol=0.0, atol=1e-12))
+
+    @property
+    def straight(self) -> bool:
+        """Straight teeth at uniform pitch without runout: the textbook cut."""
+        has_runout = self.runout is not None and any(r != 0.0 for r in self.runout)
+        return self.helix_angle == 0.0 and self.uniform_pitch and not has_runout
 
     @property
     def angles(self) -> tuple[float, float]:
@@ -63,6 +114,32 @@ class Cutting:
     def alpha(self) -> NDArray[np.float64]:
         """Average directional matrix ``[α]``, shape (2, 2) [-]."""
         return average_directional_matrix(*self.angles, self.kr)
+
+
+Waveform = Literal["sine", "triangle"]
+
+
+@dataclass(frozen=True)
+class SpeedVariation:
+    """Spindle speed variation ``Ω(t) = Ω0 (1 + amplitude_ratio · w(t))``, where ``w`` is a
+    unit sine or triangle of angular frequency ``frequency_ratio · Ω0``.
+
+    amplitude_ratio : float   in [0, 1) [-]
+    frequency_ratio : float   modulation frequency over the mean spindle speed, > 0 [-]
+    waveform : 'sine' | 'triangle'
+    """
+
+    amplitude_ratio: float
+    frequency_ratio: float
+    waveform: Waveform = "sine"
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.amplitude_ratio < 1.0:
+            raise ValueError(f"amplitude_ratio must lie in [0, 1), got {self.amplitude_ratio}")
+        if not (np.isfinite(self.frequency_ratio) and self.frequency_ratio > 0.0):
+            raise ValueError(f"frequency_ratio must be > 0, got {self.frequency_ratio}")
+        if self.waveform not in ("sine", "triangle"):
+            raise ValueError(f"waveform must be 'sine' or 'triangle', got {self.waveform!r}")
 
 
 def immersion_angles(radial_immersion: float, milling: Milling) -> tuple[float, float]:

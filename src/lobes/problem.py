@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from lobes.amb.controllers import Controller
 from lobes.amb.spindle import AmbSpindle
-from lobes.cutting import Cutting
+from lobes.cutting import Cutting, SpeedVariation
 from lobes.structures import SpeedDependent, Structure
 
 __all__ = ["Case", "Problem", "SweepSettings"]
@@ -99,6 +99,8 @@ class Problem:
         fitted measured FRF (printed on stdout, written to run.json)
     spindle : AmbSpindle | None, the AMB spindle behind the cases (check, Campbell, verify)
     controllers : tuple of (name, Controller), AMB only
+    speed_variation : SpeedVariation | None, spindle speed variation about each speed of
+        ``spindle_speed`` (its mean); None: constant speed
     """
 
     cases: tuple[Case, ...]
@@ -112,6 +114,7 @@ class Problem:
     notes: tuple[str, ...] = ()
     spindle: AmbSpindle | None = None
     controllers: tuple[tuple[str, Controller], ...] = ()
+    speed_variation: SpeedVariation | None = None
 
     @classmethod
     def single(

@@ -510,6 +510,9 @@ def verify(
     if (odd := implausible("depth_mm", depth_mm)) is not None:
         typer.echo(f"warning: --depth-mm: {odd}", err=True)
     cfg, problem = _load(config)
+    from lobes.config.build import check_command_features
+
+    check_command_features(problem, "verify")
     out_dir = resolve_out_dir(out, cfg)
     try:
         with progress_bar(quiet) as progress:

@@ -44,7 +44,7 @@ from lobes.config.schema import (
     TargetConfig,
 )
 from lobes.config.simulation import SimulationConfig, build_output_feedback_controller
-from lobes.cutting import Cutting
+from lobes.cutting import Cutting, SpeedVariation
 from lobes.errors import InputError, UnstableLoopError
 from lobes.problem import Case, Problem, SweepSettings
 from lobes.sim.settings import SimulationSettings
@@ -322,6 +322,11 @@ def build_cutting(cfg: Config) -> Cutting:
             "required when cutting.process_damping_n_per_m is above 0 (V = π·D·n)",
         )
     diameter = None if c.tool_diameter_mm is None else c.tool_diameter_mm * MM
+    pitches = None
+    if c.pitch_angles_deg is not None:
+        # Scaled so that they sum to 2π exactly: the config allows 1e-6 deg of rounding.
+        p = np.radians(np.asarray(c.pitch_angles_deg, dtype=float))
+        pitches = tuple(float(a) for a in p * (2 * np.pi / p.sum()))
     return Cutting(
         c.teeth,
         c.kt_n_per_mm2 * 1e6,
@@ -330,7 +335,19 @@ def build_cutting(cfg: Config) -> Cutting:
         c.milling,
         c.process_damping_n_per_m,
         diameter,
+        helix_angle=float(np.radians(c.helix_angle_deg)),
+        pitch_angles=pitches,
+        runout=None if c.runout_um is None else tuple(r * 1e-6 for r in c.runout_um),
+        feed_per_tooth=None if c.feed_per_tooth_mm is None else c.feed_per_tooth_mm * MM,
     )
+
+
+def build_speed_variation(cfg: Config) -> SpeedVariation | None:
+    """The spindle speed variation of a config (``sweep.spindle_speed_variation``)."""
+    v = cfg.sweep.spindle_speed_variation
+    if v is None:
+        return None
+    return SpeedVariation(v.amplitude_ratio, v.frequency_ratio, v.waveform)
 
 
 def build_controllers(cfg: Config, spindle: AmbSpindle) -> tuple[tuple[str, Controller], ...]:
@@ -401,8 +418,18 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
     if method == "auto":
         method, why = choose_method(problem)
     _check_process_damping(problem, method)
+    problem = problem.with_(speed_variation=build_speed_variation(cfg))
+    check_cut_features(problem, method)
+    helix = (
+        ["cutting.helix_angle_deg: the zero-order solution averages the directional matrix "
+         "over the revolution, and a helix leaves that average unchanged; sweep.method sdm "
+         "resolves it"]
+        if method == "zoa" and cutting.helix_angle > 0.0
+        else []
+    )  # fmt: skip
     warnings = (
-        cfg.size_warnings(method)
+        helix
+        + cfg.size_warnings(method)
         + unit_warnings(cfg)
         + read
         + _lobes_warning(cfg, problem.chatter_freq, cutting.teeth, method)
@@ -451,6 +478,57 @@ def _check_process_damping(problem: Problem, method: str) -> None:
             "process damping is solved on fixed rotor speeds only, not 'spindle' in "
             "sweep.rotor_speeds_rpm",
         )
+
+
+# The methods that model each cut feature; the others refuse it, naming the method to use.
+CUT_FEATURE_METHODS: dict[str, tuple[str, ...]] = {
+    "cutting.helix_angle_deg": ("zoa",),
+    "cutting.pitch_angles_deg": (),
+    "cutting.runout_um": (),
+    "sweep.spindle_speed_variation": (),
+}
+
+
+def cut_features(problem: Problem) -> list[str]:
+    """The config fields of the cut features a problem uses beyond straight, uniform teeth at
+    constant speed."""
+    cut = problem.cutting
+    used = []
+    if cut.helix_angle > 0.0:
+        used.append("cutting.helix_angle_deg")
+    if not cut.uniform_pitch:
+        used.append("cutting.pitch_angles_deg")
+    if cut.runout is not None and any(r != 0.0 for r in cut.runout):
+        used.append("cutting.runout_um")
+    if problem.speed_variation is not None:
+        used.append("sweep.spindle_speed_variation")
+    return used
+
+
+# The commands beyond `lobes sweep` that model each cut feature.
+CUT_FEATURE_COMMANDS: dict[str, tuple[str, ...]] = {
+    "cutting.helix_angle_deg": (),
+    "cutting.pitch_angles_deg": (),
+    "cutting.runout_um": (),
+    "sweep.spindle_speed_variation": (),
+}
+
+
+def check_cut_features(problem: Problem, method: str) -> None:
+    """Refuse a cut feature that the sweep's ``method`` does not model, naming the field and
+    the methods that do."""
+    for key in cut_features(problem):
+        able = CUT_FEATURE_METHODS[key]
+        if method not in able:
+            use = f"use sweep.method {' or '.join(able)}" if able else "no method models it yet"
+            raise InputError(key, f"sweep.method {method} does not model it: {use}")
+
+
+def check_command_features(problem: Problem, command: str) -> None:
+    """Refuse a cut feature that `lobes <command>` does not model, naming the field."""
+    for key in cut_features(problem):
+        if command not in CUT_FEATURE_COMMANDS[key]:
+            raise InputError(key, f"`lobes {command}` does not model it yet")
 
 
 def settings_from_config(cfg: SimulationConfig) -> SimulationSettings:

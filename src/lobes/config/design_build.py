@@ -75,6 +75,19 @@ def build_design(cfg: Config, base_dir: Path) -> DesignSpec:
             "`lobes design` maximizes the speed-consistent limit, which does not take process "
             "damping: set it to 0",
         )
+    c = cfg.cutting
+    for key, used in (
+        ("cutting.helix_angle_deg", c.helix_angle_deg > 0),
+        ("cutting.pitch_angles_deg", c.pitch_angles_deg is not None
+         and any(abs(a - 360 / c.teeth) > 1e-9 for a in c.pitch_angles_deg)),
+        ("cutting.runout_um", c.runout_um is not None and any(r != 0 for r in c.runout_um)),
+        ("sweep.spindle_speed_variation", sw.spindle_speed_variation is not None),
+    ):  # fmt: skip
+        if used:
+            raise InputError(
+                key, "`lobes design` maximizes the zero-order speed-consistent limit, which "
+                "does not model it: remove it from the design config"
+            )  # fmt: skip
     family: Family = d.controller
     given = d.bounds.model_dump()
     for key, value in given.items():

@@ -529,6 +529,10 @@ class ControllerConfig(ConfigModel):
         return self
 
 
+PitchAngle = Annotated[Real, Field(gt=0, lt=360)]
+RunoutOffset = Annotated[Real, Field(ge=-1e4, le=1e4)]
+
+
 class CuttingConfig(ConfigModel):
     teeth: Count = Field(ge=1, le=100, description="number of teeth N [-]; 1 to 100")
     kt_n_per_mm2: Real = bounded(1e-3, 1e5, "tangential cutting coefficient Kt [N/mm²]")
@@ -558,13 +562,63 @@ class CuttingConfig(ConfigModel):
         default=0.0,
     )
 
+    helix_angle_deg: Real = bounded(
+        0,
+        60,
+        "helix angle β [deg]; needs tool_diameter_mm; 0 (default): straight teeth",
+        default=0.0,
+        open_hi=True,
+    )
+    pitch_angles_deg: list[PitchAngle] | None = Field(
+        default=None,
+        description="pitch angle of each tooth [deg], from tooth j to tooth j+1 in the "
+        "direction of rotation; one per tooth, each > 0 and < 360, summing to 360; default uniform "
+        "360/teeth",
+    )
+    runout_um: list[RunoutOffset] | None = Field(
+        default=None,
+        description="radial offset of each tooth's edge [µm], one per tooth, each within "
+        "±10000; needs tool_diameter_mm and feed_per_tooth_mm; default none",
+    )
+
     @model_validator(mode="after")
     def _feed_with_diameter(self) -> CuttingConfig:
         if self.feed_per_tooth_mm is not None and self.tool_diameter_mm is None:
             raise FieldError(
                 "tool_diameter_mm", "missing: feed_per_tooth_mm needs the tool diameter"
             )
+        if self.helix_angle_deg > 0 and self.tool_diameter_mm is None:
+            raise FieldError("tool_diameter_mm", "missing: helix_angle_deg needs the tool diameter")
+        if self.pitch_angles_deg is not None:
+            p = self.pitch_angles_deg
+            if len(p) != self.teeth:
+                raise FieldError(
+                    "pitch_angles_deg", f"{len(p)} angles given for {self.teeth} teeth"
+                )
+            if abs(sum(p) - 360.0) > 1e-6:
+                raise FieldError(
+                    "pitch_angles_deg", f"the pitch angles sum to {sum(p):g} deg, not 360"
+                )
+        if self.runout_um is not None:
+            r = self.runout_um
+            if len(r) != self.teeth:
+                raise FieldError("runout_um", f"{len(r)} offsets given for {self.teeth} teeth")
+            if self.tool_diameter_mm is None:
+                raise FieldError("tool_diameter_mm", "missing: runout_um needs the tool diameter")
+            if self.feed_per_tooth_mm is None:
+                raise FieldError(
+                    "feed_per_tooth_mm",
+                    "missing: runout_um needs the feed per tooth (it decides which tooth cuts)",
+                )
         return self
+
+
+class SpeedVariationConfig(ConfigModel):
+    amplitude_ratio: Real = bounded(0, 1, "speed amplitude over the mean speed [-]", open_hi=True)
+    frequency_ratio: Real = bounded(
+        0, 1, "modulation frequency over the mean spindle speed (rev/s) [-]", open_lo=True
+    )
+    waveform: Literal["sine", "triangle"] = Field(default="sine", description="sine | triangle")
 
 
 class RangeConfig(ConfigModel):
@@ -634,6 +688,12 @@ class SweepConfig(ConfigModel):
         "directional matrix; H is raised (up to "
         f"{limits.MAX_HARMONICS}) where the limit with H is not within 0.5% of that with "
         f"1.5 H [-]; 1 to {limits.MAX_HARMONICS}",
+    )
+    spindle_speed_variation: SpeedVariationConfig | None = Field(
+        default=None,
+        description="spindle speed variation Ω(t) = Ω0·(1 + amplitude_ratio·w(t)), w a unit "
+        "sine or triangle of angular frequency frequency_ratio·Ω0; spindle_speed_rpm is Ω0; "
+        "default: constant speed",
     )
     depth_safety_factor: Real = bounded(
         0,
