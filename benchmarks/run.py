@@ -276,7 +276,8 @@ def bench_sdm(repeats: int, speeds_rpm: list[float], equal_accuracy: bool) -> di
     steps = 40
 
     def ours(method: Discretization | None = None) -> np.ndarray:
-        method = method or Discretization(steps)
+        # Exactly the classic port's steps: the resolution rule would add steps at low speed.
+        method = method or Discretization(steps, resolve=False)
         return sdm_boundary(ss, cut, speeds, 10e-3, method).depth_limit
 
     def theirs() -> np.ndarray:

@@ -18,9 +18,11 @@ from lobes.stability.sdm import (
     critical_depth,
     sdm_boundary,
     spectral_radius,
+    steps_needed,
     unfold_chatter_freq,
 )
 from lobes.structures import ModalStructure, Mode, StateSpace
+from lobes.units import RPM
 
 K = STIFFNESS
 BENCH = ModalStructure(modes_x=(Mode(WN, ZETA, K),)).state_space()
@@ -157,11 +159,16 @@ def test_convergence_order(ae: float, n: float) -> None:
     ref, _ = critical_depth(BENCH, cut, omega, 0.02, Discretization(320), rtol=1e-9)
     steps = [10, 20, 40, 80]
     plain = [
-        critical_depth(BENCH, cut, omega, 0.02, Discretization(m, richardson=False), 1e-9)[0]
+        critical_depth(
+            BENCH, cut, omega, 0.02, Discretization(m, richardson=False, resolve=False), 1e-9
+        )[0]
         for m in steps
     ]
     assert -2.3 < _slope(steps, plain, ref) < -1.8
-    rich = [critical_depth(BENCH, cut, omega, 0.02, Discretization(m), 1e-10)[0] for m in steps]
+    rich = [
+        critical_depth(BENCH, cut, omega, 0.02, Discretization(m, resolve=False), 1e-10)[0]
+        for m in steps
+    ]
     assert _slope(steps[:3], rich[:3], ref) < -3.0
 
 
@@ -382,10 +389,50 @@ def test_richardson_fallback_names_the_speeds() -> None:
     # Slotting below 7000 rpm at 10 steps: the 10- and 5-step maps land on different lobes
     # at some lobe crossings; those speeds must be named, and only those.
     speeds = rpm(1.0) * np.linspace(5000, 7000, 21)
-    b = sdm_boundary(BENCH, bench_cut(1.0), speeds, 0.01, Discretization(10))
+    b = sdm_boundary(BENCH, bench_cut(1.0), speeds, 0.01, Discretization(10, resolve=False))
     fell_back = np.isfinite(b.depth_limit) & ~b.extrapolated
     assert fell_back.any()
     assert len(b.warnings) == 1
     for s in speeds[fell_back][:8]:
         assert f"{s / rpm(1.0):.0f}" in b.warnings[0]
     assert f"{fell_back.sum()} speed(s)" in b.warnings[0]
+
+
+SLOT2 = Cutting(teeth=2, kt=KT, kr=KR, radial_immersion=1.0, milling="down")
+
+
+def test_low_speed_steps_are_raised_until_a_chatter_period_is_resolved():
+    # At 500 rpm a 2-tooth period spans about 55 vibrations of the 922 Hz mode: 160 steps
+    # per tooth period alone put 2.9 in a chatter period, and the limit came out 63% high.
+    # The floor of steps per chatter period must make the default map agree with a map
+    # four times finer, which resolves it by itself.
+    speed = 500 * RPM
+    coarse = sdm_boundary(BENCH, SLOT2, np.array([speed]), 10e-3, Discretization(steps=40))
+    fine = sdm_boundary(BENCH, SLOT2, np.array([speed]), 10e-3, Discretization(steps=2800))
+    assert coarse.steps[0] > 40
+    assert fine.steps[0] == 2800
+    assert coarse.depth_limit[0] == pytest.approx(fine.depth_limit[0], rel=5e-3)
+    assert any("chatter period" in w for w in coarse.warnings)
+
+
+def test_steps_needed_keeps_the_floor_where_the_chatter_period_is_resolved():
+    # At 20000 rpm the tooth period holds 1.4 vibrations: 160 steps are plenty.
+    speed = np.array([20000 * RPM, 500 * RPM])
+    wc = np.array([WN, WN])
+    need = steps_needed(SLOT2, np.array([160, 160]), speed, wc, WN)
+    assert need[0] == 160
+    # 55.3 vibrations per tooth period × 12 steps each, rounded up to even.
+    periods = WN / (2 * np.pi) * (2 * np.pi / (2 * speed[1]))
+    assert need[1] == pytest.approx(12 * periods, abs=2)
+
+
+@pytest.mark.slow
+def test_time_domain_agrees_with_sdm_in_slotting_at_low_speed():
+    # 2-tooth slotting at 2500 rpm: the coarse default map once gave 1.45 mm here while the
+    # simulation chattered at 0.9× of it; resolved, both agree at 0.9× and 1.1×.
+    from lobes.sim.milling import simulate_milling
+
+    speed = 2500 * RPM
+    b, _ = critical_depth(BENCH, SLOT2, speed, 10e-3)
+    assert simulate_milling(BENCH, SLOT2, speed, 0.9 * b).verdict == "stable"
+    assert simulate_milling(BENCH, SLOT2, speed, 1.1 * b).verdict == "chatter"

@@ -97,7 +97,9 @@ def test_sdm_on_stiff_spindle_equals_sdm_on_the_tool() -> None:
     """SDM on the augmented AMB state space (stiff spindle) against SDM on the tool's own
     modal state space, and both near ZOA's speeds of the lobe minima."""
     speeds = np.array([6000.0, 9000.0, 14000.0]) * RPM
-    sdm = Discretization(40)
+    # The same map on both: the resolution rule could give them different step counts, as
+    # it unfolds the chatter frequency near each structure's own dominant frequency.
+    sdm = Discretization(40, resolve=False)
     amb = sdm_boundary(_spindle().state_space(STIFF, 0.0), CUT, speeds, 0.05, sdm)
     ref = sdm_boundary(TOOL.state_space(), CUT, speeds, 0.05, sdm)
     assert np.all(np.isfinite(ref.depth_limit))

@@ -676,7 +676,8 @@ class SweepConfig(ConfigModel):
     sdm_steps: Count = Field(
         default=160,
         ge=4,
-        description="sdm: steps per tooth period, with Richardson extrapolation from half as "
+        description="sdm: steps per tooth period, at least (raised at speeds where a chatter "
+        "period would span fewer than 12), with Richardson extrapolation from half as "
         "many; 160 keeps the 1-DOF benchmark within 0.5% of the converged boundary [-]; 4 to "
         f"{limits.MAX_SDM_STEPS}",
     )

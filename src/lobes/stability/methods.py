@@ -222,7 +222,7 @@ class SemiDiscretization:
 
     def solve(self, problem: Problem, progress: Progress | None = None) -> list[CaseResult]:
         from lobes.stability.pool import SdmTask, run_sdm_task, split_speeds
-        from lobes.stability.sdm import fallback_warning, unfold_chatter_freq
+        from lobes.stability.sdm import fallback_warning, resolution_note, unfold_chatter_freq
 
         grid, w = problem.spindle_speed, problem.chatter_freq
         # Per case: a list of (state space, grid indices, dominant frequency) tasks.
@@ -262,8 +262,10 @@ class SemiDiscretization:
             freq = np.full(grid.size, np.nan)
             mult = np.full(grid.size, complex(np.nan, np.nan))
             second_order = np.zeros(grid.size, dtype=bool)  # Richardson fell back there
+            steps = np.full(grid.size, self.steps)
             for task in tasks:
                 b = next(results)
+                steps[task.index] = b.steps
                 depth[task.index], kind[task.index] = b.depth_limit, b.kind
                 mult[task.index] = b.multiplier
                 second_order[task.index] = np.isfinite(b.depth_limit) & ~b.extrapolated
@@ -282,6 +284,9 @@ class SemiDiscretization:
                 warn = (f"{_title(case)}: {fallback_warning(grid[second_order], self.steps)}",)
             if above.any():
                 warn += (_above_warning(case, "sdm", grid, above, self.depth_max),)
+            if (raised := steps > self.steps).any():
+                note = resolution_note(grid[raised], steps[raised], self.steps)
+                warn += (f"{_title(case)}: {note}",)
             out.append(
                 CaseResult(
                     case.controller, case.rotor_speed, case.rotor_speed_label, boundary,

@@ -71,7 +71,7 @@ def run_sdm_task(
 
     sdm = Discretization(method.steps)
     args = [
-        (t.ss, model.cutting, model.spindle_speed[t.index], method.depth_max, sdm, guess)
+        (t.ss, model.cutting, model.spindle_speed[t.index], method.depth_max, sdm, guess, t.near)
         for t, guess in zip(tasks, _zoa_guesses(tasks, model), strict=True)
     ]
     n_speeds = sum(t.index.size for t in tasks)
@@ -142,8 +142,9 @@ def _sdm_task(
     depth_max: float,
     method: Any,
     zoa_depth: NDArray[np.float64],
+    near: float,
 ) -> Any:
     """One task's SDM boundary (module level, so that a worker can import it)."""
     from lobes.stability.sdm import sdm_boundary
 
-    return sdm_boundary(ss, cutting, speeds, depth_max, method, zoa_depth=zoa_depth)
+    return sdm_boundary(ss, cutting, speeds, depth_max, method, zoa_depth=zoa_depth, near=near)

@@ -60,7 +60,7 @@ X. Zhang, H. Ding, A full-discretization method for prediction of milling stabil
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -68,19 +68,30 @@ from numpy.typing import ArrayLike, NDArray
 from lobes._threads import single_blas_thread
 from lobes.cutting import Cutting
 from lobes.errors import UnstableStructureError
-from lobes.stability.sdm_map import monodromy_maps, period_maps, radii, step_schedule
+from lobes.stability.sdm_map import (
+    Schedule,
+    monodromy_maps,
+    period_maps,
+    radii,
+    step_schedule,
+)
 from lobes.stability.sdm_search import bifurcation_kind, search_critical_depth
 from lobes.structures import StateSpace
 from lobes.units import RPM
 
 __all__ = [
+    "MAX_RESOLVED_STEPS",
+    "STEPS_PER_CHATTER_PERIOD",
     "Discretization",
     "SdmBoundary",
     "critical_depth",
+    "dominant_structure_frequency",
     "fallback_warning",
     "monodromy",
+    "resolution_note",
     "sdm_boundary",
     "spectral_radius",
+    "steps_needed",
     "unfold_chatter_freq",
     "zoa_estimate",
 ]
@@ -107,6 +118,9 @@ class Discretization:
                        brackets (with Richardson the ``steps // 2`` one, as the scan did)
     route : str        'auto' | 'dense' | 'arnoldi': how multipliers are found (dense
                        ``eigvals`` of the formed map, or Arnoldi on the step maps)
+    resolve : bool     raise ``steps`` at a speed whose chatter period would span fewer
+                       than :data:`STEPS_PER_CHATTER_PERIOD` steps (:func:`sdm_boundary`);
+                       False: exactly ``steps`` everywhere (convergence studies)
 
     A crossing pair closer together than one scan ratio ``(1/scan_low)^(1/(scan−1))``
     (a narrow unstable island in depth) can be missed; raise ``scan`` to resolve it.
@@ -120,6 +134,7 @@ class Discretization:
     islands: bool = True
     island_steps: int = 0
     route: str = "auto"
+    resolve: bool = True
 
     def __post_init__(self) -> None:
         if int(self.steps) != self.steps or self.steps < 2:
@@ -157,6 +172,9 @@ class SdmBoundary:
                                                   the two step counts found different lobes)
     warnings      : tuple of str                  speeds whose depth may miss the accuracy
                                                   that ``steps`` promises, named in rpm
+    steps         : ndarray of int, shape (n,)    steps per tooth period used at each speed
+                                                  (above ``Discretization.steps`` where the
+                                                  resolution rule raised them)
     """
 
     spindle_speed: NDArray[np.float64]
@@ -167,6 +185,7 @@ class SdmBoundary:
     depth_max: float
     extrapolated: NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, dtype=bool))
     warnings: tuple[str, ...] = ()
+    steps: NDArray[np.int_] = field(default_factory=lambda: np.zeros(0, dtype=int))
 
 
 def _check(spindle_speed: float, depth: float) -> None:
@@ -303,6 +322,7 @@ def sdm_boundary(
     method: Discretization | None = None,
     rtol: float = 1e-4,
     zoa_depth: ArrayLike | None = None,
+    near: float | None = None,
 ) -> SdmBoundary:
     """Stability boundary on a spindle-speed grid.
 
@@ -313,6 +333,13 @@ def sdm_boundary(
            error is set by ``method.steps``, not by this)
     zoa_depth : shape (n,) [m], the ZOA limit at each speed, the search's first guess
                 (``method.start == 'zoa'``); computed from ``ss.frf`` when not given
+    near : [rad/s], the dominant structural frequency, near which the chatter frequency
+           is unfolded for the resolution rule; from ``ss.frf`` when not given
+
+    ``method.steps`` is a floor: at a speed whose limit puts fewer than
+    :data:`STEPS_PER_CHATTER_PERIOD` steps in one chatter period (low speeds, where a tooth
+    period spans many vibrations), the speed is solved again with enough steps
+    (docs/theory.md §6), up to :data:`MAX_RESOLVED_STEPS`; ``warnings`` says where.
 
     Raises :class:`~lobes.errors.UnstableStructureError` (the CLI names the field
     'structure') if the structure itself is unstable (ρ ≥ 1 at zero
@@ -322,11 +349,7 @@ def sdm_boundary(
     speeds = _checked_speeds(ss, spindle_speed, depth_max, rtol)
     n = speeds.size
     guess = _first_guesses(ss, cutting, speeds, method, zoa_depth)
-    schedules = (
-        step_schedule(cutting, method.steps),
-        step_schedule(cutting, method.steps // 2) if method.richardson else None,
-        step_schedule(cutting, method.island_steps) if method.island_steps else None,
-    )
+    schedules = _schedules(cutting, method)
     depth = np.full(n, np.inf)
     kind = np.full(n, "", dtype="<U4")
     freq = np.full(n, np.nan)
@@ -345,11 +368,112 @@ def sdm_boundary(
             kind[i] = bifurcation_kind(mu)
             freq[i] = abs(np.angle(mu)) / period
             mult[i] = mu
+    if near is None:
+        near = dominant_structure_frequency(ss)
+    steps = np.full(n, method.steps)
+    for _ in range(3 if method.resolve else 0):  # a finer map may chatter on another lobe
+        need = steps_needed(cutting, steps, speeds, freq, near)
+        redo = np.flatnonzero(np.isfinite(depth) & (need > steps))
+        if redo.size == 0:
+            break
+        for j in redo:
+            steps[j] = need[j]
+            finer = replace(method, steps=int(need[j]))
+            a_crit, mu, period, note = search_critical_depth(
+                ss, _schedules(cutting, finer), float(speeds[j]), float(depth_max), finer,
+                rtol, float(depth[j]),
+            )  # fmt: skip
+            lobes[j] = note == "lobes"
+            depth[j], kind[j], freq[j], mult[j] = np.inf, "", np.nan, complex(np.nan, np.nan)
+            if np.isfinite(a_crit):
+                depth[j] = a_crit
+                kind[j] = bifurcation_kind(mu)
+                freq[j] = abs(np.angle(mu)) / period
+                mult[j] = mu
     extrapolated = np.isfinite(depth) & ~lobes & method.richardson
     warnings: tuple[str, ...] = ()
     if lobes.any():
         warnings = (fallback_warning(speeds[lobes], method.steps),)
-    return SdmBoundary(speeds, depth, kind, freq, mult, float(depth_max), extrapolated, warnings)
+    raised = steps > method.steps
+    if raised.any():
+        warnings += (resolution_note(speeds[raised], steps[raised], method.steps),)
+    return SdmBoundary(
+        speeds, depth, kind, freq, mult, float(depth_max), extrapolated, warnings, steps
+    )
+
+
+STEPS_PER_CHATTER_PERIOD = 12
+"""Fewest steps of the finer map in one period of the chatter frequency. With Richardson
+extrapolation, 12 keeps the 1-DOF slotting benchmark within 0.5% of the converged limit
+down to 500 rpm, where 160 steps per tooth period alone (2.9 per chatter period) are 63%
+high (docs/theory.md §6)."""
+
+MAX_RESOLVED_STEPS = 4000
+"""The most steps per tooth period the resolution rule asks for: below about
+``Ω = MAX/(12·N)`` of the chatter frequency, the speed keeps fewer and says so."""
+
+
+def _schedules(
+    cutting: Cutting, method: Discretization
+) -> tuple[Schedule, Schedule | None, Schedule | None]:
+    return (
+        step_schedule(cutting, method.steps),
+        step_schedule(cutting, method.steps // 2) if method.richardson else None,
+        step_schedule(cutting, method.island_steps) if method.island_steps else None,
+    )
+
+
+def dominant_structure_frequency(ss: StateSpace) -> float:
+    """Frequency [rad/s] of the largest direct compliance ``|Gxx| + |Gyy|`` of ``ss`` on the
+    grid of :func:`zoa_estimate` (0.2× the lowest to 2× the highest modal frequency)."""
+    lam = np.linalg.eigvals(np.asarray(ss.a, float))
+    wd = np.abs(lam[lam.imag > 0]) if np.any(lam.imag > 0) else np.abs(lam)
+    w = np.linspace(0.2 * wd.min(), 2.0 * wd.max(), 1500)
+    g = ss.frf(w)
+    return float(w[int(np.argmax(np.abs(g[:, 0, 0]) + np.abs(g[:, 1, 1])))])
+
+
+def steps_needed(
+    cutting: Cutting,
+    steps: NDArray[np.int_],
+    spindle_speed: NDArray[np.float64],
+    chatter_freq: NDArray[np.float64],
+    near: float,
+) -> NDArray[np.int_]:
+    """Steps per tooth period that put :data:`STEPS_PER_CHATTER_PERIOD` steps in one chatter
+    period, shape (n,), at least ``steps`` (n,) and at most :data:`MAX_RESOLVED_STEPS`.
+
+    chatter_freq : principal frequencies [rad/s] (nan: no limit), unfolded near ``near``
+    [rad/s]; the step is the longest cutting step of ``steps`` per tooth period.
+    """
+    wc = np.abs(unfold_chatter_freq(chatter_freq, spindle_speed, cutting.teeth, near))
+    wc = np.where(np.isfinite(wc), np.maximum(wc, np.abs(np.nan_to_num(chatter_freq))), 0.0)
+    out = np.asarray(steps, dtype=int).copy()
+    for i in np.flatnonzero(wc > 0):
+        sch = step_schedule(cutting, int(out[i]))
+        h = float(sch.dtheta[sch.cut].max()) / float(spindle_speed[i])  # [s]
+        per_period = 2 * np.pi / (wc[i] * h)
+        if per_period < STEPS_PER_CHATTER_PERIOD:
+            want = int(np.ceil(out[i] * STEPS_PER_CHATTER_PERIOD / per_period))
+            out[i] = min(MAX_RESOLVED_STEPS, want + want % 2)
+    return out
+
+
+def resolution_note(speeds: NDArray[np.float64], used: NDArray[np.int_], steps: int) -> str:
+    """The note for speeds [rad/s] solved with more than ``steps`` steps (``used``)."""
+    rpm = np.asarray(speeds, dtype=float) / RPM
+    capped = used >= MAX_RESOLVED_STEPS
+    text = (
+        f"sdm: at {rpm.size} speed(s) from {rpm.min():.0f} to {rpm.max():.0f} rpm a chatter "
+        f"period spans fewer than {STEPS_PER_CHATTER_PERIOD} of the {steps} steps per tooth "
+        f"period, so they were solved with up to {int(used.max())} steps"
+    )
+    if capped.any():
+        text += (
+            f"; below {rpm[capped].max():.0f} rpm even {MAX_RESOLVED_STEPS} steps stay under "
+            f"{STEPS_PER_CHATTER_PERIOD} per chatter period: those limits are less accurate"
+        )
+    return text
 
 
 def fallback_warning(speeds: NDArray[np.float64], steps: int, most: int = 8) -> str:
