@@ -68,6 +68,12 @@ from numpy.typing import ArrayLike, NDArray
 from lobes._threads import single_blas_thread
 from lobes.cutting import Cutting
 from lobes.errors import UnstableStructureError
+from lobes.stability.sdm_delays import (
+    delay_critical_depth,
+    delay_maps,
+    delay_schedule,
+    needs_delays,
+)
 from lobes.stability.sdm_map import monodromy_maps, period_maps, radii, step_schedule
 from lobes.stability.sdm_search import bifurcation_kind, search_critical_depth
 from lobes.structures import StateSpace
@@ -190,6 +196,9 @@ def monodromy(
     """
     method = method or Discretization()
     _check(spindle_speed, depth)
+    if needs_delays(cutting):
+        sch = delay_schedule(cutting, method.steps, depth)
+        return delay_maps(ss, sch, sch.dtheta / spindle_speed, depth).formed()
     per = period_maps(ss, step_schedule(cutting, method.steps), spindle_speed)
     return np.asarray(monodromy_maps(per, np.array([float(depth)]))[0], dtype=float)
 
@@ -213,6 +222,10 @@ def spectral_radius(
     _check(spindle_speed, depth)
     if route not in ("auto", "dense", "arnoldi"):
         raise ValueError(f"route must be auto, dense or arnoldi, got {route!r}")
+    if needs_delays(cutting):
+        sch = delay_schedule(cutting, method.steps, depth)
+        mu1 = delay_maps(ss, sch, sch.dtheta / spindle_speed, depth).leading(route)
+        return abs(mu1), mu1
     per = period_maps(ss, step_schedule(cutting, method.steps), spindle_speed)
     rho, mu = radii(per, np.array([float(depth)]), route)
     return float(rho[0]), complex(mu[0])
@@ -322,11 +335,15 @@ def sdm_boundary(
     speeds = _checked_speeds(ss, spindle_speed, depth_max, rtol)
     n = speeds.size
     guess = _first_guesses(ss, cutting, speeds, method, zoa_depth)
-    schedules = (
-        step_schedule(cutting, method.steps),
-        step_schedule(cutting, method.steps // 2) if method.richardson else None,
-        step_schedule(cutting, method.island_steps) if method.island_steps else None,
-    )
+    # A helix, variable pitch or runout: several delays, maps built per depth (sdm_delays).
+    delays = needs_delays(cutting)
+    schedules = None
+    if not delays:
+        schedules = (
+            step_schedule(cutting, method.steps),
+            step_schedule(cutting, method.steps // 2) if method.richardson else None,
+            step_schedule(cutting, method.island_steps) if method.island_steps else None,
+        )
     depth = np.full(n, np.inf)
     kind = np.full(n, "", dtype="<U4")
     freq = np.full(n, np.nan)
@@ -336,9 +353,14 @@ def sdm_boundary(
         # Continuation: the neighbouring speed's depth is the closer guess, except where no
         # limit was found there (then the ZOA limit at this speed).
         g = float(depth[i - 1]) if i > 0 and np.isfinite(depth[i - 1]) else float(guess[i])
-        a_crit, mu, period, note = search_critical_depth(
-            ss, schedules, float(omega), float(depth_max), method, rtol, g
-        )
+        if schedules is None:
+            a_crit, mu, period, note = delay_critical_depth(
+                ss, cutting, float(omega), float(depth_max), method, rtol, g
+            )
+        else:
+            a_crit, mu, period, note = search_critical_depth(
+                ss, schedules, float(omega), float(depth_max), method, rtol, g
+            )
         lobes[i] = note == "lobes"
         if np.isfinite(a_crit):
             depth[i] = a_crit

@@ -1,6 +1,6 @@
 """The critical-depth search of the SDM at one spindle speed (docs/theory.md §6).
 
-On a fixed fine geometric grid of depths (:class:`_Search`): a bracket from a guess (the ZOA
+On a fixed fine geometric grid of depths (:class:`Search`): a bracket from a guess (the ZOA
 limit, the neighbouring speed's depth) or the scan from the bottom, the island check below
 the bracket, and the crossing in its cell solved on the n×n characteristic function
 (:func:`_char_root`); :func:`search_critical_depth` combines the fine and coarse maps by Richardson
@@ -10,6 +10,7 @@ over speeds in :mod:`lobes.stability.sdm`.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -34,7 +35,9 @@ if TYPE_CHECKING:
     from lobes.stability.sdm import Discretization
 
 __all__ = [
+    "Search",
     "bifurcation_kind",
+    "combined_search",
     "search_critical_depth",
 ]  # internal to lobes.stability
 
@@ -108,7 +111,7 @@ def _char_root(
     return a, complex(np.exp(1j * th))
 
 
-class _Search:
+class Search:
     """Critical-depth search on one map, on a fixed fine geometric grid of depths.
 
     ``fine[k] = depth_max·q^(k − K)``, with the scan grid's ratio an integer power of q
@@ -120,14 +123,28 @@ class _Search:
     """
 
     def __init__(self, per: Period, depth_max: float, method: Discretization, rtol: float) -> None:
-        self.per, self.rtol, self.route = per, rtol, method.route
+        self.per = per
+        dim = per.c.shape[1] + per.c.shape[0] * per.schedule.cut.size
+        self._grid(depth_max, method, rtol, dim)
+
+    def _grid(self, depth_max: float, method: Discretization, rtol: float, dim: int) -> None:
+        self.rtol, self.route = rtol, method.route
         self.sub = _SUBDIV
         size = self.sub * (method.scan - 1) + 1
         self.fine = depth_max * np.geomspace(method.scan_low, 1.0, size)
         self.cache: dict[int, tuple[float, complex]] = {}
-        dim = per.c.shape[1] + per.c.shape[0] * per.schedule.cut.size
         self.dense = method.route == "dense" or (method.route == "auto" and dim <= DENSE_MAX_DIM)
         self.extra: dict[float, tuple[float, complex]] = {}
+
+    def _radii(
+        self, depth: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
+        """Spectral radius and critical multiplier at each depth [m]."""
+        return radii(self.per, depth, self.route)
+
+    def _root(self, lo: float, hi: float, k: int) -> tuple[float, complex] | None:
+        """The crossing in [lo, hi] without eigenvalues, or None (then brentq on ρ − 1)."""
+        return _char_root(self.per, lo, hi, self.cache[k + 1], self.cache.get(k), self.rtol)
 
     def rho(self, index: ArrayLike) -> NDArray[np.float64]:
         k = np.atleast_1d(np.asarray(index, dtype=int))
@@ -139,7 +156,7 @@ class _Search:
             near = near[(near >= 0) & (near < self.fine.size)]
             todo = np.array([i for i in near.tolist() if i not in self.cache], dtype=int)
         if todo.size:
-            r, mu = radii(self.per, self.fine[todo], self.route)
+            r, mu = self._radii(self.fine[todo])
             self.cache.update(
                 zip(todo.tolist(), zip(r.tolist(), mu.tolist(), strict=True), strict=True)
             )
@@ -147,7 +164,7 @@ class _Search:
 
     def _at(self, depth: float) -> tuple[float, complex]:
         if depth not in self.extra:
-            r, mu = radii(self.per, np.array([depth]), self.route)
+            r, mu = self._radii(np.array([depth]))
             self.extra[depth] = (float(r[0]), complex(mu[0]))
         return self.extra[depth]
 
@@ -166,7 +183,7 @@ class _Search:
         """
         lo = float(self.fine[k]) if k >= 0 else 0.0
         hi = float(self.fine[k + 1])
-        found = _char_root(self.per, lo, hi, self.cache[k + 1], self.cache.get(k), self.rtol)
+        found = self._root(lo, hi, k)
         if found is not None:
             return found
 
@@ -245,7 +262,10 @@ class _Search:
         "possibly not": the caller then runs :meth:`scan` as before, so a boundary does not
         depend on this shortcut."""
         idx = np.arange(0, self.fine.size, self.sub)
-        depth = self.fine[idx[idx < below]]
+        return self._stable(self.fine[idx[idx < below]])
+
+    def _stable(self, depth: NDArray[np.float64]) -> bool:
+        """Whether ρ < 1 at every depth [m] (see :meth:`stable_below`)."""
         depth = depth[~certified_stable(self.per, depth)]
         if depth.size == 0:
             return True
@@ -258,7 +278,7 @@ class _Search:
         return bool(np.all(rho < 1.0))
 
     def first_crossing(
-        self, guess: float | None, islands: bool, check: _Search | None = None
+        self, guess: float | None, islands: bool, check: Search | None = None
     ) -> tuple[float, complex]:
         """Lowest crossing of ρ = 1 (ρ < 1 at 0), or (inf, nan) if ρ < 1 on the scan grid.
 
@@ -306,16 +326,34 @@ def search_critical_depth(
     """
     fine_sch, coarse_sch, island_sch = schedules
 
-    def search(schedule: Schedule) -> _Search:
-        return _Search(period_maps(ss, schedule, spindle_speed), depth_max, method, rtol)
+    def search(schedule: Schedule) -> Search:
+        return Search(period_maps(ss, schedule, spindle_speed), depth_max, method, rtol)
 
     fine = search(fine_sch)
-    period = fine.per.period
     check = None if island_sch is None else search(island_sch)
-    if coarse_sch is None:
+    coarse = None if coarse_sch is None else search(coarse_sch)
+    ratio = 0.0 if coarse_sch is None else float(fine_sch.cut.sum() / coarse_sch.cut.sum())
+    return combined_search(
+        fine, coarse, check, lambda _: ratio, fine.per.period, depth_max, method, guess
+    )
+
+
+def combined_search(
+    fine: Search,
+    coarse: Search | None,
+    check: Search | None,
+    ratio: Callable[[float], float],
+    period: float,
+    depth_max: float,
+    method: Discretization,
+    guess: float | None,
+) -> tuple[float, complex, float, str]:
+    """:func:`search_critical_depth` on given searches: ``fine``, ``coarse`` (None: no
+    Richardson), the island ``check``; ``ratio(depth)`` is the step ratio fine/coarse of the
+    maps at a depth [m], ``period`` the map's period [s]."""
+    if coarse is None:
         root, mu = fine.first_crossing(guess, method.islands, check)
         return root, mu, period, ""
-    coarse = search(coarse_sch)
     a_c, mu_c = coarse.first_crossing(guess, method.islands, check)
     if not np.isfinite(a_c):
         if fine.rho(fine.fine.size - 1)[0] < 1.0:
@@ -333,6 +371,6 @@ def search_critical_depth(
     if bifurcation_kind(mu_f) != bifurcation_kind(mu_c) or abs(mu_f - mu_c) > 0.1:
         # Different branches at the two resolutions (a lobe intersection): no extrapolation.
         return a_f, mu_f, period, "lobes"
-    r = fine_sch.cut.sum() / coarse_sch.cut.sum()
+    r = ratio(a_f)
     a = a_f + (a_f - a_c) / (r**2 - 1.0)
     return (a if a <= depth_max else np.inf), mu_f, period, ""

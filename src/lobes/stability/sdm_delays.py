@@ -1,0 +1,431 @@
+"""The SDM with several delays: helix, variable pitch and runout (docs/theory.md §6).
+
+The straight, uniform cutter has one delay, the tooth period, and one period map
+(:mod:`lobes.stability.sdm_map`). The cut features give each tooth ``j`` its own surface
+``k`` and delay ``Δθ_jk/Ω`` (:mod:`lobes.engagement`), so the force is
+
+    f(t) = b · Σ_ℓ K_ℓ(t) (u(t) − u(t − τ_ℓ)),
+
+a sum over the delayed terms ``ℓ`` (the distinct lags ``Δθ_jk``), each ``K_ℓ`` the teeth's
+matrices that regenerate at that lag, averaged over the depth with a helix. The period is the
+tooth period for a uniform cutter without runout (a helix alone), else one revolution.
+
+The building blocks, reusable for any per-step schedule of directional matrices and delays:
+
+- :class:`DelaySchedule`: one period in cutter angle: the steps (aligned on every tooth's
+  entry and exit, and with a helix where the top edge enters or leaves), and per step the
+  one-sided matrices ``K_ℓ`` of each lag at both ends.
+- :func:`delay_maps`: the step exponentials for given step durations (the exact ``e^{A h}``
+  and the force-ramp integrals of the full discretization of Ding et al. 2010) and the
+  one-period map as a sparse block lower-triangular system in the node states: a delayed
+  sample ``u(t_p − τ_ℓ)`` that falls between two nodes is interpolated linearly between
+  them, as in the semi-discretization of Insperger & Stépán (2004) for a delay that is not a
+  whole number of steps.
+- :class:`DelayPeriod`: that map at one depth, as a ``LinearOperator`` for ARPACK, or formed.
+
+The depth enters nonlinearly with a helix (the depth sets the top edge's lag), so a map is
+built per depth; the critical-depth search is the one of :mod:`lobes.stability.sdm_search`.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+import scipy.sparse
+import scipy.sparse.linalg
+from numpy.typing import NDArray
+
+from lobes.cutting import Cutting
+from lobes.engagement import engagement, tooth_matrices, tooth_offsets
+from lobes.stability.sdm_map import DENSE_MAX_DIM, Schedule, period_maps
+from lobes.stability.sdm_search import Search, combined_search
+from lobes.structures import StateSpace
+
+if TYPE_CHECKING:
+    from lobes.stability.sdm import Discretization
+
+__all__ = [
+    "DelayPeriod",
+    "DelaySchedule",
+    "DelaySearch",
+    "delay_critical_depth",
+    "delay_maps",
+    "delay_schedule",
+    "needs_delays",
+    "period_angle",
+]
+
+_ARNOLDI_K = 6
+_ARNOLDI_TOL = 1e-7
+# Node angles this close [rad] are one node, and a delayed sample this close to a node is
+# that node's value (an exact multiple of the step gives the plain delayed node).
+_SNAP = 1e-9
+
+
+def needs_delays(cutting: Cutting) -> bool:
+    """Whether the cut needs this module: a helix, variable pitch or runout."""
+    return not cutting.straight
+
+
+def period_angle(cutting: Cutting) -> float:
+    """The cut's period in cutter angle [rad]: the pitch 2π/N for a uniform cutter without
+    runout (every tooth alike, a helix or not), else one revolution 2π."""
+    has_runout = cutting.runout is not None and any(r != 0.0 for r in cutting.runout)
+    return 2 * np.pi / cutting.teeth if cutting.uniform_pitch and not has_runout else 2 * np.pi
+
+
+@dataclass(frozen=True)
+class DelaySchedule:
+    """One period in cutter angle with several delays, for one depth.
+
+    dtheta : (M,) [rad]          the steps; node i+1 is node i plus dtheta[i], node M is node 0
+                                 of the next period
+    cut : (M,) bool              cutting step (force interpolated) or free flight
+    lag : (L,) [rad]             the delayed terms' lags Δθ (delay τ_ℓ = lag_ℓ/Ω at constant
+                                 speed), each ≤ the period
+    k_start, k_end : (M, L, 2, 2)   ½·Kt·(depth-averaged matrix of the teeth regenerating at
+                                 lag ℓ) just after node i and just before node i+1 [N/m² per
+                                 m of depth]
+    period : float [rad]         the period in cutter angle (sum of dtheta)
+    """
+
+    dtheta: NDArray[np.float64]
+    cut: NDArray[np.bool_]
+    lag: NDArray[np.float64]
+    k_start: NDArray[np.float64]
+    k_end: NDArray[np.float64]
+    period: float
+
+    @property
+    def node_angle(self) -> NDArray[np.float64]:
+        """Angle of nodes 0..M [rad] from the period's start, shape (M+1,)."""
+        return np.concatenate([[0.0], np.cumsum(self.dtheta)])
+
+
+def delay_schedule(cutting: Cutting, steps: int, depth: float) -> DelaySchedule:
+    """The schedule of ``cutting`` at axial depth ``depth`` [m] (it matters with a helix only),
+    ``steps`` steps across the cutting part of each tooth pass on average (so a period of one
+    revolution has ``N·steps`` cutting steps)."""
+    period = period_angle(cutting)
+    eng = engagement(cutting)
+    off = tooth_offsets(cutting)
+    kr = cutting.kr
+    psi = 0.0
+    if cutting.helix_angle > 0.0:
+        assert cutting.tool_diameter is not None
+        psi = 2.0 * depth * np.tan(cutting.helix_angle) / cutting.tool_diameter
+    # With a uniform period every tooth passes once in it: tooth j's bottom edge is at
+    # θ + off_j, θ in [0, period).
+    starts = np.mod(eng.lo - off[eng.tooth], period)
+    ends = np.mod(eng.hi - off[eng.tooth], period)
+    breaks = [0.0, period, *starts, *ends]
+    if psi > 0.0:
+        breaks += [*np.mod(starts + psi, period), *np.mod(ends + psi, period)]
+    b = np.unique(np.asarray(breaks))
+    keep = np.concatenate([[True], np.diff(b) > _SNAP * period])
+    b = b[keep]
+    b[-1] = period if abs(b[-1] - period) < _SNAP * period else b[-1]
+    if b[-1] != period:
+        b = np.append(b, period)
+    lags = np.unique(np.round(eng.lag, 12))
+    term = np.searchsorted(lags, np.round(eng.lag, 12))
+    n_terms = lags.size
+
+    def pieces_at(
+        theta: NDArray[np.float64], inside: NDArray[np.bool_] | None
+    ) -> NDArray[np.float64]:
+        """(len(theta), L, 2, 2): Σ over pieces of each lag; ``inside`` (pieces,) decides
+        straight teeth's membership (the segment midpoint's)."""
+        out = np.zeros((theta.size, n_terms, 2, 2))
+        for p in range(eng.tooth.size):
+            phi = theta + off[eng.tooth[p]]
+            mat = tooth_matrices(
+                phi, float(eng.lo[p]), float(eng.hi[p]), kr, psi,
+                None if inside is None else bool(inside[p]),
+            )  # fmt: skip
+            out[:, term[p]] += mat
+        return out
+
+    segments = []
+    for lo, hi in itertools.pairwise(b):
+        mid = np.array([0.5 * (lo + hi)])
+        inside = None
+        if psi == 0.0:
+            w = np.mod(mid[0] + off[eng.tooth], 2 * np.pi)
+            inside = (w >= eng.lo) & (w <= eng.hi)
+            active = bool(inside.any())
+        else:
+            active = bool(np.abs(pieces_at(mid, None)).max() > 0.0)
+        segments.append((float(lo), float(hi), active, inside))
+    cut_length = sum(hi - lo for lo, hi, active, _ in segments if active)
+    total = steps * cutting.teeth * period / (2 * np.pi)
+    dtheta: list[float] = []
+    cut: list[bool] = []
+    k_start: list[NDArray[np.float64]] = []
+    k_end: list[NDArray[np.float64]] = []
+    zero = np.zeros((n_terms, 2, 2))
+    for lo, hi, active, inside in segments:
+        if not active:
+            dtheta.append(hi - lo)
+            cut.append(False)
+            k_start.append(zero)
+            k_end.append(zero)
+            continue
+        m = max(1, round(total * (hi - lo) / cut_length))
+        k = 0.5 * cutting.kt * pieces_at(np.linspace(lo, hi, m + 1), inside)
+        dtheta.extend([(hi - lo) / m] * m)
+        cut.extend([True] * m)
+        k_start.extend(k[:-1])
+        k_end.extend(k[1:])
+    return DelaySchedule(
+        np.asarray(dtheta), np.asarray(cut), lags, np.asarray(k_start), np.asarray(k_end), period
+    )
+
+
+def _delayed_nodes(
+    sch: DelaySchedule,
+) -> tuple[NDArray[np.int_], NDArray[np.float64]]:
+    """For every node p = 0..M and lag ℓ, the node g (global: g < 0 is node g + M of the
+    previous period) at or before the delayed angle ``θ_p − lag_ℓ``, and the weight w of
+    node g + 1 (linear interpolation). Shapes (M+1, L)."""
+    theta = sch.node_angle
+    m = sch.dtheta.size
+    ext = np.concatenate([theta[:-1] - sch.period, theta])  # global nodes −M .. M
+    target = theta[:, None] - sch.lag[None, :]
+    idx = np.searchsorted(ext, target + _SNAP, side="right") - 1
+    idx = np.clip(idx, 0, ext.size - 2)
+    left, right = ext[idx], ext[idx + 1]
+    w = np.clip((target - left) / (right - left), 0.0, 1.0)
+    w = np.where(w < _SNAP, 0.0, w)
+    return idx - m, w
+
+
+@dataclass(frozen=True)
+class DelayPeriod:
+    """The one-period map at one depth, ``z ↦ Mz`` with ``z = [x_0 (n); v_0 … v_{M−1} (r
+    each)]``, v the displacement at the nodes of the previous period in rank(C) coordinates.
+
+    The node states ``X = [x_1 … x_M]`` solve ``L X = R z`` (L sparse block lower-triangular:
+    each step's own implicit term, the previous node, and earlier nodes of this period that a
+    short delay reaches); the map is ``z ↦ [x_M; C x_0; C x_1 … C x_{M−1}]``.
+
+    period : float [s], the period's duration
+    """
+
+    lower: scipy.sparse.csc_matrix
+    rhs: scipy.sparse.csr_matrix
+    c: NDArray[np.float64]
+    period: float
+
+    @property
+    def dim(self) -> int:
+        return int(self.rhs.shape[1])
+
+    def operator(self) -> scipy.sparse.linalg.LinearOperator:
+        lu = scipy.sparse.linalg.splu(self.lower, permc_spec="NATURAL")
+        r, n = self.c.shape
+        m = self.lower.shape[0] // n
+        dim = self.dim
+
+        def apply(z: NDArray[np.float64]) -> NDArray[np.float64]:
+            z = np.ravel(z)
+            xs = lu.solve(self.rhs @ z).reshape(m, n)
+            out = np.empty(dim)
+            out[:n] = xs[-1]
+            out[n : n + r] = self.c @ z[:n]
+            out[n + r :] = (xs[:-1] @ self.c.T).ravel()
+            return out
+
+        return scipy.sparse.linalg.LinearOperator((dim, dim), matvec=apply, dtype=float)
+
+    def formed(self) -> NDArray[np.float64]:
+        """The map as a dense (dim, dim) matrix."""
+        lu = scipy.sparse.linalg.splu(self.lower, permc_spec="NATURAL")
+        r, n = self.c.shape
+        m = self.lower.shape[0] // n
+        xs = lu.solve(self.rhs.toarray()).reshape(m, n, self.dim)
+        out = np.empty((self.dim, self.dim))
+        out[:n] = xs[-1]
+        out[n : n + r] = 0.0
+        out[n : n + r, :n] = self.c
+        out[n + r :] = np.einsum("rn,mnd->mrd", self.c, xs[:-1]).reshape(-1, self.dim)
+        return out
+
+    def leading(self, route: str = "auto") -> complex:
+        """Largest-modulus multiplier (dense ``eigvals`` for a small map, else ARPACK with a
+        seeded start vector, so serial and parallel sweeps agree bit for bit)."""
+        dim = self.dim
+        if route == "dense" or (route == "auto" and dim <= DENSE_MAX_DIM):
+            mu = np.linalg.eigvals(self.formed())
+            return complex(mu[np.argmax(np.abs(mu))])
+        v0 = np.random.default_rng(dim).standard_normal(dim)
+        try:
+            mu = scipy.sparse.linalg.eigs(
+                self.operator(), k=min(_ARNOLDI_K, dim - 2), which="LM", tol=_ARNOLDI_TOL,
+                v0=v0, return_eigenvectors=False,
+            )  # fmt: skip
+        except scipy.sparse.linalg.ArpackNoConvergence:
+            mu = np.linalg.eigvals(self.formed())
+        return complex(mu[np.argmax(np.abs(mu))])
+
+
+def delay_maps(
+    ss: StateSpace, sch: DelaySchedule, durations: NDArray[np.float64], depth: float
+) -> DelayPeriod:
+    """The one-period map of ``ss`` cutting at ``depth`` [m] on schedule ``sch`` whose steps
+    last ``durations`` [s] (``sch.dtheta/Ω`` at constant speed), shape (M,)."""
+    h = np.asarray(durations, dtype=float)
+    # The step exponentials as sdm_map computes them (schedule's matrices unused here).
+    m = h.size
+    blank = Schedule(h, sch.cut, np.zeros((m, 2, 2)), np.zeros((m, 2, 2)))
+    per = period_maps(ss, blank, 1.0)
+    phi, g0, g1, c = per.phi, per.g0, per.g1, per.c
+    r, n = c.shape
+    u, _, _ = np.linalg.svd(np.asarray(ss.c, float))
+    ur = u[:, :r]
+    b = float(depth)
+    kp_start = sch.k_start.sum(axis=1)  # (M, 2, 2): the present u(t) term, Σ_ℓ K_ℓ
+    kp_end = sch.k_end.sum(axis=1)
+    cfull = ur @ c  # (2, n) = C
+    diag = np.eye(n)[None] - b * g1 @ kp_end @ cfull  # D_i, (M, n, n)
+    prev = phi + b * g0 @ kp_start @ cfull  # E_i
+    # Delayed terms: + b G0 K⁺_ℓ U ũ(θ_i − lag) + b G1 K⁻_ℓ U ũ(θ_{i+1} − lag) on the left.
+    g, w = _delayed_nodes(sch)  # (M+1, L)
+    q_start = b * np.einsum("mij,mljk,kr->mlir", g0, sch.k_start, ur)  # (M, L, n, r)
+    q_end = b * np.einsum("mij,mljk,kr->mlir", g1, sch.k_end, ur)
+    # Each delayed sample as (step row i, global node, weight, block n×r).
+    rows_l, cols_l, vals_l = [], [], []  # into L (x_1..x_M), n×n blocks after ·c
+    rows_r, cols_r, vals_r = [], [], []  # into R (z), blocks n×n (x_0) or n×r (v)
+    steps = np.arange(m)
+    ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    ir, jr = np.meshgrid(np.arange(n), np.arange(r), indexing="ij")
+
+    def add_x(i: NDArray[np.int_], node: NDArray[np.int_], blk: NDArray[np.float64]) -> None:
+        """Blocks blk (k, n, n) at row block i, acting on x at global node ``node`` ≥ 0."""
+        inner = node >= 1
+        if inner.any():
+            rows_l.append((i[inner, None, None] * n + ii).ravel())
+            cols_l.append(((node[inner] - 1)[:, None, None] * n + jj).ravel())
+            vals_l.append(blk[inner].ravel())
+        first = node == 0
+        if first.any():
+            rows_r.append((i[first, None, None] * n + ii).ravel())
+            cols_r.append(np.broadcast_to(jj, (int(first.sum()), n, n)).ravel())
+            vals_r.append(-blk[first].ravel())
+
+    def add_v(i: NDArray[np.int_], node: NDArray[np.int_], blk: NDArray[np.float64]) -> None:
+        """Blocks blk (k, n, r) acting on v at previous-period node ``node + M``."""
+        rows_r.append((i[:, None, None] * n + ir).ravel())
+        cols_r.append((n + (node + m)[:, None, None] * r + jr).ravel())
+        vals_r.append(-blk.ravel())
+
+    add_x(steps, steps + 1, diag)
+    add_x(steps, steps, -prev)
+    cut = sch.cut
+    for side, q, at in ((0, q_start, g[:-1]), (1, q_end, g[1:])):
+        wt = w[:-1] if side == 0 else w[1:]
+        for ell in range(sch.lag.size):
+            for node, weight in ((at[:, ell], 1.0 - wt[:, ell]), (at[:, ell] + 1, wt[:, ell])):
+                use = cut & (weight != 0.0)
+                if not use.any():
+                    continue
+                blk = weight[use, None, None] * q[use, ell]  # (k, n, r)
+                # A node up to i + 1 keeps L block lower-triangular (a delay shorter than
+                # a step reaches the implicit node itself).
+                i, nd = steps[use], node[use]
+                past = nd < 0
+                if past.any():
+                    add_v(i[past], nd[past], blk[past])
+                now = ~past
+                if now.any():
+                    add_x(i[now], nd[now], blk[now] @ c)
+    dim_x = n * m
+    lower = scipy.sparse.coo_matrix(
+        (np.concatenate(vals_l), (np.concatenate(rows_l), np.concatenate(cols_l))),
+        shape=(dim_x, dim_x),
+    ).tocsc()
+    dim = n + r * m
+    rhs = scipy.sparse.coo_matrix(
+        (np.concatenate(vals_r), (np.concatenate(rows_r), np.concatenate(cols_r))),
+        shape=(dim_x, dim),
+    ).tocsr()
+    return DelayPeriod(lower, rhs, c, float(h.sum()))
+
+
+class _Maps:
+    """The maps of one cut at one speed, built per depth (cached): with a helix the schedule
+    itself depends on the depth, without one only the cutting terms do."""
+
+    def __init__(self, ss: StateSpace, cutting: Cutting, steps: int, spindle_speed: float) -> None:
+        self.ss, self.cutting, self.steps, self.speed = ss, cutting, steps, spindle_speed
+        self.fixed = None if cutting.helix_angle > 0.0 else delay_schedule(cutting, steps, 0.0)
+
+    def schedule(self, depth: float) -> DelaySchedule:
+        if self.fixed is not None:
+            return self.fixed
+        return delay_schedule(self.cutting, self.steps, depth)
+
+    def at(self, depth: float) -> DelayPeriod:
+        sch = self.schedule(depth)
+        return delay_maps(self.ss, sch, sch.dtheta / self.speed, depth)
+
+    def cut_steps(self, depth: float) -> int:
+        return int(self.schedule(depth).cut.sum())
+
+
+class DelaySearch(Search):
+    """:class:`~lobes.stability.sdm_search.Search` on the several-delay maps: the same depth
+    grid, bracket, island check and Richardson, with each depth's map built afresh and its
+    crossing solved by ``brentq`` on ρ − 1 (the n×n characteristic function needs a single
+    delay equal to the period)."""
+
+    def __init__(self, maps: _Maps, depth_max: float, method: Discretization, rtol: float) -> None:
+        self.maps = maps
+        sch = maps.schedule(depth_max)
+        r = np.linalg.matrix_rank(np.asarray(maps.ss.c, float))
+        self._grid(depth_max, method, rtol, maps.ss.a.shape[0] + r * sch.cut.size)
+
+    def _radii(
+        self, depth: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
+        mu = np.array([self.maps.at(float(a)).leading(self.route) for a in depth], dtype=complex)
+        return np.abs(mu), mu
+
+    def _root(self, lo: float, hi: float, k: int) -> tuple[float, complex] | None:
+        return None
+
+    def _stable(self, depth: NDArray[np.float64]) -> bool:
+        # The scan that follows a "no" evaluates the same depths: cache them.
+        return bool(np.all(self.rho([self.index_of(float(a)) for a in depth]) < 1.0))
+
+
+def delay_critical_depth(
+    ss: StateSpace,
+    cutting: Cutting,
+    spindle_speed: float,
+    depth_max: float,
+    method: Discretization,
+    rtol: float,
+    guess: float | None,
+) -> tuple[float, complex, float, str]:
+    """:func:`~lobes.stability.sdm_search.search_critical_depth` for a cut with a helix,
+    variable pitch or runout: the critical depth [m], its multiplier, the period [s], a
+    note."""
+
+    def search(steps: int) -> tuple[DelaySearch, _Maps]:
+        maps = _Maps(ss, cutting, steps, spindle_speed)
+        return DelaySearch(maps, depth_max, method, rtol), maps
+
+    fine, fine_maps = search(method.steps)
+    coarse, coarse_maps = search(method.steps // 2) if method.richardson else (None, None)
+    check = search(method.island_steps)[0] if method.island_steps else None
+    period = period_angle(cutting) / spindle_speed
+
+    def ratio(depth: float) -> float:
+        assert coarse_maps is not None
+        return fine_maps.cut_steps(depth) / coarse_maps.cut_steps(depth)
+
+    return combined_search(fine, coarse, check, ratio, period, depth_max, method, guess)
