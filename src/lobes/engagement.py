@@ -21,6 +21,7 @@ the time-varying force.
 from __future__ import annotations
 
 import itertools
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -77,6 +78,7 @@ def _lags(cutting: Cutting) -> NDArray[np.float64]:
     return lag
 
 
+@functools.lru_cache(maxsize=64)
 def engagement(cutting: Cutting) -> Engagement:
     """The pieces of the immersion arc over which each tooth cuts, and whose surface.
 
@@ -153,38 +155,43 @@ def directional_antiderivative(phi: ArrayLike, kr: float) -> NDArray[np.float64]
 
 def tooth_matrices(
     phi: ArrayLike,
-    lo: float,
-    hi: float,
+    lo: ArrayLike,
+    hi: ArrayLike,
     kr: float,
     lag_span: float,
-    straight_inside: bool | None = None,
+    straight_inside: ArrayLike | None = None,
 ) -> NDArray[np.float64]:
-    """Directional matrix of one engagement piece [lo, hi] [rad] for bottom-edge angles ``phi``
-    [rad], averaged over the depth, shape ``phi.shape + (2, 2)``.
+    """Directional matrix of engagement pieces [lo, hi] [rad] for bottom-edge angles ``phi``
+    [rad], averaged over the depth, shape ``broadcast(phi, lo, hi).shape + (2, 2)``.
 
     ``lag_span`` = ``ψ_b = 2 b tan β / D`` [rad], the top edge's lag: the result is
     ``(1/ψ_b) ∫_{φ−ψ_b}^{φ} A(θ)·[θ ∈ piece (mod 2π)] dθ``, which is the average over
     ``z ∈ [0, b]`` of the straight-tooth matrices ``A(φ − ψ(z))`` (ψ linear in z). With
     ``lag_span`` 0 it is ``A(φ)`` where ``φ`` (mod 2π) is inside the piece; on the piece's
-    ends, ``straight_inside`` (if given) decides instead, so that a step's one-sided value
-    is the inside one.
+    ends, ``straight_inside`` (if given, broadcast likewise) decides instead, so that a
+    step's one-sided value is the inside one.
     """
-    p = np.asarray(phi, dtype=float)
+    p, lo_, hi_ = np.broadcast_arrays(
+        np.asarray(phi, dtype=float), np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    )
     if lag_span == 0.0:
         a = time_varying_directional_matrix(p, 0.0, 2 * np.pi, kr)
         if straight_inside is None:
             w = np.mod(p, 2 * np.pi)
-            inside = (w >= lo) & (w <= hi)
+            inside = (w >= lo_) & (w <= hi_)
         else:
-            inside = np.full(p.shape, straight_inside)
+            inside = np.broadcast_to(np.asarray(straight_inside, dtype=bool), p.shape)
         return np.asarray(a * inside[..., None, None], dtype=float)
     top = np.mod(p, 2 * np.pi)
     bottom = top - lag_span
     out = np.zeros((*p.shape, 2, 2))
     # The window [φ − ψ_b, φ] against every copy [lo + 2πm, hi + 2πm] it can meet.
     for m in range(-int(np.ceil(lag_span / (2 * np.pi))) - 1, 1):
-        a = np.maximum(bottom, lo + 2 * np.pi * m)
-        b = np.minimum(top, hi + 2 * np.pi * m)
-        b = np.maximum(a, b)
-        out += directional_antiderivative(b, kr) - directional_antiderivative(a, kr)
+        a = np.maximum(bottom, lo_ + 2 * np.pi * m)
+        b = np.maximum(a, np.minimum(top, hi_ + 2 * np.pi * m))
+        met = b > a
+        if met.any():
+            out[met] += directional_antiderivative(b[met], kr) - directional_antiderivative(
+                a[met], kr
+            )
     return out / lag_span

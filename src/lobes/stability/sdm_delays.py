@@ -29,7 +29,6 @@ built per depth; the critical-depth search is the one of :mod:`lobes.stability.s
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -40,8 +39,16 @@ from numpy.typing import NDArray
 
 from lobes.cutting import Cutting
 from lobes.engagement import engagement, tooth_matrices, tooth_offsets
-from lobes.stability.sdm_map import DENSE_MAX_DIM, Schedule, period_maps
-from lobes.stability.sdm_search import Search, combined_search
+from lobes.stability.sdm_map import (
+    DENSE_MAX_DIM,
+    Period,
+    Schedule,
+    certified_stable,
+    characteristic_function,
+    period_maps,
+    radii,
+)
+from lobes.stability.sdm_search import Search, char_root, combined_search
 from lobes.structures import StateSpace
 
 if TYPE_CHECKING:
@@ -51,6 +58,7 @@ __all__ = [
     "DelayPeriod",
     "DelaySchedule",
     "DelaySearch",
+    "HelixSearch",
     "delay_critical_depth",
     "delay_maps",
     "delay_schedule",
@@ -108,81 +116,63 @@ class DelaySchedule:
 def delay_schedule(cutting: Cutting, steps: int, depth: float) -> DelaySchedule:
     """The schedule of ``cutting`` at axial depth ``depth`` [m] (it matters with a helix only),
     ``steps`` steps across the cutting part of each tooth pass on average (so a period of one
-    revolution has ``N·steps`` cutting steps)."""
+    revolution has ``N·steps`` cutting steps; a helix adds one step where a top edge enters
+    or leaves)."""
     period = period_angle(cutting)
     eng = engagement(cutting)
-    off = tooth_offsets(cutting)
+    off = tooth_offsets(cutting)[eng.tooth]  # (P,) per piece
     kr = cutting.kr
     psi = 0.0
     if cutting.helix_angle > 0.0:
         assert cutting.tool_diameter is not None
         psi = 2.0 * depth * np.tan(cutting.helix_angle) / cutting.tool_diameter
     # With a uniform period every tooth passes once in it: tooth j's bottom edge is at
-    # θ + off_j, θ in [0, period).
-    starts = np.mod(eng.lo - off[eng.tooth], period)
-    ends = np.mod(eng.hi - off[eng.tooth], period)
+    # θ + off_j, θ in [0, period). The matrices are smooth between a bottom edge's and (with
+    # a helix) a top edge's entry and exit: the breakpoints.
+    starts = np.mod(eng.lo - off, period)
+    ends = np.mod(eng.hi - off, period)
     breaks = [0.0, period, *starts, *ends]
     if psi > 0.0:
         breaks += [*np.mod(starts + psi, period), *np.mod(ends + psi, period)]
     b = np.unique(np.asarray(breaks))
-    keep = np.concatenate([[True], np.diff(b) > _SNAP * period])
-    b = b[keep]
-    b[-1] = period if abs(b[-1] - period) < _SNAP * period else b[-1]
-    if b[-1] != period:
-        b = np.append(b, period)
+    b = b[np.concatenate([[True], np.diff(b) > _SNAP * period])]
+    b[-1] = period
     lags = np.unique(np.round(eng.lag, 12))
-    term = np.searchsorted(lags, np.round(eng.lag, 12))
-    n_terms = lags.size
+    onehot = np.searchsorted(lags, np.round(eng.lag, 12))[:, None] == np.arange(lags.size)
+    onehot = onehot.astype(float)  # (P, L): the lag of each piece
 
     def pieces_at(
         theta: NDArray[np.float64], inside: NDArray[np.bool_] | None
     ) -> NDArray[np.float64]:
-        """(len(theta), L, 2, 2): Σ over pieces of each lag; ``inside`` (pieces,) decides
-        straight teeth's membership (the segment midpoint's)."""
-        out = np.zeros((theta.size, n_terms, 2, 2))
-        for p in range(eng.tooth.size):
-            phi = theta + off[eng.tooth[p]]
-            mat = tooth_matrices(
-                phi, float(eng.lo[p]), float(eng.hi[p]), kr, psi,
-                None if inside is None else bool(inside[p]),
-            )  # fmt: skip
-            out[:, term[p]] += mat
-        return out
+        """(len(theta), L, 2, 2): the pieces' matrices summed per lag; ``inside`` (len(theta),
+        P) decides straight teeth's membership (the segment midpoint's)."""
+        mats = tooth_matrices(theta[:, None] + off, eng.lo, eng.hi, kr, psi, inside)
+        return np.asarray(np.einsum("qpij,pl->qlij", mats, onehot), dtype=float)
 
-    segments = []
-    for lo, hi in itertools.pairwise(b):
-        mid = np.array([0.5 * (lo + hi)])
+    lo, hi = b[:-1], b[1:]
+    mid = 0.5 * (lo + hi)
+    if psi == 0.0:
+        w = np.mod(mid[:, None] + off, 2 * np.pi)
+        inside = (w >= eng.lo) & (w <= eng.hi)  # (segments, P)
+        active = inside.any(axis=1)
+    else:
         inside = None
-        if psi == 0.0:
-            w = np.mod(mid[0] + off[eng.tooth], 2 * np.pi)
-            inside = (w >= eng.lo) & (w <= eng.hi)
-            active = bool(inside.any())
-        else:
-            active = bool(np.abs(pieces_at(mid, None)).max() > 0.0)
-        segments.append((float(lo), float(hi), active, inside))
-    cut_length = sum(hi - lo for lo, hi, active, _ in segments if active)
+        active = np.abs(pieces_at(mid, None)).reshape(mid.size, -1).max(axis=1) > 0.0
+    cut_length = float(np.sum((hi - lo)[active]))
     total = steps * cutting.teeth * period / (2 * np.pi)
-    dtheta: list[float] = []
-    cut: list[bool] = []
-    k_start: list[NDArray[np.float64]] = []
-    k_end: list[NDArray[np.float64]] = []
-    zero = np.zeros((n_terms, 2, 2))
-    for lo, hi, active, inside in segments:
-        if not active:
-            dtheta.append(hi - lo)
-            cut.append(False)
-            k_start.append(zero)
-            k_end.append(zero)
-            continue
-        m = max(1, round(total * (hi - lo) / cut_length))
-        k = 0.5 * cutting.kt * pieces_at(np.linspace(lo, hi, m + 1), inside)
-        dtheta.extend([(hi - lo) / m] * m)
-        cut.extend([True] * m)
-        k_start.extend(k[:-1])
-        k_end.extend(k[1:])
-    return DelaySchedule(
-        np.asarray(dtheta), np.asarray(cut), lags, np.asarray(k_start), np.asarray(k_end), period
-    )
+    m = np.where(active, np.maximum(1, np.round(total * (hi - lo) / cut_length)), 1).astype(int)
+    seg = np.repeat(np.arange(lo.size), m)  # the segment of each step
+    k = np.arange(seg.size) - np.repeat(np.cumsum(m) - m, m)  # step within its segment
+    width = (hi - lo)[seg] / m[seg]
+    theta0 = lo[seg] + k * width
+    theta1 = np.where(k + 1 == m[seg], hi[seg], theta0 + width)
+    cut = active[seg]
+    ins = None if inside is None else inside[seg]
+    k_start = np.zeros((seg.size, lags.size, 2, 2))
+    k_end = np.zeros_like(k_start)
+    k_start[cut] = 0.5 * cutting.kt * pieces_at(theta0[cut], None if ins is None else ins[cut])
+    k_end[cut] = 0.5 * cutting.kt * pieces_at(theta1[cut], None if ins is None else ins[cut])
+    return DelaySchedule(theta1 - theta0, cut, lags, k_start, k_end, period)
 
 
 def _delayed_nodes(
@@ -372,9 +362,6 @@ class _Maps:
         sch = self.schedule(depth)
         return delay_maps(self.ss, sch, sch.dtheta / self.speed, depth)
 
-    def cut_steps(self, depth: float) -> int:
-        return int(self.schedule(depth).cut.sum())
-
 
 class DelaySearch(Search):
     """:class:`~lobes.stability.sdm_search.Search` on the several-delay maps: the same depth
@@ -387,6 +374,7 @@ class DelaySearch(Search):
         sch = maps.schedule(depth_max)
         r = np.linalg.matrix_rank(np.asarray(maps.ss.c, float))
         self._grid(depth_max, method, rtol, maps.ss.a.shape[0] + r * sch.cut.size)
+        self.dense = False  # each depth has its own map: no batch to speculate in
 
     def _radii(
         self, depth: NDArray[np.float64]
@@ -402,6 +390,54 @@ class DelaySearch(Search):
         return bool(np.all(self.rho([self.index_of(float(a)) for a in depth]) < 1.0))
 
 
+class HelixSearch(Search):
+    """:class:`~lobes.stability.sdm_search.Search` for a single delay equal to the period (a
+    helix on a uniform cutter without runout): the straight-tooth map of
+    :mod:`lobes.stability.sdm_map` on each depth's own schedule, with its characteristic
+    function and norm certificate evaluated on the map of the depth they are asked at."""
+
+    def __init__(self, maps: _Maps, depth_max: float, method: Discretization, rtol: float) -> None:
+        self.maps = maps
+        self.pers: dict[float, Period] = {}
+        self.per = self.per_at(depth_max)
+        dim = self.per.c.shape[1] + self.per.c.shape[0] * self.per.schedule.cut.size
+        self._grid(depth_max, method, rtol, dim)
+        self.dense = False  # each depth has its own map: no batch to speculate in
+
+    def per_at(self, depth: float) -> Period:
+        if depth not in self.pers:
+            sch = self.maps.schedule(depth)
+            single = Schedule(sch.dtheta, sch.cut, sch.k_start.sum(axis=1), sch.k_end.sum(axis=1))
+            modal = self.per.modal if self.pers else None  # the structure's: shared
+            self.pers[depth] = period_maps(self.maps.ss, single, self.maps.speed, modal)
+        return self.pers[depth]
+
+    def _radii(
+        self, depth: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
+        out = [radii(self.per_at(float(a)), np.array([a]), self.route) for a in depth]
+        return np.array([r[0][0] for r in out]), np.array([r[1][0] for r in out])
+
+    def _root(self, lo: float, hi: float, k: int) -> tuple[float, complex] | None:
+        def char(depth: NDArray[np.float64], theta: NDArray[np.float64]) -> NDArray[np.complex128]:
+            return np.array(
+                [
+                    characteristic_function(self.per_at(float(a)), np.array([a]), np.array([t]))[0]
+                    for a, t in zip(depth, theta, strict=True)
+                ]
+            )
+
+        return char_root(char, lo, hi, self.cache[k + 1], self.cache.get(k), self.rtol)
+
+    def _stable(self, depth: NDArray[np.float64]) -> bool:
+        for a in depth:
+            per = self.per_at(float(a))
+            one = np.array([a])
+            if not certified_stable(per, one)[0] and not radii(per, one, self.route)[0][0] < 1.0:
+                return False
+        return True
+
+
 def delay_critical_depth(
     ss: StateSpace,
     cutting: Cutting,
@@ -415,17 +451,19 @@ def delay_critical_depth(
     variable pitch or runout: the critical depth [m], its multiplier, the period [s], a
     note."""
 
-    def search(steps: int) -> tuple[DelaySearch, _Maps]:
-        maps = _Maps(ss, cutting, steps, spindle_speed)
-        return DelaySearch(maps, depth_max, method, rtol), maps
+    single = period_angle(cutting) < 2 * np.pi or cutting.teeth == 1
 
-    fine, fine_maps = search(method.steps)
-    coarse, coarse_maps = search(method.steps // 2) if method.richardson else (None, None)
-    check = search(method.island_steps)[0] if method.island_steps else None
+    def search(steps: int) -> Search:
+        maps = _Maps(ss, cutting, steps, spindle_speed)
+        kind = HelixSearch if single else DelaySearch
+        return kind(maps, depth_max, method, rtol)
+
+    fine = search(method.steps)
+    coarse = search(method.steps // 2) if method.richardson else None
+    check = search(method.island_steps) if method.island_steps else None
     period = period_angle(cutting) / spindle_speed
 
-    def ratio(depth: float) -> float:
-        assert coarse_maps is not None
-        return fine_maps.cut_steps(depth) / coarse_maps.cut_steps(depth)
-
-    return combined_search(fine, coarse, check, ratio, period, depth_max, method, guess)
+    # The nominal step ratio: a helix's one-step ramps at the top edges' entry and exit are
+    # not resolution (they shrink with ψ_b), so they must not shift the extrapolation.
+    ratio = method.steps / (method.steps // 2)
+    return combined_search(fine, coarse, check, lambda _: ratio, period, depth_max, method, guess)

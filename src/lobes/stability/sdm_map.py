@@ -183,7 +183,14 @@ def _modal(a: NDArray[np.float64]) -> tuple[NDArray[np.complex128], NDArray[np.c
     return v, np.asarray(np.linalg.inv(v), dtype=complex)
 
 
-def period_maps(ss: StateSpace, schedule: Schedule, spindle_speed: float) -> Period:
+def period_maps(
+    ss: StateSpace,
+    schedule: Schedule,
+    spindle_speed: float,
+    modal: tuple[NDArray[np.complex128], NDArray[np.complex128]] | None = None,
+) -> Period:
+    """The step exponentials of ``schedule`` at ``spindle_speed`` [rad/s]; ``modal`` is
+    ``_modal(ss.a)`` when the caller has it already (it depends on the structure only)."""
     a, b = np.asarray(ss.a, float), np.asarray(ss.b, float)
     n = a.shape[0]
     h_all = schedule.dtheta / spindle_speed
@@ -218,7 +225,7 @@ def period_maps(ss: StateSpace, schedule: Schedule, spindle_speed: float) -> Per
         float(schedule.dtheta.sum() / spindle_speed),
         g0 @ schedule.k_start @ u[:, :r],
         g1 @ schedule.k_end @ u[:, :r],
-        _modal(a),
+        _modal(a) if modal is None else modal,
         e0,
         e1,
     )

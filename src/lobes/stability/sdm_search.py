@@ -3,13 +3,14 @@
 On a fixed fine geometric grid of depths (:class:`Search`): a bracket from a guess (the ZOA
 limit, the neighbouring speed's depth) or the scan from the bottom, the island check below
 the bracket, and the crossing in its cell solved on the n×n characteristic function
-(:func:`_char_root`); :func:`search_critical_depth` combines the fine and coarse maps by Richardson
+(:func:`char_root`); :func:`search_critical_depth` combines the fine and coarse maps by Richardson
 extrapolation. The one-period map itself is in :mod:`lobes.stability.sdm_map`, the sweep
 over speeds in :mod:`lobes.stability.sdm`.
 """
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
@@ -37,6 +38,7 @@ if TYPE_CHECKING:
 __all__ = [
     "Search",
     "bifurcation_kind",
+    "char_root",
     "combined_search",
     "search_critical_depth",
 ]  # internal to lobes.stability
@@ -59,16 +61,20 @@ def bifurcation_kind(mu: complex) -> str:
     return "flip" if mu.real < 0 and abs(mu.imag) <= _FLIP_TOL * abs(mu) else "hopf"
 
 
-def _char_root(
-    per: Period,
+Char = Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.complex128]]
+
+
+def char_root(
+    char: Char,
     lo: float,
     hi: float,
     at_hi: tuple[float, complex],
     at_lo: tuple[float, complex] | None,
     rtol: float,
 ) -> tuple[float, complex] | None:
-    """Root of the characteristic function in the depth cell [lo, hi] [m] for the critical
-    multiplier found at ``hi``; None if it is not found there (the caller falls back)."""
+    """Root of the characteristic function ``char(depth, θ)`` (:func:`characteristic_function`
+    of a map) in the depth cell [lo, hi] [m] for the critical multiplier found at ``hi``;
+    None if it is not found there (the caller falls back)."""
     rho_hi, mu_hi = at_hi
     if not np.isfinite(rho_hi) or lo <= 0 or at_lo is None:
         return None
@@ -76,7 +82,7 @@ def _char_root(
         pi = np.array([np.pi])
 
         def f(a: float) -> float:
-            return float(characteristic_function(per, np.array([a]), pi)[0].real)
+            return float(char(np.array([a]), pi)[0].real)
 
         f_lo, f_hi = f(lo), f(hi)
         if not np.isfinite(f_lo * f_hi) or f_lo * f_hi > 0:
@@ -89,9 +95,7 @@ def _char_root(
     th0 = th
     for _ in range(_NEWTON_MAX):
         da, dt = 1e-7 * a, 1e-7
-        f0, fa, ft = characteristic_function(
-            per, np.array([a, a + da, a]), np.array([th, th, th + dt])
-        )
+        f0, fa, ft = char(np.array([a, a + da, a]), np.array([th, th, th + dt]))
         jac = np.array([[(fa - f0).real / da, (ft - f0).real / dt],
                         [(fa - f0).imag / da, (ft - f0).imag / dt]])  # fmt: skip
         try:
@@ -144,7 +148,8 @@ class Search:
 
     def _root(self, lo: float, hi: float, k: int) -> tuple[float, complex] | None:
         """The crossing in [lo, hi] without eigenvalues, or None (then brentq on ρ − 1)."""
-        return _char_root(self.per, lo, hi, self.cache[k + 1], self.cache.get(k), self.rtol)
+        char = functools.partial(characteristic_function, self.per)
+        return char_root(char, lo, hi, self.cache[k + 1], self.cache.get(k), self.rtol)
 
     def rho(self, index: ArrayLike) -> NDArray[np.float64]:
         k = np.atleast_1d(np.asarray(index, dtype=int))
