@@ -20,8 +20,8 @@ the time-varying force.
 
 from __future__ import annotations
 
-import itertools
 import functools
+import itertools
 from dataclasses import dataclass
 
 import numpy as np

@@ -229,6 +229,8 @@ def sweep(
         typer.echo(f"note: {result.method_note}", err=True)
     for line in result.summary():
         typer.echo(line)
+    for note in result.notes[len(problem.notes) :]:  # the cases' own, e.g. runout's effect
+        typer.echo(f"note: {note}")
     for line in rec.summary() if rec is not None else ():
         typer.echo(line)
     _wrote(out_dir, paths)

@@ -420,6 +420,12 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
     _check_process_damping(problem, method)
     problem = problem.with_(speed_variation=build_speed_variation(cfg))
     check_cut_features(problem, method)
+    if method == "zoa" and not cutting.uniform_pitch and problem.consistent_nodes is not None:
+        raise InputError(
+            "cutting.pitch_angles_deg",
+            "the zero-order variable-pitch solution runs on fixed rotor speeds, not 'spindle' "
+            "in sweep.rotor_speeds_rpm: use sweep.method sdm",
+        )
     helix = (
         ["cutting.helix_angle_deg: the zero-order solution averages the directional matrix "
          "over the revolution, and a helix leaves that average unchanged; sweep.method sdm "
@@ -478,13 +484,19 @@ def _check_process_damping(problem: Problem, method: str) -> None:
             "process damping is solved on fixed rotor speeds only, not 'spindle' in "
             "sweep.rotor_speeds_rpm",
         )
+    features = [k for k in cut_features(problem) if k.startswith("cutting.")]
+    if features and not (method == "zoa" and features == ["cutting.helix_angle_deg"]):
+        raise InputError(
+            "cutting.process_damping_n_per_m",
+            f"process damping is not modelled together with {', '.join(features)}: set it to 0",
+        )
 
 
 # The methods that model each cut feature; the others refuse it, naming the method to use.
 CUT_FEATURE_METHODS: dict[str, tuple[str, ...]] = {
-    "cutting.helix_angle_deg": ("zoa",),
-    "cutting.pitch_angles_deg": (),
-    "cutting.runout_um": (),
+    "cutting.helix_angle_deg": ("zoa", "sdm"),
+    "cutting.pitch_angles_deg": ("zoa", "sdm"),
+    "cutting.runout_um": ("sdm",),
     "sweep.spindle_speed_variation": (),
 }
 

@@ -7,6 +7,7 @@ also be named: :func:`method_named` builds it from a name and the problem's sett
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -31,9 +32,11 @@ from lobes.stability.results import (
 )
 from lobes.stability.zoa import lobe_boundary, zoa_lobes
 from lobes.stability.zoa_damped import process_damped_boundary
+from lobes.stability.zoa_pitch import pitch_boundary
 from lobes.units import RPM
 
 if TYPE_CHECKING:
+    from lobes.cutting import Cutting
     from lobes.stability.multi_frequency import FrfTable
     from lobes.structures import Structure
 
@@ -124,6 +127,15 @@ class ZeroOrder:
         for j, case in enumerate(fixed):
             assert case.structure is not None
             frf = case.structure.frf(w)
+            if not cut.uniform_pitch:
+                # Variable pitch: no lobe set (no single delay), a root per speed.
+                stage = f"zero-order speeds, variable pitch ({j + 1}/{len(fixed)})"
+                boundary = pitch_boundary(frf, w, cut, grid, _stage(progress, stage))
+                done[id(case)] = CaseResult(
+                    case.controller, case.rotor_speed, case.rotor_speed_label, boundary
+                )
+                report(progress, j + 1, len(fixed), "zero-order cases")
+                continue
             if cut.process_damping > 0.0:
                 # The lobes depend on the depth: no lobe set, no absolute limit.
                 stage = f"zero-order speeds with process damping ({j + 1}/{len(fixed)})"
@@ -221,10 +233,26 @@ class SemiDiscretization:
         return "sdm"
 
     def solve(self, problem: Problem, progress: Progress | None = None) -> list[CaseResult]:
+        out = self._solve(problem, progress)
+        cut = problem.cutting
+        if cut.runout is None or not any(r != 0.0 for r in cut.runout):
+            return out
+        # How much the runout moves the linear boundary: the same cut without it.
+        plain = self._solve(problem.with_(cutting=dataclasses.replace(cut, runout=None)), progress)
+        return [
+            dataclasses.replace(r, notes=(*r.notes, runout_note(cut, r, p)))
+            for r, p in zip(out, plain, strict=True)
+        ]
+
+    def _solve(self, problem: Problem, progress: Progress | None) -> list[CaseResult]:
         from lobes.stability.pool import SdmTask, run_sdm_task, split_speeds
         from lobes.stability.sdm import fallback_warning, unfold_chatter_freq
+        from lobes.stability.sdm_delays import period_angle
 
         grid, w = problem.spindle_speed, problem.chatter_freq
+        # The multiplier's phase fixes the frequency modulo the period's: the tooth
+        # frequency, or the spindle's for a period of one revolution.
+        passes = round(2 * np.pi / period_angle(problem.cutting))
         # Per case: a list of (state space, grid indices, dominant frequency) tasks.
         plans: list[tuple[Case, list[SdmTask]]] = []
         for case in problem.cases:
@@ -267,9 +295,7 @@ class SemiDiscretization:
                 depth[task.index], kind[task.index] = b.depth_limit, b.kind
                 mult[task.index] = b.multiplier
                 second_order[task.index] = np.isfinite(b.depth_limit) & ~b.extrapolated
-                unfolded = unfold_chatter_freq(
-                    b.chatter_freq, grid[task.index], problem.cutting.teeth, task.near
-                )
+                unfolded = unfold_chatter_freq(b.chatter_freq, grid[task.index], passes, task.near)
                 freq[task.index] = np.where(b.kind != "", unfolded, np.nan)
             lobe = np.full(grid.size, -1, dtype=int)
             above = ~np.isfinite(depth)  # the search finds a limit or certifies none below
@@ -289,6 +315,35 @@ class SemiDiscretization:
                 )
             )  # fmt: skip
         return out
+
+
+def runout_note(cutting: Cutting, with_runout: CaseResult, without: CaseResult) -> str:
+    """Which teeth cut with the runout, and the largest relative change of the boundary
+    against the same cut without it (both on the same grid)."""
+    from lobes.engagement import engagement
+
+    share = engagement(cutting).cut_fraction(cutting.teeth)
+    teeth = ", ".join(f"{j + 1}: {s:.0%}" for j, s in enumerate(share))
+    a, b = with_runout.boundary.depth_limit, without.boundary.depth_limit
+    both = np.isfinite(a) & np.isfinite(b)
+    title = _title_of(with_runout)
+    if not both.any():
+        return f"{title}cutting.runout_um: share of the immersion arc each tooth cuts: {teeth}"
+    change = np.abs(a[both] - b[both]) / b[both]
+    k = int(np.argmax(change))
+    rpm = with_runout.boundary.spindle_speed[both][k] / RPM
+    return (
+        f"{title}cutting.runout_um: share of the immersion arc each tooth cuts: {teeth}; "
+        f"the boundary moves by at most {change[k]:.3%} (at {rpm:.0f} rpm) against the same "
+        "cut without runout"
+    )
+
+
+def _title_of(result: CaseResult) -> str:
+    parts = [result.controller] if result.controller else []
+    if speed := case_speed_text(result.controller, result.rotor_speed_label):
+        parts.append(speed)
+    return ", ".join(parts) + ": " if parts else ""
 
 
 @dataclass(frozen=True)

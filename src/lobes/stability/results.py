@@ -264,6 +264,8 @@ class CaseResult:
                                       for SDM and multi-frequency (no closed form over the
                                       chatter frequency) or where no lobe has a limit
     harmonics : HarmonicsCheck | None multi-frequency: how the harmonics were chosen
+    notes : tuple of str              information lines about this case (e.g. how much
+                                      runout moves the boundary), printed and in run.json
     """
 
     controller: str
@@ -274,6 +276,7 @@ class CaseResult:
     warnings: tuple[str, ...] = ()
     absolute: AbsoluteLimit | None = None
     harmonics: HarmonicsCheck | None = None
+    notes: tuple[str, ...] = ()
 
     def limits(self) -> CaseLimits:
         """What a machinist reads off this case (:class:`CaseLimits`)."""

@@ -55,10 +55,12 @@ if TYPE_CHECKING:
     from lobes.stability.sdm import Discretization
 
 __all__ = [
+    "DelayAssembly",
     "DelayPeriod",
     "DelaySchedule",
     "DelaySearch",
     "HelixSearch",
+    "delay_assembly",
     "delay_critical_depth",
     "delay_maps",
     "delay_schedule",
@@ -214,8 +216,13 @@ class DelayPeriod:
     def dim(self) -> int:
         return int(self.rhs.shape[1])
 
+    def _lu(self) -> scipy.sparse.linalg.SuperLU:
+        # L is block lower-triangular with near-identity diagonal blocks: natural order and
+        # no pivoting factor it without fill-in (pivoting filled it, 30× slower).
+        return scipy.sparse.linalg.splu(self.lower, permc_spec="NATURAL", diag_pivot_thresh=0.0)
+
     def operator(self) -> scipy.sparse.linalg.LinearOperator:
-        lu = scipy.sparse.linalg.splu(self.lower, permc_spec="NATURAL")
+        lu = self._lu()
         r, n = self.c.shape
         m = self.lower.shape[0] // n
         dim = self.dim
@@ -233,7 +240,7 @@ class DelayPeriod:
 
     def formed(self) -> NDArray[np.float64]:
         """The map as a dense (dim, dim) matrix."""
-        lu = scipy.sparse.linalg.splu(self.lower, permc_spec="NATURAL")
+        lu = self._lu()
         r, n = self.c.shape
         m = self.lower.shape[0] // n
         xs = lu.solve(self.rhs.toarray()).reshape(m, n, self.dim)
@@ -262,13 +269,62 @@ class DelayPeriod:
         return complex(mu[np.argmax(np.abs(mu))])
 
 
-def delay_maps(
-    ss: StateSpace, sch: DelaySchedule, durations: NDArray[np.float64], depth: float
-) -> DelayPeriod:
-    """The one-period map of ``ss`` cutting at ``depth`` [m] on schedule ``sch`` whose steps
-    last ``durations`` [s] (``sch.dtheta/Ω`` at constant speed), shape (M,)."""
+def _compressed(
+    rows: NDArray[np.int_], cols: NDArray[np.int_], shape: tuple[int, int], by_column: bool
+) -> tuple[NDArray[np.int_], NDArray[np.int32], NDArray[np.int32]]:
+    """For entries (rows, cols) with repeats: each entry's slot in the compressed (CSC if
+    ``by_column``, else CSR) data, and the indices and pointers of that matrix."""
+    major, minor = (cols, rows) if by_column else (rows, cols)
+    size = shape[0] if by_column else shape[1]
+    keys, slot = np.unique(major.astype(np.int64) * size + minor, return_inverse=True)
+    n_major = shape[1] if by_column else shape[0]
+    ptr = np.searchsorted(keys // size, np.arange(n_major + 1)).astype(np.int32)
+    return slot, (keys % size).astype(np.int32), ptr
+
+
+@dataclass(frozen=True)
+class DelayAssembly:
+    """The one-period map's sparse system at one speed, affine in the depth: the entries of
+    ``L`` and ``R`` are ``const + b·lin`` (the exponentials do not depend on b, every cutting
+    term is proportional to it), summed into fixed compressed patterns.
+    :meth:`at` gives the :class:`DelayPeriod` at a depth without rebuilding anything."""
+
+    shape_l: tuple[int, int]
+    shape_r: tuple[int, int]
+    slot_l: NDArray[np.int_]
+    pattern_l: tuple[NDArray[np.int32], NDArray[np.int32]]
+    const_l: NDArray[np.float64]
+    lin_l: NDArray[np.float64]
+    slot_r: NDArray[np.int_]
+    pattern_r: tuple[NDArray[np.int32], NDArray[np.int32]]
+    const_r: NDArray[np.float64]
+    lin_r: NDArray[np.float64]
+    c: NDArray[np.float64]
+    period: float
+
+    def at(self, depth: float) -> DelayPeriod:
+        size_l, size_r = self.pattern_l[0].size, self.pattern_r[0].size
+        dl = np.bincount(self.slot_l, self.const_l + depth * self.lin_l, minlength=size_l)
+        dr = np.bincount(self.slot_r, self.const_r + depth * self.lin_r, minlength=size_r)
+        lower = scipy.sparse.csc_matrix((dl, *self.pattern_l), shape=self.shape_l)
+        rhs = scipy.sparse.csr_matrix((dr, *self.pattern_r), shape=self.shape_r)
+        return DelayPeriod(lower, rhs, self.c, self.period)
+
+
+def delay_assembly(
+    ss: StateSpace, sch: DelaySchedule, durations: NDArray[np.float64]
+) -> DelayAssembly:
+    """The one-period map of ``ss`` on schedule ``sch`` whose steps last ``durations`` [s]
+    (``sch.dtheta/Ω`` at constant speed), shape (M,), for any depth (:class:`DelayAssembly`).
+
+    Step i of the full discretization, the force interpolated linearly between the step's
+    ends, ``f = b·Σ_ℓ K_ℓ (u − ũ_ℓ)`` with ``ũ_ℓ`` the displacement ``lag_ℓ`` earlier:
+    ``D_i x_{i+1} − E_i x_i + b·G0 Σ_ℓ K⁺_ℓ ũ_ℓ(θ_i) + b·G1 Σ_ℓ K⁻_ℓ ũ_ℓ(θ_{i+1}) = 0``,
+    ``D_i = I − b·G1 K⁻ C``, ``E_i = Φ_i + b·G0 K⁺ C`` (``K = Σ_ℓ K_ℓ``); each ``ũ`` is
+    interpolated linearly between the two nodes around its delayed angle.
+    """
     h = np.asarray(durations, dtype=float)
-    # The step exponentials as sdm_map computes them (schedule's matrices unused here).
+    # The step exponentials as sdm_map computes them (the schedule's matrices unused).
     m = h.size
     blank = Schedule(h, sch.cut, np.zeros((m, 2, 2)), np.zeros((m, 2, 2)))
     per = period_maps(ss, blank, 1.0)
@@ -276,73 +332,86 @@ def delay_maps(
     r, n = c.shape
     u, _, _ = np.linalg.svd(np.asarray(ss.c, float))
     ur = u[:, :r]
-    b = float(depth)
-    kp_start = sch.k_start.sum(axis=1)  # (M, 2, 2): the present u(t) term, Σ_ℓ K_ℓ
-    kp_end = sch.k_end.sum(axis=1)
     cfull = ur @ c  # (2, n) = C
-    diag = np.eye(n)[None] - b * g1 @ kp_end @ cfull  # D_i, (M, n, n)
-    prev = phi + b * g0 @ kp_start @ cfull  # E_i
-    # Delayed terms: + b G0 K⁺_ℓ U ũ(θ_i − lag) + b G1 K⁻_ℓ U ũ(θ_{i+1} − lag) on the left.
+    eye = np.broadcast_to(np.eye(n), (m, n, n))
+    diag_lin = -(g1 @ sch.k_end.sum(axis=1) @ cfull)  # D_i per unit depth, minus I
+    prev_lin = g0 @ sch.k_start.sum(axis=1) @ cfull  # E_i per unit depth, minus Φ
     g, w = _delayed_nodes(sch)  # (M+1, L)
-    q_start = b * np.einsum("mij,mljk,kr->mlir", g0, sch.k_start, ur)  # (M, L, n, r)
-    q_end = b * np.einsum("mij,mljk,kr->mlir", g1, sch.k_end, ur)
-    # Each delayed sample as (step row i, global node, weight, block n×r).
-    rows_l, cols_l, vals_l = [], [], []  # into L (x_1..x_M), n×n blocks after ·c
-    rows_r, cols_r, vals_r = [], [], []  # into R (z), blocks n×n (x_0) or n×r (v)
+    q_start = (g0[:, None] @ sch.k_start) @ ur  # (M, L, n, r) per unit depth
+    q_end = (g1[:, None] @ sch.k_end) @ ur
+    rows_l: list[NDArray[np.int_]] = []
+    cols_l: list[NDArray[np.int_]] = []
+    const_l: list[NDArray[np.float64]] = []
+    lin_l: list[NDArray[np.float64]] = []
+    rows_r: list[NDArray[np.int_]] = []
+    cols_r: list[NDArray[np.int_]] = []
+    const_r: list[NDArray[np.float64]] = []
+    lin_r: list[NDArray[np.float64]] = []
     steps = np.arange(m)
     ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
     ir, jr = np.meshgrid(np.arange(n), np.arange(r), indexing="ij")
 
-    def add_x(i: NDArray[np.int_], node: NDArray[np.int_], blk: NDArray[np.float64]) -> None:
-        """Blocks blk (k, n, n) at row block i, acting on x at global node ``node`` ≥ 0."""
+    def add_x(
+        i: NDArray[np.int_], node: NDArray[np.int_], const: NDArray[np.float64] | None,
+        lin: NDArray[np.float64],
+    ) -> None:  # fmt: skip
+        """Blocks const + b·lin (k, n, n) at row block i, on x at global node ``node`` ≥ 0:
+        in L for node ≥ 1, moved to R (negated) for node 0 (x_0, an unknown of z)."""
+        cst = np.zeros_like(lin) if const is None else const
         inner = node >= 1
         if inner.any():
             rows_l.append((i[inner, None, None] * n + ii).ravel())
             cols_l.append(((node[inner] - 1)[:, None, None] * n + jj).ravel())
-            vals_l.append(blk[inner].ravel())
+            const_l.append(cst[inner].ravel())
+            lin_l.append(lin[inner].ravel())
         first = node == 0
         if first.any():
             rows_r.append((i[first, None, None] * n + ii).ravel())
             cols_r.append(np.broadcast_to(jj, (int(first.sum()), n, n)).ravel())
-            vals_r.append(-blk[first].ravel())
+            const_r.append(-cst[first].ravel())
+            lin_r.append(-lin[first].ravel())
 
-    def add_v(i: NDArray[np.int_], node: NDArray[np.int_], blk: NDArray[np.float64]) -> None:
-        """Blocks blk (k, n, r) acting on v at previous-period node ``node + M``."""
-        rows_r.append((i[:, None, None] * n + ir).ravel())
-        cols_r.append((n + (node + m)[:, None, None] * r + jr).ravel())
-        vals_r.append(-blk.ravel())
-
-    add_x(steps, steps + 1, diag)
-    add_x(steps, steps, -prev)
-    cut = sch.cut
-    for side, q, at in ((0, q_start, g[:-1]), (1, q_end, g[1:])):
-        wt = w[:-1] if side == 0 else w[1:]
+    add_x(steps, steps + 1, eye, diag_lin)
+    add_x(steps, steps, -phi, -prev_lin)
+    for side, q in ((0, q_start), (1, q_end)):
+        at, wt = (g[:-1], w[:-1]) if side == 0 else (g[1:], w[1:])
         for ell in range(sch.lag.size):
             for node, weight in ((at[:, ell], 1.0 - wt[:, ell]), (at[:, ell] + 1, wt[:, ell])):
-                use = cut & (weight != 0.0)
+                use = sch.cut & (weight != 0.0)
                 if not use.any():
                     continue
-                blk = weight[use, None, None] * q[use, ell]  # (k, n, r)
                 # A node up to i + 1 keeps L block lower-triangular (a delay shorter than
                 # a step reaches the implicit node itself).
+                blk = weight[use, None, None] * q[use, ell]  # (k, n, r)
                 i, nd = steps[use], node[use]
-                past = nd < 0
+                past = nd < 0  # the previous period: v at node nd + M, in R
                 if past.any():
-                    add_v(i[past], nd[past], blk[past])
-                now = ~past
-                if now.any():
-                    add_x(i[now], nd[now], blk[now] @ c)
-    dim_x = n * m
-    lower = scipy.sparse.coo_matrix(
-        (np.concatenate(vals_l), (np.concatenate(rows_l), np.concatenate(cols_l))),
-        shape=(dim_x, dim_x),
-    ).tocsc()
-    dim = n + r * m
-    rhs = scipy.sparse.coo_matrix(
-        (np.concatenate(vals_r), (np.concatenate(rows_r), np.concatenate(cols_r))),
-        shape=(dim_x, dim),
-    ).tocsr()
-    return DelayPeriod(lower, rhs, c, float(h.sum()))
+                    rows_r.append((i[past, None, None] * n + ir).ravel())
+                    cols_r.append((n + (nd[past] + m)[:, None, None] * r + jr).ravel())
+                    const_r.append(np.zeros(blk[past].size))
+                    lin_r.append(-blk[past].ravel())
+                if (~past).any():
+                    add_x(i[~past], nd[~past], None, blk[~past] @ c)
+    shape_l = (n * m, n * m)
+    shape_r = (n * m, n + r * m)
+    rl, cl = np.concatenate(rows_l), np.concatenate(cols_l)
+    rr, cr = np.concatenate(rows_r), np.concatenate(cols_r)
+    slot_l, *pattern_l = _compressed(rl, cl, shape_l, by_column=True)
+    slot_r, *pattern_r = _compressed(rr, cr, shape_r, by_column=False)
+    return DelayAssembly(
+        shape_l, shape_r,
+        slot_l, (pattern_l[0], pattern_l[1]), np.concatenate(const_l), np.concatenate(lin_l),
+        slot_r, (pattern_r[0], pattern_r[1]), np.concatenate(const_r), np.concatenate(lin_r),
+        c, float(h.sum()),
+    )  # fmt: skip
+
+
+def delay_maps(
+    ss: StateSpace, sch: DelaySchedule, durations: NDArray[np.float64], depth: float
+) -> DelayPeriod:
+    """The one-period map of ``ss`` cutting at ``depth`` [m] on schedule ``sch`` whose steps
+    last ``durations`` [s], shape (M,) (:func:`delay_assembly` at that depth)."""
+    return delay_assembly(ss, sch, durations).at(depth)
 
 
 class _Maps:
@@ -352,6 +421,11 @@ class _Maps:
     def __init__(self, ss: StateSpace, cutting: Cutting, steps: int, spindle_speed: float) -> None:
         self.ss, self.cutting, self.steps, self.speed = ss, cutting, steps, spindle_speed
         self.fixed = None if cutting.helix_angle > 0.0 else delay_schedule(cutting, steps, 0.0)
+        self.assembly = (
+            None
+            if self.fixed is None
+            else delay_assembly(ss, self.fixed, self.fixed.dtheta / spindle_speed)
+        )
 
     def schedule(self, depth: float) -> DelaySchedule:
         if self.fixed is not None:
@@ -359,6 +433,8 @@ class _Maps:
         return delay_schedule(self.cutting, self.steps, depth)
 
     def at(self, depth: float) -> DelayPeriod:
+        if self.assembly is not None:
+            return self.assembly.at(depth)
         sch = self.schedule(depth)
         return delay_maps(self.ss, sch, sch.dtheta / self.speed, depth)
 
@@ -451,6 +527,8 @@ def delay_critical_depth(
     variable pitch or runout: the critical depth [m], its multiplier, the period [s], a
     note."""
 
+    if cutting.process_damping > 0.0:
+        raise ValueError("process damping is not modelled with a helix, variable pitch or runout")
     single = period_angle(cutting) < 2 * np.pi or cutting.teeth == 1
 
     def search(steps: int) -> Search:

@@ -79,7 +79,7 @@ def run_sweep(
             *coverage_warnings(problem, cases, method.name),
         ),
         timings={"solve": time.perf_counter() - t0},
-        notes=problem.notes,
+        notes=(*problem.notes, *(n for c in cases for n in c.notes)),
         method_note=note,
     )
 
