@@ -110,3 +110,60 @@ def test_zoa_takes_a_helix_and_says_that_its_average_is_unchanged(tmp_path):
         if name == "h":
             assert "helix leaves that average unchanged" in res.stderr
     assert outs[0] == outs[1]
+
+
+SDM_GRID = "  method: sdm\n  sdm_steps: 16\n"
+
+
+@pytest.mark.parametrize(
+    "feature",
+    [
+        "  helix_angle_deg: 30\n  tool_diameter_mm: 16\n",
+        "  pitch_angles_deg: [160, 200]\n",
+        "  runout_um: [3, 0]\n  tool_diameter_mm: 16\n  feed_per_tooth_mm: 0.01\n",
+    ],
+)
+def test_sdm_sweep_with_each_cut_feature_writes_its_files(tmp_path, feature):
+    text = BASE_CONFIG.replace(CUT, CUT + feature, 1).replace("points: 400", "points: 6")
+    text = text.replace("sweep:\n", "sweep:\n" + SDM_GRID, 1)
+    out = tmp_path / "out"
+    res = run_cli("sweep", str(write_config(tmp_path, text)), "--out", str(out), "-q")
+    assert res.exit_code == 0, res.output
+    for name in ("boundary.csv", "lobes.png", "run.json"):
+        assert (out / name).is_file()
+    rows = (out / "boundary.csv").read_text().splitlines()[1:]
+    assert len(rows) == 6
+    assert all(r.split(",")[3] for r in rows)  # a limit at every speed
+    if "runout" in feature:
+        import json
+
+        notes = json.loads((out / "run.json").read_text())["notes"]
+        assert any("cutting.runout_um" in n and "moves by at most" in n for n in notes)
+        assert "note: cutting.runout_um" in res.stdout
+
+
+def test_zoa_takes_variable_pitch_and_refuses_runout(tmp_path):
+    pitch = BASE_CONFIG.replace(CUT, CUT + "  pitch_angles_deg: [160, 200]\n", 1)
+    pitch = pitch.replace("sweep:\n", "sweep:\n  method: zoa\n", 1)
+    out = tmp_path / "p"
+    res = run_cli("sweep", str(write_config(tmp_path, pitch, "p.yaml")), "--out", str(out), "-q")
+    assert res.exit_code == 0, res.output
+    assert (out / "boundary.csv").is_file()
+    runout = BASE_CONFIG.replace(
+        CUT, CUT + "  runout_um: [3, 0]\n  tool_diameter_mm: 16\n  feed_per_tooth_mm: 0.01\n", 1
+    ).replace("sweep:\n", "sweep:\n  method: zoa\n", 1)
+    out = tmp_path / "r"
+    res = run_cli("sweep", str(write_config(tmp_path, runout, "r.yaml")), "--out", str(out))
+    assert res.exit_code == 2
+    assert "cutting.runout_um" in res.stderr
+    assert "sdm" in res.stderr
+    assert not out.exists()
+
+
+def test_process_damping_with_a_cut_feature_is_refused(tmp_path):
+    feature = "  pitch_angles_deg: [160, 200]\n  process_damping_n_per_m: 1e5\n"
+    feature += "  tool_diameter_mm: 16\n"
+    text = BASE_CONFIG.replace(CUT, CUT + feature, 1).replace("sweep:\n", "sweep:\n" + SDM_GRID)
+    res = run_cli("sweep", str(write_config(tmp_path, text)), "--out", str(tmp_path / "o"))
+    assert res.exit_code == 2
+    assert "cutting.process_damping_n_per_m" in res.stderr

@@ -128,6 +128,9 @@ def delay_schedule(cutting: Cutting, steps: int, depth: float) -> DelaySchedule:
     if cutting.helix_angle > 0.0:
         assert cutting.tool_diameter is not None
         psi = 2.0 * depth * np.tan(cutting.helix_angle) / cutting.tool_diameter
+    if psi <= _SNAP * period:
+        # A ramp narrower than a merged breakpoint: straight teeth, within O(ψ_b).
+        psi = 0.0
     # With a uniform period every tooth passes once in it: tooth j's bottom edge is at
     # θ + off_j, θ in [0, period). The matrices are smooth between a bottom edge's and (with
     # a helix) a top edge's entry and exit: the breakpoints.
