@@ -53,13 +53,22 @@ def test_delay_map_of_a_straight_cutter_is_the_straight_map(ae):
     straight = radii(period_maps(ss, step_schedule(c, 30), omega), np.array([depth]), "dense")
     sch = delay_schedule(c, 30, depth)
     mu = delay_maps(ss, sch, sch.dtheta / omega, depth).leading("dense")
-    assert abs(mu - straight[1][0]) < 1e-12
-    # Equal runout on both teeth: a revolution's map, the tooth period's squared.
-    same = dataclasses.replace(c, runout=(7e-6, 7e-6), feed_per_tooth=1e-4)
-    assert period_angle(same) == 2 * np.pi
-    sch = delay_schedule(same, 30, depth)
+    assert min(abs(mu - straight[1][0]), abs(mu - np.conj(straight[1][0]))) < 1e-12
+    # Over a revolution: the tooth period's map squared (the history reaches half of it).
+    assert period_angle(c) == np.pi
+    sch = delay_schedule(c, 30, depth, period=2 * np.pi)
     mu2 = delay_maps(ss, sch, sch.dtheta / omega, depth).leading("dense")
-    assert abs(mu2 - straight[1][0] ** 2) < 1e-12
+    assert min(abs(mu2 - straight[1][0] ** 2), abs(mu2 - np.conj(straight[1][0] ** 2))) < 1e-12
+
+
+def test_period_is_the_fewest_teeth_after_which_pitch_and_runout_repeat():
+    assert period_angle(cut(4)) == pytest.approx(np.pi / 2)
+    alternating = tuple(np.radians([70.0, 110.0, 70.0, 110.0]))
+    assert period_angle(cut(4, pitch_angles=alternating)) == pytest.approx(np.pi)
+    odd = tuple(np.radians([80.0, 100.0, 85.0, 95.0]))
+    assert period_angle(cut(4, pitch_angles=odd)) == 2 * np.pi
+    runout = {"runout": (5e-6, 0.0, 5e-6, 0.0), "feed_per_tooth": 1e-4}
+    assert period_angle(cut(4, **runout)) == pytest.approx(np.pi)
 
 
 def test_runout_with_every_tooth_cutting_everywhere_is_no_runout():
@@ -135,3 +144,16 @@ def test_variable_pitch_sdm_agrees_with_the_zero_order_extension_in_slotting():
     zoa = pitch_boundary(TWO_DOF.frf(w), w, c, speeds).depth_limit
     sdm = sdm_boundary(ss, c, speeds, 10e-3, Discretization(80)).depth_limit
     np.testing.assert_allclose(sdm, zoa, rtol=0.05)
+
+
+@pytest.mark.parametrize("helix", [0.0, 0.5])
+def test_alternating_pitch_map_over_a_revolution_is_its_half_revolution_map_squared(helix):
+    ss = TWO_DOF.state_space()
+    c = cut(4, ae=0.7, helix_angle=helix, pitch_angles=tuple(np.radians([70, 110, 70, 110])))
+    omega, depth = 11000 * RPM, 0.4e-3
+    half = delay_schedule(c, 6, depth)
+    whole = delay_schedule(c, 6, depth, period=2 * np.pi)
+    mu = delay_maps(ss, half, half.dtheta / omega, depth).leading("dense")
+    mu2 = delay_maps(ss, whole, whole.dtheta / omega, depth).leading("arnoldi")
+    # μ and its conjugate are both multipliers: either may come first.
+    assert min(abs(mu2 - mu**2), abs(mu2 - np.conj(mu**2))) < 1e-9 * abs(mu2)

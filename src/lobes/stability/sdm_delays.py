@@ -81,10 +81,20 @@ def needs_delays(cutting: Cutting) -> bool:
 
 
 def period_angle(cutting: Cutting) -> float:
-    """The cut's period in cutter angle [rad]: the pitch 2π/N for a uniform cutter without
-    runout (every tooth alike, a helix or not), else one revolution 2π."""
-    has_runout = cutting.runout is not None and any(r != 0.0 for r in cutting.runout)
-    return 2 * np.pi / cutting.teeth if cutting.uniform_pitch and not has_runout else 2 * np.pi
+    """The cut's period in cutter angle [rad]: the angle of the fewest teeth d after which the
+    pitches and runout repeat (d divides N): the pitch 2π/N for a uniform cutter without
+    runout (a helix or not), π for pitches alternating on 4 teeth, else one revolution 2π."""
+    n = cutting.teeth
+    p = cutting.pitches
+    r = np.zeros(n) if cutting.runout is None else np.asarray(cutting.runout, dtype=float)
+    for d in range(1, n + 1):
+        if n % d:
+            continue
+        if np.allclose(np.roll(p, -d), p, rtol=0.0, atol=1e-12) and np.array_equal(
+            np.roll(r, -d), r
+        ):
+            return 2 * np.pi if d == n else float(np.sum(p[:d]))
+    return 2 * np.pi
 
 
 @dataclass(frozen=True)
@@ -115,12 +125,15 @@ class DelaySchedule:
         return np.concatenate([[0.0], np.cumsum(self.dtheta)])
 
 
-def delay_schedule(cutting: Cutting, steps: int, depth: float) -> DelaySchedule:
+def delay_schedule(
+    cutting: Cutting, steps: int, depth: float, period: float | None = None
+) -> DelaySchedule:
     """The schedule of ``cutting`` at axial depth ``depth`` [m] (it matters with a helix only),
     ``steps`` steps across the cutting part of each tooth pass on average (so a period of one
     revolution has ``N·steps`` cutting steps; a helix adds one step where a top edge enters
-    or leaves)."""
-    period = period_angle(cutting)
+    or leaves). ``period`` [rad]: :func:`period_angle` unless given (a whole multiple of it,
+    e.g. 2π: the map over several periods)."""
+    period = period_angle(cutting) if period is None else float(period)
     eng = engagement(cutting)
     off = tooth_offsets(cutting)[eng.tooth]  # (P,) per piece
     kr = cutting.kr
@@ -532,7 +545,8 @@ def delay_critical_depth(
 
     if cutting.process_damping > 0.0:
         raise ValueError("process damping is not modelled with a helix, variable pitch or runout")
-    single = period_angle(cutting) < 2 * np.pi or cutting.teeth == 1
+    # One lag, the period itself: the straight-tooth map and its characteristic function.
+    single = bool(np.allclose(engagement(cutting).lag, period_angle(cutting), rtol=1e-12))
 
     def search(steps: int) -> Search:
         maps = _Maps(ss, cutting, steps, spindle_speed)
