@@ -18,6 +18,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import lobes
+from lobes.stability.results import speed_ranges
 from lobes.units import MM, RPM
 
 HERE = Path(__file__).resolve().parent
@@ -29,11 +30,13 @@ def main() -> None:
     variable = lobes.build_problem(cfg, folder)
     uniform = variable.with_(cutting=dataclasses.replace(variable.cutting, pitch_angles=None))
     fig, ax = plt.subplots(figsize=(9, 4.8), layout="constrained")
+    sdm_of = {}
     for label, problem, colour in (
         ("uniform 90°", uniform, "tab:blue"),
         ("variable 70/110°", variable, "tab:red"),
     ):
         sdm = lobes.run_sweep(problem, method="sdm").cases[0].boundary
+        sdm_of[label] = sdm
         zoa = lobes.run_sweep(problem, method="zoa").cases[0].boundary
         rpm = sdm.spindle_speed / RPM
         ax.plot(rpm, sdm.depth_limit / MM, color=colour, lw=1.6, label=f"{label}, SDM")
@@ -46,6 +49,12 @@ def main() -> None:
             f"lowest {np.nanmin(zoa.depth_limit) / MM:.3f} mm; ZOA against SDM: median "
             f"{np.median(gap):.1%}, largest {gap.max():.1%}"
         )
+    uni, var = sdm_of["uniform 90°"], sdm_of["variable 70/110°"]
+    rpm = uni.spindle_speed / RPM
+    above = var.depth_limit > uni.depth_limit
+    print(f"variable pitch above uniform (SDM) at: {speed_ranges(above, rpm, 6)}")
+    flips = var.kind == "flip" if var.kind is not None else np.zeros(rpm.size, dtype=bool)
+    print(f"variable pitch, SDM flip speeds: {speed_ranges(flips, rpm, 6)}")
     ax.set_xlabel("spindle speed [rpm]")
     ax.set_ylabel("limit depth b_lim [mm]")
     ax.set_ylim(0, 12)

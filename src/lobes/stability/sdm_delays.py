@@ -29,6 +29,7 @@ built per depth; the critical-depth search is the one of :mod:`lobes.stability.s
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -80,6 +81,7 @@ def needs_delays(cutting: Cutting) -> bool:
     return not cutting.straight
 
 
+@functools.lru_cache(maxsize=64)
 def period_angle(cutting: Cutting) -> float:
     """The cut's period in cutter angle [rad]: the angle of the fewest teeth d after which the
     pitches and runout repeat (d divides N): the pitch 2π/N for a uniform cutter without
