@@ -167,3 +167,20 @@ def test_process_damping_with_a_cut_feature_is_refused(tmp_path):
     res = run_cli("sweep", str(write_config(tmp_path, text)), "--out", str(tmp_path / "o"))
     assert res.exit_code == 2
     assert "cutting.process_damping_n_per_m" in res.stderr
+
+
+def test_neutral_values_of_the_cut_keys_reproduce_the_boundary(tmp_path):
+    neutral = (
+        "  helix_angle_deg: 0\n  pitch_angles_deg: [180, 180]\n  runout_um: [0, 0]\n"
+        "  tool_diameter_mm: 16\n  feed_per_tooth_mm: 0.05\n"
+    )
+    got = []
+    for name, extra in (("plain", ""), ("neutral", neutral)):
+        text = BASE_CONFIG.replace(CUT, CUT + extra, 1).replace("points: 400", "points: 6")
+        text = text.replace("sweep:\n", "sweep:\n" + SDM_GRID, 1)
+        out = tmp_path / name
+        res = run_cli("sweep", str(write_config(tmp_path, text, f"{name}.yaml")), "--out",
+                      str(out), "-q")  # fmt: skip
+        assert res.exit_code == 0, res.output
+        got.append((out / "boundary.csv").read_bytes())
+    assert got[0] == got[1]
