@@ -65,6 +65,7 @@ __all__ = [
     "delay_critical_depth",
     "delay_maps",
     "delay_schedule",
+    "modal_exponentials",
     "needs_delays",
     "period_angle",
 ]
@@ -484,6 +485,53 @@ class DelaySearch(Search):
         return bool(np.all(self.rho([self.index_of(float(a)) for a in depth]) < 1.0))
 
 
+# Eigenbases this well conditioned give the step exponentials in closed form to ~1e-13 of
+# expm (measured on modal and AMB loop structures, cond 1e3–1e4)
+# (:func:`modal_exponentials`); a worse one takes expm.
+_MODAL_COND = 1e6
+
+
+def _phi2(z: NDArray[np.complex128]) -> NDArray[np.complex128]:
+    """``(e^z − 1 − z)/z²``, by its series where the difference would cancel."""
+    small = np.abs(z) < 0.1
+    out = np.empty_like(z)
+    zs = z[small]
+    term, total = np.full(zs.shape, 0.5, dtype=complex), np.zeros(zs.shape, dtype=complex)
+    for k in range(14):  # Σ z^k/(k+2)!, to 1e-17 for |z| < 0.1
+        total += term
+        term = term * zs / (k + 3)
+    out[small] = total
+    zb = z[~small]
+    out[~small] = (np.expm1(zb) - zb) / zb**2
+    return out
+
+
+def modal_exponentials(
+    a: NDArray[np.float64],
+    b: NDArray[np.float64],
+    modal: tuple[NDArray[np.complex128], NDArray[np.complex128]],
+    h_all: NDArray[np.float64],
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None:
+    """:func:`~lobes.stability.sdm_map.step_exponentials` in the eigenbasis ``A = VΛV⁻¹``:
+    ``Φ = V e^{Λh} V⁻¹``, ``∫₀ʰ e^{A(h−s)} ds B = V h φ1(Λh) V⁻¹ B`` and ``∫₀ʰ e^{A(h−s)}(s/h)
+    ds B = V h φ2(Λh) V⁻¹ B`` with ``φ1(z) = (e^z − 1)/z``, ``φ2(z) = (e^z − 1 − z)/z²``: no
+    expm per depth where a helix changes the steps at every depth. None if the eigenbasis is
+    not conditioned well enough (``_MODAL_COND``)."""
+    v, v_inv = modal
+    if not np.isfinite(v_inv).all() or not np.linalg.cond(v) < _MODAL_COND:
+        return None
+    lam = np.einsum("ij,jk,ki->i", v_inv, a, v)
+    h_unique, inverse = np.unique(np.round(h_all, 15), return_inverse=True)
+    z = h_unique[:, None] * lam[None, :]  # (H, n); A is stable: z ≠ 0
+    e = np.exp(z)
+    phi1 = np.expm1(z) / z
+    vb = v_inv @ b
+    phi = np.einsum("ij,hj,jk->hik", v, e, v_inv).real
+    gamma0 = (np.einsum("ij,hj,jk->hik", v, h_unique[:, None] * phi1, vb)).real
+    gamma1 = (np.einsum("ij,hj,jk->hik", v, h_unique[:, None] * _phi2(z), vb)).real
+    return phi[inverse], (gamma0 - gamma1)[inverse], gamma1[inverse]
+
+
 class HelixSearch(Search):
     """:class:`~lobes.stability.sdm_search.Search` for a single delay equal to the period (a
     helix on a uniform cutter without runout): the straight-tooth map of
@@ -502,8 +550,14 @@ class HelixSearch(Search):
         if depth not in self.pers:
             sch = self.maps.schedule(depth)
             single = Schedule(sch.dtheta, sch.cut, sch.k_start.sum(axis=1), sch.k_end.sum(axis=1))
-            modal = self.per.modal if self.pers else None  # the structure's: shared
-            self.pers[depth] = period_maps(self.maps.ss, single, self.maps.speed, modal)
+            if not self.pers:
+                self.pers[depth] = period_maps(self.maps.ss, single, self.maps.speed)
+                return self.pers[depth]
+            modal = self.per.modal  # the structure's: shared
+            ss = self.maps.ss
+            a, b = np.asarray(ss.a, float), np.asarray(ss.b, float)
+            exps = modal_exponentials(a, b, modal, single.dtheta / self.maps.speed)
+            self.pers[depth] = period_maps(ss, single, self.maps.speed, modal, exps)
         return self.pers[depth]
 
     def _radii(

@@ -183,17 +183,13 @@ def _modal(a: NDArray[np.float64]) -> tuple[NDArray[np.complex128], NDArray[np.c
     return v, np.asarray(np.linalg.inv(v), dtype=complex)
 
 
-def period_maps(
-    ss: StateSpace,
-    schedule: Schedule,
-    spindle_speed: float,
-    modal: tuple[NDArray[np.complex128], NDArray[np.complex128]] | None = None,
-) -> Period:
-    """The step exponentials of ``schedule`` at ``spindle_speed`` [rad/s]; ``modal`` is
-    ``_modal(ss.a)`` when the caller has it already (it depends on the structure only)."""
-    a, b = np.asarray(ss.a, float), np.asarray(ss.b, float)
+def step_exponentials(
+    a: NDArray[np.float64], b: NDArray[np.float64], h_all: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Per step of duration ``h_all`` (M,) [s]: ``Φ = e^{Ah}`` (M, n, n) and the weights of
+    the force at the step's start and end, ``g0 = ∫₀ʰ e^{A(h−s)}(1 − s/h) ds B`` and
+    ``g1 = ∫₀ʰ e^{A(h−s)}(s/h) ds B`` (M, n, 2)."""
     n = a.shape[0]
-    h_all = schedule.dtheta / spindle_speed
     # Only a handful of distinct step lengths exist (one per segment): one expm each.
     h_unique, inverse = np.unique(np.round(h_all, 15), return_inverse=True)
     big = np.zeros((h_unique.size, n + 4, n + 4))
@@ -204,7 +200,26 @@ def period_maps(
     phi = e[:, :n, :n]
     gamma0 = e[:, :n, n : n + 2]  # ∫ e^{A(h−s)} ds B
     gamma1 = e[:, :n, n + 2 :]  # ∫ e^{A(h−s)} (s/h) ds B
-    g0, g1 = (gamma0 - gamma1)[inverse], gamma1[inverse]
+    return phi[inverse], (gamma0 - gamma1)[inverse], gamma1[inverse]
+
+
+def period_maps(
+    ss: StateSpace,
+    schedule: Schedule,
+    spindle_speed: float,
+    modal: tuple[NDArray[np.complex128], NDArray[np.complex128]] | None = None,
+    exponentials: tuple[NDArray[np.float64], ...] | None = None,
+) -> Period:
+    """The step exponentials of ``schedule`` at ``spindle_speed`` [rad/s]; ``modal`` is
+    ``_modal(ss.a)`` when the caller has it already (it depends on the structure only), and
+    ``exponentials`` the per-step ``(Φ, g0, g1)`` (shapes (M, n, n), (M, n, 2), (M, n, 2)) when
+    the caller has computed them (:func:`step_exponentials` is the default)."""
+    a, b = np.asarray(ss.a, float), np.asarray(ss.b, float)
+    h_all = schedule.dtheta / spindle_speed
+    if exponentials is None:
+        phi, g0, g1 = step_exponentials(a, b, h_all)
+    else:
+        phi, g0, g1 = exponentials
     c_out = np.asarray(ss.c, float)
     u, sv, vt = np.linalg.svd(c_out)
     r = max(1, int(np.sum(sv > 1e-12 * sv[0]))) if sv[0] > 0 else 1
@@ -219,7 +234,7 @@ def period_maps(
     return Period(
         schedule,
         sv[:r, None] * vt[:r],
-        phi[inverse],
+        phi,
         g0,
         g1,
         float(schedule.dtheta.sum() / spindle_speed),
