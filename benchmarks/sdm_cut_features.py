@@ -4,15 +4,16 @@
 
 Target (issue "The cut as shops run it"): SDM with a helix or variable pitch on 200 speeds at
 most 2× the straight-tooth SDM. Each row is ``sdm_boundary`` (160 steps, Richardson, islands
-on, one process, one BLAS thread) on ``--speeds`` speeds, timed against the straight cutter of
-the same workload back to back in this process, so that the ratio holds on a shared machine:
+on, one process, one BLAS thread) on ``--speeds`` speeds, its CPU time against the straight
+cutter's on the same workload, back to back in this process (CPU time, not wall time: the
+machine is shared, and one process keeps CPU time blind to nothing but other processes):
 
 - the 1-DOF benchmark (configs/benchmark_1dof_slot.yaml, N = 2), at a_e/D 1 and 0.5:
   helix 30° on a 16 mm tool; pitch 160°/200° (no symmetry: a period of one revolution);
 - configs/variable_pitch.yaml (4 flutes, 2-DOF): its 70/110/70/110 pitch (a period of half
   a revolution), and a 30° helix on the uniform cutter.
 
-Prints a Markdown table: wall seconds of each, their ratio, the largest relative change of the
+Prints a Markdown table: CPU seconds of each, their ratio, the largest relative change of the
 boundary against the straight cutter.
 """
 
@@ -36,9 +37,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def timed(ss, cut, grid, depth_max):  # type: ignore[no-untyped-def]
-    t0 = time.perf_counter()
+    """CPU seconds of this process (steadier than wall time on a shared machine: one
+    process, one BLAS thread, nothing idle) and the boundary."""
+    t0 = time.process_time()
     b = sdm_boundary(ss, cut, grid, depth_max, Discretization(160))
-    return time.perf_counter() - t0, b.depth_limit
+    return time.process_time() - t0, b.depth_limit
 
 
 def main() -> None:
@@ -72,7 +75,7 @@ def main() -> None:
          ss4, uniform, dataclasses.replace(uniform, helix_angle=np.radians(30.0)), grid4, 20e-3),
     ]  # fmt: skip
     print(f"{args.speeds} speeds, 160 steps, Richardson, islands on, one process")
-    print("| workload | feature | straight [s] | feature [s] | ratio | largest change |")
+    print("| workload | feature | straight, CPU [s] | feature, CPU [s] | ratio | largest change |")
     print("|---|---|---|---|---|---|")
     for work, name, s, straight, feature, g, depth_max in rows:
         t_s, b_s = timed(s, straight, g, depth_max)

@@ -8,7 +8,8 @@ Regenerated on purpose since: qiao2020_design (the light-damping grid refinement
 both speed-consistent configs when the consistent boundary began to refine its nodes
 (qiao2020_amb_spindle moved by at most 0.05%, qiao2020_design by 0.65% at its barely damped
 controller; the worst error against the exact per-speed solution is unchanged,
-benchmarks/consistent_nodes.py). Written when its config was added: qiao2020_filters.
+benchmarks/consistent_nodes.py). Written when its config was added: qiao2020_filters,
+variable_pitch.
 """
 
 from __future__ import annotations
@@ -55,6 +56,7 @@ _SLOW = {
     "li2023_tracking",
     "li2023_disturbance",
     "li2023_step",
+    "variable_pitch",
 }  # seconds each
 
 
