@@ -44,6 +44,7 @@ from lobes.stability.sdm_map import (
     DENSE_MAX_DIM,
     Period,
     Schedule,
+    _modal,
     certified_stable,
     characteristic_function,
     period_maps,
@@ -331,7 +332,10 @@ class DelayAssembly:
 
 
 def delay_assembly(
-    ss: StateSpace, sch: DelaySchedule, durations: NDArray[np.float64]
+    ss: StateSpace,
+    sch: DelaySchedule,
+    durations: NDArray[np.float64],
+    exponentials: tuple[NDArray[np.float64], ...] | None = None,
 ) -> DelayAssembly:
     """The one-period map of ``ss`` on schedule ``sch`` whose steps last ``durations`` [s]
     (``sch.dtheta/Ω`` at constant speed), shape (M,), for any depth (:class:`DelayAssembly`).
@@ -340,13 +344,14 @@ def delay_assembly(
     ends, ``f = b·Σ_ℓ K_ℓ (u − ũ_ℓ)`` with ``ũ_ℓ`` the displacement ``lag_ℓ`` earlier:
     ``D_i x_{i+1} − E_i x_i + b·G0 Σ_ℓ K⁺_ℓ ũ_ℓ(θ_i) + b·G1 Σ_ℓ K⁻_ℓ ũ_ℓ(θ_{i+1}) = 0``,
     ``D_i = I − b·G1 K⁻ C``, ``E_i = Φ_i + b·G0 K⁺ C`` (``K = Σ_ℓ K_ℓ``); each ``ũ`` is
-    interpolated linearly between the two nodes around its delayed angle.
+    interpolated linearly between the two nodes around its delayed angle. ``exponentials``:
+    the steps' ``(Φ, g0, g1)`` if the caller has them (e.g. :func:`modal_exponentials`).
     """
     h = np.asarray(durations, dtype=float)
     # The step exponentials as sdm_map computes them (the schedule's matrices unused).
     m = h.size
     blank = Schedule(h, sch.cut, np.zeros((m, 2, 2)), np.zeros((m, 2, 2)))
-    per = period_maps(ss, blank, 1.0)
+    per = period_maps(ss, blank, 1.0, exponentials=exponentials)
     phi, g0, g1, c = per.phi, per.g0, per.g1, per.c
     r, n = c.shape
     u, _, _ = np.linalg.svd(np.asarray(ss.c, float))
@@ -440,6 +445,7 @@ class _Maps:
     def __init__(self, ss: StateSpace, cutting: Cutting, steps: int, spindle_speed: float) -> None:
         self.ss, self.cutting, self.steps, self.speed = ss, cutting, steps, spindle_speed
         self.fixed = None if cutting.helix_angle > 0.0 else delay_schedule(cutting, steps, 0.0)
+        self.modal: tuple[NDArray[np.complex128], NDArray[np.complex128]] | None = None
         self.assembly = (
             None
             if self.fixed is None
@@ -454,8 +460,14 @@ class _Maps:
     def at(self, depth: float) -> DelayPeriod:
         if self.assembly is not None:
             return self.assembly.at(depth)
+        # A helix: the steps move with the depth; their exponentials in the eigenbasis.
         sch = self.schedule(depth)
-        return delay_maps(self.ss, sch, sch.dtheta / self.speed, depth)
+        h = sch.dtheta / self.speed
+        a, b = np.asarray(self.ss.a, float), np.asarray(self.ss.b, float)
+        if self.modal is None:
+            self.modal = _modal(a)
+        exps = modal_exponentials(a, b, self.modal, h)
+        return delay_assembly(self.ss, sch, h, exps).at(depth)
 
 
 class DelaySearch(Search):
