@@ -4,7 +4,7 @@
 
 ``sdm_boundary`` on the 1-DOF slotting grid of benchmarks/run.py (200 speeds, 160 steps,
 Richardson) with the island check as before (every scan depth below the bracket on the
-80-step map, one Arnoldi solve each), with the shortcut (``_Search.stable_below``: a norm
+80-step map, one Arnoldi solve each), with the shortcut (``Search.stable_below``: a norm
 bound, then one batch of formed maps), and without the check; ms per speed, and whether the
 first two boundaries are bit-identical.
 """
@@ -27,17 +27,17 @@ from lobes.stability.sdm import Discretization, sdm_boundary
 def main(repeats: int) -> None:
     model = _sdm_model(ONE_DOF, 200)
     ss, cut = model.cases[0].at(0.0).state_space(), model.cutting
-    fast = sdm._Search.stable_below
+    fast = sdm.Search.stable_below
     times: dict[str, list[float]] = {"before": [], "now": [], "no island check": []}
     out = {}
     for _ in range(repeats):
         for name in times:
-            sdm._Search.stable_below = fast if name == "now" else (lambda self, below: False)  # type: ignore[method-assign]
+            sdm.Search.stable_below = fast if name == "now" else (lambda self, below: False)  # type: ignore[method-assign]
             t = time.perf_counter()
             method = Discretization(160, islands=name != "no island check")
             out[name] = sdm_boundary(ss, cut, model.spindle_speed, 10e-3, method)
             times[name].append((time.perf_counter() - t) / model.spindle_speed.size * 1e3)
-    sdm._Search.stable_below = fast  # type: ignore[method-assign]
+    sdm.Search.stable_below = fast  # type: ignore[method-assign]
     for name, v in times.items():
         print(f"{name}: " + " ".join(f"{x:.1f}" for x in v) + " ms per speed")
     a, b = out["now"], out["before"]
