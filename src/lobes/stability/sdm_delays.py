@@ -8,23 +8,32 @@ The straight, uniform cutter has one delay, the tooth period, and one period map
 
 a sum over the delayed terms ``ℓ`` (the distinct lags ``Δθ_jk``), each ``K_ℓ`` the teeth's
 matrices that regenerate at that lag, averaged over the depth with a helix. The period is the
-tooth period for a uniform cutter without runout (a helix alone), else one revolution.
+cut's own (:func:`period_angle`): the tooth period for a uniform cutter without runout (a
+helix alone), half a revolution for pitches alternating on 4 teeth, else one revolution.
 
-The building blocks, reusable for any per-step schedule of directional matrices and delays:
+The building blocks, reusable for any per-step schedule of directional matrices and delays
+(e.g. a varying spindle speed: the lags are fixed in cutter angle, only the steps'
+durations change):
 
-- :class:`DelaySchedule`: one period in cutter angle: the steps (aligned on every tooth's
-  entry and exit, and with a helix where the top edge enters or leaves), and per step the
-  one-sided matrices ``K_ℓ`` of each lag at both ends.
-- :func:`delay_maps`: the step exponentials for given step durations (the exact ``e^{A h}``
-  and the force-ramp integrals of the full discretization of Ding et al. 2010) and the
-  one-period map as a sparse block lower-triangular system in the node states: a delayed
-  sample ``u(t_p − τ_ℓ)`` that falls between two nodes is interpolated linearly between
-  them, as in the semi-discretization of Insperger & Stépán (2004) for a delay that is not a
-  whole number of steps.
-- :class:`DelayPeriod`: that map at one depth, as a ``LinearOperator`` for ARPACK, or formed.
+- :class:`DelaySchedule` (:func:`delay_schedule`): one period in cutter angle, or several
+  (``period=``): the steps (aligned on every tooth's entry and exit, and with a helix where
+  the top edge enters or leaves), the lags, and per step the one-sided matrices ``K_ℓ`` of
+  each lag at both ends.
+- :func:`delay_assembly`: for given step durations (any, not only ``dθ/Ω``), the step
+  exponentials (the exact ``e^{A h}`` and the force-ramp integrals of the full
+  discretization of Ding et al. 2010) and the one-period map as a sparse block
+  lower-triangular system in the node states, affine in the depth (:class:`DelayAssembly`):
+  a delayed sample ``u(t_p − τ_ℓ)`` that falls between two nodes is interpolated linearly
+  between them, as in the semi-discretization of Insperger & Stépán (2004) for a delay that
+  is not a whole number of steps.
+- :class:`DelayPeriod`: that map at one depth, as a ``LinearOperator`` for ARPACK, or formed;
+  :meth:`DelayPeriod.leading` its critical multiplier.
+- :func:`modal_exponentials`: the step exponentials in closed form in A's eigenbasis, for
+  schedules whose steps change at every depth.
 
 The depth enters nonlinearly with a helix (the depth sets the top edge's lag), so a map is
-built per depth; the critical-depth search is the one of :mod:`lobes.stability.sdm_search`.
+built per depth; the critical-depth search is the one of :mod:`lobes.stability.sdm_search`
+(:class:`HelixSearch` for one lag equal to the period, :class:`DelaySearch` otherwise).
 """
 
 from __future__ import annotations
