@@ -53,9 +53,9 @@ from lobes.stability.sdm_map import (
     DENSE_MAX_DIM,
     Period,
     Schedule,
-    _modal,
     certified_stable,
     characteristic_function,
+    modal_basis,
     period_maps,
     radii,
 )
@@ -474,7 +474,7 @@ class _Maps:
         h = sch.dtheta / self.speed
         a, b = np.asarray(self.ss.a, float), np.asarray(self.ss.b, float)
         if self.modal is None:
-            self.modal = _modal(a)
+            self.modal = modal_basis(a)
         exps = modal_exponentials(a, b, self.modal, h)
         return delay_assembly(self.ss, sch, h, exps).at(depth)
 

@@ -31,6 +31,7 @@ __all__ = [
     "Schedule",
     "certified_stable",
     "characteristic_function",
+    "modal_basis",
     "monodromy_maps",
     "period_maps",
     "radii",
@@ -175,7 +176,8 @@ class Period:
     e1: NDArray[np.float64] | None = None
 
 
-def _modal(a: NDArray[np.float64]) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+def modal_basis(a: NDArray[np.float64]) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """Eigenvectors V of ``a`` and V⁻¹ (all nan if V is too badly conditioned to trust)."""
     _, v = np.linalg.eig(a)
     v = np.asarray(v, dtype=complex)
     if not np.linalg.cond(v) < _CERT_COND:
@@ -211,7 +213,7 @@ def period_maps(
     exponentials: tuple[NDArray[np.float64], ...] | None = None,
 ) -> Period:
     """The step exponentials of ``schedule`` at ``spindle_speed`` [rad/s]; ``modal`` is
-    ``_modal(ss.a)`` when the caller has it already (it depends on the structure only), and
+    ``modal_basis(ss.a)`` when the caller has it already (it depends on the structure only), and
     ``exponentials`` the per-step ``(Φ, g0, g1)`` (shapes (M, n, n), (M, n, 2), (M, n, 2)) when
     the caller has computed them (:func:`step_exponentials` is the default)."""
     a, b = np.asarray(ss.a, float), np.asarray(ss.b, float)
@@ -240,7 +242,7 @@ def period_maps(
         float(schedule.dtheta.sum() / spindle_speed),
         g0 @ schedule.k_start @ u[:, :r],
         g1 @ schedule.k_end @ u[:, :r],
-        _modal(a) if modal is None else modal,
+        modal_basis(a) if modal is None else modal,
         e0,
         e1,
     )
