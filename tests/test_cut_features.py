@@ -184,3 +184,18 @@ def test_neutral_values_of_the_cut_keys_reproduce_the_boundary(tmp_path):
         assert res.exit_code == 0, res.output
         got.append((out / "boundary.csv").read_bytes())
     assert got[0] == got[1]
+
+
+def test_multi_frequency_takes_a_helix_and_refuses_pitch(tmp_path):
+    helix = "  helix_angle_deg: 30\n  tool_diameter_mm: 16\n"
+    for name, extra, code in (("h", helix, 0), ("p", "  pitch_angles_deg: [160, 200]\n", 2)):
+        text = BASE_CONFIG.replace(CUT, CUT + extra, 1).replace("points: 400", "points: 4")
+        text = text.replace("sweep:\n", "sweep:\n  method: multi_frequency\n", 1)
+        out = tmp_path / name
+        res = run_cli("sweep", str(write_config(tmp_path, text, f"{name}.yaml")), "--out",
+                      str(out), "-q")  # fmt: skip
+        assert res.exit_code == code, res.output
+        if code:
+            assert "cutting.pitch_angles_deg" in res.stderr
+        else:
+            assert (out / "boundary.csv").is_file()

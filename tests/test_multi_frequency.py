@@ -354,3 +354,49 @@ def test_a_long_multi_frequency_sweep_is_announced() -> None:
     assert "min" in big[0]
     small = parse_config(text.replace("points: 2000}", "points: 20}")).size_warnings()
     assert small == []
+
+
+@pytest.mark.parametrize(("teeth", "immersion", "milling"), [(2, 1.0, "down"), (3, 0.4, "up")])
+def test_helix_harmonics_are_the_fourier_coefficients_of_the_depth_average(
+    teeth: int, immersion: float, milling: str
+) -> None:
+    # The depth-averaged matrix of the SDM's helix (lobes.engagement), sampled over a tooth
+    # period and transformed, against the closed-form factor on each harmonic.
+    from lobes.engagement import tooth_matrices
+
+    beta, depth, dia = 0.6, 3e-3, 0.012
+    cut = Cutting(teeth, 6e8, 0.3, immersion, milling, tool_diameter=dia, helix_angle=beta)  # type: ignore[arg-type]
+    psi_b = 2 * depth * np.tan(beta) / dia
+    a = directional_harmonics(cut, 4, depth)
+    m = 1 << 14
+    theta = (np.arange(m) + 0.5) / m * 2 * np.pi / teeth
+    phi = theta[:, None] + 2 * np.pi * np.arange(teeth) / teeth
+    a_t = tooth_matrices(phi, *cut.angles, cut.kr, psi_b).sum(axis=1)
+    fft = np.fft.fft(a_t, axis=0) / m
+    for r in range(-4, 5):
+        shift = np.exp(-1j * np.pi * r / m)
+        np.testing.assert_allclose(a[r + 4], fft[r % m] * shift, atol=1e-6)
+
+
+def test_helix_multi_frequency_agrees_with_the_helix_sdm() -> None:
+    # Two independent routes to the helix: harmonics scaled by the closed-form depth
+    # average and a fixed point in the depth, against the time-varying matrix integrated
+    # over the depth in the SDM's steps. The helix moves these limits by up to 1.5%.
+    tool = ModalStructure(modes_x=(Mode(922 * HZ, 0.011, 1.34005e6),))
+    speeds = np.array([5200.0, 9000.0, 13500.0, 21000.0]) * RPM
+    w = np.linspace(600, 1600, 4000) * HZ
+    cut = Cutting(2, 6e8, 1 / 3, 1.0, "down", tool_diameter=0.016, helix_angle=0.5)
+    problem = lobes.Problem.single(tool, cut, speeds, w)
+    mf = lobes.run_sweep(problem, method="multi_frequency").cases[0].boundary
+    sdm = sdm_boundary(tool.state_space(), cut, speeds, 10e-3, Discretization(160))
+    np.testing.assert_allclose(mf.depth_limit, sdm.depth_limit, rtol=1e-3)
+    assert list(mf.kind) == list(sdm.kind)
+    straight = (
+        lobes.run_sweep(
+            lobes.Problem.single(tool, Cutting(2, 6e8, 1 / 3, 1.0, "down"), speeds, w),
+            method="multi_frequency",
+        )
+        .cases[0]
+        .boundary
+    )
+    assert np.max(np.abs(mf.depth_limit / straight.depth_limit - 1)) > 0.01

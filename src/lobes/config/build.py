@@ -420,6 +420,16 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
     _check_process_damping(problem, method)
     problem = problem.with_(speed_variation=build_speed_variation(cfg))
     check_cut_features(problem, method)
+    if (
+        method == "multi_frequency"
+        and cutting.helix_angle > 0.0
+        and problem.consistent_nodes is not None
+    ):
+        raise InputError(
+            "cutting.helix_angle_deg",
+            "the multi-frequency helix runs on fixed rotor speeds, not 'spindle' in "
+            "sweep.rotor_speeds_rpm: use sweep.method sdm",
+        )
     if method == "zoa" and not cutting.uniform_pitch and problem.consistent_nodes is not None:
         raise InputError(
             "cutting.pitch_angles_deg",
@@ -494,7 +504,7 @@ def _check_process_damping(problem: Problem, method: str) -> None:
 
 # The methods that model each cut feature; the others refuse it, naming the method to use.
 CUT_FEATURE_METHODS: dict[str, tuple[str, ...]] = {
-    "cutting.helix_angle_deg": ("zoa", "sdm"),
+    "cutting.helix_angle_deg": ("zoa", "sdm", "multi_frequency"),
     "cutting.pitch_angles_deg": ("zoa", "sdm"),
     "cutting.runout_um": ("sdm",),
     "sweep.spindle_speed_variation": (),

@@ -369,6 +369,7 @@ class MultiFrequency:
     def solve(self, problem: Problem, progress: Progress | None = None) -> list[CaseResult]:
         from lobes.stability.multi_frequency import (
             converged_boundary,
+            helix_boundary,
             speed_consistent_multi_frequency,
         )
 
@@ -382,6 +383,7 @@ class MultiFrequency:
 
         out = []
         for j, case in enumerate(problem.cases):
+            helix_warn: tuple[str, ...] = ()
             stage = _stage(progress, f"multi-frequency case {j + 1} of {len(problem.cases)}")
             if case.family is None:
                 assert case.structure is not None
@@ -391,6 +393,16 @@ class MultiFrequency:
                     table_for, cut, grid, span, self.harmonics, self.tolerance,
                     self.max_harmonics, progress=stage,
                 )  # fmt: skip
+                if cut.helix_angle > 0.0:
+                    # The harmonics chosen on the straight cutter; the helix's limit is the
+                    # fixed point b = b_lim(b) from there.
+                    boundary, stuck = helix_boundary(table_for, cut, boundary, span)
+                    if stuck.any():
+                        helix_warn = (
+                            f"{_title(case)}: multi_frequency: the helix's depth iteration "
+                            f"did not settle at {speed_ranges(stuck, grid / RPM)}; check "
+                            "them with sweep.method: sdm",
+                        )
             else:
                 assert problem.consistent_nodes is not None
                 boundary, check = speed_consistent_multi_frequency(
@@ -405,7 +417,7 @@ class MultiFrequency:
                     tolerance=self.tolerance,
                     cap=self.max_harmonics,
                 )
-            warn = self._cap_warning(case, boundary, check)
+            warn = self._cap_warning(case, boundary, check) + helix_warn
             out.append(
                 CaseResult(
                     case.controller, case.rotor_speed, case.rotor_speed_label, boundary,

@@ -40,6 +40,7 @@ __all__ = [
     "HarmonicsCheck",
     "converged_boundary",
     "directional_harmonics",
+    "helix_boundary",
     "multi_frequency_boundary",
     "raised_harmonics",
     "speed_consistent_multi_frequency",
@@ -78,13 +79,18 @@ _EVEN_CHECKS = 4
 _LOBE_JUMP = 0.05
 
 
-def directional_harmonics(cutting: Cutting, harmonics: int) -> NDArray[np.complex128]:
+def directional_harmonics(
+    cutting: Cutting, harmonics: int, depth: float = 0.0
+) -> NDArray[np.complex128]:
     """Fourier coefficients ``A_r`` of the summed directional matrix over a tooth period,
     ``r = −harmonics .. harmonics`` (index ``r + harmonics``), shape (2H+1, 2, 2) [-].
 
     ``A(t) = Σ_r A_r e^{i r ωT t}``. With ``φ = Ωt`` and every tooth sweeping one pitch per
     tooth period, ``A_r = (N/2π) ∫_{φst}^{φex} a(φ) e^{−i r N φ} dφ`` in closed form
-    (``a(φ)`` the per-tooth matrix of docs/theory.md §5); ``A_0 = (N/2π)[α]``.
+    (``a(φ)`` the per-tooth matrix of docs/theory.md §5); ``A_0 = (N/2π)[α]``. With a helix
+    and the axial depth ``depth`` [m], the depth average of the matrix lagged by
+    ``ψ(z) = 2z·tan β/D``: ``A_r·(1/b)∫₀ᵇ e^{−i r N ψ(z)} dz = A_r·(1 − e^{−i r N ψ_b})/(i r N
+    ψ_b)``, ``ψ_b = 2b·tan β/D`` (docs/theory.md §6).
     """
     n = cutting.teeth
     p0, p1 = cutting.angles
@@ -107,6 +113,13 @@ def directional_harmonics(cutting: Cutting, harmonics: int) -> NDArray[np.comple
     a[:, 0, 1] = -((i0 + ic) + kr * is_)
     a[:, 1, 0] = (i0 - ic) - kr * is_
     a[:, 1, 1] = is_ - kr * (i0 + ic)
+    if cutting.helix_angle > 0.0 and depth > 0.0:
+        assert cutting.tool_diameter is not None
+        psi = 2.0 * depth * np.tan(cutting.helix_angle) / cutting.tool_diameter
+        x = r * n * psi
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lag = np.where(r == 0, 1.0, -np.expm1(-1j * x) / (1j * x))
+        a = a * lag[:, None, None]
     return np.asarray(a * (n / (2 * np.pi)), dtype=complex)
 
 
@@ -389,6 +402,7 @@ def _flip(
     w_hi: float,
     harmonics: int,
     keep: NDArray[np.int_],
+    depth_at: float = 0.0,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Lowest flip depth [m] and its chatter frequency (the half-integer harmonic of the
     largest |G| on the chatter grid's range) [rad/s] per speed, shape (n_speed,) each.
@@ -414,7 +428,7 @@ def _flip(
         orders = np.concatenate([-half[::-1], half])  # harmonic numbers (m + ½), symmetric
         rr = orders[:, None] - orders[None, :]  # integer differences p − s
         r_max = int(np.max(np.abs(rr)))
-        a_r = _kept(directional_harmonics(cutting, r_max), keep)
+        a_r = _kept(directional_harmonics(cutting, r_max, depth_at), keep)
         a_hat = a_r[np.rint(rr).astype(int) + r_max]
         gs = table(orders[None, :] * wt[idx][:, None])
         mu = _block_eigs(a_hat, gs)
@@ -449,6 +463,7 @@ def multi_frequency_boundary(
     harmonics: int,
     band_points: int = 24,
     progress: Callable[[int, int], None] | None = None,
+    depth_at: float = 0.0,
 ) -> Boundary:
     """Multi-frequency boundary on ``spindle_speed`` [rad/s], shape (n_speed,).
 
@@ -456,7 +471,8 @@ def multi_frequency_boundary(
     scanned for the chatter frequency; harmonics : H, the harmonics ``−H .. H`` of ``A(t)``
     kept (0 gives the zero-order solution, with no flip limits); band_points : samples of the
     chatter frequency per tooth-frequency band before refinement; ``progress(done, total)``
-    is called after each chunk of speeds.
+    is called after each chunk of speeds; ``depth_at`` [m]: the axial depth that sets a
+    helix's directional harmonics (:func:`directional_harmonics`; no effect without a helix).
     Returns a Boundary with ``kind`` 'hopf' | 'flip' | '' and ``lobe`` −1.
     """
     grid = np.asarray(spindle_speed, dtype=float)
@@ -465,7 +481,7 @@ def multi_frequency_boundary(
     # [A_{p−s} G_s] are those of [eᵀA_{p−s}e g_s], half the size (an eight of the eig).
     keep = _flexible(table)
     table = FrfTable(table.freq, _kept(table.h, keep))
-    a_r = _kept(directional_harmonics(cutting, 2 * harmonics), keep)
+    a_r = _kept(directional_harmonics(cutting, 2 * harmonics, depth_at), keep)
     depth = np.full(grid.size, np.inf)
     freq = np.full(grid.size, np.nan)
     # Speeds per chunk: the scan's pairing array holds (2m)² complex per sample.
@@ -481,7 +497,7 @@ def multi_frequency_boundary(
             progress(min(c + step, grid.size), grid.size)
     kind = np.where(np.isfinite(depth), "hopf", "").astype("<U4")
     if harmonics > 0:
-        d_flip, f_flip = _flip(table, cutting, grid, w_lo, w_hi, harmonics, keep)
+        d_flip, f_flip = _flip(table, cutting, grid, w_lo, w_hi, harmonics, keep, depth_at)
         # A Hopf root at a half-integer harmonic is the flip seen through the window centred
         # on it, which is not symmetric: it lands a hair off (k + ½)ωT (2e-6 ωT at H = 10 on
         # the 1-DOF benchmark at a_e/D = 0.05) with a slightly different depth (0.1%). The
@@ -495,6 +511,51 @@ def multi_frequency_boundary(
         kind[flip] = "flip"
     lobe = np.full(grid.size, -1, dtype=int)
     return Boundary(grid, depth, freq, lobe, kind=kind)
+
+
+# Helix fixed point (helix_boundary): relative change of the depth at which it has converged,
+# and the most iterations (the helix moves the limit by a few per cent: 3–5 are used).
+_HELIX_RTOL = 1e-6
+_HELIX_MAX = 30
+
+
+def helix_boundary(
+    table_for: Callable[[int], FrfTable],
+    cutting: Cutting,
+    straight: Boundary,
+    chatter_range: tuple[float, float],
+) -> tuple[Boundary, NDArray[np.bool_]]:
+    """The boundary of a helical cutter from the straight one's (``straight``, with its
+    ``harmonics`` per speed): the directional harmonics depend on the depth itself
+    (:func:`directional_harmonics`), so at each speed the limit is the fixed point
+    ``b = b_lim(b)``, iterated from the straight limit. Returns the boundary and where the
+    iteration did not converge in ``_HELIX_MAX`` steps (shape (n_speed,))."""
+    grid = straight.spindle_speed
+    depth = straight.depth_limit.copy()
+    freq = straight.chatter_freq.copy()
+    assert straight.kind is not None
+    assert straight.harmonics is not None
+    kind = straight.kind.copy()
+    stuck = np.zeros(grid.size, dtype=bool)
+    for i in np.flatnonzero(np.isfinite(depth)):
+        h = int(straight.harmonics[i])
+        b = float(depth[i])
+        for _ in range(_HELIX_MAX):
+            at = multi_frequency_boundary(
+                table_for(h), cutting, grid[i : i + 1], chatter_range, h, depth_at=b
+            )
+            new = float(at.depth_limit[0])
+            done = not np.isfinite(new) or abs(new - b) <= _HELIX_RTOL * b
+            b = new
+            if done:
+                break
+        else:
+            stuck[i] = True
+        assert at.kind is not None
+        depth[i], freq[i], kind[i] = b, at.chatter_freq[0], at.kind[0]
+    return Boundary(
+        grid, depth, freq, straight.lobe, kind=kind, harmonics=straight.harmonics
+    ), stuck
 
 
 def raised_harmonics(harmonics: int, cap: int = MAX_HARMONICS) -> int:
