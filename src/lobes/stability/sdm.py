@@ -68,6 +68,13 @@ from numpy.typing import ArrayLike, NDArray
 from lobes._threads import single_blas_thread
 from lobes.cutting import Cutting
 from lobes.errors import UnstableStructureError
+from lobes.stability.sdm_delays import (
+    delay_critical_depth,
+    delay_maps,
+    delay_schedule,
+    needs_delays,
+    period_angle,
+)
 from lobes.stability.sdm_map import (
     Schedule,
     monodromy_maps,
@@ -209,6 +216,9 @@ def monodromy(
     """
     method = method or Discretization()
     _check(spindle_speed, depth)
+    if needs_delays(cutting):
+        sch = delay_schedule(cutting, method.steps, depth)
+        return delay_maps(ss, sch, sch.dtheta / spindle_speed, depth).formed()
     per = period_maps(ss, step_schedule(cutting, method.steps), spindle_speed)
     return np.asarray(monodromy_maps(per, np.array([float(depth)]))[0], dtype=float)
 
@@ -232,6 +242,10 @@ def spectral_radius(
     _check(spindle_speed, depth)
     if route not in ("auto", "dense", "arnoldi"):
         raise ValueError(f"route must be auto, dense or arnoldi, got {route!r}")
+    if needs_delays(cutting):
+        sch = delay_schedule(cutting, method.steps, depth)
+        mu1 = delay_maps(ss, sch, sch.dtheta / spindle_speed, depth).leading(route)
+        return abs(mu1), mu1
     per = period_maps(ss, step_schedule(cutting, method.steps), spindle_speed)
     rho, mu = radii(per, np.array([float(depth)]), route)
     return float(rho[0]), complex(mu[0])
@@ -349,7 +363,8 @@ def sdm_boundary(
     speeds = _checked_speeds(ss, spindle_speed, depth_max, rtol)
     n = speeds.size
     guess = _first_guesses(ss, cutting, speeds, method, zoa_depth)
-    schedules = _schedules(cutting, method)
+    # A helix, variable pitch or runout: several delays, maps built per depth (sdm_delays).
+    schedules = None if needs_delays(cutting) else _schedules(cutting, method)
     depth = np.full(n, np.inf)
     kind = np.full(n, "", dtype="<U4")
     freq = np.full(n, np.nan)
@@ -359,8 +374,8 @@ def sdm_boundary(
         # Continuation: the neighbouring speed's depth is the closer guess, except where no
         # limit was found there (then the ZOA limit at this speed).
         g = float(depth[i - 1]) if i > 0 and np.isfinite(depth[i - 1]) else float(guess[i])
-        a_crit, mu, period, note = search_critical_depth(
-            ss, schedules, float(omega), float(depth_max), method, rtol, g
+        a_crit, mu, period, note = _one_speed(
+            ss, cutting, schedules, float(omega), float(depth_max), method, rtol, g
         )
         lobes[i] = note == "lobes"
         if np.isfinite(a_crit):
@@ -379,9 +394,10 @@ def sdm_boundary(
         for j in redo:
             steps[j] = need[j]
             finer = replace(method, steps=int(need[j]))
-            a_crit, mu, period, note = search_critical_depth(
-                ss, _schedules(cutting, finer), float(speeds[j]), float(depth_max), finer,
-                rtol, float(depth[j]),
+            finer_schedules = None if schedules is None else _schedules(cutting, finer)
+            a_crit, mu, period, note = _one_speed(
+                ss, cutting, finer_schedules, float(speeds[j]), float(depth_max), finer, rtol,
+                float(depth[j]),
             )  # fmt: skip
             lobes[j] = note == "lobes"
             depth[j], kind[j], freq[j], mult[j] = np.inf, "", np.nan, complex(np.nan, np.nan)
@@ -411,6 +427,23 @@ high (docs/theory.md §6)."""
 MAX_RESOLVED_STEPS = 4000
 """The most steps per tooth period the resolution rule asks for: below about
 ``Ω = MAX/(12·N)`` of the chatter frequency, the speed keeps fewer and says so."""
+
+
+def _one_speed(
+    ss: StateSpace,
+    cutting: Cutting,
+    schedules: tuple[Schedule, Schedule | None, Schedule | None] | None,
+    spindle_speed: float,
+    depth_max: float,
+    method: Discretization,
+    rtol: float,
+    guess: float,
+) -> tuple[float, complex, float, str]:
+    """The critical depth at one speed: the straight-tooth map on ``schedules``, or (None)
+    the several-delay map of a helix, variable pitch or runout."""
+    if schedules is None:
+        return delay_critical_depth(ss, cutting, spindle_speed, depth_max, method, rtol, guess)
+    return search_critical_depth(ss, schedules, spindle_speed, depth_max, method, rtol, guess)
 
 
 def _schedules(
@@ -446,11 +479,16 @@ def steps_needed(
     chatter_freq : principal frequencies [rad/s] (nan: no limit), unfolded near ``near``
     [rad/s]; the step is the longest cutting step of ``steps`` per tooth period.
     """
-    wc = np.abs(unfold_chatter_freq(chatter_freq, spindle_speed, cutting.teeth, near))
+    # The multiplier's phase fixes the frequency modulo the period's passes per revolution.
+    passes = round(2 * np.pi / period_angle(cutting))
+    wc = np.abs(unfold_chatter_freq(chatter_freq, spindle_speed, passes, near))
     wc = np.where(np.isfinite(wc), np.maximum(wc, np.abs(np.nan_to_num(chatter_freq))), 0.0)
     out = np.asarray(steps, dtype=int).copy()
+    # The step of the straight cutter of the same teeth and immersion: the several-delay
+    # schedule puts ``steps`` cutting steps in each tooth pass on average too.
+    straight = replace(cutting, helix_angle=0.0, pitch_angles=None, runout=None)
     for i in np.flatnonzero(wc > 0):
-        sch = step_schedule(cutting, int(out[i]))
+        sch = step_schedule(straight, int(out[i]))
         h = float(sch.dtheta[sch.cut].max()) / float(spindle_speed[i])  # [s]
         per_period = 2 * np.pi / (wc[i] * h)
         if per_period < STEPS_PER_CHATTER_PERIOD:

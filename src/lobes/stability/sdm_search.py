@@ -1,15 +1,17 @@
 """The critical-depth search of the SDM at one spindle speed (docs/theory.md §6).
 
-On a fixed fine geometric grid of depths (:class:`_Search`): a bracket from a guess (the ZOA
+On a fixed fine geometric grid of depths (:class:`Search`): a bracket from a guess (the ZOA
 limit, the neighbouring speed's depth) or the scan from the bottom, the island check below
 the bracket, and the crossing in its cell solved on the n×n characteristic function
-(:func:`_char_root`); :func:`search_critical_depth` combines the fine and coarse maps by Richardson
+(:func:`char_root`); :func:`search_critical_depth` combines the fine and coarse maps by Richardson
 extrapolation. The one-period map itself is in :mod:`lobes.stability.sdm_map`, the sweep
 over speeds in :mod:`lobes.stability.sdm`.
 """
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -34,7 +36,10 @@ if TYPE_CHECKING:
     from lobes.stability.sdm import Discretization
 
 __all__ = [
+    "Search",
     "bifurcation_kind",
+    "char_root",
+    "combined_search",
     "search_critical_depth",
 ]  # internal to lobes.stability
 
@@ -56,16 +61,20 @@ def bifurcation_kind(mu: complex) -> str:
     return "flip" if mu.real < 0 and abs(mu.imag) <= _FLIP_TOL * abs(mu) else "hopf"
 
 
-def _char_root(
-    per: Period,
+Char = Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.complex128]]
+
+
+def char_root(
+    char: Char,
     lo: float,
     hi: float,
     at_hi: tuple[float, complex],
     at_lo: tuple[float, complex] | None,
     rtol: float,
 ) -> tuple[float, complex] | None:
-    """Root of the characteristic function in the depth cell [lo, hi] [m] for the critical
-    multiplier found at ``hi``; None if it is not found there (the caller falls back)."""
+    """Root of the characteristic function ``char(depth, θ)`` (:func:`characteristic_function`
+    of a map) in the depth cell [lo, hi] [m] for the critical multiplier found at ``hi``;
+    None if it is not found there (the caller falls back)."""
     rho_hi, mu_hi = at_hi
     if not np.isfinite(rho_hi) or lo <= 0 or at_lo is None:
         return None
@@ -73,7 +82,7 @@ def _char_root(
         pi = np.array([np.pi])
 
         def f(a: float) -> float:
-            return float(characteristic_function(per, np.array([a]), pi)[0].real)
+            return float(char(np.array([a]), pi)[0].real)
 
         f_lo, f_hi = f(lo), f(hi)
         if not np.isfinite(f_lo * f_hi) or f_lo * f_hi > 0:
@@ -86,9 +95,7 @@ def _char_root(
     th0 = th
     for _ in range(_NEWTON_MAX):
         da, dt = 1e-7 * a, 1e-7
-        f0, fa, ft = characteristic_function(
-            per, np.array([a, a + da, a]), np.array([th, th, th + dt])
-        )
+        f0, fa, ft = char(np.array([a, a + da, a]), np.array([th, th, th + dt]))
         jac = np.array([[(fa - f0).real / da, (ft - f0).real / dt],
                         [(fa - f0).imag / da, (ft - f0).imag / dt]])  # fmt: skip
         try:
@@ -108,7 +115,7 @@ def _char_root(
     return a, complex(np.exp(1j * th))
 
 
-class _Search:
+class Search:
     """Critical-depth search on one map, on a fixed fine geometric grid of depths.
 
     ``fine[k] = depth_max·q^(k − K)``, with the scan grid's ratio an integer power of q
@@ -120,14 +127,29 @@ class _Search:
     """
 
     def __init__(self, per: Period, depth_max: float, method: Discretization, rtol: float) -> None:
-        self.per, self.rtol, self.route = per, rtol, method.route
+        self.per = per
+        dim = per.c.shape[1] + per.c.shape[0] * per.schedule.cut.size
+        self._grid(depth_max, method, rtol, dim)
+
+    def _grid(self, depth_max: float, method: Discretization, rtol: float, dim: int) -> None:
+        self.rtol, self.route = rtol, method.route
         self.sub = _SUBDIV
         size = self.sub * (method.scan - 1) + 1
         self.fine = depth_max * np.geomspace(method.scan_low, 1.0, size)
         self.cache: dict[int, tuple[float, complex]] = {}
-        dim = per.c.shape[1] + per.c.shape[0] * per.schedule.cut.size
         self.dense = method.route == "dense" or (method.route == "auto" and dim <= DENSE_MAX_DIM)
         self.extra: dict[float, tuple[float, complex]] = {}
+
+    def _radii(
+        self, depth: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.complex128]]:
+        """Spectral radius and critical multiplier at each depth [m]."""
+        return radii(self.per, depth, self.route)
+
+    def _root(self, lo: float, hi: float, k: int) -> tuple[float, complex] | None:
+        """The crossing in [lo, hi] without eigenvalues, or None (then brentq on ρ − 1)."""
+        char = functools.partial(characteristic_function, self.per)
+        return char_root(char, lo, hi, self.cache[k + 1], self.cache.get(k), self.rtol)
 
     def rho(self, index: ArrayLike) -> NDArray[np.float64]:
         k = np.atleast_1d(np.asarray(index, dtype=int))
@@ -139,7 +161,7 @@ class _Search:
             near = near[(near >= 0) & (near < self.fine.size)]
             todo = np.array([i for i in near.tolist() if i not in self.cache], dtype=int)
         if todo.size:
-            r, mu = radii(self.per, self.fine[todo], self.route)
+            r, mu = self._radii(self.fine[todo])
             self.cache.update(
                 zip(todo.tolist(), zip(r.tolist(), mu.tolist(), strict=True), strict=True)
             )
@@ -147,7 +169,7 @@ class _Search:
 
     def _at(self, depth: float) -> tuple[float, complex]:
         if depth not in self.extra:
-            r, mu = radii(self.per, np.array([depth]), self.route)
+            r, mu = self._radii(np.array([depth]))
             self.extra[depth] = (float(r[0]), complex(mu[0]))
         return self.extra[depth]
 
@@ -166,7 +188,7 @@ class _Search:
         """
         lo = float(self.fine[k]) if k >= 0 else 0.0
         hi = float(self.fine[k + 1])
-        found = _char_root(self.per, lo, hi, self.cache[k + 1], self.cache.get(k), self.rtol)
+        found = self._root(lo, hi, k)
         if found is not None:
             return found
 
@@ -245,7 +267,10 @@ class _Search:
         "possibly not": the caller then runs :meth:`scan` as before, so a boundary does not
         depend on this shortcut."""
         idx = np.arange(0, self.fine.size, self.sub)
-        depth = self.fine[idx[idx < below]]
+        return self._stable(self.fine[idx[idx < below]])
+
+    def _stable(self, depth: NDArray[np.float64]) -> bool:
+        """Whether ρ < 1 at every depth [m] (see :meth:`stable_below`)."""
         depth = depth[~certified_stable(self.per, depth)]
         if depth.size == 0:
             return True
@@ -258,7 +283,7 @@ class _Search:
         return bool(np.all(rho < 1.0))
 
     def first_crossing(
-        self, guess: float | None, islands: bool, check: _Search | None = None
+        self, guess: float | None, islands: bool, check: Search | None = None
     ) -> tuple[float, complex]:
         """Lowest crossing of ρ = 1 (ρ < 1 at 0), or (inf, nan) if ρ < 1 on the scan grid.
 
@@ -306,16 +331,34 @@ def search_critical_depth(
     """
     fine_sch, coarse_sch, island_sch = schedules
 
-    def search(schedule: Schedule) -> _Search:
-        return _Search(period_maps(ss, schedule, spindle_speed), depth_max, method, rtol)
+    def search(schedule: Schedule) -> Search:
+        return Search(period_maps(ss, schedule, spindle_speed), depth_max, method, rtol)
 
     fine = search(fine_sch)
-    period = fine.per.period
     check = None if island_sch is None else search(island_sch)
-    if coarse_sch is None:
+    coarse = None if coarse_sch is None else search(coarse_sch)
+    ratio = 0.0 if coarse_sch is None else float(fine_sch.cut.sum() / coarse_sch.cut.sum())
+    return combined_search(
+        fine, coarse, check, lambda _: ratio, fine.per.period, depth_max, method, guess
+    )
+
+
+def combined_search(
+    fine: Search,
+    coarse: Search | None,
+    check: Search | None,
+    ratio: Callable[[float], float],
+    period: float,
+    depth_max: float,
+    method: Discretization,
+    guess: float | None,
+) -> tuple[float, complex, float, str]:
+    """:func:`search_critical_depth` on given searches: ``fine``, ``coarse`` (None: no
+    Richardson), the island ``check``; ``ratio(depth)`` is the step ratio fine/coarse of the
+    maps at a depth [m], ``period`` the map's period [s]."""
+    if coarse is None:
         root, mu = fine.first_crossing(guess, method.islands, check)
         return root, mu, period, ""
-    coarse = search(coarse_sch)
     a_c, mu_c = coarse.first_crossing(guess, method.islands, check)
     if not np.isfinite(a_c):
         if fine.rho(fine.fine.size - 1)[0] < 1.0:
@@ -333,6 +376,6 @@ def search_critical_depth(
     if bifurcation_kind(mu_f) != bifurcation_kind(mu_c) or abs(mu_f - mu_c) > 0.1:
         # Different branches at the two resolutions (a lobe intersection): no extrapolation.
         return a_f, mu_f, period, "lobes"
-    r = fine_sch.cut.sum() / coarse_sch.cut.sum()
+    r = ratio(a_f)
     a = a_f + (a_f - a_c) / (r**2 - 1.0)
     return (a if a <= depth_max else np.inf), mu_f, period, ""
