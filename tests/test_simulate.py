@@ -3,10 +3,15 @@ start-up, exactness, inputs."""
 
 from __future__ import annotations
 
+import dataclasses
+import itertools
+from pathlib import Path
+
 import control
 import numpy as np
 import pytest
 from pydantic import ValidationError
+from typer.testing import CliRunner
 
 from lobes.amb.axial import AxialBearing
 from lobes.amb.bearings import Bearings
@@ -19,7 +24,9 @@ from lobes.amb.decoupling import (
 )
 from lobes.amb.rotor import Rotor
 from lobes.amb.spindle import AmbSpindle
-from lobes.config.build import settings_from_config
+from lobes.cli import app
+from lobes.config.build import build_spindle, settings_from_config
+from lobes.config.load import parse_config
 from lobes.config.simulation import SimulationConfig
 from lobes.errors import InputError
 from lobes.sim.amb_loop import (
@@ -359,3 +366,134 @@ def test_currents_past_the_bias_are_warned_with_what_the_linear_model_assumes() 
     (note,) = bare.notes
     assert "bias current i0 is not known" in note
     assert f"peaks at {peak:.3g} A" in note
+
+
+# ------------------------------------------------------------------ flexible rotor
+# configs/qiao2020_flexible.yaml: Qiao & Tang's (2020) rotor as a tube shaft and a disk, with
+# a 3 kHz amplifier, 10 kHz sensors and a 50 µs delay. References: the rigid rotor of the
+# same mass properties (stiff limit) and the continuous closed loop's roots.
+
+FLEXIBLE = Path(__file__).resolve().parents[1] / "configs" / "qiao2020_flexible.yaml"
+
+
+def _flexible(stiffer: float = 1.0) -> tuple[AmbSpindle, AmbSpindle]:
+    """(flexible, rigid) spindles of configs/qiao2020_flexible.yaml, the shaft's Young's
+    modulus × ``stiffer``; the rigid one's positions from the centre of mass."""
+    amb = parse_config(FLEXIBLE.read_text()).structure.amb_spindle
+    assert amb is not None
+    assert amb.rotor.shaft is not None
+    # past the schema's bound on E, so the model is edited, not the text
+    mat = amb.rotor.shaft.material
+    mat = mat.model_copy(update={"youngs_modulus_pa": mat.youngs_modulus_pa * stiffer})
+    shaft = amb.rotor.shaft.model_copy(update={"material": mat})
+    amb = amb.model_copy(update={"rotor": amb.rotor.model_copy(update={"shaft": shaft})})
+    flex = build_spindle(amb)
+    assert flex.flexible
+
+    def z(s: float) -> float:
+        return float(flex.rotor.rotor_frame(s))
+
+    rigid = dataclasses.replace(
+        flex,
+        rotor=flex.rigid_rotor,
+        bearings=flex.rigid_bearings(),
+        sensor_a_position=z(flex.sensor_a_position),
+        sensor_b_position=z(flex.sensor_b_position),
+        tool_position=z(flex.tool_position),
+    )
+    return flex, rigid
+
+
+def _pid_on(spindle: AmbSpindle, f_hz: float, zeta: float, filt_hz: float | None = None):
+    return DecentralizedPID.from_translation_target(
+        spindle.rigid_rotor,
+        spindle.rigid_bearings(),
+        2 * np.pi * f_hz,
+        zeta,
+        0.0,
+        None if filt_hz is None else 2 * np.pi * filt_hz,
+    )
+
+
+def _envelope_rate(t: np.ndarray, x: np.ndarray, t0: float, period: float) -> float:
+    """Slope [1/s] of the log of the per-period peaks of |x| from ``t0`` to the end."""
+    edges = np.arange(t0, t[-1], period)
+    tm, am = [], []
+    for a, b in itertools.pairwise(edges):
+        sel = (t >= a) & (t < b)
+        k = int(np.argmax(np.abs(x[sel])))
+        tm.append(t[sel][k])
+        am.append(abs(x[sel][k]))
+    return float(np.polyfit(tm, np.log(am), 1)[0])
+
+
+@pytest.mark.parametrize("speed_rpm", [0.0, 15000.0])
+def test_stiff_flexible_rotor_simulates_like_the_rigid_one(speed_rpm) -> None:
+    # E × 10⁴ puts the first bending mode near 78 kHz, far above the loop: the bending
+    # coordinates must not change the sampled step response (rigid modes, gyroscopics)
+    flex, rigid = _flexible(1e4)
+    ctrls = {
+        "PID": _pid_on(rigid, 150.0, 0.1),
+        "modal": ModalDecoupling.from_targets(
+            rigid.rigid_rotor, (2 * np.pi * 150, 0.3), (2 * np.pi * 200, 0.3)
+        ),
+    }
+    sim = SimulationSettings(
+        "step", 0.02, sample_rate=200e3, rotor_speed=speed_rpm * RPM, step_size=1e-5
+    )
+    a = run_simulation(flex, ctrls, sim)
+    b = run_simulation(rigid, ctrls, sim)
+    for got, want in ((a.displacement, b.displacement), (a.tool, b.tool), (a.current, b.current)):
+        assert np.abs(got - want).max() <= 1e-3 * np.abs(want).max()
+    if speed_rpm:  # the run at speed couples the planes: y moves
+        assert np.abs(b.displacement[..., 2]).max() > 1e-3 * np.abs(b.displacement[..., 0]).max()
+
+
+def test_unstable_bending_mode_grows_at_the_rate_of_its_closed_loop_root() -> None:
+    # The rigid model's 150 Hz PID (pure derivative): `lobes check` finds a bending root near
+    # 3.4 kHz with ζ ≈ −0.11. The sampled loop adds about one sample of lag (hold and
+    # backward difference), so its growth rate tends to the root's as the rate rises.
+    flex, _ = _flexible()
+    pid = _pid_on(flex, 150.0, 0.1)
+    lam = flex.poles(pid, 0.0)[0]
+    root = lam[np.argmax(lam.real)]
+    assert root.real > 0
+    errors = []
+    for fs in (200e3, 400e3):
+        sim = SimulationSettings("step", 0.01, sample_rate=fs, step_size=1e-6)
+        res = run_simulation(flex, {"PID": pid}, sim)
+        rate = _envelope_rate(res.time, res.displacement[0, :, 0], 0.004, 2 * np.pi / root.imag)
+        errors.append(abs(rate / root.real - 1.0))
+    assert errors[1] < 0.05
+    assert errors[1] < 0.6 * errors[0]  # first order in the sample period
+
+
+def test_stable_controller_settles_at_the_rate_of_its_slowest_root() -> None:
+    # configs/qiao2020_flexible.yaml's soft PID: stable with the bending modes; after the
+    # catch its slowest closed-loop root (the 15 Hz suspension) sets the decay.
+    flex, _ = _flexible()
+    soft = _pid_on(flex, 15.0, 0.1, 300.0)
+    lam = flex.poles(soft, 0.0)[0]
+    root = lam[np.argmax(lam.real)]
+    assert root.real < 0
+    sim = SimulationSettings("startup", 0.4, sample_rate=200e3, switch_on_time=0.0)
+    res = run_simulation(flex, {"soft": soft}, sim)
+    x = res.displacement[0]
+    for axis in (0, 1):
+        rate = _envelope_rate(res.time, x[:, axis], 0.1, 2 * np.pi / root.imag)
+        assert rate == pytest.approx(root.real, rel=0.05)
+    assert np.abs(x[-1000:]).max() < 0.1 * np.abs(x[:1000]).max()
+
+
+def test_simulate_runs_on_a_flexible_rotor(tmp_path) -> None:
+    text = FLEXIBLE.read_text() + (
+        "simulation:\n  scenario: startup\n  duration_s: 0.02\n  sample_rate_hz: 200000\n"
+        "  startup: {offset_mm: [0.02, 0.03, 0.0, 0.0], switch_on_s: 0.0}\n"
+    )
+    cfg = tmp_path / "flex.yaml"
+    cfg.write_text(text)
+    r = CliRunner().invoke(app, ["simulate", str(cfg), "--out", str(tmp_path / "o"), "--quiet"])
+    assert r.exit_code == 0, r.output
+    rows = (tmp_path / "o" / "simulation.csv").read_text().splitlines()
+    assert rows[0].split(",") == TABLE_HEADER
+    assert len(rows) == 1 + round(0.02 * 200000) + 1

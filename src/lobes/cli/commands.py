@@ -548,10 +548,6 @@ def simulate(config: ConfigArg, out: OutOpt = None, quiet: QuietOpt = False) -> 
 
     t0 = time.perf_counter()
     cfg, problem = _load(config)
-    if problem.spindle is not None and problem.spindle.flexible:
-        from lobes.config.build import rigid_only
-
-        raise rigid_only("simulate")
     if cfg.simulation is None:
         raise InputError("simulation", "`lobes simulate` needs a simulation section")
     if problem.spindle is None:

@@ -102,8 +102,8 @@ def rigid_only(command: str) -> InputError:
     return InputError(
         "structure.amb_spindle.rotor.shaft",
         f"`lobes {command}` runs on a rigid rotor only (mass_kg and the inertias): its model "
-        "has the rigid rotor's four coordinates; sweep, check, frf, campbell and verify run "
-        "on a flexible rotor",
+        "has the rigid rotor's four coordinates; sweep, check, frf, campbell, verify and "
+        "simulate run on a flexible rotor",
     )
 
 

@@ -1,4 +1,4 @@
-"""Sampled-data time simulation of the 5-DOF AMB rotor (docs/theory.md §7), scenarios, metrics.
+"""Sampled-data time simulation of the AMB rotor (docs/theory.md §7, §9), scenarios, metrics.
 
 The controller runs at a sample rate ``f_s`` with a zero-order hold; between samples the
 linear plant is advanced exactly with one precomputed ``expm`` (``Φ = e^{A T}``,
@@ -7,7 +7,12 @@ a current limit) enter per step as held inputs: the plant's linear part carries 
 linearized force ``ks u + ki i``, the residual ``f(u, i) − ks u − ki i`` at the sample is
 held over the step. States (rotor frame, SI):
 
-    [q (4), q̇ (4), z, ż, amplifier currents (4, if any), sensor outputs (4, if any)]
+    [q (n), q̇ (n), z, ż, amplifier currents (4, if any), sensor outputs (4, if any)]
+
+with ``q`` the rotor's structural coordinates (:class:`~lobes.amb.rotor.RotorModel`): the
+rigid rotor's four, or a flexible rotor's rigid and bending modal coordinates with their
+modal stiffness and damping. Bearings, sensors, tool and the disturbance act at their own
+stations through the rotor's point maps; the rotor's gyroscopic matrix couples all of them.
 
 Held inputs: radial current commands (4), axial current (1), radial and axial force
 residuals (4 + 1), the external disturbance force at bearing A in x (1). The loop delay
@@ -37,6 +42,7 @@ that holds the rotor at its initial position.
 from __future__ import annotations
 
 import copy
+import dataclasses
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -49,7 +55,8 @@ from lobes.amb.axial import AxialBearing, AxialPD
 from lobes.amb.controllers import ControlLaw, Controller, FilteredController
 from lobes.amb.decoupling import OutputFeedbackController
 from lobes.amb.filters import SisoDynamics, SisoRealization, cascade
-from lobes.amb.rotor import ROTOR_TO_MILLING, point_map
+from lobes.amb.modes import bending_share
+from lobes.amb.rotor import ROTOR_TO_MILLING
 from lobes.amb.spindle import AmbSpindle
 from lobes.errors import InputError
 from lobes.progress import Progress, report
@@ -169,56 +176,69 @@ class SimulationResult:
 
 @dataclass(frozen=True)
 class _Plant:
-    """Exact ZOH discretization of the linear plant and the maps the loop needs."""
+    """Exact ZOH discretization of the linear plant and the maps the loop needs.
+
+    States ``[q (n_q), q̇ (n_q), z, ż, amplifier currents, sensor outputs]``.
+    """
 
     phi: NDArray[np.float64]
     gamma: NDArray[np.float64]
     n: int
+    n_q: int
     amp: slice | None
     sens: slice | None
 
     @property
     def q(self) -> slice:
-        return slice(0, 4)
+        return slice(0, self.n_q)
+
+    @property
+    def z(self) -> int:
+        return 2 * self.n_q
 
 
 def _plant(spindle: AmbSpindle, sim: SimulationSettings) -> _Plant:
-    rotor, brg = spindle.rigid_rotor, spindle.bearings
+    rotor, brg = spindle.rotor, spindle.bearings
+    n_q = rotor.n_coordinates
+    mass = spindle.rigid_rotor.mass
     m_inv = np.linalg.inv(rotor.mass_matrix())
-    tb, ts = brg.station_map(), spindle.sensor_map()
+    tb, ts = spindle.bearing_map(), spindle.sensor_map()
     n_amp = 0 if spindle.amplifier_bandwidth is None else 4
     n_sens = 0 if spindle.sensor_bandwidth is None else 4
-    n = 10 + n_amp + n_sens
-    amp = slice(10, 10 + n_amp) if n_amp else None
-    sens = slice(10 + n_amp, n) if n_sens else None
+    q, v, iz = slice(0, n_q), slice(n_q, 2 * n_q), 2 * n_q
+    base = 2 * n_q + 2
+    n = base + n_amp + n_sens
+    amp = slice(base, base + n_amp) if n_amp else None
+    sens = slice(base + n_amp, n) if n_sens else None
     n_in = 11
     a = np.zeros((n, n))
     b = np.zeros((n, n_in))
-    a[0:4, 4:8] = np.eye(4)
-    a[4:8, 0:4] = brg.ks * m_inv @ tb.T @ tb
-    a[4:8, 4:8] = -m_inv @ rotor.gyroscopic(sim.rotor_speed)
+    a[q, v] = np.eye(n_q)
+    # bending coordinates: elastic stiffness K and modal damping C (zero for a rigid rotor)
+    a[v, q] = m_inv @ (brg.ks * tb.T @ tb - rotor.stiffness_matrix())
+    a[v, v] = -m_inv @ (rotor.damping_matrix() + rotor.gyroscopic(sim.rotor_speed))
     drive = brg.ki * m_inv @ tb.T  # current → q̈
     if amp is None:
-        b[4:8, 0:4] = drive
+        b[v, 0:4] = drive
     else:
         wa = float(spindle.amplifier_bandwidth)  # type: ignore[arg-type]
         a[amp, amp] = -wa * np.eye(4)
         b[amp, 0:4] = wa * np.eye(4)
-        a[4:8, amp] = drive
-    b[4:8, 5:9] = m_inv @ tb.T  # radial force residuals [N]
-    b[4:8, 10] = m_inv @ point_map(brg.a_position).T @ np.array([1.0, 0.0])
-    a[8, 9] = 1.0
+        a[v, amp] = drive
+    b[v, 5:9] = m_inv @ tb.T  # radial force residuals [N]
+    b[v, 10] = m_inv @ rotor.point_map(brg.a_position).T @ np.array([1.0, 0.0])
+    a[iz, iz + 1] = 1.0
     if sim.axial_bearing is not None:
         ax = sim.axial_bearing
-        a[9, 8] = ax.ks / rotor.mass
-        b[9, 4] = ax.ki / rotor.mass
-        b[9, 9] = 1.0 / rotor.mass
+        a[iz + 1, iz] = ax.ks / mass
+        b[iz + 1, 4] = ax.ki / mass
+        b[iz + 1, 9] = 1.0 / mass
     if sens is not None:
         ws = float(spindle.sensor_bandwidth)  # type: ignore[arg-type]
-        a[sens, 0:4] = ws * ts
+        a[sens, q] = ws * ts
         a[sens, sens] = -ws * np.eye(4)
     phi, gamma = hold_integrals(a, b, 1.0 / sim.sample_rate)
-    return _Plant(phi, gamma, n, amp, sens)
+    return _Plant(phi, gamma, n, n_q, amp, sens)
 
 
 # ------------------------------------------------------------------ digital controllers
@@ -280,7 +300,8 @@ class _DigitalDecoupled:
         t: float,
         y0: NDArray[np.float64],
     ) -> None:
-        dec = ctrl.decoupling(spindle.bearings, spindle.sensor_map())
+        # designed on the rigid rotor's maps, as check and sweep linearize it
+        dec = ctrl.decoupling(spindle.rigid_bearings(), spindle.rigid_sensor_map())
         self.f, self.p = dec.feedback, dec.compensation
         m = spindle.rigid_rotor.mass
         # axial channel: z̈ = (ksz z + kiz iz)/m → F_z = ksz/kiz, P_z = m/kiz
@@ -405,12 +426,20 @@ def _digital(
 
 
 def _fastest_pole(spindle: AmbSpindle, ctrl: Controller, sim: SimulationSettings) -> float:
-    """Largest |λ| [rad/s] of the linearized closed loop and of the open-loop plant."""
-    a_cl = spindle.state_space(ctrl, sim.rotor_speed).a
-    lam = np.abs(np.linalg.eigvals(a_cl))
-    rotor, brg = spindle.rigid_rotor, spindle.bearings
-    tb = brg.station_map()
-    k_open = brg.ks * tb.T @ tb
+    """Largest |λ| [rad/s] of the linearized closed loop (without the loop delay, which the
+    loop applies exactly in whole samples) and of the open-loop plant. On a flexible rotor
+    the bending-class roots are left out: the plant is exact between samples, so a bending
+    mode above the rule's limit is what a real digital controller sees of it too."""
+    undelayed = dataclasses.replace(spindle, loop_delay=0.0)
+    a_cl = undelayed.state_space(ctrl, sim.rotor_speed).a
+    if spindle.flexible:
+        lam_all, vec = np.linalg.eig(a_cl)
+        lam = np.abs(lam_all[bending_share(spindle.rotor, vec) <= 0.5])
+    else:
+        lam = np.abs(np.linalg.eigvals(a_cl))
+    rotor = spindle.rigid_rotor
+    tb = spindle.rigid_bearings().station_map()
+    k_open = spindle.bearings.ks * tb.T @ tb
     w_open = np.sqrt(np.abs(np.linalg.eigvals(np.linalg.solve(rotor.mass_matrix(), k_open))))
     fast = max(float(lam.max()), float(w_open.max()))
     if sim.axial_bearing is not None:
@@ -453,7 +482,7 @@ def _references(
         ref[:, :4] = sim.level
         y0[:4] = sim.level
         # pulse that alone would move bearing A of the free rotor by d: d = a F τ²/2
-        tb = spindle.bearings.station_map()
+        tb = spindle.rigid_bearings().station_map()
         accel = float((tb @ np.linalg.inv(spindle.rigid_rotor.mass_matrix()) @ tb.T)[0, 0])
         amplitude = 2.0 * sim.disturbance_displacement / (accel * sim.disturbance_duration**2)
         on = (time >= sim.disturbance_time - 1e-12) & (
@@ -485,12 +514,13 @@ def _simulate_one(
     y0: NDArray[np.float64],
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """States (n, n_x), currents (n, 5) [A] for one controller."""
-    brg, ts = spindle.bearings, spindle.sensor_map()
-    tb = brg.station_map()
+    brg, ts, tb = spindle.bearings, spindle.sensor_map(), spindle.bearing_map()
+    q, iz = plant.q, plant.z
     n = time.size
     x = np.zeros(plant.n)
-    x[0:4] = np.linalg.solve(ts, y0[:4])
-    x[8] = y0[4]
+    # a flexible rotor starts straight: the rigid coordinates alone give the sensed y0
+    x[0:4] = np.linalg.solve(ts[:, :4], y0[:4])
+    x[iz] = y0[4]
     if plant.sens is not None:
         x[plant.sens] = y0[:4]
     delay = round(spindle.loop_delay * sim.sample_rate)
@@ -507,8 +537,8 @@ def _simulate_one(
     for k in range(n):
         states[k] = x
         y_now = np.empty(5)
-        y_now[:4] = x[plant.sens] if plant.sens is not None else ts @ x[0:4]
-        y_now[4] = x[8]
+        y_now[:4] = x[plant.sens] if plant.sens is not None else ts @ x[q]
+        y_now[4] = x[iz]
         meas_hist[k % (delay + 1)] = y_now
         y_meas = meas_hist[(k + 1) % (delay + 1)] if delay else y_now
         i_cmd = digital.step(y_meas, ref[k], time[k] >= on_from - 1e-12)
@@ -521,11 +551,11 @@ def _simulate_one(
         currents[k, 4] = i_cmd[4]
         u[0:5] = i_cmd
         if nonlinear:
-            ub = tb @ x[0:4]
+            ub = tb @ x[q]
             try:
                 u[5:9] = brg.force(ub, i_act) - brg.linear_force(ub, i_act)
                 if ax is not None:
-                    u[9] = float(ax.force(x[8], i_cmd[4]) - ax.linear_force(x[8], i_cmd[4]))
+                    u[9] = float(ax.force(x[iz], i_cmd[4]) - ax.linear_force(x[iz], i_cmd[4]))
             except ValueError:
                 raise InputError(
                     f"controllers.{name}", f"the rotor touches down at t = {time[k]:.4g} s"
@@ -578,27 +608,28 @@ def run_simulation(
     ref, force, y0 = _references(spindle, sim, time)
     plant = _plant(spindle, sim)
     keep = slice(None, None, sim.output_every)
-    t_tool = ROTOR_TO_MILLING @ point_map(spindle.tool_position)
+    t_tool = ROTOR_TO_MILLING @ spindle.rotor.point_map(spindle.tool_position)
     disp, axial, cur, axc, tool = [], [], [], [], []
     magnet = spindle.bearings.magnet
-    tb = spindle.bearings.station_map()
+    tb = spindle.bearing_map()
+    q, iz = plant.q, plant.z
     warnings: list[str] = []
     notes: list[str] = []
     for name, ctrl in controllers.items():
         states, currents, ts = _simulate_one(name, ctrl, spindle, sim, plant, time, ref, force, y0)
         w, nt = bearing_checks(
-            name, time, currents[:, :4], states[:, 0:4] @ tb.T,
+            name, time, currents[:, :4], states[:, q] @ tb.T,
             None if magnet is None else magnet.bias_current,
             None if magnet is None else magnet.air_gap,
             sim.current_limit, sim.nonlinear_bearing,
         )  # fmt: skip
         warnings += w
         notes += nt
-        disp.append(states[:, 0:4] @ ts.T)
-        axial.append(states[:, 8])
+        disp.append(states[:, q] @ ts.T)
+        axial.append(states[:, iz])
         cur.append(currents[:, :4])
         axc.append(currents[:, 4])
-        tool.append(states[:, 0:4] @ t_tool.T)
+        tool.append(states[:, q] @ t_tool.T)
         report(progress, len(tool), len(controllers), "AMB simulation: controllers")
     names = tuple(controllers)
     result = SimulationResult(
