@@ -25,6 +25,7 @@ from lobes.amb.controllers import (
 )
 from lobes.amb.filters import LeadLag, LowPass, Notch, RationalTransfer, SisoDynamics
 from lobes.amb.flexible import FlexibleRotor, reduce
+from lobes.amb.modal_rotor import ModalRotor
 from lobes.amb.rotor import Rotor
 from lobes.amb.shaft import Disk, Material, Section, build_shaft
 from lobes.amb.spindle import AmbSpindle
@@ -61,6 +62,7 @@ __all__ = [
     "build_cutting",
     "build_filters",
     "build_flexible_rotor",
+    "build_modal_rotor",
     "build_problem",
     "build_recommendations",
     "build_spindle",
@@ -165,17 +167,51 @@ def build_flexible_rotor(
     return rotor, stations
 
 
+def build_modal_rotor(amb: AmbSpindleConfig, base_dir: Path | None) -> ModalRotor:
+    """The rotor of ``rotor.modal_file`` (relative to ``base_dir``, the config's folder),
+    with every station the config uses (bearings, sensors, tool) checked to be one of the
+    file's. ``base_dir`` None: refused (a route that has no config folder)."""
+    from lobes.config.modal_file import read_modal_file
+
+    where = "structure.amb_spindle.rotor.modal_file"
+    label = amb.rotor.modal_file
+    assert label is not None
+    if base_dir is None:
+        raise InputError(where, "this command runs on a rigid rotor or a shaft only")
+    rotor = read_modal_file(base_dir / label, amb.rotor.bending_damping_ratio, label, where)
+    fields = {
+        "bearing A": "bearings.a_position_m",
+        "bearing B": "bearings.b_position_m",
+        "sensor A": "sensors.a_position_m" if amb.sensors is not None else "bearings.a_position_m",
+        "sensor B": "sensors.b_position_m" if amb.sensors is not None else "bearings.b_position_m",
+        "tool": "tool_position_m",
+    }
+    for name, z in _stations(amb).items():
+        try:
+            rotor.station_index(z)
+        except ValueError as exc:
+            raise InputError(
+                f"structure.amb_spindle.{fields[name]}", f"{name}: {exc} in {label!r}"
+            ) from None
+    return rotor
+
+
 def build_spindle(
-    amb: AmbSpindleConfig, max_frequency: float = DEFAULT_FLEXIBLE_BAND
+    amb: AmbSpindleConfig,
+    max_frequency: float = DEFAULT_FLEXIBLE_BAND,
+    base_dir: Path | None = None,
 ) -> AmbSpindle:
     """The AMB spindle of a config, in SI; constructor checks become InputErrors. A
     flexible rotor (``rotor.shaft``) is reduced for analyses up to ``max_frequency``
-    [rad/s] (:func:`build_flexible_rotor`), its positions along the shaft."""
+    [rad/s] (:func:`build_flexible_rotor`), its positions along the shaft; a modal rotor
+    file (``rotor.modal_file``) is read relative to ``base_dir`` (:func:`build_modal_rotor`)."""
     where = "structure.amb_spindle"
     r, b = amb.rotor, amb.bearings
-    rotor: Rotor | FlexibleRotor
+    rotor: Rotor | FlexibleRotor | ModalRotor
     if r.shaft is not None:
         rotor, _ = build_flexible_rotor(amb, max_frequency)
+    elif r.modal_file is not None:
+        rotor = build_modal_rotor(amb, base_dir)
     else:
         assert r.mass_kg is not None
         assert r.transverse_inertia_kgm2 is not None
@@ -373,7 +409,7 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
     speed = _grid(cfg.sweep.spindle_speed_rpm, RPM)
     settings = sweep_settings(cfg)
     if cfg.structure.amb_spindle is not None:
-        spindle = build_spindle(cfg.structure.amb_spindle, analysis_band(cfg))
+        spindle = build_spindle(cfg.structure.amb_spindle, analysis_band(cfg), base_dir)
         controllers = build_controllers(cfg, spindle)
         try:
             problem = amb_problem(

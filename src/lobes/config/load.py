@@ -37,7 +37,10 @@ __all__ = [
     "locate",
     "located",
     "parse_config",
+    "parse_yaml_model",
 ]
+
+M = typing.TypeVar("M", bound=BaseModel)
 
 Path_ = tuple[Any, ...]
 """A field path: keys and list indices, e.g. ``("sweep", "chatter_freq_hz")``."""
@@ -305,14 +308,18 @@ def field_location(lines: Mapping[Path_, int], source: str, field: str | Path_) 
     return f"{source}:{lines[probe]}: {text}" if probe in lines else f"{source}: {text}"
 
 
-def _message(err: Any, loc: Path_, raw: Path_, lines: Mapping[Path_, int]) -> str:
-    """What is wrong; ``loc`` is the field path, ``raw`` pydantic's (with union tags)."""
+def _message(
+    err: Any, loc: Path_, raw: Path_, lines: Mapping[Path_, int], root: type[BaseModel] | None
+) -> str:
+    """What is wrong; ``loc`` is the field path, ``raw`` pydantic's (with union tags),
+    ``root`` the model validated (None: :class:`lobes.config.schema.Config`)."""
     from lobes.config.schema import Config
 
     msg = str(err["msg"]).removeprefix("Value error, ")
     value = err.get("input")
     if err["type"] == "extra_forbidden":
-        near = difflib.get_close_matches(str(loc[-1]), _keys_at(Config, raw), n=1)
+        keys = _keys_at(Config if root is None else root, raw)
+        near = difflib.get_close_matches(str(loc[-1]), keys, n=1)
         return "unknown key" + (f" (did you mean `{near[0]}`?)" if near else "")
     if isinstance(value, bool) and err["type"] in ("float_type", "int_type", "literal_error"):
         return f"a boolean is not a number (got {str(value).lower()})"
@@ -330,9 +337,13 @@ def _shown(value: Any) -> str:
 
 
 def _validation_error(
-    exc: ValidationError, data: Any, lines: Mapping[Path_, int]
+    exc: ValidationError,
+    data: Any,
+    lines: Mapping[Path_, int],
+    root: type[BaseModel] | None = None,
 ) -> tuple[Path_, str]:
-    """The one error to report of many: its field path and what is wrong."""
+    """The one error to report of many: its field path and what is wrong (``root``: the
+    model validated, default the config's)."""
     errors = []
     for err in exc.errors():
         loc, tags = _clean_loc(tuple(err["loc"]), data)
@@ -347,7 +358,7 @@ def _validation_error(
     for err, _, tags, _ in errors:
         extras[tags] = extras.get(tags, 0) + (err["type"] == "extra_forbidden")
     err, loc, _, raw = min(errors, key=lambda e: (extras[e[2]], e[0]["type"] != "extra_forbidden"))
-    return loc, _message(err, loc, raw, lines)
+    return loc, _message(err, loc, raw, lines, root)
 
 
 def parse_config(text: str | Mapping[str, Any], source: str = "config") -> Config:
@@ -441,6 +452,20 @@ def located(func: F) -> F:
             raise new from None
 
     return wrapper  # type: ignore[return-value]
+
+
+def parse_yaml_model(text: str, source: str, model: type[M], what: str) -> M:
+    """Validate YAML ``text`` (a file other than a config, named ``source`` in errors) as
+    ``model``; ``what`` says what the mapping holds, for a file that is no mapping.
+    Raises :class:`InputError`: one line, ``source:line: field: what is wrong``."""
+    data, lines = _read_yaml(text, source)
+    if not isinstance(data, dict):
+        raise InputError(source, f"must be a YAML mapping ({what})")
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        loc, why = _validation_error(exc, data, lines, model)
+        raise InputError(_one_line(field_location(lines, source, loc)), _one_line(why)) from None
 
 
 def load_config(path: str | Path) -> tuple[Config, Path]:

@@ -165,10 +165,19 @@ class RotorConfig(ConfigModel):
     disks: list[DiskConfig] | None = Field(
         default=None, description="with shaft: rigid bodies fixed on it (motor rotor, holder)"
     )
+    modal_file: str | None = Field(
+        default=None,
+        min_length=1,
+        description="flexible rotor from another FE code: a modal rotor file (YAML: rigid-body "
+        "mass properties, stations, bending modes with their shapes there, optional "
+        "gyroscopic matrix), relative to the config's folder; every axial position is then "
+        "along the file's axis and must be one of its stations",
+    )
     modal_damping_ratio: Real | None = bounded(
         0,
         1,
-        f"with shaft: damping ratio ζ of every bending mode [-]; default {MODAL_DAMPING:g}",
+        f"with shaft: damping ratio ζ of every bending mode [-]; with modal_file: of each mode "
+        f"the file gives none; default {MODAL_DAMPING:g}",
         default=None,
         open_hi=True,
     )
@@ -186,6 +195,16 @@ class RotorConfig(ConfigModel):
             for k in ("mass_kg", "transverse_inertia_kgm2", "polar_inertia_kgm2")
         }
         given = [k for k, v in rigid.items() if v is not None]
+        if self.modal_file is not None:
+            if given or self.shaft is not None:
+                raise FieldError(
+                    "modal_file",
+                    "give one of mass_kg and the inertias (a rigid rotor), shaft (a flexible "
+                    "one) or modal_file (modal data), not several",
+                )
+            if self.disks is not None:
+                raise FieldError("disks", "belongs to a shaft: a modal rotor file has its disks")
+            return self
         if self.shaft is not None:
             if given:
                 raise FieldError(
@@ -198,15 +217,15 @@ class RotorConfig(ConfigModel):
                 if why is not None:
                     raise FieldError(f"disks[{k}].position_m", f"the disk at {why}")
             return self
-        for key in ("disks", "modal_damping_ratio"):
+        for key, needs in (("disks", "shaft"), ("modal_damping_ratio", "shaft or modal_file")):
             if getattr(self, key) is not None:
-                raise FieldError(key, "belongs to a flexible rotor: give rotor.shaft too")
+                raise FieldError(key, f"belongs to a flexible rotor: give rotor.{needs} too")
         missing = [k for k, v in rigid.items() if v is None]
         if missing:
             raise FieldError(
                 missing[0],
                 "give mass_kg, transverse_inertia_kgm2 and polar_inertia_kgm2 (a rigid rotor), "
-                "or shaft (a flexible one)",
+                "shaft (a flexible one) or modal_file (modal data)",
             )
         return self
 

@@ -38,6 +38,7 @@ from lobes.progress import Progress
 from lobes.units import HZ, MM, RPM
 
 if TYPE_CHECKING:
+    from lobes.amb.modal_rotor import ModalRotor
     from lobes.amb.modes import Campbell
     from lobes.design.results import DesignResult, SearchHistory
     from lobes.reports import CheckCurves
@@ -56,6 +57,7 @@ __all__ = [
     "write_design",
     "write_frf",
     "write_json",
+    "write_modal_file",
     "write_simulation",
     "write_sweep",
     "write_table",
@@ -613,3 +615,37 @@ def write_design(
         "design.png": lambda p: _save_figure(design_figure(result), p),
     }
     return write_set(out_dir, "design", writers, run, progress, warn)
+
+
+_MODAL_FILE_HEADER = """\
+# lobes modal rotor file (README "Modal rotor file"): rigid-body mass properties, stations
+# along the rotor's axis [m], free-free bending modes (frequency [Hz], modal mass [kg],
+# damping ratio, x of the xz-plane shape at each station; the yz plane has the same y) and
+# the gyroscopic matrix per unit speed over [x, y, θx, θy, mode 1 xz, mode 1 yz, ...].
+"""
+
+
+def write_modal_file(rotor: ModalRotor, path: Path) -> Path:
+    """Write ``rotor`` as a modal rotor file (YAML) at ``path``, in place at once
+    (:func:`atomic_write`); floats written to round-trip exactly. Returns ``path``."""
+    import yaml
+
+    from lobes.amb.modal_rotor import modal_rotor_data
+
+    class _Flow(list[Any]):
+        """A list written on one line (a shape, a row of the gyroscopic matrix)."""
+
+    class _Dumper(yaml.SafeDumper):
+        pass
+
+    def flow(dumper: yaml.SafeDumper, data: _Flow) -> yaml.Node:
+        return dumper.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=True)
+
+    _Dumper.add_representer(_Flow, flow)
+    data = modal_rotor_data(rotor)
+    if "gyroscopic" in data:
+        data["gyroscopic"] = [_Flow(row) for row in data["gyroscopic"]]
+    text = yaml.dump(data, Dumper=_Dumper, sort_keys=False, width=1_000_000, allow_unicode=True)
+    with atomic_write(path) as fh:
+        fh.write(_MODAL_FILE_HEADER + text)
+    return path

@@ -1,0 +1,212 @@
+"""Rotors designed in another FE code: the modal rotor file and the ROSS route.
+
+References: lobes's own FE model of configs/qiao2020_flexible.yaml, exported to the modal file
+and read back (the same loop to round-off), and the same rotor built in ROSS (Timoshenko
+elements of its own) where the `ross` extra is installed.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from lobes.amb.modal_rotor import ModalRotor, modal_rotor_from
+from lobes.cli import app
+from lobes.config.build import analysis_band, build_flexible_rotor, build_problem
+from lobes.config.load import load_config, parse_config
+from lobes.io.files import write_modal_file
+from lobes.stability.sweep import run_sweep
+
+FLEXIBLE = Path(__file__).resolve().parents[1] / "configs" / "qiao2020_flexible.yaml"
+RPM = 2 * np.pi / 60
+NAMES = {
+    "bearing A": "bearing_a",
+    "bearing B": "bearing_b",
+    "sensor A": "sensor_a",
+    "sensor B": "sensor_b",
+    "tool": "tool",
+}
+runner = CliRunner()
+
+
+def _modal_config_text() -> str:
+    """configs/qiao2020_flexible.yaml with its rotor given as `modal_file: rotor.yaml`."""
+    text = FLEXIBLE.read_text()
+    new, n = re.subn(
+        r"    rotor:\n(?:      .*\n)+", "    rotor:\n      modal_file: rotor.yaml\n", text
+    )
+    assert n == 1
+    return new
+
+
+def _export(tmp_path: Path, gyroscopics: bool = True) -> tuple[ModalRotor, Path]:
+    cfg, _ = load_config(FLEXIBLE)
+    assert cfg.structure.amb_spindle is not None
+    rotor, stations = build_flexible_rotor(cfg.structure.amb_spindle, analysis_band(cfg))
+    modal = modal_rotor_from(rotor, {NAMES[k]: v for k, v in stations.items()}, gyroscopics)
+    write_modal_file(modal, tmp_path / "rotor.yaml")
+    config = tmp_path / "modal.yaml"
+    config.write_text(_modal_config_text())
+    return modal, config
+
+
+@pytest.fixture(scope="module")
+def problems(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("modal")
+    _, config = _export(tmp)
+    fe = build_problem(load_config(FLEXIBLE)[0], FLEXIBLE.parent)
+    cfg, _ = load_config(config)
+    return fe, build_problem(cfg, config.parent)
+
+
+def test_modal_file_round_trip_gives_the_fe_loop(problems) -> None:
+    fe, modal = problems
+    a, b = fe.spindle, modal.spindle
+    assert b.rotor.n_coordinates == a.rotor.n_coordinates
+    ctrl_a, ctrl_b = fe.controllers[0][1], modal.controllers[0][1]
+    w = 2 * np.pi * np.linspace(5.0, 5000.0, 400)
+    speeds = np.array([0.0, 15000 * RPM])
+    ga, gb = a.tool_frf(ctrl_a, w, speeds), b.tool_frf(ctrl_b, w, speeds)
+    assert np.abs(gb - ga).max() <= 1e-9 * np.abs(ga).max()
+    for spin in speeds:
+        la = np.sort_complex(a.poles(ctrl_a, spin)[0])
+        lb = np.sort_complex(b.poles(ctrl_b, spin)[0])
+        assert np.abs(lb - la).max() <= 1e-9 * np.abs(la).max()
+        ma, mb = a.closed_loop_modes(ctrl_a, spin), b.closed_loop_modes(ctrl_b, spin)
+        assert list(mb.whirl) == list(ma.whirl)  # the angular momentum of the modal data
+    assert np.allclose(b.rotor.angular_momentum(), a.rotor.angular_momentum(), rtol=0, atol=1e-9)
+
+
+@pytest.mark.slow
+def test_modal_file_round_trip_gives_the_fe_zoa_limit(problems) -> None:
+    fe, modal = problems
+    ra, rb = run_sweep(fe), run_sweep(modal)
+    for ca, cb in zip(ra.cases, rb.cases, strict=True):
+        assert ca.absolute is not None
+        assert cb.absolute is not None
+        assert cb.absolute.depth == pytest.approx(ca.absolute.depth, rel=1e-9)
+        finite = np.isfinite(ca.boundary.depth_limit)
+        assert np.allclose(
+            cb.boundary.depth_limit[finite], ca.boundary.depth_limit[finite], rtol=1e-9, atol=0
+        )
+
+
+def test_without_gyroscopics_only_the_rigid_rotor_spins(tmp_path) -> None:
+    with_g, _ = _export(tmp_path)
+    _, config = _export(tmp_path, gyroscopics=False)
+    cfg, _ = load_config(config)
+    rotor = build_problem(cfg, config.parent).spindle.rotor
+    # the rigid block is the rigid rotor's Jz; the bending modes are left without any
+    fe = with_g.rigid_rotor()
+    assert rotor.rigid_rotor() == fe
+    g = rotor.gyroscopic(1.0)
+    assert np.array_equal(g[:4, :4], fe.gyroscopic(1.0))
+    assert not np.any(g[4:])
+    assert not np.any(g[:, 4:])
+    assert np.allclose(rotor.stiffness_matrix(), with_g.stiffness_matrix(), rtol=1e-14, atol=0)
+
+
+def test_shapes_given_for_a_modal_mass_are_mass_normalised(tmp_path) -> None:
+    modal, config = _export(tmp_path)
+    path = tmp_path / "rotor.yaml"
+    text = path.read_text()
+    # the first mode, scaled by 3 with a modal mass of 9 (and its gyroscopic row and column
+    # by 3): the same rotor
+    data = yaml.safe_load(text)
+    mode = data["modes"][0]
+    mode["modal_mass_kg"] = 9.0
+    mode["shape"] = {k: 3.0 * v for k, v in mode["shape"].items()}
+    g = np.array(data["gyroscopic"])
+    g[4:6, :] *= 3.0
+    g[:, 4:6] *= 3.0
+    data["gyroscopic"] = g.tolist()
+    path.write_text(yaml.safe_dump(data))
+    cfg, _ = load_config(config)
+    rotor = build_problem(cfg, config.parent).spindle.rotor
+    assert isinstance(rotor, ModalRotor)
+    assert np.allclose(rotor.shape, modal.shape, rtol=1e-14, atol=0)
+    assert np.allclose(rotor.gyroscopic(1.0), modal.gyroscopic(1.0), rtol=1e-14, atol=1e-18)
+
+
+@pytest.mark.parametrize(
+    ("edit", "what"),
+    [
+        (("  mass_kg:", "  mass_kgs:"), r"rigid_body\.mass_kgs: unknown key \(did you mean `mass"),
+        (("    tool: 1.69", "    tol: 1.69"), r"modes\[0\]\.shape\.tol: is not one of the stat"),
+        (("- frequency_hz: 777", "- frequency_hz: -777"), r"modes\[0\]\.frequency_hz: Input"),
+        (("  damping_ratio: 0.005\n", "  damping_ratio: 1.5\n"), r"modes\[0\]\.damping_ratio: Inp"),
+        (("format: lobes modal rotor 1", "format: other"), r"format: Input should be 'lobes modal"),
+    ],
+)  # fmt: skip
+def test_bad_modal_file_is_one_line_naming_file_line_and_field(tmp_path, edit, what) -> None:
+    _export(tmp_path)
+    path = tmp_path / "rotor.yaml"
+    text = path.read_text()
+    old, new = edit
+    assert old in text
+    text = text.replace(old, new, 1)
+    path.write_text(text)
+    r = runner.invoke(app, ["sweep", str(tmp_path / "modal.yaml"), "--out", str(tmp_path / "o")])
+    assert r.exit_code == 2
+    assert r.output.count("\n") == 1, r.output
+    line = next(k for k, row in enumerate(text.splitlines(), 1) if new.strip() in row)
+    assert re.search(rf"rotor\.yaml:{line}: {what}", r.output), (line, r.output)
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize(
+    ("edit", "where", "what"),
+    [
+        (
+            ("    tool: 1.695430213917211\n", ""),
+            r"rotor\.yaml:\d+: modes\[0\]\.shape",
+            "has no value at station 'tool'",
+        ),
+        (
+            "gyroscopic",
+            r"rotor\.yaml:\d+: gyroscopic\[5\]\[38\]",
+            "must be −gyroscopic[38][5] (the matrix is skew-symmetric)",
+        ),
+        (
+            ("  tool: 0.3\n", "  tool: 0.31\n"),
+            r"structure\.amb_spindle\.tool_position_m",
+            "tool: position 0.3 m is not a station",
+        ),
+    ],
+)
+def test_inconsistent_modal_file_is_refused(tmp_path, edit, where, what) -> None:
+    _export(tmp_path)
+    path = tmp_path / "rotor.yaml"
+    text = path.read_text()
+    if edit == "gyroscopic":  # one entry made symmetric with its mirror
+        data = yaml.safe_load(text)
+        data["gyroscopic"][5][38] = data["gyroscopic"][38][5] = 1.0
+        path.write_text(yaml.safe_dump(data))
+    else:
+        old, new = edit
+        assert old in text
+        path.write_text(text.replace(old, new, 1))
+    r = runner.invoke(app, ["check", str(tmp_path / "modal.yaml")])
+    assert r.exit_code == 2
+    assert r.output.count("\n") == 1, r.output
+    assert re.search(where, r.output), r.output
+    assert what in r.output
+
+
+def test_modal_file_missing_or_beside_a_rigid_rotor_is_refused(tmp_path) -> None:
+    config = tmp_path / "modal.yaml"
+    config.write_text(_modal_config_text())
+    r = runner.invoke(app, ["check", str(config)])
+    assert r.exit_code == 2
+    assert "structure.amb_spindle.rotor.modal_file" in r.output
+    assert "modal rotor file 'rotor.yaml' not found" in r.output
+    text = _modal_config_text().replace(
+        "      modal_file: rotor.yaml\n", "      modal_file: rotor.yaml\n      mass_kg: 25.8\n"
+    )
+    with pytest.raises(Exception, match=r"rotor\.modal_file: give one of"):
+        parse_config(text)
