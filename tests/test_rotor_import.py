@@ -15,7 +15,16 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
+from lobes.amb.flexible import reduce
 from lobes.amb.modal_rotor import ModalRotor, modal_rotor_from
+from lobes.amb.ross import (
+    free_free_whirl,
+    from_ross,
+    ross_free_free_whirl,
+    shaft_from_matrices,
+    to_ross,
+)
+from lobes.amb.shaft import Disk, Material, Section, build_shaft
 from lobes.cli import app
 from lobes.config.build import analysis_band, build_flexible_rotor, build_problem
 from lobes.config.load import load_config, parse_config
@@ -210,3 +219,112 @@ def test_modal_file_missing_or_beside_a_rigid_rotor_is_refused(tmp_path) -> None
     )
     with pytest.raises(Exception, match=r"rotor\.modal_file: give one of"):
         parse_config(text)
+
+
+# ------------------------------------------------------------------ FE matrices and ROSS
+
+HZ = 2 * np.pi
+SECTIONS = [
+    Section(-0.16, -0.05, 0.050, 0.042),
+    Section(-0.05, 0.05, 0.090, 0.040),
+    Section(0.05, 0.30, 0.050, 0.042),
+]
+DISKS = [Disk(-0.0072, 20.159, 0.1712, 0.3331)]
+STEEL = Material(2.1e11, 7850.0, 0.3)
+STATIONS = [-0.15, 0.15, 0.30]  # bearings (sensors there too) and tool
+SPIN = 15000 * RPM
+
+
+class _SixDof:
+    """A rotor object as ROSS gives one: 6 DOFs per node ``[x, y, z, α, β, θ]``, first node
+    at 0, axial and torsional DOFs of their own (uncoupled), bearings of zero stiffness."""
+
+    def __init__(self, shaft) -> None:
+        n = shaft.nodes.size
+        self.nodes_pos = list(shaft.nodes - shaft.nodes[0])
+        lateral = (6 * np.arange(n)[:, None] + np.array([0, 1, 3, 4])[None, :]).ravel()
+        other = np.setdiff1d(np.arange(6 * n), lateral)
+        self._m, self._k, self._g = (np.zeros((6 * n, 6 * n)) for _ in range(3))
+        for big, small in ((self._m, shaft.mass), (self._k, shaft.stiffness)):
+            big[np.ix_(lateral, lateral)] = small
+            big[other, other] = 1.0  # axial and torsional: any positive diagonal
+        self._g[np.ix_(lateral, lateral)] = shaft.gyroscopic
+
+    def M(self):  # ROSS's names
+        return self._m
+
+    def K(self, frequency):
+        return self._k
+
+    def G(self):
+        return self._g
+
+
+def test_rotor_from_fe_matrices_is_the_fe_rotor() -> None:
+    fe = build_shaft(STEEL, SECTIONS, DISKS, STATIONS)
+    own = reduce(fe, HZ * 5000, 0.005, load_positions=STATIONS)
+    shaft = from_ross(_SixDof(fe), HZ * 5000, 0.005, STATIONS, offset=float(fe.nodes[0])).shaft
+    got = reduce(shaft, HZ * 5000, 0.005, load_positions=STATIONS)
+    for a, b in zip(
+        (got.properties.mass, got.properties.centre_of_mass, got.properties.transverse_inertia,
+         got.properties.polar_inertia),
+        (own.properties.mass, own.properties.centre_of_mass, own.properties.transverse_inertia,
+         own.properties.polar_inertia),
+        strict=True,
+    ):  # fmt: skip
+        assert a == pytest.approx(b, rel=1e-12, abs=1e-15)
+    for spin in (0.0, SPIN):
+        fa, sa = free_free_whirl(got, spin)
+        fb, sb = free_free_whirl(own, spin)
+        assert np.allclose(fa, fb, rtol=1e-9, atol=0)
+        if spin:  # at rest each pair is one double root, its two whirls in either order
+            assert np.array_equal(np.sign(sa), np.sign(sb))
+    h = got.receptance(HZ * np.array([100.0, 2000.0]), STATIONS, spin=SPIN)
+    h0 = own.receptance(HZ * np.array([100.0, 2000.0]), STATIONS, spin=SPIN)
+    assert np.abs(h - h0).max() <= 1e-9 * np.abs(h0).max()
+
+
+def test_supported_or_inconsistent_matrices_are_refused() -> None:
+    fe = build_shaft(STEEL, SECTIONS, DISKS, STATIONS)
+    k = fe.stiffness.copy()
+    k[0, 0] += 1e6  # a spring to ground at the first node
+    with pytest.raises(ValueError, match="not free-free"):
+        shaft_from_matrices(fe.nodes, fe.mass, k, fe.gyroscopic)
+    with pytest.raises(ValueError, match="gyroscopic matrix must be skew"):
+        shaft_from_matrices(fe.nodes, fe.mass, fe.stiffness, np.abs(fe.gyroscopic))
+    with pytest.raises(ValueError, match="must be 172×172"):
+        shaft_from_matrices(fe.nodes, fe.mass[:-4, :-4], fe.stiffness, fe.gyroscopic)
+    shaft = shaft_from_matrices(fe.nodes, fe.mass, fe.stiffness, fe.gyroscopic)
+    with pytest.raises(ValueError, match="no node at"):
+        shaft.displacement_map(0.1234)
+
+
+def _paired(f: np.ndarray, s: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The first ``n`` forward and first ``n`` backward frequencies of ``f`` by sense ``s``."""
+    return f[s > 0][:n], f[s < 0][:n]
+
+
+@pytest.mark.slow
+def test_bending_modes_agree_with_ross() -> None:
+    pytest.importorskip("ross")
+    fe = build_shaft(STEEL, SECTIONS, DISKS, STATIONS)
+    own = reduce(fe, HZ * 5000, 0.0, load_positions=STATIONS)
+    built = to_ross(STEEL, SECTIONS, DISKS, STATIONS)
+    # at rest: the first four bending pairs (each frequency twice, both planes)
+    f_own, _ = free_free_whirl(own, 0.0)
+    f_ross, _ = ross_free_free_whirl(built, 0.0)
+    assert np.allclose(f_ross[:8], f_own[:8], rtol=5e-3, atol=0)
+    # at speed: forward and backward whirl apart, the free-free nutation (forward, from 0 at
+    # rest) first among the forward ones
+    f_own, s_own = free_free_whirl(own, SPIN)
+    f_ross, s_ross = ross_free_free_whirl(built, SPIN)
+    fw_own, bw_own = _paired(f_own, s_own, 5)
+    fw_ross, bw_ross = _paired(f_ross, s_ross, 5)
+    assert np.allclose(fw_ross, fw_own, rtol=5e-3, atol=0)
+    assert np.allclose(bw_ross[:4], bw_own[:4], rtol=5e-3, atol=0)
+    # ROSS's matrices through from_ross and lobes's reduction: ROSS's roots but for the
+    # gyroscopic coupling to the modes above the 30 kHz cut-off (4e-6 at the 7.5 kHz pair)
+    via = from_ross(built, HZ * 5000, 0.0, STATIONS, offset=SECTIONS[0].start)
+    f_via, s_via = free_free_whirl(via, SPIN)
+    assert np.allclose(_paired(f_via, s_via, 5)[0], fw_ross, rtol=1e-5, atol=0)
+    assert np.allclose(_paired(f_via, s_via, 5)[1][:4], bw_ross[:4], rtol=1e-5, atol=0)

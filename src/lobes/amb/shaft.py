@@ -187,7 +187,9 @@ class ShaftModel:
     section_of_element : ndarray of int, shape (n_node − 1,)   index into ``sections``
     sections : tuple of Section
     disks : tuple of Disk
-    material : Material
+    material : Material | None                        None: a model given by its matrices
+                                                     (:func:`lobes.amb.ross.shaft_from_matrices`),
+                                                     no sections; positions must be nodes
     properties : MassProperties
 
     DOFs node by node ``[x, y, θx, θy]``; ``M q̈ + (C + Ω G) q̇ + K q = f``.
@@ -200,7 +202,7 @@ class ShaftModel:
     section_of_element: NDArray[np.int64]
     sections: tuple[Section, ...]
     disks: tuple[Disk, ...]
-    material: Material
+    material: Material | None
     properties: MassProperties
 
     @property
@@ -240,6 +242,11 @@ class ShaftModel:
         tol = 1e-9 * (hi - lo)
         if not (lo - tol <= s <= hi + tol):
             raise ValueError(f"position {s} m is off the shaft ({lo:g}..{hi:g} m)")
+        if self.material is None:  # no element interpolation to use: nodes only
+            k = self.node_index(s)
+            out = np.zeros((2, self.n_dof))
+            out[0, 4 * k], out[1, 4 * k + 1] = 1.0, 1.0
+            return out
         e = int(np.clip(np.searchsorted(self.nodes, s, side="right") - 1, 0, self.nodes.size - 2))
         length = self.nodes[e + 1] - self.nodes[e]
         xi = np.clip((s - self.nodes[e]) / length, 0.0, 1.0)
