@@ -34,7 +34,8 @@ def campbell_figure(
     campbells: list[tuple[str, Campbell]], *, axes: Any = None, title: str | None = None
 ) -> Figure:
     """Whirl frequency [Hz] and damping ratio [-] against rotor speed [rpm], one column per
-    controller; forward whirl ▲ (standing on its point), backward ▼ (hanging from it); the
+    controller; forward whirl ▲ (standing on its point), backward ▼ (hanging from it),
+    hollow for the roots of the bending class of a flexible rotor; the
     synchronous line 1× dotted and, where the diagram carries the cutter's teeth N, the
     tooth-passing line N× dashed; the damping axis from 0 (:data:`DAMPING_MIN_SPAN`).
 
@@ -59,7 +60,9 @@ def campbell_figure(
     if made:
         fig.suptitle(title or "Campbell diagram: closed-loop whirl modes")
         handles, labels = grid[0, 0].get_legend_handles_labels()
-        fig.legend(handles, labels, loc="outside lower center", ncol=len(labels), fontsize=8)
+        # at most three entries a row per column: a flexible rotor's six fit one column
+        ncol = min(len(labels), 3 * n)
+        fig.legend(handles, labels, loc="outside lower center", ncol=ncol, fontsize=8)
     else:
         grid[0, 0].legend(fontsize=8)
     return fig
@@ -70,11 +73,17 @@ def _draw_column(column: np.ndarray, name: str, cb: Campbell) -> None:
     rpm = cb.rotor_speed * RAD_S_TO_RPM
     grid_rpm = np.broadcast_to(rpm[:, None], cb.frequency.shape)
     hz = cb.frequency * RAD_S_TO_HZ
+    bending = np.zeros(hz.shape, dtype=bool) if cb.bending is None else cb.bending
     for whirl, marker, color in _WHIRLS:
-        sel = cb.whirl == whirl
-        style = {"ls": "none", "marker": marker, "ms": _MARKER_SIZE, "color": color}
-        ax_f.plot(grid_rpm[sel], hz[sel], label=whirl, **style)
-        ax_z.plot(grid_rpm[sel], cb.damping_ratio[sel], **style)
+        for cls, label, fill in ((~bending, whirl, color), (bending, f"{whirl}, bending", "none")):
+            sel = (cb.whirl == whirl) & cls
+            if fill == "none" and not sel.any():
+                continue  # a rigid rotor, or no bending root drawn: no legend entry
+            style = {
+                "ls": "none", "marker": marker, "ms": _MARKER_SIZE, "color": color, "mfc": fill,
+            }  # fmt: skip
+            ax_f.plot(grid_rpm[sel], hz[sel], label=label, **style)
+            ax_z.plot(grid_rpm[sel], cb.damping_ratio[sel], **style)
     if rpm.size:
         top = rpm[-1] / 60  # [Hz] at the top speed, 1×
         ax_f.plot([0, rpm[-1]], [0, top], ls=":", color="gray", label="1× rotor speed")
