@@ -105,6 +105,20 @@ def test_modal_file_round_trip_gives_the_fe_zoa_limit(problems) -> None:
         )
 
 
+@pytest.mark.slow
+def test_check_prints_the_modal_rotor(tmp_path) -> None:
+    modal, config = _export(tmp_path)
+    r = runner.invoke(app, ["check", str(config)])
+    assert r.exit_code == 0, r.output
+    assert "flexible rotor from rotor.yaml: mass 25.8 kg" in r.output
+    assert "with its gyroscopic matrix" in r.output
+    rows = r.output.splitlines()
+    head = next(k for k, row in enumerate(rows) if "frequency_hz  damping" in row)
+    first = rows[head + 1].split()
+    assert float(first[1]) == pytest.approx(modal.frequency[0] / HZ, abs=0.06)
+    assert "closed loop" in r.output or "rotor modes" in r.output
+
+
 def test_without_gyroscopics_only_the_rigid_rotor_spins(tmp_path) -> None:
     with_g, _ = _export(tmp_path)
     _, config = _export(tmp_path, gyroscopics=False)

@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from lobes.amb.flexible import FlexibleRotor, modal_convergence
+from lobes.amb.modal_rotor import ModalRotor
 from lobes.amb.modes import ISO_14839_LIMITS, Campbell, iso_zone
 from lobes.amb.spindle import AmbSpindle
 from lobes.amb.tool_point import ControlledSpindle
@@ -342,4 +343,39 @@ def flexible_rotor_lines(
         f"at most {change:.2g} (relative, {w[0] / HZ:.3g}–{w[-1] / HZ:.4g} Hz, at 0 and "
         f"{top_speed / RPM:g} rpm)"
     )
+    return lines
+
+
+def modal_rotor_lines(rotor: ModalRotor, label: str) -> list[str]:
+    """`lobes check`'s report of a rotor read from a modal rotor file ``label``: mass
+    properties, what the file carries, and its bending modes with their shapes at its
+    stations (mass-normalised, each scaled to 1 at its largest station value)."""
+    p = rotor.properties
+    gyro = (
+        "with its gyroscopic matrix"
+        if rotor.modal_gyroscopic is not None
+        else "without a gyroscopic matrix: only the rigid block spins, bending pairs do not "
+        "split with speed"
+    )
+    true = ~rotor.residual
+    lines = [
+        f"flexible rotor from {label}: mass {p.mass:.4g} kg, centre of mass at "
+        f"{p.centre_of_mass:+.5f} m, transverse inertia {p.transverse_inertia:.4g} kg m² about "
+        f"it, polar inertia {p.polar_inertia:.4g} kg m²",
+        f"  {int(true.sum())} bending modes and {int((~true).sum())} residual pseudo-modes, "
+        f"{gyro}; model band up to {rotor.band / HZ / 1e3:.4g} kHz",
+    ]
+    names = list(rotor.stations)
+    width = max(9, *(len(n) for n in names))
+    lines.append(
+        "  free-free bending modes at rest (each in both planes); shape x at the stations:"
+    )
+    lines.append("  mode  frequency_hz  damping  " + "  ".join(f"{n:>{width}}" for n in names))
+    for k in np.flatnonzero(true):
+        shape = rotor.shape[k]
+        peak = shape[int(np.argmax(np.abs(shape)))] or 1.0
+        values = "  ".join(f"{v / peak:>{width}.3f}" for v in shape)
+        lines.append(
+            f"  {k + 1:4d}  {rotor.frequency[k] / HZ:12.1f}  {rotor.damping[k]:7.4f}  {values}"
+        )
     return lines

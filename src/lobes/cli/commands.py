@@ -340,15 +340,24 @@ def check(
 
 
 def _flexible_rotor_lines(config: Path) -> list[str]:
-    """`lobes check`'s lines on a flexible rotor (``rotor.shaft``): its mass properties and
-    free-free bending modes, printed before the loop is built (so they show even when the
-    loop is unstable); empty for any other config."""
+    """`lobes check`'s lines on a flexible rotor (``rotor.shaft`` or ``rotor.modal_file``):
+    its mass properties and free-free bending modes, printed before the loop is built (so
+    they show even when the loop is unstable); empty for any other config."""
     from lobes.config.build import analysis_band, build_flexible_rotor
     from lobes.config.load import locate
     from lobes.reports import flexible_rotor_lines
 
-    cfg, _ = load_config(config)
+    cfg, folder = load_config(config)
     amb = cfg.structure.amb_spindle
+    if amb is not None and amb.rotor.modal_file is not None:
+        from lobes.config.build import build_modal_rotor
+        from lobes.reports import modal_rotor_lines
+
+        try:
+            modal = build_modal_rotor(amb, folder)
+        except InputError as exc:
+            raise locate(cfg, exc) from None
+        return modal_rotor_lines(modal, amb.rotor.modal_file)
     if amb is None or amb.rotor.shaft is None:
         return []
     fixed = [float(s) for s in cfg.sweep.rotor_speeds_rpm if s != "spindle"]

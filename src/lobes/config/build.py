@@ -177,7 +177,7 @@ def build_modal_rotor(amb: AmbSpindleConfig, base_dir: Path | None) -> ModalRoto
     label = amb.rotor.modal_file
     assert label is not None
     if base_dir is None:
-        raise InputError(where, "this command runs on a rigid rotor or a shaft only")
+        raise InputError(where, "this command does not read a modal rotor file")
     rotor = read_modal_file(base_dir / label, amb.rotor.bending_damping_ratio, label, where)
     fields = {
         "bearing A": "bearings.a_position_m",
