@@ -437,6 +437,10 @@ def test_stiff_flexible_rotor_simulates_like_the_rigid_one(speed_rpm) -> None:
         "modal": ModalDecoupling.from_targets(
             rigid.rigid_rotor, (2 * np.pi * 150, 0.3), (2 * np.pi * 200, 0.3)
         ),
+        # output-feedback decoupling with a PD channel at 100 Hz, ζ = 0.7
+        "decoupled PD": OutputFeedbackController(
+            rigid.rigid_rotor, PDChannel((2 * np.pi * 100) ** 2, 2 * 0.7 * 2 * np.pi * 100)
+        ),
     }
     sim = SimulationSettings(
         "step", 0.02, sample_rate=200e3, rotor_speed=speed_rpm * RPM, step_size=1e-5
@@ -444,7 +448,10 @@ def test_stiff_flexible_rotor_simulates_like_the_rigid_one(speed_rpm) -> None:
     a = run_simulation(flex, ctrls, sim)
     b = run_simulation(rigid, ctrls, sim)
     for got, want in ((a.displacement, b.displacement), (a.tool, b.tool), (a.current, b.current)):
-        assert np.abs(got - want).max() <= 1e-3 * np.abs(want).max()
+        for c in range(len(ctrls)):  # each controller against its own response
+            assert np.abs(got[c] - want[c]).max() <= 1e-3 * np.abs(want[c]).max()
+    # every controller follows the step: x_A reaches at least half of it
+    assert np.all(np.abs(b.displacement[:, :, 0]).max(axis=1) > 0.5 * 1e-5)
     if speed_rpm:  # the run at speed couples the planes: y moves
         assert np.abs(b.displacement[..., 2]).max() > 1e-3 * np.abs(b.displacement[..., 0]).max()
 
