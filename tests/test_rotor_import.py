@@ -29,6 +29,7 @@ from lobes.cli import app
 from lobes.config.build import analysis_band, build_flexible_rotor, build_problem
 from lobes.config.load import load_config, parse_config
 from lobes.io.files import write_modal_file
+from lobes.sim.amb_loop import SimulationSettings, run_simulation
 from lobes.stability.sweep import run_sweep
 
 FLEXIBLE = Path(__file__).resolve().parents[1] / "configs" / "qiao2020_flexible.yaml"
@@ -89,6 +90,17 @@ def test_modal_file_round_trip_gives_the_fe_loop(problems) -> None:
         ma, mb = a.closed_loop_modes(ctrl_a, spin), b.closed_loop_modes(ctrl_b, spin)
         assert list(mb.whirl) == list(ma.whirl)  # the angular momentum of the modal data
     assert np.allclose(b.rotor.angular_momentum(), a.rotor.angular_momentum(), rtol=0, atol=1e-9)
+
+
+def test_modal_file_round_trip_simulates_like_the_fe_rotor(problems) -> None:
+    fe, modal = problems
+    sim = SimulationSettings(
+        "startup", 0.01, sample_rate=200e3, rotor_speed=15000 * RPM, switch_on_time=0.0
+    )
+    a = run_simulation(fe.spindle, dict(fe.controllers), sim)
+    b = run_simulation(modal.spindle, dict(modal.controllers), sim)
+    for got, want in ((b.displacement, a.displacement), (b.tool, a.tool), (b.current, a.current)):
+        assert np.abs(got - want).max() <= 1e-9 * np.abs(want).max()
 
 
 @pytest.mark.slow

@@ -305,6 +305,10 @@ def test_config_converts_to_si() -> None:
         ({"duration": -1.0}, "duration must be positive"),
         ({"sample_rate": 0.0}, "sample rate must be positive"),
         ({"rotor_speed": -1.0}, "rotor speed must be finite and non-negative"),
+        (
+            {"scenario": "startup", "duration": 0.01, "switch_on_time": 0.02},
+            "switches on at 0.02 s, not before the end",
+        ),
     ],
 )
 def test_bad_settings_are_refused_by_the_core(kwargs, what) -> None:

@@ -81,6 +81,11 @@ class SimulationSettings:
             raise ValueError("output_every must be at least 1")
         if self.disturbance_duration <= 0:
             raise ValueError("the disturbance duration must be positive [s]")
+        if self.scenario == "startup" and not self.switch_on_time < self.duration:
+            raise ValueError(
+                f"the controller switches on at {self.switch_on_time:g} s, not before the end "
+                f"of the {self.duration:g} s run"
+            )
         if not (np.isfinite(self.rotor_speed) and self.rotor_speed >= 0):
             raise ValueError(f"rotor speed must be finite and non-negative, got {self.rotor_speed}")
 
