@@ -20,6 +20,7 @@ from lobes import (
     config,
     cutting,
     design,
+    engagement,
     errors,
     fit,
     io,
@@ -40,7 +41,7 @@ from lobes.amb.tool_point import ControlledSpindle, SpindleAtSpeed
 from lobes.config.build import build_problem
 from lobes.config.design_build import design_controller
 from lobes.config.schema import Config, load_config, parse_config
-from lobes.cutting import Cutting, average_directional_matrix, immersion_angles
+from lobes.cutting import Cutting, SpeedVariation, average_directional_matrix, immersion_angles
 from lobes.design.results import DesignResult
 from lobes.errors import InputError, UnstableLoopError, UnstableStructureError
 from lobes.io.files import read_frf_csv, write_sweep
@@ -86,6 +87,7 @@ __all__ = [
     "Rotor",
     "SemiDiscretization",
     "SpeedDependent",
+    "SpeedVariation",
     "SpindleAtSpeed",
     "StateSpace",
     "Structure",
@@ -103,6 +105,7 @@ __all__ = [
     "cutting",
     "design",
     "design_controller",
+    "engagement",
     "errors",
     "fit",
     "immersion_angles",
