@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from typing import TYPE_CHECKING, Annotated, Any
@@ -102,6 +103,11 @@ def _run_json(cfg: Config, result: DesignResult, seed: int, t0: float) -> dict[s
         {**result.timings, "load_and_design": time.perf_counter() - t0},
         seed=seed,
         design=dict(zip(h.names, result.best.tolist(), strict=True)),
+        **(
+            {}
+            if result.rigid_plant_band is None
+            else {"rigid_plant_band_hz": result.rigid_plant_band / (2 * math.pi)}
+        ),
         evaluations=int(h.objective.size),
         generations=int(h.best_per_generation.size),
         summary=result.summary(),

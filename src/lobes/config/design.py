@@ -9,7 +9,13 @@ from pydantic import AfterValidator, BaseModel, Field, model_validator
 
 from lobes.config.base import ConfigModel, FieldError, Real, bounded
 
-__all__ = ["BoundsConfig", "ConstraintsConfig", "DesignConfig", "WindowConfig"]
+__all__ = [
+    "BoundsConfig",
+    "ConstraintsConfig",
+    "DesignConfig",
+    "FilterSearchConfig",
+    "WindowConfig",
+]
 
 
 def _ordered(pair: tuple[float, float]) -> tuple[float, float]:
@@ -105,13 +111,111 @@ def _in_range(value: float, metadata: list[Any]) -> bool:
     return True
 
 
+Searched = Bound | Real
+"""A filter field of ``design.filters``: ``[min, max]`` searched, or a number held fixed."""
+
+
+class _FilterFields(ConfigModel):
+    @model_validator(mode="after")
+    def _in_filter_range(self) -> _FilterFields:
+        # Every value searched becomes a field of design.yaml's filter: one outside that
+        # field's range would be refused only after the search.
+        info = _controller_model(_FILTER_MODEL[type(self).__name__]).model_fields
+        for key, value in self:
+            ends = value if isinstance(value, tuple) else (value,)
+            text = info[key].description or key
+            span = text.rpartition("; ")[2] if "; " in text else text
+            for end, v in zip(("min", "max") if len(ends) == 2 else ("value",), ends, strict=True):
+                if not _in_range(v, info[key].metadata):
+                    raise FieldError(
+                        key, f"{end} {v:g} lies outside the filter field's range ({span})"
+                    )
+        return self
+
+
+def _ends(value: float | tuple[float, float]) -> tuple[float, float]:
+    return value if isinstance(value, tuple) else (value, value)
+
+
+class NotchSearchConfig(_FilterFields):
+    frequency_hz: Searched = Field(description="centre frequency [Hz]: [min, max] or fixed")
+    width_hz: Searched = Field(
+        description="−3 dB width [Hz]: [min, max] or fixed; its max below 2× the least frequency_hz"
+    )
+    depth_db: Searched = Field(description="attenuation at the centre [dB]: [min, max] or fixed")
+
+    @model_validator(mode="after")
+    def _width_below_twice_frequency(self) -> NotchSearchConfig:
+        f_lo, w_hi = _ends(self.frequency_hz)[0], _ends(self.width_hz)[1]
+        if w_hi >= 2 * f_lo:
+            raise FieldError(
+                "width_hz",
+                f"its largest value {w_hi:g} must be below 2× the least frequency_hz "
+                f"({2 * f_lo:g} Hz): every notch searched must have a pole damping ratio below 1",
+            )
+        return self
+
+
+class LowPassSearchConfig(_FilterFields):
+    frequency_hz: Searched = Field(description="corner frequency [Hz]: [min, max] or fixed")
+    damping_ratio: Searched = Field(description="damping ratio ζ [-]: [min, max] or fixed")
+
+
+class LeadLagSearchConfig(_FilterFields):
+    zero_hz: Searched = Field(description="zero frequency [Hz]: [min, max] or fixed")
+    pole_hz: Searched = Field(description="pole frequency [Hz]: [min, max] or fixed")
+
+
+_FILTER_MODEL = {
+    "NotchSearchConfig": "NotchConfig",
+    "LowPassSearchConfig": "LowPassConfig",
+    "LeadLagSearchConfig": "LeadLagConfig",
+}
+"""The controller filter model (lobes.config.schema) whose field ranges each one keeps."""
+
+
+class FilterSearchConfig(ConfigModel):
+    notch: NotchSearchConfig | None = Field(
+        default=None, description="notch {frequency_hz, width_hz, depth_db}"
+    )
+    low_pass: LowPassSearchConfig | None = Field(
+        default=None, description="second-order low pass {frequency_hz, damping_ratio}"
+    )
+    lead_lag: LeadLagSearchConfig | None = Field(
+        default=None, description="lead-lag {zero_hz, pole_hz}"
+    )
+
+    @model_validator(mode="after")
+    def _one_kind(self) -> FilterSearchConfig:
+        if sum(k is not None for k in (self.notch, self.low_pass, self.lead_lag)) != 1:
+            raise ValueError("give exactly one of notch, low_pass, lead_lag per filter")
+        return self
+
+    @property
+    def kind(self) -> tuple[str, ConfigModel]:
+        """``(kind, its fields)``."""
+        for name in ("notch", "low_pass", "lead_lag"):
+            value = getattr(self, name)
+            if value is not None:
+                return name, value
+        raise AssertionError("validated: one kind")
+
+
 class ConstraintsConfig(ConfigModel):
     min_damping_ratio: Real = bounded(
         0,
         1,
-        "least damping ratio of every closed-loop mode at every rotor speed from 0 to the "
-        "top speed [-]",
+        "least damping ratio of every closed-loop mode (on a flexible rotor: of the main "
+        "class) at every rotor speed from 0 to the top speed [-]",
         default=0.05,
+        open_hi=True,
+    )
+    min_bending_damping_ratio: Real | None = bounded(
+        0,
+        1,
+        "least damping ratio of every closed-loop root of the bending class (flexible rotor) "
+        "at every rotor speed [-]; default: half of rotor.modal_damping_ratio",
+        default=None,
         open_hi=True,
     )
     max_sensitivity: Real = bounded(
@@ -138,6 +242,11 @@ class DesignConfig(ConfigModel):
     )
     constraints: ConstraintsConfig = Field(
         default_factory=ConstraintsConfig, description="limits every design must meet"
+    )
+    filters: list[FilterSearchConfig] = Field(
+        default=[],
+        description="filters in series with the designed controller, searched with its gains: "
+        "the syntax of controllers[].filters with [min, max] in place of a number to search it",
     )
     objective: WindowConfig | Literal["absolute_limit"] = Field(
         default="absolute_limit",

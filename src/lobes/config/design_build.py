@@ -9,16 +9,17 @@ import numpy as np
 
 from lobes.config.build import (
     amb_layout,
+    analysis_band,
     build_controllers,
     build_cutting,
     build_spindle,
-    rigid_only,
     sweep_settings,
 )
+from lobes.config.design import FilterSearchConfig
 from lobes.config.load import load_config, located
 from lobes.config.plausible import unit_warnings
 from lobes.config.schema import Config
-from lobes.design.candidates import DEFAULT_BOUNDS, PARAMETERS, Family
+from lobes.design.candidates import DEFAULT_BOUNDS, FILTER_FIELDS, PARAMETERS, Family, FilterSearch
 from lobes.design.optimize import Progress
 from lobes.design.results import DesignResult
 from lobes.design.run import DESIGNED, run_design
@@ -54,9 +55,6 @@ def _ideal_parts(cfg: Config) -> list[str]:
 def build_design(cfg: Config, base_dir: Path) -> DesignSpec:
     """Check what `lobes design` cannot do and build its input; InputErrors name the field.
     ``base_dir`` is the config's folder (files are resolved against it)."""
-    amb0 = cfg.structure.amb_spindle
-    if amb0 is not None and amb0.rotor.shaft is not None:
-        raise rigid_only("design")
     d = cfg.design
     if d is None:
         raise InputError("design", "`lobes design` needs a design section")
@@ -100,7 +98,14 @@ def build_design(cfg: Config, base_dir: Path) -> DesignSpec:
             )
         window = (lo * RPM, hi * RPM)
     fixed = [float(s) for s in sw.rotor_speeds_rpm if s != "spindle"]
-    spindle = build_spindle(amb)
+    spindle = build_spindle(amb, analysis_band(cfg))
+    filters = _filter_search(d.filters)
+    if filters is not None:
+        bounds = np.vstack([bounds, filters.bounds])
+    zb = d.constraints.min_bending_damping_ratio
+    if zb is None:
+        # the loop may take at most half of a bending mode's own damping away
+        zb = 0.5 * amb.rotor.bending_damping_ratio
     return DesignSpec(
         name=cfg.name,
         spindle=spindle,
@@ -112,14 +117,35 @@ def build_design(cfg: Config, base_dir: Path) -> DesignSpec:
         family=family,
         bounds=bounds,
         constraints=DesignConstraints(
-            d.constraints.min_damping_ratio, d.constraints.max_sensitivity
+            d.constraints.min_damping_ratio, d.constraints.max_sensitivity, zb
         ),
         window=window,
         depth_tolerance=d.depth_tolerance,
         top_speed=max([r.max, *fixed]) * RPM,
         config=cfg.model_dump(mode="json", exclude_unset=True),
         warnings=tuple(cfg.size_warnings() + unit_warnings(cfg) + _ideal_parts(cfg)),
+        filters=filters,
     )
+
+
+def _filter_search(filters: list[FilterSearchConfig]) -> FilterSearch | None:
+    """``design.filters`` as a :class:`FilterSearch` (None without filters)."""
+    if not filters:
+        return None
+    kinds, fixed, bounds = [], [], []
+    for f in filters:
+        kind, fields = f.kind
+        kinds.append(kind)
+        values: list[float | None] = []
+        for name in FILTER_FIELDS[kind]:
+            v = getattr(fields, name)
+            if isinstance(v, tuple):
+                values.append(None)
+                bounds.append(v)
+            else:
+                values.append(float(v))
+        fixed.append(tuple(values))
+    return FilterSearch(tuple(kinds), tuple(fixed), np.array(bounds, dtype=float).reshape(-1, 2))
 
 
 def design_controller(

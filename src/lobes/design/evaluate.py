@@ -1,5 +1,9 @@
 """Batch evaluation of candidate controllers: poles, sensitivity, tool FRF and boundary.
 
+On a flexible rotor, or with filters searched, :func:`evaluate` goes through
+:mod:`lobes.design.station_kernel` (any rotor model, any filtered law, the two damping
+classes); what follows is the kernel of a rigid rotor with a plain PID or modal law.
+
 Every candidate's law ``K_c(s) = Kp + KI/s + Kd s/(1 + s/ωd)`` is stacked over candidates,
 and the three questions are answered in batches over candidates × rotor speeds ×
 frequencies (docs/theory.md §3–5):
@@ -35,7 +39,7 @@ from lobes.amb.rotor import ROTOR_TO_MILLING, point_map
 from lobes.amb.spindle import STABILITY_MARGIN, AmbSpindle
 from lobes.cutting import Cutting
 from lobes.design.boundary import consistent_boundaries, needed_nodes
-from lobes.design.candidates import Family, controller_of
+from lobes.design.candidates import PARAMETERS, Family, FilterSearch, controller_of
 from lobes.design.loop_basis import loop_blocks
 from lobes.design.roots import closed_loop_roots
 from lobes.errors import InputError, UnstableLoopError
@@ -67,6 +71,11 @@ class DesignProblem:
                                                     None: over all of ``spindle_speed``
     min_damping_ratio : float [-]                   max_sensitivity : float [-]
     pade_order : int                                Padé order of the loop delay
+    min_bending_damping_ratio : float [-]           floor of the bending class (a
+                                                    flexible rotor's; docs/theory.md §10)
+    filters : FilterSearch | None                   filters searched with the gains
+    root_speeds : (n_rr,) [rad/s] or None           rotor speeds of the damping
+                                                    constraints; None: ``rotor_speeds``
     """
 
     spindle: AmbSpindle
@@ -81,6 +90,19 @@ class DesignProblem:
     min_damping_ratio: float
     max_sensitivity: float
     pade_order: int = 6
+    min_bending_damping_ratio: float = 0.0
+    filters: FilterSearch | None = None
+    root_speeds: NDArray[np.float64] | None = None
+
+    @property
+    def damping_speeds(self) -> NDArray[np.float64]:
+        """The rotor speeds [rad/s] the damping constraints are checked at."""
+        return self.rotor_speeds if self.root_speeds is None else self.root_speeds
+
+    @property
+    def general(self) -> bool:
+        """Judged by :mod:`lobes.design.station_kernel`: a flexible rotor or filters."""
+        return self.spindle.flexible or (self.filters is not None and bool(self.filters.kinds))
 
     def objective_of(self, depth: NDArray[np.float64]) -> NDArray[np.float64]:
         """Objective [m] of boundaries ``depth`` (..., n_s) [m]: their minimum over the
@@ -99,13 +121,15 @@ class Evaluation:
     """Figures of ``n_c`` candidates.
 
     parameters : (n_c, n_p)            the rows evaluated (units of candidates.PARAMETERS)
-    min_damping_ratio : (n_c,) [-]     least ζ of any closed-loop root at any rotor speed
+    min_damping_ratio : (n_c,) [-]     least ζ of any closed-loop root of the main class
+                                       (every root on a rigid rotor) at any rotor speed
     sensitivity_peak : (n_c, 4) [-]    peak |S_o[j, j]| per axis [xA, xB, yA, yB] over
                                        rotor speeds and frequencies (inf if unstable)
     max_sensitivity : (n_c,) [-]       the largest of those
     feasible : (n_c,) bool             both constraints met
     boundary : (n_c, n_s) [m]          speed-consistent boundary; nan unless feasible
     objective : (n_c,) [m]             objective of the boundary; nan unless feasible
+    min_bending_damping_ratio : (n_c,) [-]  least ζ of the bending class (inf: none)
     """
 
     parameters: NDArray[np.float64]
@@ -115,6 +139,7 @@ class Evaluation:
     feasible: NDArray[np.bool_]
     boundary: NDArray[np.float64]
     objective: NDArray[np.float64]
+    min_bending_damping_ratio: NDArray[np.float64]
 
 
 def _damping(lam: NDArray[np.complex128]) -> NDArray[np.float64]:
@@ -386,6 +411,8 @@ def evaluate(problem: DesignProblem, x: NDArray[np.float64]) -> Evaluation:
     exactly 0 has no integrator) are batched apart.
     """
     x = np.atleast_2d(np.asarray(x, dtype=float))
+    if problem.general:
+        return _evaluate_general(problem, x)
     n_c = x.shape[0]
     sp = problem.spindle
     ctrls, ports = [], []
@@ -449,20 +476,90 @@ def _evaluation(
     zeta: NDArray[np.float64],
     peaks: NDArray[np.float64],
     depth: NDArray[np.float64],
+    zeta_bending: NDArray[np.float64] | None = None,
 ) -> Evaluation:
     worst = peaks.max(axis=1)
     feasible = (zeta >= problem.min_damping_ratio) & (worst <= problem.max_sensitivity)
+    if zeta_bending is None:
+        zeta_bending = np.full(zeta.shape, np.inf)
+    else:
+        feasible &= zeta_bending >= problem.min_bending_damping_ratio
     objective = np.where(
         feasible, problem.objective_of(np.where(feasible[:, None], depth, 0)), np.nan
     )
-    return Evaluation(x, zeta, peaks, worst, feasible, depth, objective)
+    return Evaluation(x, zeta, peaks, worst, feasible, depth, objective, zeta_bending)
+
+
+def _candidate(problem: DesignProblem, row: NDArray[np.float64]) -> Controller:
+    """The controller of a row; a value no controller takes is an InputError naming the
+    part of ``design`` it came from."""
+    n = len(PARAMETERS[problem.family])
+    try:
+        controller_of(problem.family, row[:n], problem.spindle.rigid_rotor)
+    except ValueError as exc:
+        raise InputError("design.bounds", str(exc)) from None
+    try:
+        return controller_of(problem.family, row, problem.spindle.rigid_rotor, problem.filters)
+    except ValueError as exc:
+        raise InputError("design.filters", str(exc)) from None
+
+
+def _evaluate_general(problem: DesignProblem, x: NDArray[np.float64]) -> Evaluation:
+    """:func:`evaluate` by :mod:`lobes.design.station_kernel`: any rotor model, filters."""
+    from lobes.design import station_kernel as sk
+
+    n_c = x.shape[0]
+    sp = problem.spindle
+    ctrls = [_candidate(problem, row) for row in x]
+    ports = [sp.closed_loop_ports(c, problem.pade_order) for c in ctrls]
+    z_main = np.full(n_c, np.inf)
+    z_bend = np.full(n_c, np.inf)
+    n_state = np.array([p[0].shape[0] for p in ports])
+    for n in np.unique(n_state):
+        idx = np.flatnonzero(n_state == n)
+        a0 = np.stack([ports[i][0] for i in idx])
+        cd = sk.class_damping(sp, a0, ports[idx[0]][1], problem.damping_speeds, problem.pade_order)
+        z_main[idx], z_bend[idx] = cd.main, cd.bending
+    peaks = np.full((n_c, 4), np.inf)
+    depth = np.full((n_c, problem.spindle_speed.size), np.nan)
+    stable = np.flatnonzero(np.minimum(z_main, z_bend) > STABILITY_MARGIN)
+    if stable.size:
+        rec = sk.station_receptances(sp, problem.sensitivity_freq, problem.rotor_speeds)
+        laws = [sp.law(ctrls[i]) for i in stable]
+        peaks[stable] = sk.sensitivity_peaks(sp, laws, rec)
+    good = stable[
+        (z_main[stable] >= problem.min_damping_ratio)
+        & (z_bend[stable] >= problem.min_bending_damping_ratio)
+        & (peaks[stable].max(axis=1) <= problem.max_sensitivity)
+    ]
+    if good.size:
+        speeds = problem.rotor_speeds
+        nodes = speeds[needed_nodes(speeds, problem.spindle_speed)]
+        rec = sk.station_receptances(sp, problem.chatter_freq, nodes)
+        every = np.arange(nodes.size)
+        for c0 in range(0, good.size, _FEASIBLE_PER_BLOCK):
+            sel = good[c0 : c0 + _FEASIBLE_PER_BLOCK]
+            frf = sk.tool_frf(sp, [sp.law(ctrls[i]) for i in sel], rec, every)
+            depth[sel] = consistent_boundaries(
+                frf,
+                speeds,
+                problem.chatter_freq,
+                problem.cutting,
+                problem.lobes,
+                problem.spindle_speed,
+            )
+    return _evaluation(problem, x, z_main, peaks, depth, z_bend)
 
 
 def evaluate_serial(problem: DesignProblem, x: NDArray[np.float64]) -> Evaluation:
     """:func:`evaluate` one candidate at a time through the public AmbSpindle methods
     (``campbell``, ``check_stable``, ``sensitivity_peaks``, ``tool_frf``, exact delay) and
-    :func:`~lobes.stability.consistent.speed_consistent_boundary`: the reference route."""
+    :func:`~lobes.stability.consistent.speed_consistent_boundary`: the reference route.
+    On a flexible rotor or with filters the damping classes come from
+    ``closed_loop_modes`` at each rotor speed (:func:`class_damping_serial`)."""
     x = np.atleast_2d(np.asarray(x, dtype=float))
+    if problem.general:
+        return _evaluate_general_serial(problem, x)
     sp, w, speeds = problem.spindle, problem.chatter_freq, problem.rotor_speeds
     zeta = np.empty(x.shape[0])
     peaks = np.full((x.shape[0], 4), np.inf)
@@ -486,3 +583,53 @@ def evaluate_serial(problem: DesignProblem, x: NDArray[np.float64]) -> Evaluatio
             frf_over, speeds, w, problem.cutting, problem.lobes, problem.spindle_speed
         ).depth_limit
     return _evaluation(problem, x, zeta, peaks, depth)
+
+
+def class_damping_serial(
+    spindle: AmbSpindle, ctrl: Controller, speeds: NDArray[np.float64], pade_order: int = 6
+) -> tuple[float, float]:
+    """Least damping ratio [-] of the main and of the bending class (inf if empty) over
+    the oscillatory closed-loop modes at ``speeds`` [rad/s], by
+    ``AmbSpindle.closed_loop_modes`` one speed at a time; the other roots are damped at
+    ζ ≥ 0.99."""
+    main, bend = np.inf, np.inf
+    for s in speeds:
+        md = spindle.closed_loop_modes(ctrl, float(s), pade_order)
+        b = md.bending
+        if (~b).any():
+            main = min(main, float(md.damping_ratio[~b].min()))
+        if b.any():
+            bend = min(bend, float(md.damping_ratio[b].min()))
+    return main, bend
+
+
+def _evaluate_general_serial(problem: DesignProblem, x: NDArray[np.float64]) -> Evaluation:
+    sp, w, speeds = problem.spindle, problem.chatter_freq, problem.rotor_speeds
+    roots_at = problem.damping_speeds
+    z_main = np.empty(x.shape[0])
+    z_bend = np.empty(x.shape[0])
+    peaks = np.full((x.shape[0], 4), np.inf)
+    depth = np.full((x.shape[0], problem.spindle_speed.size), np.nan)
+    for i, row in enumerate(x):
+        ctrl = _candidate(problem, row)
+        try:
+            sp.check_stable(ctrl, roots_at, "candidate", problem.pade_order)
+        except UnstableLoopError:
+            z_main[i] = z_bend[i] = -1.0  # unstable: below any constraint
+            continue
+        z_main[i], z_bend[i] = class_damping_serial(sp, ctrl, roots_at, problem.pade_order)
+        peaks[i] = sp.sensitivity_peaks(ctrl, speeds, problem.sensitivity_freq).max(axis=0)
+        if (
+            z_main[i] < problem.min_damping_ratio
+            or z_bend[i] < problem.min_bending_damping_ratio
+            or peaks[i].max() > problem.max_sensitivity
+        ):
+            continue
+
+        def frf_over(s: NDArray[np.float64], ctrl: Controller = ctrl) -> NDArray[np.complex128]:
+            return sp.tool_frf(ctrl, w, s)
+
+        depth[i] = speed_consistent_boundary(
+            frf_over, speeds, w, problem.cutting, problem.lobes, problem.spindle_speed
+        ).depth_limit
+    return _evaluation(problem, x, z_main, peaks, depth, z_bend)

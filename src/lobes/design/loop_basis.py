@@ -48,12 +48,28 @@ def _state_operator(
         blocks.append(on_ch)
     if spindle.loop_delay > 0:
         blocks.append(np.kron(on_ch, np.eye(pade_order)))  # Padé states axis by axis
-    n_ctrl = n - 8 - n_sens - n_amp - (4 * pade_order if spindle.loop_delay > 0 else 0)
+    n_ctrl = (
+        n - 2 * on_q.shape[0] - n_sens - n_amp - (4 * pade_order if spindle.loop_delay > 0 else 0)
+    )
     if n_ctrl:
         blocks.append(np.kron(np.eye(n_ctrl // 4), on_ch))  # blocks of four channels
     if n_amp:
         blocks.append(on_ch)
     return np.asarray(block_diag(*blocks))
+
+
+def coordinate_turn(spindle: AmbSpindle) -> NDArray[np.float64]:
+    """Quarter turn of the rotor's coordinates ``q`` (n_q, n_q): :data:`_JQ` on the rigid
+    motions and, on a flexible rotor, ``(b_xz, b_yz) → (−b_yz, b_xz)`` on each bending or
+    residual pair (the yz-plane coordinate is the xz-plane mode turned by a quarter turn,
+    :func:`lobes.amb.flexible.reduce`)."""
+    n_q = spindle.rotor.n_coordinates
+    out = np.zeros((n_q, n_q))
+    out[:4, :4] = _JQ
+    pair = np.array([[0.0, -1.0], [1.0, 0.0]])
+    for k in range(4, n_q, 2):
+        out[k : k + 2, k : k + 2] = pair
+    return out
 
 
 def _commutes(op: NDArray[np.float64], a: NDArray[np.float64]) -> NDArray[np.bool_]:
@@ -74,11 +90,14 @@ def loop_blocks(
     Raises ValueError if a loop is not isotropic.
     """
     n = a0.shape[-1]
-    j = _state_operator(spindle, n, pade_order, _JQ, _J4)
+    j = _state_operator(spindle, n, pade_order, coordinate_turn(spindle), _J4)
     if not (_commutes(j, a0).all() and _commutes(j, a1)):
         raise ValueError("the closed loop is not isotropic in x and y")
-    s = _state_operator(spindle, n, pade_order, _SQ, _S4)
-    even = _commutes(s, a0) & _commutes(s, a1)
+    if spindle.flexible:  # no parity of the bending coordinates is modelled
+        even = np.zeros(a0.shape[0], dtype=bool)
+    else:
+        s = _state_operator(spindle, n, pade_order, _SQ, _S4)
+        even = _commutes(s, a0) & _commutes(s, a1)
     groups = []
     if even.any():
         # iJ has eigenvalue −1 on the +i half; iJ + 3S separates S = ±1 there (2 and −4)

@@ -26,6 +26,7 @@ from lobes.errors import InputError
 __all__ = ["PopulationEvaluator", "SearchSettings", "search"]
 
 _PENALTY = 1000.0
+_GENERAL_PENALTY = 1.0
 
 
 @dataclass(frozen=True)
@@ -130,15 +131,22 @@ class _Scale:
 def cost(problem: DesignProblem, ev: Evaluation) -> NDArray[np.float64]:
     """Cost of each candidate (to minimize): ``−objective [mm]`` if feasible, else
     ``1000 + violation`` (relative shortfall of damping plus log excess of sensitivity;
-    an unstable loop adds 10)."""
+    an unstable loop adds 10). On the general kernel (a flexible rotor, filters) the
+    offset is 1 instead of 1000: scipy's convergence test compares the population's spread
+    with its mean cost, and against 1000 it ends a search that has not yet found a
+    feasible candidate; any offset above 0 keeps every feasible design ahead."""
     zr, sr = problem.min_damping_ratio, problem.max_sensitivity
     short = np.maximum(0.0, zr - ev.min_damping_ratio) / max(zr, 1e-3)
+    if problem.general:  # the bending class's shortfall, relative to its own floor
+        zb = problem.min_bending_damping_ratio
+        short = short + np.maximum(0.0, zb - ev.min_bending_damping_ratio) / max(zb, 1e-4)
     excess = np.where(
         np.isfinite(ev.max_sensitivity),
         np.log(np.maximum(ev.max_sensitivity, sr) / sr),
         10.0,
     )
-    return np.where(ev.feasible, -ev.objective * 1e3, _PENALTY + short + excess)
+    penalty = _GENERAL_PENALTY if problem.general else _PENALTY
+    return np.where(ev.feasible, -ev.objective * 1e3, penalty + short + excess)
 
 
 Progress = Callable[[int, int, float, float], None]
@@ -192,6 +200,7 @@ class _Recorder:
             names=names,
             parameters=np.concatenate([e.parameters for e in evs]),
             min_damping_ratio=np.concatenate([e.min_damping_ratio for e in evs]),
+            min_bending_damping_ratio=np.concatenate([e.min_bending_damping_ratio for e in evs]),
             max_sensitivity=np.concatenate([e.max_sensitivity for e in evs]),
             feasible=np.concatenate([e.feasible for e in evs]),
             objective=np.concatenate([e.objective for e in evs]),

@@ -34,6 +34,8 @@ class SearchHistory:
     best_per_generation : (n_gen,) [m]  best feasible objective so far after each
                                         generation (nan while none is feasible)
     evaluated_after_generation : (n_gen,) int  candidates evaluated by then
+    min_bending_damping_ratio : (n_eval,) [-]  least ζ of the bending class (inf: none, as
+                                        on a rigid rotor)
     """
 
     names: tuple[str, ...]
@@ -45,6 +47,7 @@ class SearchHistory:
     generation: NDArray[np.int_]
     best_per_generation: NDArray[np.float64]
     evaluated_after_generation: NDArray[np.int_]
+    min_bending_damping_ratio: NDArray[np.float64] = field(default_factory=lambda: np.empty(0))
 
 
 @dataclass(frozen=True)
@@ -57,6 +60,8 @@ class ControllerFigures:
                                     (nan if unstable)
     limit_speed : float [rad/s]     where it is reached (nan if unstable)
     boundary : Boundary | None      the speed-consistent boundary (None if unstable)
+    min_bending_damping_ratio : float [-]  least damping ratio of the bending class (inf:
+                                    a rigid rotor, none)
     """
 
     name: str
@@ -66,6 +71,7 @@ class ControllerFigures:
     limit: float
     limit_speed: float
     boundary: Boundary | None
+    min_bending_damping_ratio: float = float("inf")
 
 
 @dataclass(frozen=True)
@@ -86,6 +92,10 @@ class DesignResult:
     name : str                          the config's name, for titles
     warnings : tuple of str             seed : int
     timings : dict of stage → wall time [s]
+    rigid_plant_band : float | None [rad/s]  on a rigid rotor, the frequency above which
+                                        the design relies on there being no structural mode
+                                        (:func:`lobes.design.rigid_band.rigid_plant_band`);
+                                        None on a flexible rotor
     """
 
     family: str
@@ -102,6 +112,7 @@ class DesignResult:
     warnings: tuple[str, ...] = ()
     seed: int = 0
     timings: dict[str, float] = field(default_factory=dict)
+    rigid_plant_band: float | None = None
 
     def plot(self, *, axes: Any = None) -> Figure:
         """:func:`lobes.plot.design_figure` of this result (``axes``: three Axes)."""
@@ -122,22 +133,31 @@ class DesignResult:
         names = self.history.names
         params = ", ".join(f"{n} {v:.4g}" for n, v in zip(names, self.best, strict=True))
         lines = [f"designed ({self.family}): {params}"]
-        width = max(len(f.name) for f in (self.designed, *self.starting))
+        rows = (self.designed, *self.starting)
+        width = max(len(f.name) for f in rows)
+        # the bending class's column where there is one (a flexible rotor)
+        bend = any(np.isfinite(f.min_bending_damping_ratio) for f in rows)
         lines.append(
             f"{'controller':<{width}}  {'limit_mm':>9}  {'at_rpm':>7}  "
-            f"{'min_damping':>11}  {'max_|S|':>7}"
+            f"{'min_damping':>11}  {'max_|S|':>7}" + (f"  {'min_bending':>11}" if bend else "")
         )
-        for f in (self.designed, *self.starting):
+        for f in rows:
+            tail = f"  {f.min_bending_damping_ratio:>11.4f}" if bend else ""
             if not f.stable:
                 lines.append(
                     f"{f.name:<{width}}  {'unstable':>9}  {'':>7}  {f.min_damping_ratio:>11.4f}  "
-                    f"{'':>7}"
+                    f"{'':>7}" + tail
                 )
                 continue
             rpm = f.limit_speed / RPM
             lines.append(
                 f"{f.name:<{width}}  {f.limit * 1e3:>9.4g}  {rpm:>7.0f}"
-                f"  {f.min_damping_ratio:>11.4f}  {f.max_sensitivity:>7.3f}"
+                f"  {f.min_damping_ratio:>11.4f}  {f.max_sensitivity:>7.3f}" + tail
+            )
+        if self.rigid_plant_band is not None:
+            lines.append(
+                f"rigid rotor: the design relies on no structural mode below "
+                f"{self.rigid_plant_band / (2 * np.pi):.0f} Hz (loop gain ≥ 0.1)"
             )
         for name, x, (lo, hi), on in zip(
             names, self.best, self.bounds, self.on_bound(), strict=True

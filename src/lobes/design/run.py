@@ -14,10 +14,18 @@ from lobes.amb.cases import amb_problem
 from lobes.amb.controllers import Controller
 from lobes.amb.spindle import AmbSpindle
 from lobes.chatter_grid import design_search_band
-from lobes.design.candidates import PARAMETERS, Family, controller_config, controller_of
-from lobes.design.evaluate import DesignProblem
+from lobes.design import station_kernel as sk
+from lobes.design.candidates import (
+    Family,
+    FilterSearch,
+    controller_config,
+    controller_of,
+    parameter_names,
+)
+from lobes.design.evaluate import DesignProblem, class_damping_serial
 from lobes.design.optimize import PopulationEvaluator, Progress, SearchSettings, search
 from lobes.design.results import ControllerFigures, DesignResult, SearchHistory
+from lobes.design.rigid_band import rigid_plant_band, rigid_rotor_warning
 from lobes.design.spec import DesignSpec
 from lobes.errors import InputError, UnstableLoopError
 from lobes.stability.methods import ZeroOrder
@@ -29,6 +37,10 @@ DESIGNED = "designed"
 
 # Grids of the search. The constraint grid is checked again, finer, on the design.
 ROTOR_SPEEDS = 13  # 0 .. top speed: constraint grid and speed-consistent nodes
+# The damping constraints of the general kernel (a flexible rotor, filters): its stacked
+# eigenproblems (~66 complex states) are ~95 % of a candidate's cost; the bending roots
+# move smoothly with speed and the fine check runs on FINE_ROTOR_SPEEDS.
+GENERAL_ROOT_SPEEDS = 7
 FINE_ROTOR_SPEEDS = 49
 CHATTER_POINTS = 1200  # log-spaced: 0.4 % steps over a 20 Hz – 5 kHz band
 SENSITIVITY_POINTS = 600  # 1.1 % steps: a ζ = 0.05 peak is sampled to ~0.5 %
@@ -68,32 +80,48 @@ def design_problem(spec: DesignSpec, rotor_speeds: int = ROTOR_SPEEDS) -> Design
         window=spec.window,
         min_damping_ratio=spec.constraints.min_damping_ratio,
         max_sensitivity=spec.constraints.max_sensitivity,
+        min_bending_damping_ratio=spec.constraints.min_bending_damping_ratio,
+        filters=spec.filters,
+        root_speeds=np.linspace(0.0, spec.top_speed, GENERAL_ROOT_SPEEDS)
+        if spec.spindle.flexible or spec.filters is not None
+        else None,
     )
 
 
 def _fine_figures(
-    spindle: AmbSpindle, ctrl: Controller, top_speed: float
-) -> tuple[bool, float, NDArray[np.float64]]:
-    """Stable?, least damping ratio and per-frequency peak |S_jj| (n_ws, 4) over rotor
-    speeds, on the fine grids, by the one-at-a-time AmbSpindle route."""
+    spindle: AmbSpindle, ctrl: Controller, top_speed: float, general: bool = False
+) -> tuple[bool, float, float, NDArray[np.float64]]:
+    """Stable?, least damping ratio of the main and of the bending class (inf: none) and
+    per-frequency peak |S_jj| (n_ws, 4) over rotor speeds, on the fine grids, by the
+    one-at-a-time AmbSpindle route; ``general``: classes by ``closed_loop_modes`` (a
+    flexible rotor, filters) and the sensitivity by :mod:`lobes.design.station_kernel`
+    (equal to ``AmbSpindle.output_sensitivity`` to round-off, the tests; its structure
+    solves are shared by every controller checked), else every mode of ``campbell``."""
     speeds = np.linspace(0.0, top_speed, FINE_ROTOR_SPEEDS)
     try:
         spindle.check_stable(ctrl, speeds, "candidate")
     except UnstableLoopError:
-        return False, float(np.nan), np.full((FINE_SENSITIVITY_POINTS, 4), np.inf)
-    zeta = float(np.nanmin(spindle.campbell(ctrl, speeds).damping_ratio))
+        nan = float(np.nan)
+        return False, nan, nan, np.full((FINE_SENSITIVITY_POINTS, 4), np.inf)
     w = np.geomspace(*SENSITIVITY_BAND_HZ, FINE_SENSITIVITY_POINTS) * HZ
+    if general:
+        zeta, z_bend = class_damping_serial(spindle, ctrl, speeds)
+        rec = sk.station_receptances(spindle, w, speeds)
+        return True, zeta, z_bend, sk.sensitivity_curves(spindle, [spindle.law(ctrl)], rec)[0]
+    zeta = float(np.nanmin(spindle.campbell(ctrl, speeds).damping_ratio))
     s = spindle.output_sensitivity(ctrl, w, speeds)
-    return True, zeta, np.abs(np.diagonal(s, axis1=-2, axis2=-1)).max(axis=0)
+    return True, zeta, float("inf"), np.abs(np.diagonal(s, axis1=-2, axis2=-1)).max(axis=0)
 
 
 def _infeasible(problem: DesignProblem, h: SearchHistory) -> InputError:
     """Name the constraint that no candidate met and the best value reached."""
     zr, sr = problem.min_damping_ratio, problem.max_sensitivity
+    zb = problem.min_bending_damping_ratio
+    bend = f", min_bending_damping_ratio {zb:g}" if problem.general else ""
     if h.feasible.any():
         return InputError(
             "design.constraints",
-            f"the {_TRIES} best designs of the search miss min_damping_ratio {zr:g} or "
+            f"the {_TRIES} best designs of the search miss min_damping_ratio {zr:g}{bend} or "
             f"max_sensitivity {sr:g} on the fine check grids ({FINE_ROTOR_SPEEDS} rotor speeds, "
             f"{FINE_SENSITIVITY_POINTS} frequencies): widen the bounds or relax the limits",
         )
@@ -104,6 +132,15 @@ def _infeasible(problem: DesignProblem, h: SearchHistory) -> InputError:
             f"no design inside the bounds reaches {zr:g}: the best least damping ratio "
             f"reached was {np.max(h.min_damping_ratio):.4g}",
         )
+    if problem.general:
+        damped &= h.min_bending_damping_ratio >= zb
+        if not damped.any():
+            best = np.max(h.min_bending_damping_ratio[h.min_damping_ratio >= zr])
+            return InputError(
+                "design.constraints.min_bending_damping_ratio",
+                f"no design inside the bounds with the main class damped at {zr:g} keeps the "
+                f"bending class at {zb:g}: the best reached was {best:.4g}",
+            )
     return InputError(
         "design.constraints.max_sensitivity",
         f"no design inside the bounds with enough damping stays below {sr:g}: the lowest "
@@ -133,6 +170,7 @@ def _searched(
     problem: DesignProblem,
     bounds: NDArray[np.float64],
     family: Family,
+    filters: FilterSearch | None,
     seed: int,
     scheduler: str | None,
     settings: SearchSettings | None,
@@ -145,7 +183,13 @@ def _searched(
         kw["workers"] = workers
     with PopulationEvaluator(**kw) as evaluator:
         return search(
-            problem, bounds, PARAMETERS[family], seed, evaluator, settings or SETTINGS, progress
+            problem,
+            bounds,
+            parameter_names(family, filters),
+            seed,
+            evaluator,
+            settings or SETTINGS,
+            progress,
         )
 
 
@@ -155,30 +199,39 @@ def _chosen(
     family: Family,
     spindle: AmbSpindle,
     tolerance: float,
-) -> tuple[NDArray[np.float64], float, NDArray[np.float64]]:
+) -> tuple[NDArray[np.float64], float, float, NDArray[np.float64]]:
     """The best rounded design that passes the fine check: its parameters, least damping
-    ratio and per-frequency peak |S_jj| (n_ws, 4)."""
+    ratio of the main and the bending class and per-frequency peak |S_jj| (n_ws, 4)."""
     top = float(problem.rotor_speeds[-1])
     for i in _ranked(history, tolerance)[:_TRIES]:
         x = _rounded(history.parameters[i])
-        ctrl = controller_of(family, x, spindle.rigid_rotor)
-        stable, zeta, sens = _fine_figures(spindle, ctrl, top)
-        if stable and zeta >= problem.min_damping_ratio and sens.max() <= problem.max_sensitivity:
-            return x, zeta, sens
+        ctrl = controller_of(family, x, spindle.rigid_rotor, problem.filters)
+        stable, zeta, z_bend, sens = _fine_figures(spindle, ctrl, top, problem.general)
+        if (
+            stable
+            and zeta >= problem.min_damping_ratio
+            and z_bend >= problem.min_bending_damping_ratio
+            and sens.max() <= problem.max_sensitivity
+        ):
+            return x, zeta, z_bend, sens
     raise _infeasible(problem, history)
 
 
-def _starting(
-    spec: DesignSpec, warnings: list[str]
-) -> tuple[list[tuple[str, bool, float, float]], list[int]]:
+_Row = tuple[str, bool, float, float, float]
+"""(name, stable, least damping ratio of the main class, peak sensitivity, least damping
+ratio of the bending class)"""
+
+
+def _starting(spec: DesignSpec, warnings: list[str]) -> tuple[list[_Row], list[int]]:
     """The spec's own controllers on the same hardware: (name, stable, least damping
-    ratio, peak sensitivity) each, and the indices of the stable ones, which stay in
-    design.yaml; a warning is appended for each unstable one."""
-    figures: list[tuple[str, bool, float, float]] = []
+    ratio, peak sensitivity, least bending damping ratio) each, and the indices of the
+    stable ones, which stay in design.yaml; a warning is appended for each unstable one."""
+    figures: list[_Row] = []
     keep = []
+    general = spec.spindle.flexible
     for i, (name, ctrl) in enumerate(spec.controllers):
-        stable, z, s = _fine_figures(spec.spindle, ctrl, spec.top_speed)
-        figures.append((name, stable, z, float(s.max())))
+        stable, z, zb, s = _fine_figures(spec.spindle, ctrl, spec.top_speed, general)
+        figures.append((name, stable, z, float(s.max()), zb))
         if stable:
             keep.append(i)
         else:
@@ -191,7 +244,7 @@ def _starting(
 def _verified(
     spec: DesignSpec,
     controllers: tuple[tuple[str, Controller], ...],
-    rows: list[tuple[str, bool, float, float]],
+    rows: list[_Row],
 ) -> list[ControllerFigures]:
     """The verification on the sweep's own grids (the problem `lobes sweep` builds of
     design.yaml), ZOA. Each row (name, stable, least damping ratio, peak sensitivity) gets
@@ -207,13 +260,14 @@ def _verified(
     if spec.window is not None:
         use = (grid >= spec.window[0]) & (grid <= spec.window[1])
 
-    def figures(name: str, stable: bool, z: float, s: float) -> ControllerFigures:
+    def figures(name: str, stable: bool, z: float, s: float, zb: float) -> ControllerFigures:
         if not stable:
-            return ControllerFigures(name, False, z, float("inf"), float("nan"), float("nan"), None)
+            nan = float("nan")
+            return ControllerFigures(name, False, z, float("inf"), nan, nan, None, zb)
         b = cases[name].boundary
         depth = np.where(use, b.depth_limit, np.inf)
         k = int(np.argmin(depth))
-        return ControllerFigures(name, True, z, s, float(depth[k]), float(grid[k]), b)
+        return ControllerFigures(name, True, z, s, float(depth[k]), float(grid[k]), b, zb)
 
     return [figures(*row) for row in rows]
 
@@ -254,23 +308,36 @@ def run_design(
     warnings = list(spec.warnings)
     problem = design_problem(spec)
     history = _searched(
-        problem, spec.bounds, spec.family, seed, scheduler, settings, workers, progress
+        problem,
+        spec.bounds,
+        spec.family,
+        spec.filters,
+        seed,
+        scheduler,
+        settings,
+        workers,
+        progress,
     )
     t_search = time.perf_counter() - t0
 
     family = spec.family
-    x, zeta, sens = _chosen(problem, history, family, spec.spindle, spec.depth_tolerance)
+    x, zeta, z_bend, sens = _chosen(problem, history, family, spec.spindle, spec.depth_tolerance)
     starting, keep = _starting(spec, warnings)
     out = copy.deepcopy(spec.config)
     out["controllers"] = [spec.config["controllers"][i] for i in keep] + [
-        {"name": DESIGNED, **controller_config(family, x)}
+        {"name": DESIGNED, **controller_config(family, x, spec.filters)}
     ]
     kept = tuple(spec.controllers[i] for i in keep)
+    designed_ctrl = controller_of(family, x, spec.spindle.rigid_rotor, spec.filters)
     designed, *others = _verified(
         spec,
-        (*kept, (DESIGNED, controller_of(family, x, spec.spindle.rigid_rotor))),
-        [(DESIGNED, True, zeta, float(sens.max())), *starting],
+        (*kept, (DESIGNED, designed_ctrl)),
+        [(DESIGNED, True, zeta, float(sens.max()), z_bend), *starting],
     )
+    rigid_band = None
+    if not spec.spindle.flexible:
+        rigid_band = rigid_plant_band(spec.spindle, designed_ctrl, spec.top_speed)
+        warnings.append(rigid_rotor_warning(rigid_band))
     return DesignResult(
         family=family,
         best=x,
@@ -278,6 +345,7 @@ def run_design(
         starting=tuple(others),
         history=history,
         config=out,
+        rigid_plant_band=rigid_band,
         sensitivity_freq=np.geomspace(*SENSITIVITY_BAND_HZ, FINE_SENSITIVITY_POINTS) * HZ,
         sensitivity_designed=sens,
         constraints=spec.constraints,

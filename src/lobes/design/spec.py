@@ -17,7 +17,7 @@ from lobes.amb.cases import AmbLayout
 from lobes.amb.controllers import Controller
 from lobes.amb.spindle import AmbSpindle
 from lobes.cutting import Cutting
-from lobes.design.candidates import Family
+from lobes.design.candidates import Family, FilterSearch
 from lobes.problem import SweepSettings
 
 __all__ = ["DesignConstraints", "DesignSpec"]
@@ -27,12 +27,16 @@ __all__ = ["DesignConstraints", "DesignSpec"]
 class DesignConstraints:
     """Limits every design must meet at every rotor speed from 0 to the top speed.
 
-    min_damping_ratio : float [-]   least damping ratio of every closed-loop mode
+    min_damping_ratio : float [-]   least damping ratio of every closed-loop mode (of the
+                                    main class on a flexible rotor)
     max_sensitivity : float [-]     largest peak |S_o| per bearing axis
+    min_bending_damping_ratio : float [-]  least damping ratio of the bending class (a
+                                    flexible rotor's; docs/theory.md §10)
     """
 
     min_damping_ratio: float
     max_sensitivity: float
+    min_bending_damping_ratio: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -48,7 +52,8 @@ class DesignSpec:
     sweep : SweepSettings                  the sweep's method settings (ZOA lobes)
     family : 'modal' | 'decentralized'
     bounds : ndarray, shape (n_p, 2)       search range per parameter, in the units of
-                                           :data:`lobes.design.candidates.PARAMETERS`
+                                           :func:`lobes.design.candidates.parameter_names`
+                                           (the family's, then the searched filter fields)
     constraints : DesignConstraints
     window : (lo, hi) [rad/s] or None      maximize the lowest limit inside it; None: over
                                            the whole spindle-speed range
@@ -57,6 +62,7 @@ class DesignSpec:
     config : dict                          the config as a mapping of the keys it sets;
                                            design.yaml is this plus the designed controller
     warnings : tuple of str                found while building
+    filters : FilterSearch | None          ``design.filters``, searched with the gains
     """
 
     name: str
@@ -74,3 +80,4 @@ class DesignSpec:
     top_speed: float
     config: dict[str, Any] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
+    filters: FilterSearch | None = None

@@ -583,6 +583,10 @@ def _design_table(h: SearchHistory) -> tuple[list[str], list[Any]]:
         h.objective / MM,
     ]
     header = [*h.names, "min_damping_ratio", "max_sensitivity", "feasible", "objective_mm"]
+    bending = h.min_bending_damping_ratio
+    if bending.size and np.isfinite(bending).any():  # a flexible rotor's bending class
+        columns.insert(len(h.names) + 1, bending)
+        header.insert(len(h.names) + 1, "min_bending_damping_ratio")
     return header, columns
 
 
