@@ -2,12 +2,20 @@
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Any, Literal
 
 import annotated_types
-from pydantic import AfterValidator, BaseModel, Field, model_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    Field,
+    PlainSerializer,
+    PlainValidator,
+    model_validator,
+)
 
-from lobes.config.base import ConfigModel, FieldError, Real, bounded
+from lobes.config.base import ConfigModel, FieldError, Real, _real, bounded
 
 __all__ = [
     "BoundsConfig",
@@ -111,7 +119,26 @@ def _in_range(value: float, metadata: list[Any]) -> bool:
     return True
 
 
-Searched = Bound | Real
+def _searched(value: Any) -> float | tuple[float, float]:
+    """A number (held fixed) or ``[min, max]`` (searched), finite, min below max."""
+    def number(v: Any) -> float:
+        v = _real(v)
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise ValueError("expected a finite number or [min, max]")
+        return float(v)
+
+    if isinstance(value, list | tuple):
+        if len(value) != 2:
+            raise ValueError(f"a range is [min, max], got {len(value)} values")
+        return _ordered((number(value[0]), number(value[1])))
+    return number(value)
+
+
+Searched = Annotated[
+    float | tuple[float, float],
+    PlainValidator(_searched),
+    PlainSerializer(lambda v: list(v) if isinstance(v, tuple) else v, return_type=Any),
+]
 """A filter field of ``design.filters``: ``[min, max]`` searched, or a number held fixed."""
 
 
