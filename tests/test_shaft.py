@@ -466,7 +466,7 @@ def test_check_prints_mass_properties_and_bending_modes_at_the_stations():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("command", ["design", "simulate"])
+@pytest.mark.parametrize("command", ["simulate"])
 def test_rigid_only_commands_refuse_the_flexible_rotor(command, tmp_path):
     r = runner.invoke(app, [command, str(FLEXIBLE), "--out", str(tmp_path / "o")])
     assert r.exit_code == 2

@@ -121,6 +121,7 @@ def _in_range(value: float, metadata: list[Any]) -> bool:
 
 def _searched(value: Any) -> float | tuple[float, float]:
     """A number (held fixed) or ``[min, max]`` (searched), finite, min below max."""
+
     def number(v: Any) -> float:
         v = _real(v)
         if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):

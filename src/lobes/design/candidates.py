@@ -1,4 +1,4 @@
-"""Parameter vectors ↔ controllers of one family, with filters (docs/theory.md §3, §10).
+"""Parameter vectors ↔ controllers of one family, with filters (docs/theory.md §3, §9).
 
 A candidate is a row of parameters in the config's own units (Hz, damping ratios, A/m …),
 in the order of :data:`PARAMETERS` of its family, then the searched fields of

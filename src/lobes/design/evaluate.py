@@ -72,7 +72,7 @@ class DesignProblem:
     min_damping_ratio : float [-]                   max_sensitivity : float [-]
     pade_order : int                                Padé order of the loop delay
     min_bending_damping_ratio : float [-]           floor of the bending class (a
-                                                    flexible rotor's; docs/theory.md §10)
+                                                    flexible rotor's; docs/theory.md §9)
     filters : FilterSearch | None                   filters searched with the gains
     root_speeds : (n_rr,) [rad/s] or None           rotor speeds of the damping
                                                     constraints; None: ``rotor_speeds``

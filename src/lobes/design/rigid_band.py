@@ -1,5 +1,5 @@
 """The frequency above which a design on a rigid rotor relies on there being no structural
-mode (docs/theory.md §10).
+mode (docs/theory.md §9).
 
 A rigid-rotor design says nothing about a bending mode that the loop still drives. The
 rule: the loop broken at the coil-current command, ``L(iω) = ki H K_c T_s Z_ol⁻¹ T_bᵀ``

@@ -22,7 +22,7 @@ from lobes.design.candidates import (
     controller_of,
     parameter_names,
 )
-from lobes.design.evaluate import DesignProblem, class_damping_serial
+from lobes.design.evaluate import DesignProblem
 from lobes.design.optimize import PopulationEvaluator, Progress, SearchSettings, search
 from lobes.design.results import ControllerFigures, DesignResult, SearchHistory
 from lobes.design.rigid_band import rigid_plant_band, rigid_rotor_warning
@@ -47,6 +47,7 @@ SENSITIVITY_POINTS = 600  # 1.1 % steps: a ζ = 0.05 peak is sampled to ~0.5 %
 FINE_SENSITIVITY_POINTS = 2000
 SENSITIVITY_BAND_HZ = (5.0, 10_000.0)
 MAX_SPINDLE_POINTS = 300
+FINE_PADE_ORDER = 6  # that of AmbSpindle.check_stable and closed_loop_ports by default
 # Designs tried, best first, until one passes the fine check.
 _TRIES = 30
 # Relative objective difference below which two designs are equally deep (rounding).
@@ -92,22 +93,29 @@ def _fine_figures(
     spindle: AmbSpindle, ctrl: Controller, top_speed: float, general: bool = False
 ) -> tuple[bool, float, float, NDArray[np.float64]]:
     """Stable?, least damping ratio of the main and of the bending class (inf: none) and
-    per-frequency peak |S_jj| (n_ws, 4) over rotor speeds, on the fine grids, by the
-    one-at-a-time AmbSpindle route; ``general``: classes by ``closed_loop_modes`` (a
-    flexible rotor, filters) and the sensitivity by :mod:`lobes.design.station_kernel`
-    (equal to ``AmbSpindle.output_sensitivity`` to round-off, the tests; its structure
-    solves are shared by every controller checked), else every mode of ``campbell``."""
+    per-frequency peak |S_jj| (n_ws, 4) over rotor speeds, on the fine grids.
+
+    Rigid rotor, plain law: the one-at-a-time AmbSpindle route (``check_stable``,
+    ``campbell``, ``output_sensitivity``). ``general`` (a flexible rotor, filters): the
+    classes and the sensitivity by :mod:`lobes.design.station_kernel` on the fine grids
+    (equal to ``closed_loop_modes`` and ``output_sensitivity`` to round-off, the tests;
+    ~6× faster here, and its structure solves are shared by every controller checked)."""
     speeds = np.linspace(0.0, top_speed, FINE_ROTOR_SPEEDS)
+    w = np.geomspace(*SENSITIVITY_BAND_HZ, FINE_SENSITIVITY_POINTS) * HZ
+    nan = float(np.nan)
+    unstable = (False, nan, nan, np.full((FINE_SENSITIVITY_POINTS, 4), np.inf))
+    if general:
+        a0, a1, *_ = spindle.closed_loop_ports(ctrl)
+        classes = sk.class_damping(spindle, a0[None], a1, speeds, FINE_PADE_ORDER)
+        if not classes.stable[0]:
+            return unstable
+        rec = sk.station_receptances(spindle, w, speeds)
+        sens = sk.sensitivity_curves(spindle, [spindle.law(ctrl)], rec)[0]
+        return True, float(classes.main[0]), float(classes.bending[0]), sens
     try:
         spindle.check_stable(ctrl, speeds, "candidate")
     except UnstableLoopError:
-        nan = float(np.nan)
-        return False, nan, nan, np.full((FINE_SENSITIVITY_POINTS, 4), np.inf)
-    w = np.geomspace(*SENSITIVITY_BAND_HZ, FINE_SENSITIVITY_POINTS) * HZ
-    if general:
-        zeta, z_bend = class_damping_serial(spindle, ctrl, speeds)
-        rec = sk.station_receptances(spindle, w, speeds)
-        return True, zeta, z_bend, sk.sensitivity_curves(spindle, [spindle.law(ctrl)], rec)[0]
+        return unstable
     zeta = float(np.nanmin(spindle.campbell(ctrl, speeds).damping_ratio))
     s = spindle.output_sensitivity(ctrl, w, speeds)
     return True, zeta, float("inf"), np.abs(np.diagonal(s, axis1=-2, axis2=-1)).max(axis=0)

@@ -31,7 +31,7 @@ class DesignConstraints:
                                     main class on a flexible rotor)
     max_sensitivity : float [-]     largest peak |S_o| per bearing axis
     min_bending_damping_ratio : float [-]  least damping ratio of the bending class (a
-                                    flexible rotor's; docs/theory.md §10)
+                                    flexible rotor's; docs/theory.md §9)
     """
 
     min_damping_ratio: float

@@ -1,6 +1,6 @@
 """Batch evaluation of candidates on any isotropic rotor model and any filtered law: the
 flexible rotor's bending coordinates, controller filters, amplifier, sensor and delay
-(docs/theory.md §10).
+(docs/theory.md §9).
 
 Two facts make a batch over candidates cheap:
 
