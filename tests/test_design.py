@@ -83,6 +83,24 @@ def test_sweep_on_design_yaml_reproduces_the_limit(result: design_run.DesignResu
     spindle.check_stable(dict(model.controllers)["designed"], model.rotor_speeds_used(), "designed")
 
 
+@pytest.mark.slow
+def test_rigid_design_warns_with_the_band_of_its_loop(result: design_run.DesignResult) -> None:
+    """The rigid rotor's design names the frequency up to which its loop acts: where the
+    designed loop's gain on the rigid rotor falls to 0.1 (lobes.design.rigid_band)."""
+    from lobes.design.candidates import controller_of
+    from lobes.design.rigid_band import rigid_plant_band
+
+    spec = build_design(parse_config(_text()), ROOT)
+    ctrl = controller_of(spec.family, result.best, spec.spindle.rigid_rotor)
+    band = rigid_plant_band(spec.spindle, ctrl, spec.top_speed)
+    assert result.rigid_plant_band == pytest.approx(band, rel=1e-12)
+    # above the 3 kHz amplifier corner, below the 9 kHz end of the derivative-filter range
+    assert 2 * np.pi * 1000 < band < 2 * np.pi * 9000
+    (line,) = [w for w in result.warnings if "relies on there being no structural" in w]
+    assert f"below {band / (2 * np.pi):.0f} Hz" in line
+    assert any(f"{band / (2 * np.pi):.0f} Hz" in s for s in result.summary())
+
+
 def test_designed_controller_is_written_in_the_configs_own_syntax(
     result: design_run.DesignResult,
 ) -> None:
@@ -230,6 +248,8 @@ def test_cli_writes_the_four_outputs(tmp_path: Path, monkeypatch: pytest.MonkeyP
     assert header[-4:] == ["min_damping_ratio", "max_sensitivity", "feasible", "objective_mm"]
     run = json.loads((out / "run.json").read_text())
     assert run["command"] == "design"
+    assert 1000 < run["rigid_plant_band_hz"] < 9000  # the rigid rotor's design band
+    assert any("relies on there being no structural" in w for w in run["warnings"])
     for name, listed in run["files"].items():  # exactly the other three, with their hashes
         assert listed["sha256"] == hashlib.sha256((out / name).read_bytes()).hexdigest()
     assert sorted(run["files"]) == ["design.csv", "design.png", "design.yaml"]
