@@ -25,9 +25,11 @@ from lobes.cli import app
 
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = ROOT / "tests" / "data" / "golden"
-# The flexible rotor's config has no recorded boundary: tests/test_flexible_loop.py checks
-# its loop against the rigid spindle, the state space and python-control.
-CONFIGS = sorted(c for c in (ROOT / "configs").glob("*.yaml") if c.stem != "qiao2020_flexible")
+# The flexible rotor's configs have no recorded boundary: tests/test_flexible_loop.py checks
+# its loop against the rigid spindle, the state space and python-control, and
+# tests/test_design_flexible.py the design config's route.
+FLEXIBLE = {"qiao2020_flexible", "qiao2020_flexible_design"}
+CONFIGS = sorted(c for c in (ROOT / "configs").glob("*.yaml") if c.stem not in FLEXIBLE)
 
 
 def _read(path: Path) -> list[dict[str, str]]:

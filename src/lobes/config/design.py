@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Annotated, Any, Literal
 
 import annotated_types
@@ -15,7 +16,7 @@ from pydantic import (
     model_validator,
 )
 
-from lobes.config.base import ConfigModel, FieldError, Real, _real, bounded
+from lobes.config.base import ConfigModel, FieldError, Real, bounded
 
 __all__ = [
     "BoundsConfig",
@@ -123,8 +124,8 @@ def _searched(value: Any) -> float | tuple[float, float]:
     """A number (held fixed) or ``[min, max]`` (searched), finite, min below max."""
 
     def number(v: Any) -> float:
-        v = _real(v)
-        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+        # numpy scalars count as numbers; booleans do not
+        if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v):
             raise ValueError("expected a finite number or [min, max]")
         return float(v)
 
