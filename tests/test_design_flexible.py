@@ -269,3 +269,42 @@ def test_rigid_plant_band_of_a_pd_is_where_its_derivative_gain_falls_to_the_leve
     assert band == pytest.approx(expected, rel=5e-3)
     # a derivative filter takes gain away above its corner: the band is lower
     assert rigid_plant_band(spindle, DecentralizedPID(1e3, kd, 0.0, 2 * np.pi * 300), 0.0) < band
+
+
+def test_filters_on_a_rigid_rotor_go_through_the_general_kernel() -> None:
+    """design.filters on the rigid rotor of configs/qiao2020_design.yaml: the same batch
+    against one-at-a-time agreement; no bending class."""
+    rigid = (ROOT / "configs" / "qiao2020_design.yaml").read_text(encoding="utf-8")
+    rigid = rigid.replace("points: 1000}", "points: 120}").replace(
+        "points: 10000}", "points: 2500}"
+    )
+    text = rigid.replace(
+        "  objective: absolute_limit",
+        "  filters:\n    - low_pass: {frequency_hz: [1500, 6000], damping_ratio: 0.7}\n"
+        "  objective: absolute_limit",
+    )
+    p = _problem(text)
+    assert p.general
+    assert not p.spindle.flexible
+    # feasible; stable but below the damping floor (|S| 3.9); unstable
+    x = np.array(
+        [
+            [131.5, 0.57, 250.0, 0.99, 2969.0, 6000.0],
+            [131.5, 0.57, 250.0, 0.99, 2969.0, 3000.0],
+            [131.5, 0.57, 435.7, 0.99, 2969.0, 3000.0],
+        ]
+    )
+    batch, serial = evaluate(p, x), evaluate_serial(p, x)
+    np.testing.assert_array_equal(batch.feasible, [True, False, False])
+    np.testing.assert_array_equal(batch.feasible, serial.feasible)
+    stable = np.array([True, True, False])
+    np.testing.assert_allclose(
+        batch.min_damping_ratio[stable], serial.min_damping_ratio[stable], rtol=1e-9
+    )
+    np.testing.assert_allclose(
+        batch.sensitivity_peak[stable], serial.sensitivity_peak[stable], rtol=1e-9
+    )
+    assert batch.min_damping_ratio[2] < 0
+    assert np.all(np.isinf(batch.min_bending_damping_ratio[stable]))
+    ok = batch.feasible
+    np.testing.assert_allclose(batch.boundary[ok], serial.boundary[ok], rtol=1e-9)
