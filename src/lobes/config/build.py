@@ -66,7 +66,6 @@ __all__ = [
     "build_problem",
     "build_recommendations",
     "build_spindle",
-    "rigid_only",
     "settings_from_config",
     "sweep_settings",
     "unstable_loop_input_error",
@@ -97,16 +96,6 @@ def _modes_of(modes: ModesConfig) -> ModalStructure:
 
 def _value_error(where: str, exc: ValueError) -> InputError:
     return InputError(where, str(exc))
-
-
-def rigid_only(command: str) -> InputError:
-    """The refusal of a command that has no flexible-rotor model, at ``rotor.shaft``."""
-    return InputError(
-        "structure.amb_spindle.rotor.shaft",
-        f"`lobes {command}` runs on a rigid rotor only (mass_kg and the inertias): its model "
-        "has the rigid rotor's four coordinates; sweep, check, frf, campbell, verify and "
-        "simulate run on a flexible rotor",
-    )
 
 
 DEFAULT_FLEXIBLE_BAND = 10e3 * HZ
