@@ -354,3 +354,53 @@ def test_bending_modes_agree_with_ross() -> None:
     f_via, s_via = free_free_whirl(via, SPIN)
     assert np.allclose(_paired(f_via, s_via, 5)[0], fw_ross, rtol=1e-5, atol=0)
     assert np.allclose(_paired(f_via, s_via, 5)[1][:4], bw_ross[:4], rtol=1e-5, atol=0)
+
+
+@pytest.mark.slow
+def test_design_on_a_modal_file_judges_candidates_as_on_the_fe_rotor(tmp_path) -> None:
+    # The bundled flexible design config with its rotor exported to a modal file: the design
+    # kernel sees the same loop, so a feasible and an unstable candidate get the same figures.
+    import dataclasses
+
+    import lobes.design.run as design_run
+    from lobes.config.design_build import build_design
+    from lobes.design.evaluate import evaluate
+    from lobes.units import HZ
+
+    design_cfg = FLEXIBLE.parent / "qiao2020_flexible_design.yaml"
+    cfg, _ = load_config(design_cfg)
+    assert cfg.structure.amb_spindle is not None
+    rotor, stations = build_flexible_rotor(cfg.structure.amb_spindle, analysis_band(cfg))
+    modal = modal_rotor_from(rotor, {NAMES[k]: v for k, v in stations.items()}, True)
+    write_modal_file(modal, tmp_path / "rotor.yaml")
+    text = design_cfg.read_text(encoding="utf-8")
+    text = text.replace("points: 1000}", "points: 60}").replace("points: 10000}", "points: 800}")
+    modal_text, n = re.subn(
+        r"    rotor:\n(?:      .*\n)+", "    rotor:\n      modal_file: rotor.yaml\n", text
+    )
+    assert n == 1
+    x = np.array(
+        [
+            [55.566, 0.435434, 110.954, 0.724783, 8638.46, 4060.07, 194.922, 20.531, 1261.71,
+             0.161404],
+            [150, 0.3, 150, 0.3, 3000, 3000, 800, 10, 1500, 0.5],
+        ]
+    )  # fmt: skip
+    out = []
+    for body, base in ((text, design_cfg.parent), (modal_text, tmp_path)):
+        p = design_run.design_problem(build_design(parse_config(body), base))
+        top = float(p.rotor_speeds[-1])
+        p = dataclasses.replace(
+            p,
+            sensitivity_freq=np.geomspace(5.0, 1e4, 120) * HZ,
+            chatter_freq=np.geomspace(10.0, 5000.0, 300) * HZ,
+            rotor_speeds=np.linspace(0.0, top, 3),
+            root_speeds=np.linspace(0.0, top, 2),
+        )
+        out.append(evaluate(p, x))
+    fe, file = out
+    np.testing.assert_array_equal(fe.feasible, file.feasible)
+    assert fe.feasible[0]
+    for name in ("min_damping_ratio", "min_bending_damping_ratio", "sensitivity_peak"):
+        np.testing.assert_allclose(getattr(file, name)[0], getattr(fe, name)[0], rtol=1e-7)
+    np.testing.assert_allclose(file.boundary[0], fe.boundary[0], rtol=1e-7)
