@@ -205,12 +205,21 @@ def _draw_cases(ax: Axes, cases: list[CaseResult], method: str, ceiling: float |
             s, d = _lobe_polyline(case.lobes, ceiling, lo, hi)
             ax.plot(s, d, color=color, lw=0.6, alpha=0.45)
         depth = b.depth_limit * 1e3
+        label = _label(case, method)
+        if case.constant_speed is not None:
+            # Speed variation is judged against the constant speed it varies about.
+            ax.plot(
+                case.constant_speed.spindle_speed * RAD_S_TO_RPM,
+                _finite(case.constant_speed.depth_limit * 1e3),
+                color=color, lw=1.2, ls="--", label=f"{label}, constant speed", zorder=2.8,
+            )  # fmt: skip
+            label += ", with spindle speed variation"
         ax.plot(
             rpm,
             _finite(depth),
             color=color,
             lw=2.6 if consistent or len(cases) == 1 else 1.8,
-            label=_label(case, method),
+            label=label,
             zorder=3,
         )
         _mark_flip(ax, b, depth)

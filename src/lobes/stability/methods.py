@@ -35,6 +35,7 @@ from lobes.units import RPM
 
 if TYPE_CHECKING:
     from lobes.stability.multi_frequency import FrfTable
+    from lobes.stability.pool import SdmTask
     from lobes.structures import Structure
 
 __all__ = [
@@ -286,6 +287,70 @@ class SemiDiscretization:
                 CaseResult(
                     case.controller, case.rotor_speed, case.rotor_speed_label, boundary,
                     warnings=warn,
+                )
+            )  # fmt: skip
+        if problem.speed_variation is not None:
+            return self._varied(problem, plans, out, progress)
+        return out
+
+    def _varied(
+        self,
+        problem: Problem,
+        plans: list[tuple[Case, list[SdmTask]]],
+        constant: list[CaseResult],
+        progress: Progress | None,
+    ) -> list[CaseResult]:
+        """The boundaries under ``problem.speed_variation`` (:mod:`lobes.stability.ssv`),
+        each bracketed from the constant-speed limit at its speed, which each result keeps
+        as ``constant_speed``."""
+        from lobes.stability.sdm import unfold_chatter_freq
+        from lobes.stability.ssv import SsvJob, run_ssv_jobs
+
+        assert problem.speed_variation is not None
+        grid = problem.spindle_speed
+        jobs = []
+        for (_, tasks), res in zip(plans, constant, strict=True):
+            for task in tasks:
+                guess = res.boundary.depth_limit[task.index]
+                finite = np.where(np.isfinite(guess), guess, np.nan)
+                jobs.append(SsvJob(task.ss, grid[task.index], finite))
+        done = run_ssv_jobs(
+            jobs, problem.cutting, problem.speed_variation, self.depth_max, self.steps,
+            _stage(progress, "speed-variation tasks"),
+        )  # fmt: skip
+        out, k = [], 0
+        for (case, tasks), res in zip(plans, constant, strict=True):
+            depth = np.full(grid.size, np.inf)
+            kind = np.full(grid.size, "", dtype=f"<U{len(ABOVE_DEPTH_MAX)}")
+            freq = np.full(grid.size, np.nan)
+            mult = np.full(grid.size, complex(np.nan, np.nan))
+            notes: tuple[str, ...] = ()
+            for task in tasks:
+                b, k = done[k], k + 1
+                depth[task.index], kind[task.index], mult[task.index] = (
+                    b.depth_limit,
+                    b.kind,
+                    b.multiplier,
+                )
+                notes = notes or b.notes
+                # μ over Tm fixes the frequency only modulo ωm: the member nearest the mode.
+                principal = np.abs(np.angle(b.multiplier)) * b.modulation_freq / (2 * np.pi)
+                near = unfold_chatter_freq(principal, b.modulation_freq, 1, task.near)
+                freq[task.index] = np.where(b.kind != "", near, np.nan)
+            above = ~np.isfinite(depth)
+            kind[above] = ABOVE_DEPTH_MAX
+            boundary = Boundary(
+                grid, depth, freq, np.full(grid.size, -1, dtype=int), kind=kind,
+                multiplier=mult, depth_max=self.depth_max,
+            )  # fmt: skip
+            warn = res.warnings
+            if above.any():
+                what = "sdm with speed variation"
+                warn += (_above_warning(case, what, grid, above, self.depth_max),)
+            out.append(
+                CaseResult(
+                    case.controller, case.rotor_speed, case.rotor_speed_label, boundary,
+                    warnings=warn + notes, constant_speed=res.boundary,
                 )
             )  # fmt: skip
         return out

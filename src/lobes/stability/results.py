@@ -264,6 +264,9 @@ class CaseResult:
                                       for SDM and multi-frequency (no closed form over the
                                       chatter frequency) or where no lobe has a limit
     harmonics : HarmonicsCheck | None multi-frequency: how the harmonics were chosen
+    constant_speed : Boundary | None  with spindle speed variation (SDM): the boundary at
+                                      the constant speed Ω0, while ``boundary`` is the one
+                                      under the variation about Ω0; None otherwise
     """
 
     controller: str
@@ -274,6 +277,7 @@ class CaseResult:
     warnings: tuple[str, ...] = ()
     absolute: AbsoluteLimit | None = None
     harmonics: HarmonicsCheck | None = None
+    constant_speed: Boundary | None = None
 
     def limits(self) -> CaseLimits:
         """What a machinist reads off this case (:class:`CaseLimits`)."""

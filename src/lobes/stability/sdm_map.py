@@ -36,6 +36,7 @@ __all__ = [
     "radii",
     "radii_dense",
     "radii_formed",
+    "step_maps",
     "step_schedule",
 ]  # internal to lobes.stability
 
@@ -294,6 +295,15 @@ def _step_maps(
     t = d_inv @ (per.phi[None] + explicit)
     weights = -a * np.concatenate([d_inv @ per.g0k[None], d_inv @ per.g1k[None]], axis=-1)
     return t, weights
+
+
+def step_maps(
+    per: Period, depth: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Each step of ``per`` as ``x_{i+1} = T_i x_i + F_i [v_i; v_{i+1}]`` for every depth
+    [m] (v the delayed displacement at the step's two nodes): T (n_depth, M, n, n),
+    F (n_depth, M, n, 2r); the spindle-speed-variation map builds on them."""
+    return _step_maps(per, depth)
 
 
 def _damped_maps(per: Period, depth: NDArray[np.float64]) -> NDArray[np.float64]:
