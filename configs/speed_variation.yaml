@@ -20,7 +20,6 @@ cutting:
 sweep:
   method: sdm
   spindle_speed_rpm: {min: 2000, max: 10000, points: 100}
-  sdm_steps: 40
   depth_max_mm: 10
   spindle_speed_variation: {amplitude_ratio: 0.1, frequency_ratio: 0.02, waveform: sine}
 output:

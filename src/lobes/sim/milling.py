@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 
 from lobes._discretize import hold_integrals
 from lobes._threads import single_blas_thread
-from lobes.cutting import Cutting
+from lobes.cutting import Cutting, SpeedVariation
 from lobes.sim.milling_verdict import (
     DIVERGED_DEFLECTION,
     SETTLE_TOLERANCE,
@@ -46,6 +46,7 @@ from lobes.sim.milling_verdict import (
     spectrum,
     tooth_envelope,
 )
+from lobes.spindle_speed import SpeedProfile, speed_profile
 from lobes.structures import StateSpace
 from lobes.units import HZ
 
@@ -81,6 +82,11 @@ class MillingSimulation:
     teeth : int                               N
     probe : ndarray, shape (n, n_probe) or None   ``probe @ state`` per sample (the
                                               ``probe`` argument), e.g. rotor displacements
+    period_steps : int                        steps of the forced response's period, over
+                                              which the verdict samples: a tooth period, a
+                                              revolution (variable pitch, runout) or a
+                                              modulation period (speed variation); 0: a
+                                              tooth period
     """
 
     time: NDArray[np.float64]
@@ -97,6 +103,16 @@ class MillingSimulation:
     settle_revolutions: float
     teeth: int
     probe: NDArray[np.float64] | None = None
+    period_steps: int = 0
+
+    @property
+    def period_name(self) -> str:
+        """The forced response's period in words: 'tooth period', 'revolution' or
+        'modulation period'."""
+        p, m = self.period_steps or self.steps_per_tooth, self.steps_per_tooth
+        if p == m:
+            return "tooth period"
+        return "revolution" if p == m * self.teeth else "modulation period"
 
     @property
     def verdict_label(self) -> str:
@@ -115,7 +131,12 @@ class MillingSimulation:
         """Amplitude spectrum of the displacement over the last half of the run: frequency
         [rad/s], shape (n_f,), and amplitude [m], shape (n_f, 2)
         (:func:`lobes.sim.milling_verdict.spectrum`)."""
-        dt = float(self.time[1] - self.time[0]) if self.time.size > 1 else 1.0
+        # Under a speed variation the samples are even in angle: the mean step in time.
+        dt = (
+            float(self.time[-1] - self.time[0]) / (self.time.size - 1)
+            if self.time.size > 1
+            else 1.0
+        )
         return spectrum(self.displacement, self.steps_per_tooth, dt)
 
     def envelope(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -266,6 +287,265 @@ def _march(
     return _Run(disp, force, probed, lost, False)
 
 
+class _Edges(NamedTuple):
+    """The cutter beyond straight teeth at uniform pitch and constant speed, tabulated per
+    step of a revolution (docs/theory.md §7): slot q (of S = N·m) is the step's midpoint
+    angle; each tooth j at ``α_j`` (the sum of the pitches before it) is cut into ``L``
+    axial slices whose edge lags by ``ψ_l = 2 z_l tan β / D``. Per slot, the engaged (tooth,
+    slice) pairs: their ``sin φ``, ``cos φ``, tooth and slice.
+
+    The surface a pair meets is the highest edge of every earlier pass at its angle and
+    height (the deepest cut there): the surface it left itself one revolution ago (kept per
+    tooth, slice and slot), raised by whatever the other teeth cut since. Tooth i passed
+    there ``d_ji = ((α_i − α_j) mod 2π)/dθ`` steps earlier (fewer than a revolution); the
+    tool centre at that fractional step is interpolated linearly in the recorded history.
+    """
+
+    sin: tuple[NDArray[np.float64], ...]  # per slot: (E_q,) of the engaged pairs
+    cos: tuple[NDArray[np.float64], ...]
+    tooth: tuple[NDArray[np.int_], ...]
+    slice: tuple[NDArray[np.int_], ...]
+    sin_all: NDArray[np.float64]  # (S, N, L) sin φ of every pair
+    nominal: NDArray[np.float64]  # (S,) Σ sin φ / L over the engaged pairs [-]
+    lag_lo: NDArray[np.int_]  # (N, N − 1) whole steps back to each other tooth's pass
+    lag_w: NDArray[np.float64]  # (N, N − 1) weight of the step after (fractional delay)
+    other: NDArray[np.int_]  # (N, N − 1) the other teeth
+    runout: NDArray[np.float64]  # (N,) r_j [m]
+    depth_share: float  # 1/L [-]
+
+
+def _slices(cutting: Cutting, depth: float, step_angle: float) -> int:
+    """Axial slices for a helix: the lag across the depth split into steps of at most half
+    the step angle, so the edge's engagement is resolved as finely as the time."""
+    if cutting.helix_angle == 0.0 or depth == 0.0:
+        return 1
+    assert cutting.tool_diameter is not None
+    lag = 2 * depth * np.tan(cutting.helix_angle) / cutting.tool_diameter
+    return int(min(_MAX_SLICES, max(2, np.ceil(2 * lag / step_angle))))
+
+
+_MAX_SLICES = 400
+
+
+def _edges(cutting: Cutting, m: int, depth: float, slices: int | None) -> _Edges:
+    """The tables of :class:`_Edges` for ``m`` steps per mean tooth period."""
+    n_teeth = cutting.teeth
+    per_rev = n_teeth * m
+    step = 2 * np.pi / per_rev
+    n_sl = _slices(cutting, depth, step) if slices is None else int(slices)
+    alpha = np.concatenate([[0.0], np.cumsum(cutting.pitches)[:-1]])
+    psi = np.zeros(n_sl)
+    if cutting.helix_angle > 0.0:
+        assert cutting.tool_diameter is not None
+        z = (np.arange(n_sl) + 0.5) / n_sl * depth
+        psi = 2 * z * np.tan(cutting.helix_angle) / cutting.tool_diameter
+    theta = step * (np.arange(per_rev) + 0.5)
+    phi = theta[:, None, None] + alpha[None, :, None] - psi[None, None, :]  # (S, N, L)
+    phi_st, phi_ex = cutting.angles
+    wrapped = np.mod(phi, 2 * np.pi)
+    engaged = (wrapped >= phi_st) & (wrapped <= phi_ex)
+    tooth = np.broadcast_to(np.arange(n_teeth)[None, :, None], phi.shape)
+    sl = np.broadcast_to(np.arange(n_sl)[None, None, :], phi.shape)
+    sin_all, cos_all = np.sin(phi), np.cos(phi)
+    sins, coss, teeth, slcs = [], [], [], []
+    for q in range(per_rev):
+        sel = engaged[q]
+        sins.append(sin_all[q][sel])
+        coss.append(cos_all[q][sel])
+        teeth.append(tooth[q][sel])
+        slcs.append(sl[q][sel])
+    nominal = np.where(engaged, sin_all, 0.0).sum(axis=(1, 2)) / n_sl
+    idx = np.arange(n_teeth)
+    other = np.array([[i for i in idx if i != j] for j in idx], dtype=int).reshape(n_teeth, -1)
+    gap = np.mod(alpha[other] - alpha[:, None], 2 * np.pi)  # [j, i]: in (0, 2π)
+    lag = gap / step
+    whole = np.round(lag)
+    lag = np.where(np.abs(lag - whole) < 1e-9, whole, lag)  # uniform pitch: whole steps
+    lo = np.ceil(lag).astype(int)  # steps back to the sample at or before the pass
+    runout = np.zeros(n_teeth) if cutting.runout is None else np.asarray(cutting.runout, float)
+    return _Edges(
+        tuple(sins), tuple(coss), tuple(teeth), tuple(slcs), sin_all, nominal, lo, lo - lag,
+        other, runout, 1.0 / n_sl,
+    )  # fmt: skip
+
+
+# Steps of history kept before the start, in revolutions: the rigid surface that the first
+# revolution meets is built from the tool at rest over the revolution before it.
+_BACK_REVOLUTIONS = 2
+
+
+class _Clock(NamedTuple):
+    """Stepping in cutter angle: the time of every step's midpoint angle from
+    ``_BACK_REVOLUTIONS`` revolutions before the start, and per step of the forced period
+    (P steps; one at constant speed) the hold maps over the step and from its start to its
+    midpoint, (P, n, n) and (P, n, 2), and the speed at the midpoint."""
+
+    t_mid: NDArray[np.float64]  # (back + n_steps + 1,) [s]
+    phi: NDArray[np.float64]
+    gamma: NDArray[np.float64]
+    phi_half: NDArray[np.float64]
+    gamma_half: NDArray[np.float64]
+    speed_mid: NDArray[np.float64]  # (P,) Ω at each step's midpoint [rad/s]
+
+
+def _clock(
+    ss: StateSpace,
+    per_rev: int,
+    n_steps: int,
+    spindle_speed: float,
+    profile: SpeedProfile | None,
+) -> _Clock:
+    """Step durations and hold maps, stepping in cutter angle (constant speed: one map)."""
+    a_mat, b_mat = np.asarray(ss.a, float), np.asarray(ss.b, float)
+    step = 2 * np.pi / per_rev
+    back = _BACK_REVOLUTIONS * per_rev
+    k = np.arange(-back, n_steps + 1)
+    if profile is None:
+        dt = step / spindle_speed
+        p_s, g_s = hold_integrals(a_mat, b_mat, dt)
+        p_h, g_h = hold_integrals(a_mat, b_mat, 0.5 * dt)
+        return _Clock(
+            np.asarray((k + 0.5) * dt, dtype=float), p_s[None], g_s[None], p_h[None], g_h[None],
+            np.array([spindle_speed]),
+        )  # fmt: skip
+    period = round(profile.modulation_angle / step)
+    j = np.arange(period)
+    t0, tm, t1 = (profile.time(step * (j + f)) for f in (0.0, 0.5, 1.0))
+    p_s, g_s = hold_integrals(a_mat, b_mat, t1 - t0)
+    p_h, g_h = hold_integrals(a_mat, b_mat, tm - t0)
+    return _Clock(profile.time(step * (k + 0.5)), p_s, g_s, p_h, g_h, profile.speed(tm))
+
+
+def _rigid_surface(
+    clock: _Clock, edges: _Edges, feed_rate: float, k: NDArray[np.int_]
+) -> NDArray[np.float64]:
+    """The surface every (tooth, slice) pair meets at steps ``k`` (n,) with a rigid tool,
+    shape (n, N, L) [m]: the highest of the last pass of each tooth (its own one
+    revolution earlier), for the rigid edges only rise from one revolution to the next."""
+    per_rev = edges.nominal.size
+    back = _BACK_REVOLUTIONS * per_rev
+    s = edges.sin_all[k % per_rev]  # (n, N, L)
+    row = back + k
+    own = s * feed_rate * clock.t_mid[row - per_rev][:, None, None] + edges.runout[:, None]
+    if edges.other.shape[1] == 0:
+        return np.asarray(own, dtype=float)
+    at = row[:, None, None] - edges.lag_lo[None]  # (n, N, N − 1)
+    w = edges.lag_w[None]
+    t_past = clock.t_mid[at] * (1.0 - w) + clock.t_mid[at + 1] * w
+    others = (
+        s[:, :, None, :] * feed_rate * t_past[..., None]
+        + edges.runout[edges.other][None, :, :, None]
+    )
+    return np.asarray(np.maximum(own, others.max(axis=2)), dtype=float)
+
+
+def _march_general(
+    hold: _Hold,
+    clock: _Clock,
+    edges: _Edges,
+    n_steps: int,
+    feed_rate: float,
+    kt_a: float,
+    kr: float,
+    damp: float,
+    probe: NDArray[np.float64] | None,
+    progress: Callable[[int, int], None] | None,
+) -> _Run:
+    """:func:`_march` for any cutter (:class:`_Edges`) and speed (:class:`_Clock`), each
+    tooth's edge offset by its runout; ``feed_rate`` [m/s] the table feed; ``damp`` the
+    process damping ``C·a`` [N] (divided by each step's cutting speed)."""
+    c_mat, ca, cb = hold.c, hold.ca, hold.cb
+    n, per_rev = c_mat.shape[1], edges.nominal.size
+    back = _BACK_REVOLUTIONS * per_rev
+    hist = np.empty((back + n_steps + 1, 2))
+    hist[:back, 0] = feed_rate * clock.t_mid[:back]  # the tool at rest before the start
+    hist[:back, 1] = 0.0
+    # The surface each pair left one revolution ago: at the start, the rigid one.
+    own = np.moveaxis(_rigid_surface(clock, edges, feed_rate, np.arange(per_rev) - per_rev), 0, 2)
+    edge0 = edges.sin_all * feed_rate * clock.t_mid[back - per_rev : back][:, None, None]
+    left = np.maximum(own, np.moveaxis(edge0, 0, 2) + edges.runout[:, None, None])  # (N, L, S)
+    disp = np.empty((n_steps + 1, 2))
+    probe_map = np.zeros((0, n)) if probe is None else np.asarray(probe, dtype=float)
+    probed = np.empty((n_steps + 1, probe_map.shape[0]))
+    force = np.zeros((n_steps + 1, 2))
+    lost = np.zeros(n_steps + 1)
+    x = np.zeros(n)
+    held = np.zeros(2)
+    bound = DIVERGED_DEFLECTION
+    n_clock = clock.phi.shape[0]
+    share = kt_a * edges.depth_share
+    radius_damp = damp * edges.depth_share
+    has_others = edges.other.shape[1] > 0
+    for k in range(n_steps + 1):
+        if progress is not None and k % per_rev == 0:
+            progress(k, n_steps)
+        disp[k] = c_mat @ x
+        if probe is not None:
+            probed[k] = probe_map @ x
+        if not (abs(disp[k, 0]) <= bound and abs(disp[k, 1]) <= bound) or not math.isfinite(
+            float(x.sum())
+        ):
+            k_end = k + 1 if np.isfinite(disp[k]).all() else k
+            return _Run(disp[:k_end], force[:k_end], probed[:k_end], lost[:k_end], True)
+        c = k % n_clock
+        mid = clock.phi_half[c] @ x + clock.gamma_half[c] @ held
+        u = c_mat @ mid
+        row = back + k
+        hist[row, 0] = feed_rate * clock.t_mid[row] + u[0]
+        hist[row, 1] = u[1]
+        q = k % per_rev
+        s, co, tooth, sl = edges.sin[q], edges.cos[q], edges.tooth[q], edges.slice[q]
+        fx = fy = 0.0
+        if s.size:
+            surface = left[tooth, sl, q]
+            if has_others:
+                at = row - edges.lag_lo[tooth]  # (E, N − 1)
+                w = edges.lag_w[tooth]
+                past = hist[at] * (1.0 - w)[..., None] + hist[at + 1] * w[..., None]
+                passed = s[:, None] * past[..., 0] + co[:, None] * past[..., 1]
+                surface = np.maximum(
+                    surface, (passed + edges.runout[edges.other[tooth]]).max(axis=1)
+                )
+            edge = s * hist[row, 0] + co * hist[row, 1] + edges.runout[tooth]
+            h = edge - surface
+            cutting_now = h > 0.0
+            left[tooth, sl, q] = np.where(cutting_now, edge, surface)
+            f_t = np.where(cutting_now, share * h, 0.0)
+            f_r = kr * f_t
+            if damp:
+                vel = ca @ mid + cb @ held
+                v_n = s * vel[0] + co * vel[1]
+                f_r = f_r + np.where(cutting_now, radius_damp * v_n / clock.speed_mid[c], 0.0)
+            fx = -float(np.sum(f_t * co + f_r * s))
+            fy = float(np.sum(f_t * s - f_r * co))
+            lost[k] = float(np.sum(np.where(cutting_now, 0.0, s))) * edges.depth_share
+        held = np.array([fx, fy])
+        force[k] = held
+        x = clock.phi[c] @ x + clock.gamma[c] @ held
+    if progress is not None:
+        progress(n_steps, n_steps)
+    return _Run(disp, force, probed, lost, False)
+
+
+def _rigid_lost(clock: _Clock, edges: _Edges, feed_rate: float, count: int) -> NDArray[np.float64]:
+    """``Σ sin φ / L`` of the engaged pairs out of the cut with a rigid tool at steps
+    0 .. count − 1 (a runout's own share, which a settled cut keeps), shape (count,)."""
+    per_rev = edges.nominal.size
+    back = _BACK_REVOLUTIONS * per_rev
+    k = np.arange(count)
+    s = edges.sin_all[k % per_rev]
+    surface = _rigid_surface(clock, edges, feed_rate, k)
+    edge = s * feed_rate * clock.t_mid[back + k][:, None, None] + edges.runout[:, None]
+    out = np.zeros(count)
+    for i in range(count):
+        q = i % per_rev
+        tooth, sl = edges.tooth[q], edges.slice[q]
+        if tooth.size:
+            gone = edge[i, tooth, sl] <= surface[i, tooth, sl]
+            out[i] = float(np.sum(np.where(gone, edges.sin[q], 0.0)))
+    return out * edges.depth_share
+
+
 def _nominal_chip(cut: _Cut, n: int) -> NDArray[np.float64]:
     """Sum of ``sin φ`` over the engaged teeth at each of the first ``n`` steps [-]."""
     slots = (np.arange(n)[:, None] + cut.tooth_offset[None, :]) % cut.sin.size
@@ -296,6 +576,29 @@ def _check_inputs(
         raise ValueError(f"settle_tolerance must lie in (0, 1), got {settle_tolerance}")
 
 
+# Forced periods the verdict needs (four windows of at least two periods each in the last
+# half of the run): a run under speed variation is lengthened to hold them.
+MIN_FORCED_PERIODS = 16
+
+
+def forced_period_steps(
+    cutting: Cutting, steps_per_tooth: int, variation: SpeedVariation | None
+) -> int:
+    """Steps of the period of the forced response: a tooth period for straight, uniform teeth
+    (a helix keeps it), a revolution with variable pitch or runout, and the modulation period
+    (a whole number of those) under a speed variation."""
+    per_rev = cutting.teeth * steps_per_tooth
+    own = steps_per_tooth if cutting.uniform_pitch and not _has_runout(cutting) else per_rev
+    if variation is None:
+        return own
+    span = 2 * np.pi * own / per_rev
+    return own * speed_profile(variation, 1.0, span).periods
+
+
+def _has_runout(cutting: Cutting) -> bool:
+    return cutting.runout is not None and any(r != 0.0 for r in cutting.runout)
+
+
 @single_blas_thread
 def simulate_milling(
     ss: StateSpace,
@@ -308,39 +611,95 @@ def simulate_milling(
     settle_tolerance: float = SETTLE_TOLERANCE,
     probe: NDArray[np.float64] | None = None,
     progress: Callable[[int, int], None] | None = None,
+    speed_variation: SpeedVariation | None = None,
+    slices: int | None = None,
+    route: str = "auto",
 ) -> MillingSimulation:
-    """Simulate milling at ``spindle_speed`` [rad/s] and axial ``depth`` [m].
+    """Simulate milling at ``spindle_speed`` [rad/s] (the mean speed Ω0 under a speed
+    variation) and axial ``depth`` [m].
 
-    revolutions : spindle revolutions simulated (≥ 4)
-    steps_per_tooth : steps m per tooth period (≥ 8)
-    feed_per_tooth : f_t [m] > 0
+    revolutions : spindle revolutions simulated (≥ 4); under a speed variation at least
+        MIN_FORCED_PERIODS modulation periods (the run is lengthened to hold them)
+    steps_per_tooth : steps m per mean tooth period (≥ 8)
+    feed_per_tooth : f_t [m] > 0 (``cutting.feed_per_tooth`` where given); the table feed
+        rate is N·f_t·Ω0/2π
     settle_tolerance : largest ``unsettled`` of a 'stable' cut [-], in (0, 1)
         (:mod:`lobes.sim.milling_verdict`); above it a converging cut is 'not settled'
     probe : optional (n_probe, n_state) map; its outputs are recorded per sample
     progress : optional ``progress(done, total)``, called on every revolution's steps
+    speed_variation : Ω(t) = Ω0 (1 + a·w(t)) (:mod:`lobes.spindle_speed`), or None
+    slices : axial slices of a helical edge (None: the lag across the depth in steps of at
+        most half the step angle)
+    route : 'auto' | 'straight' | 'general': the surface kept per angle slot (straight,
+        uniform teeth at constant speed) or the surface from the earlier passes' recorded
+        tool positions (any cutter, any speed); 'auto' takes the first where it applies
     """
     _check_inputs(
         spindle_speed, depth, revolutions, steps_per_tooth, feed_per_tooth, settle_tolerance
     )
+    if route not in ("auto", "straight", "general"):
+        raise ValueError(f"route must be auto, straight or general, got {route!r}")
+    if slices is not None and (int(slices) != slices or slices < 1):
+        raise ValueError(f"slices must be an integer ≥ 1, got {slices}")
+    plain = cutting.straight and speed_variation is None
+    if route == "straight" and not plain:
+        raise ValueError("route 'straight' takes straight, uniform teeth at constant speed")
+    general = route == "general" or not plain
     m = int(steps_per_tooth)
-    period = 2 * np.pi / (cutting.teeth * spindle_speed)
-    dt = period / m
+    per_rev = cutting.teeth * m
+    period_steps = forced_period_steps(cutting, m, speed_variation)
+    n_rev = int(revolutions)
+    if speed_variation is not None:
+        n_rev = max(n_rev, -(-MIN_FORCED_PERIODS * period_steps // per_rev))
+    n_steps = n_rev * per_rev
+    mean_dt = 2 * np.pi / (per_rev * spindle_speed)
+    profile = None
+    if speed_variation is not None:
+        profile = speed_profile(speed_variation, spindle_speed, _span(cutting, m, per_rev))
+    hold = _hold(ss, mean_dt)
     cut = _cut(cutting, m, feed_per_tooth, depth, spindle_speed)
-    n_steps = int(revolutions) * cut.sin.size
-    run = _march(_hold(ss, dt), cut, n_steps, probe, progress)
+    if not general:
+        run = _march(hold, cut, n_steps, probe, progress)
+        times = np.arange(run.displacement.shape[0], dtype=float) * mean_dt
+        chip = _nominal_chip(cut, run.displacement.shape[0])
+        chip_out = run.chip_out
+    else:
+        edges = _edges(cutting, m, depth, slices)
+        clock = _clock(ss, per_rev, n_steps, spindle_speed, profile)
+        feed_rate = cutting.teeth * feed_per_tooth * spindle_speed / (2 * np.pi)
+        damp = 0.0
+        if cutting.process_damping > 0.0:
+            assert cutting.tool_diameter is not None
+            damp = cutting.process_damping * depth / (0.5 * cutting.tool_diameter)
+        run = _march_general(
+            hold, clock, edges, n_steps, feed_rate, cutting.kt * depth, cutting.kr, damp,
+            probe, progress,
+        )  # fmt: skip
+        n_run = run.displacement.shape[0]
+        # Sample times: the node times of the steps (angle k·dθ).
+        times = np.arange(n_run, dtype=float) * mean_dt
+        if profile is not None:
+            times = profile.time(2 * np.pi / per_rev * np.arange(n_run))
+        chip = edges.nominal[np.arange(n_run) % per_rev]
+        # The runout's own out-of-cut share, periodic in the forced period, is no vibration.
+        base = _rigid_lost(clock, edges, feed_rate, period_steps)
+        chip_out = np.maximum(run.chip_out - base[np.arange(n_run) % period_steps], 0.0)
     n = run.displacement.shape[0]
     nan = float("nan")
     if run.diverged:
         verdict: Verdict = "diverged"
         freq = decay = forced = non_harmonic = unsettled = out = settle = nan
     else:
-        chip = _nominal_chip(cut, n)
-        j = judge(run.displacement, m, cutting.teeth, run.chip_out, chip, settle_tolerance)
+        j = judge(
+            run.displacement, period_steps, per_rev / period_steps, chip_out, chip,
+            settle_tolerance,
+        )  # fmt: skip
         verdict, decay, forced, non_harmonic, unsettled, out, settle = j
         chatter = verdict == "chatter"
-        freq = chatter_freq(run.displacement[n_steps // 2 :], m, dt) if chatter else nan
+        half = run.displacement[n_steps // 2 :]
+        freq = chatter_freq(half, period_steps, mean_dt) if chatter else nan
     return MillingSimulation(
-        time=np.arange(n, dtype=float) * dt,
+        time=times,
         displacement=run.displacement,
         force=run.force,
         tooth_pass_index=np.arange(0, n, m),
@@ -354,4 +713,10 @@ def simulate_milling(
         settle_revolutions=settle,
         teeth=cutting.teeth,
         probe=None if probe is None else run.probe,
+        period_steps=period_steps,
     )
+
+
+def _span(cutting: Cutting, m: int, per_rev: int) -> float:
+    """Angle of the cut's own period [rad]: a tooth period, or a revolution."""
+    return float(2 * np.pi * forced_period_steps(cutting, m, None) / per_rev)

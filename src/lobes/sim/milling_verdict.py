@@ -121,14 +121,18 @@ def _detrend(r: NDArray[np.float64]) -> NDArray[np.float64]:
 def judge(
     displacement: NDArray[np.float64],
     per_tooth: int,
-    teeth: int,
+    teeth: float,
     chip_out: NDArray[np.float64],
     chip: NDArray[np.float64],
     tolerance: float = SETTLE_TOLERANCE,
 ) -> Judgement:
     """Verdict on a complete run (not stopped) from rest.
 
-    displacement : (n_pass·per_tooth + 1, 2) [m], sampled ``per_tooth`` times a tooth period
+    displacement : (n_pass·per_tooth + 1, 2) [m], sampled ``per_tooth`` times a period of
+        the forced response (a tooth period; a revolution or a modulation period for a cutter
+        or a speed whose forced response repeats only over those, docs/theory.md §7)
+    teeth : periods of the forced response per revolution [-] (N for a tooth period), for
+        the revolutions a 'not settled' run would need
     chip_out, chip : (n_pass·per_tooth + 1,) [-], per step: the sum of ``sin φ`` (the nominal
         chip over ``f_t``) over the engaged teeth out of the cut, and over all engaged teeth
     tolerance : largest ``unsettled`` of a 'stable' cut [-]

@@ -53,6 +53,7 @@ __all__ = [
     "SsvJob",
     "SsvMap",
     "exponentials",
+    "pass_maps",
     "run_ssv_jobs",
     "ssv_boundary",
     "ssv_map",
@@ -202,71 +203,56 @@ def _period(ss: StateSpace, sched: Schedule, mean_speed: float, h: NDArray[np.fl
     )
 
 
-def _operator(mp: SsvMap, depth: float) -> scipy.sparse.linalg.LinearOperator:
-    """The modulation-period map at ``depth`` [m] as a LinearOperator, never formed.
+def pass_maps(mp: SsvMap, depth: float) -> NDArray[np.float64]:
+    """The map of each tooth pass of the modulation period at ``depth`` [m], shape
+    (k, n + rM, n + rM): ``z_p = [x at the pass start; v_0 … v_{M−1}]`` (v: the displacement
+    at the nodes of the previous pass, r coordinates each) to ``z_{p+1}``.
 
-    Step i (node i → i+1): ``x_{i+1} = T_i x_i + F0_i v_{i−M} + F1_i v_{i+1−M}``, v the
-    displacement at a node (``v_j = c x_j`` for j ≥ 0; for j < 0 from the state ``z``).
-    With X = [x_1 … x_{kM}] the terms inside the period go to the left: one block
-    lower-triangular system, SuperLU in natural order (a copy: it is already triangular).
-    The map is ``z ↦ [x_{kM}; c x_{(k−1)M} … c x_{kM−1}]``.
+    Inside a pass, step j is ``x_{j+1} = T_j x_j + F0_j v_j + F1_j v_{j+1}``
+    (:func:`~lobes.stability.sdm_map.step_maps`; ``v_M = c x_0``, node M of the previous
+    pass being node 0 of this one): the node states are built as linear functions of
+    ``z_p``, one step at a time for all k passes at once.
     """
     per, m = mp.period, mp.nodes
     c = per.c
     r, n = c.shape
-    km = per.schedule.cut.size
+    k = per.schedule.cut.size // m
     t_all, w_all = step_maps(per, np.array([depth]))
-    t, weights = t_all[0], w_all[0]  # (kM, n, n), (kM, n, 2r)
-    f0, f1 = weights[:, :, :r], weights[:, :, r:]
-    # The sparse blocks: row block i (x_{i+1}) against column block j (x_{j+1}).
-    rows, cols, vals = [np.arange(n * km)], [np.arange(n * km)], [np.ones(n * km)]
-    ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
-
-    def add(
-        row_blk: NDArray[np.int_], col_blk: NDArray[np.int_], blocks: NDArray[np.float64]
-    ) -> None:
-        rows.append((row_blk[:, None, None] * n + ii).ravel())
-        cols.append((col_blk[:, None, None] * n + jj).ravel())
-        vals.append(-blocks.ravel())
-
-    i = np.arange(1, km)
-    add(i, i - 1, t[1:])  # x_{i+1} − T_i x_i
-    i = np.arange(km)
-    j1 = i + 1 - m  # F1 acts on x_{i+1−M}: inside the period for i + 1 − M ≥ 1
-    sel = j1 >= 1
-    add(i[sel], j1[sel] - 1, f1[sel] @ c)
-    j0 = i - m
-    sel = j0 >= 1
-    add(i[sel], j0[sel] - 1, f0[sel] @ c)
-    mat = scipy.sparse.coo_matrix(
-        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-        shape=(n * km, n * km),
-    ).tocsc()
-    lu = scipy.sparse.linalg.splu(mat, permc_spec="NATURAL", diag_pivot_thresh=0.0)
+    t = t_all[0].reshape(k, m, n, n)
+    w = w_all[0].reshape(k, m, n, 2 * r)
     dim = n + r * m
-    # Known terms: x_0 (step 0), v_j for j ≤ 0 (the history, and c x_0 at j = 0).
-    i0 = np.arange(km)
-    hist1 = np.flatnonzero(i0 + 1 - m <= 0)  # steps whose F1 term is known
-    hist0 = np.flatnonzero(i0 - m <= 0)
+    x = np.zeros((k, n, dim))
+    x[:, :, :n] = np.eye(n)
+    out = np.empty((k, dim, dim))
+    for j in range(m):
+        out[:, n + r * j : n + r * (j + 1)] = c @ x
+        nxt = t[:, j] @ x
+        nxt[:, :, n + r * j : n + r * (j + 1)] += w[:, j, :, :r]
+        if j + 1 < m:
+            nxt[:, :, n + r * (j + 1) : n + r * (j + 2)] += w[:, j, :, r:]
+        else:  # v_M = c x_0
+            nxt[:, :, :n] += w[:, j, :, r:] @ c
+        x = nxt
+    out[:, :n] = x
+    return out
+
+
+def _operator(mp: SsvMap, depth: float) -> scipy.sparse.linalg.LinearOperator:
+    """The modulation-period map at ``depth`` [m] as a LinearOperator: the product of the k
+    tooth-pass maps (:func:`pass_maps`) applied to a vector, never formed (forming it would
+    cost k dense products of its own size)."""
+    maps = pass_maps(mp, depth)
+    dim = maps.shape[1]
 
     def apply(zz: NDArray[np.float64]) -> NDArray[np.float64]:
-        z = np.asarray(zz)
-        cols_ = z.reshape(dim, -1)
-        x0 = cols_[:n]
-        u0 = c @ x0
-        v = np.concatenate([cols_[n:].reshape(m, r, -1), u0[None]], axis=0)  # v_{−M} … v_0
-        f = np.zeros((km, n, cols_.shape[1]))
-        f[0] += t[0] @ x0
-        f[hist1] += f1[hist1] @ v[hist1 + 1]  # v_{i+1−M} is v[i + 1] (v[0] = v_{−M})
-        f[hist0] += f0[hist0] @ v[hist0]
-        xs = lu.solve(f.reshape(km * n, -1)).reshape(km, n, -1)
-        out = np.empty_like(cols_)
-        out[:n] = xs[-1]
-        last = np.concatenate([x0[None], xs[:-1]], axis=0)[km - m :]  # x_{kM−M} … x_{kM−1}
-        out[n:] = (c @ last).reshape(m * r, -1)
-        return out.reshape(z.shape) if z.ndim == 1 else out
+        z = np.asarray(zz, dtype=float)
+        for ps in maps:
+            z = ps @ z
+        return z
 
-    return scipy.sparse.linalg.LinearOperator((dim, dim), matvec=apply, matmat=apply, dtype=float)
+    return scipy.sparse.linalg.LinearOperator(
+        (dim, dim), matvec=apply, matmat=apply, dtype=float
+    )
 
 
 def _leading(mp: SsvMap, depth: float) -> complex:
@@ -325,8 +311,12 @@ class SsvBoundary:
     notes: tuple[str, ...] = ()
 
 
-def _critical(mp: SsvMap, depth_max: float, guess: float, rtol: float) -> tuple[float, complex]:
-    """Lowest-found crossing of ρ = 1 in (0, depth_max] [m], bracketed from ``guess``."""
+def _critical(
+    mp: SsvMap, depth_max: float, guess: float, rtol: float, ratio: float = _BRACKET_RATIO
+) -> tuple[float, complex]:
+    """Crossing of ρ = 1 in (0, depth_max] [m] next to ``guess``: geometric steps from it
+    (first of ``ratio``, then as far as the secant on log ρ against log depth says, with
+    a margin) until ρ − 1 changes sign, then ``brentq`` in that cell."""
     cache: dict[float, complex] = {}
 
     def mu_at(a: float) -> complex:
@@ -338,11 +328,12 @@ def _critical(mp: SsvMap, depth_max: float, guess: float, rtol: float) -> tuple[
         return abs(mu_at(a)) - 1.0
 
     lo_limit = depth_max * 1e-4
-    a = float(np.clip(guess if np.isfinite(guess) and guess > 0 else 0.1 * depth_max,
-                      lo_limit, depth_max))  # fmt: skip
+    start = guess if np.isfinite(guess) and guess > 0 else 0.1 * depth_max
+    a = float(np.clip(start, lo_limit, depth_max))
     up = excess(a) < 0
+    step = np.log(ratio)
     for _ in range(_BRACKET_MAX):
-        b = min(a * _BRACKET_RATIO, depth_max) if up else max(a / _BRACKET_RATIO, lo_limit)
+        b = min(a * np.exp(step), depth_max) if up else max(a * np.exp(-step), lo_limit)
         if b == a:
             if up:
                 return np.inf, complex(np.nan, np.nan)
@@ -351,6 +342,13 @@ def _critical(mp: SsvMap, depth_max: float, guess: float, rtol: float) -> tuple[
             lo, hi = (a, b) if up else (b, a)
             root = float(brentq(excess, lo, hi, xtol=1e-12 * hi, rtol=rtol))
             return root, mu_at(min(root * (1 + rtol), hi))
+        la, lb = np.log(abs(mu_at(a))), np.log(abs(mu_at(b)))
+        slope = (lb - la) / (np.log(b) - np.log(a))
+        jump = -lb / slope if slope != 0 else np.inf
+        if np.isfinite(jump) and (jump > 0) == up:
+            step = float(np.clip(1.3 * abs(jump), np.log(1.02), np.log(4.0)))
+        else:
+            step = min(2 * step, np.log(4.0))
         a = b
     return (np.inf, complex(np.nan, np.nan)) if up else (a, mu_at(a))
 
@@ -364,12 +362,18 @@ def ssv_boundary(
     steps: int = 40,
     guess: ArrayLike | None = None,
     rtol: float = 1e-4,
+    richardson: bool = True,
 ) -> SsvBoundary:
     """Critical depth under speed variation at each mean speed Ω0 [rad/s].
 
-    steps : steps across the cutting part of each tooth period (≥ 2)
-    guess : shape (n,) [m], where each bracket starts (e.g. the constant-speed limit); a
-            non-finite guess starts from the neighbouring speed's depth, or 0.1·depth_max
+    steps : steps across the cutting part of each tooth period (≥ 2; ≥ 4 with Richardson)
+    richardson : the depths from the maps with ``steps`` and ``steps // 2``, extrapolated
+            as ``a_f + (a_f − a_c)/(r² − 1)`` (the map converges at second order in the
+            step, as at constant speed; measured in tests/test_ssv.py); where the two maps
+            find different kinds of crossing, the ``steps`` depth alone
+    guess : shape (n,) [m], where the bracket starts (e.g. the constant-speed limit) at the
+            first speed and wherever the neighbouring speed has no limit (a non-finite
+            guess: 0.1·depth_max); elsewhere it starts from the neighbouring speed's depth
     The search finds the crossing next to the guess: a narrower unstable island below it
     is not sought.
     """
@@ -378,8 +382,8 @@ def ssv_boundary(
         raise ValueError("spindle_speed must be a non-empty 1-D array of positive speeds [rad/s]")
     if not (np.isfinite(depth_max) and depth_max > 0):
         raise ValueError(f"depth_max must be positive [m], got {depth_max}")
-    if int(steps) != steps or steps < 2:
-        raise ValueError(f"steps must be an integer ≥ 2, got {steps}")
+    if int(steps) != steps or steps < (4 if richardson else 2):
+        raise ValueError(f"steps must be an integer ≥ {4 if richardson else 2}, got {steps}")
     g = (
         np.full(speeds.size, np.nan)
         if guess is None
@@ -392,14 +396,28 @@ def ssv_boundary(
     wm = np.empty(n)
     notes: list[str] = []
     for i, omega in enumerate(speeds):
+        # Continuation: the neighbouring speed's depth is the closer guess (the varied
+        # boundary is smoother than the constant-speed one), else the given guess.
+        start = float(depth[i - 1]) if i > 0 and np.isfinite(depth[i - 1]) else float(g[i])
         mp = ssv_map(ss, cutting, variation, float(omega), int(steps))
         wm[i] = 2 * np.pi / mp.profile.modulation_period
         if (text := mp.profile.note()) and not notes:
             notes.append(text)
-        start = float(g[i])
-        if not np.isfinite(start) and i > 0 and np.isfinite(depth[i - 1]):
-            start = float(depth[i - 1])
-        a, mu = _critical(mp, float(depth_max), start, rtol)
+        if richardson:
+            coarse = ssv_map(ss, cutting, variation, float(omega), int(steps) // 2)
+            a_c, mu_c = _critical(coarse, float(depth_max), start, rtol)
+            # The two maps differ by O(h²): the fine crossing lies close to the coarse one.
+            near = a_c if np.isfinite(a_c) else start
+            a_f, mu = _critical(mp, float(depth_max), near, rtol, ratio=1.03)
+            a = a_f
+            if np.isfinite(a_c) and np.isfinite(a_f) and (
+                bifurcation_kind(mu) == bifurcation_kind(mu_c)
+            ):
+                r = mp.period.schedule.cut.sum() / coarse.period.schedule.cut.sum()
+                a = a_f + (a_f - a_c) / (r**2 - 1.0)
+                a = a if a <= depth_max else np.inf
+        else:
+            a, mu = _critical(mp, float(depth_max), start, rtol)
         if np.isfinite(a):
             depth[i], kind[i], mult[i] = a, bifurcation_kind(mu), mu
     return SsvBoundary(speeds, depth, kind, mult, wm, float(depth_max), tuple(notes))
