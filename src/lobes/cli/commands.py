@@ -435,8 +435,9 @@ def _verify_lines(res: VerifyResult, spindle_speed_rpm: float) -> list[str]:
     line = f"verdict: {sim.verdict_label}"
     if sim.verdict == "not settled":
         line += (
-            f" (the once-per-tooth samples still converge, by {100 * (1 - sim.decay):.2g}% per "
-            f"tooth period, and are {100 * sim.unsettled:.2g}% of the forced response away "
+            f" (the once-per-{sim.period_name} samples still converge, by "
+            f"{100 * (1 - sim.decay):.2g}% per {sim.period_name}, and are "
+            f"{100 * sim.unsettled:.2g}% of the forced response away "
             f"from it; at that rate --revolutions {_round_up(sim.settle_revolutions)} would "
             "settle them)"
         )
@@ -450,7 +451,7 @@ def _verify_lines(res: VerifyResult, spindle_speed_rpm: float) -> list[str]:
         lines.append(f"rotor speed {res.rotor_speed / RPM:g} rpm (the rotor turns with the cutter)")
     if res.predicted_depth < float("inf"):
         lines.append(
-            f"predicted boundary (zero-order) at {spindle_speed_rpm:g} rpm: "
+            f"predicted boundary ({res.predicted_by}) at {spindle_speed_rpm:g} rpm: "
             f"{res.predicted_depth / MM:.4g} mm; asked depth is {res.depth_ratio:.3g}× that"
         )
     elif res.absolute_depth < float("inf"):
@@ -535,6 +536,8 @@ def verify(
         )
     for line in _verify_lines(res, spindle_speed_rpm):
         typer.echo(line)
+    for note in res.notes:
+        typer.echo(f"note: {note}")
     for w in res.warnings:
         typer.echo(f"warning: {w}", err=True)
     _wrote(out_dir, paths)

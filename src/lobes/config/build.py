@@ -507,10 +507,10 @@ def cut_features(problem: Problem) -> list[str]:
 
 # The commands beyond `lobes sweep` that model each cut feature.
 CUT_FEATURE_COMMANDS: dict[str, tuple[str, ...]] = {
-    "cutting.helix_angle_deg": (),
-    "cutting.pitch_angles_deg": (),
-    "cutting.runout_um": (),
-    "sweep.spindle_speed_variation": (),
+    "cutting.helix_angle_deg": ("verify",),
+    "cutting.pitch_angles_deg": ("verify",),
+    "cutting.runout_um": ("verify",),
+    "sweep.spindle_speed_variation": ("verify",),
 }
 
 
@@ -522,14 +522,6 @@ def check_cut_features(problem: Problem, method: str) -> None:
         if method not in able:
             use = f"use sweep.method {' or '.join(able)}" if able else "no method models it yet"
             raise InputError(key, f"sweep.method {method} does not model it: {use}")
-    others = [k for k in cut_features(problem) if k != "sweep.spindle_speed_variation"]
-    if problem.speed_variation is not None and others:
-        raise InputError(
-            "sweep.spindle_speed_variation",
-            f"the sweep does not model it together with {', '.join(others)}: the speed "
-            "variation's map takes straight teeth at uniform pitch without runout (`lobes "
-            "verify` simulates them together)",
-        )
 
 
 def check_command_features(problem: Problem, command: str) -> None:

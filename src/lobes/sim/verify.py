@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 from lobes.amb.tool_point import ControlledSpindle
 from lobes.problem import Problem
 from lobes.progress import Progress
-from lobes.sim.milling import MillingSimulation, simulate_milling
+from lobes.sim.milling import MIN_FORCED_PERIODS, MillingSimulation, simulate_milling
 from lobes.stability.zoa import lobe_boundary, zoa_lobes
 from lobes.stability.zoa_damped import process_damped_boundary
 from lobes.structures import StateSpace, Structure
@@ -28,6 +28,10 @@ tool deflection, or a rotor displacement at a magnetic bearing, beyond 1 mm is o
 milling tool's elastic range and beyond the air gap of radial AMBs (typically 0.2–1 mm)."""
 
 _AXES = ("xA", "xB", "yA", "yB")
+
+DEFAULT_FEED_PER_TOOTH = 1e-4
+"""Feed per tooth [m] of a run whose config gives none (``cutting.feed_per_tooth_mm``): the
+linear boundary does not depend on it, only how far a vibration lifts teeth out of the cut."""
 
 
 @dataclass(frozen=True)
@@ -48,6 +52,12 @@ class VerifyResult:
     warnings : tuple of str             the run is implausible for the structure (the rotor
                                         beyond a bearing's air gap, a deflection beyond
                                         :data:`PLAUSIBLE_DEFLECTION`)
+    predicted_by : str                  the method behind ``predicted_depth``: 'zero-order',
+                                        or under a speed variation 'semi-discretization
+                                        with speed variation' (the zero-order lobes cannot
+                                        see it)
+    notes : tuple of str                what the prediction leaves out (a cut feature it does
+                                        not model), and how the run was lengthened
     """
 
     simulation: MillingSimulation
@@ -60,6 +70,8 @@ class VerifyResult:
     lobes: int
     teeth: int
     warnings: tuple[str, ...] = ()
+    predicted_by: str = "zero-order"
+    notes: tuple[str, ...] = ()
 
     def plot(self, title: str = "", *, axes: Any = None) -> Figure:
         """:func:`lobes.plot.verify_figure` of this run (``axes``: its two Axes)."""
@@ -139,17 +151,27 @@ def verify_point(
         tool = problem.cases[0].at(0.0)
     ss = tool.state_space()
     probe = None if problem.spindle is None else _bearing_probe(problem, ss)
+    cut, variation = problem.cutting, problem.speed_variation
     sim = simulate_milling(
         ss,
-        problem.cutting,
+        cut,
         spindle_speed,
         depth,
         revolutions=revolutions,
+        feed_per_tooth=cut.feed_per_tooth or DEFAULT_FEED_PER_TOOTH,
         probe=probe,
         progress=None
         if progress is None
         else lambda done, total: progress(done, total, "milling simulation: steps"),
+        speed_variation=variation,
     )
+    notes = []
+    ran = (sim.time.size - 1) // (cut.teeth * sim.steps_per_tooth)
+    if ran > revolutions:
+        notes.append(
+            f"the run was lengthened to {ran} revolutions: the verdict samples once per "
+            f"modulation period of the speed variation and needs {MIN_FORCED_PERIODS} of them"
+        )
     w = problem.chatter_freq
     lobes = zoa_lobes(tool.frf(w), w, problem.cutting, problem.settings.lobes)
     if problem.cutting.process_damping > 0.0:
@@ -169,6 +191,33 @@ def verify_point(
         predicted = float(lobe_boundary(lobes, np.array([spindle_speed])).depth_limit[0])
     depths = lobes.depth_limit[np.isfinite(lobes.depth_limit)]
     absolute = float(depths.min()) if depths.size else float("inf")
+    by = "zero-order"
+    if variation is not None and cut.straight:
+        from lobes.stability.ssv import ssv_boundary
+
+        guess = predicted if np.isfinite(predicted) else absolute
+        predicted = float(
+            ssv_boundary(
+                ss, cut, variation, np.array([spindle_speed]), problem.settings.depth_max,
+                problem.settings.sdm_steps, np.array([guess]),
+            ).depth_limit[0]
+        )  # fmt: skip
+        by = "semi-discretization with speed variation"
+    unmodelled = [
+        name
+        for name, used in (
+            ("the helix", cut.helix_angle > 0.0),
+            ("the variable pitch", not cut.uniform_pitch),
+            ("the runout", cut.runout is not None and any(r != 0.0 for r in cut.runout)),
+            ("the speed variation", variation is not None and by == "zero-order"),
+        )
+        if used
+    ]
+    if unmodelled:
+        notes.append(
+            f"the predicted boundary is {by}'s for straight teeth at uniform pitch: it leaves "
+            f"out {' and '.join(unmodelled)}, which the simulation has"
+        )
     return VerifyResult(
         sim,
         spindle_speed,
@@ -180,4 +229,6 @@ def verify_point(
         lobes.n_lobes,
         problem.cutting.teeth,
         _plausibility(problem, sim),
+        by,
+        tuple(notes),
     )

@@ -226,6 +226,15 @@ class SemiDiscretization:
         from lobes.stability.sdm import fallback_warning, unfold_chatter_freq
 
         grid, w = problem.spindle_speed, problem.chatter_freq
+        if problem.speed_variation is not None and not problem.cutting.straight:
+            from lobes.errors import InputError
+
+            raise InputError(
+                "sweep.spindle_speed_variation",
+                "sweep.method sdm does not model it together with a helix, variable pitch or "
+                "runout: its map under a speed variation takes straight teeth at uniform "
+                "pitch without runout (`lobes verify` simulates them together)",
+            )
         # Per case: a list of (state space, grid indices, dominant frequency) tasks.
         plans: list[tuple[Case, list[SdmTask]]] = []
         for case in problem.cases:

@@ -250,9 +250,7 @@ def _operator(mp: SsvMap, depth: float) -> scipy.sparse.linalg.LinearOperator:
             z = ps @ z
         return z
 
-    return scipy.sparse.linalg.LinearOperator(
-        (dim, dim), matvec=apply, matmat=apply, dtype=float
-    )
+    return scipy.sparse.linalg.LinearOperator((dim, dim), matvec=apply, matmat=apply, dtype=float)
 
 
 def _leading(mp: SsvMap, depth: float) -> complex:
@@ -410,8 +408,10 @@ def ssv_boundary(
             near = a_c if np.isfinite(a_c) else start
             a_f, mu = _critical(mp, float(depth_max), near, rtol, ratio=1.03)
             a = a_f
-            if np.isfinite(a_c) and np.isfinite(a_f) and (
-                bifurcation_kind(mu) == bifurcation_kind(mu_c)
+            if (
+                np.isfinite(a_c)
+                and np.isfinite(a_f)
+                and (bifurcation_kind(mu) == bifurcation_kind(mu_c))
             ):
                 r = mp.period.schedule.cut.sum() / coarse.period.schedule.cut.sum()
                 a = a_f + (a_f - a_c) / (r**2 - 1.0)
