@@ -162,3 +162,51 @@ def test_below_the_lobes_the_absolute_limit_is_reported(tmp_path: Path) -> None:
         f"stable at any speed, is {closed / MM:.4g} mm; asked depth is "
         f"{0.1 * MM / res.absolute_depth:.3g}× that"
     ) in r.stdout
+
+
+def _with(tmp_path: Path, name: str, cutting: str = "", sweep: str = "") -> Path:
+    text = (CONFIGS / name).read_text()
+    text = text.replace("  milling: down\n", "  milling: down\n" + cutting, 1)
+    text = text.replace("sweep:\n", "sweep:\n" + sweep, 1)
+    path = tmp_path / "c.yaml"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize(
+    "cutting",
+    [
+        "  helix_angle_deg: 30\n  tool_diameter_mm: 16\n",
+        "  pitch_angles_deg: [170, 190]\n",
+        "  runout_um: [0, 5]\n  tool_diameter_mm: 16\n  feed_per_tooth_mm: 0.1\n",
+    ],
+)
+def test_verify_simulates_a_cut_feature_its_prediction_leaves_out(tmp_path, cutting) -> None:
+    # The config's zero-order sweep may not model the feature; `lobes verify` simulates it
+    # and says that the printed prediction is the straight-tooth one.
+    path = _with(tmp_path, "benchmark_1dof_slot.yaml", cutting)
+    r = runner.invoke(app, ["verify", str(path), "--spindle-speed-rpm", "10000",
+                            "--depth-mm", "0.1", "--revolutions", "8", "--out",
+                            str(tmp_path / "out"), "--quiet"])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    assert r.stdout.startswith("verdict: ")
+    assert "note: the predicted boundary is zero-order's for straight teeth" in r.stdout
+
+
+@pytest.mark.slow
+def test_verify_under_speed_variation_predicts_by_the_ssv_map(tmp_path) -> None:
+    # Truth: the SSV semi-discretization at the speed (lobes.stability.ssv), which the
+    # verdict brackets at 0.9x (stable) and 1.1x (chatter) of it.
+    sweep = "  spindle_speed_variation: {amplitude_ratio: 0.1, frequency_ratio: 0.1}\n"
+    path = _with(tmp_path, "benchmark_1dof_slot.yaml", sweep=sweep)
+    path.write_text(path.read_text().replace("method: zoa", "method: sdm"))
+    problem = lobes.build_problem(*lobes.load_config(path), command="verify")
+    predicted = verify_point(problem, 6000 * RPM, 0.5 * MM, revolutions=4).predicted_depth
+    for factor, verdict in ((0.9, "stable"), (1.1, "chatter")):
+        r = runner.invoke(app, ["verify", str(path), "--spindle-speed-rpm", "6000",
+                                "--depth-mm", f"{factor * predicted / MM:.6f}", "--out",
+                                str(tmp_path / "out"), "--quiet"])  # fmt: skip
+        assert r.exit_code == 0, r.output
+        assert r.stdout.startswith(f"verdict: {verdict}")
+        assert "predicted boundary (semi-discretization with speed variation)" in r.stdout
+        assert "note: the run was lengthened to 160 revolutions" in r.stdout

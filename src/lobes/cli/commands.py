@@ -106,13 +106,16 @@ def input_errors(func: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
-def _load(config: Path, warn: bool = False, method: str | None = None) -> tuple[Config, Problem]:
+def _load(
+    config: Path, warn: bool = False, method: str | None = None, command: str | None = None
+) -> tuple[Config, Problem]:
     """The config and its problem; ``warn`` prints the problem's warnings (lobe sweeps);
-    ``method`` (``--method``) in place of the config's ``sweep.method``."""
+    ``method`` (``--method``) in place of the config's ``sweep.method``; ``command``: a
+    command other than the sweep, whose own model of the cut features is checked."""
     cfg, base = load_config(config)
     if method is not None:
         cfg = cfg.model_copy(update={"sweep": cfg.sweep.model_copy(update={"method": method})})
-    problem = build_problem(cfg, base)
+    problem = build_problem(cfg, base, command)
     for w in problem.warnings if warn else ():
         typer.echo(f"warning: {w}", err=True)
     for note in problem.notes if warn else ():  # e.g. the fit error per term, on stdout
@@ -510,10 +513,7 @@ def verify(
 
     if (odd := implausible("depth_mm", depth_mm)) is not None:
         typer.echo(f"warning: --depth-mm: {odd}", err=True)
-    cfg, problem = _load(config)
-    from lobes.config.build import check_command_features
-
-    check_command_features(problem, "verify")
+    cfg, problem = _load(config, command="verify")
     out_dir = resolve_out_dir(out, cfg)
     try:
         with progress_bar(quiet) as progress:

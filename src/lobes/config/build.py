@@ -379,10 +379,12 @@ def sweep_settings(cfg: Config) -> SweepSettings:
 
 
 @located
-def build_problem(cfg: Config, base_dir: Path) -> Problem:
+def build_problem(cfg: Config, base_dir: Path, command: str | None = None) -> Problem:
     """Resolve files, grids and defaults; raise InputError naming the field on bad values.
     ``sweep.method: auto`` is resolved here (:func:`lobes.stability.methods.choose_method`):
-    the problem's ``settings.method`` is the method chosen, ``settings.method_note`` why."""
+    the problem's ``settings.method`` is the method chosen, ``settings.method_note`` why.
+    ``command`` (e.g. 'verify'): the problem is for that command, whose cut features are
+    checked (:data:`CUT_FEATURE_COMMANDS`) in place of the sweep method's."""
     from lobes.stability.methods import choose_method
 
     read: list[str] = []  # what the readers of measured files found
@@ -419,7 +421,10 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
         method, why = choose_method(problem)
     _check_process_damping(problem, method)
     problem = problem.with_(speed_variation=build_speed_variation(cfg))
-    check_cut_features(problem, method)
+    if command is None:
+        check_cut_features(problem, method)
+    else:
+        check_command_features(problem, command)
     helix = (
         ["cutting.helix_angle_deg: the zero-order solution averages the directional matrix "
          "over the revolution, and a helix leaves that average unchanged; sweep.method sdm "
