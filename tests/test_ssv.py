@@ -175,7 +175,10 @@ def test_sweep_writes_the_varied_boundary_and_says_how_the_ratio_was_rounded(tmp
     assert "frequency_ratio 0.21 is taken as 0.2" in res.stderr
     rows = (out / "boundary.csv").read_text().splitlines()
     assert len(rows) == 4
-    assert all(r.split(",")[3] for r in rows[1:])  # a limit at every speed
+    assert rows[0].endswith(",lobe,b_lim_constant_speed_mm")
+    varied, constant = (np.array([float(r.split(",")[i]) for r in rows[1:]]) for i in (3, 6))
+    # Far below the main lobe the variation lifts the lowest limit (it may lower a pocket).
+    assert varied.min() > constant.min() > 0
     assert (out / "lobes.png").stat().st_size > 0
 
 

@@ -298,13 +298,20 @@ def _harmonics_record(case: CaseResult) -> dict[str, Any]:
     }
 
 
+CONSTANT_SPEED_COLUMN = "b_lim_constant_speed_mm"
+"""boundary.csv's last column under a spindle speed variation: the limit at the constant
+mean speed, beside ``b_lim_mm`` under the variation about it."""
+
+
 def _write_boundary(path: Path, result: SweepResult) -> None:
-    cols: list[list[Any]] = [[] for _ in BOUNDARY_COLUMNS]
+    varied = any(c.constant_speed is not None for c in result.cases)
+    names = BOUNDARY_COLUMNS + ((CONSTANT_SPEED_COLUMN,) if varied else ())
+    cols: list[list[Any]] = [[] for _ in names]
     for case in result.cases:
         b = case.boundary
         n = b.spindle_speed.size
         lobe = b.label()
-        parts = (
+        parts: tuple[Any, ...] = (
             np.full(n, case.controller, dtype=object),
             np.full(n, case.rotor_speed_label, dtype=object),
             b.spindle_speed * _RAD_S_TO_RPM,
@@ -312,9 +319,12 @@ def _write_boundary(path: Path, result: SweepResult) -> None:
             b.chatter_freq * _RAD_S_TO_HZ,
             np.asarray(lobe, dtype=object),
         )
+        if varied:
+            const = case.constant_speed
+            parts += (np.full(n, np.nan) if const is None else const.depth_limit / MM,)
         for c, p in zip(cols, parts, strict=True):
             c.append(p)
-    write_table(path, BOUNDARY_COLUMNS, [np.concatenate(c) for c in cols])
+    write_table(path, names, [np.concatenate(c) for c in cols])
 
 
 def lobes_ceiling(result: SweepResult, depth_max: float | None = None) -> float:
