@@ -5,7 +5,7 @@
     python benchmarks/ssv.py --serial           # one process (per-speed cost without the pool)
 
 Workload: ``configs/speed_variation.yaml`` (the 1-DOF slotting benchmark, sine ±10 %) on
-``--speeds`` mean speeds from 2000 to 10000 rpm, frequency ratio ``--ratio`` (0.02: 100
+``--speeds`` mean speeds from 4000 to 12000 rpm, frequency ratio ``--ratio`` (0.02: 100
 tooth passes per modulation period). Times the speed-variation part of the sweep alone
 (:func:`lobes.stability.ssv.run_ssv_jobs`, on the process pool unless ``--serial``), each
 bracket started from the constant-speed SDM limit as the sweep does (that boundary is
@@ -44,16 +44,16 @@ def main() -> None:
     ss = problem.cases[0].at(0.0).state_space()
     cut = problem.cutting
     v = SpeedVariation(0.1, args.ratio)
-    speeds = np.linspace(2000, 10000, args.speeds) * RPM
+    speeds = np.linspace(4000, 12000, args.speeds) * RPM
     const = sdm_boundary(ss, cut, speeds, 0.01, Discretization(args.steps))
     guess = np.where(np.isfinite(const.depth_limit), const.depth_limit, np.nan)
     if args.serial:
         import lobes.stability.ssv as ssv_mod
 
         ssv_mod._PARALLEL_MIN_SPEEDS = 10**9
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     (b,) = run_ssv_jobs([SsvJob(ss, speeds, guess)], cut, v, 0.01, args.steps)
-    wall = time.perf_counter() - t0
+    wall, cpu_s = time.perf_counter() - t0, time.process_time() - c0
     cpu = os.cpu_count()
     print(
         f"ssv: {args.speeds} speeds, ratio {args.ratio} ({b.notes[0] if b.notes else 'exact'}), "
@@ -61,6 +61,8 @@ def main() -> None:
         f"({1e3 * wall / args.speeds:.0f} ms per speed, {cpu} cores, "
         f"{'serial' if args.serial else 'pool'})"
     )
+    if args.serial:  # this process did all the work: its CPU time is the work's
+        print(f"  CPU time {cpu_s:.1f} s ({1e3 * cpu_s / args.speeds:.0f} ms per speed)")
     lift = b.depth_limit / const.depth_limit
     print(
         f"  limit with / without variation: median {np.median(lift):.2f}, "

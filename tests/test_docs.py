@@ -30,7 +30,7 @@ def test_every_cited_section_exists() -> None:
     headings = {
         int(m.group(1)) for m in re.finditer(r"^## (\d+)\. ", THEORY.read_text("utf-8"), re.M)
     }
-    assert headings == set(range(1, 10))
+    assert headings == set(range(1, 11))
     cited = _cited_sections()
     assert len(cited) >= 5  # the pattern finds the citations at all
     missing = {n: where for n, where in cited.items() if n not in headings}

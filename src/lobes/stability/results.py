@@ -408,6 +408,22 @@ def lowest_text(b: Boundary, lim: CaseLimits) -> str:
     return text
 
 
+def _constant_speed_text(constant: Boundary, varied: Boundary) -> str:
+    """Under a speed variation: the constant-speed boundary's lowest limit, and the speeds
+    where the variation raises or lowers the limit."""
+    c, v = constant.depth_limit, varied.depth_limit
+    if not np.isfinite(c).any():
+        return "at constant speed: no limit up to sweep.depth_max_mm"
+    k = int(np.argmin(np.where(np.isfinite(c), c, np.inf)))
+    rpm = constant.spindle_speed / RPM
+    both = np.isfinite(c) & np.isfinite(v)
+    raised = int(np.sum(both & (v > c)) + np.sum(~np.isfinite(v) & np.isfinite(c)))
+    return (
+        f"at constant speed the lowest limit is {c[k] / MM:.4g} mm at {rpm[k]:.0f} rpm; the "
+        f"speed variation raises the limit at {raised} of {c.size} speeds"
+    )
+
+
 @dataclass(frozen=True)
 class SweepResult:
     """A whole sweep: every case, plus what a user needs to reproduce it.
@@ -472,6 +488,8 @@ class SweepResult:
                 parts.append(self._pocket_text(b, lim, cap))
             if case.harmonics is not None and b.harmonics is not None:
                 parts.append(harmonics_text(b, case.harmonics))
+            if case.constant_speed is not None:
+                parts.append(_constant_speed_text(case.constant_speed, b))
             lines.append(head + "; ".join(parts))
         return lines
 

@@ -10,15 +10,18 @@ modulation period ``Tm`` (made commensurate with the tooth period,
 :mod:`lobes.stability.sdm_map`) are laid out in angle, the same tooth-period schedule
 repeated k times over ``Tm``, so the delayed displacement at node i is exactly the one at
 node i − M (M nodes per tooth period). Only the steps' durations ``h_i = t(θ_{i+1}) −
-t(θ_i)`` vary, and with them every step's exponentials (one augmented ``expm`` per step).
+t(θ_i)`` vary, and with them every step's exponentials (:func:`exponentials`: closed forms
+in the eigenbasis of A, the augmented ``expm`` per step where that basis is ill-conditioned).
 
 The discrete state is ``z = [x at the period start (n), u at the M nodes of the last tooth
 pass (r each)]``, the same size as at constant speed, however many tooth passes ``Tm``
-holds. The monodromy map (k·M steps) is never formed: the node states of a period solve one
-block lower-triangular sparse system (the implicit step, the delayed terms M nodes back), a
-``LinearOperator`` applies the map, and ARPACK's Arnoldi iteration finds the leading
-multipliers. The critical depth per speed is bracketed from a guess (the constant-speed
-limit) by geometric steps and solved by ``brentq`` on ``ρ − 1``.
+holds. Each tooth pass is a map of that size (:func:`pass_maps`, built for all k passes at
+once); the modulation-period map, their product, is never formed: a ``LinearOperator``
+applies the k maps in turn, and ARPACK's Arnoldi iteration finds the leading multipliers
+(the sparse block lower-triangular solve over the period's k·M node states, tried first,
+took 4× longer, benchmarks/README.md). The critical depth per speed is bracketed from a
+guess (the constant-speed limit) by geometric steps and solved by ``brentq`` on ``log ρ``,
+Richardson-extrapolated from ``steps`` and ``steps // 2`` as at constant speed.
 
 A speed variation only exists relative to a constant-speed reference, so the sweep computes
 both boundaries (:class:`lobes.stability.methods.SemiDiscretization`).
@@ -314,7 +317,7 @@ def _critical(
 ) -> tuple[float, complex]:
     """Crossing of ρ = 1 in (0, depth_max] [m] next to ``guess``: geometric steps from it
     (first of ``ratio``, then as far as the secant on log ρ against log depth says, with
-    a margin) until ρ − 1 changes sign, then ``brentq`` in that cell."""
+    a margin) until log ρ changes sign, then ``brentq`` on log ρ in that cell."""
     cache: dict[float, complex] = {}
 
     def mu_at(a: float) -> complex:
@@ -323,7 +326,9 @@ def _critical(
         return cache[a]
 
     def excess(a: float) -> float:
-        return abs(mu_at(a)) - 1.0
+        # log ρ, not ρ − 1: over a modulation period ρ spans decades across a small change
+        # of depth, and its log is nearly straight there, so brentq's secant steps land.
+        return float(np.log(max(abs(mu_at(a)), 1e-300)))
 
     lo_limit = depth_max * 1e-4
     start = guess if np.isfinite(guess) and guess > 0 else 0.1 * depth_max
