@@ -124,18 +124,22 @@ def _same_run(a, b, n: int | None = None) -> None:
         {"tool_diameter": 0.016, "helix_angle": 0.0},
         {"pitch_angles": (np.pi / 2,) * 4},
         {"tool_diameter": 0.016, "runout": (0.0,) * 4, "feed_per_tooth": 1e-4},
+        {"tool_diameter": 0.016, "process_damping": 2e5},
     ],
 )
 @pytest.mark.parametrize("factor", [0.5, 1.3])
 def test_cut_features_at_neutral_values_reproduce_the_straight_tooth_run(neutral, factor) -> None:
     # Two implementations: the slot surface of straight teeth, and the general march (the
     # surface from the recorded earlier passes, per tooth and slice). At 1.3× the limit teeth
-    # leave the cut, so the multiple regeneration is compared too.
+    # leave the cut, so the multiple regeneration is compared too; process damping, not a
+    # neutral value, is in both.
     omega = rpm(12000)
     plain = Cutting(4, KT, KR, 0.5, "down")
     limit = sdm_boundary(TWO, plain, np.array([omega]), 0.02, Discretization(40)).depth_limit[0]
     depth = factor * limit
-    ref = simulate_milling(TWO, plain, omega, depth, revolutions=20, route="straight")
+    damped = {k: v for k, v in neutral.items() if k in ("tool_diameter", "process_damping")}
+    ref_cut = Cutting(4, KT, KR, 0.5, "down", **damped) if "process_damping" in damped else plain
+    ref = simulate_milling(TWO, ref_cut, omega, depth, revolutions=20, route="straight")
     run = simulate_milling(
         TWO, Cutting(4, KT, KR, 0.5, "down", **neutral), omega, depth, revolutions=20,
         route="general",

@@ -137,6 +137,31 @@ def test_lobes_figure_draws_on_the_callers_axes(one_dof_sweep: lobes.SweepResult
     np.testing.assert_allclose(y, np.where(np.isfinite(b.depth_limit), b.depth_limit * 1e3, np.nan))
 
 
+def test_lobes_figure_draws_the_constant_speed_boundary_beside_the_varied_one(
+    one_dof_sweep: lobes.SweepResult,
+) -> None:
+    # A result under a speed variation carries its constant-speed boundary; the chart draws
+    # both, each from the result's own data.
+    case = one_dof_sweep.cases[0]
+    b = case.boundary
+    varied = dataclasses.replace(b, depth_limit=1.5 * b.depth_limit)
+    result = dataclasses.replace(
+        one_dof_sweep, cases=(dataclasses.replace(case, boundary=varied, constant_speed=b),)
+    )
+    fig = Figure()
+    ax = fig.add_subplot()
+    lobes_figure(result, ax=ax)
+    lines = {line.get_label(): line for line in ax.lines}
+    const = lines["ZOA boundary, constant speed"]
+    var = lines["ZOA boundary, with spindle speed variation"]
+    assert const.get_linestyle() == "--"
+    finite = np.isfinite(b.depth_limit)
+    np.testing.assert_allclose(np.asarray(const.get_ydata())[finite], b.depth_limit[finite] * 1e3)
+    np.testing.assert_allclose(
+        np.asarray(var.get_ydata())[finite], 1.5 * b.depth_limit[finite] * 1e3
+    )
+
+
 def test_lobes_figure_draws_one_panel_per_controller_on_given_axes(
     li_sweep: lobes.SweepResult,
 ) -> None:
