@@ -8,7 +8,9 @@ Regenerated on purpose since: qiao2020_design (the light-damping grid refinement
 both speed-consistent configs when the consistent boundary began to refine its nodes
 (qiao2020_amb_spindle moved by at most 0.05%, qiao2020_design by 0.65% at its barely damped
 controller; the worst error against the exact per-speed solution is unchanged,
-benchmarks/consistent_nodes.py). Written when its config was added: qiao2020_filters.
+benchmarks/consistent_nodes.py). Written when its config was added: qiao2020_filters,
+speed_variation (its varied boundary to 1e-3: that root search's tolerance is 1e-4 and it
+continues from the neighbouring speed, whose chunk on the process pool depends on the cores).
 """
 
 from __future__ import annotations
@@ -55,7 +57,11 @@ _SLOW = {
     "li2023_tracking",
     "li2023_disturbance",
     "li2023_step",
-}  # seconds each
+    "speed_variation",
+}  # seconds each (speed_variation: a minute)
+
+# Relative tolerance per config where the boundary is not ZOA's (the default 1e-12).
+_RTOL = {"speed_variation": 1e-3}
 
 
 @pytest.mark.parametrize(
@@ -69,7 +75,9 @@ def test_bundled_config_boundary_unchanged(config: Path, tmp_path: Path) -> None
     result = CliRunner().invoke(app, ["sweep", str(config), "--out", str(tmp_path), "--quiet"])
     assert result.exit_code == 0, result.output
     _compare(
-        _read(tmp_path / "boundary.csv"), _read(GOLDEN / f"{config.stem}.boundary.csv.gz"), 1e-12
+        _read(tmp_path / "boundary.csv"),
+        _read(GOLDEN / f"{config.stem}.boundary.csv.gz"),
+        _RTOL.get(config.stem, 1e-12),
     )
 
 
