@@ -22,6 +22,14 @@ is the ideal one and the tool is at rest. The run stops early, as 'diverged', on
 displacement passes :data:`~lobes.sim.milling_verdict.DIVERGED_DEFLECTION` or the state is
 no longer finite.
 The verdict on a complete run is :func:`lobes.sim.milling_verdict.judge`.
+
+A helix, variable pitch, runout or a spindle speed variation run a second march
+(:func:`_march_general`, docs/theory.md §7, "Milling beyond straight teeth and constant
+speed"): steps of equal cutter angle (their durations follow Ω(t)), each tooth at its own
+angle and radius, a helical edge in axial slices, and the surface each (tooth, slice) left one
+revolution ago raised by the other teeth's passes since. The verdict then samples once per
+period of the forced response: a tooth period, a revolution (pitch, runout) or the
+modulation period (speed variation).
 """
 
 from __future__ import annotations

@@ -8,6 +8,11 @@ in the linear regime the samples grow (Hopf: they spiral out; flip: they alterna
 teeth leave the cut the vibration is bounded, but the samples keep circling or alternating.
 Beyond some depth the model has no bound at all and the run is stopped ('diverged').
 
+Where the forced response repeats only over a longer period (a revolution under variable
+pitch or runout, the modulation period under a spindle speed variation), "tooth period"
+below reads that period: the samples are taken once per it, and its periodic part is the
+forced response (docs/theory.md §7).
+
 Every measure is taken on the last half of the run, split into four windows of ``w`` tooth
 periods, so that the start-up transient has had half the run to decay:
 
