@@ -193,6 +193,17 @@ def test_sweep_refuses_zoa_naming_the_field(tmp_path) -> None:
     assert not out.exists()
 
 
+def test_an_overlay_method_that_does_not_model_it_is_refused_first(tmp_path) -> None:
+    out = tmp_path / "out"
+    path = str(write_config(tmp_path, SSV_CONFIG))
+    res = run_cli("sweep", path, "--overlay", "zoa", "--out", str(out), "-q")
+    assert res.exit_code == 2, res.output
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1, res.stderr
+    assert "sweep.spindle_speed_variation: sweep.method zoa does not model it" in lines[0]
+    assert not out.exists()
+
+
 def test_sdm_refuses_speed_variation_with_a_helix_naming_the_field() -> None:
     cut = Cutting(2, KT, KR, 1.0, "down", tool_diameter=0.016, helix_angle=0.5)
     problem = Problem.single(

@@ -200,6 +200,10 @@ def sweep(
         raise InputError("--method", f"must be one of {names}, got {method!r}")
     t0 = time.perf_counter()
     cfg, problem = _load(config, warn=True, method=method)
+    if overlay is not None:
+        from lobes.config.build import check_cut_features
+
+        check_cut_features(problem, overlay)  # before the main sweep's work
     out_dir = resolve_out_dir(out, cfg)
     loop = _loop_warnings(problem, cfg)
     with progress_bar(quiet) as progress:
