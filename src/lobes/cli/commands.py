@@ -106,13 +106,16 @@ def input_errors(func: F) -> F:
     return wrapper  # type: ignore[return-value]
 
 
-def _load(config: Path, warn: bool = False, method: str | None = None) -> tuple[Config, Problem]:
+def _load(
+    config: Path, warn: bool = False, method: str | None = None, command: str | None = None
+) -> tuple[Config, Problem]:
     """The config and its problem; ``warn`` prints the problem's warnings (lobe sweeps);
-    ``method`` (``--method``) in place of the config's ``sweep.method``."""
+    ``method`` (``--method``) in place of the config's ``sweep.method``; ``command``: a
+    command other than the sweep, whose own model of the cut features is checked."""
     cfg, base = load_config(config)
     if method is not None:
         cfg = cfg.model_copy(update={"sweep": cfg.sweep.model_copy(update={"method": method})})
-    problem = build_problem(cfg, base)
+    problem = build_problem(cfg, base, command)
     for w in problem.warnings if warn else ():
         typer.echo(f"warning: {w}", err=True)
     for note in problem.notes if warn else ():  # e.g. the fit error per term, on stdout
@@ -197,6 +200,10 @@ def sweep(
         raise InputError("--method", f"must be one of {names}, got {method!r}")
     t0 = time.perf_counter()
     cfg, problem = _load(config, warn=True, method=method)
+    if overlay is not None:
+        from lobes.config.build import check_cut_features
+
+        check_cut_features(problem, overlay)  # before the main sweep's work
     out_dir = resolve_out_dir(out, cfg)
     loop = _loop_warnings(problem, cfg)
     with progress_bar(quiet) as progress:
@@ -446,8 +453,9 @@ def _verify_lines(res: VerifyResult, spindle_speed_rpm: float) -> list[str]:
     line = f"verdict: {sim.verdict_label}"
     if sim.verdict == "not settled":
         line += (
-            f" (the once-per-tooth samples still converge, by {100 * (1 - sim.decay):.2g}% per "
-            f"tooth period, and are {100 * sim.unsettled:.2g}% of the forced response away "
+            f" (the once-per-{sim.period_name} samples still converge, by "
+            f"{100 * (1 - sim.decay):.2g}% per {sim.period_name}, and are "
+            f"{100 * sim.unsettled:.2g}% of the forced response away "
             f"from it; at that rate --revolutions {_round_up(sim.settle_revolutions)} would "
             "settle them)"
         )
@@ -461,7 +469,7 @@ def _verify_lines(res: VerifyResult, spindle_speed_rpm: float) -> list[str]:
         lines.append(f"rotor speed {res.rotor_speed / RPM:g} rpm (the rotor turns with the cutter)")
     if res.predicted_depth < float("inf"):
         lines.append(
-            f"predicted boundary (zero-order) at {spindle_speed_rpm:g} rpm: "
+            f"predicted boundary ({res.predicted_by}) at {spindle_speed_rpm:g} rpm: "
             f"{res.predicted_depth / MM:.4g} mm; asked depth is {res.depth_ratio:.3g}× that"
         )
     elif res.absolute_depth < float("inf"):
@@ -520,10 +528,7 @@ def verify(
 
     if (odd := implausible("depth_mm", depth_mm)) is not None:
         typer.echo(f"warning: --depth-mm: {odd}", err=True)
-    cfg, problem = _load(config)
-    from lobes.config.build import check_command_features
-
-    check_command_features(problem, "verify")
+    cfg, problem = _load(config, command="verify")
     out_dir = resolve_out_dir(out, cfg)
     try:
         with progress_bar(quiet) as progress:
@@ -546,6 +551,8 @@ def verify(
         )
     for line in _verify_lines(res, spindle_speed_rpm):
         typer.echo(line)
+    for note in res.notes:
+        typer.echo(f"note: {note}")
     for w in res.warnings:
         typer.echo(f"warning: {w}", err=True)
     _wrote(out_dir, paths)

@@ -404,10 +404,12 @@ def sweep_settings(cfg: Config) -> SweepSettings:
 
 
 @located
-def build_problem(cfg: Config, base_dir: Path) -> Problem:
+def build_problem(cfg: Config, base_dir: Path, command: str | None = None) -> Problem:
     """Resolve files, grids and defaults; raise InputError naming the field on bad values.
     ``sweep.method: auto`` is resolved here (:func:`lobes.stability.methods.choose_method`):
-    the problem's ``settings.method`` is the method chosen, ``settings.method_note`` why."""
+    the problem's ``settings.method`` is the method chosen, ``settings.method_note`` why.
+    ``command`` (e.g. 'verify'): the problem is for that command, whose cut features are
+    checked (:data:`CUT_FEATURE_COMMANDS`) in place of the sweep method's."""
     from lobes.stability.methods import choose_method
 
     read: list[str] = []  # what the readers of measured files found
@@ -444,23 +446,26 @@ def build_problem(cfg: Config, base_dir: Path) -> Problem:
         method, why = choose_method(problem)
     _check_process_damping(problem, method)
     problem = problem.with_(speed_variation=build_speed_variation(cfg))
-    check_cut_features(problem, method)
-    if (
-        method == "multi_frequency"
-        and cutting.helix_angle > 0.0
-        and problem.consistent_nodes is not None
-    ):
-        raise InputError(
-            "cutting.helix_angle_deg",
-            "the multi-frequency helix runs on fixed rotor speeds, not 'spindle' in "
-            "sweep.rotor_speeds_rpm: use sweep.method sdm",
-        )
-    if method == "zoa" and not cutting.uniform_pitch and problem.consistent_nodes is not None:
-        raise InputError(
-            "cutting.pitch_angles_deg",
-            "the zero-order variable-pitch solution runs on fixed rotor speeds, not 'spindle' "
-            "in sweep.rotor_speeds_rpm: use sweep.method sdm",
-        )
+    if command is None:
+        check_cut_features(problem, method)
+        if (
+            method == "multi_frequency"
+            and cutting.helix_angle > 0.0
+            and problem.consistent_nodes is not None
+        ):
+            raise InputError(
+                "cutting.helix_angle_deg",
+                "the multi-frequency helix runs on fixed rotor speeds, not 'spindle' in "
+                "sweep.rotor_speeds_rpm: use sweep.method sdm",
+            )
+        if method == "zoa" and not cutting.uniform_pitch and problem.consistent_nodes is not None:
+            raise InputError(
+                "cutting.pitch_angles_deg",
+                "the zero-order variable-pitch solution runs on fixed rotor speeds, not 'spindle' "
+                "in sweep.rotor_speeds_rpm: use sweep.method sdm",
+            )
+    else:
+        check_command_features(problem, command)
     helix = (
         ["cutting.helix_angle_deg: the zero-order solution averages the directional matrix "
          "over the revolution, and a helix leaves that average unchanged; sweep.method sdm "
@@ -532,7 +537,7 @@ CUT_FEATURE_METHODS: dict[str, tuple[str, ...]] = {
     "cutting.helix_angle_deg": ("zoa", "sdm", "multi_frequency"),
     "cutting.pitch_angles_deg": ("zoa", "sdm"),
     "cutting.runout_um": ("sdm",),
-    "sweep.spindle_speed_variation": (),
+    "sweep.spindle_speed_variation": ("sdm",),
 }
 
 
@@ -554,10 +559,10 @@ def cut_features(problem: Problem) -> list[str]:
 
 # The commands beyond `lobes sweep` that model each cut feature.
 CUT_FEATURE_COMMANDS: dict[str, tuple[str, ...]] = {
-    "cutting.helix_angle_deg": (),
-    "cutting.pitch_angles_deg": (),
-    "cutting.runout_um": (),
-    "sweep.spindle_speed_variation": (),
+    "cutting.helix_angle_deg": ("verify",),
+    "cutting.pitch_angles_deg": ("verify",),
+    "cutting.runout_um": ("verify",),
+    "sweep.spindle_speed_variation": ("verify",),
 }
 
 

@@ -8,6 +8,11 @@ in the linear regime the samples grow (Hopf: they spiral out; flip: they alterna
 teeth leave the cut the vibration is bounded, but the samples keep circling or alternating.
 Beyond some depth the model has no bound at all and the run is stopped ('diverged').
 
+Where the forced response repeats only over a longer period (a revolution under variable
+pitch or runout, the modulation period under a spindle speed variation), "tooth period"
+below reads that period: the samples are taken once per it, and its periodic part is the
+forced response (docs/theory.md §7).
+
 Every measure is taken on the last half of the run, split into four windows of ``w`` tooth
 periods, so that the start-up transient has had half the run to decay:
 
@@ -121,14 +126,18 @@ def _detrend(r: NDArray[np.float64]) -> NDArray[np.float64]:
 def judge(
     displacement: NDArray[np.float64],
     per_tooth: int,
-    teeth: int,
+    teeth: float,
     chip_out: NDArray[np.float64],
     chip: NDArray[np.float64],
     tolerance: float = SETTLE_TOLERANCE,
 ) -> Judgement:
     """Verdict on a complete run (not stopped) from rest.
 
-    displacement : (n_pass·per_tooth + 1, 2) [m], sampled ``per_tooth`` times a tooth period
+    displacement : (n_pass·per_tooth + 1, 2) [m], sampled ``per_tooth`` times a period of
+        the forced response (a tooth period; a revolution or a modulation period for a cutter
+        or a speed whose forced response repeats only over those, docs/theory.md §7)
+    teeth : periods of the forced response per revolution [-] (N for a tooth period), for
+        the revolutions a 'not settled' run would need
     chip_out, chip : (n_pass·per_tooth + 1,) [-], per step: the sum of ``sin φ`` (the nominal
         chip over ``f_t``) over the engaged teeth out of the cut, and over all engaged teeth
     tolerance : largest ``unsettled`` of a 'stable' cut [-]

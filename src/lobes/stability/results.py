@@ -266,6 +266,9 @@ class CaseResult:
     harmonics : HarmonicsCheck | None multi-frequency: how the harmonics were chosen
     notes : tuple of str              information lines about this case (e.g. how much
                                       runout moves the boundary), printed and in run.json
+    constant_speed : Boundary | None  with spindle speed variation (SDM): the boundary at
+                                      the constant speed Ω0, while ``boundary`` is the one
+                                      under the variation about Ω0; None otherwise
     """
 
     controller: str
@@ -277,6 +280,7 @@ class CaseResult:
     absolute: AbsoluteLimit | None = None
     harmonics: HarmonicsCheck | None = None
     notes: tuple[str, ...] = ()
+    constant_speed: Boundary | None = None
 
     def limits(self) -> CaseLimits:
         """What a machinist reads off this case (:class:`CaseLimits`)."""
@@ -407,6 +411,22 @@ def lowest_text(b: Boundary, lim: CaseLimits) -> str:
     return text
 
 
+def _constant_speed_text(constant: Boundary, varied: Boundary) -> str:
+    """Under a speed variation: the constant-speed boundary's lowest limit, and the speeds
+    where the variation raises or lowers the limit."""
+    c, v = constant.depth_limit, varied.depth_limit
+    if not np.isfinite(c).any():
+        return "at constant speed: no limit up to sweep.depth_max_mm"
+    k = int(np.argmin(np.where(np.isfinite(c), c, np.inf)))
+    rpm = constant.spindle_speed / RPM
+    both = np.isfinite(c) & np.isfinite(v)
+    raised = int(np.sum(both & (v > c)) + np.sum(~np.isfinite(v) & np.isfinite(c)))
+    return (
+        f"at constant speed the lowest limit is {c[k] / MM:.4g} mm at {rpm[k]:.0f} rpm; the "
+        f"speed variation raises the limit at {raised} of {c.size} speeds"
+    )
+
+
 @dataclass(frozen=True)
 class SweepResult:
     """A whole sweep: every case, plus what a user needs to reproduce it.
@@ -471,6 +491,8 @@ class SweepResult:
                 parts.append(self._pocket_text(b, lim, cap))
             if case.harmonics is not None and b.harmonics is not None:
                 parts.append(harmonics_text(b, case.harmonics))
+            if case.constant_speed is not None:
+                parts.append(_constant_speed_text(case.constant_speed, b))
             lines.append(head + "; ".join(parts))
         return lines
 
