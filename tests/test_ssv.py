@@ -77,7 +77,7 @@ def test_zero_amplitude_map_is_the_tooth_period_map_to_the_power_k(
     # Truth: at constant speed the modulation-period map is the one-period map k times over,
     # so its multipliers are μ^k (k tooth passes per modulation period).
     omega, depth = 10000 * RPM, 3e-4
-    method = Discretization(40, richardson=False)
+    method = Discretization(40, richardson=False, resolve=False)
     rho, mu = spectral_radius(BENCH, SLOT, omega, depth, method, route="dense")
     r_ssv, mu_ssv = ssv_radius(BENCH, SLOT, SpeedVariation(0.0, ratio), omega, depth, 40)
     assert r_ssv == pytest.approx(rho**passes, rel=1e-9)
@@ -99,7 +99,9 @@ def test_zero_amplitude_limit_equals_constant_speed_sdm(richardson: bool) -> Non
 
 def test_tiny_amplitude_converges_to_constant_speed() -> None:
     omega = 6000 * RPM
-    a0, _ = critical_depth(BENCH, SLOT, omega, 0.01, Discretization(40, richardson=False), 1e-12)
+    a0, _ = critical_depth(
+        BENCH, SLOT, omega, 0.01, Discretization(40, richardson=False, resolve=False), 1e-12
+    )
     gaps = []
     for amp in (1e-2, 1e-3, 1e-4):
         b = ssv_boundary(
