@@ -214,3 +214,21 @@ def test_sdm_refuses_speed_variation_with_a_helix_naming_the_field() -> None:
     ).with_(speed_variation=SpeedVariation(0.1, 0.1))  # fmt: skip
     with pytest.raises(InputError, match=r"sweep\.spindle_speed_variation"):
         SemiDiscretization(40).solve(problem)
+
+
+@pytest.mark.slow
+def test_sweep_warns_where_a_chatter_period_gets_too_few_steps(tmp_path) -> None:
+    # At 3000 rpm and 160 steps a chatter period at the lowest speed spans 17 steps (the
+    # varied limit 3.7% off the converged one); at 9000 rpm, 52: no warning.
+    def warned(low: int, high: int, name: str) -> bool:
+        text = SSV_CONFIG.replace(
+            "{min: 3000, max: 3400, points: 3}", f"{{min: {low}, max: {high}, points: 2}}"
+        )
+        text = text.replace("sdm_steps: 40", "sdm_steps: 160")
+        res = run_cli("sweep", str(write_config(tmp_path, text, f"{name}.yaml")), "--out",
+                      str(tmp_path / name), "-q")  # fmt: skip
+        assert res.exit_code == 0, res.output
+        return "spans fewer than 20 of the 160 steps" in res.stderr
+
+    assert warned(3000, 3100, "low")
+    assert not warned(9000, 9100, "high")

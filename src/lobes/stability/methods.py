@@ -387,6 +387,8 @@ class SemiDiscretization:
             if above.any():
                 what = "sdm with speed variation"
                 warn += (_above_warning(case, what, grid, above, self.depth_max),)
+            if (coarse := _ssv_resolution_warning(problem, case, freq, self.steps)) is not None:
+                warn += (coarse,)
             out.append(
                 CaseResult(
                     case.controller, case.rotor_speed, case.rotor_speed_label, boundary,
@@ -394,6 +396,46 @@ class SemiDiscretization:
                 )
             )  # fmt: skip
         return out
+
+
+SSV_STEPS_PER_CHATTER_PERIOD = 20
+"""Steps per chatter period, at the lowest instantaneous speed, below which the map under a
+speed variation is warned about. On the 1-DOF slotting benchmark under ±10% at 0.02, the
+limit with 160 steps against 480: −2.1% at 11.6 steps per period (2000 rpm), +3.7% at 17
+(3000 rpm, a flip limit), 0.08% at 20.8 (4000 rpm), 0.01% at 31 (6000 rpm)."""
+
+
+def _ssv_resolution_warning(
+    problem: Problem, case: Case, chatter_freq: NDArray[np.float64], steps: int
+) -> str | None:
+    """The warning for speeds whose varied limit puts fewer than
+    :data:`SSV_STEPS_PER_CHATTER_PERIOD` steps in a chatter period (``chatter_freq`` [rad/s],
+    physical; nan where no limit), or None."""
+    from lobes.stability.sdm import steps_needed
+
+    assert problem.speed_variation is not None
+    slowest = problem.spindle_speed * (1.0 - problem.speed_variation.amplitude_ratio)
+    known = np.isfinite(chatter_freq)
+    if not known.any():
+        return None
+    wc = np.where(known, chatter_freq, np.nan)
+    need = np.full(wc.size, steps)
+    for i in np.flatnonzero(known):
+        need[i] = steps_needed(
+            problem.cutting, np.array([steps]), slowest[i : i + 1], wc[i : i + 1], float(wc[i]),
+            SSV_STEPS_PER_CHATTER_PERIOD,
+        )[0]  # fmt: skip
+    coarse = need > steps
+    if not coarse.any():
+        return None
+    rpm = problem.spindle_speed[coarse] / RPM
+    return (
+        f"{_title(case)}: sdm with speed variation: at {int(coarse.sum())} speed(s) from "
+        f"{rpm.min():.0f} to {rpm.max():.0f} rpm a chatter period at the lowest instantaneous "
+        f"speed spans fewer than {SSV_STEPS_PER_CHATTER_PERIOD} of the {steps} steps per tooth "
+        f"period, so the varied limit there may be off by a few per cent (docs/theory.md §10); "
+        f"sweep.sdm_steps: {int(need.max())} resolves them"
+    )
 
 
 def runout_note(cutting: Cutting, with_runout: CaseResult, without: CaseResult) -> str:

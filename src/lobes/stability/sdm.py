@@ -472,9 +472,10 @@ def steps_needed(
     spindle_speed: NDArray[np.float64],
     chatter_freq: NDArray[np.float64],
     near: float,
+    per_period: int = STEPS_PER_CHATTER_PERIOD,
 ) -> NDArray[np.int_]:
-    """Steps per tooth period that put :data:`STEPS_PER_CHATTER_PERIOD` steps in one chatter
-    period, shape (n,), at least ``steps`` (n,) and at most :data:`MAX_RESOLVED_STEPS`.
+    """Steps per tooth period that put ``per_period`` steps in one chatter period, shape
+    (n,), at least ``steps`` (n,) and at most :data:`MAX_RESOLVED_STEPS`.
 
     chatter_freq : principal frequencies [rad/s] (nan: no limit), unfolded near ``near``
     [rad/s]; the step is the longest cutting step of ``steps`` per tooth period.
@@ -490,9 +491,9 @@ def steps_needed(
     for i in np.flatnonzero(wc > 0):
         sch = step_schedule(straight, int(out[i]))
         h = float(sch.dtheta[sch.cut].max()) / float(spindle_speed[i])  # [s]
-        per_period = 2 * np.pi / (wc[i] * h)
-        if per_period < STEPS_PER_CHATTER_PERIOD:
-            want = int(np.ceil(out[i] * STEPS_PER_CHATTER_PERIOD / per_period))
+        have = 2 * np.pi / (wc[i] * h)
+        if have < per_period:
+            want = int(np.ceil(out[i] * per_period / have))
             out[i] = min(MAX_RESOLVED_STEPS, want + want % 2)
     return out
 
