@@ -385,3 +385,20 @@ def test_rotor_participation_separates_rotor_modes_from_loop_states() -> None:
     assert rotor.size == 4
     assert np.all(rotor < 1000)
     assert np.all(modes.natural_frequency[~modes.structural] / TWO_PI > 3000)
+
+
+@pytest.mark.parametrize("order", [1, 2, 3, 6, 10])
+def test_pade_realization_is_python_controls_to_the_bit(order: int) -> None:
+    # The loop delay's Padé states, built without importing python-control: the same
+    # coefficients as control.pade and the same companion matrices as control.tf2ss.
+    import control
+
+    from lobes.amb.pole_residue import companion_realization, pade_coefficients
+
+    num, den = pade_coefficients(order)
+    assert (num, den) == tuple(control.pade(1.0, order))
+    sys = control.tf2ss(num, den)
+    for ours, theirs in zip(
+        companion_realization(num, den), (sys.A, sys.B, sys.C, sys.D), strict=True
+    ):
+        np.testing.assert_array_equal(ours, np.asarray(theirs, dtype=float))

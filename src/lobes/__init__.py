@@ -7,7 +7,7 @@ The public API, in the order of a calculation::
     result = lobes.run_sweep(problem, method="zoa")                      # or "sdm"
     lobes.write_sweep(result, Path("out"))                               # files
 
-``import lobes`` loads the numerical core (numpy, scipy, python-control, pydantic), never
+``import lobes`` loads the numerical core (numpy, scipy, pydantic), never
 typer or matplotlib: the command line lives in :mod:`lobes.cli`, and :mod:`lobes.plot`
 imports matplotlib only when a figure is drawn.
 """

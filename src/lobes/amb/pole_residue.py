@@ -14,8 +14,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
+    "companion_realization",
     "low_pass",
     "pade_channels",
+    "pade_coefficients",
     "pole_residue",
     "sum_of_poles",
 ]  # internal to lobes.amb
@@ -31,23 +33,59 @@ def low_pass(omega: NDArray[np.float64], corner: float | None) -> NDArray[np.com
     return np.asarray(corner / (1j * omega + corner), dtype=np.complex128)
 
 
+def pade_coefficients(order: int) -> tuple[list[float], list[float]]:
+    """Numerator and denominator of the Padé approximant of ``e^{−s}`` (delay 1 s), highest
+    power first, normalized to a monic denominator: the coefficients of ``control.pade(1,
+    order)``, by the same recurrence (Golub & van Loan, Alg. 11.3.1), without importing
+    python-control (seconds: it imports matplotlib)."""
+    num = [0.0] * (order + 1)
+    den = [0.0] * (order + 1)
+    num[-1] = den[-1] = 1.0
+    cn = cd = 1.0
+    for k in range(1, order + 1):
+        cn *= -1.0 * (order - k + 1) / (2 * order - k + 1) / k
+        cd *= 1.0 * (order - k + 1) / (2 * order - k + 1) / k
+        num[order - k] = cn
+        den[order - k] = cd
+    lead = den[0]
+    return [x / lead for x in num], [x / lead for x in den]
+
+
+def companion_realization(
+    num: list[float], den: list[float]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """``(A, B, C, D)`` of the proper SISO ``num/den`` (highest power first, equal degrees)
+    in controller-companion form: the matrices of ``scipy.signal.tf2ss`` (tested to be
+    identical), without importing ``scipy.signal`` (about a second of start-up)."""
+    n_arr, d_arr = np.asarray(num, dtype=float), np.asarray(den, dtype=float)
+    n = d_arr.size - 1
+    if n_arr.size != d_arr.size or n < 1:
+        raise ValueError("num and den must have the same degree, at least 1")
+    d = n_arr[0] / d_arr[0]
+    a = np.zeros((n, n))
+    a[0, :] = -d_arr[1:] / d_arr[0]
+    a[1:, :-1] = np.eye(n - 1)
+    b = np.zeros((n, 1))
+    b[0, 0] = 1.0
+    c = ((n_arr[1:] - d * d_arr[1:]) / d_arr[0]).reshape(1, n)
+    return a, b, c, np.array([[d]])
+
+
 @functools.lru_cache(maxsize=32)
 def _pade_realization(
     delay: float, order: int
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """SISO ``(A, B, C, D)`` of the Padé approximant of ``e^{−sτ}`` (``control.pade``).
+    """SISO ``(A, B, C, D)`` of the Padé approximant of ``e^{−sτ}`` (:func:`pade_coefficients`,
+    in the companion form ``control.tf2ss`` gives without slycot).
 
     Realized for ``τ = 1`` and balanced, then time-scaled (``A/τ``, ``B/τ``): the companion
     form at ``τ = 50 µs`` has entries up to 1e31 and breaks linear solves.
     """
     if order < 1:
         raise ValueError(f"Padé order must be at least 1, got {order}")
-    import control  # python-control imports matplotlib: keep `import lobes` light
     from scipy.linalg import matrix_balance  # scipy.linalg costs ~0.2 s of start-up
 
-    num, den = control.pade(1.0, order)
-    sys = control.tf2ss(num, den)
-    a, b, c, d = (np.asarray(x, dtype=float) for x in (sys.A, sys.B, sys.C, sys.D))
+    a, b, c, d = companion_realization(*pade_coefficients(order))
     _, (scale, _) = matrix_balance(a, permute=False, separate=True)
     a = a * scale[None, :] / scale[:, None]
     b = b / scale[:, None]
