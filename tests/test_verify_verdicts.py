@@ -173,24 +173,88 @@ def _with(tmp_path: Path, name: str, cutting: str = "", sweep: str = "") -> Path
     return path
 
 
-@pytest.mark.parametrize(
-    "cutting",
-    [
-        "  helix_angle_deg: 30\n  tool_diameter_mm: 16\n",
-        "  pitch_angles_deg: [170, 190]\n",
-        "  runout_um: [0, 5]\n  tool_diameter_mm: 16\n  feed_per_tooth_mm: 0.1\n",
-    ],
-)
-def test_verify_simulates_a_cut_feature_its_prediction_leaves_out(tmp_path, cutting) -> None:
-    # The config's zero-order sweep may not model the feature; `lobes verify` simulates it
-    # and says that the printed prediction is the straight-tooth one.
+FEATURES = [
+    "  helix_angle_deg: 30\n  tool_diameter_mm: 16\n",
+    "  pitch_angles_deg: [170, 190]\n",
+    "  runout_um: [0, 5]\n  tool_diameter_mm: 16\n  feed_per_tooth_mm: 0.1\n",
+]
+
+
+@pytest.mark.parametrize("cutting", FEATURES)
+def test_verify_predicts_a_cut_feature_by_the_sdm_of_the_sweep(tmp_path, cutting) -> None:
+    # The zero-order average cannot see a helix, variable pitch or runout; `lobes verify`
+    # predicts by the SDM that models them, the limit that `lobes sweep` with sweep.method
+    # sdm finds at that speed (same steps, depth range and dominant frequency).
     path = _with(tmp_path, "benchmark_1dof_slot.yaml", cutting)
     r = runner.invoke(app, ["verify", str(path), "--spindle-speed-rpm", "10000",
                             "--depth-mm", "0.1", "--revolutions", "8", "--out",
                             str(tmp_path / "out"), "--quiet"])  # fmt: skip
     assert r.exit_code == 0, r.output
     assert r.stdout.startswith("verdict: ")
-    assert "note: the predicted boundary is zero-order's for straight teeth" in r.stdout
+    assert "note: the predicted boundary is" not in r.stdout
+    problem = lobes.build_problem(*lobes.load_config(path), command="verify")
+    one = problem.with_(spindle_speed=np.array([10000 * RPM]))
+    sdm = lobes.run_sweep(one, method="sdm").cases[0].boundary.depth_limit[0]
+    assert f"predicted boundary (semi-discretization) at 10000 rpm: {sdm / MM:.4g} mm" in r.stdout
+    res = verify_point(problem, 10000 * RPM, 0.1 * MM, revolutions=4)
+    assert res.predicted_by == "semi-discretization"
+    assert res.predicted_depth == pytest.approx(sdm, rel=1e-12)
+
+
+def test_straight_teeth_stay_predicted_by_the_zero_order_lobes() -> None:
+    problem = _problem("benchmark_1dof_slot.yaml")
+    res = verify_point(problem, 10000 * RPM, 0.1 * MM, revolutions=4)
+    zoa = lobes.run_sweep(problem.with_(spindle_speed=np.array([10000 * RPM])), method="zoa")
+    assert res.predicted_by == "zero-order"
+    assert res.predicted_depth == zoa.cases[0].boundary.depth_limit[0]
+    assert res.notes == ()
+
+
+def test_a_helix_with_process_damping_keeps_the_zero_order_prediction_and_says_so(
+    tmp_path,
+) -> None:
+    # The several-delay SDM has no process damping: the prediction is the zero-order one with
+    # it, whose average a helix leaves unchanged, and the note says what it leaves out.
+    cutting = FEATURES[0] + "  process_damping_n_per_m: 1.0e5\n"
+    path = _with(tmp_path, "benchmark_1dof_slot.yaml", cutting)
+    problem = lobes.build_problem(*lobes.load_config(path), command="verify")
+    res = verify_point(problem, 10000 * RPM, 0.1 * MM, revolutions=4)
+    assert res.predicted_by == "zero-order"
+    assert res.notes == (
+        "the predicted boundary is zero-order's for straight teeth at uniform pitch: it "
+        "leaves out the helix, which the simulation has",
+    )
+
+
+def test_a_cut_feature_under_speed_variation_is_predicted_at_constant_speed(tmp_path) -> None:
+    # The speed-variation map takes straight teeth only: with a helix the prediction is the
+    # SDM at the mean speed, and the note names the variation it leaves out.
+    sweep = "  spindle_speed_variation: {amplitude_ratio: 0.1, frequency_ratio: 0.1}\n"
+    path = _with(tmp_path, "benchmark_1dof_slot.yaml", FEATURES[0], sweep)
+    problem = lobes.build_problem(*lobes.load_config(path), command="verify")
+    res = verify_point(problem, 10000 * RPM, 0.1 * MM, revolutions=4)
+    constant = verify_point(
+        problem.with_(speed_variation=None), 10000 * RPM, 0.1 * MM, revolutions=4
+    )
+    assert res.predicted_by == "semi-discretization"
+    assert res.predicted_depth == constant.predicted_depth
+    assert (
+        "the predicted boundary is semi-discretization's at constant speed: it leaves out the "
+        "speed variation, which the simulation has"
+    ) in res.notes
+
+
+def test_no_sdm_limit_in_the_searched_range_is_said_so(tmp_path) -> None:
+    # A search range far below the limit: the SDM certifies the cut stable up to it.
+    path = _with(tmp_path, "benchmark_1dof_slot.yaml", FEATURES[0], "  depth_max_mm: 0.05\n")
+    r = runner.invoke(app, ["verify", str(path), "--spindle-speed-rpm", "10000",
+                            "--depth-mm", "0.01", "--revolutions", "4", "--out",
+                            str(tmp_path / "out"), "--quiet"])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    assert (
+        "predicted boundary (semi-discretization) at 10000 rpm: no limit up to 0.05 mm "
+        "(sweep.depth_max_mm)"
+    ) in r.stdout
 
 
 @pytest.mark.slow

@@ -446,7 +446,8 @@ def campbell(
 
 def _verify_lines(res: VerifyResult, spindle_speed_rpm: float) -> list[str]:
     """stdout of `lobes verify`: the verdict line first (the README's contract), then the
-    rotor speed and the zero-order prediction with the ratio of the asked depth to it."""
+    rotor speed and the prediction (by the method that models the cut) with the ratio of the
+    asked depth to it."""
     from lobes.sim.milling_verdict import DIVERGED_DEFLECTION
 
     sim = res.simulation
@@ -471,6 +472,11 @@ def _verify_lines(res: VerifyResult, spindle_speed_rpm: float) -> list[str]:
         lines.append(
             f"predicted boundary ({res.predicted_by}) at {spindle_speed_rpm:g} rpm: "
             f"{res.predicted_depth / MM:.4g} mm; asked depth is {res.depth_ratio:.3g}× that"
+        )
+    elif res.predicted_by != "zero-order":
+        lines.append(
+            f"predicted boundary ({res.predicted_by}) at {spindle_speed_rpm:g} rpm: no limit "
+            f"up to {res.depth_max / MM:g} mm (sweep.depth_max_mm)"
         )
     elif res.absolute_depth < float("inf"):
         lines.append(

@@ -29,6 +29,10 @@ milling tool's elastic range and beyond the air gap of radial AMBs (typically 0.
 
 _AXES = ("xA", "xB", "yA", "yB")
 
+ZOA_METHOD = "zero-order"
+SDM_METHOD = "semi-discretization"
+SSV_METHOD = "semi-discretization with speed variation"
+
 DEFAULT_FEED_PER_TOOTH = 1e-4
 """Feed per tooth [m] of a run whose config gives none (``cutting.feed_per_tooth_mm``): the
 linear boundary does not depend on it, only how far a vibration lifts teeth out of the cut."""
@@ -43,8 +47,9 @@ class VerifyResult:
     depth : float                       axial depth of cut [m]
     controller : str                    '' unless an AMB spindle
     rotor_speed : float | None          [rad/s]; the rotor turns with the cutter (AMB only)
-    predicted_depth : float             ZOA boundary at this spindle speed [m] (inf: no lobe
-                                        computed reaches it)
+    predicted_depth : float             boundary at this spindle speed [m] by
+                                        ``predicted_by`` (inf: no zero-order lobe computed
+                                        reaches it, or no SDM limit up to ``depth_max``)
     absolute_depth : float              ZOA absolute limit [m]: the smallest lobe depth over
                                         the chatter-frequency grid, stable at any speed
     lobes : int                         lobes computed (k = 0 .. lobes − 1)
@@ -52,10 +57,15 @@ class VerifyResult:
     warnings : tuple of str             the run is implausible for the structure (the rotor
                                         beyond a bearing's air gap, a deflection beyond
                                         :data:`PLAUSIBLE_DEFLECTION`)
-    predicted_by : str                  the method behind ``predicted_depth``: 'zero-order',
-                                        or under a speed variation 'semi-discretization
-                                        with speed variation' (the zero-order lobes cannot
-                                        see it)
+    predicted_by : str                  the method behind ``predicted_depth``: 'zero-order'
+                                        for straight teeth at uniform pitch (and with process
+                                        damping); 'semi-discretization' with a helix,
+                                        variable pitch or runout, whose time-varying force
+                                        the zero-order average cannot see; for straight
+                                        teeth under a speed variation 'semi-discretization
+                                        with speed variation'
+    depth_max : float                   the SDM's search range [m]
+                                        (``sweep.depth_max_mm``)
     notes : tuple of str                what the prediction leaves out (a cut feature it does
                                         not model), and how the run was lengthened
     """
@@ -70,8 +80,9 @@ class VerifyResult:
     lobes: int
     teeth: int
     warnings: tuple[str, ...] = ()
-    predicted_by: str = "zero-order"
+    predicted_by: str = ZOA_METHOD
     notes: tuple[str, ...] = ()
+    depth_max: float = float("inf")
 
     def plot(self, title: str = "", *, axes: Any = None) -> Figure:
         """:func:`lobes.plot.verify_figure` of this run (``axes``: its two Axes)."""
@@ -191,8 +202,14 @@ def verify_point(
         predicted = float(lobe_boundary(lobes, np.array([spindle_speed])).depth_limit[0])
     depths = lobes.depth_limit[np.isfinite(lobes.depth_limit)]
     absolute = float(depths.min()) if depths.size else float("inf")
-    by = "zero-order"
-    if variation is not None and cut.straight:
+    by = ZOA_METHOD
+    runout = cut.runout is not None and any(r != 0.0 for r in cut.runout)
+    # The several-delay SDM has no process damping; the zero-order solution takes it (and a
+    # helix leaves its average unchanged).
+    if not cut.straight and cut.process_damping == 0.0:
+        predicted = _sdm_prediction(problem, ss, tool, spindle_speed, predicted, absolute)
+        by = SDM_METHOD
+    elif variation is not None and cut.straight:
         from lobes.stability.ssv import ssv_boundary
 
         guess = predicted if np.isfinite(predicted) else absolute
@@ -202,21 +219,25 @@ def verify_point(
                 problem.settings.sdm_steps, np.array([guess]),
             ).depth_limit[0]
         )  # fmt: skip
-        by = "semi-discretization with speed variation"
+        by = SSV_METHOD
     unmodelled = [
         name
         for name, used in (
-            ("the helix", cut.helix_angle > 0.0),
-            ("the variable pitch", not cut.uniform_pitch),
-            ("the runout", cut.runout is not None and any(r != 0.0 for r in cut.runout)),
-            ("the speed variation", variation is not None and by == "zero-order"),
+            ("the helix", cut.helix_angle > 0.0 and by == ZOA_METHOD),
+            ("the variable pitch", not cut.uniform_pitch and by == ZOA_METHOD),
+            ("the runout", runout and by == ZOA_METHOD),
+            ("the speed variation", variation is not None and by != SSV_METHOD),
         )
         if used
     ]
     if unmodelled:
+        left_out = " and ".join(unmodelled)
+        if by == ZOA_METHOD:
+            what = f"{by}'s for straight teeth at uniform pitch"
+        else:
+            what = f"{by}'s at constant speed"
         notes.append(
-            f"the predicted boundary is {by}'s for straight teeth at uniform pitch: it leaves "
-            f"out {' and '.join(unmodelled)}, which the simulation has"
+            f"the predicted boundary is {what}: it leaves out {left_out}, which the simulation has"
         )
     return VerifyResult(
         sim,
@@ -231,4 +252,33 @@ def verify_point(
         _plausibility(problem, sim),
         by,
         tuple(notes),
+        problem.settings.depth_max,
     )
+
+
+def _sdm_prediction(
+    problem: Problem,
+    ss: StateSpace,
+    tool: Structure,
+    spindle_speed: float,
+    zoa_depth: float,
+    absolute: float,
+) -> float:
+    """The SDM limit [m] at ``spindle_speed`` [rad/s] of a cut with a helix, variable pitch or
+    runout (inf: stable up to ``depth_max``), as `lobes sweep` with ``sweep.method: sdm``
+    finds it: the same steps, depth range, first guess and dominant frequency."""
+    from lobes.stability.methods import dominant_frequency
+    from lobes.stability.sdm import Discretization, sdm_boundary
+
+    w = problem.chatter_freq
+    guess = zoa_depth if np.isfinite(zoa_depth) else absolute
+    b = sdm_boundary(
+        ss,
+        problem.cutting,
+        np.array([spindle_speed]),
+        problem.settings.depth_max,
+        Discretization(problem.settings.sdm_steps),
+        zoa_depth=None if not np.isfinite(guess) else np.array([guess]),
+        near=dominant_frequency(w, tool.frf(w)),
+    )
+    return float(b.depth_limit[0])
