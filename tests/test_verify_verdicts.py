@@ -4,6 +4,7 @@ configs/benchmark_1dof_slot.yaml and configs/benchmark_1dof_ae005.yaml)."""
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from pathlib import Path
 
@@ -13,11 +14,14 @@ from typer.testing import CliRunner
 
 import lobes
 from lobes.cli import app
-from lobes.problem import Problem
+from lobes.cutting import Cutting
+from lobes.problem import Problem, SweepSettings
+from lobes.sim.milling import MillingSimulation
 from lobes.sim.milling_verdict import DIVERGED_DEFLECTION
 from lobes.sim.verify import verify_point
-from lobes.stability.sdm import Discretization, sdm_boundary
-from lobes.units import MM, RPM
+from lobes.stability.sdm import Discretization, sdm_boundary, spectral_radius
+from lobes.structures import ModalStructure, Mode
+from lobes.units import HZ, MM, RPM
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 runner = CliRunner()
@@ -274,3 +278,105 @@ def test_verify_under_speed_variation_predicts_by_the_ssv_map(tmp_path) -> None:
         assert r.stdout.startswith(f"verdict: {verdict}")
         assert "predicted boundary (semi-discretization with speed variation)" in r.stdout
         assert "note: the run was lengthened to 160 revolutions" in r.stdout
+
+
+# Each cut feature on one mode in x (the 1-DOF benchmark's, 5× stiffer for the helix so
+# that its limit, about 13 mm, spans a lag of 0.96 rad along the edge), at a speed where the
+# feature moves the SDM limit by more than the ±10 % band checked: the straight, uniform,
+# runout-free cutter's limit lies below 0.9× the feature's (asserted), so a verdict that
+# ignored the feature would chatter there.
+_MODE = Mode(2 * np.pi * 922.0, 0.011, 1.34005e6)
+_D = 0.016
+FEATURE_CASES = {
+    # 30° helix, 16 mm tool, a_e/D 0.5 at 16000 rpm: a flip lobe, 13.36 mm against 10.36 mm
+    "helix": (
+        ModalStructure(modes_x=(dataclasses.replace(_MODE, stiffness=5 * _MODE.stiffness),)),
+        Cutting(2, 6e8, 1 / 3, 0.5, "down", tool_diameter=_D, helix_angle=np.radians(30.0)),
+        16000.0,
+        60,
+    ),
+    # pitch 160/200° in slotting at 16000 rpm: 0.93 mm against 0.32 mm
+    "pitch": (
+        ModalStructure(modes_x=(_MODE,)),
+        Cutting(2, 6e8, 1 / 3, 1.0, "down", pitch_angles=tuple(np.radians([160.0, 200.0]))),
+        16000.0,
+        200,
+    ),
+    # runout 0/10 µm at f_z 0.05 mm, a_e/D 0.5 at 20000 rpm: the first tooth leaves the last
+    # 13 % of the arc (its chip 50 sin φ − 10 µm against the second's surface), 0.805 mm
+    # against 0.720 mm
+    "runout": (
+        ModalStructure(modes_x=(_MODE,)),
+        Cutting(
+            2, 6e8, 1 / 3, 0.5, "down", tool_diameter=_D, runout=(0.0, 10e-6), feed_per_tooth=5e-5
+        ),
+        20000.0,
+        300,
+    ),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("feature", list(FEATURE_CASES))
+def test_verdict_brackets_the_sdm_limit_of_each_cut_feature(feature: str) -> None:
+    # Two independent routes: the time-domain march (axial slices, each tooth at its own
+    # angle and radius against the surface actually left, teeth leaving the cut) and the
+    # several-delay SDM (docs/theory.md §6, §7). Stable at 0.9×, chatter at 1.1× the SDM
+    # limit, and below it the samples decay at the SDM's leading multiplier per period.
+    structure, cutting, rpm, revolutions = FEATURE_CASES[feature]
+    omega = rpm * RPM
+    problem = Problem.single(
+        structure, cutting, np.array([omega]), np.linspace(600, 1600, 4000) * HZ,
+        settings=SweepSettings(depth_max=0.05),
+    )  # fmt: skip
+    ss, sdm = structure.state_space(), Discretization(160)  # the steps `verify` uses
+    limit = float(sdm_boundary(ss, cutting, np.array([omega]), 0.05, sdm).depth_limit[0])
+    plain = dataclasses.replace(cutting, helix_angle=0.0, pitch_angles=None, runout=None)
+    straight = float(sdm_boundary(ss, plain, np.array([omega]), 0.05, sdm).depth_limit[0])
+    assert straight < 0.9 * limit
+    rho, _ = spectral_radius(ss, cutting, omega, 0.9 * limit, sdm)
+    for factor, verdict in ((0.9, "stable"), (1.1, "chatter")):
+        res = verify_point(problem, omega, factor * limit, revolutions=revolutions)
+        assert res.predicted_by == "semi-discretization"
+        assert res.predicted_depth == pytest.approx(limit, rel=1e-4)
+        sim = res.simulation
+        assert sim.verdict == verdict, (factor, sim.verdict, sim.decay, sim.unsettled)
+        if verdict == "stable":
+            assert sim.decay == pytest.approx(rho, abs=0.01)
+
+
+def _tooth_to_tooth(sim: MillingSimulation) -> float:
+    """Largest |x(t) − x(t − T)| [m] over the last four revolutions of a 2-tooth run."""
+    m, x = sim.steps_per_tooth, sim.displacement[:, 0]
+    last = x[x.size - 1 - 8 * m : x.size - 1]
+    return float(np.abs(last[m:] - last[:-m]).max())
+
+
+@pytest.mark.slow
+def test_runout_boundary_departs_where_a_spindle_harmonic_meets_the_mode() -> None:
+    # The linear boundary with runout takes the engagement of a rigid tool (docs/theory.md
+    # §10). Runout forces the tool once per revolution; at 18000 rpm its third harmonic,
+    # 900 Hz, sits on the 922 Hz mode, and regeneration doubles it (1.5 vibrations per tooth
+    # period): at half the linear limit the forced tooth-to-tooth difference is many times
+    # the 10 µm runout, so the forced response alone lifts teeth out of the cut and the run
+    # chatters below the linear limit. At 20000 rpm (the case above) it stays near the runout.
+    structure, cutting, _, revolutions = FEATURE_CASES["runout"]
+    ss = structure.state_space()
+    runout = 10e-6
+    diffs = {}
+    for rpm, factor in ((18000.0, 0.5), (20000.0, 0.9)):
+        omega = rpm * RPM
+        limit = float(
+            sdm_boundary(ss, cutting, np.array([omega]), 0.05, Discretization(160)).depth_limit[0]
+        )
+        problem = Problem.single(
+            structure, cutting, np.array([omega]), np.linspace(600, 1600, 4000) * HZ
+        )
+        sim = verify_point(problem, omega, factor * limit, revolutions=revolutions).simulation
+        assert sim.verdict == "stable", (rpm, sim.verdict)
+        diffs[rpm] = _tooth_to_tooth(sim)
+        if rpm == 18000.0:
+            deeper = verify_point(problem, omega, 0.9 * limit, revolutions=revolutions)
+            assert deeper.simulation.verdict == "chatter"
+    assert diffs[18000.0] > 5 * runout
+    assert diffs[20000.0] < 1.5 * runout
