@@ -185,7 +185,8 @@ def _models() -> list[type[BaseModel]]:
     while todo:
         cls = todo.pop()
         for sub in cls.__subclasses__():
-            if sub.__module__ in (schema.__name__, simulation.__name__):
+            # lobes.config.schema and its section modules (schema_amb, schema_sweep, ...)
+            if sub.__module__.startswith(schema.__name__) or sub.__module__ == simulation.__name__:
                 found.append(sub)
             todo.append(sub)
     return sorted(set(found), key=lambda c: c.__name__)

@@ -1,4 +1,5 @@
-"""The one pydantic base of every config model, and its strict, bounded number types.
+"""The one pydantic base of every config model, its strict, bounded number types, and the
+ranges the schema's fields share.
 
 Numbers in a config are strict: a boolean is not a number (``teeth: true`` is an error, not
 one tooth), a float must be finite (no ``.inf``, ``.nan`` or ``1e400``), an integer field
@@ -14,7 +15,29 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, Strict
 
-__all__ = ["ConfigModel", "Count", "FieldError", "Flag", "Real", "bounded"]
+__all__ = [
+    "F_MAX",
+    "F_MIN",
+    "K_MAX",
+    "K_MIN",
+    "RPM_MAX",
+    "X_MAX",
+    "ZETA_MIN",
+    "ConfigModel",
+    "Count",
+    "FieldError",
+    "Flag",
+    "Real",
+    "bounded",
+]
+
+# Ranges shared by many fields: wide enough for any machine tool, narrow enough that the
+# products and squares in the library stay finite and well above round-off.
+F_MIN, F_MAX = 1e-3, 1e6  # frequency [Hz]
+RPM_MAX = 1e6  # speed [rpm]; RangeConfig's F_MAX bounds the spindle speeds alike
+K_MIN, K_MAX = 1e-3, 1e12  # stiffness [N/m], [N m/rad]
+X_MAX = 10.0  # axial position from the centre of mass [m]
+ZETA_MIN = 1e-10  # damping ratio: light damping (issue of ζ = 1e-9) stays representable
 
 
 class ConfigModel(BaseModel):

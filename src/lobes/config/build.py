@@ -33,17 +33,16 @@ from lobes.chatter_grid import chatter_grid, modal_band
 from lobes.config.load import located
 from lobes.config.measured import build_measured
 from lobes.config.plausible import unit_warnings
-from lobes.config.schema import (
-    AmbSpindleConfig,
-    Config,
+from lobes.config.schema import Config
+from lobes.config.schema_amb import AmbSpindleConfig
+from lobes.config.schema_controller import (
     ControllerConfig,
     FilterConfig,
     ModalGainsConfig,
-    ModeConfig,
-    ModesConfig,
-    RangeConfig,
     TargetConfig,
 )
+from lobes.config.schema_modes import ModeConfig, ModesConfig
+from lobes.config.schema_sweep import RangeConfig
 from lobes.config.simulation import SimulationConfig, build_output_feedback_controller
 from lobes.cutting import Cutting, SpeedVariation
 from lobes.errors import InputError, UnstableLoopError

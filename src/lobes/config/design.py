@@ -16,6 +16,7 @@ from pydantic import (
     model_validator,
 )
 
+from lobes.config import schema_controller
 from lobes.config.base import ConfigModel, FieldError, Real, bounded
 
 __all__ = [
@@ -96,13 +97,12 @@ _CONTROLLER_FIELD = {
     "ki_a_per_ms": ("DecentralizedConfig", "ki_a_per_ms"),
     "derivative_filter_hz": ("ModalConfig", "derivative_filter_hz"),
 }
-"""The controller field (model and key in lobes.config.schema) each bound's values fill."""
+"""The controller field (model and key in lobes.config.schema_controller) each bound's values
+fill."""
 
 
 def _controller_model(name: str) -> type[BaseModel]:
-    from lobes.config import schema  # imports this module: looked up when validating
-
-    model: type[BaseModel] = getattr(schema, name)
+    model: type[BaseModel] = getattr(schema_controller, name)
     return model
 
 
@@ -200,7 +200,8 @@ _FILTER_MODEL = {
     "LowPassSearchConfig": "LowPassConfig",
     "LeadLagSearchConfig": "LeadLagConfig",
 }
-"""The controller filter model (lobes.config.schema) whose field ranges each one keeps."""
+"""The controller filter model (lobes.config.schema_controller) whose field ranges each one
+keeps."""
 
 
 class FilterSearchConfig(ConfigModel):

@@ -24,7 +24,8 @@ from lobes.structures_speed import SpeedDependentFRF
 from lobes.units import HZ, RPM
 
 if TYPE_CHECKING:
-    from lobes.config.schema import StructureConfig, SweepConfig
+    from lobes.config.schema import StructureConfig
+    from lobes.config.schema_sweep import SweepConfig
 
 __all__ = [
     "FitConfig",

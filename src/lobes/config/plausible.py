@@ -11,7 +11,8 @@ from lobes.ranges import implausible
 
 if TYPE_CHECKING:
     from lobes.config.load import Path_
-    from lobes.config.schema import Config, ModesConfig
+    from lobes.config.schema import Config
+    from lobes.config.schema_modes import ModesConfig
 
 __all__ = ["unit_warnings"]
 
