@@ -75,7 +75,7 @@ def test_no_harmonics_is_the_zero_order_solution(one_dof: ModalStructure) -> Non
 
 
 def test_inverse_iteration_finds_the_eigenvector_of_each_root() -> None:
-    from lobes.stability.multi_frequency import _eigenvector
+    from lobes.stability.multi_frequency_scan import _eigenvector
 
     rng = np.random.default_rng(3)
     blk = rng.standard_normal((40, 21, 21)) + 1j * rng.standard_normal((40, 21, 21))
@@ -96,7 +96,7 @@ def test_one_flexible_direction_gives_the_full_solution(
 ) -> None:
     """A tool flexible in x only is solved on the x rows alone (half the matrix); forcing
     both directions gives the same limits, kinds and chatter frequencies."""
-    import lobes.stability.multi_frequency as mf
+    import lobes.stability.multi_frequency_scan as mf
 
     cut = Cutting(2, 6e8, 1 / 3, 0.05, "down")
     w = np.linspace(600, 1600, 4000) * HZ
@@ -178,9 +178,9 @@ def test_pruned_refinement_gives_the_boundary_of_every_crossing(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     """Only the crossings whose bracket ends could beat the best root at their speed are
-    refined (multi_frequency._PRUNE): on the Qiao & Tang (2020) spindle, where a speed
+    refined (multi_frequency_scan._PRUNE): on the Qiao & Tang (2020) spindle, where a speed
     has ~180 crossings, the boundary equals the one from refining them all, bit for bit."""
-    import lobes.stability.multi_frequency as mf
+    import lobes.stability.multi_frequency_scan as mf
 
     cfg, folder = lobes.load_config(ROOT / "configs/qiao2020_amb_spindle.yaml")
     problem = lobes.build_problem(cfg, folder)
