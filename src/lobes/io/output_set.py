@@ -58,6 +58,7 @@ __all__ = [
     "Warn",
     "migrate_old_store",
     "remove_dead_temporaries",
+    "run_record",
     "temporary_name",
     "write_set",
 ]
@@ -77,6 +78,29 @@ _TEMPORARY = re.compile(r"\.(?P<name>.+)\.(?P<pid>[0-9]+)-[0-9a-f]{8}\.tmp")
 
 Warn = Callable[[str], None]
 Writer = Callable[[Path], Any]
+
+
+def run_record(
+    name: str,
+    config: dict[str, Any],
+    warnings: tuple[str, ...] | list[str],
+    wall_time: dict[str, float],
+    **extra: Any,
+) -> dict[str, Any]:
+    """The content of run.json, for every command that writes one: the package version,
+    the name, the resolved config (provenance), warnings, wall time per stage [s], and
+    the command's own ``extra`` entries. The writer adds ``command`` and ``files``."""
+    from lobes import __version__
+
+    return {
+        "version": __version__,
+        "name": name,
+        **{k: v for k, v in extra.items() if k in ("method", "method_note")},
+        "config": config,
+        "warnings": list(warnings),
+        "wall_time_s": wall_time,
+        **{k: v for k, v in extra.items() if k not in ("method", "method_note")},
+    }
 
 
 def write_set(
