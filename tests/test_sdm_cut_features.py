@@ -158,3 +158,30 @@ def test_alternating_pitch_map_over_a_revolution_is_its_half_revolution_map_squa
     mu2 = delay_maps(ss, whole, whole.dtheta / omega, depth).leading("arnoldi")
     # μ and its conjugate are both multipliers: either may come first.
     assert min(abs(mu2 - mu**2), abs(mu2 - np.conj(mu**2))) < 1e-9 * abs(mu2)
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        {"teeth": 2, "ae": 1.0, "pitch_angles": (np.radians(160.0), np.radians(200.0))},
+        {"teeth": 4, "ae": 0.5, "pitch_angles": tuple(np.radians([70.0, 110.0, 70.0, 110.0]))},
+        {"teeth": 3, "ae": 0.3, "runout": (20e-6, 0.0, -10e-6), "feed_per_tooth": 1e-4},
+    ],
+)
+def test_delay_norm_bound_certifies_only_maps_inside_its_radius(kw):
+    from lobes.stability.sdm_delays import _Maps
+    from lobes.stability.sdm_map import _CERT_RADIUS
+
+    ss, c = TWO_DOF.state_space(), cut(**kw)
+    for omega in np.array([6000.0, 14000.0]) * RPM:
+        maps = _Maps(ss, c, 24, omega)
+        assert maps.assembly is not None
+        assert maps.assembly.bound is not None
+        depths = 10e-3 * np.geomspace(1e-4, 1.0, 30)
+        certified = maps.assembly.bound.certified(depths)
+        rho = np.array([abs(maps.at(float(a)).leading("dense")) for a in depths])
+        # A proof, never a guess: every certified depth has every multiplier inside R.
+        assert np.all(rho[certified] < _CERT_RADIUS)
+        # Useful: the lowest depths (ρ at most a little above the free structure's) pass.
+        assert certified[:3].all()
+        assert not certified[rho >= 1.0].any()

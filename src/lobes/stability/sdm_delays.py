@@ -50,6 +50,7 @@ from numpy.typing import NDArray
 from lobes.cutting import Cutting
 from lobes.engagement import engagement, tooth_matrices, tooth_offsets
 from lobes.stability.sdm_map import (
+    _CERT_RADIUS,
     DENSE_MAX_DIM,
     Period,
     Schedule,
@@ -312,6 +313,107 @@ def _compressed(
 
 
 @dataclass(frozen=True)
+class DelayBound:
+    """A norm bound on the one-period map's multipliers, for any depth without a solve.
+
+    Step i's equation is ``Σ_g (B⁰_ig + b·B_ig) x_g = 0`` over global nodes g ≤ i + 1 (the
+    previous period's g < 0), with ``B⁰`` the identity at g = i + 1 and ``−Φ_i`` at g = i. A
+    multiplier μ's eigenvector has ``x_g = x_{g+M}/μ``, so ``y_i = μ^{−i/M} x_i`` is
+    M-periodic and ``y_{i+1} = μ^{−1/M} D_i⁻¹ [(Φ_i − b B_ii) y_i − b Σ_g μ^{(g−i)/M} B_ig
+    y_{g mod M}]`` with ``D_i = I + b B_{i,i+1}``. In the eigenbasis of A with the max norm
+    (``‖Φ_i‖ = e^{σ h_i}``), for |μ| ≥ R the norms ``η_i = ‖y_i‖`` satisfy ``η ≤ Γη``
+    elementwise, Γ ≥ 0 (M×M, from ``‖B_ig‖`` and ``1/(1 − b‖B_{i,i+1}‖)``). If a sweep in
+    node order (earlier nodes' new values, later ones' old: ``(I − Γ_<) w' = Γ_≥ w``) gives
+    ``w' < w`` elementwise for some w > 0, then η = 0 (η ≤ t·w implies η ≤ t·w', so t = 0):
+    no multiplier with |μ| ≥ R. The same R as :func:`~lobes.stability.sdm_map.
+    certified_stable`; it only certifies depths well below the lobes.
+
+    phi, p, q : (M,)          ``‖Φ_i‖``, ``‖B_ii‖``, ``‖B_{i,i+1}‖`` (per m of depth)
+    row, col : (K,) int       the other terms' sweep positions (node i + 1 and node g mod M,
+                              node 0 last: position M − 1)
+    step, w : (K,)            their step i and ``‖B_ig‖·R^{−(i−g)/M}`` (per m of depth)
+    """
+
+    phi: NDArray[np.float64]
+    p: NDArray[np.float64]
+    q: NDArray[np.float64]
+    row: NDArray[np.int_]
+    col: NDArray[np.int_]
+    step: NDArray[np.int_]
+    w: NDArray[np.float64]
+
+    @staticmethod
+    def build(
+        a: NDArray[np.float64],
+        phi: NDArray[np.float64],
+        step: NDArray[np.int_],
+        node: NDArray[np.int_],
+        lin: NDArray[np.float64],
+    ) -> DelayBound | None:
+        """From the per-depth blocks ``lin`` (K, n, n) of step ``step`` on global node
+        ``node``; None if A's eigenbasis is not trusted (``modal_basis``)."""
+        v, v_inv = modal_basis(a)
+        if not np.isfinite(v_inv).all():
+            return None
+        m = phi.shape[0]
+
+        def norm(x: NDArray[np.float64]) -> NDArray[np.float64]:
+            return np.asarray(np.abs(v_inv @ x @ v).sum(axis=-1).max(axis=-1), dtype=float)
+
+        key, inverse = np.unique(step * (2 * m + 2) + (node + m + 1), return_inverse=True)
+        summed = np.zeros((key.size, *lin.shape[1:]))
+        np.add.at(summed, inverse, lin)
+        i = key // (2 * m + 2)
+        g = key % (2 * m + 2) - m - 1
+        size = norm(summed)
+        p, q = np.zeros(m), np.zeros(m)
+        p[i[g == i]] = size[g == i]
+        q[i[g == i + 1]] = size[g == i + 1]
+        other = (g != i) & (g != i + 1) & (size > 0.0)
+        i, g = i[other], g[other]
+        pos = (np.arange(m) - 1) % m  # node ↦ sweep position (node 0 last)
+        return DelayBound(
+            norm(phi), p, q, pos[(i + 1) % m], pos[np.mod(g, m)], i,
+            size[other] * _CERT_RADIUS ** (-(i - g) / m),
+        )  # fmt: skip
+
+    def certified(self, depth: NDArray[np.float64], sweeps: int = 4) -> NDArray[np.bool_]:
+        """Whether the bound proves ρ < R at each depth [m]."""
+        m = self.phi.size
+        out = np.zeros(np.shape(depth), dtype=bool)
+        chain_col = (np.arange(m) + m - 1) % m  # node i's position, row: node i + 1's
+        rows = np.concatenate([np.arange(m), self.row])
+        cols = np.concatenate([chain_col, self.col])
+        lower = cols < rows
+        flat = np.asarray(depth, dtype=float).ravel()
+        for j in np.argsort(flat, kind="stable"):
+            b = float(flat[j])
+            den = 1.0 - b * self.q
+            if not np.all(den > 0.0):
+                break
+            f = _CERT_RADIUS ** (-1.0 / m) / den
+            data = np.concatenate([f * (self.phi + b * self.p), f[self.step] * b * self.w])
+            lo = scipy.sparse.csr_matrix(
+                (-data[lower], (rows[lower], cols[lower])), shape=(m, m)
+            ) + scipy.sparse.identity(m, format="csr")
+            up = scipy.sparse.csr_matrix((data[~lower], (rows[~lower], cols[~lower])), (m, m))
+            lu = scipy.sparse.linalg.splu(lo.tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0)
+            w = np.ones(m)
+            for _ in range(sweeps):
+                new = lu.solve(up @ w)
+                if np.all(new < w):
+                    out.flat[j] = True
+                    break
+                w = new / np.max(new)
+                if not np.all(w > 0.0):
+                    break
+            if not out.flat[j]:
+                # The bound grows with the depth: the deeper ones would fail as well.
+                break
+        return out
+
+
+@dataclass(frozen=True)
 class DelayAssembly:
     """The one-period map's sparse system at one speed, affine in the depth: the entries of
     ``L`` and ``R`` are ``const + b·lin`` (the exponentials do not depend on b, every cutting
@@ -330,6 +432,7 @@ class DelayAssembly:
     lin_r: NDArray[np.float64]
     c: NDArray[np.float64]
     period: float
+    bound: DelayBound | None = None
 
     def at(self, depth: float) -> DelayPeriod:
         size_l, size_r = self.pattern_l[0].size, self.pattern_r[0].size
@@ -380,6 +483,11 @@ def delay_assembly(
     cols_r: list[NDArray[np.int_]] = []
     const_r: list[NDArray[np.float64]] = []
     lin_r: list[NDArray[np.float64]] = []
+    # Per unit depth, the coefficient block of each step's equation on x at global node g
+    # (negative: the previous period), for the norm bound (:class:`DelayBound`).
+    bound_i: list[NDArray[np.int_]] = []
+    bound_g: list[NDArray[np.int_]] = []
+    bound_lin: list[NDArray[np.float64]] = []
     steps = np.arange(m)
     ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
     ir, jr = np.meshgrid(np.arange(n), np.arange(r), indexing="ij")
@@ -391,6 +499,9 @@ def delay_assembly(
         """Blocks const + b·lin (k, n, n) at row block i, on x at global node ``node`` ≥ 0:
         in L for node ≥ 1, moved to R (negated) for node 0 (x_0, an unknown of z)."""
         cst = np.zeros_like(lin) if const is None else const
+        bound_i.append(i)
+        bound_g.append(node)
+        bound_lin.append(lin)
         inner = node >= 1
         if inner.any():
             rows_l.append((i[inner, None, None] * n + ii).ravel())
@@ -419,6 +530,9 @@ def delay_assembly(
                 i, nd = steps[use], node[use]
                 past = nd < 0  # the previous period: v at node nd + M, in R
                 if past.any():
+                    bound_i.append(i[past])
+                    bound_g.append(nd[past])
+                    bound_lin.append(blk[past] @ c)
                     rows_r.append((i[past, None, None] * n + ir).ravel())
                     cols_r.append((n + (nd[past] + m)[:, None, None] * r + jr).ravel())
                     const_r.append(np.zeros(blk[past].size))
@@ -436,6 +550,10 @@ def delay_assembly(
         slot_l, (pattern_l[0], pattern_l[1]), np.concatenate(const_l), np.concatenate(lin_l),
         slot_r, (pattern_r[0], pattern_r[1]), np.concatenate(const_r), np.concatenate(lin_r),
         c, float(h.sum()),
+        DelayBound.build(
+            np.asarray(ss.a, float), phi, np.concatenate(bound_i), np.concatenate(bound_g),
+            np.concatenate(bound_lin),
+        ),
     )  # fmt: skip
 
 
@@ -502,6 +620,9 @@ class DelaySearch(Search):
         return None
 
     def _stable(self, depth: NDArray[np.float64]) -> bool:
+        bound = None if self.maps.assembly is None else self.maps.assembly.bound
+        if bound is not None:
+            depth = depth[~bound.certified(depth)]
         # The scan that follows a "no" evaluates the same depths: cache them.
         return bool(np.all(self.rho([self.index_of(float(a)) for a in depth]) < 1.0))
 
