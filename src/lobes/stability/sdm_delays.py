@@ -378,38 +378,49 @@ class DelayBound:
         )  # fmt: skip
 
     def certified(self, depth: NDArray[np.float64], sweeps: int = 4) -> NDArray[np.bool_]:
-        """Whether the bound proves ρ < R at each depth [m]."""
+        """Whether the bound proves ρ < R at each depth [m] (ascending; after the first
+        depth it cannot certify it stops: the bound grows with the depth)."""
         m = self.phi.size
         out = np.zeros(np.shape(depth), dtype=bool)
-        chain_col = (np.arange(m) + m - 1) % m  # node i's position, row: node i + 1's
+        chain_col = (np.arange(m) + m - 1) % m  # node i's position; the row is node i + 1's
         rows = np.concatenate([np.arange(m), self.row])
         cols = np.concatenate([chain_col, self.col])
+        step = np.concatenate([np.arange(m), self.step])
         lower = cols < rows
+        # Fixed patterns, filled per depth: I − Γ_< (CSC) and Γ_≥ (CSR).
+        diag = np.arange(m)
+        slot_l, *pat_l = _compressed(
+            np.concatenate([diag, rows[lower]]), np.concatenate([diag, cols[lower]]), (m, m),
+            by_column=True,
+        )  # fmt: skip
+        slot_u, *pat_u = _compressed(rows[~lower], cols[~lower], (m, m), by_column=False)
+        ones = np.ones(m)
+        w = np.ones(m)
         flat = np.asarray(depth, dtype=float).ravel()
         for j in np.argsort(flat, kind="stable"):
             b = float(flat[j])
             den = 1.0 - b * self.q
             if not np.all(den > 0.0):
                 break
-            f = _CERT_RADIUS ** (-1.0 / m) / den
-            data = np.concatenate([f * (self.phi + b * self.p), f[self.step] * b * self.w])
-            lo = scipy.sparse.csr_matrix(
-                (-data[lower], (rows[lower], cols[lower])), shape=(m, m)
-            ) + scipy.sparse.identity(m, format="csr")
-            up = scipy.sparse.csr_matrix((data[~lower], (rows[~lower], cols[~lower])), (m, m))
-            lu = scipy.sparse.linalg.splu(lo.tocsc(), permc_spec="NATURAL", diag_pivot_thresh=0.0)
-            w = np.ones(m)
+            f = (_CERT_RADIUS ** (-1.0 / m) / den)[step]
+            data = f * np.concatenate([self.phi + b * self.p, b * self.w])
+            dl = np.bincount(slot_l, np.concatenate([ones, -data[lower]]), minlength=pat_l[0].size)
+            du = np.bincount(slot_u, data[~lower], minlength=pat_u[0].size)
+            lo = scipy.sparse.csc_matrix((dl, *pat_l), shape=(m, m))
+            up = scipy.sparse.csr_matrix((du, *pat_u), shape=(m, m))
+            lu = scipy.sparse.linalg.splu(lo, permc_spec="NATURAL", diag_pivot_thresh=0.0)
+            # From the last depth's vector: the Perron vectors of nearby depths are close.
             for _ in range(sweeps):
                 new = lu.solve(up @ w)
                 if np.all(new < w):
                     out.flat[j] = True
                     break
-                w = new / np.max(new)
-                if not np.all(w > 0.0):
+                if not np.all(new > 0.0):
                     break
+                w = new / np.max(new)
             if not out.flat[j]:
-                # The bound grows with the depth: the deeper ones would fail as well.
                 break
+            w = new / np.max(new)
         return out
 
 
@@ -432,7 +443,18 @@ class DelayAssembly:
     lin_r: NDArray[np.float64]
     c: NDArray[np.float64]
     period: float
-    bound: DelayBound | None = None
+    # (A, Φ, step, node, block): the per-depth blocks of each step's equation on x at
+    # global node g (negative: the previous period), for :attr:`bound`.
+    bound_terms: tuple[NDArray[np.float64], ...] | None = None
+
+    @functools.cached_property
+    def bound(self) -> DelayBound | None:
+        """The norm bound (:class:`DelayBound`), built on first use (the island check's
+        map needs it, the others do not)."""
+        if self.bound_terms is None:
+            return None
+        a, phi, step, node, lin = self.bound_terms
+        return DelayBound.build(a, phi, step.astype(int), node.astype(int), lin)
 
     def at(self, depth: float) -> DelayPeriod:
         size_l, size_r = self.pattern_l[0].size, self.pattern_r[0].size
@@ -550,7 +572,7 @@ def delay_assembly(
         slot_l, (pattern_l[0], pattern_l[1]), np.concatenate(const_l), np.concatenate(lin_l),
         slot_r, (pattern_r[0], pattern_r[1]), np.concatenate(const_r), np.concatenate(lin_r),
         c, float(h.sum()),
-        DelayBound.build(
+        (
             np.asarray(ss.a, float), phi, np.concatenate(bound_i), np.concatenate(bound_g),
             np.concatenate(bound_lin),
         ),
