@@ -185,3 +185,20 @@ def test_delay_norm_bound_certifies_only_maps_inside_its_radius(kw):
         # Useful: the lowest depths (ρ at most a little above the free structure's) pass.
         assert certified[:3].all()
         assert not certified[rho >= 1.0].any()
+
+
+@pytest.mark.parametrize("structure", [ONE_DOF, TWO_DOF])
+def test_helix_certificate_in_closed_form_is_the_batched_one(structure):
+    from lobes.stability.sdm_delays import HelixSearch, _certified, _Maps
+    from lobes.stability.sdm_map import certified_stable
+
+    ss = structure.state_space()
+    for ae in (1.0, 0.3):
+        c = cut(teeth=3, ae=ae, helix_angle=np.radians(35.0))
+        search = HelixSearch(_Maps(ss, c, 24, 11000 * RPM), 10e-3, EXACT, 1e-4)
+        depths = 10e-3 * np.geomspace(1e-4, 1.0, 25)
+        closed = [_certified(search.per_at(float(a)), float(a)) for a in depths]
+        batched = [certified_stable(search.per_at(float(a)), np.array([a]))[0] for a in depths]
+        assert closed == batched
+        assert any(closed)
+        assert not all(closed)
