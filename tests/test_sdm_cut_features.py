@@ -202,3 +202,33 @@ def test_helix_certificate_in_closed_form_is_the_batched_one(structure):
         assert closed == batched
         assert any(closed)
         assert not all(closed)
+
+
+@pytest.mark.slow
+def test_helix_root_by_depth_secant_is_the_newton_root():
+    from lobes.stability.sdm_delays import HelixSearch, _Maps
+
+    ss = TWO_DOF.state_space()
+    c = cut(teeth=4, ae=0.5, helix_angle=np.radians(30.0))
+    method = Discretization(steps=40)
+    agree = 0
+    for omega in np.linspace(6000.0, 24000.0, 7) * RPM:
+        roots = []
+        for secant in (False, True):
+            search = HelixSearch(_Maps(ss, c, 40, omega), 20e-3, method, 1e-4)
+            search.secant = secant
+            k = search.scan()
+            assert k is not None
+            assert k >= 0
+            roots.append(search._root(float(search.fine[k]), float(search.fine[k + 1]), k))
+        newton, secant_root = roots
+        assert secant_root is not None
+        if newton is not None:
+            np.testing.assert_allclose(secant_root[0], newton[0], rtol=1e-9)
+            assert abs(secant_root[1] - newton[1]) < 1e-7
+            agree += 1
+        # Either way, the multiplier crosses the unit circle there.
+        a = secant_root[0]
+        rho = [abs(search.maps.at(a * f).leading("dense")) for f in (1 - 1e-5, 1 + 1e-5)]
+        assert rho[0] < 1.0 < rho[1]
+    assert agree >= 3

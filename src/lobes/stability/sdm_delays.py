@@ -706,6 +706,7 @@ class HelixSearch(Search):
 
     def __init__(self, maps: _Maps, depth_max: float, method: Discretization, rtol: float) -> None:
         self.maps = maps
+        self.secant = True
         self.pers: dict[float, Period] = {}
         self.per = self.per_at(depth_max)
         dim = self.per.c.shape[1] + self.per.c.shape[0] * self.per.schedule.cut.size
@@ -741,7 +742,8 @@ class HelixSearch(Search):
                 ]
             )
 
-        return char_root(char, lo, hi, self.cache[k + 1], self.cache.get(k), self.rtol)
+        found = self.cache[k + 1], self.cache.get(k)
+        return char_root(char, lo, hi, *found, self.rtol, depth_secant=self.secant)
 
     def _stable(self, depth: NDArray[np.float64]) -> bool:
         for a in depth:

@@ -71,10 +71,16 @@ def char_root(
     at_hi: tuple[float, complex],
     at_lo: tuple[float, complex] | None,
     rtol: float,
+    depth_secant: bool = False,
 ) -> tuple[float, complex] | None:
     """Root of the characteristic function ``char(depth, θ)`` (:func:`characteristic_function`
     of a map) in the depth cell [lo, hi] [m] for the critical multiplier found at ``hi``;
-    None if it is not found there (the caller falls back)."""
+    None if it is not found there (the caller falls back).
+
+    ``depth_secant``: for maps rebuilt at every depth (a helix), the Hopf Newton's depth
+    derivative comes from the previous iterate (a secant, corrected by the θ derivative)
+    after the first step, so that each iteration asks for one new depth, not two; the θ
+    derivative stays a difference at the same depth. Same root, to the same 1e-10."""
     rho_hi, mu_hi = at_hi
     if not np.isfinite(rho_hi) or lo <= 0 or at_lo is None:
         return None
@@ -93,11 +99,22 @@ def char_root(
     a = lo + (hi - lo) * (0.0 - np.log(rho_lo)) / (np.log(rho_hi) - np.log(rho_lo))
     th = abs(float(np.angle(mu_hi)))
     th0 = th
-    for _ in range(_NEWTON_MAX):
+    prev: tuple[float, float, complex, complex] | None = None
+    for _ in range(2 * _NEWTON_MAX if depth_secant else _NEWTON_MAX):
         da, dt = 1e-7 * a, 1e-7
-        f0, fa, ft = char(np.array([a, a + da, a]), np.array([th, th, th + dt]))
-        jac = np.array([[(fa - f0).real / da, (ft - f0).real / dt],
-                        [(fa - f0).imag / da, (ft - f0).imag / dt]])  # fmt: skip
+        if prev is None or a == prev[0]:
+            f0, fa, ft = char(np.array([a, a + da, a]), np.array([th, th, th + dt]))
+            dfa = fa - f0
+            col_a = (dfa.real / da, dfa.imag / da)
+        else:
+            f0, ft = char(np.array([a, a]), np.array([th, th + dt]))
+            a_p, th_p, f_p, dft_p = prev
+            dfa = f0 - f_p - 0.5 * (dft_p + (ft - f0) / dt) * (th - th_p)
+            col_a = (dfa.real / (a - a_p), dfa.imag / (a - a_p))
+        if depth_secant:
+            prev = (a, th, complex(f0), complex((ft - f0) / dt))
+        jac = np.array([[col_a[0], (ft - f0).real / dt],
+                        [col_a[1], (ft - f0).imag / dt]])  # fmt: skip
         try:
             step = np.linalg.solve(jac, -np.array([f0.real, f0.imag]))
         except np.linalg.LinAlgError:
