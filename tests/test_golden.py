@@ -8,9 +8,12 @@ Regenerated on purpose since: qiao2020_design (the light-damping grid refinement
 both speed-consistent configs when the consistent boundary began to refine its nodes
 (qiao2020_amb_spindle moved by at most 0.05%, qiao2020_design by 0.65% at its barely damped
 controller; the worst error against the exact per-speed solution is unchanged,
-benchmarks/consistent_nodes.py). Written when its config was added: qiao2020_filters,
-variable_pitch, speed_variation (its varied boundary to 1e-3: that root search's tolerance
-is 1e-4 and it continues from the neighbouring speed, whose chunk on the process pool depends
+benchmarks/consistent_nodes.py), and variable_pitch when the several-delay SDM began to
+solve its crossing by interpolation of log ρ (until the estimate moves by less than 1e-5
+relative) instead of ``brentq`` to its 1e-4 tolerance (moved by at most 3.9e-5, chatter
+frequencies by 5.2e-6). Written when its config was added: qiao2020_filters, variable_pitch,
+speed_variation (its varied boundary to 1e-3: that root search's tolerance is 1e-4 and it
+continues from the neighbouring speed, whose chunk on the process pool depends
 on the cores).
 """
 

@@ -232,3 +232,42 @@ def test_helix_root_by_depth_secant_is_the_newton_root():
         rho = [abs(search.maps.at(a * f).leading("dense")) for f in (1 - 1e-5, 1 + 1e-5)]
         assert rho[0] < 1.0 < rho[1]
     assert agree >= 3
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "kw",
+    [
+        {"teeth": 2, "ae": 1.0, "pitch_angles": (np.radians(160.0), np.radians(200.0))},
+        {"teeth": 4, "ae": 0.5, "pitch_angles": tuple(np.radians([70.0, 110.0, 70.0, 110.0]))},
+    ],
+)
+def test_several_delay_root_by_interpolation_is_the_crossing_of_rho(kw):
+    from scipy.optimize import brentq
+
+    from lobes.stability.sdm_delays import DelaySearch, _Maps
+
+    ss, c = TWO_DOF.state_space(), cut(**kw)
+    method = Discretization(steps=24)
+    found = 0
+    for omega in np.linspace(6000.0, 24000.0, 5) * RPM:
+        search = DelaySearch(_Maps(ss, c, 24, omega), 20e-3, method, 1e-4)
+        k = search.scan()
+        assert k is not None
+        if k < 0:
+            continue
+        lo, hi = float(search.fine[k]), float(search.fine[k + 1])
+        root = search._root(lo, hi, k)
+        if root is None:
+            continue
+        found += 1
+        # The crossing to 1e-12 by bisection-type brentq on the same map's ρ − 1.
+        maps = search.maps
+
+        def excess(a: float, maps: _Maps = maps) -> float:
+            return abs(maps.at(a).leading("dense")) - 1.0
+
+        exact = brentq(excess, lo, hi, xtol=1e-15, rtol=1e-12)
+        np.testing.assert_allclose(root[0], exact, rtol=1e-6)
+        assert abs(abs(root[1]) - 1.0) < 1e-3
+    assert found >= 3

@@ -82,6 +82,8 @@ __all__ = [
 
 _ARNOLDI_K = 6
 _ARNOLDI_TOL = 1e-7
+# Interpolation steps of :meth:`DelaySearch._root` before it leaves the cell to brentq.
+_INTERP_MAX = 4
 # Node angles this close [rad] are one node, and a delayed sample this close to a node is
 # that node's value (an exact multiple of the step gives the plain delayed node).
 _SNAP = 1e-9
@@ -641,6 +643,36 @@ class DelaySearch(Search):
         return np.abs(mu), mu
 
     def _root(self, lo: float, hi: float, k: int) -> tuple[float, complex] | None:
+        """The crossing of ρ = 1 in the cell by interpolation of log ρ: a secant from the
+        cell's ends, then inverse quadratic interpolation through the nearest three points,
+        each a map evaluation, until the next estimate moves by less than ``rtol/10``; its
+        multiplier is the evaluated one nearest the root. None (then ``brentq``) if that
+        does not settle in a few steps or leaves the cell."""
+        if k < 0:
+            return None
+        pts = [(lo, float(np.log(self.cache[k][0])), self.cache[k][1])]
+        pts.append((hi, float(np.log(self.cache[k + 1][0])), self.cache[k + 1][1]))
+        if not (np.isfinite(pts[0][1]) and np.isfinite(pts[1][1])) or pts[0][1] >= 0.0:
+            return None
+        guess = lo - pts[0][1] * (hi - lo) / (pts[1][1] - pts[0][1])
+        for _ in range(_INTERP_MAX):
+            if not lo < guess < hi:
+                return None
+            rho, mu = self._at(guess)
+            pts.append((guess, float(np.log(rho)), mu))
+            near = sorted(pts, key=lambda p: abs(p[0] - guess))[:3]
+            (x0, f0, _), (x1, f1, _), (x2, f2, _) = near
+            if len({f0, f1, f2}) < 3:
+                return None
+            new = (
+                x0 * f1 * f2 / ((f0 - f1) * (f0 - f2))
+                + x1 * f0 * f2 / ((f1 - f0) * (f1 - f2))
+                + x2 * f0 * f1 / ((f2 - f0) * (f2 - f1))
+            )
+            if abs(new - guess) <= 0.1 * self.rtol * guess and lo <= new <= hi:
+                nearest = min(pts, key=lambda p: abs(p[0] - new))
+                return float(new), complex(nearest[2])
+            guess = new
         return None
 
     def _stable(self, depth: NDArray[np.float64]) -> bool:
