@@ -14,7 +14,9 @@ machine is shared, and one process keeps CPU time blind to nothing but other pro
   a revolution), and a 30° helix on the uniform cutter.
 
 Prints a Markdown table: CPU seconds of each, their ratio, the largest relative change of the
-boundary against the straight cutter.
+boundary against the straight cutter. ``--repeat R`` runs each pair R times, alternating, and
+prints the medians (the CPU time of one process still moves with the load of the others: on
+the shared machine one pair's ratio varies by ±30 %).
 """
 
 from __future__ import annotations
@@ -47,6 +49,7 @@ def timed(ss, cut, grid, depth_max):  # type: ignore[no-untyped-def]
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--speeds", type=int, default=200)
+    parser.add_argument("--repeat", type=int, default=1)
     args = parser.parse_args()
     rows = []
     cfg, folder = lobes.load_config(ROOT / "configs/benchmark_1dof_slot.yaml")
@@ -74,16 +77,23 @@ def main() -> None:
         ("variable_pitch.yaml, N = 4", "helix 30°",
          ss4, uniform, dataclasses.replace(uniform, helix_angle=np.radians(30.0)), grid4, 20e-3),
     ]  # fmt: skip
-    print(f"{args.speeds} speeds, 160 steps, Richardson, islands on, one process")
+    print(
+        f"{args.speeds} speeds, 160 steps, Richardson, islands on, one process, "
+        f"median of {args.repeat}"
+    )
     print("| workload | feature | straight, CPU [s] | feature, CPU [s] | ratio | largest change |")
     print("|---|---|---|---|---|---|")
     for work, name, s, straight, feature, g, depth_max in rows:
-        t_s, b_s = timed(s, straight, g, depth_max)
-        t_f, b_f = timed(s, feature, g, depth_max)
+        pairs = []
+        for _ in range(args.repeat):
+            t_s, b_s = timed(s, straight, g, depth_max)
+            t_f, b_f = timed(s, feature, g, depth_max)
+            pairs.append((t_s, t_f, t_f / t_s))
+        t_s, t_f, ratio = (float(np.median(x)) for x in zip(*pairs, strict=True))
         both = np.isfinite(b_s) & np.isfinite(b_f)
         change = np.max(np.abs(b_f[both] / b_s[both] - 1)) if both.any() else np.nan
         print(
-            f"| {work} | {name} | {t_s:.1f} | {t_f:.1f} | {t_f / t_s:.2f}× | {change:.1%} |",
+            f"| {work} | {name} | {t_s:.1f} | {t_f:.1f} | {ratio:.2f}× | {change:.1%} |",
             flush=True,
         )
 
