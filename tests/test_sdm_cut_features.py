@@ -158,3 +158,116 @@ def test_alternating_pitch_map_over_a_revolution_is_its_half_revolution_map_squa
     mu2 = delay_maps(ss, whole, whole.dtheta / omega, depth).leading("arnoldi")
     # μ and its conjugate are both multipliers: either may come first.
     assert min(abs(mu2 - mu**2), abs(mu2 - np.conj(mu**2))) < 1e-9 * abs(mu2)
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        {"teeth": 2, "ae": 1.0, "pitch_angles": (np.radians(160.0), np.radians(200.0))},
+        {"teeth": 4, "ae": 0.5, "pitch_angles": tuple(np.radians([70.0, 110.0, 70.0, 110.0]))},
+        {"teeth": 3, "ae": 0.3, "runout": (20e-6, 0.0, -10e-6), "feed_per_tooth": 1e-4},
+    ],
+)
+def test_delay_norm_bound_certifies_only_maps_inside_its_radius(kw):
+    from lobes.stability.sdm_delays import _Maps
+    from lobes.stability.sdm_map import _CERT_RADIUS
+
+    ss, c = TWO_DOF.state_space(), cut(**kw)
+    for omega in np.array([6000.0, 14000.0]) * RPM:
+        maps = _Maps(ss, c, 24, omega)
+        assert maps.assembly is not None
+        assert maps.assembly.bound is not None
+        depths = 10e-3 * np.geomspace(1e-4, 1.0, 30)
+        certified = maps.assembly.bound.certified(depths)
+        rho = np.array([abs(maps.at(float(a)).leading("dense")) for a in depths])
+        # A proof, never a guess: every certified depth has every multiplier inside R.
+        assert np.all(rho[certified] < _CERT_RADIUS)
+        # Useful: the lowest depths (ρ at most a little above the free structure's) pass.
+        assert certified[:3].all()
+        assert not certified[rho >= 1.0].any()
+
+
+@pytest.mark.parametrize("structure", [ONE_DOF, TWO_DOF])
+def test_helix_certificate_in_closed_form_is_the_batched_one(structure):
+    from lobes.stability.sdm_delays import HelixSearch, _certified, _Maps
+    from lobes.stability.sdm_map import certified_stable
+
+    ss = structure.state_space()
+    for ae in (1.0, 0.3):
+        c = cut(teeth=3, ae=ae, helix_angle=np.radians(35.0))
+        search = HelixSearch(_Maps(ss, c, 24, 11000 * RPM), 10e-3, EXACT, 1e-4)
+        depths = 10e-3 * np.geomspace(1e-4, 1.0, 25)
+        closed = [_certified(search.per_at(float(a)), float(a)) for a in depths]
+        batched = [certified_stable(search.per_at(float(a)), np.array([a]))[0] for a in depths]
+        assert closed == batched
+        assert any(closed)
+        assert not all(closed)
+
+
+@pytest.mark.slow
+def test_helix_root_by_depth_secant_is_the_newton_root():
+    from lobes.stability.sdm_delays import HelixSearch, _Maps
+
+    ss = TWO_DOF.state_space()
+    c = cut(teeth=4, ae=0.5, helix_angle=np.radians(30.0))
+    method = Discretization(steps=40)
+    agree = 0
+    for omega in np.linspace(6000.0, 24000.0, 7) * RPM:
+        roots = []
+        for secant in (False, True):
+            search = HelixSearch(_Maps(ss, c, 40, omega), 20e-3, method, 1e-4)
+            search.secant = secant
+            k = search.scan()
+            assert k is not None
+            assert k >= 0
+            roots.append(search._root(float(search.fine[k]), float(search.fine[k + 1]), k))
+        newton, secant_root = roots
+        assert secant_root is not None
+        if newton is not None:
+            np.testing.assert_allclose(secant_root[0], newton[0], rtol=1e-9)
+            assert abs(secant_root[1] - newton[1]) < 1e-7
+            agree += 1
+        # Either way, the multiplier crosses the unit circle there.
+        a = secant_root[0]
+        rho = [abs(search.maps.at(a * f).leading("dense")) for f in (1 - 1e-5, 1 + 1e-5)]
+        assert rho[0] < 1.0 < rho[1]
+    assert agree >= 3
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "kw",
+    [
+        {"teeth": 2, "ae": 1.0, "pitch_angles": (np.radians(160.0), np.radians(200.0))},
+        {"teeth": 4, "ae": 0.5, "pitch_angles": tuple(np.radians([70.0, 110.0, 70.0, 110.0]))},
+    ],
+)
+def test_several_delay_root_by_interpolation_is_the_crossing_of_rho(kw):
+    from scipy.optimize import brentq
+
+    from lobes.stability.sdm_delays import DelaySearch, _Maps
+
+    ss, c = TWO_DOF.state_space(), cut(**kw)
+    method = Discretization(steps=24)
+    found = 0
+    for omega in np.linspace(6000.0, 24000.0, 5) * RPM:
+        search = DelaySearch(_Maps(ss, c, 24, omega), 20e-3, method, 1e-4)
+        k = search.scan()
+        assert k is not None
+        if k < 0:
+            continue
+        lo, hi = float(search.fine[k]), float(search.fine[k + 1])
+        root = search._root(lo, hi, k)
+        if root is None:
+            continue
+        found += 1
+        # The crossing to 1e-12 by bisection-type brentq on the same map's ρ − 1.
+        maps = search.maps
+
+        def excess(a: float, maps: _Maps = maps) -> float:
+            return abs(maps.at(a).leading("dense")) - 1.0
+
+        exact = brentq(excess, lo, hi, xtol=1e-15, rtol=1e-12)
+        np.testing.assert_allclose(root[0], exact, rtol=1e-6)
+        assert abs(abs(root[1]) - 1.0) < 1e-3
+    assert found >= 3

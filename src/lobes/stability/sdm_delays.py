@@ -50,10 +50,10 @@ from numpy.typing import NDArray
 from lobes.cutting import Cutting
 from lobes.engagement import engagement, tooth_matrices, tooth_offsets
 from lobes.stability.sdm_map import (
+    _CERT_RADIUS,
     DENSE_MAX_DIM,
     Period,
     Schedule,
-    certified_stable,
     characteristic_function,
     modal_basis,
     period_maps,
@@ -82,6 +82,8 @@ __all__ = [
 
 _ARNOLDI_K = 6
 _ARNOLDI_TOL = 1e-7
+# Interpolation steps of :meth:`DelaySearch._root` before it leaves the cell to brentq.
+_INTERP_MAX = 4
 # Node angles this close [rad] are one node, and a delayed sample this close to a node is
 # that node's value (an exact multiple of the step gives the plain delayed node).
 _SNAP = 1e-9
@@ -201,8 +203,11 @@ def delay_schedule(
     ins = None if inside is None else inside[seg]
     k_start = np.zeros((seg.size, lags.size, 2, 2))
     k_end = np.zeros_like(k_start)
-    k_start[cut] = 0.5 * cutting.kt * pieces_at(theta0[cut], None if ins is None else ins[cut])
-    k_end[cut] = 0.5 * cutting.kt * pieces_at(theta1[cut], None if ins is None else ins[cut])
+    # Both ends of every cutting step in one call (elementwise: the same values).
+    ends_in = None if ins is None else np.concatenate([ins[cut], ins[cut]])
+    both = 0.5 * cutting.kt * pieces_at(np.concatenate([theta0[cut], theta1[cut]]), ends_in)
+    n_cut = int(cut.sum())
+    k_start[cut], k_end[cut] = both[:n_cut], both[n_cut:]
     return DelaySchedule(theta1 - theta0, cut, lags, k_start, k_end, period)
 
 
@@ -312,6 +317,118 @@ def _compressed(
 
 
 @dataclass(frozen=True)
+class DelayBound:
+    """A norm bound on the one-period map's multipliers, for any depth without a solve.
+
+    Step i's equation is ``Σ_g (B⁰_ig + b·B_ig) x_g = 0`` over global nodes g ≤ i + 1 (the
+    previous period's g < 0), with ``B⁰`` the identity at g = i + 1 and ``−Φ_i`` at g = i. A
+    multiplier μ's eigenvector has ``x_g = x_{g+M}/μ``, so ``y_i = μ^{−i/M} x_i`` is
+    M-periodic and ``y_{i+1} = μ^{−1/M} D_i⁻¹ [(Φ_i − b B_ii) y_i − b Σ_g μ^{(g−i)/M} B_ig
+    y_{g mod M}]`` with ``D_i = I + b B_{i,i+1}``. In the eigenbasis of A with the max norm
+    (``‖Φ_i‖ = e^{σ h_i}``), for |μ| ≥ R the norms ``η_i = ‖y_i‖`` satisfy ``η ≤ Γη``
+    elementwise, Γ ≥ 0 (M×M, from ``‖B_ig‖`` and ``1/(1 − b‖B_{i,i+1}‖)``). If a sweep in
+    node order (earlier nodes' new values, later ones' old: ``(I − Γ_<) w' = Γ_≥ w``) gives
+    ``w' < w`` elementwise for some w > 0, then η = 0 (η ≤ t·w implies η ≤ t·w', so t = 0):
+    no multiplier with |μ| ≥ R. The same R as :func:`~lobes.stability.sdm_map.
+    certified_stable`; it only certifies depths well below the lobes.
+
+    phi, p, q : (M,)          ``‖Φ_i‖``, ``‖B_ii‖``, ``‖B_{i,i+1}‖`` (per m of depth)
+    row, col : (K,) int       the other terms' sweep positions (node i + 1 and node g mod M,
+                              node 0 last: position M − 1)
+    step, w : (K,)            their step i and ``‖B_ig‖·R^{−(i−g)/M}`` (per m of depth)
+    """
+
+    phi: NDArray[np.float64]
+    p: NDArray[np.float64]
+    q: NDArray[np.float64]
+    row: NDArray[np.int_]
+    col: NDArray[np.int_]
+    step: NDArray[np.int_]
+    w: NDArray[np.float64]
+
+    @staticmethod
+    def build(
+        a: NDArray[np.float64],
+        phi: NDArray[np.float64],
+        step: NDArray[np.int_],
+        node: NDArray[np.int_],
+        lin: NDArray[np.float64],
+    ) -> DelayBound | None:
+        """From the per-depth blocks ``lin`` (K, n, n) of step ``step`` on global node
+        ``node``; None if A's eigenbasis is not trusted (``modal_basis``)."""
+        v, v_inv = modal_basis(a)
+        if not np.isfinite(v_inv).all():
+            return None
+        m = phi.shape[0]
+
+        def norm(x: NDArray[np.float64]) -> NDArray[np.float64]:
+            return np.asarray(np.abs(v_inv @ x @ v).sum(axis=-1).max(axis=-1), dtype=float)
+
+        key, inverse = np.unique(step * (2 * m + 2) + (node + m + 1), return_inverse=True)
+        summed = np.zeros((key.size, *lin.shape[1:]))
+        np.add.at(summed, inverse, lin)
+        i = key // (2 * m + 2)
+        g = key % (2 * m + 2) - m - 1
+        size = norm(summed)
+        p, q = np.zeros(m), np.zeros(m)
+        p[i[g == i]] = size[g == i]
+        q[i[g == i + 1]] = size[g == i + 1]
+        other = (g != i) & (g != i + 1) & (size > 0.0)
+        i, g = i[other], g[other]
+        pos = (np.arange(m) - 1) % m  # node ↦ sweep position (node 0 last)
+        return DelayBound(
+            norm(phi), p, q, pos[(i + 1) % m], pos[np.mod(g, m)], i,
+            size[other] * _CERT_RADIUS ** (-(i - g) / m),
+        )  # fmt: skip
+
+    def certified(self, depth: NDArray[np.float64], sweeps: int = 4) -> NDArray[np.bool_]:
+        """Whether the bound proves ρ < R at each depth [m] (ascending; after the first
+        depth it cannot certify it stops: the bound grows with the depth)."""
+        m = self.phi.size
+        out = np.zeros(np.shape(depth), dtype=bool)
+        chain_col = (np.arange(m) + m - 1) % m  # node i's position; the row is node i + 1's
+        rows = np.concatenate([np.arange(m), self.row])
+        cols = np.concatenate([chain_col, self.col])
+        step = np.concatenate([np.arange(m), self.step])
+        lower = cols < rows
+        # Fixed patterns, filled per depth: I − Γ_< (CSC) and Γ_≥ (CSR).
+        diag = np.arange(m)
+        slot_l, *pat_l = _compressed(
+            np.concatenate([diag, rows[lower]]), np.concatenate([diag, cols[lower]]), (m, m),
+            by_column=True,
+        )  # fmt: skip
+        slot_u, *pat_u = _compressed(rows[~lower], cols[~lower], (m, m), by_column=False)
+        ones = np.ones(m)
+        w = np.ones(m)
+        flat = np.asarray(depth, dtype=float).ravel()
+        for j in np.argsort(flat, kind="stable"):
+            b = float(flat[j])
+            den = 1.0 - b * self.q
+            if not np.all(den > 0.0):
+                break
+            f = (_CERT_RADIUS ** (-1.0 / m) / den)[step]
+            data = f * np.concatenate([self.phi + b * self.p, b * self.w])
+            dl = np.bincount(slot_l, np.concatenate([ones, -data[lower]]), minlength=pat_l[0].size)
+            du = np.bincount(slot_u, data[~lower], minlength=pat_u[0].size)
+            lo = scipy.sparse.csc_matrix((dl, *pat_l), shape=(m, m))
+            up = scipy.sparse.csr_matrix((du, *pat_u), shape=(m, m))
+            lu = scipy.sparse.linalg.splu(lo, permc_spec="NATURAL", diag_pivot_thresh=0.0)
+            # From the last depth's vector: the Perron vectors of nearby depths are close.
+            for _ in range(sweeps):
+                new = lu.solve(up @ w)
+                if np.all(new < w):
+                    out.flat[j] = True
+                    break
+                if not np.all(new > 0.0):
+                    break
+                w = new / np.max(new)
+            if not out.flat[j]:
+                break
+            w = new / np.max(new)
+        return out
+
+
+@dataclass(frozen=True)
 class DelayAssembly:
     """The one-period map's sparse system at one speed, affine in the depth: the entries of
     ``L`` and ``R`` are ``const + b·lin`` (the exponentials do not depend on b, every cutting
@@ -330,6 +447,18 @@ class DelayAssembly:
     lin_r: NDArray[np.float64]
     c: NDArray[np.float64]
     period: float
+    # (A, Φ, step, node, block): the per-depth blocks of each step's equation on x at
+    # global node g (negative: the previous period), for :attr:`bound`.
+    bound_terms: tuple[NDArray[np.float64], ...] | None = None
+
+    @functools.cached_property
+    def bound(self) -> DelayBound | None:
+        """The norm bound (:class:`DelayBound`), built on first use (the island check's
+        map needs it, the others do not)."""
+        if self.bound_terms is None:
+            return None
+        a, phi, step, node, lin = self.bound_terms
+        return DelayBound.build(a, phi, step.astype(int), node.astype(int), lin)
 
     def at(self, depth: float) -> DelayPeriod:
         size_l, size_r = self.pattern_l[0].size, self.pattern_r[0].size
@@ -380,6 +509,11 @@ def delay_assembly(
     cols_r: list[NDArray[np.int_]] = []
     const_r: list[NDArray[np.float64]] = []
     lin_r: list[NDArray[np.float64]] = []
+    # Per unit depth, the coefficient block of each step's equation on x at global node g
+    # (negative: the previous period), for the norm bound (:class:`DelayBound`).
+    bound_i: list[NDArray[np.int_]] = []
+    bound_g: list[NDArray[np.int_]] = []
+    bound_lin: list[NDArray[np.float64]] = []
     steps = np.arange(m)
     ii, jj = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
     ir, jr = np.meshgrid(np.arange(n), np.arange(r), indexing="ij")
@@ -391,6 +525,9 @@ def delay_assembly(
         """Blocks const + b·lin (k, n, n) at row block i, on x at global node ``node`` ≥ 0:
         in L for node ≥ 1, moved to R (negated) for node 0 (x_0, an unknown of z)."""
         cst = np.zeros_like(lin) if const is None else const
+        bound_i.append(i)
+        bound_g.append(node)
+        bound_lin.append(lin)
         inner = node >= 1
         if inner.any():
             rows_l.append((i[inner, None, None] * n + ii).ravel())
@@ -419,6 +556,9 @@ def delay_assembly(
                 i, nd = steps[use], node[use]
                 past = nd < 0  # the previous period: v at node nd + M, in R
                 if past.any():
+                    bound_i.append(i[past])
+                    bound_g.append(nd[past])
+                    bound_lin.append(blk[past] @ c)
                     rows_r.append((i[past, None, None] * n + ir).ravel())
                     cols_r.append((n + (nd[past] + m)[:, None, None] * r + jr).ravel())
                     const_r.append(np.zeros(blk[past].size))
@@ -436,6 +576,10 @@ def delay_assembly(
         slot_l, (pattern_l[0], pattern_l[1]), np.concatenate(const_l), np.concatenate(lin_l),
         slot_r, (pattern_r[0], pattern_r[1]), np.concatenate(const_r), np.concatenate(lin_r),
         c, float(h.sum()),
+        (
+            np.asarray(ss.a, float), phi, np.concatenate(bound_i), np.concatenate(bound_g),
+            np.concatenate(bound_lin),
+        ),
     )  # fmt: skip
 
 
@@ -499,9 +643,42 @@ class DelaySearch(Search):
         return np.abs(mu), mu
 
     def _root(self, lo: float, hi: float, k: int) -> tuple[float, complex] | None:
+        """The crossing of ρ = 1 in the cell by interpolation of log ρ: a secant from the
+        cell's ends, then inverse quadratic interpolation through the nearest three points,
+        each a map evaluation, until the next estimate moves by less than ``rtol/10``; its
+        multiplier is the evaluated one nearest the root. None (then ``brentq``) if that
+        does not settle in a few steps or leaves the cell."""
+        if k < 0:
+            return None
+        pts = [(lo, float(np.log(self.cache[k][0])), self.cache[k][1])]
+        pts.append((hi, float(np.log(self.cache[k + 1][0])), self.cache[k + 1][1]))
+        if not (np.isfinite(pts[0][1]) and np.isfinite(pts[1][1])) or pts[0][1] >= 0.0:
+            return None
+        guess = lo - pts[0][1] * (hi - lo) / (pts[1][1] - pts[0][1])
+        for _ in range(_INTERP_MAX):
+            if not lo < guess < hi:
+                return None
+            rho, mu = self._at(guess)
+            pts.append((guess, float(np.log(rho)), mu))
+            near = sorted(pts, key=lambda p: abs(p[0] - guess))[:3]
+            (x0, f0, _), (x1, f1, _), (x2, f2, _) = near
+            if len({f0, f1, f2}) < 3:
+                return None
+            new = (
+                x0 * f1 * f2 / ((f0 - f1) * (f0 - f2))
+                + x1 * f0 * f2 / ((f1 - f0) * (f1 - f2))
+                + x2 * f0 * f1 / ((f2 - f0) * (f2 - f1))
+            )
+            if abs(new - guess) <= 0.1 * self.rtol * guess and lo <= new <= hi:
+                nearest = min(pts, key=lambda p: abs(p[0] - new))
+                return float(new), complex(nearest[2])
+            guess = new
         return None
 
     def _stable(self, depth: NDArray[np.float64]) -> bool:
+        bound = None if self.maps.assembly is None else self.maps.assembly.bound
+        if bound is not None:
+            depth = depth[~bound.certified(depth)]
         # The scan that follows a "no" evaluates the same depths: cache them.
         return bool(np.all(self.rho([self.index_of(float(a)) for a in depth]) < 1.0))
 
@@ -561,6 +738,7 @@ class HelixSearch(Search):
 
     def __init__(self, maps: _Maps, depth_max: float, method: Discretization, rtol: float) -> None:
         self.maps = maps
+        self.secant = True
         self.pers: dict[float, Period] = {}
         self.per = self.per_at(depth_max)
         dim = self.per.c.shape[1] + self.per.c.shape[0] * self.per.schedule.cut.size
@@ -596,15 +774,45 @@ class HelixSearch(Search):
                 ]
             )
 
-        return char_root(char, lo, hi, self.cache[k + 1], self.cache.get(k), self.rtol)
+        found = self.cache[k + 1], self.cache.get(k)
+        return char_root(char, lo, hi, *found, self.rtol, depth_secant=self.secant)
 
     def _stable(self, depth: NDArray[np.float64]) -> bool:
         for a in depth:
             per = self.per_at(float(a))
             one = np.array([a])
-            if not certified_stable(per, one)[0] and not radii(per, one, self.route)[0][0] < 1.0:
+            if not _certified(per, float(a)) and not radii(per, one, self.route)[0][0] < 1.0:
                 return False
         return True
+
+
+def _certified(per: Period, depth: float) -> bool:
+    """:func:`~lobes.stability.sdm_map.certified_stable` at one depth [m] of a map built for
+    that depth alone (a helix), with its norms in closed form instead of batched SVDs: in the
+    eigenbasis Φ is diagonal up to round-off (``‖D + E‖ ≤ max|D| + ‖E‖_F``), and the cutting
+    terms ``X·Y`` (X = V⁻¹G K U, n×r; Y = cV, r×n) have ``‖XY‖₂² = λ_max(Lᴴ XᴴX L)`` with
+    ``YYᴴ = LLᴴ`` (r×r). The same bound, at a fifth of the cost."""
+    v, v_inv = per.modal
+    if not np.isfinite(v_inv).all() or per.e0 is not None:
+        return False
+    d = v_inv @ per.phi @ v  # (M, n, n)
+    diag = np.abs(np.diagonal(d, axis1=-2, axis2=-1))
+    off = d - np.einsum("mi,ij->mij", np.diagonal(d, axis1=-2, axis2=-1), np.eye(d.shape[-1]))
+    phi = diag.max(axis=-1) + np.sqrt(np.sum(np.abs(off) ** 2, axis=(-2, -1)))
+    y = per.c @ v  # (r, n)
+    chol = np.linalg.cholesky(y @ y.conj().T)
+
+    def norms(g: NDArray[np.float64]) -> NDArray[np.float64]:
+        x = v_inv @ g  # (M, n, r)
+        s = chol.conj().T @ (x.conj().transpose(0, 2, 1) @ x) @ chol
+        return np.sqrt(np.maximum(np.linalg.eigvalsh(s)[:, -1], 0.0))
+
+    p, q = norms(per.g0k), norms(per.g1k)
+    s_ = depth * (1.0 + 1.0 / _CERT_RADIUS)
+    den = 1.0 - s_ * q
+    if not np.all(den > 0.0):
+        return False
+    return bool(np.sum(np.log(phi + s_ * p) - np.log(den)) < np.log(_CERT_RADIUS))
 
 
 def delay_critical_depth(
