@@ -50,7 +50,7 @@ from numpy.typing import NDArray
 from lobes.cutting import Cutting
 from lobes.engagement import engagement, tooth_matrices, tooth_offsets
 from lobes.stability.sdm_map import (
-    _CERT_RADIUS,
+    CERT_RADIUS,
     DENSE_MAX_DIM,
     Period,
     Schedule,
@@ -378,7 +378,7 @@ class DelayBound:
         pos = (np.arange(m) - 1) % m  # node ↦ sweep position (node 0 last)
         return DelayBound(
             norm(phi), p, q, pos[(i + 1) % m], pos[np.mod(g, m)], i,
-            size[other] * _CERT_RADIUS ** (-(i - g) / m),
+            size[other] * CERT_RADIUS ** (-(i - g) / m),
         )  # fmt: skip
 
     def certified(self, depth: NDArray[np.float64], sweeps: int = 4) -> NDArray[np.bool_]:
@@ -406,7 +406,7 @@ class DelayBound:
             den = 1.0 - b * self.q
             if not np.all(den > 0.0):
                 break
-            f = (_CERT_RADIUS ** (-1.0 / m) / den)[step]
+            f = (CERT_RADIUS ** (-1.0 / m) / den)[step]
             data = f * np.concatenate([self.phi + b * self.p, b * self.w])
             dl = np.bincount(slot_l, np.concatenate([ones, -data[lower]]), minlength=pat_l[0].size)
             du = np.bincount(slot_u, data[~lower], minlength=pat_u[0].size)
@@ -808,11 +808,11 @@ def _certified(per: Period, depth: float) -> bool:
         return np.sqrt(np.maximum(np.linalg.eigvalsh(s)[:, -1], 0.0))
 
     p, q = norms(per.g0k), norms(per.g1k)
-    s_ = depth * (1.0 + 1.0 / _CERT_RADIUS)
+    s_ = depth * (1.0 + 1.0 / CERT_RADIUS)
     den = 1.0 - s_ * q
     if not np.all(den > 0.0):
         return False
-    return bool(np.sum(np.log(phi + s_ * p) - np.log(den)) < np.log(_CERT_RADIUS))
+    return bool(np.sum(np.log(phi + s_ * p) - np.log(den)) < np.log(CERT_RADIUS))
 
 
 def delay_critical_depth(

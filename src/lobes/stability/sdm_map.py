@@ -25,6 +25,7 @@ from lobes.cutting import Cutting, time_varying_directional_matrix
 from lobes.structures import StateSpace
 
 __all__ = [
+    "CERT_RADIUS",
     "DENSE_MAX_DIM",
     "FORMED_MIN_BATCH",
     "Period",
@@ -51,10 +52,10 @@ DENSE_MAX_DIM = 64
 # same kinds, in 8–11 % less time (benchmarks/README.md, "Fast SDM").
 _ARNOLDI_K = 6
 _ARNOLDI_TOL = 1e-7
-# Stability certificate (:func:`certified_stable`): it proves ρ < _CERT_RADIUS, far enough
+# Stability certificate (:func:`certified_stable`): it proves ρ < CERT_RADIUS, far enough
 # below 1 that no eigenvalue solver (relative error ~1e-7 here) would have reported ρ ≥ 1;
 # a modal basis worse conditioned than _CERT_COND is not trusted to that accuracy.
-_CERT_RADIUS = 1.0 - 1e-3
+CERT_RADIUS = 1.0 - 1e-3
 _CERT_COND = 1e8
 # Formed maps + ARPACK (:func:`radii_formed`) for a batch of at least this many depths:
 # forming costs a fixed loop over the nodes (≈1 ms for 80 steps) shared by the batch.
@@ -368,7 +369,7 @@ def radii_dense(
 
 
 def certified_stable(per: Period, depth: NDArray[np.float64]) -> NDArray[np.bool_]:
-    """Where a cheap norm bound proves ρ < ``_CERT_RADIUS`` at each depth [m] (no solve).
+    """Where a cheap norm bound proves ρ < ``CERT_RADIUS`` at each depth [m] (no solve).
 
     A multiplier μ ≠ 0 of the map is an eigenvalue of the n×n period map Ψ(α), α = a(1 −
     1/μ) (:func:`characteristic_function`), so ``|μ| ≤ ‖Ψ(α)‖`` in any induced norm. For |μ| ≥ R,
@@ -390,11 +391,11 @@ def certified_stable(per: Period, depth: NDArray[np.float64]) -> NDArray[np.bool
         return np.asarray(np.linalg.norm(v_inv @ x @ v, ord=2, axis=(-2, -1)), dtype=float)
 
     phi, p, q = norms(per.phi), norms(per.g0k @ per.c), norms(per.g1k @ per.c)
-    s = np.asarray(depth, dtype=float)[:, None] * (1.0 + 1.0 / _CERT_RADIUS)
+    s = np.asarray(depth, dtype=float)[:, None] * (1.0 + 1.0 / CERT_RADIUS)
     den = 1.0 - s * q
     with np.errstate(divide="ignore", invalid="ignore"):
         log_b = np.where(den > 0, np.log(phi + s * p) - np.log(np.where(den > 0, den, 1.0)), np.inf)
-    return np.asarray(log_b.sum(axis=1) < np.log(_CERT_RADIUS), dtype=bool)
+    return np.asarray(log_b.sum(axis=1) < np.log(CERT_RADIUS), dtype=bool)
 
 
 def radii_formed(
