@@ -17,7 +17,7 @@ import lobes.design.run as design_run
 from lobes.amb.bearings import Bearings
 from lobes.amb.controllers import DecentralizedPID
 from lobes.amb.rotor import Rotor
-from lobes.amb.spindle import AmbSpindle
+from lobes.amb.spindle import STABILITY_MARGIN, AmbSpindle
 from lobes.cli import app
 from lobes.config.build import build_problem
 from lobes.config.design_build import build_design
@@ -25,6 +25,7 @@ from lobes.config.schema import parse_config
 from lobes.design import station_kernel as sk
 from lobes.design.candidates import controller_of
 from lobes.design.evaluate import DesignProblem, class_damping_serial, evaluate, evaluate_serial
+from lobes.design.loop_basis import loop_blocks
 from lobes.design.optimize import SearchSettings
 from lobes.design.rigid_band import GAIN_LEVEL, rigid_plant_band
 from lobes.stability.sweep import run_sweep
@@ -308,3 +309,55 @@ def test_filters_on_a_rigid_rotor_go_through_the_general_kernel() -> None:
     assert np.all(np.isinf(batch.min_bending_damping_ratio[stable]))
     ok = batch.feasible
     np.testing.assert_allclose(batch.boundary[ok], serial.boundary[ok], rtol=1e-9)
+
+
+@pytest.mark.slow
+def test_class_damping_probe_at_the_last_speed_agrees_with_every_eigenproblem() -> None:
+    """The kernel decides stability on the last speed's eigenvalues first and takes the
+    eigenvectors only of the candidates stable there: its figures are those of the
+    eigenvalues at every speed, classed by the eigenvectors for the candidates stable at
+    all of them; on candidates unstable at the probe, unstable only away from it (with the
+    speeds reversed), and stable."""
+    p = _problem()
+    sp = p.spindle
+    rng = np.random.default_rng(3)
+    lo = np.array([50, 0.05, 50, 0.05, 500, 2500, 100, 3, 800, 0.15])
+    hi = np.array([300, 1, 400, 1, 9000, 4500, 2000, 30, 4000, 1])
+    near = np.clip(np.array(DESIGNED) * np.exp(rng.uniform(-0.4, 0.4, (14, lo.size))), lo, hi)
+    far = np.exp(np.log(lo) + np.log(hi / lo) * rng.random((14, lo.size)))
+    x = np.vstack([near, far])
+    ctrls = [controller_of(p.family, row, sp.rigid_rotor, p.filters) for row in x]
+    ports = [sp.closed_loop_ports(c, p.pade_order) for c in ctrls]
+    a0, a1 = np.stack([q[0] for q in ports]), ports[0][1]
+    speeds = np.linspace(0.0, float(p.rotor_speeds[-1]), 7)
+
+    ((_, (basis,)),) = loop_blocks(sp, a0, a1, p.pade_order)
+    bh = basis.conj().T
+    h = (bh @ a0 @ basis)[:, None] + speeds[None, :, None, None] * (bh @ a1 @ basis)
+    rotor = sp.rotor
+    q_rows = rotor.mass_normalising_scale()[:, None] * basis[: rotor.n_coordinates]
+    main, bending, ends = [], [], []
+    for hc in h:
+        zeta = sk._damping(np.linalg.eigvals(hc))
+        ends.append(zeta[[0, -1]].min(axis=1) <= STABILITY_MARGIN)  # unstable at rest, top
+        if zeta.min() <= STABILITY_MARGIN:
+            main.append(zeta.min())
+            bending.append(zeta.min())
+            continue
+        lam, vec = np.linalg.eig(hc)
+        u = np.abs(q_rows @ vec) ** 2
+        is_bending = u[:, rotor.bending].sum(axis=1) / u.sum(axis=1) > 0.5
+        z = sk._damping(lam)
+        main.append(np.where(is_bending, np.inf, z).min())
+        bending.append(np.where(is_bending, z, np.inf).min())
+    stable = np.minimum(main, bending) > STABILITY_MARGIN
+    rest, top = np.array(ends).T
+    # with the speeds reversed, one unstable at the top speed only is stable at the probe
+    assert stable.any()
+    assert (rest & top).any()
+    assert (top & ~rest).any()
+    for order in (speeds, speeds[::-1]):
+        got = sk.class_damping(sp, a0, a1, order, p.pade_order)
+        np.testing.assert_array_equal(got.stable, stable)
+        np.testing.assert_allclose(got.main, main, rtol=1e-12)
+        np.testing.assert_allclose(got.bending, bending, rtol=1e-12)

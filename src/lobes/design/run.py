@@ -4,12 +4,15 @@ design.yaml's content (docs/theory.md §3–5)."""
 from __future__ import annotations
 
 import copy
+import dataclasses
 import time
-from typing import Any
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
 
+from lobes._threads import end_process_pool, process_pool, usable_cores
 from lobes.amb.cases import amb_problem
 from lobes.amb.controllers import Controller
 from lobes.amb.spindle import AmbSpindle
@@ -28,7 +31,9 @@ from lobes.design.results import ControllerFigures, DesignResult, SearchHistory
 from lobes.design.rigid_band import rigid_plant_band, rigid_rotor_warning
 from lobes.design.spec import DesignSpec
 from lobes.errors import InputError, UnstableLoopError
+from lobes.problem import Case, Problem
 from lobes.stability.methods import ZeroOrder
+from lobes.stability.results import CaseResult
 from lobes.units import HZ, RPM
 
 __all__ = ["DESIGNED", "SETTINGS", "design_problem", "run_design"]
@@ -89,9 +94,51 @@ def design_problem(spec: DesignSpec, rotor_speeds: int = ROTOR_SPEEDS) -> Design
     )
 
 
+_Fine = tuple[bool, float, float, NDArray[np.float64]]
+"""Stable?, least damping ratio of the main and of the bending class, per-frequency peak
+|S_jj| (n_ws, 4) over rotor speeds."""
+
+_T = TypeVar("_T")
+
+
+def _on_cores(fn: Callable[..., _T], calls: list[tuple[Any, ...]], workers: int) -> list[_T]:
+    """``fn(*args)`` for each of ``calls``: the first in this process while the others run
+    on the process pool (:func:`lobes._threads.process_pool`, the search's workers, which
+    keep their structure solves), all here with one worker or one call. Each result is
+    what this process would compute; an error or Ctrl-C ends the workers."""
+    if workers < 2 or len(calls) < 2:
+        return [fn(*args) for args in calls]
+    pool = process_pool(min(workers, len(calls)) - 1)
+    try:
+        futures = [pool.submit(fn, *args) for args in calls[1:]]
+        first = fn(*calls[0])
+        return [first, *(f.result() for f in futures)]
+    except BaseException:
+        end_process_pool()
+        raise
+
+
+def _fine_general(
+    spindle: AmbSpindle, ctrl: Controller, speeds: NDArray[np.float64], w: NDArray[np.float64]
+) -> _Fine:
+    """:func:`_fine_figures` of the general kernel at rotor ``speeds`` and frequencies
+    ``w`` [rad/s]: the sensitivity only where stable."""
+    a0, a1, *_ = spindle.closed_loop_ports(ctrl)
+    classes = sk.class_damping(spindle, a0[None], a1, speeds, FINE_PADE_ORDER)
+    if not classes.stable[0]:
+        return False, float("nan"), float("nan"), np.full((w.size, 4), np.inf)
+    rec = sk.station_receptances(spindle, w, speeds)
+    sens = sk.sensitivity_curves(spindle, [spindle.law(ctrl)], rec)[0]
+    return True, float(classes.main[0]), float(classes.bending[0]), sens
+
+
 def _fine_figures(
-    spindle: AmbSpindle, ctrl: Controller, top_speed: float, general: bool = False
-) -> tuple[bool, float, float, NDArray[np.float64]]:
+    spindle: AmbSpindle,
+    ctrl: Controller,
+    top_speed: float,
+    general: bool = False,
+    workers: int = 1,
+) -> _Fine:
     """Stable?, least damping ratio of the main and of the bending class (inf: none) and
     per-frequency peak |S_jj| (n_ws, 4) over rotor speeds, on the fine grids.
 
@@ -99,19 +146,21 @@ def _fine_figures(
     ``campbell``, ``output_sensitivity``). ``general`` (a flexible rotor, filters): the
     classes and the sensitivity by :mod:`lobes.design.station_kernel` on the fine grids
     (equal to ``closed_loop_modes`` and ``output_sensitivity`` to round-off, the tests;
-    ~6× faster here, and its structure solves are shared by every controller checked)."""
+    ~6× faster here, and its structure solves are shared by every controller checked),
+    the rotor speeds split in contiguous parts over ``workers`` cores: every speed's
+    figures are independent, and the least and peak over the parts are those over all."""
     speeds = np.linspace(0.0, top_speed, FINE_ROTOR_SPEEDS)
     w = np.geomspace(*SENSITIVITY_BAND_HZ, FINE_SENSITIVITY_POINTS) * HZ
     nan = float(np.nan)
     unstable = (False, nan, nan, np.full((FINE_SENSITIVITY_POINTS, 4), np.inf))
     if general:
-        a0, a1, *_ = spindle.closed_loop_ports(ctrl)
-        classes = sk.class_damping(spindle, a0[None], a1, speeds, FINE_PADE_ORDER)
-        if not classes.stable[0]:
+        calls = [(spindle, ctrl, part, w) for part in np.array_split(speeds, max(workers, 1))]
+        parts = _on_cores(_fine_general, calls, workers)
+        if not all(stable for stable, *_ in parts):
             return unstable
-        rec = sk.station_receptances(spindle, w, speeds)
-        sens = sk.sensitivity_curves(spindle, [spindle.law(ctrl)], rec)[0]
-        return True, float(classes.main[0]), float(classes.bending[0]), sens
+        main = min(p[1] for p in parts)
+        bending = min(p[2] for p in parts)
+        return True, main, bending, np.maximum.reduce([p[3] for p in parts])
     try:
         spindle.check_stable(ctrl, speeds, "candidate")
     except UnstableLoopError:
@@ -207,14 +256,16 @@ def _chosen(
     family: Family,
     spindle: AmbSpindle,
     tolerance: float,
+    workers: int = 1,
 ) -> tuple[NDArray[np.float64], float, float, NDArray[np.float64]]:
-    """The best rounded design that passes the fine check: its parameters, least damping
-    ratio of the main and the bending class and per-frequency peak |S_jj| (n_ws, 4)."""
+    """The best rounded design that passes the fine check (on ``workers`` cores): its
+    parameters, least damping ratio of the main and the bending class and per-frequency
+    peak |S_jj| (n_ws, 4)."""
     top = float(problem.rotor_speeds[-1])
     for i in _ranked(history, tolerance)[:_TRIES]:
         x = _rounded(history.parameters[i])
         ctrl = controller_of(family, x, spindle.rigid_rotor, problem.filters)
-        stable, zeta, z_bend, sens = _fine_figures(spindle, ctrl, top, problem.general)
+        stable, zeta, z_bend, sens = _fine_figures(spindle, ctrl, top, problem.general, workers)
         if (
             stable
             and zeta >= problem.min_damping_ratio
@@ -225,12 +276,20 @@ def _chosen(
     raise _infeasible(problem, history)
 
 
+def _zoa_case(model: Problem, case: Case, lobes: int) -> CaseResult:
+    """ZOA's result of one of ``model``'s cases, on the model's grids."""
+    (out,) = ZeroOrder(lobes).solve(dataclasses.replace(model, cases=(case,)))
+    return out
+
+
 _Row = tuple[str, bool, float, float, float]
 """(name, stable, least damping ratio of the main class, peak sensitivity, least damping
 ratio of the bending class)"""
 
 
-def _starting(spec: DesignSpec, warnings: list[str]) -> tuple[list[_Row], list[int]]:
+def _starting(
+    spec: DesignSpec, warnings: list[str], workers: int = 1
+) -> tuple[list[_Row], list[int]]:
     """The spec's own controllers on the same hardware: (name, stable, least damping
     ratio, peak sensitivity, least bending damping ratio) each, and the indices of the
     stable ones, which stay in design.yaml; a warning is appended for each unstable one."""
@@ -238,7 +297,7 @@ def _starting(spec: DesignSpec, warnings: list[str]) -> tuple[list[_Row], list[i
     keep = []
     general = spec.spindle.flexible
     for i, (name, ctrl) in enumerate(spec.controllers):
-        stable, z, zb, s = _fine_figures(spec.spindle, ctrl, spec.top_speed, general)
+        stable, z, zb, s = _fine_figures(spec.spindle, ctrl, spec.top_speed, general, workers)
         figures.append((name, stable, z, float(s.max()), zb))
         if stable:
             keep.append(i)
@@ -253,16 +312,19 @@ def _verified(
     spec: DesignSpec,
     controllers: tuple[tuple[str, Controller], ...],
     rows: list[_Row],
+    workers: int = 1,
 ) -> list[ControllerFigures]:
     """The verification on the sweep's own grids (the problem `lobes sweep` builds of
     design.yaml), ZOA. Each row (name, stable, least damping ratio, peak sensitivity) gets
-    its speed-consistent boundary and its limit inside the spec's window."""
+    its speed-consistent boundary and its limit inside the spec's window. The controllers'
+    speed-consistent cases are independent: they run on ``workers`` cores, each as
+    `lobes sweep` solves it."""
     model = amb_problem(
         spec.spindle, controllers, spec.cutting, spec.spindle_speed, spec.layout, spec.sweep
     )
-    cases = {
-        c.controller: c for c in ZeroOrder(spec.sweep.lobes).solve(model) if c.rotor_speed is None
-    }
+    consistent = [c for c in model.cases if c.family is not None]
+    solved = _on_cores(_zoa_case, [(model, c, spec.sweep.lobes) for c in consistent], workers)
+    cases = {c.controller: c for c in solved}
     grid = model.spindle_speed
     use = np.ones(grid.size, dtype=bool)
     if spec.window is not None:
@@ -329,8 +391,11 @@ def run_design(
     t_search = time.perf_counter() - t0
 
     family = spec.family
-    x, zeta, z_bend, sens = _chosen(problem, history, family, spec.spindle, spec.depth_tolerance)
-    starting, keep = _starting(spec, warnings)
+    cores = workers if workers is not None else usable_cores()
+    x, zeta, z_bend, sens = _chosen(
+        problem, history, family, spec.spindle, spec.depth_tolerance, cores
+    )
+    starting, keep = _starting(spec, warnings, cores)
     out = copy.deepcopy(spec.config)
     out["controllers"] = [spec.config["controllers"][i] for i in keep] + [
         {"name": DESIGNED, **controller_config(family, x, spec.filters)}
@@ -341,6 +406,7 @@ def run_design(
         spec,
         (*kept, (DESIGNED, designed_ctrl)),
         [(DESIGNED, True, zeta, float(sens.max()), z_bend), *starting],
+        cores,
     )
     rigid_band = None
     if not spec.spindle.flexible:

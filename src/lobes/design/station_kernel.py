@@ -59,6 +59,10 @@ complex n×n matrices at n = 44)."""
 _CANDIDATES_PER_BLOCK = 12
 """Candidates per block of the stacked eigenproblems (eigenvectors ~1 MB per candidate at
 66 states × 13 rotor speeds)."""
+_PROBE_BAND = 1e-6
+"""Damping ratios [-] this close above the stability margin are decided on eigenvalues
+computed without eigenvectors, as without the top-speed probe (:func:`_least_roots`):
+LAPACK's eigenvalues with and without eigenvectors agree to round-off."""
 _POINTS_PER_BLOCK = 100_000
 """(candidate, rotor speed, frequency) points per block of the 4×4 solves (~26 MB per
 4×4 complex array)."""
@@ -255,6 +259,39 @@ def _damping(lam: NDArray[np.complex128]) -> NDArray[np.float64]:
     return np.where(mag > 0, -lam.real / np.where(mag > 0, mag, 1.0), 0.0)
 
 
+def _least_roots(
+    h: NDArray[np.complex128],
+) -> tuple[NDArray[np.float64], NDArray[np.complex128], NDArray[np.complex128]]:
+    """Least damping ratio (n_c,) [-] of any eigenvalue of ``h`` (n_c, n_r, m, m), the
+    same figure as the eigenvalues of every matrix give; and, of the candidates where it
+    is above :data:`STABILITY_MARGIN`, in order, the eigenvalues (k, n_r, m) and
+    eigenvectors (k, n_r, m, m) of their matrices.
+
+    The eigenvalues at the last speed (the top one, where a flexible rotor's loop is least
+    damped) come first: a candidate unstable there gets those of the other speeds; one
+    stable there gets the eigenvectors at every speed, whose eigenvalues give its least
+    damping. Where that lies within :data:`_PROBE_BAND` of the margin the eigenvalues
+    alone decide, as with and without eigenvectors LAPACK's eigenvalues may differ in
+    round-off."""
+    least = _damping(np.asarray(np.linalg.eigvals(h[:, -1]), dtype=complex)).min(axis=1)
+    late = least <= STABILITY_MARGIN
+    if late.any() and h.shape[1] > 1:
+        rest = np.asarray(np.linalg.eigvals(h[late, :-1]), dtype=complex)
+        least[late] = np.minimum(least[late], _damping(rest).min(axis=(1, 2)))
+    early = np.flatnonzero(~late)
+    if not early.size:
+        empty = np.empty((0, *h.shape[1:]), dtype=complex)
+        return least, empty[..., 0], empty
+    lam, vec = np.linalg.eig(h[early])
+    least[early] = _damping(lam).min(axis=(1, 2))
+    near = early[least[early] <= STABILITY_MARGIN + _PROBE_BAND]
+    if near.size:
+        every = np.asarray(np.linalg.eigvals(h[near]), dtype=complex)
+        least[near] = _damping(every).min(axis=(1, 2))
+    keep = least[early] > STABILITY_MARGIN
+    return least, lam[keep], vec[keep]
+
+
 @single_blas_thread
 def class_damping(
     spindle: AmbSpindle,
@@ -267,10 +304,11 @@ def class_damping(
     ``a0[c] + Ω a1`` (a0 (n_c, n, n), a1 (n, n), states of
     :meth:`AmbSpindle.closed_loop_ports`) at rotor ``speeds`` (n_r,) [rad/s].
 
-    The eigenvalues come first, for every candidate; the eigenvectors, which cost as much
-    again, only for the candidates stable at every speed. An unstable candidate gets the
-    least damping ratio of any of its roots in both classes: it meets no constraint
-    whatever the class, and the search ranks it by how far it is from stable."""
+    An unstable candidate gets the least damping ratio of any of its roots in both
+    classes: it meets no constraint whatever the class, and the search ranks it by how far
+    it is from stable. The eigenvalues at the top speed come first, for every candidate
+    (:func:`_least_roots`); the eigenvectors, which cost ~1.8× the eigenvalues, only for
+    the candidates stable there."""
     rotor = spindle.rotor
     n_q = rotor.n_coordinates
     bend = rotor.bending
@@ -286,14 +324,13 @@ def class_damping(
                 idx = sub[c0 : c0 + _CANDIDATES_PER_BLOCK]
                 h = bh @ a0[idx] @ basis
                 h = h[:, None] + speeds[None, :, None, None] * h1
-                least = _damping(np.asarray(np.linalg.eigvals(h), dtype=complex)).min(axis=(1, 2))
+                least, lam, vec = _least_roots(h)
                 bad = least <= STABILITY_MARGIN
                 main[idx[bad]] = np.minimum(main[idx[bad]], least[bad])
                 bending[idx[bad]] = np.minimum(bending[idx[bad]], least[bad])
                 if bad.all():
                     continue
-                idx, h = idx[~bad], h[~bad]
-                lam, vec = np.linalg.eig(h)
+                idx = idx[~bad]  # the candidates of lam and vec
                 zeta = _damping(lam)
                 if bend.any():
                     u = np.abs(q_rows @ vec) ** 2  # (c, r, n_q, m)
