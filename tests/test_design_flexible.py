@@ -361,3 +361,23 @@ def test_class_damping_probe_at_the_last_speed_agrees_with_every_eigenproblem() 
         np.testing.assert_array_equal(got.stable, stable)
         np.testing.assert_allclose(got.main, main, rtol=1e-12)
         np.testing.assert_allclose(got.bending, bending, rtol=1e-12)
+
+
+@pytest.mark.slow
+def test_design_on_two_processes_is_the_design_on_one(result: design_run.DesignResult) -> None:
+    """The search's populations, the fine check's rotor speeds and the verification's
+    controllers split over two processes: the same figures, to the bit."""
+    spec = build_design(parse_config(_narrow()), ROOT)
+    small = SearchSettings(popsize=2, maxiter=2, polish_evaluations=4)
+    two = design_run.run_design(spec, 1, settings=small, workers=2)
+    np.testing.assert_array_equal(two.best, result.best)
+    np.testing.assert_array_equal(two.sensitivity_designed, result.sensitivity_designed)
+    pairs = zip((two.designed, *two.starting), (result.designed, *result.starting), strict=True)
+    for a, b in pairs:
+        assert (a.name, a.stable) == (b.name, b.stable)
+        figures = ("min_damping_ratio", "min_bending_damping_ratio", "max_sensitivity", "limit")
+        np.testing.assert_array_equal(
+            [getattr(a, f) for f in figures], [getattr(b, f) for f in figures]
+        )
+        if a.boundary is not None and b.boundary is not None:
+            np.testing.assert_array_equal(a.boundary.depth_limit, b.boundary.depth_limit)

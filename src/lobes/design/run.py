@@ -233,13 +233,15 @@ def _searched(
     settings: SearchSettings | None,
     workers: int | None,
     progress: Progress | None,
-) -> SearchHistory:
-    """The search, on local processes or a Dask cluster (:class:`PopulationEvaluator`)."""
+) -> tuple[SearchHistory, int]:
+    """The search, on local processes or a Dask cluster (:class:`PopulationEvaluator`),
+    and the local processes for the checks after it: the search's, or one per core with a
+    cluster."""
     kw: dict[str, Any] = {"scheduler": scheduler}
     if workers is not None:
         kw["workers"] = workers
     with PopulationEvaluator(**kw) as evaluator:
-        return search(
+        history = search(
             problem,
             bounds,
             parameter_names(family, filters),
@@ -248,6 +250,7 @@ def _searched(
             settings or SETTINGS,
             progress,
         )
+        return history, evaluator.workers if scheduler is None else usable_cores()
 
 
 def _chosen(
@@ -363,7 +366,9 @@ def run_design(
     settings : SearchSettings, optional
         Population, generations and polish; default :data:`SETTINGS`.
     workers : int, optional
-        Local processes; default one per usable core (1: this process only).
+        Local processes of the search and of the checks after it (the fine check's rotor
+        speeds and the verification's controllers are split over them); default one per
+        usable core (1: this process only).
     progress : callable, optional
         ``progress(generation, generations, best [m], eta [s])``.
 
@@ -377,7 +382,7 @@ def run_design(
     t0 = time.perf_counter()
     warnings = list(spec.warnings)
     problem = design_problem(spec)
-    history = _searched(
+    history, cores = _searched(
         problem,
         spec.bounds,
         spec.family,
@@ -391,7 +396,6 @@ def run_design(
     t_search = time.perf_counter() - t0
 
     family = spec.family
-    cores = workers if workers is not None else usable_cores()
     x, zeta, z_bend, sens = _chosen(
         problem, history, family, spec.spindle, spec.depth_tolerance, cores
     )
