@@ -2,6 +2,8 @@
 wall time it would take on the cores idle.
 
     python benchmarks/design_idle.py [CONFIG]    # default configs/qiao2020_flexible_design.yaml
+    python benchmarks/design_idle.py --polish-here    # the code before (commit 2e838d7), with
+                                                      # its PYTHONPATH: the polish in this process
 
 Runs `lobes.design.run.run_design` as `lobes design` does (seed 0, one worker per core) and
 times the CPU of every part of the work, where it runs:
@@ -10,8 +12,11 @@ times the CPU of every part of the work, where it runs:
   takes as long as its slowest part;
 - the checks after it split over the cores (the fine check's rotor speeds, the
   verification's controllers): per split, its slowest call;
-- the rest (imports, config, the pool's start, the serial parts of the checks): this
-  process's CPU outside those calls.
+- the rest (imports, config, the search's own bookkeeping, the serial parts of the
+  checks): this process's CPU outside those calls.
+
+The polish (Nelder–Mead, one candidate at a time) runs on a worker, as in `lobes design`
+(``--polish-here``: in this process, as before); it counts in the search, serially.
 
 The idle-wall estimate is their sum: an estimate, as CPU time on a loaded machine is
 inflated by the other jobs' use of the caches, and process start-up waits are not CPU.
@@ -40,6 +45,8 @@ from lobes.config.design_build import build_design  # noqa: E402
 
 CONFIG = Path(__file__).resolve().parents[1] / "configs" / "qiao2020_flexible_design.yaml"
 LOG: dict[str, list[list[float]]] = {"search": [], "split": []}
+HERE: list[float] = []  # CPU [s] of the search's evaluations in this process (the polish)
+POLISH_HERE = "--polish-here" in sys.argv  # as the code before, which polished here
 
 
 def timed(fn: Callable[..., Any], *args: Any) -> tuple[Any, float]:
@@ -54,8 +61,13 @@ def _population(
 ) -> optimize.Evaluation:
     """PopulationEvaluator.__call__ on local processes, each part timed."""
     parts = [p for p in np.array_split(x, min(self.workers, len(x))) if len(p)]
-    if self._pool is None or len(parts) < 2:
+    if self._pool is None or (len(parts) < 2 and POLISH_HERE):
         ev, cpu = timed(optimize.evaluate, problem, x)
+        LOG["search"].append([cpu])
+        HERE.append(cpu)
+        return ev
+    if len(parts) < 2:
+        ev, cpu = self._pool.submit(timed, optimize.evaluate, problem, x).result()
         LOG["search"].append([cpu])
         return ev
     n = len(parts)
@@ -77,7 +89,8 @@ def _on_cores(fn: Callable[..., Any], calls: list[tuple[Any, ...]], workers: int
 
 
 def main() -> int:
-    config = Path(sys.argv[1]) if len(sys.argv) > 1 else CONFIG
+    args = [a for a in sys.argv[1:] if a != "--polish-here"]
+    config = Path(args[0]) if args else CONFIG
     optimize.PopulationEvaluator.__call__ = _population  # type: ignore[method-assign]
     if hasattr(design_run, "_on_cores"):
         design_run._on_cores = _on_cores
@@ -89,8 +102,8 @@ def main() -> int:
     load = c0 - T_CPU
     search = [max(p) for p in LOG["search"]]
     split = [max(p) for p in LOG["split"]]
-    # this process's CPU in run_design outside the calls it ran for a split
-    serial = c_design - sum(p[0] for p in LOG["split"])
+    # this process's CPU in run_design outside the evaluations and split calls it ran
+    serial = c_design - sum(p[0] for p in LOG["split"]) - sum(HERE)
     children = resource.getrusage(resource.RUSAGE_CHILDREN)
     out = {
         "config": str(config),
@@ -100,9 +113,11 @@ def main() -> int:
             "search": round(sum(map(sum, LOG["search"])), 2),
             "split_checks": round(sum(map(sum, LOG["split"])), 2),
             "serial_rest": round(serial, 2),
+            "polish_in_this_process": round(sum(HERE), 2),
             "all": round(
                 load
                 + c_design
+                - sum(HERE)
                 + sum(sum(p[1:]) for p in LOG["split"])
                 + sum(map(sum, LOG["search"])),
                 2,

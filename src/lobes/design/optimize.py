@@ -57,10 +57,11 @@ def _concat(parts: list[Evaluation]) -> Evaluation:
 
 @dataclass
 class PopulationEvaluator:
-    """Evaluate a population in ``workers`` parts on local processes (one part each; the
-    pool of :func:`lobes._threads.process_pool`, kept for the next search), on a Dask
-    cluster (``scheduler`` address), or in this process (``workers=1``). Use as a context
-    manager: an error or Ctrl-C inside ends the local workers."""
+    """Evaluate a population in ``workers`` parts on local processes (one part each, and a
+    single candidate on one of them; the pool of :func:`lobes._threads.process_pool`, kept
+    for the next search), on a Dask cluster (``scheduler`` address), or in this process
+    (``workers=1``). Use as a context manager: an error or Ctrl-C inside ends the local
+    workers."""
 
     workers: int = 0  # 0: one per core this process may use
     scheduler: str | None = None
@@ -104,8 +105,11 @@ class PopulationEvaluator:
         if self._client is not None:
             futures = self._client.map(evaluate, [problem] * len(parts), parts, pure=False)
             return _concat(self._client.gather(futures))
-        if self._pool is None or len(parts) < 2:
+        if self._pool is None:
             return evaluate(problem, x)
+        if len(parts) < 2:  # the polish's one candidate: on a worker, which has its
+            # structure solves (this process would solve them again, ~2 s)
+            return self._pool.submit(evaluate, problem, x).result()
         return _concat(list(self._pool.map(evaluate, [problem] * len(parts), parts)))
 
 
