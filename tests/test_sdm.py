@@ -330,7 +330,7 @@ def test_characteristic_function_vanishes_at_the_multipliers() -> None:
 @pytest.mark.parametrize("seed", [1, 4, 7])
 def test_stability_certificate_never_certifies_an_unstable_map(seed: int) -> None:
     # The norm bound that spares the island check its deepest solves must be a proof: every
-    # depth it certifies has ρ < _CERT_RADIUS on the formed map, and it certifies some.
+    # depth it certifies has ρ < CERT_RADIUS on the formed map, and it certifies some.
     from lobes.stability import sdm_map
 
     ss = random_stable_state_space(6, seed=seed)
@@ -341,7 +341,7 @@ def test_stability_certificate_never_certifies_an_unstable_map(seed: int) -> Non
         rho = sdm_map.radii(per, depth, "dense")[0]
         assert ok[0]
         assert not ok[-1]
-        assert np.all(rho[ok] < sdm_map._CERT_RADIUS)
+        assert np.all(rho[ok] < sdm_map.CERT_RADIUS)
         assert not ok[np.argmin(ok) :].any()  # a prefix: the bound grows with the depth
 
 

@@ -170,7 +170,7 @@ def test_alternating_pitch_map_over_a_revolution_is_its_half_revolution_map_squa
 )
 def test_delay_norm_bound_certifies_only_maps_inside_its_radius(kw):
     from lobes.stability.sdm_delays import _Maps
-    from lobes.stability.sdm_map import _CERT_RADIUS
+    from lobes.stability.sdm_map import CERT_RADIUS
 
     ss, c = TWO_DOF.state_space(), cut(**kw)
     for omega in np.array([6000.0, 14000.0]) * RPM:
@@ -181,7 +181,7 @@ def test_delay_norm_bound_certifies_only_maps_inside_its_radius(kw):
         certified = maps.assembly.bound.certified(depths)
         rho = np.array([abs(maps.at(float(a)).leading("dense")) for a in depths])
         # A proof, never a guess: every certified depth has every multiplier inside R.
-        assert np.all(rho[certified] < _CERT_RADIUS)
+        assert np.all(rho[certified] < CERT_RADIUS)
         # Useful: the lowest depths (ρ at most a little above the free structure's) pass.
         assert certified[:3].all()
         assert not certified[rho >= 1.0].any()
