@@ -123,6 +123,7 @@ SDM_GRID = "  method: sdm\n  sdm_steps: 16\n"
         "  runout_um: [3, 0]\n  tool_diameter_mm: 16\n  feed_per_tooth_mm: 0.01\n",
     ],
 )
+@pytest.mark.slow
 def test_sdm_sweep_with_each_cut_feature_writes_its_files(tmp_path, feature):
     text = BASE_CONFIG.replace(CUT, CUT + feature, 1).replace("points: 400", "points: 6")
     text = text.replace("sweep:\n", "sweep:\n" + SDM_GRID, 1)
@@ -142,6 +143,7 @@ def test_sdm_sweep_with_each_cut_feature_writes_its_files(tmp_path, feature):
         assert "note: cutting.runout_um" in res.stdout
 
 
+@pytest.mark.slow
 def test_zoa_takes_variable_pitch_and_refuses_runout(tmp_path):
     pitch = BASE_CONFIG.replace(CUT, CUT + "  pitch_angles_deg: [160, 200]\n", 1)
     pitch = pitch.replace("sweep:\n", "sweep:\n  method: zoa\n", 1)
@@ -169,6 +171,7 @@ def test_process_damping_with_a_cut_feature_is_refused(tmp_path):
     assert "cutting.process_damping_n_per_m" in res.stderr
 
 
+@pytest.mark.slow
 def test_neutral_values_of_the_cut_keys_reproduce_the_boundary(tmp_path):
     neutral = (
         "  helix_angle_deg: 0\n  pitch_angles_deg: [180, 180]\n  runout_um: [0, 0]\n"
@@ -186,6 +189,7 @@ def test_neutral_values_of_the_cut_keys_reproduce_the_boundary(tmp_path):
     assert got[0] == got[1]
 
 
+@pytest.mark.slow
 def test_multi_frequency_takes_a_helix_and_refuses_pitch(tmp_path):
     helix = "  helix_angle_deg: 30\n  tool_diameter_mm: 16\n"
     for name, extra, code in (("h", helix, 0), ("p", "  pitch_angles_deg: [160, 200]\n", 2)):

@@ -101,6 +101,7 @@ def test_rigid_design_warns_with_the_band_of_its_loop(result: design_run.DesignR
     assert any(f"{band / (2 * np.pi):.0f} Hz" in s for s in result.summary())
 
 
+@pytest.mark.slow
 def test_designed_controller_is_written_in_the_configs_own_syntax(
     result: design_run.DesignResult,
 ) -> None:

@@ -201,6 +201,7 @@ def _helical_force(phi0: float, cut: Cutting, depth: float, fz: float) -> np.nda
     return total
 
 
+@pytest.mark.slow
 def test_helical_force_on_a_rigid_tool_is_the_integral_along_the_edge() -> None:
     # Independent route: the closed-form integral of the elemental forces along a helical
     # edge (Altintas 2000, §2.5) on a tool 1e8 times stiffer than the benchmark (its

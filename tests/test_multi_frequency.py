@@ -214,6 +214,7 @@ def test_pruned_refinement_gives_the_boundary_of_every_crossing(
     assert np.isfinite(every.depth_limit).all()
 
 
+@pytest.mark.slow
 def test_amb_spindle_within_1_percent_of_sdm() -> None:
     """Qiao & Tang (2020) spindle, rotor at rest: the config's slotting (where A(t) of four
     teeth is constant, so every harmonic but A_0 vanishes) against the converged SDM of
@@ -378,6 +379,7 @@ def test_helix_harmonics_are_the_fourier_coefficients_of_the_depth_average(
         np.testing.assert_allclose(a[r + 4], fft[r % m] * shift, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_helix_multi_frequency_agrees_with_the_helix_sdm() -> None:
     # Two independent routes to the helix: harmonics scaled by the closed-form depth
     # average and a fixed point in the depth, against the time-varying matrix integrated

@@ -97,6 +97,7 @@ def _texts(ax: Any) -> str:
 # --- notebook use: the caller's Axes, the caller's backend, nothing left open ------------
 
 
+@pytest.mark.slow
 def test_results_plot_themselves_on_the_callers_axes(
     qiao_frf: Any,
     li_campbell: Any,

@@ -74,6 +74,7 @@ def problems(tmp_path_factory):
     return fe, build_problem(cfg, config.parent)
 
 
+@pytest.mark.slow
 def test_modal_file_round_trip_gives_the_fe_loop(problems) -> None:
     fe, modal = problems
     a, b = fe.spindle, modal.spindle
@@ -131,6 +132,7 @@ def test_check_prints_the_modal_rotor(tmp_path) -> None:
     assert "closed loop" in r.output or "rotor modes" in r.output
 
 
+@pytest.mark.slow
 def test_without_gyroscopics_only_the_rigid_rotor_spins(tmp_path) -> None:
     with_g, _ = _export(tmp_path)
     _, config = _export(tmp_path, gyroscopics=False)
@@ -146,6 +148,7 @@ def test_without_gyroscopics_only_the_rigid_rotor_spins(tmp_path) -> None:
     assert np.allclose(rotor.stiffness_matrix(), with_g.stiffness_matrix(), rtol=1e-14, atol=0)
 
 
+@pytest.mark.slow
 def test_shapes_given_for_a_modal_mass_are_mass_normalised(tmp_path) -> None:
     modal, config = _export(tmp_path)
     path = tmp_path / "rotor.yaml"

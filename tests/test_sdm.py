@@ -401,6 +401,7 @@ def test_richardson_fallback_names_the_speeds() -> None:
 SLOT2 = Cutting(teeth=2, kt=KT, kr=KR, radial_immersion=1.0, milling="down")
 
 
+@pytest.mark.slow
 def test_low_speed_steps_are_raised_until_a_chatter_period_is_resolved():
     # At 500 rpm a 2-tooth period spans about 55 vibrations of the 922 Hz mode: 160 steps
     # per tooth period alone put 2.9 in a chatter period, and the limit came out 63% high.

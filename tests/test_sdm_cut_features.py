@@ -168,6 +168,7 @@ def test_alternating_pitch_map_over_a_revolution_is_its_half_revolution_map_squa
         {"teeth": 3, "ae": 0.3, "runout": (20e-6, 0.0, -10e-6), "feed_per_tooth": 1e-4},
     ],
 )
+@pytest.mark.slow
 def test_delay_norm_bound_certifies_only_maps_inside_its_radius(kw):
     from lobes.stability.sdm_delays import _Maps
     from lobes.stability.sdm_map import CERT_RADIUS

@@ -73,6 +73,7 @@ def test_pd_step_matches_the_continuous_design_and_li_zeng_2023(step) -> None:
     assert m["steady_state_error_m"] < 1e-3 * 1.25e-4
 
 
+@pytest.mark.slow
 def test_sliding_mode_settles_within_a_tenth_of_a_second(step) -> None:
     assert step.metrics["SMC"]["settling_time_s"] < 0.1  # Li & Zeng (2023): 0.05 s
     assert step.metrics["SMC"]["overshoot_pct"] < 1.0
@@ -130,6 +131,7 @@ def test_sliding_mode_rejects_the_disturbance_better_than_pd() -> None:
     assert res.disturbance_force.max() > 0
 
 
+@pytest.mark.slow
 def test_tracking_follows_the_square_wave() -> None:
     ctrls = {"PD": _ofd(PDChannel()), "SMC": _ofd(SlidingModeChannel())}
     res = run_simulation(SPINDLE_001, ctrls, SimulationSettings("tracking", 1.3))
@@ -479,6 +481,7 @@ def test_unstable_bending_mode_grows_at_the_rate_of_its_closed_loop_root() -> No
     assert errors[1] < 0.6 * errors[0]  # first order in the sample period
 
 
+@pytest.mark.slow
 def test_stable_controller_settles_at_the_rate_of_its_slowest_root() -> None:
     # configs/qiao2020_flexible.yaml's soft PID: stable with the bending modes; after the
     # catch its slowest closed-loop root (the 15 Hz suspension) sets the decay.
@@ -496,6 +499,7 @@ def test_stable_controller_settles_at_the_rate_of_its_slowest_root() -> None:
     assert np.abs(x[-1000:]).max() < 0.1 * np.abs(x[:1000]).max()
 
 
+@pytest.mark.slow
 def test_simulate_runs_on_a_flexible_rotor(tmp_path) -> None:
     text = FLEXIBLE.read_text() + (
         "simulation:\n  scenario: startup\n  duration_s: 0.02\n  sample_rate_hz: 200000\n"

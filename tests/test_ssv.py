@@ -112,6 +112,7 @@ def test_tiny_amplitude_converges_to_constant_speed() -> None:
     assert gaps[2] < 1e-5
 
 
+@pytest.mark.slow
 def test_limit_converges_at_second_order_in_the_step() -> None:
     # The same scheme as at constant speed: local error O(h³), so the depth error falls 4× per
     # halving of the step; Richardson's extrapolation removes that term.
@@ -129,6 +130,7 @@ def test_limit_converges_at_second_order_in_the_step() -> None:
     assert abs(depth(160, True) - ref) < 0.1 * err[-1]
 
 
+@pytest.mark.slow
 def test_variation_raises_the_limit_at_low_speed() -> None:
     # Published trend: far below the main lobe, where the lobes crowd together, a speed
     # variation of ±10 % lifts the limit well above the constant-speed lobes' minima

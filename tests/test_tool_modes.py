@@ -62,6 +62,7 @@ def test_tool_frf_is_spindle_plus_tool() -> None:
 
 @pytest.mark.parametrize("delay", [0.0, 50e-6])
 @pytest.mark.parametrize("ctrl", [REAL, DecentralizedPID(3.08e5, 64.5, 0.0, TWO_PI * 4000)])
+@pytest.mark.slow
 def test_state_space_frf_equals_tool_frf(delay: float, ctrl: object) -> None:
     """Independent routes: (iωI − A)⁻¹ of the augmented state space against the 4×4 solves
     (delay exact) plus the tool receptance; Padé order 6 is good to ~1e-9 below 5 kHz."""

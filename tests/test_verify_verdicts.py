@@ -185,6 +185,7 @@ FEATURES = [
 
 
 @pytest.mark.parametrize("cutting", FEATURES)
+@pytest.mark.slow
 def test_verify_predicts_a_cut_feature_by_the_sdm_of_the_sweep(tmp_path, cutting) -> None:
     # The zero-order average cannot see a helix, variable pitch or runout; `lobes verify`
     # predicts by the SDM that models them, the limit that `lobes sweep` with sweep.method
@@ -230,6 +231,7 @@ def test_a_helix_with_process_damping_keeps_the_zero_order_prediction_and_says_s
     )
 
 
+@pytest.mark.slow
 def test_a_cut_feature_under_speed_variation_is_predicted_at_constant_speed(tmp_path) -> None:
     # The speed-variation map takes straight teeth only: with a helix the prediction is the
     # SDM at the mean speed, and the note names the variation it leaves out.

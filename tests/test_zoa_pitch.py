@@ -28,6 +28,7 @@ def test_equal_pitches_sum_to_the_uniform_regeneration():
 
 
 @pytest.mark.parametrize(("ae", "milling"), [(1.0, "down"), (0.4, "up")])
+@pytest.mark.slow
 def test_uniform_pitch_through_the_root_search_is_the_lobe_boundary(ae, milling):
     cut = Cutting(4, KT, KR, ae, milling)
     frf = TOOL.frf(W)
@@ -37,6 +38,7 @@ def test_uniform_pitch_through_the_root_search_is_the_lobe_boundary(ae, milling)
     np.testing.assert_allclose(roots.chatter_freq, lobes_.chatter_freq, rtol=1e-4)
 
 
+@pytest.mark.slow
 def test_every_reported_limit_solves_the_characteristic_equation():
     cut = Cutting(4, KT, KR, 0.5, "down", pitch_angles=PITCH)
     b = pitch_boundary(TOOL.frf(W), W, cut, SPEEDS)
