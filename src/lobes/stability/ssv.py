@@ -35,7 +35,7 @@ variable speed face-milling process, J. Manuf. Sci. Eng. 124 (2002) 10–17.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.sparse
@@ -47,7 +47,7 @@ from lobes._discretize import hold_integrals
 from lobes._threads import single_blas_thread
 from lobes.cutting import Cutting, SpeedVariation
 from lobes.spindle_speed import SpeedProfile, speed_profile
-from lobes.stability.sdm_map import Period, Schedule, step_maps, step_schedule
+from lobes.stability.sdm_map import Period, Schedule, period_maps, step_maps, step_schedule
 from lobes.stability.sdm_search import bifurcation_kind
 from lobes.structures import StateSpace
 
@@ -176,34 +176,15 @@ def exponentials(
 
 
 def _period(ss: StateSpace, sched: Schedule, mean_speed: float, h: NDArray[np.float64]) -> Period:
-    """The :class:`Period` of ``sched`` (steps of durations ``h`` [s]), as
-    :func:`~lobes.stability.sdm_map.period_maps` builds it for a constant speed."""
+    """The :class:`Period` of ``sched`` (steps of durations ``h`` [s]): that of
+    :func:`~lobes.stability.sdm_map.period_maps` on these steps' exponentials, its period the
+    steps' total (the process damping scales with the mean speed, as there)."""
     a, b = np.asarray(ss.a, float), np.asarray(ss.b, float)
-    phi, g0, g1 = exponentials(a, b, h)
-    c_out = np.asarray(ss.c, float)
-    u, sv, vt = np.linalg.svd(c_out)
-    r = max(1, int(np.sum(sv > 1e-12 * sv[0]))) if sv[0] > 0 else 1
-    e0 = e1 = None
-    if sched.d_start is not None and sched.d_end is not None:
-        cb = c_out @ b
-        if np.abs(cb).max() > 1e-9 * np.abs(c_out @ a @ b).max():
-            raise ValueError("process damping needs a displacement output with C·B = 0")
-        ca = c_out @ a
-        e0 = -g0 @ (sched.d_start / mean_speed) @ ca
-        e1 = -g1 @ (sched.d_end / mean_speed) @ ca
-    return Period(
-        sched,
-        sv[:r, None] * vt[:r],
-        phi,
-        g0,
-        g1,
-        float(h.sum()),
-        g0 @ sched.k_start @ u[:, :r],
-        g1 @ sched.k_end @ u[:, :r],
-        (np.zeros((0, 0), dtype=complex), np.zeros((0, 0), dtype=complex)),
-        e0,
-        e1,
+    empty = np.zeros((0, 0), dtype=complex)
+    per = period_maps(
+        ss, sched, mean_speed, modal=(empty, empty), exponentials=exponentials(a, b, h)
     )
+    return replace(per, period=float(h.sum()))
 
 
 def pass_maps(mp: SsvMap, depth: float) -> NDArray[np.float64]:
